@@ -1,0 +1,222 @@
+"""Upper layer: incremental linear time-varying MPC (eq. 10-14, 17-18).
+
+Augmented state ``x_bar = (x, u_prev)`` (8), input increment ``du`` (4)::
+
+    x_bar[k+1] = A_bar x_bar[k] + B_bar du[k],   A_bar = [[A, B], [0, I]],  B_bar = [[B], [I]]
+    y[k] = C x_bar[k],  C = [I 0]                                           (eq. 10)
+
+Condensed over Np steps with Nc free increments (eq. 11): ``Y = Psi x_bar + Theta dU``.
+Writing S_j = sum_{i<j} A^i, the blocks have closed forms used here:
+C A_bar^j = [A^j, S_j B] and C A_bar^i B_bar = S_{i+1} B.
+
+Cost (eq. 12) with Y_ref = 0 (all errors to zero)::
+
+    J = || Y + D ||_Qbar^2 + || dU ||_Rbar^2  ->  H = 2 (Theta' Qbar Theta + Rbar),
+    f = 2 Theta' Qbar (Psi x_bar + D_corr)                                   (eq. 13, 18)
+
+Constraints (eq. 13): each increment within +-dF_max T, and at every control step
+j < Nc each axle's body force (u_prev + sum of increments) inside the friction
+octagon ``|n_k . (FX, FY)| <= r`` for the four directions n_k at 0, 45, 90, 135 deg.
+
+The QP is dense, 4 Nc variables, solved by DAQP (dual active set), set up once and
+updated each step with warm start; its exit flag is checked every time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import daqp
+import numpy as np
+
+from driftlab.config import MPCParams, VehicleParams
+from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR, affine_term, continuous_matrices, discretize
+
+NX = 4
+NU = 4
+OCTAGON_ANGLES = (0.0, 0.25 * math.pi, 0.5 * math.pi, 0.75 * math.pi)
+AXLE_INPUTS = ((U_FXF, U_FYF), (U_FXR, U_FYR))
+"""(FX index, FY index) of the front and the rear axle."""
+
+
+@dataclass
+class MPCSolution:
+    """One solve of the upper layer."""
+
+    du: np.ndarray
+    """First increment applied, (dFXf, dFXr, dFYf, dFYr), N."""
+    u: np.ndarray
+    """Commanded body-frame axle forces u_prev + du, N."""
+    status: int
+    """DAQP exit flag (1 optimal; < 0 failure)."""
+    ok: bool
+    """True when the QP solved; False means the fallback (hold u_prev) was used."""
+    iterations: int
+    """Active-set iterations."""
+    x_next_nominal: np.ndarray
+    """The nominal model's next error state A_d x + B_d u (+ affine term), without d: for eq. 17."""
+
+
+class DisturbanceEstimator:
+    """Error compensation (eq. 17-18): d_k from the measured state minus the nominal one-step prediction.
+
+    ``mode``: ``none`` (d = 0), ``direct`` (raw d_k, no attenuation: gamma = 1),
+    ``filtered`` (first-order low-pass with time constant ``lp_tau``, then gamma).
+    """
+
+    def __init__(self, mode: str, T: float, lp_tau: float):
+        self.mode = mode
+        self.alpha = math.exp(-T / lp_tau) if lp_tau > 0 else 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        self.d_raw = np.zeros(NX)
+        self.d_hat = np.zeros(NX)
+        self._predicted: np.ndarray | None = None
+
+    def update(self, x_measured: np.ndarray) -> np.ndarray:
+        """Take the measured error state; return the disturbance to feed the prediction."""
+        if self._predicted is not None:
+            d = x_measured - self._predicted
+            d[1] = (d[1] + math.pi) % (2.0 * math.pi) - math.pi
+            self.d_raw = d
+            self.d_hat = self.alpha * self.d_hat + (1.0 - self.alpha) * d
+        if self.mode == "none":
+            return np.zeros(NX)
+        return self.d_raw if self.mode == "direct" else self.d_hat
+
+    def remember_prediction(self, predicted_next: np.ndarray) -> None:
+        """The nominal model's x[k+1] = A x[k] + B u[k] (+ affine term if used), without d."""
+        self._predicted = predicted_next
+
+
+class LTVMPC:
+    """The trajectory-tracking layer. Build once; call :meth:`solve` every control step."""
+
+    def __init__(self, mpc: MPCParams, vehicle: VehicleParams):
+        self.p = mpc
+        self.veh = vehicle
+        Np, Nc = mpc.Np, mpc.Nc
+        self.Np, self.Nc = Np, Nc
+        self.n = NU * Nc
+        self.qbar = np.tile(np.asarray(mpc.Q, dtype=float), Np)
+        self.rbar = np.tile(np.asarray(mpc.R, dtype=float), Nc)
+        self.gamma = 1.0 if mpc.compensation == "direct" else mpc.gamma
+        self.gamma_pow = self.gamma ** np.arange(1, Np + 1)
+        T = mpc.T
+        self.du_max = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
+        # Theta's block (row r, col l) is G[r - l] for r >= l, else zero (index Np).
+        r_idx = np.arange(Np)[:, None]
+        l_idx = np.arange(Nc)[None, :]
+        self._theta_idx = np.where(r_idx >= l_idx, r_idx - l_idx, Np)
+        self._build_constraints()
+        self._solver: daqp.Model | None = None
+        self._cache_key: tuple | None = None
+        self.failures = 0
+        self.last_prediction: np.ndarray | None = None
+        """Predicted outputs over the horizon of the last solve, shape (Np, 4)."""
+
+    def _build_constraints(self) -> None:
+        Nc = self.Nc
+        fac = math.cos(math.pi / 8.0) if self.p.octagon == "inscribed" else 1.0
+        radii = (self.veh.mu * self.veh.Fz_f * fac, self.veh.mu * self.veh.Fz_r * fac)
+        rows = []
+        self._oct_dirs = []  # (row, ix, iy, c, s) for the bound update
+        radius = []
+        for j in range(Nc):
+            for axle, (ix, iy) in enumerate(AXLE_INPUTS):
+                for th in OCTAGON_ANGLES:
+                    c, s = math.cos(th), math.sin(th)
+                    row = np.zeros(self.n)
+                    for l in range(j + 1):
+                        row[NU * l + ix] = c
+                        row[NU * l + iy] = s
+                    rows.append(row)
+                    self._oct_dirs.append((ix, iy, c, s))
+                    radius.append(radii[axle])
+        self.A_ieq = np.array(rows)
+        self._oct_radius = np.array(radius)
+        dirs = np.zeros((len(rows), NU))
+        for k, (ix, iy, c, s) in enumerate(self._oct_dirs):
+            dirs[k, ix] = c
+            dirs[k, iy] = s
+        self._oct_n = dirs  # maps u_prev to n . u_prev per row
+
+    def _horizon_matrices(self, beta: float, v: float, kappa_r: float) -> tuple:
+        p, veh = self.p, self.veh
+        v_r = self.v_r
+        key = (kappa_r, v_r)
+        if key != self._cache_key:
+            A, _ = continuous_matrices(beta, v, v_r, kappa_r, veh.m, veh.Iz, veh.a, veh.b, p.kappa_sq_sign)
+            Ad = np.eye(NX) + p.T * A
+            Apow = np.empty((self.Np + 1, NX, NX))
+            S = np.empty((self.Np + 1, NX, NX))
+            Apow[0] = np.eye(NX)
+            S[0] = 0.0
+            for j in range(self.Np):
+                S[j + 1] = S[j] + Apow[j]
+                Apow[j + 1] = Ad @ Apow[j]
+            self._Ad, self._Apow, self._S = Ad, Apow, S
+            self._cache_key = key
+        _, B = continuous_matrices(beta, v, v_r, kappa_r, veh.m, veh.Iz, veh.a, veh.b, p.kappa_sq_sign)
+        Bd = p.T * B
+        return self._Ad, Bd, self._Apow, self._S
+
+    def solve(self, x: np.ndarray, u_prev: np.ndarray, beta: float, v: float, kappa_r: float, v_r: float,
+              d: np.ndarray) -> MPCSolution:
+        """One control step.
+
+        Parameters
+        ----------
+        x : error state (e_d, e_phi, e_v, e_omega), SI units.
+        u_prev : body-frame axle forces applied over the last step (FXf, FXr, FYf, FYr), N.
+        beta, v : measured sideslip (rad) and speed (m/s), frozen over the horizon (eq. 8).
+        kappa_r, v_r : reference curvature (1/m) and speed (m/s) at the projection point (eq. 7).
+        d : disturbance estimate on x, one step (eq. 17); zeros for no compensation.
+        """
+        self.v_r = v_r
+        Np = self.Np
+        Ad, Bd, Apow, S = self._horizon_matrices(beta, v, kappa_r)
+        SB = S[1:] @ Bd  # (Np, 4, 4): S_j B for j = 1..Np, also G_{j-1}
+        free = Apow[1:] @ x + SB @ u_prev  # (Np, 4) = Psi x_bar
+        if d is not None:
+            free = free + self.gamma_pow[:, None] * (S[1:] @ d)  # D_corr (eq. 18)
+        if self.p.affine_term:
+            c = self.p.T * affine_term(beta, v, v_r, kappa_r)
+            free = free + S[1:] @ c
+        Gpad = np.concatenate((SB, np.zeros((1, NX, NU))), axis=0)
+        Theta = Gpad[self._theta_idx].transpose(0, 2, 1, 3).reshape(NX * Np, self.n)
+        QT = self.qbar[:, None] * Theta
+        H = 2.0 * (Theta.T @ QT)
+        H[np.diag_indices_from(H)] += 2.0 * self.rbar
+        f = 2.0 * (QT.T @ free.ravel())
+        nu = self._oct_n @ u_prev
+        bupper = np.concatenate((self.du_max, self._oct_radius - nu))
+        blower = np.concatenate((-self.du_max, -self._oct_radius - nu))
+        if self._solver is None:
+            self._solver = daqp.Model()
+            self._solver.setup(H, f, self.A_ieq, bupper, blower)
+        else:
+            self._solver.update(H=H, f=f, bupper=bupper, blower=blower)
+        z, _, flag, info = self._solver.solve()
+        ok = flag >= 1 and np.all(np.isfinite(z))
+        if ok:
+            du = np.array(z[:NU])
+            dU = np.asarray(z)
+        else:
+            self.failures += 1
+            du = np.zeros(NU)
+            dU = np.zeros(self.n)
+        self.last_prediction = (free.ravel() + Theta @ dU).reshape(Np, NX)
+        self._last_H, self._last_f, self._last_bounds = H, f, (blower, bupper)
+        u = u_prev + du
+        x_next = Ad @ x + Bd @ u
+        if self.p.affine_term:
+            x_next = x_next + c
+        return MPCSolution(du=du, u=u, status=int(flag), ok=bool(ok), iterations=int(info.get("iterations", 0)),
+                           x_next_nominal=x_next)
+
+    def qp_data(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(H, f, A, blower, bupper) of the last QP, simple bounds first, for tests and benchmarks."""
+        return self._last_H, self._last_f, self.A_ieq, self._last_bounds[0], self._last_bounds[1]

@@ -1,0 +1,9 @@
+"""Exceptions that the CLI turns into a one-line message and an exit code."""
+
+
+class DriftlabInputError(ValueError):
+    """Bad user input (config, arguments, files). The CLI exits with code 2."""
+
+
+class ConfigError(DriftlabInputError):
+    """A config value is unknown, of the wrong type, or non-physical."""

@@ -1,0 +1,99 @@
+"""Tracking-error model (eq. 4-5), its linearization (eq. 7-8), discretization, yaw-rate reference (eq. 9).
+
+Error state ``x = (e_d, e_phi, e_v, e_omega)``, indices :data:`E_D`, :data:`E_PHI`,
+:data:`E_V`, :data:`E_OMEGA`:
+
+- ``e_d``: signed lateral distance of the CG from the path, m, positive left of it;
+- ``e_phi = psi - psi_r + beta`` (eq. 4): course angle minus path heading, rad;
+- ``e_v = v - v_r``, m/s; ``e_omega = omega - omega_r``, rad/s.
+
+Eq. 5 as printed reads ``e_phi_dot = omega - kappa v cos(e_phi)/(1 - e_d kappa) + beta``;
+differentiating eq. 4 gives ``+ beta_dot`` instead, and substituting eq. 1 for beta_dot
+cancels omega (docs/derivations.md)::
+
+    e_phi_dot = ((FYf + FYr) cos beta - (FXf + FXr) sin beta) / (m v) - kappa v cos(e_phi) / (1 - e_d kappa)
+
+which is what the paper's A and B (eq. 7-8) encode: no omega in row 2 of A, the
+lateral-force terms in row 2 of B.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from driftlab.models.bicycle import body_rates
+
+E_D, E_PHI, E_V, E_OMEGA = 0, 1, 2, 3
+"""Indices of the error state."""
+ERROR_NAMES = ("e_d", "e_phi", "e_v", "e_omega")
+
+U_FXF, U_FXR, U_FYF, U_FYR = 0, 1, 2, 3
+"""Indices of the input (body-frame axle forces)."""
+INPUT_NAMES = ("FXf", "FXr", "FYf", "FYr")
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to [-pi, pi); used only when forming errors."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def yaw_rate_reference(e_d: float, e_phi: float, kappa_r: float, v_r: float, k1: float, k2: float) -> float:
+    """Feedback yaw-rate reference of eq. 9, rad/s.
+
+    The paper prints a leading minus on the curvature term; with kappa_r > 0 for a
+    left (counter-clockwise) turn and yaw positive counter-clockwise, the path's own
+    yaw rate is +kappa_r v_r, which the paper's results (omega = +0.33 rad/s on a CCW
+    30 m circle) confirm. See docs/paper-gaps.md.
+    """
+    return kappa_r * v_r * math.cos(e_phi) / (1.0 - e_d * kappa_r) - k1 * e_d - k2 * e_phi
+
+
+def error_rates(e_d: float, e_phi: float, beta: float, omega: float, v: float, kappa_r: float,
+                FXf: float, FXr: float, FYf: float, FYr: float,
+                m: float, Iz: float, a: float, b: float) -> tuple[float, float, float, float]:
+    """Nonlinear error dynamics (eq. 5 with beta_dot), with omega_r and v_r held constant.
+
+    Returns (e_d_dot, e_phi_dot, e_v_dot, e_omega_dot).
+    """
+    beta_dot, omega_dot, v_dot = body_rates(beta, omega, v, FXf, FXr, FYf, FYr, m, Iz, a, b)
+    e_d_dot = v * math.sin(e_phi)
+    e_phi_dot = omega + beta_dot - kappa_r * v * math.cos(e_phi) / (1.0 - e_d * kappa_r)
+    return e_d_dot, e_phi_dot, v_dot, omega_dot
+
+
+def continuous_matrices(beta: float, v: float, v_r: float, kappa_r: float, m: float, Iz: float,
+                        a: float, b: float, kappa_sq_sign: str = "paper") -> tuple[np.ndarray, np.ndarray]:
+    """A (eq. 7) and B (eq. 8) of the error model, continuous time.
+
+    ``kappa_sq_sign = "jacobian"`` gives the true partial derivative
+    d(e_phi_dot)/d(e_d) = -kappa_r^2 v_r at e_d = e_phi = 0; ``"paper"`` keeps the
+    printed +kappa_r^2 v_r (docs/paper-gaps.md).
+    """
+    s = 1.0 if kappa_sq_sign == "paper" else -1.0
+    A = np.zeros((4, 4))
+    A[E_D, E_PHI] = v_r
+    A[E_PHI, E_D] = s * kappa_r * kappa_r * v_r
+    A[E_PHI, E_V] = -kappa_r
+    sb, cb = math.sin(beta), math.cos(beta)
+    B = np.zeros((4, 4))
+    B[E_PHI, :] = (-sb / (m * v), -sb / (m * v), cb / (m * v), cb / (m * v))
+    B[E_V, :] = (cb / m, cb / m, sb / m, sb / m)
+    B[E_OMEGA, :] = (0.0, 0.0, a / Iz, -b / Iz)
+    return A, B
+
+
+def affine_term(beta: float, v: float, v_r: float, kappa_r: float) -> np.ndarray:
+    """The constant term the paper drops: f(x0, 0) at e = 0, v = v_r, i.e. -kappa_r v_r on e_phi_dot.
+
+    With it, x_dot = A x + B u + c is exact to first order at the linearization point.
+    """
+    c = np.zeros(4)
+    c[E_PHI] = -kappa_r * v_r
+    return c
+
+
+def discretize(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """Forward-Euler discretization: A_d = I + T A, B_d = T B (eq. 6 as a sampled model)."""
+    return np.eye(A.shape[0]) + T * A, T * B

@@ -1,0 +1,175 @@
+"""Reference paths: arc length, heading, curvature, and projection of the vehicle onto the path.
+
+Every path starts at the origin heading +x and is parametrised by arc length ``s``
+(m). ``project`` takes the previous arc length as a guess and searches near it, so
+a path that overlaps itself (laps of a circle, the spiral's nested turns) is
+followed in the order it is driven.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from driftlab.errors import DriftlabInputError
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """The path at one arc length."""
+
+    s: float
+    """Arc length from the start, m."""
+    x: float
+    """Position, m."""
+    y: float
+    """Position, m."""
+    psi_r: float
+    """Heading, rad (unwrapped)."""
+    kappa_r: float
+    """Curvature, 1/m (positive turning left)."""
+
+
+@dataclass(frozen=True)
+class Projection:
+    """The vehicle relative to the path."""
+
+    s: float
+    """Arc length of the closest point, m."""
+    e_d: float
+    """Signed lateral error, m, positive left of the path."""
+    psi_r: float
+    """Path heading there, rad."""
+    kappa_r: float
+    """Path curvature there, 1/m."""
+
+
+class Path:
+    """A plane curve given by its curvature as a function of arc length, integrated once on a fine grid."""
+
+    name: str
+    default_duration: float
+
+    def __init__(self, name: str, default_duration: float, kappa_of_s, length: float, ds: float = 0.05):
+        self.name = name
+        self.default_duration = default_duration
+        self._kappa_of_s = kappa_of_s
+        n = int(math.ceil(length / ds)) + 1
+        s = np.linspace(0.0, length, n)
+        kappa = np.array([kappa_of_s(si) for si in s])
+        # Heading by the trapezoid rule on kappa (exact for piecewise-linear kappa); position by
+        # the mean heading of each cell (second order in ds).
+        psi = np.concatenate(([0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * np.diff(s))))
+        psi_mid = 0.5 * (psi[1:] + psi[:-1])
+        dx = np.cos(psi_mid) * np.diff(s)
+        dy = np.sin(psi_mid) * np.diff(s)
+        self._s = s
+        self._x = np.concatenate(([0.0], np.cumsum(dx)))
+        self._y = np.concatenate(([0.0], np.cumsum(dy)))
+        self._psi = psi
+        self._kappa = kappa
+        self._ds = s[1] - s[0]
+        self.length = length
+
+    def kappa(self, s: float) -> float:
+        """Curvature at arc length ``s``, 1/m."""
+        return self._kappa_of_s(s)
+
+    def point(self, s: float) -> PathPoint:
+        """Position, heading and curvature at arc length ``s`` (clamped to the tabulated length)."""
+        s = min(max(s, 0.0), self.length)
+        i = min(int(s / self._ds), len(self._s) - 2)
+        h = s - self._s[i]
+        psi0 = self._psi[i]
+        k0 = self._kappa[i]
+        dk = (self._kappa[i + 1] - k0) / self._ds
+        # Exact within the cell for linearly varying curvature, to second order in h.
+        psi = psi0 + k0 * h + 0.5 * dk * h * h
+        pm = psi0 + 0.5 * k0 * h
+        x = self._x[i] + math.cos(pm) * h
+        y = self._y[i] + math.sin(pm) * h
+        return PathPoint(s, x, y, psi, self.kappa(s))
+
+    def project(self, x: float, y: float, s_guess: float) -> Projection:
+        """Closest point near ``s_guess`` by Newton's method on the tangency condition."""
+        s = s_guess
+        for _ in range(8):
+            p = self.point(s)
+            c, sn = math.cos(p.psi_r), math.sin(p.psi_r)
+            dx, dy = x - p.x, y - p.y
+            along = dx * c + dy * sn
+            across = -dx * sn + dy * c
+            # d(along)/ds = -1 + kappa * across
+            denom = 1.0 - p.kappa_r * across
+            if denom < 0.1:
+                denom = 0.1
+            step = along / denom
+            s = min(max(s + step, 0.0), self.length)
+            if abs(step) < 1e-9:
+                break
+        p = self.point(s)
+        c, sn = math.cos(p.psi_r), math.sin(p.psi_r)
+        e_d = -(x - p.x) * sn + (y - p.y) * c
+        return Projection(s, e_d, p.psi_r, p.kappa_r)
+
+    def sample(self, s_max: float | None = None, n: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+        """x, y of the path up to ``s_max`` for plotting."""
+        s_end = self.length if s_max is None else min(s_max, self.length)
+        s = np.linspace(0.0, s_end, n)
+        pts = [self.point(si) for si in s]
+        return np.array([p.x for p in pts]), np.array([p.y for p in pts])
+
+
+class CirclePath(Path):
+    """Counter-clockwise circle through the origin tangent to +x; closed form, any number of laps."""
+
+    def __init__(self, name: str, radius: float, default_duration: float):
+        self.name = name
+        self.default_duration = default_duration
+        self.radius = radius
+        self.length = math.inf
+
+    def kappa(self, s: float) -> float:
+        return 1.0 / self.radius
+
+    def point(self, s: float) -> PathPoint:
+        R = self.radius
+        th = s / R
+        return PathPoint(s, R * math.sin(th), R * (1.0 - math.cos(th)), th, 1.0 / R)
+
+    def project(self, x: float, y: float, s_guess: float) -> Projection:
+        R = self.radius
+        dx, dy = x, y - R
+        th = math.atan2(dy, dx) + 0.5 * math.pi  # angle from the start point
+        th_guess = s_guess / R
+        th += 2.0 * math.pi * round((th_guess - th) / (2.0 * math.pi))
+        e_d = R - math.hypot(dx, dy)
+        return Projection(R * th, e_d, th, 1.0 / R)
+
+    def sample(self, s_max: float | None = None, n: int = 720) -> tuple[np.ndarray, np.ndarray]:
+        th = np.linspace(0.0, 2.0 * math.pi, n)
+        return self.radius * np.sin(th), self.radius * (1.0 - np.cos(th))
+
+
+def _spiral_kappa(s: float) -> float:
+    k0, k1, s1 = 1.0 / 30.0, 1.0 / 18.0, 240.0
+    if s <= 0.0:
+        return k0
+    if s >= s1:
+        return k1
+    return k0 + (k1 - k0) * s / s1
+
+
+def make_path(name: str, v_ref: float = 10.0) -> Path:
+    """The named reference path: ``circle30`` or ``spiral``."""
+    if name == "circle30":
+        return CirclePath("circle30", 30.0, default_duration=80.0)
+    if name == "spiral":
+        # Long enough for the longest run we allow at v_ref: 240 m spiral, then the 18 m circle.
+        return Path("spiral", 60.0, _spiral_kappa, length=240.0 + 2000.0)
+    raise DriftlabInputError(f"unknown scenario {name!r}; known: {', '.join(PATH_NAMES)}")
+
+
+PATH_NAMES = ("circle30", "spiral")

@@ -1,0 +1,79 @@
+"""Simplified lateral Magic Formula (eq. 2) and its inverse (eq. 15-16).
+
+    F_y = mu Fz sin(C arctan(B alpha))                                  (eq. 2)
+
+With 1 < C < 2 the curve rises to its peak mu Fz at |B alpha| = tan(pi / (2 C))
+and falls towards mu Fz sin(C pi / 2) as |alpha| grows. The inverse has two
+branches (eq. 16; the paper's case split is garbled, see docs/paper-gaps.md):
+
+- ``linear``:    alpha = tan(g / C) / B,          g = arcsin(F_y / (mu Fz))   (eq. 15)
+- ``saturated``: alpha = tan((pi - |g|) / C) / B * sign(g),  only for
+  |F_y| / (mu Fz) > sin(C pi / 2): the post-peak slip that gives the same force.
+
+Scalar functions use ``math`` (the controller calls them in a tight loop);
+the ``*_array`` forms take numpy arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def lateral_force(alpha: float, Fz: float, mu: float, B: float, C: float) -> float:
+    """Lateral tire force F_y, N, for slip angle ``alpha`` (rad), load ``Fz`` (N)."""
+    return mu * Fz * math.sin(C * math.atan(B * alpha))
+
+
+def lateral_force_array(alpha: np.ndarray, Fz: float, mu: float, B: float, C: float) -> np.ndarray:
+    """Vectorised :func:`lateral_force`."""
+    return mu * Fz * np.sin(C * np.arctan(B * np.asarray(alpha)))
+
+
+def lateral_force_slope(alpha: float, Fz: float, mu: float, B: float, C: float) -> float:
+    """dF_y/d(alpha), N/rad."""
+    u = B * alpha
+    return mu * Fz * math.cos(C * math.atan(u)) * C * B / (1.0 + u * u)
+
+
+def peak_slip(B: float, C: float) -> float:
+    """|alpha| at which |F_y| peaks, rad."""
+    return math.tan(math.pi / (2.0 * C)) / abs(B)
+
+
+def inverse_lateral(F: float, Fz: float, mu: float, B: float, C: float, epsilon: float = 0.0) -> float:
+    """Slip angle on the linear branch (eq. 15) giving force ``F``; |F| is clamped to (1 - epsilon) mu Fz."""
+    s = F / (mu * Fz)
+    lim = 1.0 - epsilon
+    if s > lim:
+        s = lim
+    elif s < -lim:
+        s = -lim
+    return math.tan(math.asin(s) / C) / B
+
+
+def inverse_lateral_slope(F: float, Fz: float, mu: float, B: float, C: float, epsilon: float = 0.0) -> float:
+    """d(alpha)/dF on the linear branch, rad/N; zero where the clamp is active (Algorithm 1)."""
+    muFz = mu * Fz
+    s = F / muFz
+    if abs(s) >= 1.0 - epsilon:
+        return 0.0
+    g = math.asin(s)
+    c = math.cos(g / C)
+    return 1.0 / (B * C * c * c * muFz * math.sqrt(1.0 - s * s))
+
+
+def inverse_lateral_branches(F: float, Fz: float, mu: float, B: float, C: float) -> list[float]:
+    """Every slip angle that gives force ``F`` (eq. 16): the linear one, then the post-peak one if it exists.
+
+    Raises ValueError if |F| > mu Fz (no slip angle gives that force).
+    """
+    s = F / (mu * Fz)
+    if abs(s) > 1.0:
+        raise ValueError(f"|F| = {abs(F):.1f} N exceeds mu Fz = {mu * Fz:.1f} N")
+    g = math.asin(s)
+    out = [math.tan(g / C) / B]
+    if abs(s) > abs(math.sin(C * math.pi / 2.0)) and abs(s) < 1.0:
+        out.append(math.copysign(math.tan((math.pi - abs(g)) / C), g) / B)
+    return out
