@@ -1,0 +1,137 @@
+"""Figures of a run (PNG, matplotlib's Agg backend)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from driftlab.paths import make_path  # noqa: E402
+
+WINDOWS = ((0, 20), (20, 40), (40, 60), (60, 80))
+"""The paper's four path windows (Fig. 12), s."""
+
+
+def _save(fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_path(c: dict, scenario: str, out: Path) -> None:
+    """Path vs reference, whole run and in the paper's four 20 s windows."""
+    path = make_path(scenario)
+    t = c["t"]
+    fig, axes = plt.subplots(1, 5, figsize=(20, 4.4))
+    s_max = None if math.isinf(path.length) else float(np.max(np.cumsum(np.hypot(np.diff(c["x"]), np.diff(c["y"]))))) + 20
+    rx, ry = path.sample(s_max)
+    axes[0].plot(rx, ry, "k--", lw=1, label="reference")
+    axes[0].plot(c["x"], c["y"], "C0", lw=1.2, label="vehicle")
+    axes[0].set_title("whole run")
+    axes[0].legend(loc="best", fontsize=8)
+    for ax, (t0, t1) in zip(axes[1:], WINDOWS):
+        sel = (t >= t0) & (t < t1)
+        ax.plot(rx, ry, "k--", lw=1)
+        if np.any(sel):
+            ax.plot(c["x"][sel], c["y"][sel], "C0", lw=1.2)
+        ax.set_title(f"{t0}-{t1} s")
+    for ax in axes:
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x [m]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("y [m]")
+    _save(fig, out / "path.png")
+
+
+def plot_states(c: dict, out: Path) -> None:
+    """Sideslip, yaw rate and speed over time."""
+    t = c["t"]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    axes[0].plot(t, np.degrees(c["beta"]))
+    axes[0].set_ylabel("beta [deg]")
+    axes[1].plot(t, c["omega"])
+    axes[1].set_ylabel("omega [rad/s]")
+    axes[2].plot(t, c["v"])
+    axes[2].set_ylabel("v [m/s]")
+    axes[2].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    _save(fig, out / "states.png")
+
+
+def plot_errors(c: dict, out: Path) -> None:
+    """Lateral and course-angle errors."""
+    t = c["t"]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    axes[0].plot(t, c["e_d"])
+    axes[0].set_ylabel("e_d [m]")
+    axes[1].plot(t, np.degrees(c["e_phi"]))
+    axes[1].set_ylabel("e_phi [deg]")
+    axes[1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    _save(fig, out / "errors.png")
+
+
+def plot_commands(c: dict, out: Path) -> None:
+    """Steering angle and torque commands (the paper's Fig. 14)."""
+    t = c["t"]
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    axes[0].plot(t, np.degrees(c["delta_f"]), label="front")
+    axes[0].plot(t, np.degrees(c["delta_r"]), label="rear")
+    axes[0].set_ylabel("steering [deg]")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(t, c["torque_f"], label="front")
+    axes[1].plot(t, c["torque_r"], label="rear")
+    axes[1].set_ylabel("axle torque [N m]")
+    axes[1].set_xlabel("t [s]")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    _save(fig, out / "commands.png")
+
+
+def plot_utilization(c: dict, out: Path) -> None:
+    """Tire utilization |F| / (mu Fz) of each axle (the paper's Fig. 15)."""
+    t = c["t"]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(t, c["util_f"], label="front")
+    ax.plot(t, c["util_r"], label="rear")
+    ax.axhline(0.8, color="k", ls=":", lw=1, label="80 %")
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("utilization [-]")
+    ax.set_xlabel("t [s]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    _save(fig, out / "utilization.png")
+
+
+def plot_forces(c: dict, out: Path) -> None:
+    """Commanded vs actual body-frame axle forces (the paper's Fig. 17)."""
+    t = c["t"]
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+    for ax, name in zip(axes.ravel(), ("FXf", "FXr", "FYf", "FYr")):
+        ax.plot(t, c[name + "_cmd"], label="commanded")
+        ax.plot(t, c[name], label="actual", alpha=0.8)
+        ax.set_ylabel(f"{name} [N]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    for ax in axes[1]:
+        ax.set_xlabel("t [s]")
+    _save(fig, out / "forces.png")
+
+
+def plot_run(c: dict, cfg, scenario: str, out: Path) -> None:
+    """Every figure of a run into folder ``out``."""
+    out = Path(out)
+    plot_path(c, scenario, out)
+    plot_states(c, out)
+    plot_errors(c, out)
+    plot_commands(c, out)
+    plot_utilization(c, out)
+    plot_forces(c, out)

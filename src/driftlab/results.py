@@ -1,0 +1,109 @@
+"""Writing and reading run folders: timeseries.csv, metrics.json, config.toml, figures.
+
+A run folder is written next to its destination under a temporary name and
+renamed into place only when complete, so an interrupted run never leaves a
+half-written result where a good one was.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from driftlab.config import config_to_toml
+from driftlab.errors import DriftlabInputError
+
+MARKER_FILES = ("metrics.json", "timeseries.csv", "config.toml")
+
+
+def _json_safe(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, np.generic):
+        return _json_safe(value.item())
+    return value
+
+
+def check_out_dir(out: str | os.PathLike, overwrite: bool) -> Path:
+    """Refuse an ``--out`` that holds a run (unless ``overwrite``) or cannot be written."""
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise DriftlabInputError(f"--out {p} exists and is not a folder")
+    if p.is_dir() and any((p / m).exists() for m in MARKER_FILES) and not overwrite:
+        raise DriftlabInputError(f"--out {p} already holds a run; pass --overwrite to replace it")
+    parent = p.resolve().parent
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise DriftlabInputError(f"--out {p} cannot be written: no write permission in {probe}")
+    return p
+
+
+@contextmanager
+def atomic_dir(out: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary folder beside ``out``; on success replace ``out`` with it."""
+    dest = Path(out).resolve()
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent))
+    try:
+        yield tmp
+        if dest.exists():
+            old = dest.with_name(f".{dest.name}.old-{os.getpid()}")
+            os.replace(dest, old)
+            os.replace(tmp, dest)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, dest)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def write_timeseries(path: Path, columns: dict[str, np.ndarray]) -> None:
+    """CSV with a header row; full float precision."""
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+
+
+def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Read a timeseries.csv back into named columns."""
+    p = Path(path)
+    with open(p, encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+    data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def write_json(path: Path, obj: dict) -> None:
+    path.write_text(json.dumps(_json_safe(obj), indent=2, sort_keys=False) + "\n", encoding="utf-8")
+
+
+def save_run(out: str | os.PathLike, result, plots: bool = True) -> Path:
+    """Write a :class:`driftlab.sim.SimResult` into ``out`` atomically; returns the folder."""
+    with atomic_dir(out) as tmp:
+        write_timeseries(tmp / "timeseries.csv", result.columns)
+        write_json(tmp / "metrics.json", result.metrics)
+        (tmp / "config.toml").write_text(config_to_toml(result.config), encoding="utf-8")
+        if result.predictions:
+            preds = {f"{t:g}": p.tolist() for t, p in result.predictions.items()}
+            write_json(tmp / "predictions.json", {"columns": ["e_d", "e_phi", "e_v", "e_omega"], "T": result.config.mpc.T,
+                                                   "by_time": preds})
+        if plots:
+            from driftlab.plots import plot_run
+
+            plot_run(result.columns, result.config, result.scenario, tmp)
+    return Path(out)
