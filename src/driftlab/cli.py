@@ -94,10 +94,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _register_optional(sub) -> None:
     """Commands that live in their own modules register themselves here."""
+    import importlib
+
     from driftlab import commands
 
-    for register in commands.REGISTRY:
-        register(sub, _add_config_args, _load)
+    for name in commands.MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue
+            raise
+        module.register(sub, _add_config_args, _load)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,9 +1,15 @@
-"""Registry of sub-commands defined outside cli.py (fit-tire, validate-model, reproduce, ...).
+"""Sub-commands defined outside cli.py.
 
-Each entry is ``register(subparsers, add_config_args, load_config_from_args)``;
-modules append to :data:`REGISTRY` when imported below.
+Each module named here defines ``register(subparsers, add_config_args, load_config_from_args)``
+which adds its sub-command(s). A module not yet written is skipped.
 """
 
 from __future__ import annotations
 
-REGISTRY: list = []
+MODULES = (
+    "driftlab.experiments.validation",  # fit-tire, validate-model
+    "driftlab.experiments.reproduce",  # reproduce
+    "driftlab.animate",  # animate
+    "driftlab.bench",  # bench
+    "driftlab.sweep",  # sweep
+)

@@ -108,6 +108,29 @@ class ScenarioParams:
 
 
 @dataclass(frozen=True)
+class LimitsParams:
+    """When a run is stopped because the vehicle cannot be held (status in metrics.json, CLI exit 3)."""
+
+    beta_max: float = _f(80.0, "deg", "spun_out when |beta| exceeds this", gt=0)
+    omega_max: float = _f(3.0, "rad/s", "spun_out when |omega| exceeds this", gt=0)
+    e_d_max: float = _f(10.0, "m", "off_path when |e_d| exceeds this", gt=0)
+    v_min: float = _f(1.0, "m/s", "stalled when the speed falls below this", ge=0)
+
+
+@dataclass(frozen=True)
+class MeasurementParams:
+    """Measurement realism for robustness studies: Gaussian noise on what the controller sees, and delay."""
+
+    noise_position: float = _f(0.0, "m", "standard deviation on x and y", ge=0)
+    noise_psi: float = _f(0.0, "rad", "standard deviation on the yaw angle", ge=0)
+    noise_beta: float = _f(0.0, "rad", "standard deviation on the sideslip angle", ge=0)
+    noise_omega: float = _f(0.0, "rad/s", "standard deviation on the yaw rate", ge=0)
+    noise_v: float = _f(0.0, "m/s", "standard deviation on the speed", ge=0)
+    seed: int = _f(0, "-", "seed of the noise generator", ge=0)
+    actuator_delay_steps: int = _f(0, "-", "controller steps between a command and its application", ge=0, le=100)
+
+
+@dataclass(frozen=True)
 class PlantParams:
     """The simulated vehicle. Body parameters come from [vehicle]; these are the plant's own."""
 
@@ -127,6 +150,8 @@ class PlantParams:
     steer_tau: float = _f(0.02, "s", "steering first-order lag time constant", ge=0)
     torque_max: float = _f(1500.0, "N m", "motor torque limit per wheel", gt=0)
     motor_tau: float = _f(0.01, "s", "motor torque first-order lag time constant", ge=0)
+    slip_v_eps: float = _f(0.5, "m/s", "double-track plant: floor of |v_x| in the slip denominators (finite slip near standstill)", gt=0, le=5)
+    tire_shifts: bool = _f(False, "-", "double-track plant: keep the .tir pure-slip shifts (ply-steer, conicity; the car pulls at zero steer)")
 
 
 @dataclass(frozen=True)
@@ -139,6 +164,8 @@ class Config:
     allocation: AllocationParams = field(default_factory=AllocationParams)
     scenario: ScenarioParams = field(default_factory=ScenarioParams)
     plant: PlantParams = field(default_factory=PlantParams)
+    limits: LimitsParams = field(default_factory=LimitsParams)
+    measurement: MeasurementParams = field(default_factory=MeasurementParams)
 
     def __post_init__(self) -> None:
         if self.mpc.Nc > self.mpc.Np:

@@ -14,11 +14,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from driftlab.config import Config
+from collections import deque
+
+from driftlab.config import Config, LimitsParams, MeasurementParams
 from driftlab.control.hierarchical import HierarchicalController
 from driftlab.errors import DriftlabInputError
 from driftlab.paths import Path, make_path
-from driftlab.plants.base import Measurement, Plant
+from driftlab.plants.base import ActuatorCommand, Measurement, Plant
 
 PLANT_NAMES = ("nominal", "double-track")
 
@@ -118,40 +120,88 @@ def run_loop(cfg: Config, path: Path, plant: Plant, ctrl: HierarchicalController
     predictions: dict[float, np.ndarray] = {}
     pred_steps = {int(round(tp / T)): tp for tp in prediction_times}
     bar = _Progress(n, progress)
+    sensor = _Sensor(cfg.measurement)
+    delay = deque([ActuatorCommand(0.0, 0.0, 0.0, 0.0)] * cfg.measurement.actuator_delay_steps)
+    status = "ok"
+    k_end = n
     for k in range(n):
-        meas = plant.measure()
+        truth = plant.measure()
+        status = check_held(truth, log[k - 1, 7] if k else 0.0, cfg.limits)
+        if status != "ok":
+            k_end = k
+            break
+        meas = sensor.read(truth)
         t0 = time.perf_counter()
         out = ctrl.step(meas)
         step_us[k] = (time.perf_counter() - t0) * 1e6
         qp_iters[k] = out.mpc.iterations
         if k in pred_steps:
             predictions[pred_steps[k]] = ctrl.mpc.last_prediction.copy()
-        plant.advance(out.command, T)
+        delay.append(out.command)
+        applied = delay.popleft()
+        plant.advance(applied, T)
         f = plant.axle_forces()
-        c, u, e = out.command, out.u_cmd, out.errors
-        log[k] = (k * T, meas.x, meas.y, meas.psi, meas.beta, meas.omega, meas.v, e[0], e[1], e[2], e[3],
+        c, u, e = applied, out.u_cmd, out.errors
+        log[k] = (k * T, truth.x, truth.y, truth.psi, truth.beta, truth.omega, truth.v, e[0], e[1], e[2], e[3],
                   c.delta_f, c.delta_r, c.torque_f, c.torque_r, u[0], u[1], u[2], u[3],
                   f.FXf, f.FXr, f.FYf, f.FYr, f.util_f, f.util_r)
         for key, val in plant.extra_columns().items():
             extra_log.setdefault(key, []).append(val)
         bar.update(k)
+    if status == "ok" and not np.all(np.isfinite(log[-1])):
+        status = "diverged"
+    log = log[:k_end]
+    step_us = step_us[:k_end]
+    qp_iters = qp_iters[:k_end]
     columns = {name: log[:, i] for i, name in enumerate(COLUMNS)}
     for key, vals in extra_log.items():
-        columns[key] = np.asarray(vals)
-    metrics = compute_metrics(columns, T)
+        columns[key] = np.asarray(vals[:k_end])
+    metrics = compute_metrics(columns, T) if k_end > 0 else {}
     metrics.update({
-        "controller_step_us_median": float(np.median(step_us)),
-        "controller_step_us_p99": float(np.percentile(step_us, 99)),
+        "controller_step_us_median": float(np.median(step_us)) if k_end else None,
+        "controller_step_us_p99": float(np.percentile(step_us, 99)) if k_end else None,
         "qp_failures": int(ctrl.mpc.failures),
-        "qp_iterations_median": float(np.median(qp_iters)),
+        "qp_soft_solves": int(ctrl.mpc.soft_solves),
+        "qp_iterations_median": float(np.median(qp_iters)) if k_end else None,
         "nr_nonconverged": int(ctrl.nr_failures),
-        "status": "ok",
+        "status": status,
+        "stopped_at": float(k_end * T) if status != "ok" else None,
         "scenario": path.name,
         "plant": plant.name,
         "compensation": cfg.mpc.compensation,
         "duration": duration,
     })
     return SimResult(columns, metrics, cfg, path.name, plant.name, predictions)
+
+
+class _Sensor:
+    """What the controller sees: the true state plus seeded Gaussian noise (none by default)."""
+
+    def __init__(self, p: MeasurementParams):
+        self.sd = (p.noise_position, p.noise_position, p.noise_psi, p.noise_beta, p.noise_omega, p.noise_v)
+        self.active = any(sd > 0 for sd in self.sd)
+        self.rng = np.random.default_rng(p.seed)
+
+    def read(self, truth: Measurement) -> Measurement:
+        if not self.active:
+            return truth
+        n = self.rng.standard_normal(6) * self.sd
+        return Measurement(truth.x + n[0], truth.y + n[1], truth.psi + n[2], truth.beta + n[3],
+                           truth.omega + n[4], truth.v + n[5])
+
+
+def check_held(m: Measurement, e_d_last: float, lim: LimitsParams) -> str:
+    """``ok``, or why the run must stop: ``diverged``, ``spun_out``, ``off_path``, ``stalled``."""
+    vals = (m.x, m.y, m.psi, m.beta, m.omega, m.v)
+    if not all(math.isfinite(v) for v in vals):
+        return "diverged"
+    if abs(m.beta) > math.radians(lim.beta_max) or abs(m.omega) > lim.omega_max:
+        return "spun_out"
+    if abs(e_d_last) > lim.e_d_max:
+        return "off_path"
+    if m.v < lim.v_min:
+        return "stalled"
+    return "ok"
 
 
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:

@@ -114,6 +114,10 @@ class LTVMPC:
         self._solver: daqp.Model | None = None
         self._cache_key: tuple | None = None
         self.failures = 0
+        """QP solves that failed; the last forces were held."""
+        self.soft_solves = 0
+        """Steps on which the hard QP was infeasible and the softened one was used."""
+        self._soft_solver: daqp.Model | None = None
         self.last_prediction: np.ndarray | None = None
         """Predicted outputs over the horizon of the last solve, shape (Np, 4)."""
 
@@ -200,11 +204,18 @@ class LTVMPC:
         else:
             self._solver.update(H=H, f=f, bupper=bupper, blower=blower)
         z, _, flag, info = self._solver.solve()
-        ok = flag >= 1 and np.all(np.isfinite(z))
+        ok = flag >= 1 and bool(np.all(np.isfinite(z)))
+        if not ok and flag == -1:
+            # Infeasible (the force already applied lies outside a shrunken octagon): the
+            # octagon rows become soft constraints with a penalized slack; bounds stay hard.
+            z, _, flag, info = self._solve_soft(H, f, bupper, blower)
+            ok = flag >= 1 and bool(np.all(np.isfinite(z)))
+            self.soft_solves += ok
         if ok:
             du = np.array(z[:NU])
             dU = np.asarray(z)
         else:
+            # Documented fallback: hold the forces of the last step (dU = 0), counted.
             self.failures += 1
             du = np.zeros(NU)
             dU = np.zeros(self.n)
@@ -216,6 +227,17 @@ class LTVMPC:
             x_next = x_next + c
         return MPCSolution(du=du, u=u, status=int(flag), ok=bool(ok), iterations=int(info.get("iterations", 0)),
                            x_next_nominal=x_next)
+
+    def _solve_soft(self, H, f, bupper, blower):
+        sense = np.zeros(len(bupper), dtype=np.int32)
+        sense[self.n:] = 8  # DAQP: soft constraint
+        if self._soft_solver is None:
+            self._soft_solver = daqp.Model()
+            self._soft_solver.settings = {"rho_soft": 1e-6}
+            self._soft_solver.setup(H, f, self.A_ieq, bupper, blower, sense)
+        else:
+            self._soft_solver.update(H=H, f=f, bupper=bupper, blower=blower, sense=sense)
+        return self._soft_solver.solve()
 
     def qp_data(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(H, f, A, blower, bupper) of the last QP, simple bounds first, for tests and benchmarks."""
