@@ -123,7 +123,8 @@ def test_wrap_angle(x, k):
     assert -math.pi <= w < math.pi
     assert math.cos(w) == pytest.approx(math.cos(x), abs=1e-9)
     assert math.sin(w) == pytest.approx(math.sin(x), abs=1e-9)
-    assert wrap_angle(x + 2 * math.pi * k) == pytest.approx(w, abs=1e-9) or abs(abs(w) - math.pi) < 1e-9
+    # Invariant under whole turns (up to the [-pi, pi) seam, where -pi and pi are the same angle).
+    assert abs(math.remainder(wrap_angle(x + 2 * math.pi * k) - w, 2 * math.pi)) < 1e-9
     if -math.pi <= x < math.pi:
         assert w == pytest.approx(x, abs=1e-12)
 

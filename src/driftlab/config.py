@@ -84,9 +84,10 @@ class MPCParams:
     k2: float = _f(0.1, "1/s", "yaw-rate reference feedback gain on e_phi (eq. 9)")
     gamma: float = _f(0.98, "-", "attenuation of the disturbance over the horizon (D_corr, eq. 18)", gt=0, le=1)
     compensation: str = _f("filtered", "-", "error compensation: none | direct | filtered", choices=("none", "direct", "filtered"))
-    lp_tau: float = _f(0.1, "s", "time constant of the first-order low-pass on d_k (not in the paper)", ge=0)
+    lp_tau: float = _f(0.45, "s", "time constant of the first-order low-pass on d_k (not in the paper)", ge=0)
     octagon: str = _f("inscribed", "-", "friction octagon: inscribed (conservative) | circumscribed (not in the paper)", choices=("inscribed", "circumscribed"))
     affine_term: bool = _f(False, "-", "add the linearization's constant term (the paper has none; option, off by default)")
+    discretization: str = _f("euler", "-", "sampling of eq. 7-8: euler (A_d = I + T A) | zoh (exact, held input)", choices=("euler", "zoh"))
     kappa_sq_sign: str = _f("paper", "-", "sign of the kappa_r^2 v_r entry of A (eq. 7): paper (+) | jacobian (-)", choices=("paper", "jacobian"))
 
 

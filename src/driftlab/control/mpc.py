@@ -154,6 +154,15 @@ class LTVMPC:
         if key != self._cache_key:
             A, _ = continuous_matrices(beta, v, v_r, kappa_r, veh.m, veh.Iz, veh.a, veh.b, p.kappa_sq_sign)
             Ad = np.eye(NX) + p.T * A
+            self._zoh = None
+            if p.discretization == "zoh":
+                from scipy.linalg import expm
+
+                M = np.zeros((2 * NX, 2 * NX))
+                M[:NX, :NX] = A
+                M[:NX, NX:] = np.eye(NX)
+                E = expm(M * p.T)
+                Ad, self._zoh = E[:NX, :NX], E[:NX, NX:]  # Gamma = int_0^T e^{As} ds
             Apow = np.empty((self.Np + 1, NX, NX))
             S = np.empty((self.Np + 1, NX, NX))
             Apow[0] = np.eye(NX)
@@ -164,7 +173,7 @@ class LTVMPC:
             self._Ad, self._Apow, self._S = Ad, Apow, S
             self._cache_key = key
         _, B = continuous_matrices(beta, v, v_r, kappa_r, veh.m, veh.Iz, veh.a, veh.b, p.kappa_sq_sign)
-        Bd = p.T * B
+        Bd = p.T * B if self._zoh is None else self._zoh @ B
         return self._Ad, Bd, self._Apow, self._S
 
     def solve(self, x: np.ndarray, u_prev: np.ndarray, beta: float, v: float, kappa_r: float, v_r: float,

@@ -46,9 +46,10 @@ Note PEY3 (curvature asymmetry in sgn(alpha)) is kept, so F_y is not exactly
 odd beyond the peak for files with PEY3 != 0 (this one: 41.5).
 
 Speed: the plant evaluates 4 wheels per step. Measured on this machine
-(see docs/double-track.md): ~2.1 us per wheel with scalar ``math`` in one
-closure vs ~40 us per 4-wheel call with numpy arrays (ufunc call overhead
-dominates for 4 elements), so the scalar closure is used.
+(see docs/double-track.md): ~1.7 us per wheel with scalar ``math`` in one
+closure (~7 us for 4 wheels) vs ~29 us per 4-wheel call with numpy arrays
+for a reduced formula (ufunc call overhead dominates for 4 elements), so the
+scalar closure is used.
 """
 
 from __future__ import annotations

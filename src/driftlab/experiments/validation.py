@@ -1,0 +1,204 @@
+"""Model validation (the paper's Table 2) and the controller's tire fitted to the plant's.
+
+``validate-model``: the paper's open-loop double-step test run on the double-track
+plant, the same steering and torque fed to the 3-DoF model (eq. 1-3, the nominal
+plant), and the errors of the 3-DoF model's beta, omega, v against the plant's.
+
+The paper says only: "at 1 second, the front and rear wheels were steered oppositely
+via a step input; at 2.5 seconds, a counter-steering step input was applied to the
+front wheels, rapidly inducing drift", with driving torque. driftlab's profile
+(:class:`DoubleStepProfile`, docs/model-validation.md): from 10 m/s, constant axle
+torques from t = 0 (front 100 N m, rear 500 N m); at 1 s delta_f = +4 deg,
+delta_r = -4 deg; at 2.5 s delta_f = -6 deg (counter-steer), delta_r stays; 5 s in all.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from driftlab.config import Config
+from driftlab.plants.base import ActuatorCommand, Measurement
+
+PAPER_TABLE2 = {"beta_deg": {"rmse": 0.29, "max_error": 3.39}, "omega": {"rmse": 0.04, "max_error": 0.3},
+                "v": {"rmse": 0.04, "max_error": 0.15}}
+"""The paper's Table 2 (3-DoF model vs CarSim)."""
+
+
+@dataclass(frozen=True)
+class DoubleStepProfile:
+    """The open-loop double-step input of the model validation."""
+
+    v0: float = 10.0
+    """Initial speed, m/s."""
+    torque_f: float = 100.0
+    """Front axle drive torque from t = 0, N m."""
+    torque_r: float = 500.0
+    """Rear axle drive torque from t = 0, N m."""
+    t_step1: float = 1.0
+    """First step: front and rear steered opposite, s."""
+    delta1_deg: float = 4.0
+    """First step amplitude: delta_f = +delta1, delta_r = -delta1, deg."""
+    t_step2: float = 2.5
+    """Second step: counter-steer on the front, s."""
+    delta2_deg: float = -6.0
+    """Front steering after the second step, deg."""
+    duration: float = 5.0
+    """Length of the test, s."""
+
+    def command(self, t: float) -> ActuatorCommand:
+        d1 = math.radians(self.delta1_deg)
+        if t < self.t_step1:
+            df, dr = 0.0, 0.0
+        elif t < self.t_step2:
+            df, dr = d1, -d1
+        else:
+            df, dr = math.radians(self.delta2_deg), -d1
+        return ActuatorCommand(df, dr, self.torque_f, self.torque_r)
+
+
+def _simulate_open_loop(plant, profile: DoubleStepProfile, dt: float) -> dict[str, np.ndarray]:
+    plant.reset(Measurement(0.0, 0.0, 0.0, 0.0, 0.0, profile.v0))
+    n = int(round(profile.duration / dt))
+    out = np.empty((n + 1, 7))
+    for k in range(n + 1):
+        t = k * dt
+        m = plant.measure()
+        cmd = profile.command(t)
+        out[k] = (t, m.beta, m.omega, m.v, m.x, m.y, cmd.delta_f)
+        if k < n:
+            plant.advance(cmd, dt)
+    names = ("t", "beta", "omega", "v", "x", "y", "delta_f")
+    return {name: out[:, i] for i, name in enumerate(names)}
+
+
+def error_stats(model: np.ndarray, reference: np.ndarray) -> dict[str, float]:
+    """RMSE and max absolute error of ``model`` against ``reference``."""
+    e = np.asarray(model) - np.asarray(reference)
+    return {"rmse": float(np.sqrt(np.mean(e ** 2))), "max_error": float(np.max(np.abs(e)))}
+
+
+def validate_model(cfg: Config, out_dir: str | Path | None = None, profile: DoubleStepProfile = DoubleStepProfile(),
+                   plots: bool = True) -> dict:
+    """Run the double-step test on both models; return (and write) the Table 2 metrics.
+
+    The reference is the double-track plant; the model under test is the 3-DoF bicycle
+    with the config's simplified tire ([tire] B, C). Sampled every 10 ms.
+    """
+    from driftlab.plants.double_track import DoubleTrackPlant
+    from driftlab.plants.nominal import NominalPlant
+
+    dt = 0.01
+    ref = _simulate_open_loop(DoubleTrackPlant(cfg.vehicle, cfg.plant), profile, dt)
+    mod = _simulate_open_loop(NominalPlant(cfg.vehicle, cfg.tire, cfg.plant), profile, dt)
+    metrics = {
+        "beta_deg": error_stats(np.degrees(mod["beta"]), np.degrees(ref["beta"])),
+        "omega": error_stats(mod["omega"], ref["omega"]),
+        "v": error_stats(mod["v"], ref["v"]),
+        "paper": PAPER_TABLE2,
+        "profile": profile.__dict__,
+        "tire": {"B": cfg.tire.B, "C": cfg.tire.C},
+    }
+    if out_dir is not None:
+        from driftlab.results import atomic_dir, write_json, write_timeseries
+
+        with atomic_dir(out_dir) as tmp:
+            write_json(tmp / "metrics.json", metrics)
+            cols = {"t": ref["t"]}
+            for k in ("beta", "omega", "v"):
+                cols[f"{k}_plant"] = ref[k]
+                cols[f"{k}_model"] = mod[k]
+            write_timeseries(tmp / "timeseries.csv", cols)
+            from driftlab.config import config_to_toml
+
+            (tmp / "config.toml").write_text(config_to_toml(cfg), encoding="utf-8")
+            if plots:
+                _plot(ref, mod, metrics, tmp / "model_validation.png")
+    return metrics
+
+
+def _plot(ref: dict, mod: dict, metrics: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    for ax, key, scale, label in zip(axes, ("beta", "omega", "v"), (180.0 / math.pi, 1.0, 1.0),
+                                     ("beta [deg]", "omega [rad/s]", "v [m/s]")):
+        ax.plot(ref["t"], ref[key] * scale, label="double-track plant")
+        ax.plot(mod["t"], mod[key] * scale, "--", label="3-DoF model (eq. 1-3)")
+        mk = "beta_deg" if key == "beta" else key
+        ax.set_title(f"{label}: RMSE {metrics[mk]['rmse']:.3g}, max {metrics[mk]['max_error']:.3g}", fontsize=9)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def table2_markdown(metrics: dict) -> str:
+    """The paper's Table 2 layout with the paper's values beside driftlab's."""
+    rows = [("Sideslip angle (deg)", "beta_deg"), ("Yaw rate (rad/s)", "omega"), ("Vehicle velocity (m/s)", "v")]
+    lines = ["| State variable | RMSE (paper) | RMSE (driftlab) | Max error (paper) | Max error (driftlab) |",
+             "|---|---|---|---|---|"]
+    for label, key in rows:
+        p, d = PAPER_TABLE2[key], metrics[key]
+        lines.append(f"| {label} | {p['rmse']} | {d['rmse']:.3f} | {p['max_error']} | {d['max_error']:.3f} |")
+    return "\n".join(lines)
+
+
+def cmd_validate_model(args, load) -> int:
+    from driftlab.results import check_out_dir
+
+    cfg = load(args)
+    out = args.out or "runs/model-validation"
+    check_out_dir(out, args.overwrite)
+    metrics = validate_model(cfg, out, plots=not args.no_plots)
+    print(table2_markdown(metrics))
+    print(f"-> {out}")
+    return 0
+
+
+def cmd_fit_tire(args, load) -> int:
+    from driftlab.errors import DriftlabInputError
+    from driftlab.tires.fit import fit_simple_tire
+    from driftlab.tires.tir import load_mf52
+
+    cfg = load(args)
+    path = args.tir_file or cfg.plant.tir_file or None
+    if path is not None and not Path(path).is_file():
+        raise DriftlabInputError(f"tir file not found: {path}")
+    coeffs = load_mf52(path)
+    veh = cfg.vehicle
+    rows = {}
+    for axle, Fz in (("front", veh.Fz_f), ("rear", veh.Fz_r)):
+        r = fit_simple_tire(coeffs, Fz, veh.mu)
+        rows[axle] = r.__dict__
+        print(f"{axle:5s} axle Fz {Fz:7.0f} N: fitted B {r.B:8.3f} C {r.C:6.3f}, RMS error {r.rms:6.0f} N "
+              f"({100 * r.rms_frac:.1f} % of mu Fz), max {r.max_err:6.0f} N; paper B {r.paper_B} C {r.paper_C}: "
+              f"RMS {r.paper_rms:6.0f} N ({100 * r.paper_rms_frac:.1f} %)")
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    return 0
+
+
+def register(sub, add_config_args, load) -> None:
+    p = sub.add_parser("validate-model", help="the paper's model validation (Table 2): 3-DoF model vs the double-track plant")
+    p.add_argument("--out", help="result folder (default runs/model-validation)")
+    p.add_argument("--overwrite", action="store_true", help="replace a result already in --out")
+    p.add_argument("--no-plots", action="store_true", help="skip the figure")
+    add_config_args(p)
+    p.set_defaults(func=lambda a: cmd_validate_model(a, load))
+
+    p = sub.add_parser("fit-tire", help="fit the controller's simplified tire (B, C) to a .tir file's lateral curve")
+    p.add_argument("tir_file", nargs="?", help=".tir file (default: plant.tir_file, else the shipped one)")
+    p.add_argument("--json", action="store_true", help="also print the full fit results as JSON")
+    add_config_args(p)
+    p.set_defaults(func=lambda a: cmd_fit_tire(a, load))

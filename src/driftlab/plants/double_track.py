@@ -1,0 +1,335 @@
+"""Planar double-track (four-wheel) plant with the combined-slip MF 5.2 tyre.
+
+States: global position X, Y and yaw psi; body-frame velocities v_x, v_y and
+yaw rate omega; four wheel spin rates; the actuator states (front and rear
+steering angle, four motor torques); optionally the relaxed slips (kappa',
+tan alpha') of the four tyres. The equations, slip definitions, load transfer
+and the integration scheme are in docs/double-track.md; in short:
+
+- wheel i at body position (x_i, y_i): fl (a, t_f/2), fr (a, -t_f/2),
+  rl (-b, t_r/2), rr (-b, -t_r/2); steered by delta_f (front pair) or
+  delta_r (rear pair);
+- wheel-frame velocity (u_i, w_i) = R(-delta) (v_x - omega y_i, v_y + omega x_i);
+  slip ratio kappa = (Omega_i r - u_i) / max(|u_i|, v_eps),
+  slip angle alpha = atan(w_i / max(|u_i|, v_eps)) (ISO: alpha > 0 gives F_y < 0);
+- quasi-static loads from the body accelerations of the previous step
+  (longitudinal m a_x h / L, lateral m a_y h / t split by roll-stiffness share),
+  clamped to >= 0;
+- fixed step h = plant.dt_double_track; per step: one tyre evaluation, then
+  wheel spin by a linearly implicit Euler step in the slip velocity (the stiff mode), body by
+  explicit Euler with the exact rotation of the body axes, actuators and
+  relaxed slips by their exact exponential update (see the docs for the
+  justification and the measured convergence).
+
+The whole step is written with ``math`` on scalars inside one function so that
+CPython spends its time on arithmetic, not attribute look-ups.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from driftlab.config import PlantParams, VehicleParams
+from driftlab.errors import DriftlabInputError
+from driftlab.plants.base import ActuatorCommand, AxleForces, Measurement
+from driftlab.tires.mf52 import MF52
+from driftlab.tires.tir import Mf52Coefficients, load_mf52
+
+WHEELS = ("fl", "fr", "rl", "rr")
+
+# State vector layout (a plain list of floats).
+IX, IY, IPSI, IVX, IVY, IOM = range(6)
+IW = 6  # 4 wheel spin rates, rad/s
+IDF, IDR = 10, 11  # steering angles, rad
+IT = 12  # 4 motor torques, N m
+IK = 16  # 4 relaxed slip ratios
+IA = 20  # 4 relaxed tan(slip angle)
+IAX, IAY = 24, 25  # body accelerations of the last step (for the load transfer)
+IOMD = 26  # yaw acceleration of the last step (for the wheel-spin predictor)
+NSTATE = 27
+
+
+class DoubleTrackPlant:
+    """Four-wheel, four-wheel-steer, four-motor planar vehicle (see module doc)."""
+
+    name = "double-track"
+
+    def __init__(self, vehicle: VehicleParams, plant: PlantParams, tir: Mf52Coefficients | str | Path | None = None) -> None:
+        self.vehicle = vehicle
+        self.plant = plant
+        if tir is None:
+            coeffs = load_mf52(plant.tir_file or None)
+        elif isinstance(tir, Mf52Coefficients):
+            coeffs = tir
+        else:
+            coeffs = load_mf52(tir)
+        self.tire = MF52(coeffs, mu=vehicle.mu, shifts=plant.tire_shifts)
+        self.dt = float(plant.dt_double_track)
+        if not 0 < self.dt <= 0.005:
+            raise DriftlabInputError(f"plant.dt_double_track = {self.dt} must be in (0, 0.005] s")
+        v, p = vehicle, plant
+        L = v.L
+        self._geom = (
+            (v.a, 0.5 * p.track_f, 0), (v.a, -0.5 * p.track_f, 0),
+            (-v.b, 0.5 * p.track_r, 1), (-v.b, -0.5 * p.track_r, 1),
+        )
+        # Relaxation lengths at the static wheel loads (held constant; documented).
+        Fz_static = (v.Fz_f / 2, v.Fz_f / 2, v.Fz_r / 2, v.Fz_r / 2)
+        self._sigma = tuple(self.tire.relaxation_lengths(fz) for fz in Fz_static)
+        self._params = dict(
+            m=v.m, Iz=v.Iz, r=v.r, g=v.g, L=L, a=v.a, b=v.b, mu=v.mu,
+            h=p.h_cg, tf=p.track_f, tr=p.track_r, kf=p.roll_stiffness_front,
+            Iw=p.wheel_inertia, kd=0.5 * p.air_density * p.drag_coefficient_area,
+            fr=p.rolling_resistance, rate=math.radians(p.steer_rate_max),
+            tau_s=p.steer_tau, Tmax=p.torque_max, tau_m=p.motor_tau, veps=p.slip_v_eps,
+            relax=p.tire_relaxation,
+        )
+        self.state = [0.0] * NSTATE
+        self._command = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
+        self.t = 0.0
+        self._cache: dict | None = None
+        self.reset(Measurement(0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+
+    # ------------------------------------------------------------------ protocol
+    def reset(self, start: Measurement) -> None:
+        s = [0.0] * NSTATE
+        s[IX], s[IY], s[IPSI] = start.x, start.y, start.psi
+        s[IVX] = start.v * math.cos(start.beta)
+        s[IVY] = start.v * math.sin(start.beta)
+        s[IOM] = start.omega
+        veps = self.plant.slip_v_eps
+        for i, (xi, yi, _) in enumerate(self._geom):
+            u = s[IVX] - s[IOM] * yi  # wheel-frame longitudinal speed at zero steer
+            w = s[IVY] + s[IOM] * xi
+            s[IW + i] = u / self.vehicle.r  # free rolling: zero slip ratio
+            s[IK + i] = 0.0
+            s[IA + i] = w / max(abs(u), veps)
+        self.state = s
+        self._command = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
+        self.t = 0.0
+        self._cache = None
+
+    def advance(self, command: ActuatorCommand, duration: float) -> None:
+        if duration < 0:
+            raise ValueError(f"duration must be >= 0, got {duration}")
+        self._command = command
+        n = int(duration / self.dt + 1e-9)
+        rest = duration - n * self.dt
+        if n:
+            _run(self.state, n, self.dt, command, self._geom, self._sigma, self._params, self.tire.combined)
+        if rest > 1e-12:
+            _run(self.state, 1, rest, command, self._geom, self._sigma, self._params, self.tire.combined)
+        self.t += duration
+        self._cache = None
+        if not all(math.isfinite(x) for x in self.state[:IAY + 1]):
+            raise FloatingPointError(f"double-track plant state became non-finite at t = {self.t:.3f} s")
+
+    def measure(self) -> Measurement:
+        s = self.state
+        return Measurement(
+            x=s[IX], y=s[IY], psi=s[IPSI], beta=math.atan2(s[IVY], s[IVX]),
+            omega=s[IOM], v=math.hypot(s[IVX], s[IVY]),
+        )
+
+    def axle_forces(self) -> AxleForces:
+        w = self.wheel_values()
+        FXf, FYf = w["Fxb"][0] + w["Fxb"][1], w["Fyb"][0] + w["Fyb"][1]
+        FXr, FYr = w["Fxb"][2] + w["Fxb"][3], w["Fyb"][2] + w["Fyb"][3]
+        mu = self.vehicle.mu
+        Fzf, Fzr = w["Fz"][0] + w["Fz"][1], w["Fz"][2] + w["Fz"][3]
+        util_f = math.hypot(FXf, FYf) / (mu * Fzf) if Fzf > 0 else 0.0
+        util_r = math.hypot(FXr, FYr) / (mu * Fzr) if Fzr > 0 else 0.0
+        return AxleForces(FXf=FXf, FXr=FXr, FYf=FYf, FYr=FYr, util_f=util_f, util_r=util_r)
+
+    def axle_loads(self) -> tuple[float, float]:
+        """Current (front, rear) axle loads, N."""
+        fz = self.wheel_values()["Fz"]
+        return fz[0] + fz[1], fz[2] + fz[3]
+
+    def extra_columns(self) -> dict[str, float]:
+        w = self.wheel_values()
+        out: dict[str, float] = {}
+        for key, name in (("kappa", "kappa"), ("alpha", "alpha"), ("util", "util"), ("Fz", "Fz")):
+            for i, wn in enumerate(WHEELS):
+                out[f"{name}_{wn}"] = w[key][i]
+        return out
+
+    # ------------------------------------------------------------------ helpers
+    def wheel_values(self) -> dict[str, list[float]]:
+        """Per-wheel loads, slips and forces at the current state and last command."""
+        if self._cache is None:
+            self._cache = _evaluate(self.state, self._geom, self._params, self.tire.combined)
+        return self._cache
+
+    def static_loads(self) -> list[float]:
+        """The four wheel loads at zero acceleration, N."""
+        return _loads(0.0, 0.0, self._params)
+
+
+def _loads(ax: float, ay: float, P: dict) -> list[float]:
+    m, g, L, a, b, h = P["m"], P["g"], P["L"], P["a"], P["b"], P["h"]
+    Fzf = m * (g * b - ax * h) / L
+    Fzr = m * (g * a + ax * h) / L
+    dF = P["kf"] * m * ay * h / P["tf"]
+    dR = (1.0 - P["kf"]) * m * ay * h / P["tr"]
+    out = [0.5 * Fzf - dF, 0.5 * Fzf + dF, 0.5 * Fzr - dR, 0.5 * Fzr + dR]
+    return [x if x > 0.0 else 0.0 for x in out]
+
+
+def _evaluate(s: list, geom, P: dict, tire) -> dict[str, list[float]]:
+    """Loads, slips and forces of each wheel at state ``s`` (no integration)."""
+    veps, r, mu, relax = P["veps"], P["r"], P["mu"], P["relax"]
+    Fz = _loads(s[IAX], s[IAY], P)
+    out: dict[str, list[float]] = {k: [] for k in ("Fz", "kappa", "alpha", "util", "Fx", "Fy", "Fxb", "Fyb")}
+    vx, vy, om = s[IVX], s[IVY], s[IOM]
+    for i, (xi, yi, ax) in enumerate(geom):
+        d = s[IDF] if ax == 0 else s[IDR]
+        cd, sd = math.cos(d), math.sin(d)
+        ub, wb = vx - om * yi, vy + om * xi
+        u = cd * ub + sd * wb
+        w = -sd * ub + cd * wb
+        den = max(abs(u), veps)
+        if relax:
+            kap, ta = s[IK + i], s[IA + i]
+        else:
+            kap, ta = (s[IW + i] * r - u) / den, w / den
+        fx, fy, _ = tire(kap, ta, Fz[i])
+        out["Fz"].append(Fz[i])
+        out["kappa"].append(kap)
+        out["alpha"].append(math.atan(ta))
+        out["util"].append(math.hypot(fx, fy) / (mu * Fz[i]) if Fz[i] > 0 else 0.0)
+        out["Fx"].append(fx)
+        out["Fy"].append(fy)
+        out["Fxb"].append(cd * fx - sd * fy)
+        out["Fyb"].append(sd * fx + cd * fy)
+    return out
+
+
+def _run(s: list, n: int, h: float, cmd: ActuatorCommand, geom, sigma, P: dict, tire) -> None:
+    """Integrate ``n`` steps of size ``h`` in place with ``cmd`` held."""
+    cos, sin, exp, sqrt = math.cos, math.sin, math.exp, math.sqrt
+    m, Iz, r, g, L, a, b = P["m"], P["Iz"], P["r"], P["g"], P["L"], P["a"], P["b"]
+    hcg, kf, tf, tr = P["h"], P["kf"], P["tf"], P["tr"]
+    Iw, kd, fr, veps, relax = P["Iw"], P["kd"], P["fr"], P["veps"], P["relax"]
+    # Actuator targets and their exact per-step update factors.
+    Tmax = P["Tmax"]
+    tq = (
+        max(-Tmax, min(Tmax, 0.5 * cmd.torque_f)), max(-Tmax, min(Tmax, 0.5 * cmd.torque_f)),
+        max(-Tmax, min(Tmax, 0.5 * cmd.torque_r)), max(-Tmax, min(Tmax, 0.5 * cmd.torque_r)),
+    )
+    gs = 1.0 - exp(-h / P["tau_s"]) if P["tau_s"] > 0 else 1.0
+    gm = 1.0 - exp(-h / P["tau_m"]) if P["tau_m"] > 0 else 1.0
+    dmax = P["rate"] * h
+    dcf, dcr = cmd.delta_f, cmd.delta_r
+    sig_k = [sg.sigma_kappa for sg in sigma]
+    sig_a = [sg.sigma_alpha for sg in sigma]
+    x1, y1 = geom[0][0], geom[0][1]
+    x3, y3 = geom[2][0], geom[2][1]
+    Wf = m * g * b / L
+    Wr = m * g * a / L
+    mh_L = m * hcg / L
+    lt_f = kf * m * hcg / tf
+    lt_r = (1.0 - kf) * m * hcg / tr
+    inv_m, inv_Iz, r_Iw = 1.0 / m, 1.0 / Iz, r / Iw
+    rr_w = 0.1  # m/s: width of the smooth sign of the rolling-resistance torque
+    X, Y, psi, vx, vy, om = s[IX], s[IY], s[IPSI], s[IVX], s[IVY], s[IOM]
+    W = [s[IW], s[IW + 1], s[IW + 2], s[IW + 3]]
+    TQ = [s[IT], s[IT + 1], s[IT + 2], s[IT + 3]]
+    KR = [s[IK], s[IK + 1], s[IK + 2], s[IK + 3]]
+    AR = [s[IA], s[IA + 1], s[IA + 2], s[IA + 3]]
+    df, dr = s[IDF], s[IDR]
+    axp, ayp, omd = s[IAX], s[IAY], s[IOMD]
+    Fz = [0.0, 0.0, 0.0, 0.0]
+    for _ in range(n):
+        # --- loads (quasi-static, from the previous step's accelerations)
+        Fzf = 0.5 * (Wf - mh_L * axp)
+        Fzr = 0.5 * (Wr + mh_L * axp)
+        dF = lt_f * ayp
+        dR = lt_r * ayp
+        Fz[0] = Fzf - dF
+        Fz[1] = Fzf + dF
+        Fz[2] = Fzr - dR
+        Fz[3] = Fzr + dR
+        cf, sf = cos(df), sin(df)
+        cr, sr = cos(dr), sin(dr)
+        sFx = sFy = Mz = 0.0
+        for i in range(4):
+            fz = Fz[i]
+            if fz < 0.0:
+                fz = Fz[i] = 0.0
+            if i < 2:
+                xi = x1
+                yi = y1 if i == 0 else -y1
+                cd, sd = cf, sf
+            else:
+                xi = x3
+                yi = y3 if i == 2 else -y3
+                cd, sd = cr, sr
+            ub = vx - om * yi
+            wb = vy + om * xi
+            u = cd * ub + sd * wb
+            w = cd * wb - sd * ub
+            den = u if u > veps else (-u if -u > veps else veps)
+            wi = W[i]
+            slipv = wi * r - u
+            if relax:
+                # sigma dk'/dt = (Omega r - u) - |u| k', exact over the step
+                e = exp(-den * h / sig_k[i])
+                KR[i] = slipv / den + (KR[i] - slipv / den) * e
+                e = exp(-den * h / sig_a[i])
+                AR[i] = w / den + (AR[i] - w / den) * e
+                fx, fy, dfx = tire(KR[i], AR[i], fz)
+                dfx = 0.0  # the relaxed slip, not Omega, carries the stiffness: explicit step
+            else:
+                fx, fy, dfx = tire(slipv / den, w / den, fz)
+            # wheel spin: Iw dOmega/dt = T - r Fx - Mrr, linearly implicit Euler in the
+            # slip velocity s = Omega r - u (the stiff variable), with du/dt predicted
+            # from the previous step's body accelerations (no lag error in steady ramps)
+            vr = wi * r
+            Mrr = fr * fz * r * vr / sqrt(vr * vr + rr_w * rr_w)
+            acc = (TQ[i] - r * fx - Mrr) / Iw
+            if dfx > 0.0:
+                udot = cd * (axp + om * vy - omd * yi) + sd * (ayp - om * vx + omd * xi)
+                snew = slipv + h * (r * acc - udot) / (1.0 + h * r_Iw * dfx * r / den)
+                W[i] = (snew + u + h * udot) / r
+            else:
+                W[i] = wi + h * acc
+            # body-frame force of this wheel
+            fxb = cd * fx - sd * fy
+            fyb = sd * fx + cd * fy
+            sFx += fxb
+            sFy += fyb
+            Mz += xi * fyb - yi * fxb
+        # --- body: explicit Euler on the inertial accelerations, exact rotation of the axes
+        v = sqrt(vx * vx + vy * vy)
+        axp = (sFx - kd * v * vx) * inv_m
+        ayp = (sFy - kd * v * vy) * inv_m
+        vx1 = vx + h * axp
+        vy1 = vy + h * ayp
+        dpsi = om * h
+        c, sn = cos(dpsi), sin(dpsi)
+        vx = c * vx1 + sn * vy1
+        vy = c * vy1 - sn * vx1
+        omd = Mz * inv_Iz
+        om += h * omd
+        psi += h * om
+        cp, sp = cos(psi), sin(psi)
+        X += h * (cp * vx - sp * vy)
+        Y += h * (sp * vx + cp * vy)
+        # --- actuators: exact first-order lag, then the steering rate limit
+        dd = (dcf - df) * gs
+        df += dmax if dd > dmax else (-dmax if dd < -dmax else dd)
+        dd = (dcr - dr) * gs
+        dr += dmax if dd > dmax else (-dmax if dd < -dmax else dd)
+        TQ[0] += (tq[0] - TQ[0]) * gm
+        TQ[1] += (tq[1] - TQ[1]) * gm
+        TQ[2] += (tq[2] - TQ[2]) * gm
+        TQ[3] += (tq[3] - TQ[3]) * gm
+    s[IX], s[IY], s[IPSI], s[IVX], s[IVY], s[IOM] = X, Y, psi, vx, vy, om
+    s[IW:IW + 4] = W
+    s[IT:IT + 4] = TQ
+    s[IK:IK + 4] = KR
+    s[IA:IA + 4] = AR
+    s[IDF], s[IDR] = df, dr
+    s[IAX], s[IAY], s[IOMD] = axp, ayp, omd

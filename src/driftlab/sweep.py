@@ -1,0 +1,605 @@
+"""``driftlab sweep``: many closed-loop runs over a parameter grid or Monte Carlo draws.
+
+Two ways of choosing the runs:
+
+* grid: ``--vary section.key=start:stop:count`` (repeatable) gives the Cartesian
+  product of the axes, each ``numpy.linspace(start, stop, count)`` (integer keys
+  rounded);
+* Monte Carlo: ``--samples N --seed S [--spread section.key=low:high ...]`` gives N
+  draws. Draw i takes the i-th child of ``numpy.random.SeedSequence(S).spawn(N)``,
+  samples every spread key uniformly in [low, high] from it, in the order given,
+  and sets ``measurement.seed`` from it, so the noise of every run is reproducible.
+  Without ``--spread``: vehicle.mu in [0.6, 1.0], vehicle.m and vehicle.Iz within
+  +-15 % of the config's value.
+
+The runs go to a process pool (default) or to Dask distributed (``--dask local``
+or ``--dask tcp://host:port``). Each task is plain data; the worker
+(:func:`run_one`) builds the Config itself and never raises: a run that throws
+is a row with ``status = "error"`` and the message in ``error``. Rows are sorted
+by run index and hold only deterministic values, so the same sweep gives the same
+rows whichever executor ran it; wall-clock figures (controller step time, run
+time) go to the ``timing`` block of sweep.json instead.
+
+Output, written atomically into ``--out``: ``sweep.csv`` (one row per run),
+``sweep.json`` (the definition and a summary) and ``sweep.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import itertools
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, get_type_hints
+
+import numpy as np
+
+from driftlab.config import SECTIONS, config_from_dict, config_to_dict
+from driftlab.errors import ConfigError, DriftlabInputError
+
+SWEEP_FILES = ("sweep.csv", "sweep.json", "sweep.png")
+TIMING_KEYS = ("controller_step_us_median", "controller_step_us_p99")
+"""Metrics that measure the machine, not the vehicle: kept out of the rows (they differ between runs)."""
+DEFAULT_SPREADS = (("vehicle.mu", "abs", 0.6, 1.0), ("vehicle.m", "rel", 0.85, 1.15), ("vehicle.Iz", "rel", 0.85, 1.15))
+E_D_METRICS = ("max_abs_lateral_error", "rms_lateral_error", "steady_state_lateral_error")
+
+
+# --------------------------------------------------------------------------- the worker
+
+
+def apply_overrides(base: dict, overrides: dict[str, Any]) -> dict:
+    """A copy of the nested config dict ``base`` with ``{"section.key": value}`` set."""
+    data = {section: dict(values) for section, values in base.items()}
+    for name, value in overrides.items():
+        section, key = name.split(".", 1)
+        data.setdefault(section, {})[key] = value
+    return data
+
+
+def run_one(task: dict) -> dict:
+    """Run one sweep task; plain data in, a plain dict row out. Never raises.
+
+    ``task`` holds ``run`` (index), ``base`` (nested config dict), ``overrides``
+    (``{"section.key": value}``), ``scenario``, ``plant`` and ``duration`` (None:
+    the config's / path's default). The row holds ``run``, the overrides under
+    their own names, every metric, ``status`` and ``error``; the wall-clock
+    figures are under ``_timing``.
+    """
+    row: dict[str, Any] = {"run": task.get("run")}
+    row.update(task.get("overrides", {}))
+    t0 = time.perf_counter()
+    try:
+        from driftlab.sim import simulate
+
+        cfg = config_from_dict(apply_overrides(task["base"], task.get("overrides", {})))
+        result = simulate(cfg, task["scenario"], task["plant"], task.get("duration"), progress=False)
+        metrics = dict(result.metrics)
+        timing = {k: metrics.pop(k, None) for k in TIMING_KEYS}
+        status = metrics.pop("status")
+        row.update(metrics)
+        row["status"] = status
+        row["error"] = ""
+    except BaseException as exc:  # noqa: BLE001 - a failed run is a row, never a lost sweep
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        row["status"] = "error"
+        row["error"] = f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__
+        timing = {k: None for k in TIMING_KEYS}
+    timing["wall_s"] = time.perf_counter() - t0
+    row["_timing"] = timing
+    return row
+
+
+def _error_row(task: dict, exc: BaseException) -> dict:
+    """The row of a task whose worker itself failed (e.g. the process died)."""
+    msg = str(exc).splitlines()[0] if str(exc) else ""
+    return {"run": task["run"], **task["overrides"], "status": "error",
+            "error": f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__,
+            "_timing": {**{k: None for k in TIMING_KEYS}, "wall_s": None}}
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def _numeric_key(name: str, flag: str, text: str) -> type:
+    """The type (float or int) of config key ``section.key``; an input error if unknown or not a number."""
+    if "." not in name:
+        raise ConfigError(f"{flag} {text!r}: expected section.key, e.g. vehicle.mu")
+    section, key = name.split(".", 1)
+    if section not in SECTIONS:
+        raise ConfigError(f"{flag} {text!r}: unknown section [{section}]; known sections: {', '.join(SECTIONS)}")
+    hints = get_type_hints(SECTIONS[section])
+    if key not in hints:
+        raise ConfigError(f"{flag} {text!r}: unknown key {section}.{key}; known keys: {', '.join(hints)}")
+    tp = hints[key]
+    if tp not in (float, int):
+        raise ConfigError(f"{flag} {text!r}: {section}.{key} is not a number and cannot be swept")
+    return tp
+
+
+def _number(s: str, what: str, text: str, flag: str) -> float:
+    try:
+        v = float(s)
+    except ValueError:
+        raise ConfigError(f"{flag} {text!r}: {what} {s.strip()!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ConfigError(f"{flag} {text!r}: {what} must be finite")
+    return v
+
+
+def parse_vary(text: str) -> tuple[str, list]:
+    """``section.key=start:stop:count`` -> (key, values)."""
+    flag = "--vary"
+    if "=" not in text:
+        raise ConfigError(f"{flag} {text!r}: expected section.key=start:stop:count, e.g. vehicle.mu=0.6:1.0:5")
+    name, rhs = (s.strip() for s in text.split("=", 1))
+    tp = _numeric_key(name, flag, text)
+    parts = rhs.split(":")
+    if len(parts) != 3:
+        raise ConfigError(f"{flag} {text!r}: expected start:stop:count after '=', e.g. vehicle.mu=0.6:1.0:5")
+    start = _number(parts[0], "start", text, flag)
+    stop = _number(parts[1], "stop", text, flag)
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise ConfigError(f"{flag} {text!r}: count {parts[2].strip()!r} is not a whole number") from None
+    if count < 1:
+        raise ConfigError(f"{flag} {text!r}: count must be >= 1, got {count}")
+    values = np.linspace(start, stop, count).tolist()
+    if tp is int:
+        values = [int(round(v)) for v in values]
+    return name, values
+
+
+def parse_spread(text: str) -> tuple[str, float, float, type]:
+    """``section.key=low:high`` -> (key, low, high, type)."""
+    flag = "--spread"
+    if "=" not in text:
+        raise ConfigError(f"{flag} {text!r}: expected section.key=low:high, e.g. vehicle.mu=0.6:1.0")
+    name, rhs = (s.strip() for s in text.split("=", 1))
+    tp = _numeric_key(name, flag, text)
+    parts = rhs.split(":")
+    if len(parts) != 2:
+        raise ConfigError(f"{flag} {text!r}: expected low:high after '=', e.g. vehicle.mu=0.6:1.0")
+    low = _number(parts[0], "low", text, flag)
+    high = _number(parts[1], "high", text, flag)
+    if low > high:
+        raise ConfigError(f"{flag} {text!r}: low {low:g} is above high {high:g}")
+    return name, low, high, tp
+
+
+# --------------------------------------------------------------------------- building the runs
+
+
+def grid_runs(axes: list[tuple[str, list]]) -> list[dict[str, Any]]:
+    """The Cartesian product of the axes, first axis slowest."""
+    names = [a[0] for a in axes]
+    return [dict(zip(names, combo)) for combo in itertools.product(*(a[1] for a in axes))]
+
+
+def monte_carlo_runs(n: int, seed: int, spreads: list[tuple[str, float, float, type]]) -> list[dict[str, Any]]:
+    """N draws; draw i from child i of ``SeedSequence(seed).spawn(n)``, its noise seed from the same child."""
+    runs = []
+    for child in np.random.SeedSequence(seed).spawn(n):
+        rng = np.random.default_rng(child)
+        draw: dict[str, Any] = {}
+        for name, low, high, tp in spreads:
+            v = float(rng.uniform(low, high))
+            draw[name] = int(round(v)) if tp is int else v
+        draw["measurement.seed"] = int(child.generate_state(1, dtype=np.uint32)[0])
+        runs.append(draw)
+    return runs
+
+
+def default_spreads(base: dict) -> list[tuple[str, float, float, type]]:
+    out = []
+    for name, kind, lo, hi in DEFAULT_SPREADS:
+        if kind == "rel":
+            section, key = name.split(".")
+            v0 = float(base[section][key])
+            lo, hi = lo * v0, hi * v0
+        out.append((name, lo, hi, float))
+    return out
+
+
+# --------------------------------------------------------------------------- executing
+
+
+class _Bar:
+    """Runs done, on stderr when it is a terminal."""
+
+    def __init__(self, total: int):
+        self.total, self.done = total, 0
+        self.enabled = sys.stderr.isatty()
+        self.t0 = time.perf_counter()
+
+    def tick(self) -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        frac = self.done / self.total
+        el = time.perf_counter() - self.t0
+        eta = el / frac - el if frac > 0 else 0.0
+        sys.stderr.write(f"\rsweep [{'#' * int(25 * frac):<25}] {self.done}/{self.total} runs, {el:5.0f} s, eta {eta:4.0f} s")
+        if self.done == self.total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def execute_pool(tasks: list[dict], jobs: int) -> list[dict]:
+    """Run the tasks on a ``ProcessPoolExecutor`` (spawned workers)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    bar = _Bar(len(tasks))
+    rows = []
+    ex = ProcessPoolExecutor(max_workers=max(1, min(jobs, len(tasks))), mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = {ex.submit(run_one, t): t for t in tasks}
+        for fut in as_completed(futures):
+            exc = fut.exception()
+            rows.append(_error_row(futures[fut], exc) if exc is not None else fut.result())
+            bar.tick()
+    except BaseException:
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)
+    return rows
+
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise DriftlabInputError("--dask needs Dask distributed, which is not installed: "
+                                 "pip install 'driftlab[dask]' (or 'dask[distributed]')") from None
+    return distributed
+
+
+def execute_dask(tasks: list[dict], jobs: int, address: str) -> list[dict]:
+    """Run the tasks on Dask distributed: a loopback LocalCluster (``local``) or the scheduler at ``address``."""
+    import logging
+
+    distributed = _import_distributed()
+    cluster = None
+    try:
+        if address == "local":
+            cluster = distributed.LocalCluster(n_workers=max(1, min(jobs, len(tasks))), threads_per_worker=1,
+                                               processes=True, host="127.0.0.1", dashboard_address=None,
+                                               silence_logs=logging.ERROR)
+            client = distributed.Client(cluster)
+        else:
+            try:
+                client = distributed.Client(address, timeout="10s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                raise DriftlabInputError(f"--dask {address}: cannot connect to a Dask scheduler: {msg}") from None
+        try:
+            bar = _Bar(len(tasks))
+            futures = client.map(run_one, tasks, pure=False)
+            by_key = {f.key: t for f, t in zip(futures, tasks)}
+            rows = []
+            for fut in distributed.as_completed(futures):
+                if fut.status == "finished":
+                    rows.append(fut.result())
+                else:
+                    try:
+                        exc = fut.exception()
+                    except BaseException as e:  # noqa: BLE001 - cancelled and the like
+                        exc = e
+                    rows.append(_error_row(by_key[fut.key], exc))
+                bar.tick()
+            return rows
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def columns_of(rows: list[dict], varied: list[str]) -> list[str]:
+    """``run``, the varied keys, every metric (first-seen order), ``status``, ``error``."""
+    cols = ["run", *varied]
+    seen = set(cols) | {"status", "error", "_timing"}
+    for r in rows:
+        for k in r:
+            if k not in seen:
+                seen.add(k)
+                cols.append(k)
+    return cols + ["status", "error"]
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def rows_to_csv(rows: list[dict], cols: list[str]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([_cell(r.get(c)) for c in cols])
+    return buf.getvalue()
+
+
+def _stats(values: list[float]) -> dict:
+    a = np.asarray([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    if a.size == 0:
+        return {"n": 0}
+    return {"n": int(a.size), "mean": float(np.mean(a)), "median": float(np.median(a)),
+            "p90": float(np.percentile(a, 90)), "min": float(np.min(a)), "max": float(np.max(a))}
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Success rate (fraction with status ok), status counts and the e_d statistics of the ok runs."""
+    n = len(rows)
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    ok = [r for r in rows if r["status"] == "ok"]
+    return {
+        "runs": n,
+        "success_rate": (len(ok) / n) if n else None,
+        "status_counts": dict(sorted(counts.items())),
+        "e_d_ok_runs": {k: _stats([r.get(k) for r in ok]) for k in E_D_METRICS},
+    }
+
+
+def _metric_array(rows: list[dict], key: str) -> np.ndarray:
+    return np.array([r.get(key) if r["status"] == "ok" and r.get(key) is not None else np.nan for r in rows], float)
+
+
+def plot_sweep(rows: list[dict], definition: dict, summary: dict, path: Path) -> None:
+    """Heat maps for two varied keys, lines for one (or more), histograms for Monte Carlo."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    metrics = (("max_abs_lateral_error", "max|e_d| (m)"), ("rms_lateral_error", "RMS e_d (m)"))
+    rate = summary["success_rate"]
+    title = f"{definition['scenario']} on {definition['plant']}: {summary['runs']} runs, " \
+            f"success {100 * rate:.0f} %" if rate is not None else "no runs"
+    if definition["mode"] == "monte_carlo":
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+        for ax, (key, label) in zip(axes, metrics):
+            a = _metric_array(rows, key)
+            a = a[np.isfinite(a)]
+            if a.size:
+                ax.hist(a, bins=max(5, min(30, int(np.sqrt(a.size)) * 2)), color="C0", edgecolor="white")
+                ax.axvline(np.median(a), color="k", ls="--", lw=1, label=f"median {np.median(a):.3f}")
+                ax.legend(fontsize=8)
+            ax.set_xlabel(label + " (ok runs)")
+            ax.set_ylabel("runs")
+    else:
+        axes_def = definition["vary"]
+        names = list(axes_def)
+        if len(names) == 2:
+            fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+            xs, ys = axes_def[names[0]], axes_def[names[1]]
+            for ax, (key, label) in zip(axes, metrics):
+                grid = _metric_array(rows, key).reshape(len(xs), len(ys)).T
+                im = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap="viridis",
+                               extent=_extent(xs) + _extent(ys))
+                ax.set_facecolor("0.85")
+                for i, x in enumerate(xs):
+                    for j, y in enumerate(ys):
+                        g = grid[j, i]
+                        ax.text(x, y, f"{g:.2f}" if np.isfinite(g) else "x", ha="center", va="center",
+                                fontsize=7, color="w" if np.isfinite(g) else "r")
+                ax.set_xlabel(names[0])
+                ax.set_ylabel(names[1])
+                ax.set_title(label + " (grey x: not held)", fontsize=9)
+                fig.colorbar(im, ax=ax)
+        else:
+            fig, axes = plt.subplots(1, len(names), figsize=(5 * len(names), 4), squeeze=False)
+            for ax, name in zip(axes[0], names):
+                x = np.array([r[name] for r in rows], float)
+                for i, (key, label) in enumerate(metrics):
+                    y = _metric_array(rows, key)
+                    order = np.argsort(x, kind="stable")
+                    style = "o-" if len(names) == 1 else "o"
+                    ax.plot(x[order], y[order], style, color=f"C{i}", ms=4, label=label)
+                bad = np.array([r["status"] != "ok" for r in rows])
+                if np.any(bad):
+                    ax.plot(x[bad], np.zeros(int(bad.sum())), "rx", label="not held")
+                ax.set_xlabel(name)
+                ax.set_ylabel("m")
+                ax.legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _extent(v: list) -> list[float]:
+    if len(v) == 1:
+        return [v[0] - 0.5, v[0] + 0.5]
+    step = (v[-1] - v[0]) / (len(v) - 1)
+    return [v[0] - step / 2, v[-1] + step / 2]
+
+
+def check_sweep_out(out: str, overwrite: bool) -> Path:
+    """Refuse an ``--out`` that is a file, cannot be written, holds a sweep or run (without
+    ``--overwrite``), or holds anything else (it would be replaced as a whole)."""
+    from driftlab.results import MARKER_FILES
+
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise DriftlabInputError(f"--out {p} exists and is not a folder")
+    if p.is_dir():
+        held = [m for m in (*SWEEP_FILES, *MARKER_FILES) if (p / m).exists()]
+        if held and not overwrite:
+            raise DriftlabInputError(f"--out {p} already holds a {'sweep' if held[0] in SWEEP_FILES else 'run'}; "
+                                     f"pass --overwrite to replace it")
+        if not held and any(p.iterdir()):
+            raise DriftlabInputError(f"--out {p} is a folder with other files in it; give a new or empty folder")
+    probe = p.resolve().parent
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise DriftlabInputError(f"--out {p} cannot be created: {probe} is not a folder")
+    if not os.access(probe, os.W_OK):
+        raise DriftlabInputError(f"--out {p} cannot be written: no write permission in {probe}")
+    return p
+
+
+def write_sweep(out: str | os.PathLike, rows: list[dict], cols: list[str], definition: dict, summary: dict) -> Path:
+    """sweep.csv, sweep.json and sweep.png into ``out``, atomically."""
+    from driftlab.results import atomic_dir, write_json
+
+    with atomic_dir(out) as tmp:
+        (tmp / "sweep.csv").write_text(rows_to_csv(rows, cols), encoding="utf-8")
+        write_json(tmp / "sweep.json", {"definition": definition, "summary": summary})
+        plot_sweep(rows, definition, summary, tmp / "sweep.png")
+    return Path(out)
+
+
+# --------------------------------------------------------------------------- the command
+
+
+def sweep(base: dict, runs: list[dict[str, Any]], scenario: str, plant: str, duration: float | None,
+          jobs: int, dask: str | None = None) -> tuple[list[dict], dict]:
+    """Run every override set of ``runs`` on top of ``base``; rows sorted by run index, and timing."""
+    tasks = [{"run": i, "base": base, "overrides": ov, "scenario": scenario, "plant": plant, "duration": duration}
+             for i, ov in enumerate(runs)]
+    t0 = time.perf_counter()
+    rows = execute_dask(tasks, jobs, dask) if dask else execute_pool(tasks, jobs)
+    wall = time.perf_counter() - t0
+    rows.sort(key=lambda r: r["run"])
+    timings = [r.pop("_timing", {}) for r in rows]
+    per_run = [t.get("wall_s") for t in timings if t.get("wall_s") is not None]
+    steps = [t.get("controller_step_us_median") for t in timings if t.get("controller_step_us_median") is not None]
+    timing = {
+        "executor": f"dask {dask}" if dask else "process pool",
+        "workers": jobs,
+        "wall_s": wall,
+        "wall_s_per_run": wall / len(rows) if rows else None,
+        "run_s_median": float(np.median(per_run)) if per_run else None,
+        "controller_step_us_median": float(np.median(steps)) if steps else None,
+    }
+    return rows, timing
+
+
+def cmd_sweep(args, load) -> int:
+    cfg = load(args)
+    base = config_to_dict(cfg)
+    if args.duration is not None and not (args.duration > 0 and math.isfinite(args.duration)):
+        raise DriftlabInputError(f"--duration must be > 0 seconds, got {args.duration}")
+    if args.jobs is not None and args.jobs < 1:
+        raise DriftlabInputError(f"--jobs must be >= 1, got {args.jobs}")
+    jobs = args.jobs or os.cpu_count() or 1
+    if args.dask is not None and args.dask != "local" and "://" not in args.dask:
+        raise DriftlabInputError(f"--dask {args.dask!r}: expected 'local' or a scheduler address like tcp://host:8786")
+
+    if args.vary and args.samples is not None:
+        raise DriftlabInputError("give either --vary (a grid) or --samples (Monte Carlo), not both")
+    if args.vary:
+        if args.spread or args.seed is not None:
+            raise DriftlabInputError("--spread and --seed belong to Monte Carlo (--samples), not to a --vary grid")
+        axes = [parse_vary(t) for t in args.vary]
+        names = [a[0] for a in axes]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise DriftlabInputError(f"--vary {sorted(dup)[0]} given more than once")
+        runs = grid_runs(axes)
+        # Every grid point is chosen by the user: an invalid one is bad input, found before anything runs.
+        for i, ov in enumerate(runs):
+            try:
+                config_from_dict(apply_overrides(base, ov))
+            except ConfigError as exc:
+                point = ", ".join(f"{k}={v:g}" for k, v in ov.items())
+                raise ConfigError(f"--vary: grid point {i} ({point}) is not a valid config: {exc}") from None
+        definition = {"mode": "grid", "vary": {n: v for n, v in axes},
+                      "shape": [len(v) for _, v in axes]}
+        varied = names
+    elif args.samples is not None:
+        if args.samples < 1:
+            raise DriftlabInputError(f"--samples must be >= 1, got {args.samples}")
+        if args.seed is None:
+            raise DriftlabInputError("--samples needs --seed S (the Monte Carlo seed, an integer >= 0)")
+        if args.seed < 0:
+            raise DriftlabInputError(f"--seed must be >= 0, got {args.seed}")
+        spreads = [parse_spread(t) for t in args.spread] if args.spread else default_spreads(base)
+        names = [s[0] for s in spreads]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise DriftlabInputError(f"--spread {sorted(dup)[0]} given more than once")
+        if "measurement.seed" in names:
+            raise DriftlabInputError("--spread measurement.seed: the noise seed of each draw comes from --seed")
+        # Keys and types are checked by parse_spread; a draw outside a parameter's range is data
+        # (a row with status 'error'), not bad input.
+        runs = monte_carlo_runs(args.samples, args.seed, spreads)
+        definition = {"mode": "monte_carlo", "samples": args.samples, "seed": args.seed,
+                      "spread": {n: [lo, hi] for n, lo, hi, _ in spreads},
+                      "spread_defaulted": not args.spread}
+        varied = [*names, "measurement.seed"]
+    else:
+        raise DriftlabInputError("give --vary section.key=start:stop:count (a grid) or --samples N --seed S (Monte Carlo)")
+
+    out = args.out or f"runs/sweep-{args.scenario}-{args.plant}"
+    check_sweep_out(out, args.overwrite)
+    if args.dask:
+        _import_distributed()
+
+    rows, timing = sweep(base, runs, args.scenario, args.plant, args.duration, jobs, args.dask)
+    cols = columns_of(rows, varied)
+    summary = summarize(rows)
+    definition.update({"scenario": args.scenario, "plant": args.plant, "duration": args.duration,
+                       "config_file": args.config, "set": list(args.set), "base_config": base})
+    summary["timing"] = timing
+    write_sweep(out, rows, cols, definition, summary)
+
+    n_err = summary["status_counts"].get("error", 0)
+    md = summary["e_d_ok_runs"]["max_abs_lateral_error"]
+    med = f", median max|e_d| {md['median']:.3f} m" if md["n"] else ""
+    print(f"sweep of {len(rows)} runs ({'grid ' + 'x'.join(map(str, definition['shape'])) if definition['mode'] == 'grid' else 'Monte Carlo'}) "
+          f"of {args.scenario} on {args.plant}: success {100 * summary['success_rate']:.0f} %{med}; "
+          f"{timing['wall_s']:.1f} s on {jobs} worker(s) -> {out}")
+    if n_err:
+        first = next(r for r in rows if r["status"] == "error")
+        print(f"driftlab: warning: {n_err} run(s) failed with status error (first, run {first['run']}: "
+              f"{first['error']}); see the error column of sweep.csv", file=sys.stderr)
+    return 0
+
+
+def register(sub, add_config_args, load) -> None:
+    from driftlab.paths import PATH_NAMES
+    from driftlab.sim import PLANT_NAMES
+
+    p = sub.add_parser("sweep", help="many runs over a parameter grid (--vary) or Monte Carlo draws (--samples)",
+                       description="Run the controller over a grid (--vary) or Monte Carlo draws (--samples, "
+                                   "--seed, --spread); writes sweep.csv, sweep.json and sweep.png into --out.")
+    p.add_argument("scenario", choices=PATH_NAMES, help="reference path")
+    p.add_argument("--plant", choices=PLANT_NAMES, default="nominal", help="simulated vehicle (default nominal)")
+    p.add_argument("--vary", action="append", default=[], metavar="SECTION.KEY=START:STOP:COUNT",
+                   help="a grid axis: COUNT values from START to STOP (repeatable; the grid is their product)")
+    p.add_argument("--samples", type=int, metavar="N", help="Monte Carlo: number of draws")
+    p.add_argument("--seed", type=int, metavar="S", help="Monte Carlo: seed of numpy SeedSequence(S).spawn(N)")
+    p.add_argument("--spread", action="append", default=[], metavar="SECTION.KEY=LOW:HIGH",
+                   help="Monte Carlo: draw this key uniformly in [LOW, HIGH] (repeatable; default vehicle.mu "
+                        "0.6:1.0 and vehicle.m, vehicle.Iz +-15 %%)")
+    p.add_argument("--jobs", type=int, metavar="N", help="parallel workers (default: the number of CPUs)")
+    p.add_argument("--dask", metavar="local|ADDRESS",
+                   help="run on Dask distributed: 'local' starts a loopback LocalCluster of --jobs workers, "
+                        "or the address of a scheduler, tcp://host:port (needs driftlab[dask])")
+    p.add_argument("--duration", type=float, help="simulated seconds per run (default: the path's)")
+    p.add_argument("--out", help="result folder (default runs/sweep-SCENARIO-PLANT)")
+    p.add_argument("--overwrite", action="store_true", help="replace a sweep already in --out")
+    add_config_args(p)
+    p.set_defaults(func=lambda args: cmd_sweep(args, load))
