@@ -90,8 +90,8 @@ def cr_params(veh: VehicleParams, tire: TireParams, *, pacejka: bool = False, wh
     tire is made identical to driftlab's eq. 2 in pure slip (C = p_cy1, E = 0, no shifts),
     free rolling gives zero longitudinal force (p_hx1 = p_vx1 = 0: the shipped values give a
     force at zero slip, p_vx1 even inside the sine), the combined-slip weight G_x_alpha stays
-    positive (r_cx1 = 1: with the shipped 1.2568 it turns negative above 13 deg slip and the
-    free-rolling wheel is unstable) and the wheels are made nearly massless (driftlab's
+    positive (r_cx1 = 1: with the shipped 1.2568 it turns negative above ~26 deg slip angle
+    and the free-rolling wheel becomes unstable) and the wheels are made nearly massless (driftlab's
     nominal plant has no wheel spin inertia).
     """
     assert veh.g == G_CR, "CommonRoad hard-codes g = 9.81"
@@ -127,6 +127,7 @@ def run_driftlab(veh, tire, v0, delta, T, beta0=0.0, omega0=0.0):
     plant = NominalPlant(veh, tire, PlantParams())
     plant.reset(Measurement(0.0, 0.0, 0.0, beta0, omega0, v0))
     cmd = ActuatorCommand(delta, 0.0, 0.0, 0.0)
+    plant.advance(cmd, 0.0)  # holds the command from t = 0 on; integrates nothing
     n = int(round(T / DT_LOG))
     rows = []
     for k in range(n + 1):
@@ -399,13 +400,14 @@ def test_defect_longitudinal_vertical_shift_inside_sine():
 
 @needs_302
 def test_defect_combined_slip_weight_turns_negative():
-    """Shipped r_cx1 = 1.2568: G_x_alpha < 0 above ~13 deg slip, so Fx reverses sign at large slip."""
+    """Shipped r_cx1 = 1.2568: G_x_alpha < 0 above ~26 deg slip angle, so Fx reverses sign at large slip."""
     t = parameters_vehicle2().tire
-    F0x = 1000.0
-    assert tire_mod.formula_longitudinal_comb(0.05, 10 * DEG, F0x, t) > 0.0
-    assert tire_mod.formula_longitudinal_comb(0.05, 20 * DEG, F0x, t) < 0.0
-    _set(t, r_cx1=1.0)
-    assert tire_mod.formula_longitudinal_comb(0.05, 60 * DEG, F0x, t) > 0.0
+    F0x = 1000.0  # pure-slip longitudinal force, N
+    assert tire_mod.formula_longitudinal_comb(0.0, 20 * DEG, F0x, t) > 0.0
+    assert tire_mod.formula_longitudinal_comb(0.0, 30 * DEG, F0x, t) < 0.0
+    assert tire_mod.formula_longitudinal_comb(0.0, 60 * DEG, F0x, t) < -0.1 * F0x
+    _set(t, r_cx1=1.0)  # the workaround of cr_params(pacejka=True)
+    assert tire_mod.formula_longitudinal_comb(0.0, 80 * DEG, F0x, t) > 0.0
 
 
 @needs_302

@@ -440,8 +440,6 @@ def test_zoh_prediction_equals_exact_sampling():
 
 
 @pytest.mark.skipif(not HAS_ZOH, reason="no mpc.discretization option")
-@pytest.mark.xfail(strict=True, reason="mpc.py: with discretization=zoh the affine term is still sampled as T*c "
-                   "(Euler) instead of Gamma @ c, so x_next_nominal and the prediction are not the exact sampling")
 def test_zoh_affine_term_is_sampled_exactly():
     x, u_prev, beta, v, kappa, v_r = CASES[0]
     mp = dataclasses.replace(BIG_MPC, discretization="zoh", affine_term=True)

@@ -196,7 +196,8 @@ class LTVMPC:
         if d is not None:
             free = free + self.gamma_pow[:, None] * (S[1:] @ d)  # D_corr (eq. 18)
         if self.p.affine_term:
-            c = self.p.T * affine_term(beta, v, v_r, kappa_r)
+            c_cont = affine_term(beta, v, v_r, kappa_r)
+            c = self.p.T * c_cont if self._zoh is None else self._zoh @ c_cont
             free = free + S[1:] @ c
         Gpad = np.concatenate((SB, np.zeros((1, NX, NU))), axis=0)
         Theta = Gpad[self._theta_idx].transpose(0, 2, 1, 3).reshape(NX * Np, self.n)
