@@ -142,13 +142,20 @@ def test_worker_never_raises(monkeypatch):
     assert row["status"] == "error" and "unknown section" in row["error"]
 
 
-def test_dead_worker_is_an_error_row():
-    base = config_to_dict(load_config(None, []))
-    tasks = [{"run": 0, "base": base, "overrides": {}, "scenario": "circle30", "plant": "nominal", "duration": 0.2}]
-    from concurrent.futures.process import BrokenProcessPool
+def _die(task):  # a worker process that dies outright (module level: the spawned child imports it)
+    import os
 
-    row = sw._error_row(tasks[0], BrokenProcessPool("a child process terminated abruptly"))
-    assert row["status"] == "error" and row["error"].startswith("BrokenProcessPool")
+    os._exit(1)
+
+
+def test_dead_worker_is_an_error_row(monkeypatch):
+    base = config_to_dict(load_config(None, []))
+    tasks = [{"run": i, "base": base, "overrides": {"vehicle.mu": 0.9}, "scenario": "circle30", "plant": "nominal",
+              "duration": 0.2} for i in range(2)]
+    monkeypatch.setattr(sw, "run_one", _die)
+    rows = sw.execute_pool(tasks, 1)
+    assert sorted(r["run"] for r in rows) == [0, 1]
+    assert all(r["status"] == "error" and "BrokenProcessPool" in r["error"] and r["vehicle.mu"] == 0.9 for r in rows)
 
 
 @pytest.mark.parametrize("extra, needle", [

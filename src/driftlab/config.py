@@ -88,6 +88,7 @@ class MPCParams:
     octagon: str = _f("inscribed", "-", "friction octagon: inscribed (conservative) | circumscribed (not in the paper)", choices=("inscribed", "circumscribed"))
     affine_term: bool = _f(False, "-", "add the linearization's constant term (the paper has none; option, off by default)")
     discretization: str = _f("euler", "-", "sampling of eq. 7-8: euler (A_d = I + T A) | zoh (exact, held input)", choices=("euler", "zoh"))
+    anti_windup: bool = _f(False, "-", "not in the paper: on a saturated steering axle, feed the MPC the force the tire model says it delivers instead of the command")
     kappa_sq_sign: str = _f("paper", "-", "sign of the kappa_r^2 v_r entry of A (eq. 7): paper (+) | jacobian (-)", choices=("paper", "jacobian"))
 
 
@@ -143,6 +144,8 @@ class PlantParams:
     roll_stiffness_front: float = _f(0.55, "-", "front share of total roll stiffness", gt=0, lt=1)
     wheel_inertia: float = _f(1.2, "kg m^2", "spin inertia of one wheel with its motor", gt=0)
     tir_file: str = _f("", "-", "path of a .tir file; empty means the shipped one")
+    tire_scale_ky: float = _f(1.75, "-", "multiplies the .tir file's LKY (cornering stiffness); 1.75 with tire_scale_mu_y 1.05 makes the paper's B, C the best single fit to both axles (docs/double-track.md)", gt=0)
+    tire_scale_mu_y: float = _f(1.05, "-", "multiplies the .tir file's LMUY (lateral peak friction)", gt=0)
     tire_relaxation: bool = _f(False, "-", "first-order slip lag with the .tir relaxation lengths")
     drag_coefficient_area: float = _f(0.7, "m^2", "aerodynamic drag coefficient times frontal area (cd A)", ge=0)
     air_density: float = _f(1.2, "kg/m^3", "air density", ge=0)

@@ -13,6 +13,7 @@ from driftlab.control.mpc import DisturbanceEstimator, LTVMPC, MPCSolution
 from driftlab.models.tracking import wrap_angle, yaw_rate_reference
 from driftlab.paths import Path
 from driftlab.plants.base import ActuatorCommand, Measurement
+from driftlab.tires.simple_mf import axle_body_force
 
 
 @dataclass
@@ -74,5 +75,16 @@ class HierarchicalController:
         rear = solve_axle_steering(u[1], u[3], theta_r, veh.Fz_r, veh.mu, cfg.tire, cfg.allocation,
                                    self.delta_max, veh.r)
         self.nr_failures += (not front.converged) + (not rear.converged)
+        if mp.anti_windup:
+            # Not in the paper: remember what the tires can deliver at the steering actually
+            # commanded (saturated or not), so the incremental MPC does not integrate an
+            # unattainable force through its u_prev (docs/paper-gaps.md, "wind-up").
+            u = u.copy()
+            for (ix, iy), steer, theta, Fz in (((0, 2), front, theta_f, veh.Fz_f), ((1, 3), rear, theta_r, veh.Fz_r)):
+                if abs(steer.delta) >= self.delta_max - 1e-9:
+                    FX, FY, _ = axle_body_force(steer.delta, steer.torque, theta - steer.delta, Fz, veh.mu,
+                                                cfg.tire.B, cfg.tire.C, veh.r)
+                    u[ix], u[iy] = FX, FY
+            self.u_prev = u
         cmd = ActuatorCommand(front.delta, rear.delta, front.torque, rear.torque)
         return ControlStep(cmd, u, x, omega_r, proj.s, proj.kappa_r, sol, front, rear)

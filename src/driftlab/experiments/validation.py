@@ -14,6 +14,7 @@ delta_r = -4 deg; at 2.5 s delta_f = -6 deg (counter-steer), delta_r stays; 5 s 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass
@@ -169,13 +170,15 @@ def cmd_validate_model(args, load) -> int:
 def cmd_fit_tire(args, load) -> int:
     from driftlab.errors import DriftlabInputError
     from driftlab.tires.fit import fit_simple_tire
-    from driftlab.tires.tir import load_mf52
+    from driftlab.plants.double_track import plant_tire_coefficients
 
     cfg = load(args)
-    path = args.tir_file or cfg.plant.tir_file or None
-    if path is not None and not Path(path).is_file():
-        raise DriftlabInputError(f"tir file not found: {path}")
-    coeffs = load_mf52(path)
+    if args.tir_file:
+        if not Path(args.tir_file).is_file():
+            raise DriftlabInputError(f"tir file not found: {args.tir_file}")
+        cfg = cfg.replace(plant=dataclasses.replace(cfg.plant, tir_file=args.tir_file))
+    coeffs = plant_tire_coefficients(cfg.plant)
+    print(f"tire {coeffs.source} with LKY x {cfg.plant.tire_scale_ky}, LMUY x {cfg.plant.tire_scale_mu_y} ([plant] tire_scale_*)")
     veh = cfg.vehicle
     rows = {}
     for axle, Fz in (("front", veh.Fz_f), ("rear", veh.Fz_r)):

@@ -50,6 +50,12 @@ IOMD = 26  # yaw acceleration of the last step (for the wheel-spin predictor)
 NSTATE = 27
 
 
+def plant_tire_coefficients(plant: PlantParams) -> Mf52Coefficients:
+    """The plant's tire: ``plant.tir_file`` (or the shipped file) with the [plant] scale factors applied."""
+    c = load_mf52(plant.tir_file or None)
+    return c.replace(LKY=c.LKY * plant.tire_scale_ky, LMUY=c.LMUY * plant.tire_scale_mu_y)
+
+
 class DoubleTrackPlant:
     """Four-wheel, four-wheel-steer, four-motor planar vehicle (see module doc)."""
 
@@ -59,7 +65,7 @@ class DoubleTrackPlant:
         self.vehicle = vehicle
         self.plant = plant
         if tir is None:
-            coeffs = load_mf52(plant.tir_file or None)
+            coeffs = plant_tire_coefficients(plant)
         elif isinstance(tir, Mf52Coefficients):
             coeffs = tir
         else:

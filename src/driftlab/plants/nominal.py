@@ -14,6 +14,7 @@ import math
 
 from driftlab.config import PlantParams, TireParams, VehicleParams
 from driftlab.plants.base import ActuatorCommand, AxleForces, Measurement
+from driftlab.tires.simple_mf import axle_body_force
 
 _V_MIN = 0.5  # m/s: keeps the slip angles and beta_dot finite near standstill
 
@@ -37,7 +38,7 @@ class NominalPlant:
     def _forces(self, beta: float, omega: float, v: float) -> tuple[float, float, float, float, float, float]:
         """Body-frame axle forces (FXf, FXr, FYf, FYr) and utilizations at this state and command."""
         veh, tire, cmd = self.veh, self.tire, self._cmd
-        mu, B, C = veh.mu, tire.B, tire.C
+        mu, B, C, r = veh.mu, tire.B, tire.C, veh.r
         ve = v if v > _V_MIN else _V_MIN
         vx = ve * math.cos(beta)
         vy = ve * math.sin(beta)
@@ -45,16 +46,7 @@ class NominalPlant:
         for delta, lever, Fz, torque in ((cmd.delta_f, veh.a, veh.Fz_f, cmd.torque_f),
                                          (cmd.delta_r, -veh.b, veh.Fz_r, cmd.torque_r)):
             alpha = math.atan2(vy + lever * omega, vx) - delta
-            Fy = mu * Fz * math.sin(C * math.atan(B * alpha))
-            Fx = torque / veh.r
-            cap = mu * Fz
-            mag = math.hypot(Fx, Fy)
-            if mag > cap:
-                Fx *= cap / mag
-                Fy *= cap / mag
-                mag = cap
-            cd, sd = math.cos(delta), math.sin(delta)
-            out.append((Fx * cd - Fy * sd, Fx * sd + Fy * cd, mag / cap))
+            out.append(axle_body_force(delta, torque, alpha, Fz, mu, B, C, r))
         (FXf, FYf, uf), (FXr, FYr, ur) = out
         return FXf, FXr, FYf, FYr, uf, ur
 

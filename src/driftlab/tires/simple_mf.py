@@ -77,3 +77,23 @@ def inverse_lateral_branches(F: float, Fz: float, mu: float, B: float, C: float)
     if abs(s) > abs(math.sin(C * math.pi / 2.0)) and abs(s) < 1.0:
         out.append(math.copysign(math.tan((math.pi - abs(g)) / C), g) / B)
     return out
+
+
+def axle_body_force(delta: float, torque: float, alpha: float, Fz: float, mu: float, B: float, C: float,
+                    r: float) -> tuple[float, float, float]:
+    """Body-frame axle force (F_X, F_Y) and utilization |F| / (mu Fz) of one axle.
+
+    Lateral force from eq. 2 at slip ``alpha``; longitudinal force ``torque / r``; the pair
+    scaled back onto the friction circle mu Fz when outside it; rotated by ``delta`` (eq. 17
+    inverted). Used by the nominal plant and by the controller's anti-windup option.
+    """
+    Fy = mu * Fz * math.sin(C * math.atan(B * alpha))
+    Fx = torque / r
+    cap = mu * Fz
+    mag = math.hypot(Fx, Fy)
+    if mag > cap:
+        Fx *= cap / mag
+        Fy *= cap / mag
+        mag = cap
+    cd, sd = math.cos(delta), math.sin(delta)
+    return Fx * cd - Fy * sd, Fx * sd + Fy * cd, mag / cap

@@ -1,0 +1,133 @@
+"""Monte Carlo robustness of the paper's controller: the README's robustness table.
+
+    python benchmarks/robustness.py [N] [--seed 1] [--jobs J] [--dask local|ADDRESS]
+                                    [--plants nominal,double-track] [--out FILE.json]
+
+For each plant (nominal, and double-track if ``driftlab.plants.double_track``
+imports) and each noise level (low, high = 5 x low) it runs N draws (default 40) of
+the full 80 s circle30 with vehicle.mu uniform in [0.6, 1.0] and vehicle.m,
+vehicle.Iz uniform within +-15 % of the paper's values: exactly
+``driftlab sweep circle30 --samples N --seed S`` with the noise set via --set.
+Every cell uses the same seed, so the draws (mu, m, Iz and the noise seed) are
+the same across plants and noise levels; only the noise amplitude and the plant
+differ.
+
+Writes benchmarks/results/robustness.json (the definition, per-cell summary and
+rows) and prints a Markdown table. The e_d statistics are over the runs that
+held (status ok); a run that was stopped has a truncated, not comparable, e_d.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+LOW_NOISE = {"noise_position": 0.02, "noise_psi": 0.002, "noise_beta": 0.005, "noise_omega": 0.005, "noise_v": 0.02}
+NOISE_LEVELS = {"low": LOW_NOISE, "high": {k: 5 * v for k, v in LOW_NOISE.items()}}
+SCENARIO = "circle30"
+
+
+def available_plants() -> list[str]:
+    plants = ["nominal"]
+    try:
+        import driftlab.plants.double_track  # noqa: F401
+    except Exception as exc:  # noqa: BLE001 - any import failure means: not available yet
+        print(f"robustness: double-track plant not available ({type(exc).__name__}: {exc}); nominal only",
+              file=sys.stderr)
+    else:
+        plants.append("double-track")
+    return plants
+
+
+def run_cell(plant: str, level: str, n: int, seed: int, jobs: int, dask: str | None, duration: float | None) -> dict:
+    from driftlab.config import config_to_dict, load_config
+    from driftlab.sweep import default_spreads, monte_carlo_runs, summarize, sweep
+
+    cfg = load_config(None, [f"measurement.{k}={v!r}" for k, v in NOISE_LEVELS[level].items()])
+    base = config_to_dict(cfg)
+    spreads = default_spreads(base)
+    runs = monte_carlo_runs(n, seed, spreads)
+    rows, timing = sweep(base, runs, SCENARIO, plant, duration, jobs, dask)
+    summary = summarize(rows)
+    summary["timing"] = timing
+    return {"plant": plant, "noise": level, "noise_values": NOISE_LEVELS[level],
+            "spread": {name: [lo, hi] for name, lo, hi, _ in spreads}, "summary": summary, "rows": rows}
+
+
+def _fmt(x: float | None, spec: str = ".3f") -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def table(cells: list[dict]) -> str:
+    lines = ["| plant | noise | runs | success rate | median max\\|e_d\\| [m] | p90 max\\|e_d\\| [m] | median RMS e_d [m] |",
+             "|---|---|---|---|---|---|---|"]
+    for c in cells:
+        s = c["summary"]
+        mx, rms = s["e_d_ok_runs"]["max_abs_lateral_error"], s["e_d_ok_runs"]["rms_lateral_error"]
+        lines.append(f"| {c['plant']} | {c['noise']} | {s['runs']} | {100 * s['success_rate']:.0f} % | "
+                     f"{_fmt(mx.get('median'))} | {_fmt(mx.get('p90'))} | {_fmt(rms.get('median'))} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("samples", nargs="?", type=int, default=40, help="draws per cell (default 40)")
+    ap.add_argument("--seed", type=int, default=1, help="Monte Carlo seed, the same for every cell (default 1)")
+    ap.add_argument("--jobs", type=int, default=None, help="parallel workers (default: the number of CPUs)")
+    ap.add_argument("--dask", default=None, help="run on Dask: local, or a scheduler address")
+    ap.add_argument("--plants", default=None, help="comma-separated plants (default: nominal and, if available, "
+                                                   "double-track)")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="simulated seconds; default the full 80 s circle30 (shorter only for a smoke check)")
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "robustness.json"))
+    args = ap.parse_args(argv)
+    if args.samples < 1:
+        ap.error("N must be >= 1")
+    import os
+
+    jobs = args.jobs or os.cpu_count() or 1
+    plants = args.plants.split(",") if args.plants else available_plants()
+
+    t0 = time.perf_counter()
+    cells = []
+    for plant in plants:
+        for level in NOISE_LEVELS:
+            t = time.perf_counter()
+            cell = run_cell(plant, level, args.samples, args.seed, jobs, args.dask, args.duration)
+            cells.append(cell)
+            tm = cell["summary"]["timing"]
+            print(f"robustness: {plant:12s} noise {level:4s}: {args.samples} runs in {time.perf_counter() - t:6.1f} s "
+                  f"({tm['wall_s_per_run']:.2f} s per run on {jobs} workers, {tm['run_s_median']:.2f} s per run "
+                  f"single-core), success {100 * cell['summary']['success_rate']:.0f} %", file=sys.stderr)
+    wall = time.perf_counter() - t0
+    total_runs = sum(c["summary"]["runs"] for c in cells)
+
+    doc = {
+        "definition": {"scenario": SCENARIO, "duration": args.duration or "path default (80 s)",
+                       "samples_per_cell": args.samples, "seed": args.seed, "plants": plants,
+                       "noise_levels": NOISE_LEVELS, "controller": "paper defaults (driftlab config)",
+                       "workers": jobs, "executor": f"dask {args.dask}" if args.dask else "process pool",
+                       "e_d_statistics_over": "runs with status ok"},
+        "wall_s": wall, "wall_s_per_run": wall / total_runs if total_runs else None,
+        "table_markdown": table(cells),
+        "cells": cells,
+    }
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    from driftlab.results import _json_safe  # NaN -> null
+
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_text(json.dumps(_json_safe(doc), indent=1) + "\n", encoding="utf-8")
+    tmp.replace(out)
+    print(table(cells))
+    print(f"\n{total_runs} runs in {wall:.1f} s ({wall / total_runs:.2f} s per run on {jobs} workers) -> {out}",
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

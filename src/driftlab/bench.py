@@ -1,0 +1,446 @@
+"""``driftlab bench``: timing of the controller and of QP solvers on the controller's own QPs.
+
+What is measured (all on a closed-loop circle30 run on the nominal plant, default config):
+
+controller_step_us
+    The whole :meth:`HierarchicalController.step` per control step (median, p99), then a
+    breakdown from a replay of the recorded measurements through a fresh controller, calling
+    the pieces in the order ``step`` does: ``tracking`` (projection on the path, eq. 4 and 9,
+    disturbance estimate), ``linearize_condense`` (``LTVMPC.solve`` minus its QP),
+    ``qp`` (DAQP update + solve inside ``LTVMPC.solve``, timed through a thin wrapper around
+    the controller's own ``daqp.Model``), ``newton_raphson`` (both axles' Algorithm 1).
+qp_solvers
+    The QPs ``LTVMPC.qp_data()`` returned at each step of that run (H changes with beta),
+    solved in sequence by: ``daqp`` (one ``daqp.Model``, update + solve, warm), ``osqp``
+    (set up once; ``update(q, l, u, Px)`` each step; warm started; eps 1e-8, no polishing),
+    ``quadprog`` (``solve_qp``, cold), ``cvxpy`` (written as a typical user writes the MPC:
+    a DPP problem with Parameters for a Cholesky factor of H, f and the bounds, built once,
+    ``problem.solve()`` each step with its default QP solver; the factorization is timed too).
+    ``max_rel_error`` = max over the QPs of ||z - z_daqp||_inf / max(||z_daqp||_inf, 1 N).
+    QPs on which DAQP did not return optimal (flag 1) are left out and counted.
+scaling
+    Median controller step of circle30 runs for Nc in 4, 8, 16, 32 and Np in 30, 60.
+realtime_factor
+    Simulated seconds per wall-clock second of a whole circle30 run (controller + plant +
+    logging), for every plant that can be built in this build.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from driftlab.errors import DriftlabInputError
+
+NC_LIST = (4, 8, 16, 32)
+NP_LIST = (30, 60)
+
+FULL = {"record_s": 80.0, "qp_max": None, "cvxpy_max": 400, "scaling_s": 40.0, "rt_s": 80.0}
+QUICK = {"record_s": 10.0, "qp_max": 100, "cvxpy_max": 10, "scaling_s": 4.0, "rt_s": 8.0}
+
+
+# --------------------------------------------------------------------------- machine
+
+def machine_info() -> dict:
+    import importlib.metadata as md
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+
+    def ver(name):
+        try:
+            return md.version(name)
+        except md.PackageNotFoundError:
+            return None
+
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
+            "numpy": np.__version__, "daqp": ver("daqp"), "osqp": ver("osqp"), "quadprog": ver("quadprog"),
+            "cvxpy": ver("cvxpy")}
+
+
+def _stats(us: np.ndarray) -> dict:
+    us = np.asarray(us, dtype=float)
+    return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)), "n": int(len(us))}
+
+
+# --------------------------------------------------------------------------- recording
+
+class _TimedModel:
+    """Forwards to a daqp.Model and accumulates the time of update() and solve()."""
+
+    def __init__(self, model):
+        self._m = model
+        self.elapsed = 0.0
+
+    def update(self, *a, **k):
+        t0 = time.perf_counter()
+        try:
+            return self._m.update(*a, **k)
+        finally:
+            self.elapsed += time.perf_counter() - t0
+
+    def solve(self, *a, **k):
+        t0 = time.perf_counter()
+        try:
+            return self._m.solve(*a, **k)
+        finally:
+            self.elapsed += time.perf_counter() - t0
+
+    def __getattr__(self, name):
+        return getattr(self._m, name)
+
+
+def record_run(cfg, duration: float, plant_name: str = "nominal") -> dict:
+    """A circle30 closed loop that keeps the measurements, each whole-step time and each QP."""
+    from driftlab.control.hierarchical import HierarchicalController
+    from driftlab.paths import make_path
+    from driftlab.plants.base import Measurement
+    from driftlab.sim import check_held, make_plant
+
+    path = make_path("circle30", cfg.scenario.v_ref)
+    plant = make_plant(plant_name, cfg)
+    ctrl = HierarchicalController(cfg, path)
+    T = cfg.mpc.T
+    plant.reset(Measurement(0.0, 0.0, 0.0, 0.0, 0.0, cfg.scenario.v_ref))
+    ctrl.reset()
+    meas, step_us, qps = [], [], []
+    e_d = 0.0
+    for _ in range(int(round(duration / T))):
+        m = plant.measure()
+        if check_held(m, e_d, cfg.limits) != "ok":
+            break
+        t0 = time.perf_counter()
+        out = ctrl.step(m)
+        step_us.append((time.perf_counter() - t0) * 1e6)
+        e_d = float(out.errors[0])
+        H, f, A, bl, bu = ctrl.mpc.qp_data()
+        qps.append((H.copy(), f.copy(), A, bl.copy(), bu.copy()))
+        meas.append(m)
+        plant.advance(out.command, T)
+    return {"meas": meas, "step_us": np.array(step_us), "qps": qps}
+
+
+def breakdown(cfg, meas: list) -> dict:
+    """Replay the measurements through a fresh controller, timing the pieces of step()."""
+    from driftlab.control.allocation import axle_velocity_angles, solve_axle_steering
+    from driftlab.control.hierarchical import HierarchicalController
+    from driftlab.models.tracking import wrap_angle, yaw_rate_reference
+    from driftlab.paths import make_path
+
+    ctrl = HierarchicalController(cfg, make_path("circle30", cfg.scenario.v_ref))
+    ctrl.reset()
+    veh, mp = cfg.vehicle, cfg.mpc
+    v_r = cfg.scenario.v_ref
+    out = {k: [] for k in ("tracking", "linearize_condense", "qp", "newton_raphson", "total")}
+    pc = time.perf_counter
+    for i, m in enumerate(meas):
+        t0 = pc()
+        proj = ctrl.path.project(m.x, m.y, ctrl.s)
+        ctrl.s = proj.s
+        e_phi = wrap_angle(m.psi + m.beta - proj.psi_r)
+        omega_r = yaw_rate_reference(proj.e_d, e_phi, proj.kappa_r, v_r, mp.k1, mp.k2)
+        x = np.array((proj.e_d, e_phi, m.v - v_r, m.omega - omega_r))
+        d = ctrl.estimator.update(x)
+        t1 = pc()
+        solver = ctrl.mpc._solver
+        q0 = solver.elapsed if isinstance(solver, _TimedModel) else None
+        sol = ctrl.mpc.solve(x, ctrl.u_prev, m.beta, m.v, proj.kappa_r, v_r, d)
+        t2 = pc()
+        ctrl.estimator.remember_prediction(sol.x_next_nominal)
+        u = sol.u
+        ctrl.u_prev = u
+        th_f, th_r = axle_velocity_angles(m.beta, m.omega, m.v, veh.a, veh.b)
+        solve_axle_steering(u[0], u[2], th_f, veh.Fz_f, veh.mu, cfg.tire, cfg.allocation, ctrl.delta_max, veh.r)
+        solve_axle_steering(u[1], u[3], th_r, veh.Fz_r, veh.mu, cfg.tire, cfg.allocation, ctrl.delta_max, veh.r)
+        t3 = pc()
+        if not isinstance(ctrl.mpc._solver, _TimedModel):  # wrap the model DAQP built on the first solve
+            ctrl.mpc._solver = _TimedModel(ctrl.mpc._solver)
+        if q0 is None:
+            continue  # the first step includes the solver's setup; not counted
+        qp = ctrl.mpc._solver.elapsed - q0
+        out["tracking"].append(t1 - t0)
+        out["qp"].append(qp)
+        out["linearize_condense"].append(t2 - t1 - qp)
+        out["newton_raphson"].append(t3 - t2)
+        out["total"].append(t3 - t0)
+    return {k: _stats(np.array(v) * 1e6) for k, v in out.items()}
+
+
+# --------------------------------------------------------------------------- QP solvers
+
+def solve_daqp(qps: list) -> tuple[list, list, list]:
+    """(solutions, times in us, flags) with one warm daqp.Model, update + solve per QP."""
+    import daqp
+
+    model = None
+    zs, us, flags = [], [], []
+    for H, f, A, bl, bu in qps:
+        if model is None:
+            model = daqp.Model()
+            model.setup(H, f, A, bu, bl)
+            t0 = time.perf_counter()
+        else:
+            t0 = time.perf_counter()
+            model.update(H=H, f=f, bupper=bu, blower=bl)
+        z, _, flag, _ = model.solve()
+        us.append((time.perf_counter() - t0) * 1e6)
+        zs.append(np.array(z))
+        flags.append(int(flag))
+    return zs, us, flags
+
+
+def _stack(A: np.ndarray) -> np.ndarray:
+    """Constraint matrix with the simple bounds as identity rows first, as qp_data() orders the bounds."""
+    n = A.shape[1]
+    return np.vstack((np.eye(n), A))
+
+
+def solve_osqp(qps: list) -> tuple[list, list]:
+    import osqp
+    import scipy.sparse as sp
+
+    H0, f0, A, bl0, bu0 = qps[0]
+    n = H0.shape[0]
+    M = sp.csc_matrix(_stack(A))
+    # Full upper-triangular pattern (H is dense but may hold exact zeros that change with beta),
+    # and the (row, col) of each stored entry in CSC order, for Px.
+    pattern = sp.triu(sp.csc_matrix(np.ones((n, n))), format="csc")
+    pattern.sort_indices()
+    order_c = np.repeat(np.arange(n), np.diff(pattern.indptr))
+    order_r = pattern.indices.copy()
+    P0 = sp.csc_matrix((H0[order_r, order_c], pattern.indices, pattern.indptr), shape=(n, n))
+    solver = osqp.OSQP()
+    solver.setup(P0, f0, M, bl0, bu0, verbose=False, warm_starting=True, polishing=False,
+                 eps_abs=1e-8, eps_rel=1e-8, max_iter=20000)
+    zs, us = [], []
+    for i, (H, f, _, bl, bu) in enumerate(qps):
+        t0 = time.perf_counter()
+        if i:
+            solver.update(q=f, l=bl, u=bu, Px=H[order_r, order_c])
+        res = solver.solve()
+        us.append((time.perf_counter() - t0) * 1e6)
+        zs.append(np.array(res.x) if res.x is not None else np.full(n, np.nan))
+    return zs, us
+
+
+def solve_quadprog(qps: list) -> tuple[list, list]:
+    import quadprog
+
+    zs, us = [], []
+    for H, f, A, bl, bu in qps:
+        t0 = time.perf_counter()
+        M = _stack(A)
+        C = np.vstack((M, -M)).T
+        b = np.concatenate((bl, -bu))
+        try:
+            z = quadprog.solve_qp(H, -f, C, b, 0)[0]
+        except ValueError:
+            z = np.full(H.shape[0], np.nan)
+        us.append((time.perf_counter() - t0) * 1e6)
+        zs.append(np.array(z))
+    return zs, us
+
+
+def solve_cvxpy(qps: list) -> tuple[list, list, str]:
+    """A typical user's Parameter-based CVXPY MPC: build once, problem.solve() every step."""
+    import cvxpy as cp
+
+    H0, _, A, bl0, _ = qps[0]
+    n, m = H0.shape[0], A.shape[0]
+    z = cp.Variable(n)
+    Lt = cp.Parameter((n, n))
+    fp = cp.Parameter(n)
+    lb, ub = cp.Parameter(n), cp.Parameter(n)
+    cl, cu = cp.Parameter(m), cp.Parameter(m)
+    prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(Lt @ z) + fp @ z),
+                      [z >= lb, z <= ub, A @ z >= cl, A @ z <= cu])
+    zs, us = [], []
+    name = ""
+    for H, f, _, bl, bu in qps:
+        t0 = time.perf_counter()
+        Lt.value = np.linalg.cholesky(H).T
+        fp.value = f
+        lb.value, ub.value = bl[:n], bu[:n]
+        cl.value, cu.value = bl[n:], bu[n:]
+        try:
+            prob.solve()
+            zz = np.array(z.value) if z.value is not None else np.full(n, np.nan)
+        except cp.error.SolverError:
+            zz = np.full(n, np.nan)
+        us.append((time.perf_counter() - t0) * 1e6)
+        zs.append(zz)
+        name = name or (prob.solver_stats.solver_name if prob.solver_stats else "")
+    return zs, us, name
+
+
+def rel_errors(zs: list, ref: list) -> np.ndarray:
+    return np.array([np.max(np.abs(z - r)) / max(np.max(np.abs(r)), 1.0) for z, r in zip(zs, ref)])
+
+
+def qp_solver_bench(qps: list, cvxpy_max: int | None = None, skip: tuple[str, ...] = ()) -> dict:
+    """Every installed solver on the same recorded QPs; solutions compared with DAQP's."""
+    ref, d_us, flags = solve_daqp(qps)
+    good = [i for i, fl in enumerate(flags) if fl == 1]
+    out: dict = {"n_qps": len(qps), "n_compared": len(good), "daqp_not_optimal": len(qps) - len(good),
+                 "n_vars": int(qps[0][0].shape[0]), "n_constraint_rows": int(qps[0][2].shape[0])}
+    sub = [qps[i] for i in good]
+    ref_g = [ref[i] for i in good]
+    out["daqp"] = {**_stats(np.array(d_us)[good][1:] if len(good) > 1 else d_us), "max_rel_error": 0.0,
+                   "note": "warm: one daqp.Model, update + solve; the first (setup) QP not counted"}
+    runners = {
+        "osqp": (solve_osqp, "setup once, update q/l/u/Px, warm start, eps_abs = eps_rel = 1e-8, no polish"),
+        "quadprog": (solve_quadprog, "solve_qp cold each step (bounds stacked as inequalities)"),
+        "cvxpy": (solve_cvxpy, "DPP Parameters (Cholesky of H, f, bounds), problem.solve() per step"),
+    }
+    for name, (fn, note) in runners.items():
+        if name in skip:
+            out[name] = {"skipped": "not requested"}
+            continue
+        try:
+            __import__(name)
+        except ImportError:
+            out[name] = {"skipped": "not installed"}
+            continue
+        qs, rs = sub, ref_g
+        if name == "cvxpy" and cvxpy_max is not None:
+            qs, rs = sub[:cvxpy_max], ref_g[:cvxpy_max]
+        res = fn(qs)
+        zs, us = res[0], res[1]
+        err = rel_errors(zs, rs)
+        first = 1 if name in ("osqp", "cvxpy") and len(us) > 1 else 0  # setup/compile in the first
+        rec = {**_stats(np.array(us)[first:]), "max_rel_error": float(np.nanmax(err)) if np.any(np.isfinite(err)) else None,
+               "failed": int(np.sum(~np.isfinite(err))), "note": note}
+        if name == "cvxpy":
+            rec["solver"] = res[2]
+            rec["note"] = note + f" ({res[2]})"
+        out[name] = rec
+    return out
+
+
+# --------------------------------------------------------------------------- scaling and real time
+
+def _with_mpc(cfg, **kw):
+    return cfg.replace(mpc=dataclasses.replace(cfg.mpc, **kw))
+
+
+def scaling(cfg, duration: float) -> list[dict]:
+    from driftlab.sim import simulate
+
+    rows = []
+    for Np in NP_LIST:
+        for Nc in NC_LIST:
+            if Nc > Np:
+                rows.append({"Np": Np, "Nc": Nc, "n_vars": 4 * Nc, "median_us": None, "p99_us": None,
+                             "status": "not run: Nc > Np is not a valid config", "qp_iterations_median": None})
+                continue
+            c = _with_mpc(cfg, Nc=Nc, Np=Np)
+            res = simulate(c, "circle30", "nominal", duration, progress=False, prediction_times=())
+            m = res.metrics
+            rows.append({"Np": Np, "Nc": Nc, "n_vars": 4 * Nc, "median_us": m["controller_step_us_median"],
+                         "p99_us": m["controller_step_us_p99"], "status": m["status"],
+                         "qp_iterations_median": m["qp_iterations_median"]})
+    return rows
+
+
+def realtime(cfg, duration: float) -> dict:
+    from driftlab.sim import PLANT_NAMES, simulate
+
+    out = {}
+    for plant in PLANT_NAMES:
+        try:
+            t0 = time.perf_counter()
+            res = simulate(cfg, "circle30", plant, duration, progress=False, prediction_times=())
+            wall = time.perf_counter() - t0
+        except Exception as exc:  # a plant not in this build
+            out[plant] = {"skipped": f"{type(exc).__name__}: {exc}"}
+            continue
+        sim_s = len(res["t"]) * cfg.mpc.T
+        out[plant] = {"sim_s": sim_s, "wall_s": wall, "realtime_factor": sim_s / wall, "status": res.metrics["status"]}
+    return out
+
+
+# --------------------------------------------------------------------------- command
+
+def run_bench(cfg, quick: bool = False, echo=print) -> dict:
+    p = QUICK if quick else FULL
+    t_start = time.perf_counter()
+    echo(f"bench: recording circle30 ({p['record_s']:g} s) ...")
+    rec = record_run(cfg, p["record_s"])
+    result: dict = {"quick": quick, "machine": machine_info(),
+                    "config": {"Np": cfg.mpc.Np, "Nc": cfg.mpc.Nc, "T": cfg.mpc.T}}
+    result["controller_step_us"] = {**_stats(rec["step_us"][1:]), "breakdown": breakdown(cfg, rec["meas"])}
+    qps = rec["qps"][1:] if p["qp_max"] is None else rec["qps"][1:1 + p["qp_max"]]
+    echo(f"bench: {len(qps)} recorded QPs through the solvers ...")
+    result["qp_solvers"] = qp_solver_bench(qps, cvxpy_max=p["cvxpy_max"])
+    echo("bench: horizon scaling ...")
+    result["scaling"] = scaling(cfg, p["scaling_s"])
+    echo("bench: real-time factor ...")
+    result["realtime_factor"] = realtime(cfg, p["rt_s"])
+    result["wall_s"] = time.perf_counter() - t_start
+    return result
+
+
+def format_table(r: dict) -> str:
+    m = r["machine"]
+    lines = [f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}, daqp {m['daqp']}",
+             "", f"controller step (Np {r['config']['Np']}, Nc {r['config']['Nc']}):  median {r['controller_step_us']['median_us']:.0f} us,"
+             f"  p99 {r['controller_step_us']['p99_us']:.0f} us  ({r['controller_step_us']['n']} steps)"]
+    lines.append(f"  {'piece':<20}{'median us':>10}{'p99 us':>10}")
+    for k, v in r["controller_step_us"]["breakdown"].items():
+        lines.append(f"  {k:<20}{v['median_us']:>10.1f}{v['p99_us']:>10.1f}")
+    q = r["qp_solvers"]
+    lines += ["", f"QP solvers on {q['n_compared']} recorded QPs ({q['n_vars']} variables, {q['n_constraint_rows']} rows + bounds):",
+              f"  {'solver':<10}{'median us':>10}{'p99 us':>10}{'max rel err':>13}  n"]
+    for name in ("daqp", "osqp", "quadprog", "cvxpy"):
+        v = q.get(name, {})
+        if "skipped" in v:
+            lines.append(f"  {name:<10} skipped: {v['skipped']}")
+        elif v:
+            err = v.get("max_rel_error")
+            lines.append(f"  {name:<10}{v['median_us']:>10.1f}{v['p99_us']:>10.1f}{(f'{err:.1e}' if err is not None else 'n/a'):>13}  {v['n']}")
+    lines += ["", "controller step median (us) by horizon:", "  " + "Np \\ Nc".ljust(8) + "".join(f"{nc:>9}" for nc in NC_LIST)]
+    for Np in NP_LIST:
+        row = [s for s in r["scaling"] if s["Np"] == Np]
+        lines.append("  " + f"{Np:<8}" + "".join(f"{s['median_us']:>9.0f}" if s["median_us"] is not None else f"{'n/a':>9}" for s in row))
+    lines += ["", "real-time factor (simulated s per wall s, circle30):"]
+    for plant, v in r["realtime_factor"].items():
+        lines.append(f"  {plant:<14}" + (f"skipped: {v['skipped']}" if "skipped" in v else
+                                          f"{v['realtime_factor']:.1f}  ({v['sim_s']:.0f} s in {v['wall_s']:.2f} s, {v['status']})"))
+    return "\n".join(lines)
+
+
+def cmd_bench(args, load) -> int:
+    from driftlab.config import write_text_atomic
+
+    cfg = load(args)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise DriftlabInputError(f"--out {out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    r = run_bench(cfg, args.quick, echo=lambda s: print(s, file=sys.stderr))
+    write_text_atomic(out / "bench.json", json.dumps(r, indent=2) + "\n")
+    print(format_table(r))
+    print(f"\n-> {out / 'bench.json'} ({r['wall_s']:.1f} s)")
+    return 0
+
+
+def register(sub, add_config_args, load) -> None:
+    p = sub.add_parser("bench", help="time the controller and compare QP solvers on its recorded QPs")
+    p.add_argument("--quick", action="store_true", help="fewer steps, CVXPY on a few QPs (under a minute)")
+    p.add_argument("--out", default="bench", help="folder for bench.json (default ./bench)")
+    add_config_args(p)
+    p.set_defaults(func=lambda a: cmd_bench(a, load))
