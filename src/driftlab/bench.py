@@ -231,7 +231,10 @@ def solve_osqp(qps: list) -> tuple[list, list]:
         t0 = time.perf_counter()
         if i:
             solver.update(q=f, l=bl, u=bu, Px=H[order_r, order_c])
-        res = solver.solve()
+        try:
+            res = solver.solve(raise_error=False)
+        except TypeError:  # osqp < 1.0
+            res = solver.solve()
         us.append((time.perf_counter() - t0) * 1e6)
         zs.append(np.array(res.x) if res.x is not None else np.full(n, np.nan))
     return zs, us

@@ -43,10 +43,11 @@ def check_out_dir(out: str | os.PathLike, overwrite: bool) -> Path:
         raise DriftlabInputError(f"--out {p} exists and is not a folder")
     if p.is_dir() and any((p / m).exists() for m in MARKER_FILES) and not overwrite:
         raise DriftlabInputError(f"--out {p} already holds a run; pass --overwrite to replace it")
-    parent = p.resolve().parent
-    probe = parent
+    probe = p.resolve().parent
     while not probe.exists():
         probe = probe.parent
+    if not probe.is_dir():
+        raise DriftlabInputError(f"--out {p} cannot be written: {probe} is a file, not a folder")
     if not os.access(probe, os.W_OK):
         raise DriftlabInputError(f"--out {p} cannot be written: no write permission in {probe}")
     return p

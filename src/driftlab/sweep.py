@@ -26,7 +26,6 @@ Output, written atomically into ``--out``: ``sweep.csv`` (one row per run),
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import itertools

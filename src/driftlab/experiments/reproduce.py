@@ -487,6 +487,13 @@ class Report:
         return "\n".join(out) + "\n"
 
 
+def r_cfg_delta_max(run_dir: Path) -> float:
+    """The steering limit (deg) from a run folder's resolved config.toml."""
+    from driftlab.config import load_config
+
+    return load_config(run_dir / "config.toml").mpc.delta_max
+
+
 def _ratio(a: float, b: float) -> str:
     if not (math.isfinite(a) and math.isfinite(b)) or b == 0:
         return "n/a"
@@ -566,8 +573,12 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
         sel = _window(r["c"], float(r["c"]["t"][1] - r["c"]["t"][0]), 20.0)
         gap_f = float(np.mean(r["c"]["FYf_cmd"][sel] - r["c"]["FYf"][sel]))
         gap_r = float(np.mean(r["c"]["FYr_cmd"][sel] - r["c"]["FYr"][sel]))
-        rep.p(f"Mean commanded minus actual lateral force over the steady window: front {gap_f:.0f} N, rear {gap_r:.0f} N "
-              f"(the paper reports deviations of a few hundred newtons on the front axle).")
+        dmax = math.radians(r_cfg_delta_max(d))
+        sat_r = float(np.mean(np.abs(r["c"]["delta_r"][sel]) >= dmax - 1e-6))
+        sat_f = float(np.mean(np.abs(r["c"]["delta_f"][sel]) >= dmax - 1e-6))
+        rep.p(f"Mean commanded minus actual lateral force over the steady window: front {gap_f:+.0f} N, rear {gap_r:+.0f} N "
+              f"(the paper reports deviations of a few hundred newtons on the front axle). Share of the steady window with "
+              f"the steering at its limit ({math.degrees(dmax):g} deg): front {100 * sat_f:.0f} %, rear {100 * sat_r:.0f} %.")
 
     # ---- prediction at 40 s
     rep.h(2, "MPC prediction over the horizon vs what happened (cf. paper Fig. 11)")
@@ -612,7 +623,7 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
             rows.append([m, paper_mode[m], fmt_value(r["metrics"].get("steady_state_lateral_error"), 1, 3),
                          fmt_value(r["metrics"].get("rms_lateral_error"), 1, 3),
                          fmt_value(r["metrics"].get("steady_sideslip_deg"), 1, 2),
-                         f"{o['omega']:.5f}", f"{o['FYf_cmd']:.1f}", f"{o['FYr_cmd']:.1f}",
+                         f"{o['omega']:.3g}", f"{o['FYf_cmd']:.3g}", f"{o['FYr_cmd']:.3g}",
                          fmt_value(r["metrics"].get("steady_opposite_sign_fraction"), 1, 2),
                          r["metrics"].get("status", "?"), ""])
         ref = osc.get("filtered")
@@ -690,8 +701,9 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
         rep.fig(fs, "spiral: lateral and course errors")
 
     rep.h(2, "Runs")
-    rep.table(["run", "status", "wall time (s)", "folder"],
+    rep.table(["run", "job", "run status (metrics.json)", "wall time (s)", "folder"],
               [[n, "ok" if s.get("ok") else ("not available" if s.get("missing") else "failed"),
+                runs[n]["metrics"].get("status", "?") if n in runs else "-",
                 f"{s.get('wall_s', 0):.1f}", f"runs/{n}" if n != "validation" else "validation"] for n, s in status.items()])
     return rep
 

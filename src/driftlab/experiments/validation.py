@@ -8,8 +8,9 @@ The paper says only: "at 1 second, the front and rear wheels were steered opposi
 via a step input; at 2.5 seconds, a counter-steering step input was applied to the
 front wheels, rapidly inducing drift", with driving torque. driftlab's profile
 (:class:`DoubleStepProfile`, docs/model-validation.md): from 10 m/s, constant axle
-torques from t = 0 (front 100 N m, rear 500 N m); at 1 s delta_f = +4 deg,
-delta_r = -4 deg; at 2.5 s delta_f = -6 deg (counter-steer), delta_r stays; 5 s in all.
+torques from t = 0 (front 50 N m, rear 200 N m); at 1 s delta_f = +6.5 deg,
+delta_r = -6.5 deg; at 2.5 s delta_f = -9 deg (counter-steer), delta_r stays; 5 s in all.
+Larger steps spin the double-track plant (beta through 90 deg), which no 3-DoF model follows.
 """
 
 from __future__ import annotations
@@ -36,17 +37,17 @@ class DoubleStepProfile:
 
     v0: float = 10.0
     """Initial speed, m/s."""
-    torque_f: float = 100.0
+    torque_f: float = 50.0
     """Front axle drive torque from t = 0, N m."""
-    torque_r: float = 500.0
+    torque_r: float = 200.0
     """Rear axle drive torque from t = 0, N m."""
     t_step1: float = 1.0
     """First step: front and rear steered opposite, s."""
-    delta1_deg: float = 4.0
+    delta1_deg: float = 6.5
     """First step amplitude: delta_f = +delta1, delta_r = -delta1, deg."""
     t_step2: float = 2.5
     """Second step: counter-steer on the front, s."""
-    delta2_deg: float = -6.0
+    delta2_deg: float = -9.0
     """Front steering after the second step, deg."""
     duration: float = 5.0
     """Length of the test, s."""
@@ -65,16 +66,49 @@ class DoubleStepProfile:
 def _simulate_open_loop(plant, profile: DoubleStepProfile, dt: float) -> dict[str, np.ndarray]:
     plant.reset(Measurement(0.0, 0.0, 0.0, 0.0, 0.0, profile.v0))
     n = int(round(profile.duration / dt))
-    out = np.empty((n + 1, 7))
+    out = np.empty((n + 1, 11))
     for k in range(n + 1):
         t = k * dt
         m = plant.measure()
         cmd = profile.command(t)
-        out[k] = (t, m.beta, m.omega, m.v, m.x, m.y, cmd.delta_f)
         if k < n:
             plant.advance(cmd, dt)
-    names = ("t", "beta", "omega", "v", "x", "y", "delta_f")
+            f = plant.axle_forces()  # over [t, t + dt], at its end
+        out[k] = (t, m.beta, m.omega, m.v, m.x, m.y, cmd.delta_f, f.FXf, f.FXr, f.FYf, f.FYr)
+    names = ("t", "beta", "omega", "v", "x", "y", "delta_f", "FXf", "FXr", "FYf", "FYr")
     return {name: out[:, i] for i, name in enumerate(names)}
+
+
+def replay_forces(ref: dict[str, np.ndarray], cfg: Config, substeps: int = 10) -> dict[str, np.ndarray]:
+    """Eq. 1 driven by the plant's own body-frame axle forces (the paper's Fig. 20 -> Fig. 21).
+
+    The forces logged for each interval are held over it; RK4 with ``substeps`` per interval.
+    This tests the dynamics model alone, with no tire model in between.
+    """
+    from driftlab.models.bicycle import body_rates
+
+    veh = cfg.vehicle
+    t = ref["t"]
+    x = np.array((ref["beta"][0], ref["omega"][0], ref["v"][0]))
+    out = np.empty((len(t), 3))
+    out[0] = x
+    for k in range(len(t) - 1):
+        # Forces at the interval's two ends, averaged (trapezoid in time).
+        j = max(k - 1, 0)
+        F = tuple(0.5 * (ref[n][j] + ref[n][k]) for n in ("FXf", "FXr", "FYf", "FYr"))
+        h = (t[k + 1] - t[k]) / substeps
+
+        def rhs(s):
+            return np.array(body_rates(s[0], s[1], s[2], *F, veh.m, veh.Iz, veh.a, veh.b))
+
+        for _ in range(substeps):
+            k1 = rhs(x)
+            k2 = rhs(x + 0.5 * h * k1)
+            k3 = rhs(x + 0.5 * h * k2)
+            k4 = rhs(x + h * k3)
+            x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        out[k + 1] = x
+    return {"t": t, "beta": out[:, 0], "omega": out[:, 1], "v": out[:, 2]}
 
 
 def error_stats(model: np.ndarray, reference: np.ndarray) -> dict[str, float]:
@@ -96,10 +130,15 @@ def validate_model(cfg: Config, out_dir: str | Path | None = None, profile: Doub
     dt = 0.01
     ref = _simulate_open_loop(DoubleTrackPlant(cfg.vehicle, cfg.plant), profile, dt)
     mod = _simulate_open_loop(NominalPlant(cfg.vehicle, cfg.tire, cfg.plant), profile, dt)
+    rep = replay_forces(ref, cfg)
+
+    def table(m: dict) -> dict:
+        return {"beta_deg": error_stats(np.degrees(m["beta"]), np.degrees(ref["beta"])),
+                "omega": error_stats(m["omega"], ref["omega"]), "v": error_stats(m["v"], ref["v"])}
+
     metrics = {
-        "beta_deg": error_stats(np.degrees(mod["beta"]), np.degrees(ref["beta"])),
-        "omega": error_stats(mod["omega"], ref["omega"]),
-        "v": error_stats(mod["v"], ref["v"]),
+        **table(mod),
+        "forces_replay": table(rep),
         "paper": PAPER_TABLE2,
         "profile": profile.__dict__,
         "tire": {"B": cfg.tire.B, "C": cfg.tire.C},
@@ -113,16 +152,17 @@ def validate_model(cfg: Config, out_dir: str | Path | None = None, profile: Doub
             for k in ("beta", "omega", "v"):
                 cols[f"{k}_plant"] = ref[k]
                 cols[f"{k}_model"] = mod[k]
+                cols[f"{k}_forces_replay"] = rep[k]
             write_timeseries(tmp / "timeseries.csv", cols)
             from driftlab.config import config_to_toml
 
             (tmp / "config.toml").write_text(config_to_toml(cfg), encoding="utf-8")
             if plots:
-                _plot(ref, mod, metrics, tmp / "model_validation.png")
+                _plot(ref, mod, rep, metrics, tmp / "model_validation.png")
     return metrics
 
 
-def _plot(ref: dict, mod: dict, metrics: dict, path: Path) -> None:
+def _plot(ref: dict, mod: dict, rep: dict, metrics: dict, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -132,7 +172,8 @@ def _plot(ref: dict, mod: dict, metrics: dict, path: Path) -> None:
     for ax, key, scale, label in zip(axes, ("beta", "omega", "v"), (180.0 / math.pi, 1.0, 1.0),
                                      ("beta [deg]", "omega [rad/s]", "v [m/s]")):
         ax.plot(ref["t"], ref[key] * scale, label="double-track plant")
-        ax.plot(mod["t"], mod[key] * scale, "--", label="3-DoF model (eq. 1-3)")
+        ax.plot(mod["t"], mod[key] * scale, "--", label="3-DoF model, same steering and torque (eq. 1-3)")
+        ax.plot(rep["t"], rep[key] * scale, ":", label="eq. 1 driven by the plant's axle forces")
         mk = "beta_deg" if key == "beta" else key
         ax.set_title(f"{label}: RMSE {metrics[mk]['rmse']:.3g}, max {metrics[mk]['max_error']:.3g}", fontsize=9)
         ax.set_ylabel(label)
@@ -145,13 +186,15 @@ def _plot(ref: dict, mod: dict, metrics: dict, path: Path) -> None:
 
 
 def table2_markdown(metrics: dict) -> str:
-    """The paper's Table 2 layout with the paper's values beside driftlab's."""
+    """The paper's Table 2 layout with the paper's values beside driftlab's two comparisons."""
     rows = [("Sideslip angle (deg)", "beta_deg"), ("Yaw rate (rad/s)", "omega"), ("Vehicle velocity (m/s)", "v")]
-    lines = ["| State variable | RMSE (paper) | RMSE (driftlab) | Max error (paper) | Max error (driftlab) |",
-             "|---|---|---|---|---|"]
+    lines = ["| State variable | RMSE (paper) | RMSE, eq. 1-3 same inputs | RMSE, eq. 1 plant forces "
+             "| Max error (paper) | Max, eq. 1-3 same inputs | Max, eq. 1 plant forces |",
+             "|---|---|---|---|---|---|---|"]
     for label, key in rows:
-        p, d = PAPER_TABLE2[key], metrics[key]
-        lines.append(f"| {label} | {p['rmse']} | {d['rmse']:.3f} | {p['max_error']} | {d['max_error']:.3f} |")
+        p, d, f = PAPER_TABLE2[key], metrics[key], metrics["forces_replay"][key]
+        lines.append(f"| {label} | {p['rmse']} | {d['rmse']:.3f} | {f['rmse']:.3f} | {p['max_error']} | "
+                     f"{d['max_error']:.3f} | {f['max_error']:.3f} |")
     return "\n".join(lines)
 
 
