@@ -17,6 +17,11 @@ Conventions of the peer package (read from its source, 3.0.2):
 - ST: linear tire, per-axle cornering stiffness mu * C_S * Fz with mu = tire.p_dy1 and
   C_Sf = C_Sr = -tire.p_ky1 / tire.p_dy1 (there are no C_Sf / C_Sr / mu fields), loads
   m (g l_r -+ u2 h_s) / L, and v_dot = u2 exactly (no tire drag).
+- STD / MB: Pacejka tire of utils/tire_model.py (ISO slip-angle sign, p_ky1 < 0 like
+  driftlab's B < 0); MB's x4, x11 are the sprung mass's v_x, v_y (not the speed).
+
+The optional last part compares driftlab's DoubleTrackPlant with CommonRoad's MB (skipped
+when driftlab.plants.double_track cannot be imported).
 """
 
 from __future__ import annotations
@@ -335,8 +340,9 @@ def test_std_large_slip(name, v0, delta_deg, beta0_deg, omega0, T):
     """STD with eq. 2 as its pure-slip tire and near-massless wheels follows driftlab past the peak.
 
     Residual cause: STD's wheels are still states (slip settles at ~1e-6, not 0) and carry
-    0.01 kg m^2 each. Tolerances are ~20x the measured residuals, far below the size of any
-    modelling error of interest (a 1 % force error gives ~5e-3 rad/s here).
+    0.01 kg m^2 each. Measured (3.0.2): step8deg 7e-6 rad/s, 3e-4 deg, 1.5e-4 m/s; spin_out
+    7e-5 rad/s, 4.5e-3 deg, 8e-4 m/s. The tolerances are 4-70x those, and 6-20x below what a
+    5 % error in Iz, m or the tire stiffness of either side produces in step8deg.
     """
     veh, tire = _driftlab_defaults()
     delta, beta0 = delta_deg * DEG, beta0_deg * DEG
@@ -411,6 +417,20 @@ def test_defect_combined_slip_weight_turns_negative():
 
 
 @needs_302
+def test_defect_lateral_shifts_switch_with_the_sign_of_camber():
+    """S_Hy, S_Vy are multiplied by sign(gamma): p_hy1 / p_vy1 (camber-free ply-steer, conicity)
+    jump on and off as the camber crosses zero (MF: S_Vy = Fz (p_vy1 + p_vy3 gamma) always)."""
+    t = parameters_vehicle2().tire
+    Fz = 4000.0
+    at0 = tire_mod.formula_lateral(0.0, 0.0, Fz, t)[0]
+    plus = tire_mod.formula_lateral(0.0, 1e-9, Fz, t)[0]
+    minus = tire_mod.formula_lateral(0.0, -1e-9, Fz, t)[0]
+    assert at0 == 0.0
+    assert plus == pytest.approx(-minus, rel=1e-6)
+    assert abs(plus - minus) > 0.03 * Fz  # 170 N (4 % of Fz) for a 2e-9 rad change of camber
+
+
+@needs_302
 def test_defect_st_hard_kinematic_switch_and_steering_rate_cap():
     p = parameters_vehicle2()
     lo = vehicle_dynamics_st([0.0, 0.0, 0.02, 0.099, 0.0, 0.3, 0.1], [0.0, 0.0], p)
@@ -432,6 +452,123 @@ def test_defect_std_writes_into_its_state_and_init_std_needs_a_list():
 
 # --------------------------------------------------------------------------- optional: double track vs MB
 
-def test_double_track_against_mb_optional():
+MB_CAMBER_AND_SHIFTS = ("p_hx1", "p_vx1", "p_dx3", "p_hy1", "p_vy1", "p_hy3", "p_vy3", "p_dy3", "r_vy3")
+
+
+def mb_params():
+    """CommonRoad vehicle 2 for MB: its own suspension and tire, minus what a planar model cannot have.
+
+    Zeroed: the longitudinal shifts (p_vx1 sits inside the sine), the lateral shifts that MB
+    switches on and off with the sign of the camber (p_hy1, p_vy1) and every camber term
+    (the double-track plant has no camber).
+    """
+    p = parameters_vehicle2()
+    _set(p.tire, **{k: 0.0 for k in MB_CAMBER_AND_SHIFTS})
+    return p
+
+
+def dt_for_mb(p):
+    """A DoubleTrackPlant with vehicle 2's body and CommonRoad's tire written as MF 5.2 coefficients.
+
+    CommonRoad's simplified MF has K_y = p_ky1 Fz and D_y = p_dy1 Fz (no load degression);
+    MF 5.2's K_y = PKY1 Fz0 sin(2 atan(Fz / (PKY2 Fz0))) equals that to 1e-6 with PKY2 = 1000,
+    PKY1 = p_ky1 PKY2 / 2. Drag, rolling resistance and actuator lags off; wheel inertia,
+    track widths, CG height and the front roll-stiffness share from vehicle 2.
+    """
     dt_mod = pytest.importorskip("driftlab.plants.double_track")
-    pytest.skip(f"DoubleTrackPlant comparison not written yet ({dt_mod.__name__} exists)")
+    tir_mod = pytest.importorskip("driftlab.tires.tir")
+    t = p.tire
+    ones = {k: 1.0 for k in ("LFZO", "LCX", "LMUX", "LEX", "LKX", "LHX", "LVX", "LCY", "LMUY", "LEY", "LKY",
+                             "LHY", "LVY", "LXAL", "LYKA", "LVYKA")}
+    pky2 = 1000.0
+    coeffs = tir_mod.load_mf52().replace(
+        **ones,
+        PCX1=t.p_cx1, PDX1=t.p_dx1, PDX2=0.0, PEX1=t.p_ex1, PEX2=0.0, PEX3=0.0, PEX4=0.0, PKX1=t.p_kx1,
+        PKX2=0.0, PKX3=0.0, PHX1=0.0, PHX2=0.0, PVX1=0.0, PVX2=0.0,
+        PCY1=t.p_cy1, PDY1=t.p_dy1, PDY2=0.0, PEY1=t.p_ey1, PEY2=0.0, PEY3=0.0, PKY1=t.p_ky1 * pky2 / 2.0,
+        PKY2=pky2, PHY1=0.0, PHY2=0.0, PVY1=0.0, PVY2=0.0,
+        RBX1=t.r_bx1, RBX2=t.r_bx2, RCX1=t.r_cx1, REX1=t.r_ex1, REX2=0.0, RHX1=t.r_hx1,
+        RBY1=t.r_by1, RBY2=t.r_by2, RBY3=t.r_by3, RCY1=t.r_cy1, REY1=t.r_ey1, REY2=0.0, RHY1=t.r_hy1, RHY2=0.0,
+        RVY1=t.r_vy1, RVY2=0.0, RVY4=t.r_vy4, RVY5=t.r_vy5, RVY6=t.r_vy6)
+    veh = VehicleParams(m=p.m, Iz=p.I_z, a=p.a, b=p.b, r=p.R_w, mu=1.0, g=G_CR)
+    roll_f = 0.5 * p.K_sf * p.T_f ** 2 + p.K_tsf
+    roll_r = 0.5 * p.K_sr * p.T_r ** 2 + p.K_tsr
+    pp = PlantParams(h_cg=p.h_cg, track_f=p.T_f, track_r=p.T_r, roll_stiffness_front=roll_f / (roll_f + roll_r),
+                     wheel_inertia=p.I_y_w, drag_coefficient_area=0.0, rolling_resistance=0.0,
+                     steer_rate_max=1e6, steer_tau=0.0, motor_tau=0.0)
+    return dt_mod.DoubleTrackPlant(veh, pp, tir=coeffs), coeffs
+
+
+def run_plant(plant, v0, delta, T):
+    plant.reset(Measurement(0.0, 0.0, 0.0, 0.0, 0.0, v0))
+    cmd = ActuatorCommand(delta, 0.0, 0.0, 0.0)
+    rows = []
+    for k in range(int(round(T / 0.01)) + 1):
+        if k:
+            plant.advance(cmd, 0.01)
+        m = plant.measure()
+        rows.append((m.omega, m.beta, m.v))
+    a = np.array(rows)
+    return {"omega": a[:, 0], "beta": a[:, 1], "v": a[:, 2]}
+
+
+def run_mb(p, v0, delta, T):
+    init_mb = pytest.importorskip("vehiclemodels.init_mb").init_mb
+    mb = pytest.importorskip("vehiclemodels.vehicle_dynamics_mb").vehicle_dynamics_mb
+    x0 = init_mb([0.0, 0.0, delta, v0, 0.0, 0.0, 0.0], p)
+    sol = solve_ivp(lambda t, x: mb(list(x), [0.0, 0.0], p), (0.0, T), x0, method="LSODA",
+                    rtol=1e-8, atol=1e-8, t_eval=np.linspace(0.0, T, int(round(T / 0.01)) + 1))
+    assert sol.success, sol.message
+    vx, vy = sol.y[3], sol.y[10]  # MB: x4 = v_x, x11 = v_y of the sprung mass
+    return {"omega": sol.y[5], "beta": np.arctan2(vy, vx), "v": np.hypot(vx, vy)}
+
+
+def bicycle_steady(p, v, delta, Fzf, Fzr):
+    """Linear bicycle about the sprung-mass CG (moment arms a, b) with axle loads Fzf, Fzr."""
+    L = p.a + p.b
+    Cf, Cr = -p.tire.p_ky1 * Fzf, -p.tire.p_ky1 * Fzr
+    K_us = p.m / L * (p.b / Cf - p.a / Cr)
+    omega = v * delta / (L + K_us * v * v)
+    return omega, omega * (p.b / v - p.m * v * p.a / (L * Cr))
+
+
+def test_double_track_tire_is_commonroads_pure_lateral_mf():
+    mf52_mod = pytest.importorskip("driftlab.tires.mf52")
+    p = mb_params()
+    _, coeffs = dt_for_mb(p)
+    tire = mf52_mod.MF52(coeffs, mu=1.0)
+    for Fz in (1500.0, 3000.0, 4500.0):
+        for alpha_deg in (-2.0, -0.5, 0.5, 1.0, 2.0):
+            alpha = alpha_deg * DEG
+            fy_dt = tire.forces(0.0, alpha, Fz)[1]
+            fy_cr = tire_mod.formula_lateral(alpha, 0.0, Fz, p.tire)[0]
+            assert fy_dt == pytest.approx(fy_cr, rel=1e-3)  # tan(alpha) vs alpha: < 4e-4 at 2 deg
+
+
+@pytest.mark.parametrize("v0", [15.0, 20.0])
+def test_double_track_against_mb_step_steer(v0):
+    """1 deg step steer, 3 s: DoubleTrackPlant vs CommonRoad MB on vehicle 2 (optional).
+
+    The two differ by a known, quantified effect: MB's yaw balance is taken about the sprung
+    mass CG (a, b) with the tire forces only, while its axle loads carry the unsprung masses
+    at the axles (m_uf = m_ur): this makes MB understeer (K_us = 1.13e-4 s^2/m, 1.0 % less
+    yaw rate at 15 m/s, 1.7 % at 20 m/s). Each model is held to its own linear-bicycle
+    steady state, and their ratio to the ratio of those.
+    """
+    p = mb_params()
+    plant, _ = dt_for_mb(p)
+    delta, T = 1.0 * DEG, 3.0
+    dt = run_plant(plant, v0, delta, T)
+    mb = run_mb(p, v0, delta, T)
+    g, L = G_CR, p.a + p.b
+    om_dt_cf, beta_dt_cf = bicycle_steady(p, dt["v"][-1], delta, p.m * g * p.b / L, p.m * g * p.a / L)
+    om_mb_cf, beta_mb_cf = bicycle_steady(p, mb["v"][-1], delta, p.m_s * g * p.b / L + p.m_uf * g,
+                                          p.m_s * g * p.a / L + p.m_ur * g)
+    assert dt["omega"][-1] == pytest.approx(om_dt_cf, rel=5e-3)
+    assert mb["omega"][-1] == pytest.approx(om_mb_cf, rel=5e-3)
+    assert abs(dt["beta"][-1] - beta_dt_cf) < 0.03 * DEG
+    assert abs(mb["beta"][-1] - beta_mb_cf) < 0.03 * DEG
+    assert dt["omega"][-1] == pytest.approx(mb["omega"][-1], rel=0.025)
+    assert dt["omega"][-1] / mb["omega"][-1] == pytest.approx(om_dt_cf / om_mb_cf, rel=3e-3)
+    assert abs(dt["beta"][-1] - mb["beta"][-1]) < 0.05 * DEG
+    assert abs(dt["v"][-1] - mb["v"][-1]) < 0.01

@@ -23,14 +23,15 @@ Oscillation (ablation)
     first difference (per controller step) of the yaw rate, and of the commanded lateral
     axle forces FYf_cmd, FYr_cmd. A mode is called oscillating when its RMS first difference
     of the commanded lateral forces (front and rear summed) exceeds ``OSC_RATIO`` times the
-    ``filtered`` run's.
+    ``filtered`` run's and ``OSC_FLOOR`` N per step.
 
 Drift-entry phases (circle30), with s = sign of the reference curvature, delta_min = 0.5 deg:
     phase 1: the first step at which both axles steer into the turn (s*delta > delta_min,
              front and rear) and the net axle torque torque_f + torque_r is positive (driving).
     phase 2: the first step (after phase 1's start, if there is one) at which both axles
              counter-steer (s*delta < -delta_min) while the rear torque rises and the front
-             torque falls (slopes from a least-squares line over a centred 0.5 s window).
+             torque falls (slopes from a least-squares line over a centred 0.5 s window, beyond
+             +-10 N m/s).
     phase 3: the start of the last uninterrupted stretch, running to the end of the run and
              at least 2 s long, in which both axles counter-steer with |delta_f| < |delta_r|,
              and beta and omega stay within 2 deg and 0.03 rad/s of their means over the
@@ -58,9 +59,13 @@ PLANTS_DEFAULT = ("nominal", "double-track")
 MODES = ("none", "direct", "filtered")
 OSC_WINDOW = 20.0
 OSC_RATIO = 3.0
+OSC_FLOOR = 10.0
+"""N per controller step: below this summed RMS first difference of the lateral force commands nothing is called oscillating."""
 PRED_TIME = 40.0
 PHASE_DELTA_MIN = math.radians(0.5)
 PHASE_SLOPE_WINDOW = 0.5
+PHASE_SLOPE_MIN = 10.0
+"""N m/s: a torque counts as rising (falling) when its slope is above (below) +- this."""
 PHASE3_MIN_LEN = 2.0
 PHASE3_BETA_TOL = math.radians(2.0)
 PHASE3_OMEGA_TOL = 0.03
@@ -266,7 +271,7 @@ def detect_phases(c: dict, T: float, turn_sign: float) -> dict:
     half = max(1, int(round(0.5 * PHASE_SLOPE_WINDOW / T)))
     s_tf, s_tr = _slope(t, tf, half), _slope(t, tr, half)
     counter = (df < -PHASE_DELTA_MIN) & (dr < -PHASE_DELTA_MIN)
-    cond2 = counter & (s_tr > 0.0) & (s_tf < 0.0)
+    cond2 = counter & (s_tr > PHASE_SLOPE_MIN) & (s_tf < -PHASE_SLOPE_MIN)
     if k1 is not None:
         cond2[:k1] = False
     p2 = np.nonzero(cond2)[0]
@@ -494,6 +499,10 @@ def r_cfg_delta_max(run_dir: Path) -> float:
     return load_config(run_dir / "config.toml").mpc.delta_max
 
 
+def _oscillating(a: float, b: float) -> bool:
+    return math.isfinite(a) and math.isfinite(b) and a > OSC_RATIO * b and a > OSC_FLOOR
+
+
 def _ratio(a: float, b: float) -> str:
     if not (math.isfinite(a) and math.isfinite(b)) or b == 0:
         return "n/a"
@@ -606,8 +615,9 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
     # ---- ablation
     rep.h(2, "Error compensation ablation: none / direct / filtered (cf. paper Figs. 10, 13, 14)")
     rep.p(f"Oscillation measure: RMS of the first difference per controller step of omega and of the commanded lateral "
-          f"forces over the last {OSC_WINDOW:g} s (the last half of shorter runs). 'Oscillating' below means the summed "
-          f"RMS first difference of FYf_cmd and FYr_cmd exceeds {OSC_RATIO:g} times that of the filtered run on the same plant.")
+          f"forces over the last {OSC_WINDOW:g} s (the last half of shorter runs; for a run stopped early, the last seconds before "
+          f"it stopped). 'Oscillating' below means the summed RMS first difference of FYf_cmd and FYr_cmd exceeds "
+          f"{OSC_RATIO:g} times that of the filtered run on the same plant and {OSC_FLOOR:g} N per step.")
     paper_mode = {"none": "steady e_d about -1.5 m", "direct": "severe oscillation", "filtered": "steady e_d -0.11 m"}
     for plant in plants:
         ab = {m: runs.get(f"circle30-{plant}-{m}") for m in MODES}
@@ -632,7 +642,7 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
             if m in osc and ref is not None:
                 a = osc[m]["FYf_cmd"] + osc[m]["FYr_cmd"]
                 b = ref["FYf_cmd"] + ref["FYr_cmd"]
-                row[10] = f"{_ratio(a, b)} ({'oscillating' if b > 0 and a > OSC_RATIO * b else 'not oscillating'})"
+                row[10] = f"{_ratio(a, b)} ({'oscillating' if _oscillating(a, b) else 'not oscillating'})"
         rep.h(3, f"ablation on {plant}")
         rep.table(["compensation", "paper", "steady e_d (m)", "RMS e_d (m)", "steady beta (deg)",
                    "RMS d(omega) (rad/s)", "RMS d(FYf_cmd) (N)", "RMS d(FYr_cmd) (N)",
@@ -641,7 +651,7 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
         if "direct" in osc and ref is not None:
             a = osc["direct"]["FYf_cmd"] + osc["direct"]["FYr_cmd"]
             b = ref["FYf_cmd"] + ref["FYr_cmd"]
-            verdict = "does" if b > 0 and a > OSC_RATIO * b else "does not"
+            verdict = "does" if _oscillating(a, b) else "does not"
             rep.p(f"Measured on {plant}: 'direct' {verdict} oscillate by this measure (ratio {_ratio(a, b)}; "
                   f"omega ratio {_ratio(osc['direct']['omega'], ref['omega'])}). The paper says it oscillates severely.")
         present = {m: r for m, r in ab.items() if r}
@@ -655,7 +665,7 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
     rep.p("Rules (s = sign of the reference curvature, delta_min = 0.5 deg): phase 1 starts at the first step with both "
           "axles steered into the turn (s*delta > delta_min) and net driving torque (torque_f + torque_r > 0); phase 2 at "
           "the first later step with both axles counter-steering (s*delta < -delta_min) while the rear torque rises and the "
-          "front torque falls (least-squares slopes over a centred 0.5 s window); phase 3 at the start of the final stretch "
+          "front torque falls (least-squares slopes over a centred 0.5 s window, beyond +-10 N m/s); phase 3 at the start of the final stretch "
           "(to the end of the run, at least 2 s) of counter-steer on both axles with |delta_f| < |delta_r| and beta, omega "
           "within 2 deg and 0.03 rad/s of their steady means.")
     rows = []
