@@ -96,8 +96,8 @@ def cr_params(veh: VehicleParams, tire: TireParams, *, pacejka: bool = False, wh
     free rolling gives zero longitudinal force (p_hx1 = p_vx1 = 0: the shipped values give a
     force at zero slip, p_vx1 even inside the sine), the combined-slip weight G_x_alpha stays
     positive (r_cx1 = 1: with the shipped 1.2568 it turns negative above ~26 deg slip angle
-    and the free-rolling wheel becomes unstable) and the wheels are made nearly massless (driftlab's
-    nominal plant has no wheel spin inertia).
+    and the free-rolling wheel becomes unstable) and the wheels are made nearly massless
+    (driftlab's nominal plant has no wheel spin inertia).
     """
     assert veh.g == G_CR, "CommonRoad hard-codes g = 9.81"
     p = parameters_vehicle2()

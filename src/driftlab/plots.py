@@ -48,34 +48,26 @@ def plot_path(c: dict, scenario: str, out: Path) -> None:
     _save(fig, out / "path.png")
 
 
+def _stacked(t: np.ndarray, series: list[tuple[np.ndarray, str]], path: Path, height: float) -> None:
+    """One panel per (values, y label), sharing the time axis."""
+    fig, axes = plt.subplots(len(series), 1, figsize=(8, height), sharex=True)
+    for ax, (values, label) in zip(axes, series):
+        ax.plot(t, values)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t [s]")
+    _save(fig, path)
+
+
 def plot_states(c: dict, out: Path) -> None:
     """Sideslip, yaw rate and speed over time."""
-    t = c["t"]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    axes[0].plot(t, np.degrees(c["beta"]))
-    axes[0].set_ylabel("beta [deg]")
-    axes[1].plot(t, c["omega"])
-    axes[1].set_ylabel("omega [rad/s]")
-    axes[2].plot(t, c["v"])
-    axes[2].set_ylabel("v [m/s]")
-    axes[2].set_xlabel("t [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    _save(fig, out / "states.png")
+    _stacked(c["t"], [(np.degrees(c["beta"]), "beta [deg]"), (c["omega"], "omega [rad/s]"), (c["v"], "v [m/s]")],
+             out / "states.png", 7)
 
 
 def plot_errors(c: dict, out: Path) -> None:
     """Lateral and course-angle errors."""
-    t = c["t"]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-    axes[0].plot(t, c["e_d"])
-    axes[0].set_ylabel("e_d [m]")
-    axes[1].plot(t, np.degrees(c["e_phi"]))
-    axes[1].set_ylabel("e_phi [deg]")
-    axes[1].set_xlabel("t [s]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    _save(fig, out / "errors.png")
+    _stacked(c["t"], [(c["e_d"], "e_d [m]"), (np.degrees(c["e_phi"]), "e_phi [deg]")], out / "errors.png", 5)
 
 
 def plot_commands(c: dict, out: Path) -> None:

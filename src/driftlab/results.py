@@ -36,13 +36,19 @@ def _json_safe(value):
     return value
 
 
-def check_out_dir(out: str | os.PathLike, overwrite: bool) -> Path:
-    """Refuse an ``--out`` that holds a run (unless ``overwrite``) or cannot be written."""
+def check_out_dir(out: str | os.PathLike, overwrite: bool,
+                  kinds: tuple[tuple[str, tuple[str, ...]], ...] = (("run", MARKER_FILES),)) -> Path:
+    """Refuse an ``--out`` that is a file, cannot be written, already holds a result of one of
+    ``kinds`` (unless ``overwrite``), or holds anything else (it would be replaced as a whole)."""
     p = Path(out)
     if p.exists() and not p.is_dir():
         raise DriftlabInputError(f"--out {p} exists and is not a folder")
-    if p.is_dir() and any((p / m).exists() for m in MARKER_FILES) and not overwrite:
-        raise DriftlabInputError(f"--out {p} already holds a run; pass --overwrite to replace it")
+    if p.is_dir():
+        held = [kind for kind, markers in kinds if any((p / m).exists() for m in markers)]
+        if held and not overwrite:
+            raise DriftlabInputError(f"--out {p} already holds a {held[0]}; pass --overwrite to replace it")
+        if not held and any(p.iterdir()):
+            raise DriftlabInputError(f"--out {p} is a folder with other files in it; give a new or empty folder")
     probe = p.resolve().parent
     while not probe.exists():
         probe = probe.parent

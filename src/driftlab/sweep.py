@@ -436,26 +436,9 @@ def _extent(v: list) -> list[float]:
 def check_sweep_out(out: str, overwrite: bool) -> Path:
     """Refuse an ``--out`` that is a file, cannot be written, holds a sweep or run (without
     ``--overwrite``), or holds anything else (it would be replaced as a whole)."""
-    from driftlab.results import MARKER_FILES
+    from driftlab.results import MARKER_FILES, check_out_dir
 
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise DriftlabInputError(f"--out {p} exists and is not a folder")
-    if p.is_dir():
-        held = [m for m in (*SWEEP_FILES, *MARKER_FILES) if (p / m).exists()]
-        if held and not overwrite:
-            raise DriftlabInputError(f"--out {p} already holds a {'sweep' if held[0] in SWEEP_FILES else 'run'}; "
-                                     f"pass --overwrite to replace it")
-        if not held and any(p.iterdir()):
-            raise DriftlabInputError(f"--out {p} is a folder with other files in it; give a new or empty folder")
-    probe = p.resolve().parent
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise DriftlabInputError(f"--out {p} cannot be created: {probe} is not a folder")
-    if not os.access(probe, os.W_OK):
-        raise DriftlabInputError(f"--out {p} cannot be written: no write permission in {probe}")
-    return p
+    return check_out_dir(out, overwrite, (("sweep", SWEEP_FILES), ("run", MARKER_FILES)))
 
 
 def write_sweep(out: str | os.PathLike, rows: list[dict], cols: list[str], definition: dict, summary: dict) -> Path:
