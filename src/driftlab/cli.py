@@ -7,7 +7,14 @@ Exit codes: 0 done; 2 bad input (one line on stderr naming the problem);
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+
+# The controller's matrices are at most a few hundred rows: a multi-threaded BLAS only adds
+# overhead there (measured: 1.4 ms vs 2-20 ms per step at Np 60, Nc 32), and sweeps run
+# in parallel across processes instead. Set before numpy is imported; the user's value wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 from driftlab.errors import DriftlabInputError
 

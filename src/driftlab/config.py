@@ -7,7 +7,7 @@ key. Nothing is read with a silent default: a key missing from a file takes the
 documented default of its field, which the resolved ``config.toml`` of every run
 writes out in full.
 
-The defaults are the paper's Table "Vehicle and control parameters"
+The defaults are the paper's Table 2, "Vehicle and control parameters"
 (Xiao et al.); constants the paper leaves unstated are marked "not in the paper"
 and discussed in docs/paper-gaps.md.
 """
@@ -34,7 +34,7 @@ def _f(default: Any, unit: str, doc: str, **check: Any) -> Any:
 
 @dataclass(frozen=True)
 class VehicleParams:
-    """Body parameters of the 3-DoF bicycle model (paper Table 3)."""
+    """Body parameters of the 3-DoF bicycle model (the paper's Table 2, 'Vehicle and control parameters')."""
 
     m: float = _f(1600.0, "kg", "vehicle mass", gt=0)
     Iz: float = _f(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis", gt=0)

@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 from driftlab.paths import make_path  # noqa: E402
 
 WINDOWS = ((0, 20), (20, 40), (40, 60), (60, 80))
-"""The paper's four path windows (Fig. 12), s."""
+"""The paper's four path windows (Fig. 17), s."""
 
 
 def _save(fig, path: Path) -> None:
@@ -71,7 +71,7 @@ def plot_errors(c: dict, out: Path) -> None:
 
 
 def plot_commands(c: dict, out: Path) -> None:
-    """Steering angle and torque commands (the paper's Fig. 14)."""
+    """Steering angle and torque commands (the paper's Fig. 19)."""
     t = c["t"]
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     axes[0].plot(t, np.degrees(c["delta_f"]), label="front")
@@ -89,7 +89,7 @@ def plot_commands(c: dict, out: Path) -> None:
 
 
 def plot_utilization(c: dict, out: Path) -> None:
-    """Tire utilization |F| / (mu Fz) of each axle (the paper's Fig. 15)."""
+    """Tire utilization |F| / (mu Fz) of each axle (the paper's Fig. 20)."""
     t = c["t"]
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t, c["util_f"], label="front")
@@ -104,7 +104,7 @@ def plot_utilization(c: dict, out: Path) -> None:
 
 
 def plot_forces(c: dict, out: Path) -> None:
-    """Commanded vs actual body-frame axle forces (the paper's Fig. 17)."""
+    """Commanded vs actual body-frame axle forces (the paper's Fig. 12)."""
     t = c["t"]
     fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
     for ax, name in zip(axes.ravel(), ("FXf", "FXr", "FYf", "FYr")):

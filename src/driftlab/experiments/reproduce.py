@@ -3,7 +3,7 @@
 Runs (in parallel over a process pool, ``--jobs``), each saved as a run folder
 under ``DIR/runs/`` with :func:`driftlab.results.save_run`:
 
-* model validation (Table 2), through ``driftlab.experiments.validation.validate_model``
+* model validation (Table 3, 'Model error analysis'), through ``driftlab.experiments.validation.validate_model``
   when that module is in the build;
 * ``circle30`` on every plant asked for (error compensation ``filtered``, the paper's);
 * the compensation ablation ``none`` / ``direct`` / ``filtered`` on circle30, every plant;
@@ -74,7 +74,7 @@ QUICK_DURATIONS = {"circle30": 12.0, "spiral": 8.0}
 QUICK_PRED_TIME = 5.0
 
 PAPER_TABLE2 = {"beta_deg": (0.29, 3.39), "omega": (0.04, 0.3), "v": (0.04, 0.15)}
-"""Paper Table 2 (RMSE, max error): sideslip deg, yaw rate rad/s, speed m/s."""
+"""Paper Table 3 (RMSE, max error): sideslip deg, yaw rate rad/s, speed m/s."""
 
 CIRCLE_ROWS = (
     # (label, metrics.json key, scale, decimals, the paper's value as printed)
@@ -531,8 +531,8 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
         rep.p("Runs that failed (their sections say so):")
         rep.ul(failed)
 
-    # ---- Table 2
-    rep.h(2, "Model validation (the paper's table 'Model error analysis', Table 2 of the brief)")
+    # ---- Table 3
+    rep.h(2, "Model validation (the paper's table 'Model error analysis', Table 3)")
     vst = status.get("validation", {})
     vfile = root / "validation" / "validation.json"
     if vst.get("missing"):

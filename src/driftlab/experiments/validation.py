@@ -1,4 +1,4 @@
-"""Model validation (the paper's Table 2) and the controller's tire fitted to the plant's.
+"""Model validation (the paper's Table 3, 'Model error analysis') and the controller's tire fitted to the plant's.
 
 ``validate-model``: the paper's open-loop double-step test run on the double-track
 plant, the same steering and torque fed to the 3-DoF model (eq. 1-3, the nominal
@@ -28,7 +28,7 @@ from driftlab.plants.base import ActuatorCommand, Measurement
 
 PAPER_TABLE2 = {"beta_deg": {"rmse": 0.29, "max_error": 3.39}, "omega": {"rmse": 0.04, "max_error": 0.3},
                 "v": {"rmse": 0.04, "max_error": 0.15}}
-"""The paper's Table 2 (3-DoF model vs CarSim)."""
+"""The paper's Table 3 (3-DoF model vs CarSim)."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,7 @@ def _simulate_open_loop(plant, profile: DoubleStepProfile, dt: float) -> dict[st
 
 
 def replay_forces(ref: dict[str, np.ndarray], cfg: Config, substeps: int = 10) -> dict[str, np.ndarray]:
-    """Eq. 1 driven by the plant's own body-frame axle forces (the paper's Fig. 20 -> Fig. 21).
+    """Eq. 1 driven by the plant's own body-frame axle forces (the paper's Fig. 15 -> Fig. 16).
 
     The forces logged for each interval are held over it; RK4 with ``substeps`` per interval.
     This tests the dynamics model alone, with no tire model in between.
@@ -119,7 +119,7 @@ def error_stats(model: np.ndarray, reference: np.ndarray) -> dict[str, float]:
 
 def validate_model(cfg: Config, out_dir: str | Path | None = None, profile: DoubleStepProfile = DoubleStepProfile(),
                    plots: bool = True) -> dict:
-    """Run the double-step test on both models; return (and write) the Table 2 metrics.
+    """Run the double-step test on both models; return (and write) the Table 3 metrics.
 
     The reference is the double-track plant; the model under test is the 3-DoF bicycle
     with the config's simplified tire ([tire] B, C). Sampled every 10 ms.
@@ -186,7 +186,7 @@ def _plot(ref: dict, mod: dict, rep: dict, metrics: dict, path: Path) -> None:
 
 
 def table2_markdown(metrics: dict) -> str:
-    """The paper's Table 2 layout with the paper's values beside driftlab's two comparisons."""
+    """The paper's Table 3 layout with the paper's values beside driftlab's two comparisons."""
     rows = [("Sideslip angle (deg)", "beta_deg"), ("Yaw rate (rad/s)", "omega"), ("Vehicle velocity (m/s)", "v")]
     lines = ["| State variable | RMSE (paper) | RMSE, eq. 1-3 same inputs | RMSE, eq. 1 plant forces "
              "| Max error (paper) | Max, eq. 1-3 same inputs | Max, eq. 1 plant forces |",
@@ -236,7 +236,7 @@ def cmd_fit_tire(args, load) -> int:
 
 
 def register(sub, add_config_args, load) -> None:
-    p = sub.add_parser("validate-model", help="the paper's model validation (Table 2): 3-DoF model vs the double-track plant")
+    p = sub.add_parser("validate-model", help="the paper's model validation (Table 3): 3-DoF model vs the double-track plant")
     p.add_argument("--out", help="result folder (default runs/model-validation)")
     p.add_argument("--overwrite", action="store_true", help="replace a result already in --out")
     p.add_argument("--no-plots", action="store_true", help="skip the figure")
