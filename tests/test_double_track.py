@@ -103,7 +103,7 @@ def test_steady_cornering_matches_the_linear_bicycle():
     cmd = ActuatorCommand(delta, 0.0, T / 2, T / 2)
     pl.advance(cmd, 5.0)
     m = pl.measure()
-    tire = MF52()
+    tire = pl.tire  # the plant's own tire (with the [plant] scale factors)
     Cf = -2 * tire.cornering_stiffness(V.Fz_f / 2)
     Cr = -2 * tire.cornering_stiffness(V.Fz_r / 2)
     K = V.m / V.L * (V.b / Cf - V.a / Cr)
