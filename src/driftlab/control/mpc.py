@@ -31,7 +31,7 @@ import daqp
 import numpy as np
 
 from driftlab.config import MPCParams, VehicleParams
-from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR, affine_term, continuous_matrices, discretize
+from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR, affine_term, continuous_matrices, input_matrix
 
 NX = 4
 NU = 4
@@ -118,8 +118,13 @@ class LTVMPC:
         self.soft_solves = 0
         """Steps on which the hard QP was infeasible and the softened one was used."""
         self._soft_solver: daqp.Model | None = None
-        self.last_prediction: np.ndarray | None = None
-        """Predicted outputs over the horizon of the last solve, shape (Np, 4)."""
+        self._BB = np.zeros((self.n, self.n))
+        blk = np.arange(Nc)[:, None, None] * NX
+        rows = (blk + np.arange(NX)[None, :, None]).repeat(NU, axis=2)
+        cols = (blk + np.arange(NU)[None, None, :]).repeat(NX, axis=1)
+        self._bb_idx = (rows.ravel(), cols.ravel())
+        self._diag = np.diag_indices(self.n)
+        self._last_pred_parts: tuple | None = None
 
     def _build_constraints(self) -> None:
         Nc = self.Nc
@@ -170,9 +175,15 @@ class LTVMPC:
             for j in range(self.Np):
                 S[j + 1] = S[j] + Apow[j]
                 Apow[j + 1] = Ad @ Apow[j]
+            # Theta = Theta_S kron(I, B_d) with Theta_S's block (r, l) = S_{r-l+1} (r >= l):
+            # everything that does not depend on B (i.e. on beta, v) is formed once per (kappa_r, v_r).
+            Spad = np.concatenate((S[1:], np.zeros((1, NX, NX))), axis=0)
+            theta_s = Spad[self._theta_idx].transpose(0, 2, 1, 3).reshape(NX * self.Np, NX * self.Nc)
+            K = theta_s.T * self.qbar  # Theta_S' Qbar
             self._Ad, self._Apow, self._S = Ad, Apow, S
+            self._theta_s, self._K, self._W = theta_s, K, K @ theta_s
             self._cache_key = key
-        _, B = continuous_matrices(beta, v, v_r, kappa_r, veh.m, veh.Iz, veh.a, veh.b, p.kappa_sq_sign)
+        B = input_matrix(beta, v, veh.m, veh.Iz, veh.a, veh.b)  # eq. 8, every step
         Bd = p.T * B if self._zoh is None else self._zoh @ B
         return self._Ad, Bd, self._Apow, self._S
 
@@ -191,20 +202,18 @@ class LTVMPC:
         self.v_r = v_r
         Np = self.Np
         Ad, Bd, Apow, S = self._horizon_matrices(beta, v, kappa_r)
-        SB = S[1:] @ Bd  # (Np, 4, 4): S_j B for j = 1..Np, also G_{j-1}
-        free = Apow[1:] @ x + SB @ u_prev  # (Np, 4) = Psi x_bar
+        free = Apow[1:] @ x + S[1:] @ (Bd @ u_prev)  # (Np, 4) = Psi x_bar
         if d is not None:
             free = free + self.gamma_pow[:, None] * (S[1:] @ d)  # D_corr (eq. 18)
         if self.p.affine_term:
             c_cont = affine_term(beta, v, v_r, kappa_r)
             c = self.p.T * c_cont if self._zoh is None else self._zoh @ c_cont
             free = free + S[1:] @ c
-        Gpad = np.concatenate((SB, np.zeros((1, NX, NU))), axis=0)
-        Theta = Gpad[self._theta_idx].transpose(0, 2, 1, 3).reshape(NX * Np, self.n)
-        QT = self.qbar[:, None] * Theta
-        H = 2.0 * (Theta.T @ QT)
-        H[np.diag_indices_from(H)] += 2.0 * self.rbar
-        f = 2.0 * (QT.T @ free.ravel())
+        BB = self._BB  # block-diag(B_d, ..., B_d): Theta = Theta_S BB
+        BB[self._bb_idx] = np.tile(Bd.ravel(), self.Nc)
+        H = 2.0 * (BB.T @ self._W @ BB)  # Theta' Qbar Theta
+        H[self._diag] += 2.0 * self.rbar
+        f = 2.0 * (BB.T @ (self._K @ free.ravel()))
         nu = self._oct_n @ u_prev
         bupper = np.concatenate((self.du_max, self._oct_radius - nu))
         blower = np.concatenate((-self.du_max, -self._oct_radius - nu))
@@ -229,7 +238,7 @@ class LTVMPC:
             self.failures += 1
             du = np.zeros(NU)
             dU = np.zeros(self.n)
-        self.last_prediction = (free.ravel() + Theta @ dU).reshape(Np, NX)
+        self._last_pred_parts = (free, BB.copy(), dU)
         self._last_H, self._last_f, self._last_bounds = H, f, (blower, bupper)
         u = u_prev + du
         x_next = Ad @ x + Bd @ u
@@ -237,6 +246,14 @@ class LTVMPC:
             x_next = x_next + c
         return MPCSolution(du=du, u=u, status=int(flag), ok=bool(ok), iterations=int(info.get("iterations", 0)),
                            x_next_nominal=x_next)
+
+    @property
+    def last_prediction(self) -> np.ndarray | None:
+        """Predicted outputs Psi x_bar + D_corr + Theta dU over the horizon of the last solve, shape (Np, 4)."""
+        if self._last_pred_parts is None:
+            return None
+        free, BB, dU = self._last_pred_parts
+        return (free.ravel() + self._theta_s @ (BB @ dU)).reshape(self.Np, NX)
 
     def _solve_soft(self, H, f, bupper, blower):
         sense = np.zeros(len(bupper), dtype=np.int32)

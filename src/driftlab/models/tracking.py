@@ -76,12 +76,17 @@ def continuous_matrices(beta: float, v: float, v_r: float, kappa_r: float, m: fl
     A[E_D, E_PHI] = v_r
     A[E_PHI, E_D] = s * kappa_r * kappa_r * v_r
     A[E_PHI, E_V] = -kappa_r
+    return A, input_matrix(beta, v, m, Iz, a, b)
+
+
+def input_matrix(beta: float, v: float, m: float, Iz: float, a: float, b: float) -> np.ndarray:
+    """B of eq. 8: rows e_d, e_phi, e_v, e_omega; columns FXf, FXr, FYf, FYr."""
     sb, cb = math.sin(beta), math.cos(beta)
-    B = np.zeros((4, 4))
-    B[E_PHI, :] = (-sb / (m * v), -sb / (m * v), cb / (m * v), cb / (m * v))
-    B[E_V, :] = (cb / m, cb / m, sb / m, sb / m)
-    B[E_OMEGA, :] = (0.0, 0.0, a / Iz, -b / Iz)
-    return A, B
+    mv = m * v
+    return np.array(((0.0, 0.0, 0.0, 0.0),
+                     (-sb / mv, -sb / mv, cb / mv, cb / mv),
+                     (cb / m, cb / m, sb / m, sb / m),
+                     (0.0, 0.0, a / Iz, -b / Iz)))
 
 
 def affine_term(beta: float, v: float, v_r: float, kappa_r: float) -> np.ndarray:
