@@ -545,9 +545,14 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
         for key, label in (("beta_deg", "sideslip angle (deg)"), ("omega", "yaw rate (rad/s)"), ("v", "speed (m/s)")):
             pr, pm = PAPER_TABLE2[key]
             ours = v.get(key, {})
-            rows.append([label, f"{pr:g}", fmt_value(ours.get("rmse"), 1, 3), f"{pm:g}", fmt_value(ours.get("max_error"), 1, 3)])
-        rep.table(["state", "RMSE paper", "RMSE ours", "max error paper", "max error ours"], rows)
+            rep_ = v.get("forces_replay", {}).get(key, {})
+            rows.append([label, f"{pr:g}", fmt_value(ours.get("rmse"), 1, 3), fmt_value(rep_.get("rmse"), 1, 3),
+                         f"{pm:g}", fmt_value(ours.get("max_error"), 1, 3), fmt_value(rep_.get("max_error"), 1, 3)])
+        rep.table(["state", "RMSE paper", "RMSE ours, same inputs", "RMSE ours, force replay", "max error paper",
+                   "max ours, same inputs", "max ours, force replay"], rows)
         rep.p("Ours: driftlab.experiments.validation.validate_model, results in validation/validation.json. "
+              "'Same inputs': the 3-DoF model (eq. 1-3, the paper's B, C) given the plant's steering and torque; "
+              "'force replay': eq. 1 driven by the plant's own body-frame axle forces (docs/model-validation.md). "
               "The paper compares its 3-DoF model against CarSim.")
         for png in sorted((root / "validation").rglob("*.png")):
             rep.fig(png, f"model validation: {png.stem}")
