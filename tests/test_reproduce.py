@@ -88,8 +88,9 @@ def test_validation_section_is_honest(report_dir):
         assert "not available in this build" in md
     else:
         v = json.loads((report_dir / "validation" / "validation.json").read_text())
-        _, rows = _find(_tables(md), ["state", "RMSE paper", "RMSE ours"])
+        _, rows = _find(_tables(md), ["state", "RMSE paper", "RMSE ours, same inputs", "RMSE ours, force replay"])
         assert rows[0][2] == rp.fmt_value(v["beta_deg"]["rmse"], 1, 3)
+        assert rows[0][3] == rp.fmt_value(v["forces_replay"]["beta_deg"]["rmse"], 1, 3)
 
 
 def test_html_is_self_contained(report_dir):
