@@ -118,6 +118,22 @@ def plot_forces(c: dict, out: Path) -> None:
     _save(fig, out / "forces.png")
 
 
+def plot_wheels(c: dict, out: Path) -> None:
+    """Per-wheel slip ratio, slip angle, utilization and normal load (double-track plant only)."""
+    wheels = ("fl", "fr", "rl", "rr")
+    t = c["t"]
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    for ax, (key, label, scale) in zip(axes, (("kappa", "slip ratio [-]", 1.0), ("alpha", "slip angle [deg]", 180 / math.pi),
+                                              ("util", "utilization [-]", 1.0), ("Fz", "normal load [N]", 1.0))):
+        for w in wheels:
+            ax.plot(t, c[f"{key}_{w}"] * scale, label=w, lw=1)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=4)
+    axes[-1].set_xlabel("t [s]")
+    _save(fig, out / "wheels.png")
+
+
 def plot_run(c: dict, cfg, scenario: str, out: Path) -> None:
     """Every figure of a run into folder ``out``."""
     out = Path(out)
@@ -127,3 +143,5 @@ def plot_run(c: dict, cfg, scenario: str, out: Path) -> None:
     plot_commands(c, out)
     plot_utilization(c, out)
     plot_forces(c, out)
+    if "kappa_fl" in c:
+        plot_wheels(c, out)
