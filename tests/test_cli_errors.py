@@ -44,7 +44,7 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
     ("[vehicle]\nmass = 1600\n", ("unknown key", "vehicle.mass")),
     ("[vehicle]\nm = \"heavy\"\n", ("vehicle.m", "number")),
     ("[mpc]\nNp = 2.5\n", ("mpc.Np", "integer")),
-    ("[vehicle]\nm = 0\n", ("vehicle.m", "> 0")),
+    ("[vehicle]\nm = 0\n", ("vehicle.m", ">= 1")),
     ("[vehicle]\nm = -5.0\n", ("vehicle.m",)),
     ("[vehicle]\nmu = 0.0\n", ("vehicle.mu", "> 0")),
     ("[mpc]\nNp = 5\nNc = 8\n", ("mpc.Nc", "mpc.Np")),
@@ -226,4 +226,7 @@ def test_not_held_exits_3_with_truncated_result(tmp_path, capsys, sets):
     assert 0 < n < round(duration / T)
     assert n == round(m["stopped_at"] / T)
     assert np.all(np.isfinite(ts["e_d"]))
-    assert np.max(np.abs(ts["e_d"])) > float(sets[-1].split("=")[1])
+    limit = float(sets[-1].split("=")[1])
+    # the logged rows are all within the limit; the state that broke it is in metrics.json
+    assert np.max(np.abs(ts["e_d_true"])) <= limit
+    assert abs(m["stop_state"]["e_d_true"]) > limit

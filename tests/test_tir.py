@@ -106,7 +106,7 @@ def test_other_malformations():
         parse_tir("[MODEL]\nA =\n", "x.tir")
     with pytest.raises(DriftlabInputError, match="LENGTH"):
         mf52_coefficients(parse_tir(MINIMAL.replace("'meter'", "'mm'"), "x.tir"))
-    with pytest.raises(DriftlabInputError, match="FNOMIN must be > 0"):
+    with pytest.raises(DriftlabInputError, match="FNOMIN = -4000.0 is not plausible"):
         mf52_coefficients(parse_tir(MINIMAL.replace("FNOMIN = 4000", "FNOMIN = -4000"), "x.tir"))
     with pytest.raises(DriftlabInputError, match="must be a number"):
         mf52_coefficients(parse_tir(MINIMAL.replace("PKY2 = 1.5", "PKY2 = '1.5'"), "x.tir"))
@@ -115,3 +115,16 @@ def test_other_malformations():
 def test_missing_file(tmp_path):
     with pytest.raises(DriftlabInputError, match="not found"):
         read_tir(tmp_path / "nope.tir")
+
+
+def test_implausible_coefficients_fail_at_load_not_in_the_run(tmp_path):
+    from driftlab.config import PlantParams, VehicleParams
+    from driftlab.plants.double_track import DoubleTrackPlant
+    from driftlab.tires.tir import shipped_tir_path
+
+    text = shipped_tir_path().read_text()
+    bad = tmp_path / "tiny.tir"
+    bad.write_text("\n".join("FNOMIN = 1e-300" if ln.strip().startswith("FNOMIN") else ln
+                             for ln in text.splitlines()))
+    with pytest.raises(DriftlabInputError, match="FNOMIN"):
+        DoubleTrackPlant(VehicleParams(), PlantParams(tir_file=str(bad)))

@@ -49,11 +49,14 @@ def cmd_run(args) -> int:
     cfg = _load(args)
     if args.duration is not None and not args.duration > 0:
         raise DriftlabInputError(f"--duration must be > 0 seconds, got {args.duration}")
-    out = args.out or f"runs/{args.scenario}-{args.plant}"
+    out = args.out if args.out is not None else f"runs/{args.scenario}-{args.plant}"
     check_out_dir(out, args.overwrite)
     result = simulate(cfg, args.scenario, args.plant, args.duration, progress=None)
     save_run(out, result, plots=not args.no_plots)
     m = result.metrics
+    if "max_abs_lateral_error" not in m:  # stopped before the first step
+        print(f"{args.scenario} on {args.plant}: status {m['status']} at t = 0 -> {out}")
+        return EXIT_NOT_HELD
     print(f"{args.scenario} on {args.plant} ({cfg.mpc.compensation}): max|e_d| {m['max_abs_lateral_error']:.3f} m, "
           f"RMS {m['rms_lateral_error']:.3f} m, steady {m['steady_state_lateral_error']:.3f} m, "
           f"beta {m['steady_sideslip_deg']:.1f} deg, omega {m['steady_yaw_rate']:.3f} rad/s, "

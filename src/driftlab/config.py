@@ -36,11 +36,11 @@ def _f(default: Any, unit: str, doc: str, **check: Any) -> Any:
 class VehicleParams:
     """Body parameters of the 3-DoF bicycle model (the paper's Table 2, 'Vehicle and control parameters')."""
 
-    m: float = _f(1600.0, "kg", "vehicle mass", gt=0)
-    Iz: float = _f(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis", gt=0)
-    a: float = _f(1.015, "m", "distance from the centre of gravity to the front axle", gt=0)
-    b: float = _f(1.895, "m", "distance from the centre of gravity to the rear axle", gt=0)
-    r: float = _f(0.325, "m", "wheel (rolling) radius", gt=0)
+    m: float = _f(1600.0, "kg", "vehicle mass", ge=1, le=1e5)
+    Iz: float = _f(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis", ge=0.1, le=1e6)
+    a: float = _f(1.015, "m", "distance from the centre of gravity to the front axle", gt=0, le=20)
+    b: float = _f(1.895, "m", "distance from the centre of gravity to the rear axle", gt=0, le=20)
+    r: float = _f(0.325, "m", "wheel (rolling) radius", ge=0.05, le=3)
     mu: float = _f(1.0, "-", "road adhesion coefficient (not in the paper's table)", gt=0, le=3)
     g: float = _f(9.81, "m/s^2", "gravitational acceleration", gt=0)
 
@@ -65,18 +65,18 @@ class TireParams:
     """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2)."""
 
     B: float = _f(-11.52, "1/rad", "stiffness factor; negative: ISO sign, positive slip gives negative force", ne=0)
-    C: float = _f(1.62, "-", "shape factor; > 1 gives a force peak and a falling branch", gt=0, lt=2)
+    C: float = _f(1.62, "-", "shape factor; the inverse tire (eq. 15) needs a peak at mu Fz: 1 < C < 2", gt=1, lt=2)
 
 
 @dataclass(frozen=True)
 class MPCParams:
     """Upper layer: incremental LTV-MPC (eq. 10-14) and its error compensation (eq. 17-18)."""
 
-    T: float = _f(0.05, "s", "controller sample time", gt=0, le=1)
+    T: float = _f(0.05, "s", "controller sample time", ge=1e-3, le=1)
     Np: int = _f(30, "-", "prediction horizon, steps", ge=1, le=400)
     Nc: int = _f(8, "-", "control horizon, steps (<= Np)", ge=1, le=200)
-    Q: list = _f([2900.0, 2000.0, 1000.0, 7500.0], "-", "output weights on e_d, e_phi, e_v, e_omega", len=4, ge=0)
-    R: list = _f([1.0, 1.0, 0.01, 0.01], "-", "increment weights on dFXf, dFXr, dFYf, dFYr", len=4, gt=0)
+    Q: list = _f([2900.0, 2000.0, 1000.0, 7500.0], "-", "output weights on e_d, e_phi, e_v, e_omega", len=4, ge=0, le=1e12)
+    R: list = _f([1.0, 1.0, 0.01, 0.01], "-", "increment weights on dFXf, dFXr, dFYf, dFYr", len=4, gt=0, le=1e12)
     dFX_max: float = _f(1500.0, "N/s", "rate bound on each axle's longitudinal body force", gt=0)
     dFY_max: float = _f(14000.0, "N/s", "rate bound on each axle's lateral body force", gt=0)
     delta_max: float = _f(35.0, "deg", "steering angle limit, front and rear", gt=0, lt=90)
@@ -117,6 +117,7 @@ class LimitsParams:
     omega_max: float = _f(3.0, "rad/s", "spun_out when |omega| exceeds this", gt=0)
     e_d_max: float = _f(10.0, "m", "off_path when |e_d| exceeds this", gt=0)
     v_min: float = _f(1.0, "m/s", "stalled when the speed falls below this", ge=0)
+    qp_failure_fraction: float = _f(0.1, "-", "qp_failed when more than this share of the QPs failed (forces held)", ge=0, le=1)
 
 
 @dataclass(frozen=True)
@@ -136,8 +137,8 @@ class MeasurementParams:
 class PlantParams:
     """The simulated vehicle. Body parameters come from [vehicle]; these are the plant's own."""
 
-    dt: float = _f(0.005, "s", "nominal plant: fixed RK4 step (must divide the controller step)", gt=0)
-    dt_double_track: float = _f(0.001, "s", "double-track plant: fixed integration step", gt=0, le=0.005)
+    dt: float = _f(0.005, "s", "nominal plant: fixed RK4 step (must divide the controller step)", ge=1e-5)
+    dt_double_track: float = _f(0.001, "s", "double-track plant: fixed integration step", ge=1e-5, le=0.005)
     h_cg: float = _f(0.55, "m", "height of the centre of gravity", gt=0)
     track_f: float = _f(1.55, "m", "front track width", gt=0)
     track_r: float = _f(1.55, "m", "rear track width", gt=0)
@@ -177,6 +178,10 @@ class Config:
         ratio = self.mpc.T / self.plant.dt
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ConfigError(f"plant.dt = {self.plant.dt} must divide mpc.T = {self.mpc.T} into a whole number of steps")
+        if ratio > 1000:
+            raise ConfigError(f"plant.dt = {self.plant.dt} gives more than 1000 plant steps per mpc.T = {self.mpc.T}")
+        if self.plant.tir_file and not Path(self.plant.tir_file).is_file():
+            raise ConfigError(f"plant.tir_file = {self.plant.tir_file!r}: no such file")
 
     def replace(self, **sections: Any) -> "Config":
         """A copy with whole sections replaced (each a dataclass of its kind)."""

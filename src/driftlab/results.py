@@ -36,20 +36,45 @@ def _json_safe(value):
     return value
 
 
+OUTPUT_SUFFIXES = (".csv", ".json", ".toml", ".png", ".gif", ".mp4", ".md", ".html")
+"""What driftlab writes into a result folder; --overwrite replaces only folders made of these."""
+OUTPUT_SUBFOLDERS = ("runs", "figures", "validation")
+"""Sub-folders ``driftlab reproduce`` writes."""
+
+
+def _only_driftlab_outputs(p: Path) -> bool:
+    for entry in p.iterdir():
+        if entry.is_dir():
+            if entry.name not in OUTPUT_SUBFOLDERS:
+                return False
+        elif entry.suffix not in OUTPUT_SUFFIXES:
+            return False
+    return True
+
+
 def check_out_dir(out: str | os.PathLike, overwrite: bool,
                   kinds: tuple[tuple[str, tuple[str, ...]], ...] = (("run", MARKER_FILES),)) -> Path:
     """Refuse an ``--out`` that is a file, cannot be written, already holds a result of one of
     ``kinds`` (unless ``overwrite``), or holds anything else (it would be replaced as a whole)."""
+    if not str(out).strip():
+        raise DriftlabInputError("--out must name a folder, got an empty string")
     p = Path(out)
     if p.exists() and not p.is_dir():
         raise DriftlabInputError(f"--out {p} exists and is not a folder")
+    resolved = p.resolve()
+    cwd = Path.cwd().resolve()
+    if resolved == cwd or resolved in cwd.parents:
+        raise DriftlabInputError(f"--out {p} is the current folder or one above it; give a folder of its own")
     if p.is_dir():
         held = [kind for kind, markers in kinds if any((p / m).exists() for m in markers)]
         if held and not overwrite:
             raise DriftlabInputError(f"--out {p} already holds a {held[0]}; pass --overwrite to replace it")
         if not held and any(p.iterdir()):
             raise DriftlabInputError(f"--out {p} is a folder with other files in it; give a new or empty folder")
-    probe = p.resolve().parent
+        if held and not _only_driftlab_outputs(p):
+            raise DriftlabInputError(f"--out {p} holds files driftlab did not write; --overwrite would delete them, "
+                                     "so it is refused: give a new folder")
+    probe = resolved.parent
     while not probe.exists():
         probe = probe.parent
     if not probe.is_dir():
@@ -63,8 +88,14 @@ def check_out_dir(out: str | os.PathLike, overwrite: bool,
 def atomic_dir(out: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary folder beside ``out``; on success replace ``out`` with it."""
     dest = Path(out).resolve()
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent))
+    try:
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent))
+    except OSError as exc:
+        raise DriftlabInputError(f"--out {out} cannot be written: {exc.strerror or exc}") from None
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; a result folder is an ordinary folder
     try:
         yield tmp
         if dest.exists():

@@ -26,8 +26,19 @@ PLANT_NAMES = ("nominal", "double-track")
 
 COLUMNS = ("t", "x", "y", "psi", "beta", "omega", "v", "e_d", "e_phi", "e_v", "e_omega",
            "delta_f", "delta_r", "torque_f", "torque_r", "FXf_cmd", "FXr_cmd", "FYf_cmd", "FYr_cmd",
-           "FXf", "FXr", "FYf", "FYr", "util_f", "util_r")
-"""The timeseries.csv columns, one row per controller step, SI units and radians."""
+           "FXf", "FXr", "FYf", "FYr", "util_f", "util_r", "e_d_true")
+"""The timeseries.csv columns, one row per controller step, SI units and radians.
+
+Row k: the true state at t_k; the errors e_* as the controller computed them at t_k from
+its (possibly noisy) measurement; F*_cmd the MPC's commanded body forces at t_k;
+delta_*, torque_* the command applied over [t_k, t_k + T] (after any actuator delay);
+F* and util_* the plant's axle forces and utilizations at the end of that interval, i.e.
+what the applied command produced; e_d_true the lateral error of the true position
+(equal to e_d without measurement noise).
+"""
+
+MAX_STEPS = 2_000_000
+"""Longest run in controller steps (the log is held in memory: 2e6 x 26 floats = 416 MB)."""
 
 STEADY_WINDOW = 20.0
 """Seconds at the end of a run over which the steady-state metrics are averaged."""
@@ -101,6 +112,11 @@ def simulate(cfg: Config, scenario: str, plant_name: str = "nominal", duration: 
         duration = cfg.scenario.duration or path.default_duration
     if not (duration > 0 and math.isfinite(duration)):
         raise DriftlabInputError(f"duration must be a positive number of seconds, got {duration}")
+    steps = round(duration / cfg.mpc.T)
+    if steps < 1:
+        raise DriftlabInputError(f"duration {duration} s is shorter than one controller step (mpc.T = {cfg.mpc.T} s)")
+    if steps > MAX_STEPS:
+        raise DriftlabInputError(f"duration {duration} s is {steps} controller steps; at most {MAX_STEPS} are allowed")
     plant = make_plant(plant_name, cfg)
     ctrl = HierarchicalController(cfg, path)
     return run_loop(cfg, path, plant, ctrl, duration, progress, prediction_times)
@@ -124,11 +140,18 @@ def run_loop(cfg: Config, path: Path, plant: Plant, ctrl: HierarchicalController
     delay = deque([ActuatorCommand(0.0, 0.0, 0.0, 0.0)] * cfg.measurement.actuator_delay_steps)
     status = "ok"
     k_end = n
+    s_true = 0.0
+    stop_state = None
     for k in range(n):
         truth = plant.measure()
-        status = check_held(truth, log[k - 1, 7] if k else 0.0, cfg.limits)
+        e_d_true = math.nan
+        if math.isfinite(truth.x) and math.isfinite(truth.y):
+            proj = path.project(truth.x, truth.y, s_true)
+            e_d_true, s_true = proj.e_d, proj.s
+        status = check_held(truth, e_d_true, cfg.limits)
         if status != "ok":
             k_end = k
+            stop_state = {**truth.__dict__, "e_d_true": e_d_true}
             break
         meas = sensor.read(truth)
         t0 = time.perf_counter()
@@ -139,17 +162,23 @@ def run_loop(cfg: Config, path: Path, plant: Plant, ctrl: HierarchicalController
             predictions[pred_steps[k]] = ctrl.mpc.last_prediction.copy()
         delay.append(out.command)
         applied = delay.popleft()
-        plant.advance(applied, T)
+        try:
+            plant.advance(applied, T)
+        except (FloatingPointError, OverflowError, ZeroDivisionError, ValueError):
+            status, k_end = "diverged", k  # the plant's state left the reals: keep the run so far
+            break
         f = plant.axle_forces()
         c, u, e = applied, out.u_cmd, out.errors
         log[k] = (k * T, truth.x, truth.y, truth.psi, truth.beta, truth.omega, truth.v, e[0], e[1], e[2], e[3],
                   c.delta_f, c.delta_r, c.torque_f, c.torque_r, u[0], u[1], u[2], u[3],
-                  f.FXf, f.FXr, f.FYf, f.FYr, f.util_f, f.util_r)
+                  f.FXf, f.FXr, f.FYf, f.FYr, f.util_f, f.util_r, e_d_true)
         for key, val in plant.extra_columns().items():
             extra_log.setdefault(key, []).append(val)
         bar.update(k)
     if status == "ok" and not np.all(np.isfinite(log[-1])):
         status = "diverged"
+    if status == "ok" and ctrl.mpc.failures > cfg.limits.qp_failure_fraction * n:
+        status = "qp_failed"
     log = log[:k_end]
     step_us = step_us[:k_end]
     qp_iters = qp_iters[:k_end]
@@ -166,6 +195,7 @@ def run_loop(cfg: Config, path: Path, plant: Plant, ctrl: HierarchicalController
         "nr_nonconverged": int(ctrl.nr_failures),
         "status": status,
         "stopped_at": float(k_end * T) if status != "ok" else None,
+        "stop_state": stop_state,
         "scenario": path.name,
         "plant": plant.name,
         "compensation": cfg.mpc.compensation,
@@ -190,14 +220,19 @@ class _Sensor:
                            truth.omega + n[4], truth.v + n[5])
 
 
-def check_held(m: Measurement, e_d_last: float, lim: LimitsParams) -> str:
-    """``ok``, or why the run must stop: ``diverged``, ``spun_out``, ``off_path``, ``stalled``."""
+def check_held(m: Measurement, e_d: float, lim: LimitsParams) -> str:
+    """``ok``, or why the run must stop: ``diverged``, ``spun_out``, ``off_path``, ``stalled``.
+
+    ``m`` is the true state and ``e_d`` its true lateral error (not the measured one).
+    """
     vals = (m.x, m.y, m.psi, m.beta, m.omega, m.v)
     if not all(math.isfinite(v) for v in vals):
         return "diverged"
     if abs(m.beta) > math.radians(lim.beta_max) or abs(m.omega) > lim.omega_max:
         return "spun_out"
-    if abs(e_d_last) > lim.e_d_max:
+    if not math.isfinite(e_d):
+        return "diverged"
+    if abs(e_d) > lim.e_d_max:
         return "off_path"
     if m.v < lim.v_min:
         return "stalled"
@@ -206,7 +241,7 @@ def check_held(m: Measurement, e_d_last: float, lim: LimitsParams) -> str:
 
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     """Tracking and drift metrics of a run (names as in metrics.json)."""
-    t, e_d, beta, omega = c["t"], c["e_d"], c["beta"], c["omega"]
+    t, e_d, beta, omega = c["t"], c["e_d_true"], c["beta"], c["omega"]
     steady = t >= t[-1] + T - STEADY_WINDOW - 1e-9
     opposite = beta * omega < 0.0
     # Drift onset: from this time on the sideslip stays opposite in sign to the yaw rate.

@@ -534,7 +534,7 @@ def cmd_sweep(args, load) -> int:
     else:
         raise DriftlabInputError("give --vary section.key=start:stop:count (a grid) or --samples N --seed S (Monte Carlo)")
 
-    out = args.out or f"runs/sweep-{args.scenario}-{args.plant}"
+    out = args.out if args.out is not None else f"runs/sweep-{args.scenario}-{args.plant}"
     check_sweep_out(out, args.overwrite)
     if args.dask:
         _import_distributed()

@@ -67,7 +67,7 @@ class HierarchicalController:
         d = self.estimator.update(x)
         sol = self.mpc.solve(x, self.u_prev, meas.beta, meas.v, proj.kappa_r, v_r, d)
         self.estimator.remember_prediction(sol.x_next_nominal)
-        u = sol.u
+        u = sol.u  # the MPC's command: logged as F*_cmd even when anti-windup changes u_prev
         self.u_prev = u
         theta_f, theta_r = axle_velocity_angles(meas.beta, meas.omega, meas.v, veh.a, veh.b)
         front = solve_axle_steering(u[0], u[2], theta_f, veh.Fz_f, veh.mu, cfg.tire, cfg.allocation,
@@ -86,5 +86,7 @@ class HierarchicalController:
                                                 cfg.tire.B, cfg.tire.C, veh.r)
                     u[ix], u[iy] = FX, FY
             self.u_prev = u
+            # d_k must compare with what the model was told was applied (eq. 17)
+            self.estimator.remember_prediction(self.mpc.nominal_next(x, u))
         cmd = ActuatorCommand(front.delta, rear.delta, front.torque, rear.torque)
-        return ControlStep(cmd, u, x, omega_r, proj.s, proj.kappa_r, sol, front, rear)
+        return ControlStep(cmd, sol.u, x, omega_r, proj.s, proj.kappa_r, sol, front, rear)

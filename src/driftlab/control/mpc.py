@@ -168,13 +168,14 @@ class LTVMPC:
                 M[:NX, NX:] = np.eye(NX)
                 E = expm(M * p.T)
                 Ad, self._zoh = E[:NX, :NX], E[:NX, NX:]  # Gamma = int_0^T e^{As} ds
-            Apow = np.empty((self.Np + 1, NX, NX))
-            S = np.empty((self.Np + 1, NX, NX))
-            Apow[0] = np.eye(NX)
+            # On the spiral kappa_r changes every step, so this runs every step there.
+            powers = [np.eye(NX)]
+            for _ in range(self.Np):
+                powers.append(Ad @ powers[-1])
+            Apow = np.array(powers)
+            S = np.empty_like(Apow)
             S[0] = 0.0
-            for j in range(self.Np):
-                S[j + 1] = S[j] + Apow[j]
-                Apow[j + 1] = Ad @ Apow[j]
+            np.cumsum(Apow[:-1], axis=0, out=S[1:])  # S_j = sum_{i<j} A^i
             # Theta = Theta_S kron(I, B_d) with Theta_S's block (r, l) = S_{r-l+1} (r >= l):
             # everything that does not depend on B (i.e. on beta, v) is formed once per (kappa_r, v_r).
             Spad = np.concatenate((S[1:], np.zeros((1, NX, NX))), axis=0)
@@ -203,7 +204,7 @@ class LTVMPC:
         Np = self.Np
         Ad, Bd, Apow, S = self._horizon_matrices(beta, v, kappa_r)
         free = Apow[1:] @ x + S[1:] @ (Bd @ u_prev)  # (Np, 4) = Psi x_bar
-        if d is not None:
+        if d is not None and self.p.compensation != "none":
             free = free + self.gamma_pow[:, None] * (S[1:] @ d)  # D_corr (eq. 18)
         if self.p.affine_term:
             c_cont = affine_term(beta, v, v_r, kappa_r)
@@ -217,12 +218,10 @@ class LTVMPC:
         nu = self._oct_n @ u_prev
         bupper = np.concatenate((self.du_max, self._oct_radius - nu))
         blower = np.concatenate((-self.du_max, -self._oct_radius - nu))
-        if self._solver is None:
-            self._solver = daqp.Model()
-            self._solver.setup(H, f, self.A_ieq, bupper, blower)
-        else:
-            self._solver.update(H=H, f=f, bupper=bupper, blower=blower)
-        z, _, flag, info = self._solver.solve()
+        flag = self._load(H, f, bupper, blower)
+        z, info = np.zeros(self.n), {}
+        if flag >= 0:
+            z, _, flag, info = self._solver.solve()
         ok = flag >= 1 and bool(np.all(np.isfinite(z)))
         if not ok and flag == -1:
             # Infeasible (the force already applied lies outside a shrunken octagon): the
@@ -238,22 +237,36 @@ class LTVMPC:
             self.failures += 1
             du = np.zeros(NU)
             dU = np.zeros(self.n)
-        self._last_pred_parts = (free, BB.copy(), dU)
+        self._last_pred_parts = (free, Bd, dU)
         self._last_H, self._last_f, self._last_bounds = H, f, (blower, bupper)
+        self._last_step = (Ad, Bd, c if self.p.affine_term else None)
         u = u_prev + du
-        x_next = Ad @ x + Bd @ u
-        if self.p.affine_term:
-            x_next = x_next + c
         return MPCSolution(du=du, u=u, status=int(flag), ok=bool(ok), iterations=int(info.get("iterations", 0)),
-                           x_next_nominal=x_next)
+                           x_next_nominal=self.nominal_next(x, u))
+
+    def nominal_next(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The last solve's nominal model one step on: A_d x + B_d u (+ affine term), without d (eq. 17)."""
+        Ad, Bd, c = self._last_step
+        x_next = Ad @ x + Bd @ u
+        return x_next if c is None else x_next + c
+
+    def _load(self, H, f, bupper, blower) -> int:
+        """Set up DAQP once, then update its data; DAQP's flag (< 0: it refused the data)."""
+        if self._solver is None:
+            self._solver = daqp.Model()
+            flag, _ = self._solver.setup(H, f, self.A_ieq, bupper, blower)
+            if flag < 0:
+                self._solver = None  # set up afresh next step
+            return int(flag)
+        return int(self._solver.update(H=H, f=f, bupper=bupper, blower=blower))
 
     @property
     def last_prediction(self) -> np.ndarray | None:
         """Predicted outputs Psi x_bar + D_corr + Theta dU over the horizon of the last solve, shape (Np, 4)."""
         if self._last_pred_parts is None:
             return None
-        free, BB, dU = self._last_pred_parts
-        return (free.ravel() + self._theta_s @ (BB @ dU)).reshape(self.Np, NX)
+        free, Bd, dU = self._last_pred_parts
+        return (free.ravel() + self._theta_s @ (dU.reshape(self.Nc, NU) @ Bd.T).ravel()).reshape(self.Np, NX)
 
     def _solve_soft(self, H, f, bupper, blower):
         sense = np.zeros(len(bupper), dtype=np.int32)
@@ -261,9 +274,13 @@ class LTVMPC:
         if self._soft_solver is None:
             self._soft_solver = daqp.Model()
             self._soft_solver.settings = {"rho_soft": 1e-6}
-            self._soft_solver.setup(H, f, self.A_ieq, bupper, blower, sense)
+            flag, _ = self._soft_solver.setup(H, f, self.A_ieq, bupper, blower, sense)
         else:
-            self._soft_solver.update(H=H, f=f, bupper=bupper, blower=blower, sense=sense)
+            # sense only at setup: passing it again would discard DAQP's warm start
+            flag = self._soft_solver.update(H=H, f=f, bupper=bupper, blower=blower)
+        if flag < 0:
+            self._soft_solver = None
+            return np.zeros(self.n), 0.0, int(flag), {}
         return self._soft_solver.solve()
 
     def qp_data(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -202,7 +202,7 @@ def cmd_validate_model(args, load) -> int:
     from driftlab.results import check_out_dir
 
     cfg = load(args)
-    out = args.out or "runs/model-validation"
+    out = args.out if args.out is not None else "runs/model-validation"
     check_out_dir(out, args.overwrite)
     metrics = validate_model(cfg, out, plots=not args.no_plots)
     print(table2_markdown(metrics))

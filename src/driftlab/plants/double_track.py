@@ -56,6 +56,18 @@ def plant_tire_coefficients(plant: PlantParams) -> Mf52Coefficients:
     return c.replace(LKY=c.LKY * plant.tire_scale_ky, LMUY=c.LMUY * plant.tire_scale_mu_y)
 
 
+def _check_tire(tire: MF52, coeffs: Mf52Coefficients, loads: tuple[float, ...]) -> None:
+    """Evaluate the tire once over its working range, so a bad .tir fails here with one line."""
+    try:
+        for Fz in (*loads, 2 * max(loads)):
+            for kappa in (-0.5, 0.0, 0.1, 0.5):
+                for tan_alpha in (-0.5, 0.0, 0.1, 0.5):
+                    if not all(math.isfinite(v) for v in tire.combined(kappa, tan_alpha, Fz)):
+                        raise ValueError("non-finite force")
+    except (ArithmeticError, ValueError) as exc:
+        raise DriftlabInputError(f"{coeffs.source}: the tire model gives no finite force with these coefficients ({exc})") from None
+
+
 class DoubleTrackPlant:
     """Four-wheel, four-wheel-steer, four-motor planar vehicle (see module doc)."""
 
@@ -71,6 +83,7 @@ class DoubleTrackPlant:
         else:
             coeffs = load_mf52(tir)
         self.tire = MF52(coeffs, mu=vehicle.mu, shifts=plant.tire_shifts)
+        _check_tire(self.tire, coeffs, (vehicle.Fz_f / 2, vehicle.Fz_r / 2))
         self.dt = float(plant.dt_double_track)
         if not 0 < self.dt <= 0.005:
             raise DriftlabInputError(f"plant.dt_double_track = {self.dt} must be in (0, 0.005] s")

@@ -276,9 +276,9 @@ def mf52_coefficients(tir: TirFile) -> Mf52Coefficients:
             values[f.name] = tir.number(f.name)
         else:
             values[f.name] = tir.number(f.name, f.default)
-    for key in ("FNOMIN", "UNLOADED_RADIUS", "LFZO"):
-        if not values[key] > 0:
-            raise DriftlabInputError(f"{tir.path}: key {key} must be > 0, got {values[key]}")
+    for key, low, high in (("FNOMIN", 100.0, 1e5), ("UNLOADED_RADIUS", 0.05, 3.0), ("LFZO", 0.1, 10.0)):
+        if not low <= values[key] <= high:
+            raise DriftlabInputError(f"{tir.path}: key {key} = {values[key]} is not plausible (allowed {low:g} to {high:g})")
     if values["PDX1"] == 0 or values["PDY1"] == 0 or values["PCX1"] == 0 or values["PCY1"] == 0:
         raise DriftlabInputError(f"{tir.path}: keys PCX1, PDX1, PCY1, PDY1 must be non-zero")
     if values["PKY2"] == 0:
