@@ -111,7 +111,7 @@ def car_geometry(x: float, y: float, psi: float, delta_f: float, delta_r: float,
 def _reference(scenario: str, v_ref: float, c: dict):
     from driftlab.paths import make_path
 
-    path = make_path(scenario, v_ref)
+    path = make_path(scenario)
     if math.isinf(path.length):
         return path.sample()
     travelled = float(np.sum(np.hypot(np.diff(c["x"]), np.diff(c["y"])))) if len(c["x"]) > 1 else 0.0

@@ -111,7 +111,7 @@ def record_run(cfg, duration: float, plant_name: str = "nominal") -> dict:
     from driftlab.plants.base import Measurement
     from driftlab.sim import check_held, make_plant
 
-    path = make_path("circle30", cfg.scenario.v_ref)
+    path = make_path("circle30")
     plant = make_plant(plant_name, cfg)
     ctrl = HierarchicalController(cfg, path)
     T = cfg.mpc.T
@@ -141,7 +141,7 @@ def breakdown(cfg, meas: list) -> dict:
     from driftlab.models.tracking import wrap_angle, yaw_rate_reference
     from driftlab.paths import make_path
 
-    ctrl = HierarchicalController(cfg, make_path("circle30", cfg.scenario.v_ref))
+    ctrl = HierarchicalController(cfg, make_path("circle30"))
     ctrl.reset()
     veh, mp = cfg.vehicle, cfg.mpc
     v_r = cfg.scenario.v_ref

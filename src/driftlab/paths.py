@@ -153,22 +153,44 @@ class CirclePath(Path):
         return self.radius * np.sin(th), self.radius * (1.0 - np.cos(th))
 
 
-def _spiral_kappa(s: float) -> float:
-    k0, k1, s1 = 1.0 / 30.0, 1.0 / 18.0, 240.0
-    if s <= 0.0:
-        return k0
-    if s >= s1:
-        return k1
-    return k0 + (k1 - k0) * s / s1
+class ClothoidThenCirclePath(Path):
+    """Curvature linear in arc length up to ``s1``, then constant: a tabulated clothoid joined
+    to a closed-form circle, so the path never ends however long the run."""
+
+    def __init__(self, name: str, default_duration: float, kappa0: float, kappa1: float, s1: float):
+        self._k0, self._k1, self._s1 = kappa0, kappa1, s1
+        super().__init__(name, default_duration, self._kappa, length=s1)
+        self._end = Path.point(self, s1)
+        self.length = math.inf
+
+    def _kappa(self, s: float) -> float:
+        if s <= 0.0:
+            return self._k0
+        if s >= self._s1:
+            return self._k1
+        return self._k0 + (self._k1 - self._k0) * s / self._s1
+
+    def point(self, s: float) -> PathPoint:
+        if s <= self._s1:
+            return Path.point(self, s)
+        e, R = self._end, 1.0 / self._k1
+        psi = e.psi_r + (s - self._s1) / R
+        return PathPoint(s, e.x + R * (math.sin(psi) - math.sin(e.psi_r)),
+                         e.y - R * (math.cos(psi) - math.cos(e.psi_r)), psi, self._k1)
+
+    def sample(self, s_max: float | None = None, n: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+        s_end = self._s1 + 2.0 * math.pi / self._k1 if s_max is None else s_max
+        s = np.linspace(0.0, s_end, n)
+        pts = [self.point(si) for si in s]
+        return np.array([p.x for p in pts]), np.array([p.y for p in pts])
 
 
-def make_path(name: str, v_ref: float = 10.0) -> Path:
+def make_path(name: str) -> Path:
     """The named reference path: ``circle30`` or ``spiral``."""
     if name == "circle30":
         return CirclePath("circle30", 30.0, default_duration=80.0)
     if name == "spiral":
-        # Long enough for the longest run we allow at v_ref: 240 m spiral, then the 18 m circle.
-        return Path("spiral", 60.0, _spiral_kappa, length=240.0 + 2000.0)
+        return ClothoidThenCirclePath("spiral", 60.0, 1.0 / 30.0, 1.0 / 18.0, 240.0)
     raise DriftlabInputError(f"unknown scenario {name!r}; known: {', '.join(PATH_NAMES)}")
 
 

@@ -107,7 +107,7 @@ def simulate(cfg: Config, scenario: str, plant_name: str = "nominal", duration: 
     progress : show a progress bar (None: only on a terminal).
     prediction_times : times (s) at which to keep the MPC's horizon prediction.
     """
-    path = make_path(scenario, cfg.scenario.v_ref)
+    path = make_path(scenario)
     if duration is None:
         duration = cfg.scenario.duration or path.default_duration
     if not (duration > 0 and math.isfinite(duration)):

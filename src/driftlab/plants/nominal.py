@@ -28,6 +28,9 @@ class NominalPlant:
         self.veh = vehicle
         self.tire = tire
         self.dt = plant.dt
+        # plain attributes: the right-hand side runs 4 x (T / dt) times per controller step
+        self._m, self._Iz, self._a, self._b = vehicle.m, vehicle.Iz, vehicle.a, vehicle.b
+        self._Fz_f, self._Fz_r = vehicle.Fz_f, vehicle.Fz_r
         self._cmd = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
         self.state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -42,40 +45,43 @@ class NominalPlant:
         ve = v if v > _V_MIN else _V_MIN
         vx = ve * math.cos(beta)
         vy = ve * math.sin(beta)
-        out = []
-        for delta, lever, Fz, torque in ((cmd.delta_f, veh.a, veh.Fz_f, cmd.torque_f),
-                                         (cmd.delta_r, -veh.b, veh.Fz_r, cmd.torque_r)):
-            alpha = math.atan2(vy + lever * omega, vx) - delta
-            out.append(axle_body_force(delta, torque, alpha, Fz, mu, B, C, r))
-        (FXf, FYf, uf), (FXr, FYr, ur) = out
+        FXf, FYf, uf = axle_body_force(cmd.delta_f, cmd.torque_f, math.atan2(vy + veh.a * omega, vx) - cmd.delta_f,
+                                       self._Fz_f, mu, B, C, r)
+        FXr, FYr, ur = axle_body_force(cmd.delta_r, cmd.torque_r, math.atan2(vy - veh.b * omega, vx) - cmd.delta_r,
+                                       self._Fz_r, mu, B, C, r)
         return FXf, FXr, FYf, FYr, uf, ur
 
-    def _rhs(self, s: tuple) -> tuple:
-        _, _, psi, beta, omega, v = s
-        veh = self.veh
+    def _rhs(self, psi: float, beta: float, omega: float, v: float) -> tuple[float, float, float, float, float, float]:
+        """Time derivatives of (x, y, psi, beta, omega, v): eq. 1 and the planar kinematics."""
         FXf, FXr, FYf, FYr, _, _ = self._forces(beta, omega, v)
         FX, FY = FXf + FXr, FYf + FYr
         cb, sb = math.cos(beta), math.sin(beta)
         ve = v if v > _V_MIN else _V_MIN
         course = psi + beta
         return (v * math.cos(course), v * math.sin(course), omega,
-                (FY * cb - FX * sb) / (veh.m * ve) - omega,
-                (veh.a * FYf - veh.b * FYr) / veh.Iz,
-                (FX * cb + FY * sb) / veh.m)
+                (FY * cb - FX * sb) / (self._m * ve) - omega,
+                (self._a * FYf - self._b * FYr) / self._Iz,
+                (FX * cb + FY * sb) / self._m)
 
     def advance(self, command: ActuatorCommand, duration: float) -> None:
         self._cmd = command
         n = max(1, int(round(duration / self.dt)))
         h = duration / n
-        s = self.state
+        h2, h6 = 0.5 * h, h / 6.0
+        x, y, psi, beta, omega, v = self.state
         rhs = self._rhs
-        for _ in range(n):
-            k1 = rhs(s)
-            k2 = rhs(tuple(si + 0.5 * h * ki for si, ki in zip(s, k1)))
-            k3 = rhs(tuple(si + 0.5 * h * ki for si, ki in zip(s, k2)))
-            k4 = rhs(tuple(si + h * ki for si, ki in zip(s, k3)))
-            s = tuple(si + h / 6.0 * (a + 2.0 * b + 2.0 * c + d) for si, a, b, c, d in zip(s, k1, k2, k3, k4))
-        self.state = s
+        for _ in range(n):  # classic RK4; x, y do not feed back, so only (psi, beta, omega, v) are staged
+            a1 = rhs(psi, beta, omega, v)
+            a2 = rhs(psi + h2 * a1[2], beta + h2 * a1[3], omega + h2 * a1[4], v + h2 * a1[5])
+            a3 = rhs(psi + h2 * a2[2], beta + h2 * a2[3], omega + h2 * a2[4], v + h2 * a2[5])
+            a4 = rhs(psi + h * a3[2], beta + h * a3[3], omega + h * a3[4], v + h * a3[5])
+            x += h6 * (a1[0] + 2.0 * a2[0] + 2.0 * a3[0] + a4[0])
+            y += h6 * (a1[1] + 2.0 * a2[1] + 2.0 * a3[1] + a4[1])
+            psi += h6 * (a1[2] + 2.0 * a2[2] + 2.0 * a3[2] + a4[2])
+            beta += h6 * (a1[3] + 2.0 * a2[3] + 2.0 * a3[3] + a4[3])
+            omega += h6 * (a1[4] + 2.0 * a2[4] + 2.0 * a3[4] + a4[4])
+            v += h6 * (a1[5] + 2.0 * a2[5] + 2.0 * a3[5] + a4[5])
+        self.state = (x, y, psi, beta, omega, v)
 
     def measure(self) -> Measurement:
         return Measurement(*self.state)
