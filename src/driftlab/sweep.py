@@ -148,6 +148,8 @@ def parse_vary(text: str) -> tuple[str, list]:
         count = int(parts[2])
     except ValueError:
         raise ConfigError(f"{flag} {text!r}: count {parts[2].strip()!r} is not a whole number") from None
+    if count > MAX_RUNS:
+        raise ConfigError(f"{flag} {text!r}: count {count} is more than {MAX_RUNS} runs per sweep")
     if count < 1:
         raise ConfigError(f"{flag} {text!r}: count must be >= 1, got {count}")
     values = np.linspace(start, stop, count).tolist()
@@ -174,6 +176,10 @@ def parse_spread(text: str) -> tuple[str, float, float, type]:
 
 
 # --------------------------------------------------------------------------- building the runs
+
+
+MAX_RUNS = 1_000_000
+"""Most runs one sweep takes (its rows are held in memory)."""
 
 
 def grid_runs(axes: list[tuple[str, list]]) -> list[dict[str, Any]]:
@@ -499,6 +505,9 @@ def cmd_sweep(args, load) -> int:
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise DriftlabInputError(f"--vary {sorted(dup)[0]} given more than once")
+        total = math.prod(len(v) for _, v in axes)
+        if total > MAX_RUNS:
+            raise DriftlabInputError(f"--vary: the grid has {total} points; at most {MAX_RUNS} runs per sweep")
         runs = grid_runs(axes)
         # Every grid point is chosen by the user: an invalid one is bad input, found before anything runs.
         for i, ov in enumerate(runs):
@@ -511,8 +520,8 @@ def cmd_sweep(args, load) -> int:
                       "shape": [len(v) for _, v in axes]}
         varied = names
     elif args.samples is not None:
-        if args.samples < 1:
-            raise DriftlabInputError(f"--samples must be >= 1, got {args.samples}")
+        if not 1 <= args.samples <= MAX_RUNS:
+            raise DriftlabInputError(f"--samples must be from 1 to {MAX_RUNS}, got {args.samples}")
         if args.seed is None:
             raise DriftlabInputError("--samples needs --seed S (the Monte Carlo seed, an integer >= 0)")
         if args.seed < 0:
