@@ -47,8 +47,8 @@ def cmd_run(args) -> int:
     from driftlab.sim import simulate
 
     cfg = _load(args)
-    if args.duration is not None and not args.duration > 0:
-        raise DriftlabInputError(f"--duration must be > 0 seconds, got {args.duration}")
+    if args.duration is not None and not 0 < args.duration < float("inf"):
+        raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     out = args.out if args.out is not None else f"runs/{args.scenario}-{args.plant}"
     check_out_dir(out, args.overwrite)
     result = simulate(cfg, args.scenario, args.plant, args.duration, progress=None)
