@@ -3,8 +3,8 @@
     python benchmarks/robustness.py [N] [--seed 1] [--jobs J] [--dask local|ADDRESS]
                                     [--plants nominal,double-track] [--out FILE.json]
 
-For each plant (nominal, and double-track if ``driftlab.plants.double_track``
-imports) and each noise level (low, high = 5 x low) it runs N draws (default 40) of
+For each plant (nominal and double-track)
+and each noise level (low, high = 5 x low) it runs N draws (default 40) of
 the full 80 s circle30 with vehicle.mu uniform in [0.6, 1.0] and vehicle.m,
 vehicle.Iz uniform within +-15 % of the paper's values: exactly
 ``driftlab sweep circle30 --samples N --seed S`` with the noise set via --set.
@@ -26,21 +26,11 @@ import sys
 import time
 from pathlib import Path
 
+from driftlab.sim import PLANT_NAMES
+
 LOW_NOISE = {"noise_position": 0.02, "noise_psi": 0.002, "noise_beta": 0.005, "noise_omega": 0.005, "noise_v": 0.02}
 NOISE_LEVELS = {"low": LOW_NOISE, "high": {k: 5 * v for k, v in LOW_NOISE.items()}}
 SCENARIO = "circle30"
-
-
-def available_plants() -> list[str]:
-    plants = ["nominal"]
-    try:
-        import driftlab.plants.double_track  # noqa: F401
-    except Exception as exc:  # noqa: BLE001 - any import failure means: not available yet
-        print(f"robustness: double-track plant not available ({type(exc).__name__}: {exc}); nominal only",
-              file=sys.stderr)
-    else:
-        plants.append("double-track")
-    return plants
 
 
 def run_cell(plant: str, level: str, n: int, seed: int, jobs: int, dask: str | None, duration: float | None) -> dict:
@@ -90,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     import os
 
     jobs = args.jobs or os.cpu_count() or 1
-    plants = args.plants.split(",") if args.plants else available_plants()
+    plants = args.plants.split(",") if args.plants else list(PLANT_NAMES)
 
     t0 = time.perf_counter()
     cells = []

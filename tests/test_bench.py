@@ -40,7 +40,6 @@ def test_solver_agrees_with_daqp(qps, name):
 def test_daqp_reference_is_feasible(qps):
     zs, _, flags = bench.solve_daqp(qps)
     for (H, f, A, bl, bu), z in zip(qps, zs):
-        n = H.shape[0]
         Mz = np.concatenate((z, A @ z))
         scale = np.maximum(1.0, np.abs(bu))
         assert np.all(Mz <= bu + 1e-6 * scale) and np.all(Mz >= bl - 1e-6 * scale)

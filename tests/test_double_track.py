@@ -10,7 +10,6 @@ import pytest
 from driftlab.config import PlantParams, VehicleParams
 from driftlab.plants.base import ActuatorCommand, Measurement
 from driftlab.plants.double_track import WHEELS, DoubleTrackPlant, _loads
-from driftlab.tires.mf52 import MF52
 
 V = VehicleParams()
 

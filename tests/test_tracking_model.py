@@ -11,7 +11,7 @@ from hypothesis import given, settings, strategies as st
 from driftlab.config import VehicleParams
 from driftlab.models.bicycle import body_rates, body_to_tire, slip_angles, tire_to_body
 from driftlab.models.tracking import (
-    E_D, E_OMEGA, E_PHI, E_V, affine_term, continuous_matrices, discretize, error_rates, wrap_angle,
+    E_D, E_OMEGA, E_PHI, affine_term, continuous_matrices, discretize, error_rates, wrap_angle,
     yaw_rate_reference,
 )
 

@@ -132,16 +132,23 @@ def _number(s: str, what: str, text: str, flag: str) -> float:
     return v
 
 
-def parse_vary(text: str) -> tuple[str, list]:
-    """``section.key=start:stop:count`` -> (key, values)."""
-    flag = "--vary"
+def _split_range(text: str, flag: str, fields: tuple[str, ...], example: str) -> tuple[str, type, list[str]]:
+    """``section.key=a:b[:c]`` -> (key, its type, the ``len(fields)`` parts), with one-line errors."""
+    form = ":".join(fields)
     if "=" not in text:
-        raise ConfigError(f"{flag} {text!r}: expected section.key=start:stop:count, e.g. vehicle.mu=0.6:1.0:5")
+        raise ConfigError(f"{flag} {text!r}: expected section.key={form}, e.g. {example}")
     name, rhs = (s.strip() for s in text.split("=", 1))
     tp = _numeric_key(name, flag, text)
     parts = rhs.split(":")
-    if len(parts) != 3:
-        raise ConfigError(f"{flag} {text!r}: expected start:stop:count after '=', e.g. vehicle.mu=0.6:1.0:5")
+    if len(parts) != len(fields):
+        raise ConfigError(f"{flag} {text!r}: expected {form} after '=', e.g. {example}")
+    return name, tp, parts
+
+
+def parse_vary(text: str) -> tuple[str, list]:
+    """``section.key=start:stop:count`` -> (key, values)."""
+    flag = "--vary"
+    name, tp, parts = _split_range(text, flag, ("start", "stop", "count"), "vehicle.mu=0.6:1.0:5")
     start = _number(parts[0], "start", text, flag)
     stop = _number(parts[1], "stop", text, flag)
     try:
@@ -161,13 +168,7 @@ def parse_vary(text: str) -> tuple[str, list]:
 def parse_spread(text: str) -> tuple[str, float, float, type]:
     """``section.key=low:high`` -> (key, low, high, type)."""
     flag = "--spread"
-    if "=" not in text:
-        raise ConfigError(f"{flag} {text!r}: expected section.key=low:high, e.g. vehicle.mu=0.6:1.0")
-    name, rhs = (s.strip() for s in text.split("=", 1))
-    tp = _numeric_key(name, flag, text)
-    parts = rhs.split(":")
-    if len(parts) != 2:
-        raise ConfigError(f"{flag} {text!r}: expected low:high after '=', e.g. vehicle.mu=0.6:1.0")
+    name, tp, parts = _split_range(text, flag, ("low", "high"), "vehicle.mu=0.6:1.0")
     low = _number(parts[0], "low", text, flag)
     high = _number(parts[1], "high", text, flag)
     if low > high:

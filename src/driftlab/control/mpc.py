@@ -31,7 +31,7 @@ import daqp
 import numpy as np
 
 from driftlab.config import MPCParams, VehicleParams
-from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR, affine_term, continuous_matrices, input_matrix
+from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR, affine_term, input_matrix, state_matrix
 
 NX = 4
 NU = 4
@@ -106,7 +106,7 @@ class LTVMPC:
         self.gamma_pow = self.gamma ** np.arange(1, Np + 1)
         T = mpc.T
         self.du_max = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
-        # Theta's block (row r, col l) is G[r - l] for r >= l, else zero (index Np).
+        # Block (row r, col l) of Theta_S is S_{r-l+1} for r >= l, else zero (index Np of the padded stack).
         r_idx = np.arange(Np)[:, None]
         l_idx = np.arange(Nc)[None, :]
         self._theta_idx = np.where(r_idx >= l_idx, r_idx - l_idx, Np)
@@ -130,34 +130,25 @@ class LTVMPC:
         Nc = self.Nc
         fac = math.cos(math.pi / 8.0) if self.p.octagon == "inscribed" else 1.0
         radii = (self.veh.mu * self.veh.Fz_f * fac, self.veh.mu * self.veh.Fz_r * fac)
-        rows = []
-        self._oct_dirs = []  # (row, ix, iy, c, s) for the bound update
-        radius = []
+        rows, dirs, radius = [], [], []
         for j in range(Nc):
             for axle, (ix, iy) in enumerate(AXLE_INPUTS):
                 for th in OCTAGON_ANGLES:
-                    c, s = math.cos(th), math.sin(th)
-                    row = np.zeros(self.n)
-                    for l in range(j + 1):
-                        row[NU * l + ix] = c
-                        row[NU * l + iy] = s
-                    rows.append(row)
-                    self._oct_dirs.append((ix, iy, c, s))
+                    n_u = np.zeros(NU)  # the face normal acting on one step's input
+                    n_u[ix], n_u[iy] = math.cos(th), math.sin(th)
+                    # the force at step j is u_prev + du_0 + ... + du_j
+                    rows.append(np.concatenate((np.tile(n_u, j + 1), np.zeros(NU * (Nc - j - 1)))))
+                    dirs.append(n_u)
                     radius.append(radii[axle])
         self.A_ieq = np.array(rows)
         self._oct_radius = np.array(radius)
-        dirs = np.zeros((len(rows), NU))
-        for k, (ix, iy, c, s) in enumerate(self._oct_dirs):
-            dirs[k, ix] = c
-            dirs[k, iy] = s
-        self._oct_n = dirs  # maps u_prev to n . u_prev per row
+        self._oct_n = np.array(dirs)  # maps u_prev to n . u_prev per row
 
-    def _horizon_matrices(self, beta: float, v: float, kappa_r: float) -> tuple:
+    def _horizon_matrices(self, beta: float, v: float, kappa_r: float, v_r: float) -> tuple:
         p, veh = self.p, self.veh
-        v_r = self.v_r
         key = (kappa_r, v_r)
         if key != self._cache_key:
-            A, _ = continuous_matrices(beta, v, v_r, kappa_r, veh.m, veh.Iz, veh.a, veh.b, p.kappa_sq_sign)
+            A = state_matrix(v_r, kappa_r, p.kappa_sq_sign)
             Ad = np.eye(NX) + p.T * A
             self._zoh = None
             if p.discretization == "zoh":
@@ -200,9 +191,7 @@ class LTVMPC:
         kappa_r, v_r : reference curvature (1/m) and speed (m/s) at the projection point (eq. 7).
         d : disturbance estimate on x, one step (eq. 17); zeros for no compensation.
         """
-        self.v_r = v_r
-        Np = self.Np
-        Ad, Bd, Apow, S = self._horizon_matrices(beta, v, kappa_r)
+        Ad, Bd, Apow, S = self._horizon_matrices(beta, v, kappa_r, v_r)
         free = Apow[1:] @ x + S[1:] @ (Bd @ u_prev)  # (Np, 4) = Psi x_bar
         if d is not None and self.p.compensation != "none":
             free = free + self.gamma_pow[:, None] * (S[1:] @ d)  # D_corr (eq. 18)

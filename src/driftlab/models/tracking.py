@@ -71,12 +71,17 @@ def continuous_matrices(beta: float, v: float, v_r: float, kappa_r: float, m: fl
     d(e_phi_dot)/d(e_d) = -kappa_r^2 v_r at e_d = e_phi = 0; ``"paper"`` keeps the
     printed +kappa_r^2 v_r (docs/paper-gaps.md).
     """
+    return state_matrix(v_r, kappa_r, kappa_sq_sign), input_matrix(beta, v, m, Iz, a, b)
+
+
+def state_matrix(v_r: float, kappa_r: float, kappa_sq_sign: str = "paper") -> np.ndarray:
+    """A of eq. 7: depends only on the reference (v_r, kappa_r)."""
     s = 1.0 if kappa_sq_sign == "paper" else -1.0
     A = np.zeros((4, 4))
     A[E_D, E_PHI] = v_r
     A[E_PHI, E_D] = s * kappa_r * kappa_r * v_r
     A[E_PHI, E_V] = -kappa_r
-    return A, input_matrix(beta, v, m, Iz, a, b)
+    return A
 
 
 def input_matrix(beta: float, v: float, m: float, Iz: float, a: float, b: float) -> np.ndarray:
