@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
-         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md")
+         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
 
 
@@ -189,6 +189,22 @@ def block_paths() -> str:
 
 def _load(name: str) -> dict:
     return json.loads((RESULTS / name).read_text(encoding="utf-8"))
+
+
+PATHS_RUN_LABELS = {"circle30": "circle30 (paper)", "spiral": "spiral (paper)", "circle20": "circle R 20",
+                    "circle40": "circle R 40", "figure8": "figure8 R 20", "track": "track"}
+
+
+def block_paths_runs() -> str:
+    """The paper's controller on every path kind, both plants (benchmarks/paths_runs.py, docs/paths.md)."""
+    out = ["| path | plant | status | max \\|e_d\\| m | RMS \\|e_d\\| m | β last 20 s, deg | laps (s) |",
+           "|---|---|---|---|---|---|---|"]
+    for r in _load("paths_runs.json")["runs"]:
+        status = "ok" if r["status"] == "ok" else f"{r['status']} at {r['stopped_at']:.2f} s (s = {r['stopped_where']['s']:.1f} m)"
+        laps = ", ".join(f"{t:.2f}" for t in r["lap_times"]) if r["status"] == "ok" and r["lap_times"] else "—"
+        out.append(f"| {PATHS_RUN_LABELS.get(r['run'], r['run'])} | {r['plant']} | {status} | {f3(r['max_abs_lateral_error'])} | "
+                   f"{f3(r['rms_lateral_error'])} | {r['steady_sideslip_deg']:.2f} | {laps} |".replace("| -", "| −"))
+    return "\n".join(out)
 
 
 def block_speed() -> str:
@@ -388,6 +404,7 @@ BLOCKS = {
     "robustness-matched": lambda: block_robustness("matched"),
     "robustness-failures": block_robustness_failures,
     "beyond": block_beyond,
+    "paths-runs": block_paths_runs,
     "drivetrains-full": lambda: block_drivetrains(False),
     "drivetrains-circle30": lambda: block_drivetrains(True),
     "robustness-sideslip-circle30": lambda: block_robustness("mismatch", "robustness_sideslip_circle30.json"),
