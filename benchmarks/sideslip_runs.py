@@ -3,9 +3,10 @@
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/sideslip_runs.py [--only circle,spiral,figure8,mc,paper4]
 
 Double-track plant, controller belief at the nominal values (road mu set on the truth only).
-Writes benchmarks/results/sideslip_runs.json. The figure-8 is a local test path (two tangent
-circles of radius R, the curvature ramped linearly over 4 m at each switch) until the paths
-branch's ``figure8`` kind is merged.
+Writes benchmarks/results/sideslip_runs.json. The figure-8 is the registered path kind ``figure8``
+(two tangent circles of radius R, the curvature ramped linearly over 4 m at each switch, driven
+from the crossing); ``figure8_local`` is the earlier local test path, kept to measure the start
+that differs (it starts at full curvature, a curvature step at s = 0).
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ import numpy as np
 from driftlab.config import load_config
 from driftlab.control import build_controller
 from driftlab.control.sideslip import PROFILES
+from driftlab.paths import build_path
 from driftlab.paths.base import CurvaturePath
+from driftlab.paths.kinds import figure8_lobe
 from driftlab.plants import build_plant
 from driftlab.sim import ClosedLoop, GaussianSensor, simulate
 
@@ -39,7 +42,16 @@ def profile(name: str) -> list[str]:
     return [f"controller.{k}={str(v).lower() if isinstance(v, bool) else v}" for k, v in PROFILES[name].items()]
 
 
-def figure8(radius: float, laps: float) -> CurvaturePath:
+def figure8(radius: float, laps: float) -> tuple[list[str], list[float]]:
+    """The registered ``figure8`` kind (R ``radius``, the curvature reversed over RAMP m): its [path] overrides and
+    the arc lengths of its switches over ``laps`` figure-8 laps. Its lobe is 2 pi R to 3 mm; unlike
+    :func:`figure8_local` the start, at the crossing, has half a switch's ramp (kappa from 0 to 1/R over RAMP/2)."""
+    _, lobe = figure8_lobe(radius, RAMP)
+    sets = ['path.kind="figure8"', f"path.radius={radius}", f"path.transition={RAMP}"]
+    return sets, [j * lobe for j in range(1, int(2 * laps) + 1)]
+
+
+def figure8_local(radius: float, laps: float) -> CurvaturePath:
     """Two tangent circles driven as a figure-8 from the crossing: CCW circle, then CW, ...; kappa
     ramped linearly over RAMP m centred on each switch (the first circle starts at full curvature)."""
     lap = 2.0 * math.pi * radius  # one circle; a figure-8 lap is two
@@ -58,7 +70,8 @@ def figure8(radius: float, laps: float) -> CurvaturePath:
 
 
 def run_on(cfg, path, duration):
-    """A closed loop on a path built here (the registries do not know it)."""
+    """A closed loop on ``path`` (None: the config's [path]; else one built here that the registries do not know)."""
+    path = build_path(cfg.path) if path is None else path
     cfg = cfg.replace(scenario=dataclasses.replace(cfg.scenario, duration=float(duration)))
     loop = ClosedLoop(build_plant(cfg), build_controller(cfg, path), path, GaussianSensor(cfg.measurement),
                       cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref)
@@ -90,6 +103,10 @@ def reversal_times(res, switches):
     return [float(t[np.argmax(s >= sw)]) for sw in switches if len(s) and s[-1] >= sw]
 
 
+ENTRY_VARIANTS = (("", []), (", allocation_midstep false", ["controller.allocation_midstep=false"]))
+"""The defaults, and the lower layer on the measurement (the default before allocation_midstep became one)."""
+
+
 def cases_circle_spiral():
     rows = []
     for path, dur in (("circle", 80.0), ("spiral", 60.0)):
@@ -100,34 +117,70 @@ def cases_circle_spiral():
             rows.append({"case": f"{path} mu {mu}", "controller": "paper", **summarize(r)})
             betas = (-20.0, -30.0) if path == "circle" else (-30.0,)
             for b in betas:
-                r = simulate(load_config(None, DT + road + SIDESLIP + [f"controller.beta_ref={b}"]), duration=dur,
-                             prediction_times=())
-                rows.append({"case": f"{path} mu {mu}", "controller": f"sideslip-mpc beta_ref {b:g}", **summarize(r)})
-            print(rows[-1], file=sys.stderr)
+                for name, ov in ENTRY_VARIANTS:
+                    r = simulate(load_config(None, DT + road + SIDESLIP + [f"controller.beta_ref={b}"] + ov), duration=dur,
+                                 prediction_times=())
+                    rows.append({"case": f"{path} mu {mu}", "controller": f"sideslip-mpc beta_ref {b:g}{name}",
+                                 **summarize(r), **entry_and_laps(r)})
+                    print(rows[-1], file=sys.stderr)
+            if path == "circle":  # the same start in grip: how much of the entry error is not the drift's
+                r = simulate(load_config(None, DT + road + SIDESLIP + ["controller.beta_ref=0", "controller.check_equilibrium=false"]),
+                             duration=dur, prediction_times=())
+                rows.append({"case": f"{path} mu {mu}", "controller": "sideslip-mpc beta_ref 0 (grip)",
+                             **summarize(r), **entry_and_laps(r)})
     return rows
+
+
+REVERSAL_VARIANTS = (
+    ("sideslip-mpc profile reversal without beta_accel_auto", ["controller.beta_accel_auto=false"]),
+    ("sideslip-mpc profile reversal, beta_accel 50", ["controller.beta_accel_auto=false", "controller.beta_accel=50"]),
+    ("sideslip-mpc profile reversal, beta_accel 150", ["controller.beta_accel_auto=false", "controller.beta_accel=150"]),
+    ("sideslip-mpc profile reversal, beta_rate 40 without beta_accel_auto",
+     ["controller.beta_accel_auto=false", "controller.beta_rate=40"]),
+)
+"""How the acceleration limit of profile 'reversal' compares (docs/sideslip-mpc.md), on R 20 and 17.5 m."""
 
 
 def cases_figure8(laps=3.0):
     rows = []
     for R in (20.0, 17.5):
         v = 9.0
-        path = figure8(R, laps + 0.5)
         dur = laps * 4.0 * math.pi * R / v
-        for mu in (1.0, 0.8):
-            base = DT + [f"scenario.v_ref={v}", f"vehicle.mu={mu}", "controller.vehicle.mu=1.0"]
-            variants = [("paper", []), ("paper preview", ["controller.preview=true"]),
-                        ("paper delivered-lateral", ['controller.saturation="delivered-lateral"']),
-                        ("sideslip-mpc default", SIDESLIP),
-                        ("sideslip-mpc profile reversal", SIDESLIP + profile("reversal"))]
-            for name, ov in variants:
-                t0 = time.time()
-                r = run_on(load_config(None, base + ov), path, dur)
-                rev = reversal_times(r, path.switches)
-                row = {"case": f"figure8 R {R:g} v {v:g} mu {mu}", "controller": name, "laps": laps,
-                       "reversals": len(rev), **summarize(r, rev), "seconds": round(time.time() - t0, 1)}
-                rows.append(row)
-                print(row, file=sys.stderr)
+        for start, (sets, switches) in (("", figure8(R, laps + 0.5)), (" local path", (None, None))):
+            path = None if sets is not None else figure8_local(R, laps + 0.5)
+            switches = switches if sets is not None else path.switches
+            for mu in (1.0, 0.8):
+                base = DT + [f"scenario.v_ref={v}", f"vehicle.mu={mu}", "controller.vehicle.mu=1.0"] + (sets or [])
+                variants = [("paper", []), ("paper preview", ["controller.preview=true"]),
+                            ("paper delivered-lateral", ['controller.saturation="delivered-lateral"']),
+                            ("sideslip-mpc default", SIDESLIP),
+                            ("sideslip-mpc profile reversal", SIDESLIP + profile("reversal"))]
+                if start:  # the local path: only what its different start changes
+                    variants = variants[-1:]
+                else:
+                    variants += [(name, SIDESLIP + profile("reversal") + ov) for name, ov in REVERSAL_VARIANTS]
+                for name, ov in variants:
+                    t0 = time.time()
+                    r = run_on(load_config(None, base + ov), path, dur)
+                    rev = reversal_times(r, switches)
+                    row = {"case": f"figure8{start} R {R:g} v {v:g} mu {mu}", "controller": name, "laps": laps,
+                           "reversals": len(rev), **summarize(r, rev), **entry_and_laps(r),
+                           "seconds": round(time.time() - t0, 1)}
+                    rows.append(row)
+                    print(row, file=sys.stderr)
     return rows
+
+
+def entry_and_laps(res, entry=5.0) -> dict:
+    """When the largest |e_d| is, and the largest and RMS |e_d| over t >= ``entry`` s (the start left out)."""
+    c = res.columns
+    if not len(c["t"]):
+        return {}
+    t, e = c["t"], c["e_d"]
+    late = t >= entry
+    return {"t_of_max_abs_lateral_error": float(t[np.argmax(np.abs(e))]),
+            "max_abs_lateral_error_after_5s": float(np.max(np.abs(e[late]))) if late.any() else None,
+            "rms_lateral_error_after_5s": float(np.sqrt(np.mean(e[late] ** 2))) if late.any() else None}
 
 
 NOISE = {

@@ -157,6 +157,60 @@ def test_beta_ref_acceleration_limit_stops_on_the_target():
     assert ref[-1] == pytest.approx(math.radians(25.0))
 
 
+def test_rate_bound_acceleration_limit_is_a_yaw_moment_step_the_axles_can_make_in_one_step():
+    """beta_accel_auto: on a circle omega_r = kappa v - beta_ref_dot, so I_z times the change of d(omega_r)/dt per step
+    is the yaw-moment step the reference asks for. A corner of the limiter changes beta_ref's acceleration by at most
+    2 beta_accel (from speeding up to braking, the middle of a reversal), so that step is at most twice what the rate
+    bounds of eq. 13 let a FYf - b FYr move in one step, (a + b) dFY_max T (front and rear moving oppositely), and at
+    most once that from or to a constant rate; the landing on the target is exempt."""
+    ctrl = controller(beta_ref=-20.0, beta_rate=30.0, beta_accel_auto="true")
+    mp, veh = ctrl.mp, ctrl.vehicle
+    moment_step = (veh.a + veh.b) * mp.dFY_max * mp.T  # N m, by hand
+    assert ctrl.accel_step / mp.T == pytest.approx(moment_step / veh.Iz, rel=1e-12)
+    assert math.degrees(ctrl.accel_step / mp.T) == pytest.approx(75.95, abs=0.01)  # the defaults
+    s = np.arange(0.0, 160.0, 0.45)  # 9 m/s: one step
+    kappa = np.array([ctrl.path.point(si).kappa_r for si in s])
+    ref = ctrl.beta_ref_ahead(kappa)
+    omega_r = 9.0 * kappa[:-1] - np.diff(ref) / mp.T
+    step = veh.Iz * np.abs(np.diff(np.diff(omega_r) / mp.T))  # uses kappa[j..j+2], ref[j..j+3]
+    n = len(step)
+    same_kappa = (kappa[:n] == kappa[1:n + 1]) & (kappa[1:n + 1] == kappa[2:n + 2])
+    on_target = np.isin(ref, (0.0, math.radians(-20.0), math.radians(20.0)))
+    landing = on_target[1:n + 1] | on_target[2:n + 2] | on_target[3:n + 3]
+    checked = same_kappa & ~landing
+    assert np.count_nonzero(checked) > 20
+    assert np.all(step[checked] <= 2.0 * moment_step * (1 + 1e-9))
+    rate = np.abs(np.diff(ref)) / mp.T
+    cruise = np.isclose(rate[1:n + 1], math.radians(30.0)) | np.isclose(rate[2:n + 2], math.radians(30.0))
+    assert np.count_nonzero(checked & cruise) > 5  # beta_rate 30: the ramps reach the rate limit
+    assert np.all(step[checked & cruise] <= moment_step * (1 + 1e-9))
+    assert ref[-1] == pytest.approx(math.radians(20.0))  # lands on the right turn's target
+    assert np.max(rate) <= math.radians(30.0) * (1 + 1e-12)
+    # with the auto limit off, beta_accel is used as given
+    assert controller(beta_accel=150.0).accel_step == pytest.approx(math.radians(150.0) * mp.T)
+
+
+def test_midstep_allocation_state_is_the_measurement_at_a_drift_equilibrium():
+    """At the equilibrium of section 9 (total force m v^2/R perpendicular to the velocity, F_Y split b/L, a/L, omega
+    = v/R) eq. 1's rates vanish, so the middle of the held step is the measurement; off it, the state moves by T/2
+    times the rates of eq. 1 written out here."""
+    ctrl = controller()
+    veh = ctrl.vehicle
+    assert ctrl.params.allocation_midstep
+    R, v, beta = 30.0, 10.0, math.radians(-30.0)
+    F = veh.m * v ** 2 / R
+    FX, FY = -F * math.sin(beta), F * math.cos(beta)
+    u = np.array((0.5 * FX, 0.5 * FX, veh.b / veh.L * FY, veh.a / veh.L * FY))
+    meas = Measurement(0.0, 0.0, 0.0, beta, v / R, v)
+    np.testing.assert_allclose(ctrl._allocation_state(meas, u), (beta, v / R, v), atol=1e-12)
+    u2 = u + np.array((100.0, -50.0, 400.0, -300.0))
+    got = ctrl._allocation_state(meas, u2)
+    fx, fy = u2[0] + u2[1], u2[2] + u2[3]
+    rates = ((fy * math.cos(beta) - fx * math.sin(beta)) / (veh.m * v) - v / R,
+             (veh.a * u2[2] - veh.b * u2[3]) / veh.Iz, (fx * math.cos(beta) + fy * math.sin(beta)) / veh.m)
+    np.testing.assert_allclose(got, np.array((beta, v / R, v)) + 0.5 * ctrl.T * np.array(rates), rtol=1e-12)
+
+
 def test_yaw_reference_subtracts_beta_ref_rate_and_the_horizon_sees_it():
     ctrl = controller(beta_ref=-20.0, beta_rate=40.0)
     mp = ctrl.mp

@@ -52,6 +52,9 @@ class SideslipParams(Params):
     kappa_straight: float = param(1e-3, "1/m", "beta_ref = 0 where |kappa| is below this (straights)", ge=0)
     beta_accel: float = param(0.0, "deg/s^2", "acceleration limit of beta_ref (0: none, a ramp at beta_rate whose "
                               "corners jump omega_r by beta_rate)", ge=0)
+    beta_accel_auto: bool = param(False, "-", "not in the paper: beta_accel from the MPC's lateral-force rate bound, the "
+                                  "yaw acceleration whose moment the two axles add in one step, (a + b) dFY_max T / I_z of "
+                                  "the belief (76 deg/s^2 at the defaults; docs/derivations.md eq. 10.1); replaces beta_accel")
     beta_lead: float = param(0.0, "s", "beta_ref's target is read at the curvature v_r beta_lead ahead (0: where the "
                              "vehicle is; |beta_ref| / beta_rate centres a reversal's ramp on the curvature switch)", ge=0, le=10)
     preview: bool = param(True, "-", "the horizon sees kappa, beta_ref and omega_r ahead (false: frozen, as the paper)")
@@ -59,19 +62,23 @@ class SideslipParams(Params):
                               "the raw d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
                               choices=("none", "direct", "filtered"))
     anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers")
-    allocation_midstep: bool = param(False, "-", "the lower layer evaluates eq. 3 at the middle of the held step "
-                                     "(beta, omega moved by eq. 1 under the commanded forces) instead of at its start")
+    allocation_midstep: bool = param(True, "-", "not in the paper: the lower layer evaluates eq. 3 at the middle of the "
+                                     "held step (beta, omega moved by eq. 1 under the commanded forces) instead of at its "
+                                     "start (false: the paper's Algorithm 1 on the measurement; docs/derivations.md eq. 10.2)")
     check_equilibrium: bool = param(True, "-", "refuse, before the run, a request whose drift has no equilibrium "
                                     "in the controller's model (driftlab.experiments.equilibrium)")
 
 
 PROFILES: dict[str, dict[str, object]] = {
-    "reversal": {"beta_ref": -20.0, "beta_weight": 1e4, "beta_rate": 60.0, "allocation_midstep": True},
+    "reversal": {"beta_ref": -20.0, "beta_weight": 1e4, "beta_rate": 60.0, "allocation_midstep": True,
+                 "beta_accel_auto": True},
     "noisy": {"compensation": "filtered"},
 }
 """Named parameter sets, not defaults (chosen on figure-8 runs, docs/sideslip-mpc.md). 'reversal', for a
 figure-8: issue 10's prototype needed a beta weight >= 1e4, beta* 20 deg and a rate of 40-80 deg/s
-(60: the middle); the lower layer aimed at the middle of the held step halved the RMS error there.
+(60: the middle); the lower layer aimed at the middle of the held step halved the RMS error there
+(now the default); the acceleration limit of the rate bounds (beta_accel_auto) took the R 20 m
+figure-8 under issue 10's bounds but slows the entry of the circle, so it is not a default.
 'noisy', for noisy measurements: the raw d_k of 'direct' accumulates the noise of every step over the
 horizon; the low-pass of eq. 17 (mpc.lp_tau) keeps the integral action (gamma = 1) without it."""
 
@@ -89,7 +96,10 @@ class SideslipController(HierarchicalController):
         q = (*cfg.mpc.Q, params.beta_weight)
         self.beta_star = math.radians(params.beta_ref)
         self.rate_step = math.radians(params.beta_rate) * cfg.mpc.T  # largest move of beta_ref per step
-        self.accel_step = math.radians(params.beta_accel) * cfg.mpc.T  # largest change of its rate per step
+        veh = cfg.controller.vehicle
+        accel = (yaw_feasible_accel(veh.a, veh.b, veh.Iz, cfg.mpc.dFY_max, cfg.mpc.T) if params.beta_accel_auto
+                 else math.radians(params.beta_accel))
+        self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
         super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q)
 
     def reset(self) -> None:
@@ -144,6 +154,14 @@ class SideslipController(HierarchicalController):
 
     def _references_logged(self) -> dict[str, float]:
         return {"beta_ref": float(self.beta_ref)}
+
+
+def yaw_feasible_accel(a: float, b: float, Iz: float, dFY_max: float, T: float) -> float:
+    """Not in the paper: the acceleration limit of beta_ref (rad/s^2) whose corners the MPC can follow within one
+    step. A corner of the limiter steps omega_r's slope (omega_r = kappa v - beta_ref_dot) by beta_accel, i.e. the
+    yaw moment by I_z beta_accel; the rate bounds of eq. 13 let a FYf - b FYr change by at most (a + b) dFY_max T
+    per step (the axles moving oppositely). docs/derivations.md eq. 10.1."""
+    return (a + b) * dFY_max * T / Iz
 
 
 @jit
