@@ -103,8 +103,10 @@ def reversal_times(res, switches):
     return [float(t[np.argmax(s >= sw)]) for sw in switches if len(s) and s[-1] >= sw]
 
 
-ENTRY_VARIANTS = (("", []), (", allocation_midstep false", ["controller.allocation_midstep=false"]))
-"""The defaults, and the lower layer on the measurement (the default before allocation_midstep became one)."""
+ENTRY_VARIANTS = (("", []), (", allocation_midstep false", ["controller.allocation_midstep=false"]),
+                  (" profile entry", profile("entry")))
+"""The defaults; the lower layer on the measurement (the default before allocation_midstep became one); the
+entry that waits for the turn-in."""
 
 
 def cases_circle_spiral():
@@ -137,6 +139,7 @@ REVERSAL_VARIANTS = (
     ("sideslip-mpc profile reversal, beta_accel 150", ["controller.beta_accel_auto=false", "controller.beta_accel=150"]),
     ("sideslip-mpc profile reversal, beta_rate 40 without beta_accel_auto",
      ["controller.beta_accel_auto=false", "controller.beta_rate=40"]),
+    ("sideslip-mpc profile reversal + entry", profile("entry")),
 )
 """How the acceleration limit of profile 'reversal' compares (docs/sideslip-mpc.md), on R 20 and 17.5 m."""
 
@@ -156,7 +159,8 @@ def cases_figure8(laps=3.0):
                             ("sideslip-mpc default", SIDESLIP),
                             ("sideslip-mpc profile reversal", SIDESLIP + profile("reversal"))]
                 if start:  # the local path: only what its different start changes
-                    variants = variants[-1:]
+                    variants = variants[-1:] + [(REVERSAL_VARIANTS[-1][0], SIDESLIP + profile("reversal")
+                                                 + REVERSAL_VARIANTS[-1][1])]
                 else:
                     variants += [(name, SIDESLIP + profile("reversal") + ov) for name, ov in REVERSAL_VARIANTS]
                 for name, ov in variants:

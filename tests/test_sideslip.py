@@ -190,6 +190,34 @@ def test_rate_bound_acceleration_limit_is_a_yaw_moment_step_the_axles_can_make_i
     assert controller(beta_accel=150.0).accel_step == pytest.approx(math.radians(150.0) * mp.T)
 
 
+def test_turn_in_wait_only_holds_an_entry_from_rest_at_zero():
+    from driftlab.control.sideslip import waits_for_turn_in
+
+    left, b = 1 / 30, math.radians(-30.0)
+    assert waits_for_turn_in(0.0, 0.0, b, left, 0.1, 0.33)  # still turning in: wait
+    assert not waits_for_turn_in(0.0, 0.0, b, left, 0.34, 0.33)  # turned in: go
+    assert waits_for_turn_in(0.0, 0.0, -b, -left, -0.1, -0.33)  # mirrored
+    assert not waits_for_turn_in(0.0, 0.0, 0.0, 0.0, 0.0, 0.33)  # a straight: nothing to enter
+    assert not waits_for_turn_in(0.0, 1.0, b, left, 0.1, 0.33)  # a reversal passing through 0 never waits
+    assert not waits_for_turn_in(-0.01, 0.0, b, left, 0.1, 0.33)  # a drift under way never waits
+
+
+def test_entry_turn_in_starts_the_ramp_when_the_yaw_rate_reaches_eq_9():
+    """circle30 (nominal plant) from the start on the tangent, omega = 0: beta_ref stays 0 while omega is short of the
+    logged omega_r (eq. 9 while beta_ref rests), and ramps from the step after it is reached."""
+    r = simulate(load_config(None, ['controller.kind="sideslip-mpc"', "controller.entry_turn_in=true"]), duration=3.0,
+                 prediction_times=())
+    c = r.columns
+    moving = np.nonzero(c["beta_ref"] != 0.0)[0]
+    assert len(moving) and moving[0] > 2
+    k = moving[0]
+    assert np.all(c["omega"][:k] < c["omega_r"][:k])  # waiting: omega_r is eq. 9's (beta_ref at rest)
+    assert c["beta_ref"][k] == pytest.approx(-math.radians(60.0) * 0.05)  # one step of the rate limit
+    # from step k omega_r is eq. 9's minus the planned beta_ref_dot (one rate step on): eq. 9's was reached at k
+    omega_9 = c["omega_r"][k] + (c["beta_ref"][k + 1] - c["beta_ref"][k]) / 0.05
+    assert c["omega"][k] >= omega_9
+
+
 def test_midstep_allocation_state_is_the_measurement_at_a_drift_equilibrium():
     """At the equilibrium of section 9 (total force m v^2/R perpendicular to the velocity, F_Y split b/L, a/L, omega
     = v/R) eq. 1's rates vanish, so the middle of the held step is the measurement; off it, the state moves by T/2

@@ -62,6 +62,10 @@ class SideslipParams(Params):
                               "the raw d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
                               choices=("none", "direct", "filtered"))
     anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers")
+    entry_turn_in: bool = param(False, "-", "not in the paper: a drift entry from grip (beta_ref at rest at 0, a target "
+                                "that is not) starts only once the yaw rate has reached eq. 9's reference in the turn's "
+                                "direction, so the drift is not asked for while the car is still turning in "
+                                "(docs/sideslip-mpc.md)")
     allocation_midstep: bool = param(True, "-", "not in the paper: the lower layer evaluates eq. 3 at the middle of the "
                                      "held step (beta, omega moved by eq. 1 under the commanded forces) instead of at its "
                                      "start (false: the paper's Algorithm 1 on the measurement; docs/derivations.md eq. 10.2)")
@@ -73,12 +77,15 @@ PROFILES: dict[str, dict[str, object]] = {
     "reversal": {"beta_ref": -20.0, "beta_weight": 1e4, "beta_rate": 60.0, "allocation_midstep": True,
                  "beta_accel_auto": True},
     "noisy": {"compensation": "filtered"},
+    "entry": {"entry_turn_in": True},
 }
 """Named parameter sets, not defaults (chosen on figure-8 runs, docs/sideslip-mpc.md). 'reversal', for a
 figure-8: issue 10's prototype needed a beta weight >= 1e4, beta* 20 deg and a rate of 40-80 deg/s
 (60: the middle); the lower layer aimed at the middle of the held step halved the RMS error there
 (now the default); the acceleration limit of the rate bounds (beta_accel_auto) took the R 20 m
 figure-8 under issue 10's bounds but slows the entry of the circle, so it is not a default.
+'entry', for a drift entered from grip at the start: the entry waits for the turn-in; better on the circle,
+the spiral and most figure-8 runs, worse on one (R 17.5 m, road mu 0.8), so not a default.
 'noisy', for noisy measurements: the raw d_k of 'direct' accumulates the noise of every step over the
 horizon; the low-pass of eq. 17 (mpc.lp_tau) keeps the integral action (gamma = 1) without it."""
 
@@ -123,16 +130,20 @@ class SideslipController(HierarchicalController):
 
     def _tracking(self, meas: Measurement, proj, v_r: float):
         T, Np = self.T, self.mp.Np
-        if self._started:
-            k_now = self.path.point(proj.s + v_r * self.params.beta_lead).kappa_r
+        e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
+        k_now = self.path.point(proj.s + v_r * self.params.beta_lead).kappa_r
+        # not in the paper: a drift entry from grip waits until the car has turned in (entry_turn_in)
+        waiting = self.params.entry_turn_in and waits_for_turn_in(self.beta_ref, self.beta_ref_rate, self.target(k_now),
+                                                                  k_now, meas.omega, omega_9)
+        if self._started and not waiting:
             self.beta_ref, self.beta_ref_rate = self._ramp(self.beta_ref, self.beta_ref_rate, self.target(k_now))
         self._started = True
-        e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
         n_ahead = Np + 2 if self.preview else 2
         kappa = curvature_ahead(self.path, proj.s, v_r, T, n_ahead)
         lead = self.params.beta_lead
         kappa_target = kappa if lead == 0.0 else curvature_ahead(self.path, proj.s + v_r * lead, v_r, T, n_ahead)
-        beta_ref = self.beta_ref_ahead(kappa_target)
+        # while waiting the horizon sees beta_ref held at 0: when the entry will start is not known
+        beta_ref = np.zeros(n_ahead) if waiting else self.beta_ref_ahead(kappa_target)
         beta_ref_dot = np.diff(beta_ref) / T
         # omega = kappa v - beta_ref_dot holds the course while the sideslip turns
         omega_r = omega_9 + v_r * (kappa[:-1] - proj.kappa_r) - beta_ref_dot
@@ -162,6 +173,14 @@ def yaw_feasible_accel(a: float, b: float, Iz: float, dFY_max: float, T: float) 
     yaw moment by I_z beta_accel; the rate bounds of eq. 13 let a FYf - b FYr change by at most (a + b) dFY_max T
     per step (the axles moving oppositely). docs/derivations.md eq. 10.1."""
     return (a + b) * dFY_max * T / Iz
+
+
+@jit
+def waits_for_turn_in(beta_ref: float, rate: float, target: float, kappa: float, omega: float, omega_9: float) -> bool:
+    """Not in the paper: True while a drift entry from grip must wait: beta_ref at rest at 0 (rad, rad/s), a
+    ``target`` that is not 0, and the yaw rate ``omega`` short of eq. 9's ``omega_9`` (rad/s) in the direction of the
+    turn of curvature ``kappa`` (1/m). A ramp under way (a reversal passing through 0) never waits."""
+    return beta_ref == 0.0 and rate == 0.0 and target != 0.0 and kappa * (omega - omega_9) < 0.0
 
 
 @jit
