@@ -104,7 +104,7 @@ def reversal_times(res, switches):
 
 
 ENTRY_VARIANTS = (("", []), (", allocation_midstep false", ["controller.allocation_midstep=false"]),
-                  (" profile entry", profile("entry")))
+                  (" profile entry", profile("entry")), (", tail_feedforward", ["controller.tail_feedforward=true"]))
 """The defaults; the lower layer on the measurement (the default before allocation_midstep became one); the
 entry that waits for the turn-in."""
 
@@ -134,14 +134,17 @@ def cases_circle_spiral():
 
 
 REVERSAL_VARIANTS = (
+    ("sideslip-mpc profile reversal without tail_feedforward", ["controller.tail_feedforward=false"]),
     ("sideslip-mpc profile reversal without beta_accel_auto", ["controller.beta_accel_auto=false"]),
-    ("sideslip-mpc profile reversal, beta_accel 50", ["controller.beta_accel_auto=false", "controller.beta_accel=50"]),
-    ("sideslip-mpc profile reversal, beta_accel 150", ["controller.beta_accel_auto=false", "controller.beta_accel=150"]),
-    ("sideslip-mpc profile reversal, beta_rate 40 without beta_accel_auto",
-     ["controller.beta_accel_auto=false", "controller.beta_rate=40"]),
+    ("sideslip-mpc profile reversal without tail_feedforward and beta_accel_auto (the profile before)",
+     ["controller.tail_feedforward=false", "controller.beta_accel_auto=false"]),
+    ("sideslip-mpc profile reversal without tail_feedforward, beta_accel 150",
+     ["controller.tail_feedforward=false", "controller.beta_accel_auto=false", "controller.beta_accel=150"]),
+    ("sideslip-mpc profile reversal without tail_feedforward, beta_rate 40",
+     ["controller.tail_feedforward=false", "controller.beta_accel_auto=false", "controller.beta_rate=40"]),
     ("sideslip-mpc profile reversal + entry", profile("entry")),
 )
-"""How the acceleration limit of profile 'reversal' compares (docs/sideslip-mpc.md), on R 20 and 17.5 m."""
+"""What each part of profile 'reversal' does (docs/sideslip-mpc.md), on R 20 and 17.5 m."""
 
 
 def cases_figure8(laps=3.0):

@@ -31,7 +31,7 @@ def solve_qp(mpc: LTVMPC) -> np.ndarray:
     return quadprog.solve_qp(H, -f, np.vstack((M, -M)).T, np.concatenate((lo, -up)), 0)[0]
 
 
-def step_model(mp: MPCParams, x, u_prev, dU, beta, v, v_r, ref: HorizonReference, d=None, gamma=1.0):
+def step_model(mp: MPCParams, x, u_prev, dU, beta, v, v_r, ref: HorizonReference, d=None, gamma=1.0, u_tail=None):
     """x[j+1] = A_j x + B u + c_j stepped one step at a time, every matrix built here from eq. 7-8
     and the e_beta row; c_j written out by hand (the exact affine term and the references' moves)."""
     nx = len(x)
@@ -49,7 +49,7 @@ def step_model(mp: MPCParams, x, u_prev, dU, beta, v, v_r, ref: HorizonReference
             c[E_BETA] = -mp.T * ref.omega_r[j] - (ref.beta_ref[j + 1] - ref.beta_ref[j])
         if j < mp.Nc:
             u = u + dU[j]
-        x = Ad @ x + Bd @ u + c
+        x = Ad @ x + Bd @ (u if u_tail is None or j < mp.Nc else u + u_tail[j]) + c
         if d is not None:
             D = Ad @ D + d
             xs.append(x + gamma ** (j + 1) * D)
@@ -85,6 +85,56 @@ def test_varying_condensing_equals_stepping_the_model(nx, affine):
     # the estimator's one-step prediction (eq. 17) includes the known moves of the references
     first = step_model(mp, x, u_prev, np.concatenate((sol.du, np.zeros(4 * (mp.Nc - 1)))), beta, v, v_r, ref)[0]
     np.testing.assert_allclose(sol.x_next_nominal, first, rtol=1e-10, atol=1e-12)
+
+
+def test_input_moves_past_the_control_horizon_enter_as_stepping_the_model_says():
+    mp = MPCParams(affine_term=True, compensation="direct")
+    mpc = LTVMPC(mp, VEH, Q5)
+    ref = varying_reference(mp.Np, 5)
+    rng = np.random.default_rng(3)
+    u_tail = np.zeros((mp.Np, 4))
+    u_tail[mp.Nc:] = rng.normal(0.0, 500.0, (mp.Np - mp.Nc, 4))
+    ref = HorizonReference(ref.kappa, ref.omega_r, ref.beta_ref, u_tail)
+    x, u_prev = np.array([0.3, -0.05, 0.2, 0.1, -0.02]), np.array([800.0, 1500.0, 3000.0, 2000.0])
+    d = np.array([0.002, -0.001, 0.01, 0.003, 0.004])
+    sol = mpc.solve(x, u_prev, -0.3, 9.2, ref.kappa[0], 9.0, d, float(ref.omega_r[0]), ref)
+    assert sol.ok
+    dU = solve_qp(mpc)
+    expect = step_model(mp, x, u_prev, dU, -0.3, 9.2, 9.0, ref, d, u_tail=u_tail)
+    np.testing.assert_allclose(mpc.last_prediction, expect, rtol=1e-6, atol=1e-8)
+    # the one-step prediction of eq. 17 does not see them (row 0 is inside the control horizon)
+    first = step_model(mp, x, u_prev, np.concatenate((sol.du, np.zeros(4 * (mp.Nc - 1)))), -0.3, 9.2, 9.0, ref)[0]
+    np.testing.assert_allclose(sol.x_next_nominal, first, rtol=1e-10, atol=1e-12)
+
+
+def test_tail_feedforward_turns_the_models_course_at_the_rate_asked_without_yaw_moment():
+    """Unbounded, each tail move changes the course rate of the model (B of eq. 8, built here) by the asked-for
+    change, and the speed and the yaw rate not at all; rows before Nc are zero. With eq. 13's rate bounds each
+    component moves toward that move by at most its bound per row and reaches it where the bound does not cut in."""
+    from driftlab.control.sideslip import tail_feedforward
+
+    mp = MPCParams()
+    beta, v = math.radians(-20.0), 9.1
+    Np, Nc = mp.Np, mp.Nc
+    course = np.full(Np + 1, 0.45)
+    course[18:] = np.linspace(0.45, -0.45, 6).tolist() + [-0.45] * (Np + 1 - 24)  # a curvature reversal
+    B = input_matrix(beta, v, VEH.m, VEH.Iz, VEH.a, VEH.b, 5)
+    free = tail_feedforward(beta, v, course, VEH.m, VEH.a, VEH.b, Nc, np.full(4, 1e12))
+    assert free.shape == (Np, 4) and np.all(free[:Nc] == 0.0)
+    rates = free @ B.T  # the change of each error's rate
+    np.testing.assert_allclose(rates[Nc:, E_PHI], course[Nc:Np] - course[Nc - 1], atol=1e-9)
+    np.testing.assert_allclose(rates[:, E_BETA], rates[:, E_PHI], atol=1e-12)  # the same force term
+    np.testing.assert_allclose(rates[:, 2], 0.0, atol=1e-9)  # e_v: no along-velocity force
+    np.testing.assert_allclose(rates[:, 3], 0.0, atol=1e-9)  # e_omega: no yaw moment
+    du_max = np.array([mp.dFX_max, mp.dFX_max, mp.dFY_max, mp.dFY_max]) * mp.T
+    tail = tail_feedforward(beta, v, course, VEH.m, VEH.a, VEH.b, Nc, du_max)
+    steps = np.diff(np.vstack((np.zeros(4), tail)), axis=0)
+    assert np.all(np.abs(steps) <= du_max * (1 + 1e-12)) and np.all(tail[:Nc] == 0.0)
+    short = free - tail  # what the bounds have not let through yet: never overshot, zero where not cut
+    assert np.all(short * free >= -1e-9)
+    assert np.any(np.abs(short[:, 2:]) > 1.0)  # the reversal asks for more than dFY_max T per step
+    reached = np.abs(steps) < du_max * (1 - 1e-9)
+    np.testing.assert_allclose(tail[reached], free[reached], atol=1e-9)
 
 
 @pytest.mark.parametrize("comp,gamma", [("direct", 1.0), ("filtered", 0.9), ("none", 0.98)])

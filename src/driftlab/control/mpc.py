@@ -93,6 +93,9 @@ class HorizonReference:
     """Yaw-rate reference at step j, rad/s; its moves enter the e_omega row as -(omega_r[j+1] - omega_r[j])."""
     beta_ref: np.ndarray | None = None
     """Sideslip reference at step j, rad (five-state model only); moves enter the e_beta row likewise."""
+    u_tail: np.ndarray | None = None
+    """Not in the paper: known moves of the input past the control horizon, shape (Np, NU), N: u[j] = u[Nc-1] +
+    u_tail[j] for j >= Nc instead of the held u[Nc-1] (rows j < Nc are zero); they enter c_j as B_d u_tail[j]."""
 
 
 class DisturbanceEstimator:
@@ -269,6 +272,8 @@ class LTVMPC:
         if nx > NX:
             beta_ref = np.asarray(ref.beta_ref, dtype=float)
             c_seq[:, E_BETA] -= beta_ref[1:Np + 1] - beta_ref[:Np]
+        if ref.u_tail is not None:
+            c_seq += np.asarray(ref.u_tail, dtype=float)[:Np] @ Bd.T
         return A_seq, Bd, c_seq, self._W
 
     def solve(self, x: np.ndarray, u_prev: np.ndarray, beta: float, v: float, kappa_r: float, v_r: float,

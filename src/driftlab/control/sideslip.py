@@ -62,6 +62,9 @@ class SideslipParams(Params):
                               "the raw d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
                               choices=("none", "direct", "filtered"))
     anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers")
+    tail_feedforward: bool = param(False, "-", "not in the paper: past the control horizon the predicted forces follow "
+                                   "the centripetal force of the curvature ahead (rate-bounded as eq. 13) instead of "
+                                   "being held at the last free step's (docs/derivations.md eq. 10.3)")
     entry_turn_in: bool = param(False, "-", "not in the paper: a drift entry from grip (beta_ref at rest at 0, a target "
                                 "that is not) starts only once the yaw rate has reached eq. 9's reference in the turn's "
                                 "direction, so the drift is not asked for while the car is still turning in "
@@ -75,7 +78,7 @@ class SideslipParams(Params):
 
 PROFILES: dict[str, dict[str, object]] = {
     "reversal": {"beta_ref": -20.0, "beta_weight": 1e4, "beta_rate": 60.0, "allocation_midstep": True,
-                 "beta_accel_auto": True},
+                 "beta_accel_auto": True, "tail_feedforward": True},
     "noisy": {"compensation": "filtered"},
     "entry": {"entry_turn_in": True},
 }
@@ -83,7 +86,10 @@ PROFILES: dict[str, dict[str, object]] = {
 figure-8: issue 10's prototype needed a beta weight >= 1e4, beta* 20 deg and a rate of 40-80 deg/s
 (60: the middle); the lower layer aimed at the middle of the held step halved the RMS error there
 (now the default); the acceleration limit of the rate bounds (beta_accel_auto) took the R 20 m
-figure-8 under issue 10's bounds but slows the entry of the circle, so it is not a default.
+figure-8 under issue 10's bounds but slows the entry of the circle, so it is not a default; the
+forces past the control horizon following the curvature ahead (tail_feedforward) removed most of
+the wrong-way run of beta before each reversal and halved the RMS error there, but leave the
+spiral a little worse (2 mm), so it is not a default either.
 'entry', for a drift entered from grip at the start: the entry waits for the turn-in; better on the circle,
 the spiral and most figure-8 runs, worse on one (R 17.5 m, road mu 0.8), so not a default.
 'noisy', for noisy measurements: the raw d_k of 'direct' accumulates the noise of every step over the
@@ -152,7 +158,13 @@ class SideslipController(HierarchicalController):
         if self.preview:
             # B stays at the measured beta over the horizon (eq. 8); evaluating it at the sideslip asked
             # for at each step was measured worse on the figure-8 (docs/sideslip-mpc.md)
-            horizon = HorizonReference(kappa[:-1], omega_r, beta_ref[:-1])
+            u_tail = None
+            if self.params.tail_feedforward:
+                veh = self.vehicle
+                # the course rate the references ahead ask for, omega_r + beta_ref_dot = eq. 9 + v_r (kappa_j - kappa_0)
+                u_tail = tail_feedforward(meas.beta, meas.v, omega_r + beta_ref_dot, veh.m, veh.a, veh.b, self.mp.Nc,
+                                          self.mpc.du_max[:4])
+            horizon = HorizonReference(kappa[:-1], omega_r, beta_ref[:-1], u_tail)
         return x, float(omega_r[0]), horizon
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
@@ -173,6 +185,24 @@ def yaw_feasible_accel(a: float, b: float, Iz: float, dFY_max: float, T: float) 
     yaw moment by I_z beta_accel; the rate bounds of eq. 13 let a FYf - b FYr change by at most (a + b) dFY_max T
     per step (the axles moving oppositely). docs/derivations.md eq. 10.1."""
     return (a + b) * dFY_max * T / Iz
+
+
+@jit
+def tail_feedforward(beta: float, v: float, course_rate: np.ndarray, m: float, a: float, b: float, Nc: int,
+                     du_max: np.ndarray) -> np.ndarray:
+    """Not in the paper: the input moves past the control horizon, (Np, 4) N in (FXf, FXr, FYf, FYr), that turn the
+    course of the MPC's own model (eq. 1 with B at the measured ``beta`` rad and ``v`` m/s, eq. 8) at
+    ``course_rate[j]`` rad/s: the force m v course_rate perpendicular to the velocity, split between the axles
+    without a yaw moment (FY b/L, a/L; FX halves). Row j is u_c[j] - u_c[Nc - 1] for j >= Nc, 0 before, moved at
+    most ``du_max`` (eq. 13's rate bounds, N per step) from row to row. docs/derivations.md eq. 10.3."""
+    Np = len(course_rate) - 1
+    out = np.zeros((Np, 4))
+    L = a + b
+    dirs = np.array((-0.5 * math.sin(beta), -0.5 * math.sin(beta), b / L * math.cos(beta), a / L * math.cos(beta)))
+    for j in range(Nc, Np):
+        want = m * v * (course_rate[j] - course_rate[Nc - 1]) * dirs
+        out[j] = np.minimum(np.maximum(want, out[j - 1] - du_max), out[j - 1] + du_max)
+    return out
 
 
 @jit
