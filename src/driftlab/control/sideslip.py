@@ -17,7 +17,12 @@ from kind ``paper`` (docs/sideslip-mpc.md):
   grip -> drift -> grip and a reversal are commanded as ramps;
 - the yaw-rate reference is eq. 9's minus d(beta_ref)/dt (holding the course while the
   sideslip turns needs omega = kappa v - beta_ref_dot), and, with ``preview``, the horizon
-  sees kappa, beta_ref and omega_r at every predicted step (time-varying condensing).
+  sees kappa, beta_ref and omega_r at every predicted step (time-varying condensing);
+- the lower layer evaluates eq. 3 at the middle of the held step (``allocation_midstep``);
+  options for the drift transitions (docs/derivations.md, section 10): an acceleration limit of
+  beta_ref from the lateral-force rate bound (``beta_accel_auto``), the forces past the control
+  horizon following the curvature ahead (``tail_feedforward``), a drift entry from grip that waits
+  for the turn-in (``entry_turn_in``).
 """
 
 from __future__ import annotations
