@@ -134,14 +134,14 @@ def cases_circle_spiral():
 
 
 REVERSAL_VARIANTS = (
-    ("sideslip-mpc profile reversal without tail_feedforward", ["controller.tail_feedforward=false"]),
-    ("sideslip-mpc profile reversal without beta_accel_auto", ["controller.beta_accel_auto=false"]),
-    ("sideslip-mpc profile reversal without tail_feedforward and beta_accel_auto (the profile before)",
-     ["controller.tail_feedforward=false", "controller.beta_accel_auto=false"]),
+    ("sideslip-mpc profile reversal without tail_feedforward (the profile before)", ["controller.tail_feedforward=false"]),
+    ("sideslip-mpc profile reversal + beta_accel_auto", ["controller.beta_accel_auto=true"]),
+    ("sideslip-mpc profile reversal without tail_feedforward, + beta_accel_auto",
+     ["controller.tail_feedforward=false", "controller.beta_accel_auto=true"]),
     ("sideslip-mpc profile reversal without tail_feedforward, beta_accel 150",
-     ["controller.tail_feedforward=false", "controller.beta_accel_auto=false", "controller.beta_accel=150"]),
+     ["controller.tail_feedforward=false", "controller.beta_accel=150"]),
     ("sideslip-mpc profile reversal without tail_feedforward, beta_rate 40",
-     ["controller.tail_feedforward=false", "controller.beta_accel_auto=false", "controller.beta_rate=40"]),
+     ["controller.tail_feedforward=false", "controller.beta_rate=40"]),
     ("sideslip-mpc profile reversal + entry", profile("entry")),
 )
 """What each part of profile 'reversal' does (docs/sideslip-mpc.md), on R 20 and 17.5 m."""
@@ -175,6 +175,16 @@ def cases_figure8(laps=3.0):
                            "seconds": round(time.time() - t0, 1)}
                     rows.append(row)
                     print(row, file=sys.stderr)
+    from driftlab.paths import PRESETS
+
+    track = [f"path.{k}={json.dumps(v)}" for k, v in PRESETS["track"].items()]
+    for name, ov in (("sideslip-mpc profile reversal", []), *REVERSAL_VARIANTS[:3]):
+        t0 = time.time()
+        r = simulate(load_config(None, DT + track + ["vehicle.mu=1.0", "controller.vehicle.mu=1.0"] + SIDESLIP
+                                 + profile("reversal") + ov), prediction_times=())
+        rows.append({"case": "track mu 1.0", "controller": name, **summarize(r), **entry_and_laps(r),
+                     "seconds": round(time.time() - t0, 1)})
+        print(rows[-1], file=sys.stderr)
     return rows
 
 

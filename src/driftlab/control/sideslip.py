@@ -83,22 +83,21 @@ class SideslipParams(Params):
 
 PROFILES: dict[str, dict[str, object]] = {
     "reversal": {"beta_ref": -20.0, "beta_weight": 1e4, "beta_rate": 60.0, "allocation_midstep": True,
-                 "beta_accel_auto": True, "tail_feedforward": True},
+                 "tail_feedforward": True},
     "noisy": {"compensation": "filtered"},
     "entry": {"entry_turn_in": True},
 }
-"""Named parameter sets, not defaults (chosen on figure-8 runs, docs/sideslip-mpc.md). 'reversal', for a
+"""Named parameter sets, not defaults (chosen on measured runs, docs/sideslip-mpc.md). 'reversal', for a
 figure-8: issue 10's prototype needed a beta weight >= 1e4, beta* 20 deg and a rate of 40-80 deg/s
 (60: the middle); the lower layer aimed at the middle of the held step halved the RMS error there
-(now the default); the acceleration limit of the rate bounds (beta_accel_auto) took the R 20 m
-figure-8 under issue 10's bounds but slows the entry of the circle, so it is not a default; the
-forces past the control horizon following the curvature ahead (tail_feedforward) removed most of
-the wrong-way run of beta before each reversal and halved the RMS error there, but leave the
-spiral a little worse (2 mm), so it is not a default either.
-'entry', for a drift entered from grip at the start: the entry waits for the turn-in; better on the circle,
-the spiral and most figure-8 runs, worse on one (R 17.5 m, road mu 0.8), so not a default.
-'noisy', for noisy measurements: the raw d_k of 'direct' accumulates the noise of every step over the
-horizon; the low-pass of eq. 17 (mpc.lp_tau) keeps the integral action (gamma = 1) without it."""
+(now the default); the forces past the control horizon following the curvature ahead
+(tail_feedforward) took the R 20 m figure-8 under issue 10's bounds, but change nothing on a circle
+and leave the spiral 2-3 mm worse, so it is not a default. (The acceleration limit of the rate bounds,
+beta_accel_auto, lowered the RMS of the figure-8 further but made its Monte Carlo worse, so it is in
+no profile.) 'entry', for a drift entered from grip at the start: the entry waits for the turn-in;
+better on the circle and the spiral, mixed elsewhere, so not a default. 'noisy', for noisy
+measurements: the raw d_k of 'direct' accumulates the noise of every step over the horizon; the
+low-pass of eq. 17 (mpc.lp_tau) keeps the integral action (gamma = 1) without it."""
 
 
 class SideslipController(HierarchicalController):
