@@ -185,9 +185,10 @@ class SideslipController(HierarchicalController):
 
 def yaw_feasible_accel(a: float, b: float, Iz: float, dFY_max: float, T: float) -> float:
     """Not in the paper: the acceleration limit of beta_ref (rad/s^2) whose corners the MPC can follow within one
-    step. A corner of the limiter steps omega_r's slope (omega_r = kappa v - beta_ref_dot) by beta_accel, i.e. the
-    yaw moment by I_z beta_accel; the rate bounds of eq. 13 let a FYf - b FYr change by at most (a + b) dFY_max T
-    per step (the axles moving oppositely). docs/derivations.md eq. 10.1."""
+    step. A corner of the limiter steps omega_r's slope (omega_r = kappa v - beta_ref_dot) by beta_accel (twice that
+    where speeding up turns into braking), i.e. the yaw moment by I_z beta_accel; the rate bounds of eq. 13 let
+    a FYf - b FYr change by at most (a + b) dFY_max T per step (the axles moving oppositely). docs/derivations.md
+    eq. 10.1."""
     return (a + b) * dFY_max * T / Iz
 
 
