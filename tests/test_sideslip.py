@@ -31,7 +31,7 @@ def solve_qp(mpc: LTVMPC) -> np.ndarray:
     return quadprog.solve_qp(H, -f, np.vstack((M, -M)).T, np.concatenate((lo, -up)), 0)[0]
 
 
-def step_model(mp: MPCParams, x, u_prev, dU, beta, v, v_r, ref: HorizonReference, d=None, gamma=1.0):
+def step_model(mp: MPCParams, x, u_prev, dU, beta, v, v_r, ref: HorizonReference, d=None, gamma=1.0, u_tail=None):
     """x[j+1] = A_j x + B u + c_j stepped one step at a time, every matrix built here from eq. 7-8
     and the e_beta row; c_j written out by hand (the exact affine term and the references' moves)."""
     nx = len(x)
@@ -49,7 +49,7 @@ def step_model(mp: MPCParams, x, u_prev, dU, beta, v, v_r, ref: HorizonReference
             c[E_BETA] = -mp.T * ref.omega_r[j] - (ref.beta_ref[j + 1] - ref.beta_ref[j])
         if j < mp.Nc:
             u = u + dU[j]
-        x = Ad @ x + Bd @ u + c
+        x = Ad @ x + Bd @ (u if u_tail is None or j < mp.Nc else u + u_tail[j]) + c
         if d is not None:
             D = Ad @ D + d
             xs.append(x + gamma ** (j + 1) * D)
@@ -85,6 +85,56 @@ def test_varying_condensing_equals_stepping_the_model(nx, affine):
     # the estimator's one-step prediction (eq. 17) includes the known moves of the references
     first = step_model(mp, x, u_prev, np.concatenate((sol.du, np.zeros(4 * (mp.Nc - 1)))), beta, v, v_r, ref)[0]
     np.testing.assert_allclose(sol.x_next_nominal, first, rtol=1e-10, atol=1e-12)
+
+
+def test_input_moves_past_the_control_horizon_enter_as_stepping_the_model_says():
+    mp = MPCParams(affine_term=True, compensation="direct")
+    mpc = LTVMPC(mp, VEH, Q5)
+    ref = varying_reference(mp.Np, 5)
+    rng = np.random.default_rng(3)
+    u_tail = np.zeros((mp.Np, 4))
+    u_tail[mp.Nc:] = rng.normal(0.0, 500.0, (mp.Np - mp.Nc, 4))
+    ref = HorizonReference(ref.kappa, ref.omega_r, ref.beta_ref, u_tail)
+    x, u_prev = np.array([0.3, -0.05, 0.2, 0.1, -0.02]), np.array([800.0, 1500.0, 3000.0, 2000.0])
+    d = np.array([0.002, -0.001, 0.01, 0.003, 0.004])
+    sol = mpc.solve(x, u_prev, -0.3, 9.2, ref.kappa[0], 9.0, d, float(ref.omega_r[0]), ref)
+    assert sol.ok
+    dU = solve_qp(mpc)
+    expect = step_model(mp, x, u_prev, dU, -0.3, 9.2, 9.0, ref, d, u_tail=u_tail)
+    np.testing.assert_allclose(mpc.last_prediction, expect, rtol=1e-6, atol=1e-8)
+    # the one-step prediction of eq. 17 does not see them (row 0 is inside the control horizon)
+    first = step_model(mp, x, u_prev, np.concatenate((sol.du, np.zeros(4 * (mp.Nc - 1)))), -0.3, 9.2, 9.0, ref)[0]
+    np.testing.assert_allclose(sol.x_next_nominal, first, rtol=1e-10, atol=1e-12)
+
+
+def test_tail_feedforward_turns_the_models_course_at_the_rate_asked_without_yaw_moment():
+    """Unbounded, each tail move changes the course rate of the model (B of eq. 8, built here) by the asked-for
+    change, and the speed and the yaw rate not at all; rows before Nc are zero. With eq. 13's rate bounds each
+    component moves toward that move by at most its bound per row and reaches it where the bound does not cut in."""
+    from driftlab.control.sideslip import tail_feedforward
+
+    mp = MPCParams()
+    beta, v = math.radians(-20.0), 9.1
+    Np, Nc = mp.Np, mp.Nc
+    course = np.full(Np + 1, 0.45)
+    course[18:] = np.linspace(0.45, -0.45, 6).tolist() + [-0.45] * (Np + 1 - 24)  # a curvature reversal
+    B = input_matrix(beta, v, VEH.m, VEH.Iz, VEH.a, VEH.b, 5)
+    free = tail_feedforward(beta, v, course, VEH.m, VEH.a, VEH.b, Nc, np.full(4, 1e12))
+    assert free.shape == (Np, 4) and np.all(free[:Nc] == 0.0)
+    rates = free @ B.T  # the change of each error's rate
+    np.testing.assert_allclose(rates[Nc:, E_PHI], course[Nc:Np] - course[Nc - 1], atol=1e-9)
+    np.testing.assert_allclose(rates[:, E_BETA], rates[:, E_PHI], atol=1e-12)  # the same force term
+    np.testing.assert_allclose(rates[:, 2], 0.0, atol=1e-9)  # e_v: no along-velocity force
+    np.testing.assert_allclose(rates[:, 3], 0.0, atol=1e-9)  # e_omega: no yaw moment
+    du_max = np.array([mp.dFX_max, mp.dFX_max, mp.dFY_max, mp.dFY_max]) * mp.T
+    tail = tail_feedforward(beta, v, course, VEH.m, VEH.a, VEH.b, Nc, du_max)
+    steps = np.diff(np.vstack((np.zeros(4), tail)), axis=0)
+    assert np.all(np.abs(steps) <= du_max * (1 + 1e-12)) and np.all(tail[:Nc] == 0.0)
+    short = free - tail  # what the bounds have not let through yet: never overshot, zero where not cut
+    assert np.all(short * free >= -1e-9)
+    assert np.any(np.abs(short[:, 2:]) > 1.0)  # the reversal asks for more than dFY_max T per step
+    reached = np.abs(steps) < du_max * (1 - 1e-9)
+    np.testing.assert_allclose(tail[reached], free[reached], atol=1e-9)
 
 
 @pytest.mark.parametrize("comp,gamma", [("direct", 1.0), ("filtered", 0.9), ("none", 0.98)])
@@ -155,6 +205,88 @@ def test_beta_ref_acceleration_limit_stops_on_the_target():
     assert np.all(landed[jumps])
     assert np.all(ref >= math.radians(-25.0) - 1e-12) and np.all(ref <= math.radians(25.0) + 1e-12)  # no overshoot
     assert ref[-1] == pytest.approx(math.radians(25.0))
+
+
+def test_rate_bound_acceleration_limit_is_a_yaw_moment_step_the_axles_can_make_in_one_step():
+    """beta_accel_auto: on a circle omega_r = kappa v - beta_ref_dot, so I_z times the change of d(omega_r)/dt per step
+    is the yaw-moment step the reference asks for. A corner of the limiter changes beta_ref's acceleration by at most
+    2 beta_accel (from speeding up to braking, the middle of a reversal), so that step is at most twice what the rate
+    bounds of eq. 13 let a FYf - b FYr move in one step, (a + b) dFY_max T (front and rear moving oppositely), and at
+    most once that from or to a constant rate; the landing on the target is exempt."""
+    ctrl = controller(beta_ref=-20.0, beta_rate=30.0, beta_accel_auto="true")
+    mp, veh = ctrl.mp, ctrl.vehicle
+    moment_step = (veh.a + veh.b) * mp.dFY_max * mp.T  # N m, by hand
+    assert ctrl.accel_step / mp.T == pytest.approx(moment_step / veh.Iz, rel=1e-12)
+    assert math.degrees(ctrl.accel_step / mp.T) == pytest.approx(75.95, abs=0.01)  # the defaults
+    s = np.arange(0.0, 160.0, 0.45)  # 9 m/s: one step
+    kappa = np.array([ctrl.path.point(si).kappa_r for si in s])
+    ref = ctrl.beta_ref_ahead(kappa)
+    omega_r = 9.0 * kappa[:-1] - np.diff(ref) / mp.T
+    step = veh.Iz * np.abs(np.diff(np.diff(omega_r) / mp.T))  # uses kappa[j..j+2], ref[j..j+3]
+    n = len(step)
+    same_kappa = (kappa[:n] == kappa[1:n + 1]) & (kappa[1:n + 1] == kappa[2:n + 2])
+    on_target = np.isin(ref, (0.0, math.radians(-20.0), math.radians(20.0)))
+    landing = on_target[1:n + 1] | on_target[2:n + 2] | on_target[3:n + 3]
+    checked = same_kappa & ~landing
+    assert np.count_nonzero(checked) > 20
+    assert np.all(step[checked] <= 2.0 * moment_step * (1 + 1e-9))
+    rate = np.abs(np.diff(ref)) / mp.T
+    cruise = np.isclose(rate[1:n + 1], math.radians(30.0)) | np.isclose(rate[2:n + 2], math.radians(30.0))
+    assert np.count_nonzero(checked & cruise) > 5  # beta_rate 30: the ramps reach the rate limit
+    assert np.all(step[checked & cruise] <= moment_step * (1 + 1e-9))
+    assert ref[-1] == pytest.approx(math.radians(20.0))  # lands on the right turn's target
+    assert np.max(rate) <= math.radians(30.0) * (1 + 1e-12)
+    # with the auto limit off, beta_accel is used as given
+    assert controller(beta_accel=150.0).accel_step == pytest.approx(math.radians(150.0) * mp.T)
+
+
+def test_turn_in_wait_only_holds_an_entry_from_rest_at_zero():
+    from driftlab.control.sideslip import waits_for_turn_in
+
+    left, b = 1 / 30, math.radians(-30.0)
+    assert waits_for_turn_in(0.0, 0.0, b, left, 0.1, 0.33)  # still turning in: wait
+    assert not waits_for_turn_in(0.0, 0.0, b, left, 0.34, 0.33)  # turned in: go
+    assert waits_for_turn_in(0.0, 0.0, -b, -left, -0.1, -0.33)  # mirrored
+    assert not waits_for_turn_in(0.0, 0.0, 0.0, 0.0, 0.0, 0.33)  # a straight: nothing to enter
+    assert not waits_for_turn_in(0.0, 1.0, b, left, 0.1, 0.33)  # a reversal passing through 0 never waits
+    assert not waits_for_turn_in(-0.01, 0.0, b, left, 0.1, 0.33)  # a drift under way never waits
+
+
+def test_entry_turn_in_starts_the_ramp_when_the_yaw_rate_reaches_eq_9():
+    """circle30 (nominal plant) from the start on the tangent, omega = 0: beta_ref stays 0 while omega is short of the
+    logged omega_r (eq. 9 while beta_ref rests), and ramps from the step after it is reached."""
+    r = simulate(load_config(None, ['controller.kind="sideslip-mpc"', "controller.entry_turn_in=true"]), duration=3.0,
+                 prediction_times=())
+    c = r.columns
+    moving = np.nonzero(c["beta_ref"] != 0.0)[0]
+    assert len(moving) and moving[0] > 2
+    k = moving[0]
+    assert np.all(c["omega"][:k] < c["omega_r"][:k])  # waiting: omega_r is eq. 9's (beta_ref at rest)
+    assert c["beta_ref"][k] == pytest.approx(-math.radians(60.0) * 0.05)  # one step of the rate limit
+    # from step k omega_r is eq. 9's minus the planned beta_ref_dot (one rate step on): eq. 9's was reached at k
+    omega_9 = c["omega_r"][k] + (c["beta_ref"][k + 1] - c["beta_ref"][k]) / 0.05
+    assert c["omega"][k] >= omega_9
+
+
+def test_midstep_allocation_state_is_the_measurement_at_a_drift_equilibrium():
+    """At the equilibrium of section 9 (total force m v^2/R perpendicular to the velocity, F_Y split b/L, a/L, omega
+    = v/R) eq. 1's rates vanish, so the middle of the held step is the measurement; off it, the state moves by T/2
+    times the rates of eq. 1 written out here."""
+    ctrl = controller()
+    veh = ctrl.vehicle
+    assert ctrl.params.allocation_midstep
+    R, v, beta = 30.0, 10.0, math.radians(-30.0)
+    F = veh.m * v ** 2 / R
+    FX, FY = -F * math.sin(beta), F * math.cos(beta)
+    u = np.array((0.5 * FX, 0.5 * FX, veh.b / veh.L * FY, veh.a / veh.L * FY))
+    meas = Measurement(0.0, 0.0, 0.0, beta, v / R, v)
+    np.testing.assert_allclose(ctrl._allocation_state(meas, u), (beta, v / R, v), atol=1e-12)
+    u2 = u + np.array((100.0, -50.0, 400.0, -300.0))
+    got = ctrl._allocation_state(meas, u2)
+    fx, fy = u2[0] + u2[1], u2[2] + u2[3]
+    rates = ((fy * math.cos(beta) - fx * math.sin(beta)) / (veh.m * v) - v / R,
+             (veh.a * u2[2] - veh.b * u2[3]) / veh.Iz, (fx * math.cos(beta) + fy * math.sin(beta)) / veh.m)
+    np.testing.assert_allclose(got, np.array((beta, v / R, v)) + 0.5 * ctrl.T * np.array(rates), rtol=1e-12)
 
 
 def test_yaw_reference_subtracts_beta_ref_rate_and_the_horizon_sees_it():

@@ -17,7 +17,12 @@ from kind ``paper`` (docs/sideslip-mpc.md):
   grip -> drift -> grip and a reversal are commanded as ramps;
 - the yaw-rate reference is eq. 9's minus d(beta_ref)/dt (holding the course while the
   sideslip turns needs omega = kappa v - beta_ref_dot), and, with ``preview``, the horizon
-  sees kappa, beta_ref and omega_r at every predicted step (time-varying condensing).
+  sees kappa, beta_ref and omega_r at every predicted step (time-varying condensing);
+- the lower layer evaluates eq. 3 at the middle of the held step (``allocation_midstep``);
+  options for the drift transitions (docs/derivations.md, section 10): an acceleration limit of
+  beta_ref from the lateral-force rate bound (``beta_accel_auto``), the forces past the control
+  horizon following the curvature ahead (``tail_feedforward``), a drift entry from grip that waits
+  for the turn-in (``entry_turn_in``).
 """
 
 from __future__ import annotations
@@ -52,6 +57,9 @@ class SideslipParams(Params):
     kappa_straight: float = param(1e-3, "1/m", "beta_ref = 0 where |kappa| is below this (straights)", ge=0)
     beta_accel: float = param(0.0, "deg/s^2", "acceleration limit of beta_ref (0: none, a ramp at beta_rate whose "
                               "corners jump omega_r by beta_rate)", ge=0)
+    beta_accel_auto: bool = param(False, "-", "not in the paper: beta_accel from the MPC's lateral-force rate bound, the "
+                                  "yaw acceleration whose moment the two axles add in one step, (a + b) dFY_max T / I_z of "
+                                  "the belief (76 deg/s^2 at the defaults; docs/derivations.md eq. 10.1); replaces beta_accel")
     beta_lead: float = param(0.0, "s", "beta_ref's target is read at the curvature v_r beta_lead ahead (0: where the "
                              "vehicle is; |beta_ref| / beta_rate centres a reversal's ramp on the curvature switch)", ge=0, le=10)
     preview: bool = param(True, "-", "the horizon sees kappa, beta_ref and omega_r ahead (false: frozen, as the paper)")
@@ -59,21 +67,37 @@ class SideslipParams(Params):
                               "the raw d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
                               choices=("none", "direct", "filtered"))
     anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers")
-    allocation_midstep: bool = param(False, "-", "the lower layer evaluates eq. 3 at the middle of the held step "
-                                     "(beta, omega moved by eq. 1 under the commanded forces) instead of at its start")
+    tail_feedforward: bool = param(False, "-", "not in the paper: past the control horizon the predicted forces follow "
+                                   "the centripetal force of the curvature ahead (rate-bounded as eq. 13) instead of "
+                                   "being held at the last free step's (docs/derivations.md eq. 10.3)")
+    entry_turn_in: bool = param(False, "-", "not in the paper: a drift entry from grip (beta_ref at rest at 0, a target "
+                                "that is not) starts only once the yaw rate has reached eq. 9's reference in the turn's "
+                                "direction, so the drift is not asked for while the car is still turning in "
+                                "(docs/sideslip-mpc.md)")
+    allocation_midstep: bool = param(True, "-", "not in the paper: the lower layer evaluates eq. 3 at the middle of the "
+                                     "held step (beta, omega moved by eq. 1 under the commanded forces) instead of at its "
+                                     "start (false: the paper's Algorithm 1 on the measurement; docs/derivations.md eq. 10.2)")
     check_equilibrium: bool = param(True, "-", "refuse, before the run, a request whose drift has no equilibrium "
                                     "in the controller's model (driftlab.experiments.equilibrium)")
 
 
 PROFILES: dict[str, dict[str, object]] = {
-    "reversal": {"beta_ref": -20.0, "beta_weight": 1e4, "beta_rate": 60.0, "allocation_midstep": True},
+    "reversal": {"beta_ref": -20.0, "beta_weight": 1e4, "beta_rate": 60.0, "allocation_midstep": True,
+                 "tail_feedforward": True},
     "noisy": {"compensation": "filtered"},
+    "entry": {"entry_turn_in": True},
 }
-"""Named parameter sets, not defaults (chosen on figure-8 runs, docs/sideslip-mpc.md). 'reversal', for a
+"""Named parameter sets, not defaults (chosen on measured runs, docs/sideslip-mpc.md). 'reversal', for a
 figure-8: issue 10's prototype needed a beta weight >= 1e4, beta* 20 deg and a rate of 40-80 deg/s
-(60: the middle); the lower layer aimed at the middle of the held step halved the RMS error there.
-'noisy', for noisy measurements: the raw d_k of 'direct' accumulates the noise of every step over the
-horizon; the low-pass of eq. 17 (mpc.lp_tau) keeps the integral action (gamma = 1) without it."""
+(60: the middle); the lower layer aimed at the middle of the held step halved the RMS error there
+(now the default); the forces past the control horizon following the curvature ahead
+(tail_feedforward) took the R 20 m figure-8 under issue 10's bounds, but change nothing on a circle
+and leave the spiral 2-3 mm worse, so it is not a default. (The acceleration limit of the rate bounds,
+beta_accel_auto, lowered the RMS of the figure-8 further but made its Monte Carlo worse, so it is in
+no profile.) 'entry', for a drift entered from grip at the start: the entry waits for the turn-in;
+better on the circle and the spiral, mixed elsewhere, so not a default. 'noisy', for noisy
+measurements: the raw d_k of 'direct' accumulates the noise of every step over the horizon; the
+low-pass of eq. 17 (mpc.lp_tau) keeps the integral action (gamma = 1) without it."""
 
 
 class SideslipController(HierarchicalController):
@@ -89,7 +113,10 @@ class SideslipController(HierarchicalController):
         q = (*cfg.mpc.Q, params.beta_weight)
         self.beta_star = math.radians(params.beta_ref)
         self.rate_step = math.radians(params.beta_rate) * cfg.mpc.T  # largest move of beta_ref per step
-        self.accel_step = math.radians(params.beta_accel) * cfg.mpc.T  # largest change of its rate per step
+        veh = cfg.controller.vehicle
+        accel = (yaw_feasible_accel(veh.a, veh.b, veh.Iz, cfg.mpc.dFY_max, cfg.mpc.T) if params.beta_accel_auto
+                 else math.radians(params.beta_accel))
+        self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
         super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q)
 
     def reset(self) -> None:
@@ -113,16 +140,20 @@ class SideslipController(HierarchicalController):
 
     def _tracking(self, meas: Measurement, proj, v_r: float):
         T, Np = self.T, self.mp.Np
-        if self._started:
-            k_now = self.path.point(proj.s + v_r * self.params.beta_lead).kappa_r
+        e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
+        k_now = self.path.point(proj.s + v_r * self.params.beta_lead).kappa_r
+        # not in the paper: a drift entry from grip waits until the car has turned in (entry_turn_in)
+        waiting = self.params.entry_turn_in and waits_for_turn_in(self.beta_ref, self.beta_ref_rate, self.target(k_now),
+                                                                  k_now, meas.omega, omega_9)
+        if self._started and not waiting:
             self.beta_ref, self.beta_ref_rate = self._ramp(self.beta_ref, self.beta_ref_rate, self.target(k_now))
         self._started = True
-        e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
         n_ahead = Np + 2 if self.preview else 2
         kappa = curvature_ahead(self.path, proj.s, v_r, T, n_ahead)
         lead = self.params.beta_lead
         kappa_target = kappa if lead == 0.0 else curvature_ahead(self.path, proj.s + v_r * lead, v_r, T, n_ahead)
-        beta_ref = self.beta_ref_ahead(kappa_target)
+        # while waiting the horizon sees beta_ref held at 0: when the entry will start is not known
+        beta_ref = np.zeros(n_ahead) if waiting else self.beta_ref_ahead(kappa_target)
         beta_ref_dot = np.diff(beta_ref) / T
         # omega = kappa v - beta_ref_dot holds the course while the sideslip turns
         omega_r = omega_9 + v_r * (kappa[:-1] - proj.kappa_r) - beta_ref_dot
@@ -131,7 +162,13 @@ class SideslipController(HierarchicalController):
         if self.preview:
             # B stays at the measured beta over the horizon (eq. 8); evaluating it at the sideslip asked
             # for at each step was measured worse on the figure-8 (docs/sideslip-mpc.md)
-            horizon = HorizonReference(kappa[:-1], omega_r, beta_ref[:-1])
+            u_tail = None
+            if self.params.tail_feedforward:
+                veh = self.vehicle
+                # the course rate the references ahead ask for, omega_r + beta_ref_dot = eq. 9 + v_r (kappa_j - kappa_0)
+                u_tail = tail_feedforward(meas.beta, meas.v, omega_r + beta_ref_dot, veh.m, veh.a, veh.b, self.mp.Nc,
+                                          self.mpc.du_max[:4])
+            horizon = HorizonReference(kappa[:-1], omega_r, beta_ref[:-1], u_tail)
         return x, float(omega_r[0]), horizon
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
@@ -144,6 +181,41 @@ class SideslipController(HierarchicalController):
 
     def _references_logged(self) -> dict[str, float]:
         return {"beta_ref": float(self.beta_ref)}
+
+
+def yaw_feasible_accel(a: float, b: float, Iz: float, dFY_max: float, T: float) -> float:
+    """Not in the paper: the acceleration limit of beta_ref (rad/s^2) whose corners the MPC can follow within one
+    step. A corner of the limiter steps omega_r's slope (omega_r = kappa v - beta_ref_dot) by beta_accel (twice that
+    where speeding up turns into braking), i.e. the yaw moment by I_z beta_accel; the rate bounds of eq. 13 let
+    a FYf - b FYr change by at most (a + b) dFY_max T per step (the axles moving oppositely). docs/derivations.md
+    eq. 10.1."""
+    return (a + b) * dFY_max * T / Iz
+
+
+@jit
+def tail_feedforward(beta: float, v: float, course_rate: np.ndarray, m: float, a: float, b: float, Nc: int,
+                     du_max: np.ndarray) -> np.ndarray:
+    """Not in the paper: the input moves past the control horizon, (Np, 4) N in (FXf, FXr, FYf, FYr), that turn the
+    course of the MPC's own model (eq. 1 with B at the measured ``beta`` rad and ``v`` m/s, eq. 8) at
+    ``course_rate[j]`` rad/s: the force m v course_rate perpendicular to the velocity, split between the axles
+    without a yaw moment (FY b/L, a/L; FX halves). Row j is u_c[j] - u_c[Nc - 1] for j >= Nc, 0 before, moved at
+    most ``du_max`` (eq. 13's rate bounds, N per step) from row to row. docs/derivations.md eq. 10.3."""
+    Np = len(course_rate) - 1
+    out = np.zeros((Np, 4))
+    L = a + b
+    dirs = np.array((-0.5 * math.sin(beta), -0.5 * math.sin(beta), b / L * math.cos(beta), a / L * math.cos(beta)))
+    for j in range(Nc, Np):
+        want = m * v * (course_rate[j] - course_rate[Nc - 1]) * dirs
+        out[j] = np.minimum(np.maximum(want, out[j - 1] - du_max), out[j - 1] + du_max)
+    return out
+
+
+@jit
+def waits_for_turn_in(beta_ref: float, rate: float, target: float, kappa: float, omega: float, omega_9: float) -> bool:
+    """Not in the paper: True while a drift entry from grip must wait: beta_ref at rest at 0 (rad, rad/s), a
+    ``target`` that is not 0, and the yaw rate ``omega`` short of eq. 9's ``omega_9`` (rad/s) in the direction of the
+    turn of curvature ``kappa`` (1/m). A ramp under way (a reversal passing through 0) never waits."""
+    return beta_ref == 0.0 and rate == 0.0 and target != 0.0 and kappa * (omega - omega_9) < 0.0
 
 
 @jit
