@@ -14,8 +14,8 @@ Truth and belief are apart:
   them. A key not given there takes the truth's value *of the same file*, so a
   belief differs from the truth only where it is set apart.
 
-``[path]``, ``[plant]`` and ``[controller]`` each name a ``kind`` from their
-registry (:mod:`driftlab.registry`); their other keys are the kind's parameters.
+``[path]``, ``[plant]``, ``[controller]`` and ``[estimator]`` (not in the paper) each name a
+``kind`` from their registry (:mod:`driftlab.registry`); their other keys are the kind's parameters.
 
 The defaults are the paper's Table 2, "Vehicle and control parameters"
 (Xiao et al.); constants the paper leaves unstated are marked "not in the paper"
@@ -203,14 +203,18 @@ class ControllerConfig:
 def _part_registries() -> dict[str, Any]:
     # imported here: the part modules import this module for param() and the sections
     from driftlab.control import CONTROLLERS
+    from driftlab.estimators import ESTIMATORS
     from driftlab.paths import PATHS
     from driftlab.plants import PLANTS
 
-    return {"path": PATHS, "plant": PLANTS, "controller": CONTROLLERS}
+    return {"path": PATHS, "plant": PLANTS, "controller": CONTROLLERS, "estimator": ESTIMATORS}
 
 
-DEFAULT_KINDS = {"path": "circle", "plant": "nominal", "controller": "paper"}
-"""The kinds of a config that names none: the paper's 30 m circle, the nominal plant, the paper's controller."""
+DEFAULT_KINDS = {"path": "circle", "plant": "nominal", "controller": "paper", "estimator": "none"}
+"""The kinds of a config that names none: the paper's 30 m circle, the nominal plant, the paper's controller,
+no state estimator (the controller sees the measurement, as in the paper)."""
+PARTS = tuple(DEFAULT_KINDS)
+"""The sections chosen by kind from a registry."""
 
 
 def _default_part(part: str) -> PartConfig:
@@ -237,12 +241,14 @@ class Config:
     scenario: ScenarioParams = field(default_factory=ScenarioParams)
     limits: LimitsParams = field(default_factory=LimitsParams)
     measurement: MeasurementParams = field(default_factory=MeasurementParams)
+    estimator: PartConfig = field(default_factory=lambda: _default_part("estimator"))
+    """Not in the paper: what sits between the sensor and the controller (default none, a pass-through)."""
 
     def __post_init__(self) -> None:
         if self.mpc.Nc > self.mpc.Np:
             raise ConfigError(f"mpc.Nc = {self.mpc.Nc} must not exceed mpc.Np = {self.mpc.Np}")
         regs = _part_registries()
-        for part in ("path", "plant", "controller"):
+        for part in PARTS:
             kind = regs[part][getattr(self, part).kind]
             if not isinstance(getattr(self, part).params, kind.params):
                 raise ConfigError(f"[{part}] params of kind {kind.name!r} must be a {kind.params.__name__}")
@@ -364,7 +370,7 @@ def config_from_dict(data: dict) -> Config:
     built: dict[str, Any] = {}
     for section, cls in PLAIN_SECTIONS.items():
         built[section] = _build_params(section, cls, data.get(section, {}))
-    for part in ("path", "plant"):
+    for part in ("path", "plant", "estimator"):
         values = dict(data.get(part, {}))
         kind = _kind_of(part, values)
         values.pop("kind", None)

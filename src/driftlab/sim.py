@@ -1,7 +1,8 @@
-"""The closed loop: plant -> sensor -> controller -> actuator delay -> plant, one controller step at a time.
+"""The closed loop: plant -> sensor -> estimator -> controller -> actuator delay -> plant, one controller step at a time.
 
-:class:`ClosedLoop` composes the parts (any plant, controller, path and sensor that
-follow their protocols); :meth:`ClosedLoop.step` advances one sample and returns
+:class:`ClosedLoop` composes the parts (any plant, controller, path, sensor and state
+estimator that follow their protocols; the estimator is not in the paper and is a
+pass-through by default); :meth:`ClosedLoop.step` advances one sample and returns
 its row, so a user can drive the loop and look inside it; :meth:`ClosedLoop.run`
 does the whole run and returns a :class:`SimResult`, the labelled record that
 :func:`driftlab.results.save_run` writes. :func:`simulate` builds every part from a
@@ -22,6 +23,7 @@ import numpy as np
 from driftlab.config import Config, LimitsParams, MeasurementParams
 from driftlab.control import Controller, build_controller
 from driftlab.errors import DriftlabInputError
+from driftlab.estimators import FORCE_NAMES, PassThrough, build_estimator
 from driftlab.paths import ReferencePath, build_path, path_metrics
 from driftlab.plants import Plant, build_plant
 from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES, WHEEL_NAMES, ZERO_COMMAND, ActuatorCommand, Measurement
@@ -35,8 +37,11 @@ end of that interval, i.e. what the applied command produced; e_d_true the later
 of the true position and s_true the arc length of its projection on the path. Then the controller's diagnostics at t_k (the paper's controller:
 e_d, e_phi, e_v, e_omega as it computed them from its possibly noisy measurement, F*_cmd
 its commanded body forces, the QP's status and iterations, ...), then the plant's
-extra columns (the double-track plant: per-wheel slip, utilization, load).
+extra columns (the double-track plant: per-wheel slip, utilization, load), then the estimator's
+(kind ``kalman``, not in the paper: x_est ... v_est, the estimate the controller saw, and its rate states).
 """
+FORCE_COLUMNS = tuple(f"{n}_cmd" for n in FORCE_NAMES)
+"""The controller diagnostics a model-driven estimator reads: the commanded axle forces."""
 
 MAX_STEPS = 2_000_000
 """Longest run in controller steps (the log is held in memory)."""
@@ -110,6 +115,8 @@ class ClosedLoop:
     plant, controller : objects following :class:`driftlab.plants.Plant` and :class:`driftlab.control.Controller`.
     path : the reference the run is judged against (e_d_true, limits, metrics).
     sensor : ``read(truth) -> Measurement`` and ``reset(seed)``; default: the truth, unchanged.
+    estimator : ``update(meas, forces) -> Measurement``, ``reset()`` and ``columns()`` (:mod:`driftlab.estimators`,
+        not in the paper); what the controller sees is its estimate. Default: a pass-through.
     delay_steps : controller steps between a command and its application (zero commands fill the gap).
     limits : when the run stops because the vehicle is lost.
     v0 : initial speed, m/s (the path's v_ref(0) where it has a speed profile); the vehicle starts at the
@@ -117,9 +124,10 @@ class ClosedLoop:
     """
 
     def __init__(self, plant: Plant, controller: Controller, path: ReferencePath, sensor=None, delay_steps: int = 0,
-                 limits: LimitsParams = LimitsParams(), v0: float = 10.0):
+                 limits: LimitsParams = LimitsParams(), v0: float = 10.0, estimator=None):
         self.plant, self.controller, self.path = plant, controller, path
         self.sensor = sensor if sensor is not None else GaussianSensor()
+        self.estimator = estimator if estimator is not None else PassThrough()
         self.delay_steps = int(delay_steps)
         self.limits = limits
         self.v0 = v0
@@ -133,7 +141,9 @@ class ClosedLoop:
         self.plant.reset(Measurement(start.x, start.y, start.psi_r, 0.0, 0.0, self.v0 if v_start is None else v_start))
         self.controller.reset()
         self.sensor.reset(seed)
-        self._queue = deque([ZERO_COMMAND] * self.delay_steps)
+        self.estimator.reset()
+        self._queue = deque([(ZERO_COMMAND, None)] * self.delay_steps)
+        self._forces = None
         self.k = 0
         self.s_true = 0.0
         self.status = "ok"
@@ -159,12 +169,14 @@ class ClosedLoop:
             self.status = status
             self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
             return None
-        meas = self.sensor.read(truth)
+        meas = self.estimator.update(self.sensor.read(truth), self._forces)
         t0 = time.perf_counter()
         command, diag = self.controller.step(meas)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
-        self._queue.append(command)
-        applied: ActuatorCommand = self._queue.popleft()
+        forces = tuple(diag[c] for c in FORCE_COLUMNS) if FORCE_COLUMNS[-1] in diag else None
+        self._queue.append((command, forces))
+        applied: ActuatorCommand
+        applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
         try:
             self.plant.advance(applied, self.T)
         except (FloatingPointError, OverflowError, ZeroDivisionError, ValueError):
@@ -173,7 +185,8 @@ class ClosedLoop:
         f = self.plant.axle_forces()
         # the signals are flat frozen dataclasses of floats: their __dict__ is asdict() without its deep copy
         row = {"t": self.k * self.T, **truth.__dict__, **applied.__dict__, **f.__dict__,
-               "e_d_true": e_d_true, "s_true": self.s_true, **diag, **self.plant.extra_columns()}
+               "e_d_true": e_d_true, "s_true": self.s_true, **diag, **self.plant.extra_columns(),
+               **self.estimator.columns()}
         self.k += 1
         return row
 
@@ -264,7 +277,8 @@ def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     plant = build_plant(cfg)
     controller = build_controller(cfg, path)
     return ClosedLoop(plant, controller, path, GaussianSensor(cfg.measurement),
-                      cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref)
+                      cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,
+                      estimator=build_estimator(cfg))
 
 
 def simulate(cfg: Config, duration: float | None = None, progress: bool | None = None,
