@@ -2,7 +2,8 @@
 
     python benchmarks/robustness.py [N] [--seed 1] [--jobs J] [--dask local|ADDRESS]
                                     [--plants nominal,double-track] [--studies mismatch,matched]
-                                    [--path circle30] [--controller paper] [--set KEY=VALUE ...] [--out FILE.json]
+                                    [--path circle30] [--controller paper] [--profile NAME] [--noise low,high]
+                                    [--estimator none|kalman] [--set KEY=VALUE ...] [--out FILE.json]
 
 Two studies. ``mismatch`` (the robustness study): the TRUTH (road mu, mass, yaw
 inertia) is drawn and the controller keeps its nominal belief (mu 1.0, the paper's
@@ -14,6 +15,9 @@ high = 5 x low) it runs N draws (default 40) of the full 80 s circle30 with
 vehicle.mu uniform in [0.6, 1.0] and vehicle.m, vehicle.Iz uniform within +-15 %
 of the paper's values. Every cell uses the same seed, so the draws (mu, m, Iz and
 the noise seed) are the same across studies, plants and noise levels.
+
+``--estimator kalman`` puts the state estimator of docs/estimator.md (not in the paper)
+between the sensor and the controller; its R is each level's noise.
 
 Writes benchmarks/results/robustness.json (the definition, per-cell summary and
 rows) and prints a Markdown table. The e_d statistics are over the runs that
@@ -84,6 +88,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controller", default="paper", help="controller kind (default paper)")
     ap.add_argument("--set", action="append", default=[], help="config override for every run, e.g. controller.beta_ref=-30")
     ap.add_argument("--profile", default=None, help="a named profile of the controller kind (e.g. reversal)")
+    ap.add_argument("--noise", default=",".join(NOISE_LEVELS), help="comma-separated noise levels (default low,high)")
+    ap.add_argument("--estimator", default="none", help="estimator kind between sensor and controller (default none)")
+    ap.add_argument("--estimator-profile", default=None, help="a named profile of the estimator kind (e.g. belief)")
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated seconds; default the full 80 s circle30 (shorter only for a smoke check)")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "robustness.json"))
@@ -98,13 +105,22 @@ def main(argv: list[str] | None = None) -> int:
         from driftlab.control import profile_sets
 
         args.set = [*profile_sets(args.controller, args.profile), *args.set]
+    if args.estimator != "none":
+        from driftlab.estimators import ESTIMATORS
+
+        est = ESTIMATORS.profile_sets(args.estimator, args.estimator_profile) if args.estimator_profile else []
+        args.set = [f'estimator.kind="{args.estimator}"', *est, *args.set]
+    levels = args.noise.split(",")
+    unknown = sorted(set(levels) - set(NOISE_LEVELS))
+    if unknown:
+        ap.error(f"unknown noise level {unknown[0]!r}; known: {', '.join(NOISE_LEVELS)}")
     studies = args.studies.split(",")
 
     t0 = time.perf_counter()
     cells = []
     for study in studies:
         for plant in plants:
-            for level in NOISE_LEVELS:
+            for level in levels:
                 t = time.perf_counter()
                 cell = run_cell(study, plant, level, args.samples, args.seed, jobs, args.dask, args.duration,
                                 args.path, args.controller, tuple(args.set))
@@ -118,10 +134,12 @@ def main(argv: list[str] | None = None) -> int:
     total_runs = sum(c["summary"]["runs"] for c in cells)
 
     doc = {
-        "definition": {"path": args.path, "controller": args.controller, "profile": args.profile, "set": args.set,
+        "definition": {"command": "python benchmarks/robustness.py " + " ".join(sys.argv[1:] if argv is None else argv),
+                       "path": args.path, "controller": args.controller, "profile": args.profile,
+                       "estimator": args.estimator, "estimator_profile": args.estimator_profile, "set": args.set,
                        "duration": args.duration or "the path's default",
                        "samples_per_cell": args.samples, "seed": args.seed, "plants": plants,
-                       "noise_levels": NOISE_LEVELS, "controller_config": "defaults (driftlab config) with --set",
+                       "noise_levels": {k: NOISE_LEVELS[k] for k in levels}, "controller_config": "defaults (driftlab config) with --set",
                        "studies": {k: ("belief follows each drawn truth value" if v else
                                        "truth drawn, controller belief nominal (mu 1.0, the paper's m, I_z)")
                                    for k, v in STUDIES.items() if k in studies},

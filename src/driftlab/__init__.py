@@ -7,6 +7,8 @@ written by you:
 - plants (:data:`PLANTS`): the simulated vehicle, the truth (``[vehicle]``, ``[tire]``, ``[plant]``);
 - controllers (:data:`CONTROLLERS`): what drives it, with its own belief of the vehicle
   (``[controller.vehicle]``, ``[controller.tire]``); ``Controller`` is their interface;
+- estimators (:data:`ESTIMATORS`, not in the paper): what sits between the sensor and the
+  controller (``[estimator]``; default ``none``, the measurement as it is);
 - :class:`ClosedLoop` composes them step by step; :func:`simulate` builds and runs a
   whole config; :func:`save_run` writes a :class:`SimResult` as a run folder.
 
@@ -27,6 +29,7 @@ _EXPORTS = {
     "driftlab.plants": ("PLANTS", "Plant", "build_plant"),
     "driftlab.control": ("CONTROLLERS", "Controller", "build_controller"),
     "driftlab.control.hierarchical": ("HierarchicalController",),
+    "driftlab.estimators": ("ESTIMATORS", "Estimator", "build_estimator"),
     "driftlab.signals": ("Measurement", "ActuatorCommand", "AxleForces"),
     "driftlab.sim": ("ClosedLoop", "GaussianSensor", "SimResult", "build_loop", "simulate", "compute_metrics"),
     "driftlab.results": ("save_run", "read_timeseries"),

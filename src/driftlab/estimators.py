@@ -32,6 +32,7 @@ from typing import Protocol
 import numpy as np
 
 from driftlab.config import Params, param
+from driftlab.kernels import jit
 from driftlab.registry import Registry
 from driftlab.signals import STATE_NAMES, Measurement
 
@@ -43,6 +44,8 @@ controller's diagnostics ``FXf_cmd`` ...; None where the controller logs none.""
 RATE_NAMES = ("r_beta", "r_omega", "r_v")
 """The filter's rate states: rad/s, rad/s^2, m/s^2 (model kinematic: the rates; belief: the rate error of eq. 1)."""
 NX = 9
+EXACT_VAR = 1e-12
+"""Variance given a channel the sensor declares exact (its noise 0): a micro-unit standard deviation."""
 
 
 class Estimator(Protocol):
@@ -98,126 +101,224 @@ class KalmanParams(Params):
                                  gt=0, le=1e3)
 
 
-PROFILES: dict[str, dict[str, object]] = {}
-"""Named parameter sets of kind ``kalman`` (none yet; values chosen on results would go here, not in the defaults)."""
+PROFILES: dict[str, dict[str, object]] = {"belief": {"model": "belief"}}
+"""Named parameter sets of kind ``kalman``, not its defaults. 'belief': the rates driven by eq. 1 under the
+commanded forces; chosen on the Monte Carlo of docs/robustness.md (the default, ``kinematic``, needs nothing
+from the controller and was chosen before any run)."""
 
 
-def jerk_bounds(model: str, veh, dFX_max: float, dFY_max: float, v: float) -> tuple[float, float, float]:
+@jit
+def jerk_bounds(belief: bool, m: float, Iz: float, a: float, b: float, mu_g: float, dFX_max: float, dFY_max: float,
+                v: float) -> tuple[float, float, float]:
     """The largest d/dt of the rate states (beta, omega, v), rad/s^2, rad/s^3, m/s^3 (docs/estimator.md).
 
-    ``veh``: the belief vehicle (m, Iz, a, b, mu, g); ``v``: the speed, m/s (floored at 1 m/s).
+    ``m, Iz, a, b, mu_g``: the belief vehicle and its friction limit mu g; ``v``: the speed, m/s (floored at 1 m/s).
     """
     v = max(v, 1.0)
-    m, Iz, L, mu_g = veh.m, veh.Iz, veh.a + veh.b, veh.mu * veh.g
-    if model == "belief":
+    L = a + b
+    if belief:
         # the rate error is (delivered - commanded force) / inertia: each side moving at the bound, oppositely
         eX, eY = 2.0 * dFX_max, 2.0 * dFY_max
         return 2.0 * (eX + eY) / (m * v), L * eY / Iz, 2.0 * (eX + eY) / m
     # the rates themselves: the forces at their rate bounds plus eq. 1's coupling terms at the friction limit
-    beta_dot_max, omega_dot_max, _ = rate_bounds(veh, v)
+    beta_dot_max, omega_dot_max, _ = rate_bounds(m, Iz, a, b, mu_g, v)
     return (2.0 * (dFX_max + dFY_max) / (m * v) + omega_dot_max,
             L * dFY_max / Iz,
             2.0 * (dFX_max + dFY_max) / m + mu_g * beta_dot_max)
 
 
-def rate_bounds(veh, v: float) -> tuple[float, float, float]:
-    """The largest |beta'|, |omega'|, |v'| at the belief's friction limit, rad/s, rad/s^2, m/s^2: the spread of
-    the rate states at the first measurement (docs/estimator.md)."""
-    L, mu_g = veh.a + veh.b, veh.mu * veh.g
-    return 2.0 * mu_g / max(v, 1.0), 2.0 * mu_g * veh.m * veh.a * veh.b / (L * veh.Iz), mu_g
+@jit
+def rate_bounds(m: float, Iz: float, a: float, b: float, mu_g: float, v: float) -> tuple[float, float, float]:
+    """The largest |beta'|, |omega'|, |v'| at the friction limit mu g, rad/s, rad/s^2, m/s^2: the spread of the
+    rate states at the first measurement (docs/estimator.md)."""
+    return 2.0 * mu_g / max(v, 1.0), 2.0 * mu_g * m * a * b / ((a + b) * Iz), mu_g
+
+
+@jit
+def ekf_step(z: np.ndarray, P: np.ndarray, K: np.ndarray, y: np.ndarray, R: np.ndarray, forces: np.ndarray,
+             belief: bool, veh: np.ndarray, dFX_max: float, dFY_max: float, T: float, scale: float) -> None:
+    """One predict (from z, P of the last step, under ``forces``) and update (on ``y``) of the EKF, in place.
+
+    z (9), P (9, 9), K (9, 6): state, covariance and gain; y (6): the measurement; R (6): its variances;
+    forces (4): the axle forces commanded over the step (belief model); veh: m, Iz, a, b, mu g of the belief.
+    """
+    m, Iz, a, b, mu_g = veh[0], veh[1], veh[2], veh[3], veh[4]
+    beta, omega, v = z[3], z[4], z[5]
+    # the rates and their Jacobian D = d(beta', omega', v')/dz (docs/estimator.md)
+    D = np.zeros((3, NX))
+    D[0, 6] = 1.0
+    D[1, 7] = 1.0
+    D[2, 8] = 1.0
+    fb = 0.0
+    fw = 0.0
+    fv = 0.0
+    if belief:
+        FX = forces[0] + forces[1]
+        FY = forces[2] + forces[3]
+        cb = math.cos(beta)
+        sb = math.sin(beta)
+        vv = max(v, 1.0)
+        lat = (FY * cb - FX * sb) / (m * vv)
+        fb = lat - omega  # eq. 1
+        fw = (a * forces[2] - b * forces[3]) / Iz
+        fv = (FX * cb + FY * sb) / m
+        D[0, 3] = (-FY * sb - FX * cb) / (m * vv)
+        D[0, 4] = -1.0
+        if v > 1.0:
+            D[0, 5] = -lat / v
+        D[2, 3] = (-FX * sb + FY * cb) / m
+    beta_dot = fb + z[6]
+    chi = z[2] + beta + 0.5 * T * (omega + beta_dot)  # course angle at the middle of the step
+    c = math.cos(chi)
+    s = math.sin(chi)
+    F = np.eye(NX)
+    for j in range(NX):
+        dchi = 0.5 * T * D[0, j]
+        if j == 2 or j == 3:
+            dchi += 1.0
+        elif j == 4:
+            dchi += 0.5 * T
+        F[0, j] += -T * v * s * dchi
+        F[1, j] += T * v * c * dchi
+        for i in range(3):
+            F[3 + i, j] += T * D[i, j]
+    F[0, 5] += T * c
+    F[1, 5] += T * s
+    F[2, 4] += T
+    # the prediction
+    z[0] += T * v * c
+    z[1] += T * v * s
+    z[2] += T * omega
+    z[3] = beta + T * beta_dot
+    z[4] = omega + T * (fw + z[7])
+    z[5] = v + T * (fv + z[8])
+    FP = np.zeros((NX, NX))
+    for i in range(NX):
+        for j in range(NX):
+            acc = 0.0
+            for k in range(NX):
+                acc += F[i, k] * P[k, j]
+            FP[i, j] = acc
+    for i in range(NX):
+        for j in range(NX):
+            acc = 0.0
+            for k in range(NX):
+                acc += FP[i, k] * F[j, k]
+            P[i, j] = acc
+    # white jerk held over the step on each rate (Q of docs/estimator.md), at the speed of the last estimate
+    jerks = jerk_bounds(belief, m, Iz, a, b, mu_g, dFX_max, dFY_max, v)
+    for i in range(3):
+        q = (scale * jerks[i]) ** 2
+        st, rt = 3 + i, 6 + i
+        P[st, st] += q * T ** 4 / 4.0
+        P[st, rt] += q * T ** 3 / 2.0
+        P[rt, st] += q * T ** 3 / 2.0
+        P[rt, rt] += q * T ** 2
+    kalman_update(z, P, K, y, R)
+
+
+@jit
+def kalman_update(z: np.ndarray, P: np.ndarray, K: np.ndarray, y: np.ndarray, R: np.ndarray) -> None:
+    """The measurement update for H = [I 0], in place: K = P H' S^-1 (S = H P H' + R, by Cholesky),
+    z += K (y - H z), P -= K H P (symmetrized)."""
+    n = 6
+    S = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            S[i, j] = P[i, j] + (R[i] if i == j else 0.0)
+    Lc = np.zeros((n, n))  # S = Lc Lc'
+    for i in range(n):
+        for j in range(i + 1):
+            acc = S[i, j]
+            for k in range(j):
+                acc -= Lc[i, k] * Lc[j, k]
+            Lc[i, j] = math.sqrt(acc) if i == j else acc / Lc[j, j]
+    # K' = S^-1 H P: solve S X = P[:6, :] column by column
+    for c in range(NX):
+        w = np.empty(n)
+        for i in range(n):
+            acc = P[i, c]
+            for k in range(i):
+                acc -= Lc[i, k] * w[k]
+            w[i] = acc / Lc[i, i]
+        for i in range(n - 1, -1, -1):
+            acc = w[i]
+            for k in range(i + 1, n):
+                acc -= Lc[k, i] * w[k]
+            w[i] = acc / Lc[i, i]
+        for i in range(n):
+            K[c, i] = w[i]
+    innov = np.empty(n)
+    for i in range(n):
+        innov[i] = y[i] - z[i]
+    for i in range(NX):
+        acc = 0.0
+        for k in range(n):
+            acc += K[i, k] * innov[k]
+        z[i] += acc
+    KP = np.zeros((NX, NX))
+    for i in range(NX):
+        for j in range(NX):
+            acc = 0.0
+            for k in range(n):
+                acc += K[i, k] * P[k, j]
+            KP[i, j] = acc
+    for i in range(NX):
+        for j in range(i, NX):
+            pij = 0.5 * ((P[i, j] - KP[i, j]) + (P[j, i] - KP[j, i]))
+            P[i, j] = pij
+            P[j, i] = pij
 
 
 class KalmanFilter:
-    """Kind ``kalman``: the EKF of docs/estimator.md. State (x, y, psi, beta, omega, v, r_beta, r_omega, r_v)."""
+    """Kind ``kalman``: the EKF of docs/estimator.md. State (x, y, psi, beta, omega, v, r_beta, r_omega, r_v).
+
+    The arithmetic is the compiled kernel :func:`ekf_step`; this object holds its arrays between steps.
+    """
 
     def __init__(self, T: float, sd: tuple[float, ...], veh, dFX_max: float, dFY_max: float,
                  params: KalmanParams = KalmanParams()):
         self.T = float(T)
-        self.R = np.diag(np.square(np.asarray(sd, dtype=float)))
-        self.passthrough = not np.any(self.R > 0.0)  # an exact sensor: nothing to filter
-        self.veh, self.dFX_max, self.dFY_max = veh, float(dFX_max), float(dFY_max)
-        self.model = params.model
-        self.scale = params.process_scale
+        var = np.square(np.asarray(sd, dtype=float))
+        self.passthrough = not np.any(var > 0.0)  # an exact sensor: nothing to filter
+        # a channel declared exact gets a variance of EXACT_VAR (a micro-unit), so that S stays invertible
+        self.R = np.maximum(var, EXACT_VAR)
+        self.veh = np.array((veh.m, veh.Iz, veh.a, veh.b, veh.mu * veh.g))
+        self.dFX_max, self.dFY_max = float(dFX_max), float(dFY_max)
+        self.belief = params.model == "belief"
+        self.scale = float(params.process_scale)
         self.reset()
 
     def reset(self) -> None:
-        self.z: np.ndarray | None = None
+        self.z = np.zeros(NX)
         self.P = np.zeros((NX, NX))
         self.K = np.zeros((NX, 6))
-        self._last = (math.nan,) * NX
-
-    def process_noise(self, v: float) -> np.ndarray:
-        """Q of one step: white jerk j_i on each rate, held over the step, std = the jerk bound (times process_scale)."""
-        T = self.T
-        Q = np.zeros((NX, NX))
-        for i, j in enumerate(jerk_bounds(self.model, self.veh, self.dFX_max, self.dFY_max, v)):
-            q = (self.scale * j) ** 2
-            s, r = 3 + i, 6 + i  # the state and its rate
-            Q[s, s] = q * T ** 4 / 4.0
-            Q[s, r] = Q[r, s] = q * T ** 3 / 2.0
-            Q[r, r] = q * T ** 2
-        return Q
-
-    def transition(self, z: np.ndarray, forces) -> tuple[np.ndarray, np.ndarray]:
-        """(z at the next step, its Jacobian F): Euler over T of the model above."""
-        T = self.T
-        x, y, psi, beta, omega, v, rb, rw, rv = z
-        c, s = math.cos(psi + beta), math.sin(psi + beta)
-        F = np.eye(NX)
-        F[0, 2] = F[0, 3] = -T * v * s
-        F[0, 5] = T * c
-        F[1, 2] = F[1, 3] = T * v * c
-        F[1, 5] = T * s
-        F[2, 4] = T
-        F[3, 6] = F[4, 7] = F[5, 8] = T
-        fb = fw = fv = 0.0
-        if self.model == "belief":
-            if forces is None:
-                forces = (0.0, 0.0, 0.0, 0.0)
-            veh = self.veh
-            FXf, FXr, FYf, FYr = forces
-            FX, FY = FXf + FXr, FYf + FYr
-            cb, sb = math.cos(beta), math.sin(beta)
-            vv = max(v, 1.0)
-            lat = (FY * cb - FX * sb) / (veh.m * vv)
-            fb = lat - omega
-            fw = (veh.a * FYf - veh.b * FYr) / veh.Iz
-            fv = (FX * cb + FY * sb) / veh.m
-            F[3, 3] += T * (-FY * sb - FX * cb) / (veh.m * vv)
-            F[3, 4] += -T
-            if v > 1.0:
-                F[3, 5] += -T * lat / v
-            F[5, 3] += T * (-FX * sb + FY * cb) / veh.m
-        zn = np.array((x + T * v * c, y + T * v * s, psi + T * omega, beta + T * (fb + rb), omega + T * (fw + rw),
-                       v + T * (fv + rv), rb, rw, rv))
-        return zn, F
+        self._forces = np.zeros(4)
+        self.started = False
 
     def update(self, meas: Measurement, forces=None) -> Measurement:
         y = np.array((meas.x, meas.y, meas.psi, meas.beta, meas.omega, meas.v))
         if self.passthrough:
-            self._last = (*y, 0.0, 0.0, 0.0)
+            self.z[:6] = y
             return meas
-        if self.z is None:  # the first measurement: the state as measured, the rates broadly unknown
-            self.z = np.concatenate((y, np.zeros(3)))
-            self.P = np.zeros((NX, NX))
-            self.P[:6, :6] = self.R
-            self.P[6:, 6:] = np.diag(np.square(rate_bounds(self.veh, meas.v)))
+        if not self.started:  # the first measurement: the state as measured, the rates broadly unknown
+            self.started = True
+            self.z[:6] = y
+            self.P[:6, :6] = np.diag(self.R)
+            self.P[6:, 6:] = np.diag(np.square(rate_bounds(*self.veh, meas.v)))
+            kalman_update(self.z, self.P, self.K, y, self.R)
         else:
-            z, F = self.transition(self.z, forces)
-            self.P = F @ self.P @ F.T + self.process_noise(self.z[5])
-            self.z = z
-        P = self.P
-        S = P[:6, :6] + self.R
-        K = np.linalg.solve(S, P[:6, :]).T  # P H' S^-1, H = [I 0]
-        self.z = self.z + K @ (y - self.z[:6])
-        P = P - K @ P[:6, :]
-        self.P = 0.5 * (P + P.T)
-        self.K = K
-        self._last = tuple(self.z)
-        return Measurement(*(float(v) for v in self.z[:6]))
+            if forces is not None:
+                self._forces[:] = forces
+            else:
+                self._forces[:] = 0.0
+            ekf_step(self.z, self.P, self.K, y, self.R, self._forces, self.belief, self.veh, self.dFX_max,
+                     self.dFY_max, self.T, self.scale)
+        z = self.z
+        return Measurement(float(z[0]), float(z[1]), float(z[2]), float(z[3]), float(z[4]), float(z[5]))
 
     def columns(self) -> dict[str, float]:
-        z = self._last
+        z = self.z
         return {**{f"{n}_est": float(z[i]) for i, n in enumerate(STATE_NAMES)},
                 **{n: float(z[6 + i]) for i, n in enumerate(RATE_NAMES)}}
 
@@ -236,4 +337,4 @@ def build_estimator(cfg) -> Estimator:
     return ESTIMATORS[cfg.estimator.kind].build(cfg, cfg.estimator.params)
 
 
-__all__ = ["ESTIMATORS", "Estimator", "KalmanFilter", "KalmanParams", "PassThrough", "build_estimator", "jerk_bounds", "rate_bounds"]
+__all__ = ["ESTIMATORS", "Estimator", "KalmanFilter", "KalmanParams", "PassThrough", "build_estimator", "ekf_step", "jerk_bounds", "kalman_update", "rate_bounds"]

@@ -66,6 +66,17 @@ class Registry:
         except KeyError:
             raise ConfigError(f"unknown {self.part} kind {name!r}; known: {', '.join(self._kinds)}") from None
 
+    def profile_sets(self, kind: str, name: str, section: str | None = None) -> list[str]:
+        """Kind ``kind``'s named profile ``name`` as ``section.key=value`` overrides (``section``: the part's)."""
+        import tomli_w
+
+        profiles = self[kind].profiles or {}
+        if name not in profiles:
+            known = ", ".join(profiles) or "none"
+            raise ConfigError(f"--profile {name!r}: {self.part} kind {kind!r} has no such profile; known: {known}")
+        section = section or self.part
+        return [f"{section}.{k}={tomli_w.dumps({'v': v}).split('=', 1)[1].strip()}" for k, v in profiles[name].items()]
+
     def __contains__(self, name: str) -> bool:
         return name in self._kinds
 

@@ -33,6 +33,11 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True) -> N
                             "waypoint CSV file; default: the config's [path] (circle30)")
     p.add_argument("--plant", choices=PLANTS.names(), help="simulated vehicle (default: the config's, nominal)")
     p.add_argument("--controller", choices=CONTROLLERS.names(), help="controller kind (default: the config's, paper)")
+    from driftlab.estimators import ESTIMATORS
+
+    p.add_argument("--estimator", choices=ESTIMATORS.names(),
+                   help="not in the paper: state estimator between the sensor and the controller (default: the "
+                        "config's [estimator], none; kalman: docs/estimator.md)")
     p.add_argument("--compensation", choices=("none", "direct", "filtered"),
                    help="error compensation (default: the config's mpc.compensation, filtered)")
     p.add_argument("--profile", metavar="NAME",
@@ -53,6 +58,8 @@ def load_from_args(args):
         parts["plant"] = {"kind": args.plant}
     if getattr(args, "controller", None):
         parts["controller"] = {"kind": args.controller}
+    if getattr(args, "estimator", None):
+        parts["estimator"] = {"kind": args.estimator}
     sets = []
     if getattr(args, "compensation", None):
         sets.append(f'mpc.compensation="{args.compensation}"')

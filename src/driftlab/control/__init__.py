@@ -19,15 +19,7 @@ from driftlab.control import rwd_drift  # noqa: E402,F401 - registers "rwd-drift
 
 def profile_sets(controller_kind: str, name: str) -> list[str]:
     """A controller kind's named profile (its registry entry's ``profiles``) as ``controller.key=value`` overrides."""
-    import tomli_w
-
-    from driftlab.errors import ConfigError
-
-    profiles = CONTROLLERS[controller_kind].profiles or {}
-    if name not in profiles:
-        known = ", ".join(profiles) or "none"
-        raise ConfigError(f"--profile {name!r}: controller kind {controller_kind!r} has no such profile; known: {known}")
-    return [f"controller.{k}={tomli_w.dumps({'v': v}).split('=', 1)[1].strip()}" for k, v in profiles[name].items()]
+    return CONTROLLERS.profile_sets(controller_kind, name)
 
 
 def build_controller(cfg, path) -> Controller:
