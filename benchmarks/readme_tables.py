@@ -370,6 +370,47 @@ def block_robustness_failures() -> str:
     return "\n".join(lines)
 
 
+ESTIMATOR_STUDY = {
+    "circle30": ("robustness_paper_circle30_none.json", "robustness_paper_circle30_kalman.json",
+                 "robustness_paper_circle30_kalman-belief.json",
+                 "robustness_sideslip_circle30_none.json", "robustness_sideslip_circle30_kalman.json",
+                 "robustness_sideslip_circle30_kalman-belief.json", "robustness_sideslip_circle30_noisy_kalman-belief.json"),
+    "figure8": ("robustness_sideslip_figure8_none.json", "robustness_sideslip_figure8_kalman.json",
+                "robustness_sideslip_figure8_kalman-belief.json"),
+}
+"""The Monte Carlo cells of docs/robustness.md's estimator tables (benchmarks/robustness.py --estimator ...)."""
+
+
+def block_robustness_estimator(path: str) -> str:
+    """Controller x estimator x noise on one path: success, e_d of the runs held, and the failures with their mu."""
+    lines = ["| controller | estimator | noise | runs | success | median max\\|e_d\\| [m] | p90 max\\|e_d\\| [m] | "
+             "median RMS e_d [m] | failed runs (road μ) | wall [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for name in ESTIMATOR_STUDY[path]:
+        doc = _load(name)
+        d = doc["definition"]
+        ctrl = d["controller"] + (f", profile `{d['profile']}`" if d.get("profile") else "")
+        est = d.get("estimator", "none")
+        est += f", profile `{d['estimator_profile']}`" if d.get("estimator_profile") else ""
+        for c in doc["cells"]:
+            s = c["summary"]
+            mx, rms = s["e_d_ok_runs"]["max_abs_lateral_error"], s["e_d_ok_runs"]["rms_lateral_error"]
+            by: dict[str, list[float]] = {}
+            for r in c["rows"]:
+                if r["status"] != "ok":
+                    by.setdefault(r["status"], []).append(r["vehicle.mu"])
+            failed = "; ".join(f"{len(v)} {st} ({min(v):.2f}-{max(v):.2f})" for st, v in sorted(by.items())) or "none"
+            ok = sum(r["status"] == "ok" for r in c["rows"])
+            lines.append(f"| {ctrl} | {est} | {c['noise']} | {s['runs']} | {ok} ({100 * s['success_rate']:.1f} %) | "
+                         f"{_fmt(mx.get('median'))} | {_fmt(mx.get('p90'))} | {_fmt(rms.get('median'))} | {failed} | "
+                         f"{s['timing']['wall_s']:.0f} |")
+    return "\n".join(lines)
+
+
+def _fmt(x, spec: str = ".3f") -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
 BLOCKS = {
     "circle30": block_circle30,
     "spiral": block_spiral,
@@ -393,6 +434,8 @@ BLOCKS = {
     "robustness-sideslip-circle30": lambda: block_robustness("mismatch", "robustness_sideslip_circle30.json"),
     "robustness-sideslip-figure8": lambda: block_robustness("mismatch", "robustness_sideslip_figure8.json"),
     "robustness-sideslip-circle30-noisy": lambda: block_robustness("mismatch", "robustness_sideslip_circle30_noisy.json"),
+    "robustness-estimator-circle30": lambda: block_robustness_estimator("circle30"),
+    "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
 }
 
 

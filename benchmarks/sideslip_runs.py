@@ -23,6 +23,7 @@ import numpy as np
 from driftlab.config import load_config
 from driftlab.control import build_controller
 from driftlab.control.sideslip import PROFILES
+from driftlab.estimators import build_estimator
 from driftlab.paths.base import CurvaturePath
 from driftlab.plants import build_plant
 from driftlab.sim import ClosedLoop, GaussianSensor, simulate
@@ -61,7 +62,8 @@ def run_on(cfg, path, duration):
     """A closed loop on a path built here (the registries do not know it)."""
     cfg = cfg.replace(scenario=dataclasses.replace(cfg.scenario, duration=float(duration)))
     loop = ClosedLoop(build_plant(cfg), build_controller(cfg, path), path, GaussianSensor(cfg.measurement),
-                      cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref)
+                      cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,
+                      estimator=build_estimator(cfg))
     return loop.run(duration, prediction_times=(), config=cfg)
 
 

@@ -128,28 +128,27 @@ def steady_forces(m: Measurement, veh=VEH) -> tuple[float, float, float, float]:
     return FX / 2, FX / 2, FY * veh.b / L, FY * veh.a / L
 
 
-def test_belief_model_on_the_forces_that_hold_the_circle_has_no_rate_error():
+def belief_on_circle(steps: int, extra_FYf: float = 0.0) -> tuple[dict, Measurement]:
+    """The belief-model filter fed the exact circle and, each step, the forces that hold it (plus ``extra_FYf``)."""
     f = kf(model="belief")
     forces = None
-    for k in range(1500):
+    for k in range(steps):
         truth = circle(k)
         f.update(truth, forces)
-        forces = steady_forces(truth)
-    r = f.columns()
+        FXf, FXr, FYf, FYr = steady_forces(truth)
+        forces = (FXf, FXr, FYf + extra_FYf, FYr)
+    return f.columns(), truth
+
+
+def test_belief_model_on_the_forces_that_hold_the_circle_has_no_rate_error():
+    r, truth = belief_on_circle(1500)
     assert abs(r["r_beta"]) < 1e-3 and abs(r["r_omega"]) < 1e-3 and abs(r["r_v"]) < 1e-2
     assert abs(r["beta_est"] - truth.beta) < 1e-3
 
 
 def test_belief_model_error_state_is_the_force_the_plant_did_not_deliver():
     """Commanded 1 kN more front lateral force than held the circle: r_omega -> -a 1000 / Iz (eq. 1)."""
-    f = kf(model="belief")
-    forces = None
-    for k in range(3000):
-        truth = circle(k)
-        f.update(truth, forces)
-        FXf, FXr, FYf, FYr = steady_forces(truth)
-        forces = (FXf, FXr, FYf + 1000.0, FYr)
-    r = f.columns()
+    r, truth = belief_on_circle(3000, extra_FYf=1000.0)
     assert r["r_omega"] == pytest.approx(-VEH.a * 1000.0 / VEH.Iz, rel=0.02)
     assert abs(r["omega_est"] - truth.omega) < 0.05 * HIGH[4]
 

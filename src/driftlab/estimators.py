@@ -192,19 +192,7 @@ def ekf_step(z: np.ndarray, P: np.ndarray, K: np.ndarray, y: np.ndarray, R: np.n
     z[3] = beta + T * beta_dot
     z[4] = omega + T * (fw + z[7])
     z[5] = v + T * (fv + z[8])
-    FP = np.zeros((NX, NX))
-    for i in range(NX):
-        for j in range(NX):
-            acc = 0.0
-            for k in range(NX):
-                acc += F[i, k] * P[k, j]
-            FP[i, j] = acc
-    for i in range(NX):
-        for j in range(NX):
-            acc = 0.0
-            for k in range(NX):
-                acc += FP[i, k] * F[j, k]
-            P[i, j] = acc
+    P[:, :] = _product(_product(F, P, NX, False), F, NX, True)  # F P F'
     # white jerk held over the step on each rate (Q of docs/estimator.md), at the speed of the last estimate
     jerks = jerk_bounds(belief, m, Iz, a, b, mu_g, dFX_max, dFY_max, v)
     for i in range(3):
@@ -215,6 +203,19 @@ def ekf_step(z: np.ndarray, P: np.ndarray, K: np.ndarray, y: np.ndarray, R: np.n
         P[rt, st] += q * T ** 3 / 2.0
         P[rt, rt] += q * T ** 2
     kalman_update(z, P, K, y, R)
+
+
+@jit
+def _product(A: np.ndarray, B: np.ndarray, inner: int, b_transposed: bool) -> np.ndarray:
+    """A B (or A B' with ``b_transposed``) over the first ``inner`` columns of A, as a new NX x NX array."""
+    C = np.zeros((NX, NX))
+    for i in range(NX):
+        for j in range(NX):
+            acc = 0.0
+            for k in range(inner):
+                acc += A[i, k] * (B[j, k] if b_transposed else B[k, j])
+            C[i, j] = acc
+    return C
 
 
 @jit
@@ -256,13 +257,7 @@ def kalman_update(z: np.ndarray, P: np.ndarray, K: np.ndarray, y: np.ndarray, R:
         for k in range(n):
             acc += K[i, k] * innov[k]
         z[i] += acc
-    KP = np.zeros((NX, NX))
-    for i in range(NX):
-        for j in range(NX):
-            acc = 0.0
-            for k in range(n):
-                acc += K[i, k] * P[k, j]
-            KP[i, j] = acc
+    KP = _product(K, P, n, False)  # K H P
     for i in range(NX):
         for j in range(i, NX):
             pij = 0.5 * ((P[i, j] - KP[i, j]) + (P[j, i] - KP[j, i]))

@@ -220,6 +220,9 @@ class DriftEnv(gymnasium.Env):
             raise DriftlabInputError(f"render_mode {render_mode!r}: DriftEnv has no rendering")
         self.render_mode = None
         self.cfg = resolve_config(config, path, plant, overrides)
+        if self.cfg.estimator.kind != "none":
+            raise DriftlabInputError(f"DriftEnv observes the sensor itself: [estimator] kind must be none, "
+                                     f"got {self.cfg.estimator.kind!r}")
         self.action_mode = action_mode
         self.path = build_path(self.cfg.path)
         self.T = self.cfg.mpc.T

@@ -52,6 +52,9 @@ def export_fmu(which: str, cfg, out_dir: str | Path) -> Path:
     """
     if which not in FMU_KINDS:
         raise DriftlabInputError(f"unknown FMU {which!r}; known: {', '.join(FMU_KINDS)}")
+    if which == "controller" and cfg.estimator.kind != "none":
+        raise DriftlabInputError(f"the controller FMU takes the measurement as it is: [estimator] kind must be none, "
+                                 f"got {cfg.estimator.kind!r}")
     pythonfmu = _require_pythonfmu()
     from driftlab.config import config_to_dict
     from driftlab.fmu.slaves import CONFIG_RESOURCE, TIR_RESOURCE
