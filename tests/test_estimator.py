@@ -216,3 +216,44 @@ def test_run_with_the_filter_is_repeated_exactly_from_its_config(tmp_path):
     for k in ca:
         assert (ca[k] == cb[k]).all(), k
     assert 'kind = "kalman"' in (a / "config.toml").read_text()
+
+
+FILTER_RUN = """
+import json
+import numpy as np
+from driftlab.config import VehicleParams
+from driftlab.estimators import KalmanFilter, KalmanParams
+from driftlab.signals import Measurement
+rng = np.random.default_rng(3)
+out = {}
+for model in ("kinematic", "belief"):
+    f = KalmanFilter(0.05, (0.1, 0.1, 0.01, 0.025, 0.025, 0.1), VehicleParams(), 1500.0, 14000.0, KalmanParams(model=model))
+    est = []
+    for k in range(200):
+        chi = k * 0.05 / 3.0
+        y = np.array((30 * np.sin(chi), 30 * (1 - np.cos(chi)), chi + 0.5, -0.5, 1 / 3, 10.0)) + rng.standard_normal(6) * 0.05
+        e = f.update(Measurement(*y), (-300.0, -300.0, 2500.0, 1400.0))
+        est.append([e.x, e.y, e.psi, e.beta, e.omega, e.v])
+    out[model] = est
+print(json.dumps(out))
+"""
+
+
+def test_compiled_filter_is_its_source_run_uncompiled():
+    """The kernels (ekf_step, kalman_update) compiled and on the reference route (NUMBA_DISABLE_JIT=1) agree."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    src = str(Path(__file__).resolve().parents[1] / "src")
+
+    def run(extra):
+        env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", ""), **extra}
+        done = subprocess.run([sys.executable, "-c", FILTER_RUN], env=env, capture_output=True, text=True, check=True)
+        return json.loads(done.stdout.splitlines()[-1])
+
+    compiled, reference = run({}), run({"NUMBA_DISABLE_JIT": "1"})
+    for model in ("kinematic", "belief"):
+        np.testing.assert_allclose(compiled[model], reference[model], rtol=0, atol=1e-9)

@@ -96,6 +96,7 @@ def cmd_sweep(args) -> int:
     cols = columns_of(rows, varied)
     summary = summarize(rows)
     definition.update({"path": path_name, "plant": cfg.plant.kind, "controller": cfg.controller.kind,
+                       "estimator": cfg.estimator.kind,
                        "duration": cfg.scenario.duration, "matched": args.matched,
                        "sides": {n: ("belief" if n.startswith("controller.") else "truth") for n in varied
                                  if n != "measurement.seed"},
