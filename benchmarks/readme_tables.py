@@ -374,9 +374,10 @@ ESTIMATOR_STUDY = {
     "circle30": ("robustness_paper_circle30_none.json", "robustness_paper_circle30_kalman.json",
                  "robustness_paper_circle30_kalman-belief.json",
                  "robustness_sideslip_circle30_none.json", "robustness_sideslip_circle30_kalman.json",
-                 "robustness_sideslip_circle30_kalman-belief.json", "robustness_sideslip_circle30_noisy_kalman-belief.json"),
+                 "robustness_sideslip_circle30_kalman-belief.json", "robustness_sideslip_circle30_kalman-belief_seed2.json",
+                 "robustness_sideslip_circle30_noisy_kalman-belief.json"),
     "figure8": ("robustness_sideslip_figure8_none.json", "robustness_sideslip_figure8_kalman.json",
-                "robustness_sideslip_figure8_kalman-belief.json"),
+                "robustness_sideslip_figure8_kalman-belief.json", "robustness_sideslip_figure8_kalman-belief_seed2.json"),
 }
 """The Monte Carlo cells of docs/robustness.md's estimator tables (benchmarks/robustness.py --estimator ...)."""
 
@@ -401,7 +402,8 @@ def block_robustness_estimator(path: str) -> str:
                     by.setdefault(r["status"], []).append(r["vehicle.mu"])
             failed = "; ".join(f"{len(v)} {st} ({min(v):.2f}-{max(v):.2f})" for st, v in sorted(by.items())) or "none"
             ok = sum(r["status"] == "ok" for r in c["rows"])
-            lines.append(f"| {ctrl} | {est} | {c['noise']} | {s['runs']} | {ok} ({100 * s['success_rate']:.1f} %) | "
+            runs = f"{s['runs']}" + (f" (seed {d['seed']})" if d.get("seed", 1) != 1 else "")
+            lines.append(f"| {ctrl} | {est} | {c['noise']} | {runs} | {ok} ({100 * s['success_rate']:.1f} %) | "
                          f"{_fmt(mx.get('median'))} | {_fmt(mx.get('p90'))} | {_fmt(rms.get('median'))} | {failed} | "
                          f"{s['timing']['wall_s']:.0f} |")
     return "\n".join(lines)

@@ -15,7 +15,7 @@ from scipy.linalg import solve_discrete_are, solve_discrete_lyapunov
 
 from driftlab.cli import main
 from driftlab.config import Config, VehicleParams, config_to_toml, load_config
-from driftlab.errors import ConfigError
+from driftlab.errors import ConfigError, DriftlabInputError
 from driftlab.estimators import ESTIMATORS, KalmanFilter, KalmanParams, PassThrough, build_estimator
 from driftlab.results import read_timeseries
 from driftlab.signals import Measurement
@@ -257,3 +257,10 @@ def test_compiled_filter_is_its_source_run_uncompiled():
     compiled, reference = run({}), run({"NUMBA_DISABLE_JIT": "1"})
     for model in ("kinematic", "belief"):
         np.testing.assert_allclose(compiled[model], reference[model], rtol=0, atol=1e-9)
+
+
+def test_belief_model_without_commanded_forces_is_an_input_error():
+    f = kf(model="belief")
+    f.update(circle(0))  # the first step has no command before it
+    with pytest.raises(DriftlabInputError, match="belief"):
+        f.update(circle(1), None)

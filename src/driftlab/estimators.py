@@ -32,6 +32,7 @@ from typing import Protocol
 import numpy as np
 
 from driftlab.config import Params, param
+from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit
 from driftlab.registry import Registry
 from driftlab.signals import STATE_NAMES, Measurement
@@ -305,6 +306,9 @@ class KalmanFilter:
         else:
             if forces is not None:
                 self._forces[:] = forces
+            elif self.belief:
+                raise DriftlabInputError('estimator.model = "belief" needs the axle forces the controller commanded '
+                                         '(its FXf_cmd ... FYr_cmd); this controller logs none: use "kinematic"')
             else:
                 self._forces[:] = 0.0
             ekf_step(self.z, self.P, self.K, y, self.R, self._forces, self.belief, self.veh, self.dFX_max,

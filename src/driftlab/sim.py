@@ -42,6 +42,8 @@ extra columns (the double-track plant: per-wheel slip, utilization, load), then 
 """
 FORCE_COLUMNS = tuple(f"{n}_cmd" for n in FORCE_NAMES)
 """The controller diagnostics a model-driven estimator reads: the commanded axle forces."""
+ZERO_FORCES = (0.0,) * len(FORCE_NAMES)
+"""The axle forces of ZERO_COMMAND, which fills the actuator delay at the start."""
 
 MAX_STEPS = 2_000_000
 """Longest run in controller steps (the log is held in memory)."""
@@ -142,7 +144,7 @@ class ClosedLoop:
         self.controller.reset()
         self.sensor.reset(seed)
         self.estimator.reset()
-        self._queue = deque([(ZERO_COMMAND, None)] * self.delay_steps)
+        self._queue = deque([(ZERO_COMMAND, ZERO_FORCES)] * self.delay_steps)
         self._forces = None
         self.k = 0
         self.s_true = 0.0
