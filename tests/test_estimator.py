@@ -264,3 +264,9 @@ def test_belief_model_without_commanded_forces_is_an_input_error():
     f.update(circle(0))  # the first step has no command before it
     with pytest.raises(DriftlabInputError, match="belief"):
         f.update(circle(1), None)
+
+
+def test_the_gym_env_refuses_an_estimator():
+    dgym = pytest.importorskip("driftlab.gym")
+    with pytest.raises(DriftlabInputError, match="estimator"):
+        dgym.DriftEnv("circle30", overrides=['estimator.kind="kalman"'])
