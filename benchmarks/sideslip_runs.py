@@ -22,13 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from driftlab.config import load_config
-from driftlab.control import build_controller
 from driftlab.control.sideslip import PROFILES
-from driftlab.paths import build_path
 from driftlab.paths.base import CurvaturePath
 from driftlab.paths.kinds import figure8_lobe
-from driftlab.plants import build_plant
-from driftlab.sim import ClosedLoop, GaussianSensor, simulate
+from driftlab.sim import build_loop, simulate
 
 OUT = Path(__file__).resolve().parent / "results" / "sideslip_runs.json"
 DT = ['plant.kind="double-track"']
@@ -71,11 +68,8 @@ def figure8_local(radius: float, laps: float) -> CurvaturePath:
 
 def run_on(cfg, path, duration):
     """A closed loop on ``path`` (None: the config's [path]; else one built here that the registries do not know)."""
-    path = build_path(cfg.path) if path is None else path
     cfg = cfg.replace(scenario=dataclasses.replace(cfg.scenario, duration=float(duration)))
-    loop = ClosedLoop(build_plant(cfg), build_controller(cfg, path), path, GaussianSensor(cfg.measurement),
-                      cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref)
-    return loop.run(duration, prediction_times=(), config=cfg)
+    return build_loop(cfg, path).run(duration, prediction_times=(), config=cfg)
 
 
 def summarize(res, reversal_times=(), skip=2.0) -> dict:
