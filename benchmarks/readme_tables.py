@@ -28,7 +28,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
-         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md")
+         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
+         ROOT / "docs" / "sideslip-mpc.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
 
 
@@ -204,6 +205,63 @@ def block_paths_runs() -> str:
         laps = ", ".join(f"{t:.2f}" for t in r["lap_times"]) if r["status"] == "ok" and r["lap_times"] else "—"
         out.append(f"| {PATHS_RUN_LABELS.get(r['run'], r['run'])} | {r['plant']} | {status} | {f3(r['max_abs_lateral_error'])} | "
                    f"{f3(r['rms_lateral_error'])} | {r['steady_sideslip_deg']:.2f} | {laps} |".replace("| -", "| −"))
+    return "\n".join(out)
+
+
+def _case_label(case: str) -> str:
+    """sideslip_runs.json's case names in the docs' words ("circle mu 0.6" -> "circle30, μ 0.6")."""
+    out = case.replace("circle mu", "circle30, μ").replace("spiral mu", "spiral, μ").replace("track mu", "track, μ")
+    out = out.replace("figure8 local path ", "local path ").replace("figure8 ", "").replace(" v 9 mu", ", μ")
+    return out
+
+
+def _controller_label(controller: str) -> str:
+    out = controller.replace("sideslip-mpc ", "sideslip, ").replace("sideslip, profile ", "profile ")
+    out = out.replace("beta_ref -", "β_ref −").replace("beta_ref 0", "β_ref 0").replace(" profile entry", ", profile entry")
+    for name in ("reversal", "entry"):
+        out = out.replace(f"profile {name}", f"profile `{name}`").replace(f"+ {name}", f"+ `{name}`")
+    return out.replace("paper preview", "paper, `controller.preview = true`").replace(
+        "paper delivered-lateral", "paper, `saturation = \"delivered-lateral\"`")
+
+
+def _signed(x, spec: str = ".3f") -> str:
+    if x is None:
+        return ""
+    text = format(x, spec)
+    return text.lstrip("-") if float(text) == 0.0 else text.replace("-", "−")
+
+
+def block_sideslip_circle_spiral() -> str:
+    """Issue 10's circle30 and spiral cases (benchmarks/sideslip_runs.py --only circle, docs/sideslip-mpc.md)."""
+    out = ["| case | controller | status | max abs e_d [m] | RMS e_d [m] | steady e_d [m] | steady β − β_ref [°] | "
+           "t of max [s] | max after 5 s [m] |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in _load("sideslip_runs.json")["circle_spiral"]:
+        ok = r["status"] == "ok"
+        status = "ok" if ok else f"{r['status']} at {r['stopped_at']:.2f} s"
+        beta = (_signed(r.get("steady_beta_minus_ref_deg")) if "steady_beta_minus_ref_deg" in r
+                else f"(β {_signed(r['steady_sideslip_deg'], '.2f')})") if ok else "—"
+        t_max = r.get("t_of_max_abs_lateral_error")
+        out.append(f"| {_case_label(r['case'])} | {_controller_label(r['controller'])} | {status} | "
+                   f"{f3(r['max_abs_lateral_error'])} | {f3(r['rms_lateral_error'])} | "
+                   f"{_signed(r['steady_state_lateral_error']) if ok else '—'} | {beta} | "
+                   f"{'' if t_max is None else f'{t_max:.2f}'} | {_signed(r.get('max_abs_lateral_error_after_5s'))} |")
+    return "\n".join(out)
+
+
+def block_sideslip_figure8() -> str:
+    """Issue 10's figure-8 and track cases (benchmarks/sideslip_runs.py --only figure8, docs/sideslip-mpc.md)."""
+    out = ["| case | controller | status | max abs e_d [m] | RMS e_d [m] | β err [°] | t of max [s] | max after 5 s [m] | "
+           "RMS after 5 s [m] |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in _load("sideslip_runs.json")["figure8"]:
+        ok = r["status"] == "ok"
+        head = f"| {_case_label(r['case'])} | {_controller_label(r['controller'])} |"
+        if not ok:
+            out.append(f"{head} {r['status']} at {r['stopped_at']:.2f} s | — | — | — | | | |")
+            continue
+        err = r.get("mean_abs_beta_err_outside_reversals_deg")
+        out.append(f"{head} ok | {f3(r['max_abs_lateral_error'])} | {f3(r['rms_lateral_error'])} | "
+                   f"{'' if err is None else f'{err:.2f}'} | {r['t_of_max_abs_lateral_error']:.2f} | "
+                   f"{f3(r['max_abs_lateral_error_after_5s'])} | {f3(r['rms_lateral_error_after_5s'])} |")
     return "\n".join(out)
 
 
@@ -448,6 +506,8 @@ BLOCKS = {
     "robustness-failures": block_robustness_failures,
     "beyond": block_beyond,
     "paths-runs": block_paths_runs,
+    "sideslip-circle-spiral": block_sideslip_circle_spiral,
+    "sideslip-figure8": block_sideslip_figure8,
     "drivetrains-full": lambda: block_drivetrains(False),
     "drivetrains-circle30": lambda: block_drivetrains(True),
     "robustness-sideslip-circle30": lambda: block_robustness("mismatch", "robustness_sideslip_circle30.json"),

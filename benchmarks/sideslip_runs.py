@@ -1,6 +1,8 @@
 """Issue 10's acceptance table, measured: the sideslip-reference MPC beside the paper's controller.
 
-    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/sideslip_runs.py [--only circle,spiral,figure8,mc,paper4]
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/sideslip_runs.py [--only circle,figure8,paper4,equilibrium]
+
+The Monte Carlo of issue 10 is benchmarks/robustness.py's (docs/robustness.md).
 
 Double-track plant, controller belief at the nominal values (road mu set on the truth only).
 Writes benchmarks/results/sideslip_runs.json. The figure-8 is the registered path kind ``figure8``
@@ -194,50 +196,6 @@ def entry_and_laps(res, entry=5.0) -> dict:
             "rms_lateral_error_after_5s": float(np.sqrt(np.mean(e[late] ** 2))) if late.any() else None}
 
 
-NOISE = {
-    "none": {},
-    "low": {"noise_position": 0.02, "noise_psi": 0.002, "noise_beta": 0.005, "noise_omega": 0.005, "noise_v": 0.02},
-    "high": {"noise_position": 0.1, "noise_psi": 0.01, "noise_beta": 0.025, "noise_omega": 0.025, "noise_v": 0.1},
-}
-"""Measurement noise levels of docs/robustness.md (standard deviations)."""
-
-
-def monte_carlo(n=40, noise="none", seed=1, controllers=("paper", "sideslip-mpc beta_ref -30")):
-    """circle30 80 s, double-track plant: road mu U(0.6, 1.0), m and Iz within +-15 % on the truth only,
-    belief nominal; each draw its own noise seed."""
-    rng = np.random.default_rng(seed)
-    draws = [(float(rng.uniform(0.6, 1.0)), float(rng.uniform(0.85, 1.15)), float(rng.uniform(0.85, 1.15)))
-             for _ in range(n)]
-    noise_ov = [f"measurement.{k}={v}" for k, v in NOISE[noise].items()]
-    rows = []
-    nom = load_config(None, [])
-    variants = {"paper": [], "sideslip-mpc beta_ref -30": SIDESLIP,
-                "sideslip-mpc beta_ref -30 profile noisy": SIDESLIP + profile("noisy")}
-    for ctrl, ov in ((c, variants[c]) for c in controllers):
-        ok, stats = 0, []
-        for i, (mu, fm, fi) in enumerate(draws):
-            truth = [f"vehicle.mu={mu}", f"vehicle.m={nom.vehicle.m * fm}", f"vehicle.Iz={nom.vehicle.Iz * fi}",
-                     "controller.vehicle.mu=1.0", f"controller.vehicle.m={nom.vehicle.m}",
-                     f"controller.vehicle.Iz={nom.vehicle.Iz}", f"measurement.seed={1000 * (seed - 1) + i + 1}"]
-            r = simulate(load_config(None, DT + truth + noise_ov + ov), duration=80.0, prediction_times=())
-            s = summarize(r)
-            ok += s["status"] == "ok"
-            stats.append({"mu": mu, "m_factor": fm, "Iz_factor": fi, **s})
-        good = [s for s in stats if s["status"] == "ok"]
-        rms = [s["rms_lateral_error"] for s in good]
-        mx = [s["max_abs_lateral_error"] for s in good]
-        rows.append({"controller": ctrl, "noise": noise, "runs": n, "ok": ok, "success_rate": ok / n,
-                     "rms_e_d_median_ok": float(np.median(rms)) if rms else None,
-                     "rms_e_d_max_ok": float(np.max(rms)) if rms else None,
-                     "max_e_d_median_ok": float(np.median(mx)) if mx else None,
-                     "max_e_d_p90_ok": float(np.percentile(mx, 90)) if mx else None,
-                     "failures": [{k: s[k] for k in ("mu", "m_factor", "Iz_factor", "status", "stopped_at")}
-                                  for s in stats if s["status"] != "ok"],
-                     "runs_detail": stats})
-        print({k: v for k, v in rows[-1].items() if k != "runs_detail"}, file=sys.stderr)
-    return rows
-
-
 def paper_saturation():
     """Issue 10 item 4: the paper's controller with each handling of saturated steering, on the paper's cases."""
     rows = []
@@ -277,12 +235,7 @@ def equilibria():
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", default="circle,paper4,figure8,mc,equilibrium")
-    ap.add_argument("--mc-runs", type=int, default=40)
-    ap.add_argument("--mc-noise", default="none", choices=tuple(NOISE))
-    ap.add_argument("--mc-seed", type=int, default=1, help="seed of the draws (1: the tables' first set)")
-    ap.add_argument("--mc-controllers", default="paper,sideslip-mpc beta_ref -30",
-                    help="comma-separated: paper, sideslip-mpc beta_ref -30, sideslip-mpc beta_ref -30 profile noisy")
+    ap.add_argument("--only", default="circle,paper4,figure8,equilibrium")
     args = ap.parse_args(argv)
     only = set(args.only.split(","))
     data = json.loads(OUT.read_text()) if OUT.exists() else {}
@@ -294,17 +247,11 @@ def main(argv=None):
         data["paper_saturation"] = paper_saturation()
     if "equilibrium" in only:
         data["equilibrium"] = equilibria()
-    if "mc" in only:
-        mc = data.get("monte_carlo")
-        mc = mc if isinstance(mc, dict) else {"none": mc} if mc else {}
-        rows = monte_carlo(args.mc_runs, args.mc_noise, args.mc_seed, controllers=args.mc_controllers.split(","))
-        key = args.mc_noise if args.mc_seed == 1 else f"{args.mc_noise} seed {args.mc_seed}"
-        kept = [r for r in mc.get(key, []) if r["controller"] not in {x["controller"] for x in rows}]
-        mc[key] = kept + rows
-        data["monte_carlo"] = mc
     data.setdefault("commands", {})[args.only] = ("PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/sideslip_runs.py "
                                                   + " ".join(sys.argv[1:]))
     data.pop("command", None)
+    data.pop("monte_carlo", None)  # the Monte Carlo is benchmarks/robustness.py's (docs/robustness.md)
+    data["commands"].pop("mc", None)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(data, indent=1))
 
