@@ -19,10 +19,11 @@ Building blocks:
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
+
+from driftlab.kernels import jit
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,121 @@ class Projection:
     """Path heading there, rad."""
     kappa_r: float
     """Path curvature there, 1/m."""
+
+
+NEWTON_STEPS = 8
+"""Newton iterations of the projection at most."""
+NEWTON_TOL = 1e-9
+"""The projection's Newton step below which it stops, m."""
+
+T_S, T_X, T_Y, T_PSI, T_KAPPA = range(5)
+"""Rows of a tabulated path's table: arc length, position, heading, curvature at each grid point."""
+TABLE_ROWS = 5
+G_LENGTH, G_DS, G_UNIFORM, G_END, G_TURN, G_K_END = range(6)
+"""Entries of a tabulated path's geometry: table length (m), grid step (m), 1.0 if the grid is uniform,
+what lies past the table (:data:`END_STRAIGHT`, ...), heading gained per lap (rad), curvature past the end."""
+GEO_SIZE = 6
+END_STRAIGHT, END_LAPS, END_ARC = 0.0, 1.0, 2.0
+"""Past the table: a straight on the final heading (an open path), laps (closed), an arc of curvature
+``G_K_END`` (the spiral's final circle; a straight when 0)."""
+
+
+@jit
+def lap_of(s: float, length: float, closed: bool) -> tuple[int, float, float]:
+    """(laps n, arc length h on [0, length], distance past the end of an open path) of arc length ``s`` (m)."""
+    if closed:
+        n = math.floor(s / length)
+        return n, s - n * length, 0.0
+    if s > length:
+        return 0, length, s - length
+    return 0, max(s, 0.0), 0.0
+
+
+@jit
+def continue_point(x: float, y: float, psi: float, kappa: float, n: int, past: float, turn: float
+                   ) -> tuple[float, float, float, float]:
+    """The point ``past`` m beyond an open path's end (x, y, psi) on its final heading, or the point of lap ``n``
+    of a closed one (heading unwrapped by ``turn`` rad a lap): (x, y, psi, kappa)."""
+    if past > 0.0:
+        return x + past * math.cos(psi), y + past * math.sin(psi), psi, 0.0
+    return x, y, psi + n * turn, kappa
+
+
+@jit
+def tangency_step(x: float, y: float, px: float, py: float, psi: float, kappa: float) -> float:
+    """One Newton step (m) along the path from its point (px, py, heading psi, curvature kappa) toward the
+    foot of (x, y): the tangency condition along = 0, d(along)/ds = -1 + kappa across (damped)."""
+    c, sn = math.cos(psi), math.sin(psi)
+    dx, dy = x - px, y - py
+    along = dx * c + dy * sn
+    across = -dx * sn + dy * c
+    denom = 1.0 - kappa * across
+    if denom < 0.1:
+        denom = 0.1
+    return along / denom
+
+
+@jit
+def lateral_error(x: float, y: float, px: float, py: float, psi: float) -> float:
+    """Signed distance (m) of (x, y) from the path's point (px, py) with heading psi, positive left."""
+    return -(x - px) * math.sin(psi) + (y - py) * math.cos(psi)
+
+
+@jit
+def table_at(s: float, tab: np.ndarray, geo: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, psi, kappa) at ``s`` in [0, table length] from the table: exact within a cell for linearly
+    varying curvature, to second order in h (heading and curvature exact, position second order)."""
+    n = tab.shape[1]
+    if geo[G_UNIFORM] != 0.0:
+        i = min(int(s / geo[G_DS]), n - 2)
+        cell = geo[G_DS]
+    else:
+        i = min(max(np.searchsorted(tab[T_S], s, side="right") - 1, 0), n - 2)
+        cell = tab[T_S, i + 1] - tab[T_S, i]
+    h = s - tab[T_S, i]
+    psi0 = tab[T_PSI, i]
+    k0 = tab[T_KAPPA, i]
+    dk = (tab[T_KAPPA, i + 1] - k0) / cell
+    pm = psi0 + 0.5 * k0 * h
+    return (tab[T_X, i] + math.cos(pm) * h, tab[T_Y, i] + math.sin(pm) * h, psi0 + k0 * h + 0.5 * dk * h * h,
+            k0 + dk * h)
+
+
+@jit
+def curve_point(s: float, tab: np.ndarray, geo: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, psi, kappa) of a tabulated path at any arc length ``s`` (m): laps, or what lies past its end."""
+    n, h, past = lap_of(s, geo[G_LENGTH], geo[G_END] == END_LAPS)
+    x, y, psi, kappa = table_at(h, tab, geo)
+    k_end = geo[G_K_END]
+    if geo[G_END] == END_ARC and past > 0.0 and k_end != 0.0:
+        R = 1.0 / k_end
+        p = psi + past / R
+        return x + R * (math.sin(p) - math.sin(psi)), y - R * (math.cos(p) - math.cos(psi)), p, k_end
+    return continue_point(x, y, psi, kappa, n, past, geo[G_TURN])
+
+
+@jit
+def curve_project(x: float, y: float, s_guess: float, tab: np.ndarray, geo: np.ndarray
+                  ) -> tuple[float, float, float, float]:
+    """:meth:`ReferencePath.project` on a tabulated path, compiled: (s m, e_d m, psi_r rad, kappa_r 1/m)."""
+    s = s_guess
+    for _ in range(NEWTON_STEPS):
+        px, py, psi, kappa = curve_point(s, tab, geo)
+        step = tangency_step(x, y, px, py, psi, kappa)
+        s = max(s + step, 0.0)
+        if abs(step) < NEWTON_TOL:
+            break
+    px, py, psi, kappa = curve_point(s, tab, geo)
+    return s, lateral_error(x, y, px, py, psi), psi, kappa
+
+
+@jit
+def curve_kappa_ahead(s: float, ds: np.ndarray, tab: np.ndarray, geo: np.ndarray) -> np.ndarray:
+    """Curvature (1/m) of a tabulated path at arc lengths ``s + ds`` (m)."""
+    out = np.empty(ds.shape[0])
+    for j in range(ds.shape[0]):
+        out[j] = curve_point(s + ds[j], tab, geo)[3]
+    return out
 
 
 class ReferencePath:
@@ -97,26 +213,17 @@ class ReferencePath:
 
     def project(self, x: float, y: float, s_guess: float) -> Projection:
         """The point of the path closest to (x, y) (m), searched near ``s_guess`` (m) by Newton's
-        method on the tangency condition: local, so self-crossing paths are followed in the order driven."""
+        method on the tangency condition: local, so self-crossing paths are followed in the order driven.
+        (Tabulated paths run the same iteration compiled, :func:`curve_project`.)"""
         s = s_guess
-        for _ in range(8):
+        for _ in range(NEWTON_STEPS):
             p = self.point(s)
-            c, sn = math.cos(p.psi_r), math.sin(p.psi_r)
-            dx, dy = x - p.x, y - p.y
-            along = dx * c + dy * sn
-            across = -dx * sn + dy * c
-            # d(along)/ds = -1 + kappa * across
-            denom = 1.0 - p.kappa_r * across
-            if denom < 0.1:
-                denom = 0.1
-            step = along / denom
+            step = tangency_step(x, y, p.x, p.y, p.psi_r, p.kappa_r)
             s = max(s + step, 0.0)
-            if abs(step) < 1e-9:
+            if abs(step) < NEWTON_TOL:
                 break
         p = self.point(s)
-        c, sn = math.cos(p.psi_r), math.sin(p.psi_r)
-        e_d = -(x - p.x) * sn + (y - p.y) * c
-        return Projection(s, e_d, p.psi_r, p.kappa_r)
+        return Projection(s, lateral_error(x, y, p.x, p.y, p.psi_r), p.psi_r, p.kappa_r)
 
     def extent(self, travelled: float = 0.0) -> float:
         """Arc length worth drawing for a run that covered ``travelled`` m: one lap of a closed path,
@@ -147,28 +254,17 @@ class LappedPath(ReferencePath):
     def _kappa_on(self, s: float) -> float:
         raise NotImplementedError
 
-    def _lap(self, s: float) -> tuple[int, float]:
-        n = math.floor(s / self.length)
-        return n, s - n * self.length
-
     def point(self, s: float) -> PathPoint:
         """Position (m), heading (rad, unwrapped over laps) and curvature (1/m) at arc length ``s`` (m)."""
-        if self.closed:
-            n, h = self._lap(s)
-            p = self._point_on(h)
-            return PathPoint(s, p.x, p.y, p.psi_r + n * self.turn_per_lap, p.kappa_r)
-        if s > self.length:
-            e = self._point_on(self.length)
-            h = s - self.length
-            return PathPoint(s, e.x + h * math.cos(e.psi_r), e.y + h * math.sin(e.psi_r), e.psi_r, 0.0)
-        return self._point_on(max(s, 0.0))
+        n, h, past = lap_of(s, self.length, self.closed)
+        p = self._point_on(h)
+        if n == 0 and past == 0.0:
+            return p
+        return PathPoint(s, *continue_point(p.x, p.y, p.psi_r, p.kappa_r, n, past, self.turn_per_lap))
 
     def kappa(self, s: float) -> float:
-        if self.closed:
-            return self._kappa_on(self._lap(s)[1])
-        if s > self.length:
-            return 0.0
-        return self._kappa_on(max(s, 0.0))
+        n, h, past = lap_of(s, self.length, self.closed)
+        return 0.0 if past > 0.0 else self._kappa_on(h)
 
 
 class CurvaturePath(LappedPath):
@@ -178,7 +274,13 @@ class CurvaturePath(LappedPath):
     ``knots``: arc lengths (m) where the curvature has a kink (a piecewise-linear law); they join the
     grid, so the heading is exact there too. ``closed``: the curve is driven in laps (it must end where it
     starts, at the heading it starts with plus a multiple of 2 pi; the builder of a closed kind makes sure
-    of that)."""
+    of that).
+
+    Not in the paper: the queries run compiled on the table (:func:`curve_point`, :func:`curve_project`,
+    :func:`curve_kappa_ahead`). Where the law is linear within every cell (checked here at two points inside
+    each), the curvature is read from the table by linear interpolation, exact to round-off; otherwise
+    ``kappa_of_s`` is called and the generic Python projection is used.
+    """
 
     def __init__(self, name: str, default_duration: float, kappa_of_s, length: float, ds: float = 0.05,
                  closed: bool = False, knots=()):
@@ -188,7 +290,7 @@ class CurvaturePath(LappedPath):
         n = int(math.ceil(length / ds)) + 1
         s = np.linspace(0.0, length, n)
         inner = [k for k in knots if 0.0 < k < length]
-        self._uniform = not inner
+        uniform = not inner
         if inner:
             s = np.unique(np.concatenate((s, inner)))
         kappa = np.array([kappa_of_s(si) for si in s])
@@ -198,37 +300,54 @@ class CurvaturePath(LappedPath):
         psi_mid = 0.5 * (psi[1:] + psi[:-1])
         dx = np.cos(psi_mid) * np.diff(s)
         dy = np.sin(psi_mid) * np.diff(s)
-        self._s = s
-        self._s_list = s.tolist()
-        self._x = np.concatenate(([0.0], np.cumsum(dx)))
-        self._y = np.concatenate(([0.0], np.cumsum(dy)))
-        self._psi = psi
-        self._kappa = kappa
-        self._ds = s[1] - s[0]
+        self._table = np.empty((TABLE_ROWS, len(s)))
+        self._table[T_S], self._table[T_PSI], self._table[T_KAPPA] = s, psi, kappa
+        self._table[T_X] = np.concatenate(([0.0], np.cumsum(dx)))
+        self._table[T_Y] = np.concatenate(([0.0], np.cumsum(dy)))
         self.length = length
         self.closed = closed
         self.turn_per_lap = float(psi[-1]) if closed else 0.0
+        self._geo = np.zeros(GEO_SIZE)
+        self._geo[G_LENGTH], self._geo[G_DS], self._geo[G_UNIFORM] = length, s[1] - s[0], float(uniform)
+        self._geo[G_END], self._geo[G_TURN] = END_LAPS if closed else END_STRAIGHT, self.turn_per_lap
+        self._linear = self._law_is_linear_in_cells()
+
+    def _law_is_linear_in_cells(self) -> bool:
+        """True when the table's linear interpolation of the curvature is ``kappa_of_s`` to round-off."""
+        s = self._table[T_S]
+        scale = max(1.0, float(np.max(np.abs(self._table[T_KAPPA]))))
+        for frac in (1.0 / 3.0, 2.0 / 3.0):
+            at = s[:-1] + frac * np.diff(s)
+            law = np.array([self._kappa_of_s(si) for si in at])
+            if np.max(np.abs(curve_kappa_ahead(0.0, at, self._table, self._geo) - law)) > 1e-12 * scale:
+                return False
+        return True
 
     def _kappa_on(self, s: float) -> float:
         return self._kappa_of_s(s)
 
     def _point_on(self, s: float) -> PathPoint:
-        if self._uniform:
-            i = min(int(s / self._ds), len(self._s) - 2)
-            cell = self._ds
-        else:
-            i = min(max(bisect_right(self._s_list, s) - 1, 0), len(self._s) - 2)
-            cell = self._s[i + 1] - self._s[i]
-        h = s - self._s[i]
-        psi0 = self._psi[i]
-        k0 = self._kappa[i]
-        dk = (self._kappa[i + 1] - k0) / cell
-        # Exact within the cell for linearly varying curvature, to second order in h.
-        psi = psi0 + k0 * h + 0.5 * dk * h * h
-        pm = psi0 + 0.5 * k0 * h
-        x = self._x[i] + math.cos(pm) * h
-        y = self._y[i] + math.sin(pm) * h
-        return PathPoint(s, x, y, psi, self._kappa_of_s(s))
+        return PathPoint(s, *curve_point(s, self._table, self._geo)[:3], self._kappa_of_s(s))
+
+    def point(self, s: float) -> PathPoint:
+        if not self._linear:
+            return super().point(s)
+        return PathPoint(s if s >= 0.0 or self.closed else 0.0, *curve_point(s, self._table, self._geo))
+
+    def kappa(self, s: float) -> float:
+        if not self._linear:
+            return super().kappa(s)
+        return curve_point(s, self._table, self._geo)[3]
+
+    def kappa_ahead(self, s: float, ds) -> np.ndarray:
+        if not self._linear:
+            return super().kappa_ahead(s, ds)
+        return curve_kappa_ahead(s, np.atleast_1d(np.asarray(ds, dtype=float)), self._table, self._geo)
+
+    def project(self, x: float, y: float, s_guess: float) -> Projection:
+        if not self._linear:
+            return super().project(x, y, s_guess)
+        return Projection(*curve_project(x, y, s_guess, self._table, self._geo))
 
 
 class CirclePath(ReferencePath):
@@ -271,7 +390,7 @@ class ClothoidThenCirclePath(CurvaturePath):
     def __init__(self, name: str, default_duration: float, kappa0: float, kappa1: float, s1: float):
         self._k0, self._k1, self._s1 = kappa0, kappa1, s1
         super().__init__(name, default_duration, self._kappa, length=s1)
-        self._end = self._point_on(s1)
+        self._geo[G_END], self._geo[G_K_END] = END_ARC, kappa1
         self.length = math.inf
 
     def _kappa(self, s: float) -> float:
@@ -280,17 +399,6 @@ class ClothoidThenCirclePath(CurvaturePath):
         if s >= self._s1:
             return self._k1
         return self._k0 + (self._k1 - self._k0) * s / self._s1
-
-    def point(self, s: float) -> PathPoint:
-        if s <= self._s1:
-            return self._point_on(max(s, 0.0))
-        e, h = self._end, s - self._s1
-        if self._k1 == 0.0:
-            return PathPoint(s, e.x + h * math.cos(e.psi_r), e.y + h * math.sin(e.psi_r), e.psi_r, 0.0)
-        R = 1.0 / self._k1
-        psi = e.psi_r + h / R
-        return PathPoint(s, e.x + R * (math.sin(psi) - math.sin(e.psi_r)),
-                         e.y - R * (math.cos(psi) - math.cos(e.psi_r)), psi, self._k1)
 
     def extent(self, travelled: float = 0.0) -> float:
         """The ramp and one turn of the final circle at least (so the drawn circle closes)."""
