@@ -29,7 +29,7 @@ equal to the explicit 2 (Theta' Qbar Theta + Rbar) and 2 Theta' Qbar (Psi x_bar 
 Not in the paper: a :class:`HorizonReference` (preview) makes the model time-varying over
 the horizon, x[j+1] = A_j x[j] + B u[j] + c_j, with A_j at the curvature kappa_j the
 vehicle is predicted to reach and c_j holding the known moves of the references; the
-condensing is then the exact recursion of :meth:`LTVMPC._condense_varying` (docs/derivations.md,
+condensing is then the exact recursion of :func:`driftlab.kernels.qp.mpc_step` (docs/derivations.md,
 section 8). Without it the paper's frozen form and its closed-form blocks are used. The error
 state may have a fifth entry, e_beta (the sideslip-reference controller, ``nx = 5``).
 """
@@ -46,10 +46,12 @@ import numpy as np
 from driftlab.config import MPCParams, VehicleParams
 from driftlab.errors import ConfigError
 from driftlab.kernels import jit
-from driftlab.kernels.condense import horizon_weights, one_step, predict
-from driftlab.kernels.qp import condense_and_try
-from driftlab.models.tracking import E_BETA, E_OMEGA, E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, affine_term, input_matrix, \
-    state_matrix
+from driftlab.kernels.condense import one_step, predict
+from driftlab.kernels.qp import (F_A_IEQ, F_A_SEQ, F_BD, F_BLOWER, F_BUPPER, F_C_SEQ, F_DU_MAX, F_F, F_FREE, F_GAMMA_POW,
+                                 F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_U, F_X_NEXT,
+                                 F_Z, K_VALID, L_OFFSETS, N_PARAMS, P_A, P_AFFINE, P_B, P_IZ, P_KAPPA_SIGN, P_MASS, P_T,
+                                 P_ZOH, mpc_step, workspace_layout, workspace_shapes)
+from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, kappa_sq_sign_of, state_matrix
 
 NX = 4
 """Error states of the paper's model (the sideslip controller has NX + 1)."""
@@ -152,21 +154,30 @@ class LTVMPC:
         if len(q) not in (NX, NX + 1):
             raise ConfigError(f"MPC output weights: {NX} or {NX + 1} entries, got {len(q)}")
         self.nx = nx = len(q)
-        self.qbar = np.tile(q, Np)
-        self.rbar = np.tile(np.asarray(mpc.R, dtype=float), Nc)
         self.gamma = 1.0 if mpc.compensation == "direct" else mpc.gamma
-        self.gamma_pow = self.gamma ** np.arange(1, Np + 1)
         T = mpc.T
-        self.du_max = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
         self._build_constraints()
-        self._cache_key: tuple | None = None
-        self._zoh: np.ndarray | None = None
-        self._no_c = np.zeros((Np, nx))  # c_j = 0: no affine term
+        m = self.A_ieq.shape[0]
+        self._lay = workspace_layout(Np, Nc, nx, NU, m)
+        self._ws = np.zeros(int(self._lay[-1]))
+        views = [self._ws[self._lay[L_OFFSETS + k]:self._lay[L_OFFSETS + k + 1]].reshape(sh)
+                 for k, sh in enumerate(workspace_shapes(Np, Nc, nx, NU, m))]
+        self._view = views
+        views[F_QBAR][:] = np.tile(q, Np)
+        views[F_RBAR][:] = np.tile(np.asarray(mpc.R, dtype=float), Nc)
+        views[F_GAMMA_POW][:] = self.gamma ** np.arange(1, Np + 1)
+        views[F_DU_MAX][:] = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
+        views[F_A_IEQ][:], views[F_OCT_N][:], views[F_OCT_RADIUS][:] = self.A_ieq, self._oct_n, self._oct_radius
+        par = np.zeros(N_PARAMS)
+        par[P_T], par[P_MASS], par[P_IZ], par[P_A], par[P_B] = T, vehicle.m, vehicle.Iz, vehicle.a, vehicle.b
+        par[P_KAPPA_SIGN] = kappa_sq_sign_of(mpc.kappa_sq_sign)
+        par[P_AFFINE], par[P_ZOH] = float(mpc.affine_term), float(mpc.discretization == "zoh")
+        views[F_PARAMS][:] = par
+        self.qbar, self.rbar, self.du_max = views[F_QBAR], views[F_RBAR], views[F_DU_MAX]
         self._compensate = mpc.compensation != "none"
-        nrow = self.n + self.A_ieq.shape[0]
-        self._out = (np.empty((Np, nx)), np.empty((self.n, self.n)), np.empty(self.n), np.empty(nrow), np.empty(nrow),
-                     np.empty(self.n))
-        """The kernel's outputs (free, H, f, blower, bupper, z), overwritten each step (qp_data() returns them)."""
+        self._zoh_key: tuple | None = None
+        self._no_d = np.zeros(nx)
+        self._no_seq = np.zeros(0)  # the horizon's sequences when the references are frozen
         self.reset()
 
     def reset(self) -> None:
@@ -180,6 +191,8 @@ class LTVMPC:
         self.qp_routes = {"unconstrained": 0, "daqp": 0, "soft": 0}
         """Solves by route: the feasible unconstrained minimizer, DAQP, DAQP with the octagon softened."""
         self._last_pred_parts = None
+        self._view[F_KEY][K_VALID] = 0.0  # the model over the horizon formed afresh
+        self._zoh_key = None
 
     def _build_constraints(self) -> None:
         Nc = self.Nc
@@ -199,77 +212,23 @@ class LTVMPC:
         self._oct_radius = np.array(radius)
         self._oct_n = np.array(dirs)  # maps u_prev to n . u_prev per row
 
-    def _frozen_model(self, kappa_r: float, v_r: float) -> tuple[np.ndarray, np.ndarray]:
-        """(A_seq, W): A_d repeated over the horizon and its horizon weights, formed once per (kappa_r, v_r)."""
-        p, nx = self.p, self.nx
+    def _zoh_model(self, kappa_r: float, v_r: float) -> None:
+        """Under ZOH: A_d = e^{A T} repeated over the horizon and Gamma = int_0^T e^{As} ds into the workspace,
+        formed once per (kappa_r, v_r); the kernel then forms W again (on the spiral, every step)."""
         key = (kappa_r, v_r)
-        if key != self._cache_key:
-            A = state_matrix(v_r, kappa_r, p.kappa_sq_sign, nx)
-            Ad = np.eye(nx) + p.T * A
-            self._zoh = None
-            if p.discretization == "zoh":
-                from scipy.linalg import expm
+        if key == self._zoh_key:
+            return
+        from scipy.linalg import expm
 
-                M = np.zeros((2 * nx, 2 * nx))
-                M[:nx, :nx] = A
-                M[:nx, nx:] = np.eye(nx)
-                E = expm(M * p.T)
-                Ad, self._zoh = E[:nx, :nx], E[:nx, nx:]  # Gamma = int_0^T e^{As} ds
-            # On the spiral kappa_r changes every step, so this runs every step there.
-            self._A_seq = np.ascontiguousarray(np.broadcast_to(Ad, (self.Np, nx, nx)))
-            self._W = horizon_weights(self._A_seq, self.qbar, self.Nc)
-            self._cache_key = key
-        return self._A_seq, self._W
-
-    def _input_matrix(self, beta: float, v: float) -> np.ndarray:
-        """B_d: T B (Euler) or Gamma B (ZOH) with B of eq. 8 at the measured (beta, v)."""
-        veh = self.veh
-        B = input_matrix(beta, v, veh.m, veh.Iz, veh.a, veh.b, self.nx)
-        return self.p.T * B if self._zoh is None else self._zoh @ B
-
-    def _affine(self, beta: float, v: float, v_r: float, kappa_r: float, omega_r: float | None) -> np.ndarray:
-        """The linearization's constant term, sampled (T c, or Gamma c under ZOH)."""
-        c_cont = affine_term(beta, v, v_r, kappa_r, omega_r if self.nx > NX else None)
-        return self.p.T * c_cont if self._zoh is None else self._zoh @ c_cont
-
-    def _condense_frozen(self, x, u_prev, beta, v, kappa_r, v_r, d, omega_r):
-        """The paper's form: references frozen over the horizon. Returns (A_seq, B_d, c_seq, W)."""
-        A_seq, W = self._frozen_model(kappa_r, v_r)
-        Bd = self._input_matrix(beta, v)
-        c_seq = self._no_c
-        if self.p.affine_term:
-            c_seq = np.ascontiguousarray(np.broadcast_to(self._affine(beta, v, v_r, kappa_r, omega_r), c_seq.shape))
-        return A_seq, Bd, c_seq, W
-
-    def _condense_varying(self, x, u_prev, beta, v, v_r, d, ref: HorizonReference):
-        """Preview (not in the paper): x[j+1] = A_j x[j] + B u[j] + c_j, A_j at the curvature kappa_j.
-
-        c_j holds the affine term at kappa_j and the known moves of the references:
-        -(omega_r[j+1] - omega_r[j]) on e_omega, -(beta_ref[j+1] - beta_ref[j]) on e_beta.
-        Returns (A_seq, B_d, c_seq, W); A_seq and W are formed again only when the curvatures ahead
-        (or v_r) change: every step on the spiral's ramp, once on a circle.
-        """
-        p, nx, Np = self.p, self.nx, self.Np
-        if p.discretization != "euler":
-            raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
-        self._zoh = None
-        kappa = np.asarray(ref.kappa[:Np], dtype=float)
-        key = (v_r, kappa.tobytes())
-        if key != self._cache_key:
-            self._A_seq = np.eye(nx) + p.T * state_matrix(v_r, kappa, p.kappa_sq_sign, nx)
-            self._W = horizon_weights(self._A_seq, self.qbar, self.Nc)
-            self._cache_key = key
-        A_seq = self._A_seq
-        Bd = self._input_matrix(beta, v)  # beta, v frozen (eq. 8)
-        omega_r = np.asarray(ref.omega_r, dtype=float)
-        c_seq = np.zeros((Np, nx))
-        if p.affine_term:
-            c_seq += p.T * affine_term(beta, v, v_r, kappa, omega_r[:Np] if nx > NX else None)
-        c_seq[:, E_OMEGA] -= omega_r[1:Np + 1] - omega_r[:Np]  # e_omega = omega - omega_r: the reference's move
-        if nx > NX:
-            beta_ref = np.asarray(ref.beta_ref, dtype=float)
-            c_seq[:, E_BETA] -= beta_ref[1:Np + 1] - beta_ref[:Np]
-        return A_seq, Bd, c_seq, self._W
+        nx = self.nx
+        M = np.zeros((2 * nx, 2 * nx))
+        M[:nx, :nx] = state_matrix(v_r, kappa_r, self.p.kappa_sq_sign, nx)
+        M[:nx, nx:] = np.eye(nx)
+        E = expm(M * self.p.T)
+        self._view[F_A_SEQ][:] = E[:nx, :nx]
+        self._view[F_GAMMA_ZOH][:] = E[:nx, nx:]
+        self._view[F_KEY][K_VALID] = 0.0
+        self._zoh_key = key
 
     def solve(self, x: np.ndarray, u_prev: np.ndarray, beta: float, v: float, kappa_r: float, v_r: float,
               d: np.ndarray, omega_r: float | None = None, horizon: HorizonReference | None = None) -> MPCSolution:
@@ -286,17 +245,24 @@ class LTVMPC:
         horizon : the references ahead (preview, not in the paper); None freezes them (the paper).
         """
         if horizon is None:
-            A_seq, Bd, c_seq, W = self._condense_frozen(x, u_prev, beta, v, kappa_r, v_r, d, omega_r)
+            if self.p.discretization == "zoh":
+                self._zoh_model(kappa_r, v_r)
+            kappa = omega_seq = beta_seq = self._no_seq
         else:
-            A_seq, Bd, c_seq, W = self._condense_varying(x, u_prev, beta, v, v_r, d, horizon)
+            if self.p.discretization != "euler":
+                raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
+            kappa = np.asarray(horizon.kappa, dtype=float)
+            omega_seq = np.asarray(horizon.omega_r, dtype=float)
+            beta_seq = self._no_seq if horizon.beta_ref is None else np.asarray(horizon.beta_ref, dtype=float)
         use_d = d is not None and self._compensate
-        free, H, f, blower, bupper, z = self._out
         x = np.asarray(x, dtype=float)
         u_prev = np.asarray(u_prev, dtype=float)
-        u, x_next = np.empty(NU), np.empty(self.nx)  # new each step: the solution keeps them
-        ok = condense_and_try(A_seq, W, Bd, c_seq, x, u_prev, np.asarray(d, dtype=float) if use_d else self._no_c[0],
-                              use_d, self.gamma_pow, self.qbar, self.rbar, self.A_ieq, self._oct_n, self._oct_radius,
-                              self.du_max, free, H, f, blower, bupper, z, u, x_next)
+        ok = mpc_step(self._ws, self._lay, x, u_prev, np.asarray(d, dtype=float) if use_d else self._no_d, use_d,
+                      beta, v, v_r, kappa_r, 0.0 if omega_r is None else omega_r, kappa, omega_seq, beta_seq,
+                      horizon is not None)
+        view = self._view
+        H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
+        z = view[F_Z]
         shortcut = ok
         t_qp = time.perf_counter()  # DAQP's time; the shortcut ran in the kernel with the condensing
         flag, iterations = 1, 0
@@ -326,10 +292,10 @@ class LTVMPC:
             self.failures += 1
             du = np.zeros(NU)
             dU = np.zeros(self.n)
-        self._last_pred_parts = (A_seq, Bd, free, dU)
-        self._last_H, self._last_f, self._last_bounds = H, f, (blower, bupper)
-        self._last_step = (A_seq[0], Bd, c_seq[0])
-        if not shortcut:  # the kernel wrote u and x_next only for its own solution
+        self._last_pred_parts = (view[F_A_SEQ], view[F_BD], view[F_FREE], dU)
+        if shortcut:  # copies: the workspace is overwritten next step, the solution keeps them
+            u, x_next = view[F_U].copy(), view[F_X_NEXT].copy()
+        else:  # the kernel wrote u and x_next only for its own solution
             u = u_prev + du
             x_next = self.nominal_next(x, u)
         return MPCSolution(du=du, u=u, status=int(flag), ok=bool(ok), iterations=iterations,
@@ -337,8 +303,9 @@ class LTVMPC:
 
     def nominal_next(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """The last solve's nominal model one step on: A_d x + B_d u + c_0, without d (eq. 17)."""
-        Ad, Bd, c = self._last_step
-        return one_step(Ad, Bd, c, np.asarray(x, dtype=float), np.asarray(u, dtype=float))
+        view = self._view
+        return one_step(view[F_A_SEQ][0], view[F_BD], view[F_C_SEQ][0], np.asarray(x, dtype=float),
+                        np.asarray(u, dtype=float))
 
     def _load(self, H, f, bupper, blower) -> int:
         """Set up DAQP once, then update its data; DAQP's flag (< 0: it refused the data)."""
@@ -375,4 +342,5 @@ class LTVMPC:
 
     def qp_data(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(H, f, A, blower, bupper) of the last QP, simple bounds first, for tests and benchmarks."""
-        return self._last_H, self._last_f, self.A_ieq, self._last_bounds[0], self._last_bounds[1]
+        view = self._view
+        return view[F_H], view[F_F], self.A_ieq, view[F_BLOWER], view[F_BUPPER]

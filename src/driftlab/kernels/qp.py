@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from driftlab.kernels import jit
-from driftlab.kernels.condense import free_response, gradient, hessian, one_step
+from driftlab.kernels.condense import free_response, gradient, hessian, horizon_weights, one_step
+from driftlab.models.tracking import E_BETA, E_OMEGA, affine_into, input_matrix, state_matrix_into
 
 
 @jit
@@ -61,23 +62,110 @@ def unconstrained_if_feasible(H: np.ndarray, f: np.ndarray, A: np.ndarray, blowe
     return z, True
 
 
-@jit
-def condense_and_try(A_seq: np.ndarray, W: np.ndarray, Bd: np.ndarray, c_seq: np.ndarray, x: np.ndarray,
-                     u_prev: np.ndarray, d: np.ndarray, use_d: bool, gamma_pow: np.ndarray, qbar: np.ndarray,
-                     rbar: np.ndarray, A: np.ndarray, oct_n: np.ndarray, oct_radius: np.ndarray, du_max: np.ndarray,
-                     free: np.ndarray, H: np.ndarray, f: np.ndarray, blower: np.ndarray, bupper: np.ndarray,
-                     z: np.ndarray, u: np.ndarray, x_next: np.ndarray) -> bool:
-    """One MPC step's numerics in one call, written into the last eight arrays: the free response, H, f
-    (:mod:`driftlab.kernels.condense`), the bounds (increments within +-du_max; octagon rows
-    ``-r - n.u_prev <= A dU <= r - n.u_prev``, N) and the shortcut's z; when z is feasible also the command
-    u = u_prev + z[:nu] (N) and the model's next state A_0 x + B_d u + c_0. Returns whether z is feasible.
+WS_FIELDS = ("qbar", "rbar", "gamma_pow", "A_ieq", "oct_n", "oct_radius", "du_max", "params", "A_seq", "W", "gamma_zoh",
+             "key_kappa", "key", "Bd", "c_seq", "free", "H", "f", "blower", "bupper", "z", "u", "x_next")
+"""The MPC's workspace, one float64 array (not in the paper): constants set at construction, the model kept while
+the curvatures ahead stay, and each step's outputs. One array, so the kernel's call passes few arguments."""
+(F_QBAR, F_RBAR, F_GAMMA_POW, F_A_IEQ, F_OCT_N, F_OCT_RADIUS, F_DU_MAX, F_PARAMS, F_A_SEQ, F_W, F_GAMMA_ZOH, F_KEY_KAPPA,
+ F_KEY, F_BD, F_C_SEQ, F_FREE, F_H, F_F, F_BLOWER, F_BUPPER, F_Z, F_U, F_X_NEXT) = range(len(WS_FIELDS))
+P_T, P_MASS, P_IZ, P_A, P_B, P_KAPPA_SIGN, P_AFFINE, P_ZOH = range(8)
+"""Entries of the ``params`` field: T (s), m (kg), Iz (kg m^2), a, b (m), eq. 7's kappa^2 sign, affine term on (1/0),
+ZOH (1: A_seq and Gamma are set by the caller; 0: Euler, formed here)."""
+N_PARAMS = 8
+K_VALID, K_V_R = range(2)
+"""Entries of the ``key`` field: 1.0 while A_seq and W hold for ``key_kappa`` and v_r, and that v_r."""
+L_NP, L_NC, L_NX, L_NU, L_M, L_OFFSETS = range(6)
+"""Entries of the layout (int64): Np, Nc, nx, nu, octagon rows, then the offset of each field (and the end)."""
 
-    Outputs are arguments, not results: returning arrays to Python costs more than this kernel's arithmetic.
+
+def workspace_shapes(Np: int, Nc: int, nx: int, nu: int, m: int) -> tuple[tuple[int, ...], ...]:
+    """The shape of each field of :data:`WS_FIELDS`, in order."""
+    n = nu * Nc
+    return ((Np * nx,), (n,), (Np,), (m, n), (m, nu), (m,), (n,), (N_PARAMS,), (Np, nx, nx), (Nc, Nc, nx, nx),
+            (nx, nx), (Np,), (2,), (nx, nu), (Np, nx), (Np, nx), (n, n), (n,), (n + m,), (n + m,), (n,), (nu,), (nx,))
+
+
+def workspace_layout(Np: int, Nc: int, nx: int, nu: int, m: int) -> np.ndarray:
+    """The layout array of a workspace for these sizes (:data:`L_NP`, ...)."""
+    sizes = [int(np.prod(sh)) for sh in workspace_shapes(Np, Nc, nx, nu, m)]
+    return np.array([Np, Nc, nx, nu, m, *np.concatenate(([0], np.cumsum(sizes)))], dtype=np.int64)
+
+
+@jit
+def field(ws: np.ndarray, lay: np.ndarray, k: int) -> np.ndarray:
+    """Field ``k`` of the workspace, flat (a view)."""
+    return ws[lay[L_OFFSETS + k]:lay[L_OFFSETS + k + 1]]
+
+
+@jit
+def mpc_step(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray, d: np.ndarray, use_d: bool,
+             beta: float, v: float, v_r: float, kappa_r: float, omega_r: float, kappa: np.ndarray,
+             omega_seq: np.ndarray, beta_seq: np.ndarray, varying: bool) -> bool:
+    """One MPC step's numerics in one call (eq. 7-8, 10-13, 18), written into the workspace ``ws``:
+
+    - the model over the horizon: A_j = I + T A(kappa_j) (Euler; under ZOH the caller's A_seq), kept with its
+      horizon weights W while v_r and the curvatures stay (``varying``: kappa_j = ``kappa[j]``, else ``kappa_r``);
+    - B_d = T B (or Gamma B), B at the measured (beta, v); c_j = T c (or Gamma c), the affine term at kappa_j if on,
+      and with ``varying`` the known moves of the references, -(omega_seq[j+1] - omega_seq[j]) on e_omega and
+      -(beta_seq[j+1] - beta_seq[j]) on e_beta (the preview, not in the paper);
+    - the free response, H, f (:mod:`driftlab.kernels.condense`), the bounds (increments within +-du_max;
+      octagon rows ``-r - n.u_prev <= A dU <= r - n.u_prev``, N) and the shortcut's z; when z is feasible also
+      the command u = u_prev + z[:nu] (N) and the model's next state A_0 x + B_d u + c_0.
+
+    Returns whether z is feasible. ``d``: the disturbance (eq. 17), used when ``use_d``.
     """
-    n, m, nu = H.shape[0], A.shape[0], u_prev.shape[0]
-    free[:, :] = free_response(A_seq, Bd, c_seq, x, u_prev, d, gamma_pow, use_d)
-    H[:, :] = hessian(W, Bd, rbar)
-    f[:] = gradient(A_seq, Bd, free, qbar, n // Bd.shape[1])
+    Np, Nc, nx, nu, m = lay[L_NP], lay[L_NC], lay[L_NX], lay[L_NU], lay[L_M]
+    n = nu * Nc
+    par = field(ws, lay, F_PARAMS)
+    T = par[P_T]
+    A_seq = field(ws, lay, F_A_SEQ).reshape((Np, nx, nx))
+    W = field(ws, lay, F_W).reshape((Nc, Nc, nx, nx))
+    Gz = field(ws, lay, F_GAMMA_ZOH).reshape((nx, nx))
+    key_kappa = field(ws, lay, F_KEY_KAPPA)
+    key = field(ws, lay, F_KEY)
+    zoh = par[P_ZOH] != 0.0
+    hit = key[K_VALID] != 0.0 and key[K_V_R] == v_r
+    for j in range(Np):
+        if key_kappa[j] != (kappa[j] if varying else kappa_r):
+            hit = False
+    if not hit:  # on the spiral's ramp every step; once on a circle
+        Ac = np.zeros((nx, nx))
+        for j in range(Np):
+            kj = kappa[j] if varying else kappa_r
+            key_kappa[j] = kj
+            if not zoh:
+                Ac[:, :] = 0.0
+                state_matrix_into(Ac, v_r, kj, par[P_KAPPA_SIGN])
+                for r in range(nx):
+                    for c in range(nx):
+                        A_seq[j, r, c] = (1.0 if r == c else 0.0) + T * Ac[r, c]
+        W[:, :, :, :] = horizon_weights(A_seq, field(ws, lay, F_QBAR), Nc)
+        key[K_VALID], key[K_V_R] = 1.0, v_r
+    B = input_matrix(beta, v, par[P_MASS], par[P_IZ], par[P_A], par[P_B], nx)  # beta, v frozen (eq. 8)
+    Bd = field(ws, lay, F_BD).reshape((nx, nu))
+    c_seq = field(ws, lay, F_C_SEQ).reshape((Np, nx))
+    _sample(Bd, B, Gz, T, zoh)
+    c_seq[:, :] = 0.0
+    if par[P_AFFINE] != 0.0:
+        cc = np.zeros((nx, 1))
+        for j in range(Np):
+            cc[:, 0] = 0.0
+            affine_into(cc[:, 0], v_r, kappa[j] if varying else kappa_r, omega_seq[j] if varying else omega_r, 0.0)
+            _sample(c_seq[j:j + 1].T, cc, Gz, T, zoh)
+    if varying:
+        for j in range(Np):
+            c_seq[j, E_OMEGA] -= omega_seq[j + 1] - omega_seq[j]  # e_omega = omega - omega_r: the reference's move
+            if nx > E_BETA:
+                c_seq[j, E_BETA] -= beta_seq[j + 1] - beta_seq[j]
+    free = field(ws, lay, F_FREE).reshape((Np, nx))
+    H = field(ws, lay, F_H).reshape((n, n))
+    f = field(ws, lay, F_F)
+    blower, bupper = field(ws, lay, F_BLOWER), field(ws, lay, F_BUPPER)
+    qbar, du_max = field(ws, lay, F_QBAR), field(ws, lay, F_DU_MAX)
+    oct_n, oct_radius = field(ws, lay, F_OCT_N).reshape((m, nu)), field(ws, lay, F_OCT_RADIUS)
+    free[:, :] = free_response(A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d)
+    H[:, :] = hessian(W, Bd, field(ws, lay, F_RBAR))
+    f[:] = gradient(A_seq, Bd, free, qbar, Nc)
     for i in range(n):
         blower[i] = -du_max[i]
         bupper[i] = du_max[i]
@@ -87,10 +175,26 @@ def condense_and_try(A_seq: np.ndarray, W: np.ndarray, Bd: np.ndarray, c_seq: np
             s += oct_n[r, k] * u_prev[k]
         blower[n + r] = -oct_radius[r] - s
         bupper[n + r] = oct_radius[r] - s
-    zz, ok = unconstrained_if_feasible(H, f, A, blower, bupper)
+    zz, ok = unconstrained_if_feasible(H, f, field(ws, lay, F_A_IEQ).reshape((m, n)), blower, bupper)
+    z = field(ws, lay, F_Z)
     z[:] = zz
     if ok:
+        u = field(ws, lay, F_U)
         for k in range(nu):
             u[k] = u_prev[k] + z[k]
-        x_next[:] = one_step(A_seq[0], Bd, c_seq[0], x, u)
+        field(ws, lay, F_X_NEXT)[:] = one_step(A_seq[0], Bd, c_seq[0], x, u)
     return ok
+
+
+@jit
+def _sample(out: np.ndarray, M: np.ndarray, Gz: np.ndarray, T: float, zoh: bool) -> None:
+    """out = T M (Euler) or Gamma M (ZOH, Gamma = int_0^T e^{As} ds): a continuous-time column block sampled."""
+    for r in range(out.shape[0]):
+        for c in range(out.shape[1]):
+            if zoh:
+                acc = 0.0
+                for k in range(Gz.shape[1]):
+                    acc += Gz[r, k] * M[k, c]
+                out[r, c] = acc
+            else:
+                out[r, c] = T * M[r, c]

@@ -95,17 +95,31 @@ def state_matrix(v_r: float, kappa_r, kappa_sq_sign: str = "paper", nx: int = 4)
     (not in the paper): d(e_beta_dot)/d(e_omega) = -1.
 
     ``kappa_r`` may be an array of curvatures (the preview's horizon): the result is then one A
-    per entry, shape ``kappa_r.shape + (nx, nx)``.
+    per entry, shape ``kappa_r.shape + (nx, nx)``. (:func:`state_matrix_into` is the compiled fill.)
     """
-    s = 1.0 if kappa_sq_sign == "paper" else -1.0
     kappa = np.asarray(kappa_r, dtype=float)
     A = np.zeros(kappa.shape + (nx, nx))
-    A[..., E_D, E_PHI] = v_r
-    A[..., E_PHI, E_D] = s * kappa * kappa * v_r
-    A[..., E_PHI, E_V] = -kappa
-    if nx == 5:
-        A[..., E_BETA, E_OMEGA] = -1.0
+    flat = A.reshape((-1, nx, nx))
+    sign = kappa_sq_sign_of(kappa_sq_sign)
+    for j, k in enumerate(kappa.reshape(-1)):
+        state_matrix_into(flat[j], v_r, float(k), sign)
     return A
+
+
+def kappa_sq_sign_of(kappa_sq_sign: str) -> float:
+    """The sign of eq. 7's kappa_r^2 v_r entry: +1 as printed ("paper"), -1 the true partial ("jacobian")."""
+    return 1.0 if kappa_sq_sign == "paper" else -1.0
+
+
+@jit
+def state_matrix_into(A: np.ndarray, v_r: float, kappa: float, sign: float) -> None:
+    """Write A of eq. 7 at one curvature into the zeroed (nx, nx) ``A`` (``sign``: :func:`kappa_sq_sign_of`);
+    a fifth row when nx = 5 (not in the paper)."""
+    A[E_D, E_PHI] = v_r
+    A[E_PHI, E_D] = sign * kappa * kappa * v_r
+    A[E_PHI, E_V] = -kappa
+    if A.shape[0] == 5:
+        A[E_BETA, E_OMEGA] = -1.0
 
 
 @jit
@@ -129,13 +143,23 @@ def affine_term(beta: float, v: float, v_r: float, kappa_r, omega_r=None, beta_r
     With it, x_dot = A x + B u + c is exact to first order at the linearization point.
     ``omega_r`` given: five entries, the fifth -omega_r - beta_ref_dot on e_beta_dot (not in the paper).
     ``kappa_r`` (and ``omega_r``) may be arrays over the horizon: one row per entry.
+    (:func:`affine_into` is the compiled fill.)
     """
     kappa = np.asarray(kappa_r, dtype=float)
     c = np.zeros(kappa.shape + (4 if omega_r is None else 5,))
-    c[..., E_PHI] = -kappa * v_r
-    if omega_r is not None:
-        c[..., E_BETA] = -np.asarray(omega_r, dtype=float) - beta_ref_dot
+    flat = c.reshape((-1, c.shape[-1]))
+    om = np.broadcast_to(np.asarray(0.0 if omega_r is None else omega_r, dtype=float), kappa.shape).reshape(-1)
+    for j, k in enumerate(kappa.reshape(-1)):
+        affine_into(flat[j], v_r, float(k), float(om[j]), beta_ref_dot)
     return c
+
+
+@jit
+def affine_into(c: np.ndarray, v_r: float, kappa: float, omega_r: float, beta_ref_dot: float) -> None:
+    """Write the affine term at one curvature into ``c`` (4 entries, or 5 with the e_beta row, not in the paper)."""
+    c[E_PHI] = -kappa * v_r
+    if c.shape[0] == 5:
+        c[E_BETA] = -omega_r - beta_ref_dot
 
 
 def discretize(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
