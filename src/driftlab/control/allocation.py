@@ -24,6 +24,7 @@ import numpy as np
 
 from driftlab.config import AllocationParams
 from driftlab.kernels import jit
+from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR
 from driftlab.tires.simple_mf import inverse_lateral, inverse_lateral_slope
 
 
@@ -92,15 +93,42 @@ def axle_steering(FX: float, FY: float, theta: float, Fz: float, mu: float, B: f
     return delta_new, torque, it, converged
 
 
+A_FZ_F, A_FZ_R, A_MU, A_B_F, A_C_F, A_B_R, A_C_R, A_EPS, A_MAX_ITER, A_TOL, A_DELTA_MAX, A_RADIUS = range(12)
+"""Entries of :func:`allocation_params`: axle loads (N), mu, each axle's tire B, C, [allocation]'s epsilon,
+max_iter, tol (rad), the steering limit (rad), the wheel radius (m)."""
+N_ALLOCATION_PARAMS = 12
+
+
+def allocation_params(vehicle, tire, alloc: AllocationParams, delta_max: float) -> np.ndarray:
+    """The constants of Algorithm 1 for both axles, packed for :func:`axle_pair` (built once per controller).
+    ``vehicle``, ``tire``: the controller's belief (static axle loads, mu, wheel radius; B, C per axle)."""
+    par = np.zeros(N_ALLOCATION_PARAMS)
+    par[A_FZ_F], par[A_FZ_R], par[A_MU], par[A_RADIUS] = vehicle.Fz_f, vehicle.Fz_r, vehicle.mu, vehicle.r
+    (par[A_B_F], par[A_C_F]), (par[A_B_R], par[A_C_R]) = tire.axle(False), tire.axle(True)
+    par[A_EPS], par[A_MAX_ITER], par[A_TOL] = alloc.epsilon, alloc.max_iter, alloc.tol
+    par[A_DELTA_MAX] = delta_max
+    return par
+
+
+@jit
+def axle_pair(u: np.ndarray, theta_f: float, theta_r: float, par: np.ndarray):
+    """Algorithm 1 for both axles in one call: (delta, torque, iterations, converged) of the front, then of the
+    rear, for body forces ``u`` = (FXf, FXr, FYf, FYr), N, and axle velocity directions theta_f, theta_r (rad)."""
+    it, eps, tol, dmax, r = int(par[A_MAX_ITER]), par[A_EPS], par[A_TOL], par[A_DELTA_MAX], par[A_RADIUS]
+    df, tf, itf, cf = axle_steering(u[U_FXF], u[U_FYF], theta_f, par[A_FZ_F], par[A_MU], par[A_B_F], par[A_C_F], eps,
+                                    it, tol, dmax, r, 0.0)
+    dr, tr, itr, cr = axle_steering(u[U_FXR], u[U_FYR], theta_r, par[A_FZ_R], par[A_MU], par[A_B_R], par[A_C_R], eps,
+                                    it, tol, dmax, r, 0.0)
+    return df, tf, itf, cf, dr, tr, itr, cr
+
+
 def allocate_axles(u, theta: tuple[float, float], vehicle, tire, alloc: AllocationParams,
-                   delta_max: float) -> tuple[AxleSteering, AxleSteering]:
+                   delta_max: float, par: np.ndarray | None = None) -> tuple[AxleSteering, AxleSteering]:
     """Algorithm 1 for both axles: body forces ``u`` = (FXf, FXr, FYf, FYr), N, axle velocity directions
     ``theta`` = (theta_f, theta_r), rad (eq. 3). ``vehicle``, ``tire`` are the controller's belief (static
-    axle loads, mu, wheel radius; B, C per axle). Returns (front, rear)."""
-    u = np.asarray(u, dtype=float).tolist()  # Python floats: the kernel's call is cheapest with them
-    eps, it, tol = float(alloc.epsilon), int(alloc.max_iter), float(alloc.tol)
-    front = axle_steering(u[0], u[2], float(theta[0]), vehicle.Fz_f, vehicle.mu, *tire.axle(False), eps, it, tol,
-                          delta_max, vehicle.r, 0.0)
-    rear = axle_steering(u[1], u[3], float(theta[1]), vehicle.Fz_r, vehicle.mu, *tire.axle(True), eps, it, tol,
-                         delta_max, vehicle.r, 0.0)
-    return AxleSteering(*front), AxleSteering(*rear)
+    axle loads, mu, wheel radius; B, C per axle). ``par``: :func:`allocation_params` of these, if already
+    built. Returns (front, rear)."""
+    if par is None:
+        par = allocation_params(vehicle, tire, alloc, delta_max)
+    df, tf, itf, cf, dr, tr, itr, cr = axle_pair(np.asarray(u, dtype=float), float(theta[0]), float(theta[1]), par)
+    return AxleSteering(df, tf, itf, cf), AxleSteering(dr, tr, itr, cr)

@@ -16,7 +16,7 @@ import numpy as np
 
 from driftlab.config import Config, MPCParams, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.allocation import AxleSteering, allocate_axles
+from driftlab.control.allocation import AxleSteering, allocate_axles, allocation_params
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
 from driftlab.drivetrain import drivetrain_of
 from driftlab.models.bicycle import axle_velocity_angles
@@ -97,6 +97,11 @@ class HierarchicalController:
         self.estimator = DisturbanceEstimator(self.mp.compensation, self.mp.T, self.mp.lp_tau, self.mpc.nx)
         self.delta_max = math.radians(self.mp.delta_max)
         self.drivetrain = drivetrain_of(self.vehicle)  # belief: the actuators the controller thinks there are
+        self._alloc_par = allocation_params(self.vehicle, self.tire, cfg.allocation, self.delta_max)
+        self._axle_tires = (self.tire.axle(False), self.tire.axle(True))
+        self._loads = (self.vehicle.Fz_f, self.vehicle.Fz_r)
+        self._diag_keys = (*self.error_names, *COMMAND_COLUMNS, "omega_r", "kappa_r", "s_path", "qp_status",
+                           "qp_iterations", "nr_converged_f", "nr_converged_r")
         self.reset()
 
     def reset(self) -> None:
@@ -109,12 +114,10 @@ class HierarchicalController:
 
     def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
         out = self.step_detail(meas)
-        e, u = out.errors, out.u_cmd
-        diag = {**dict(zip(self.error_names, e.tolist())), **dict(zip(COMMAND_COLUMNS, u.tolist())),
-                "omega_r": out.omega_r, "kappa_r": out.kappa_r, "s_path": out.s,
-                "qp_status": float(out.mpc.status), "qp_iterations": float(out.mpc.iterations),
-                "nr_converged_f": float(out.front.converged), "nr_converged_r": float(out.rear.converged),
-                **self._references_logged()}
+        diag = dict(zip(self._diag_keys, (*out.errors.tolist(), *out.u_cmd.tolist(), out.omega_r, out.kappa_r, out.s,
+                                          float(out.mpc.status), float(out.mpc.iterations), float(out.front.converged),
+                                          float(out.rear.converged))))
+        diag.update(self._references_logged())
         if self.profile:
             for name, sec in zip(("tracking", "linearize_condense", "qp", "newton_raphson"), out.stage_s):
                 diag[f"time_{name}_us"] = sec * 1e6
@@ -159,32 +162,35 @@ class HierarchicalController:
         u = sol.u  # the MPC's command: logged as F*_cmd even when anti-windup changes u_prev
         self.u_prev = u
         theta = axle_velocity_angles(*self._allocation_state(meas, u), veh.a, veh.b)  # eq. 3
-        loads = (veh.Fz_f, veh.Fz_r)
-        steer = list(allocate_axles(u, theta, veh, self.tire, self.cfg.allocation, self.delta_max))
+        loads = self._loads
+        steer = list(allocate_axles(u, theta, veh, self.tire, self.cfg.allocation, self.delta_max, self._alloc_par))
         if self.saturation == "delivered-lateral":
             steer = [self._saturated_torque(st, u[ix], theta[rear], loads[rear], rear)
                      for rear, ((_, ix, _), st) in enumerate(zip(AXLES, steer))]
-        if not self.drivetrain.full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
+        full = self.drivetrain.full
+        if not full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
             steer = [self.drivetrain.restrict(rear, st) for rear, st in enumerate(steer)]
         front, rear_s = steer
         self.nr_failures += (not front.converged) + (not rear_s.converged)
         t3 = clock()
-        if mp.anti_windup or not self.drivetrain.full:
+        if mp.anti_windup or not full:
             # Not in the paper: remember what the tires can deliver at the steering actually
             # commanded (saturated or not), so the incremental MPC does not integrate an
             # unattainable force through its u_prev (docs/paper-gaps.md, "wind-up"); likewise
             # on an axle lacking an actuator, whose force is confined to the lower layer's
             # feasible set (docs/drivetrains.md)
-            u = u.copy()
+            delivered = None
             for rear, (_, ix, iy) in enumerate(AXLES):
                 st = steer[rear]
                 if (mp.anti_windup and abs(st.delta) >= self.delta_max - 1e-9) or not self.drivetrain.complete(rear):
-                    B, C = self.tire.axle(bool(rear))
-                    u[ix], u[iy], _ = axle_body_force(st.delta, st.torque, theta[rear] - st.delta, loads[rear], veh.mu,
-                                                      B, C, veh.r)
-            self.u_prev = u
-            # d_k must compare with what the model was told was applied (eq. 17)
-            self.estimator.remember_prediction(self.mpc.nominal_next(x, u))
+                    B, C = self._axle_tires[rear]
+                    delivered = u.copy() if delivered is None else delivered
+                    delivered[ix], delivered[iy], _ = axle_body_force(st.delta, st.torque, theta[rear] - st.delta,
+                                                                      loads[rear], veh.mu, B, C, veh.r)
+            if delivered is not None:  # otherwise u_prev and the nominal prediction stand as the MPC left them
+                self.u_prev = delivered
+                # d_k must compare with what the model was told was applied (eq. 17)
+                self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
         cmd = ActuatorCommand(front.delta, rear_s.delta, front.torque, rear_s.torque)
         qp = sol.qp_seconds if self.profile else 0.0
         return ControlStep(cmd, sol.u, x, omega_r, proj.s, proj.kappa_r, sol, front, rear_s,

@@ -114,7 +114,7 @@ class SideslipController(HierarchicalController):
     def _tracking(self, meas: Measurement, proj, v_r: float):
         T, Np = self.T, self.mp.Np
         if self._started:
-            k_now = self.path.point(proj.s + v_r * self.params.beta_lead).kappa_r
+            k_now = self.path.kappa(proj.s + v_r * self.params.beta_lead)
             self.beta_ref, self.beta_ref_rate = self._ramp(self.beta_ref, self.beta_ref_rate, self.target(k_now))
         self._started = True
         e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
@@ -123,9 +123,7 @@ class SideslipController(HierarchicalController):
         lead = self.params.beta_lead
         kappa_target = kappa if lead == 0.0 else curvature_ahead(self.path, proj.s + v_r * lead, v_r, T, n_ahead)
         beta_ref = self.beta_ref_ahead(kappa_target)
-        beta_ref_dot = np.diff(beta_ref) / T
-        # omega = kappa v - beta_ref_dot holds the course while the sideslip turns
-        omega_r = omega_9 + v_r * (kappa[:-1] - proj.kappa_r) - beta_ref_dot
+        omega_r = yaw_rate_ahead(omega_9, v_r, kappa, proj.kappa_r, beta_ref, T)
         x = np.array((proj.e_d, e_phi, meas.v - v_r, meas.omega - omega_r[0], meas.beta - beta_ref[0]))
         horizon = None
         if self.preview:
@@ -144,6 +142,18 @@ class SideslipController(HierarchicalController):
 
     def _references_logged(self) -> dict[str, float]:
         return {"beta_ref": float(self.beta_ref)}
+
+
+@jit
+def yaw_rate_ahead(omega_9: float, v_r: float, kappa: np.ndarray, kappa_r: float, beta_ref: np.ndarray, T: float
+                   ) -> np.ndarray:
+    """omega_r (rad/s) at steps 0..len(kappa)-2: eq. 9's omega_9 with its feed-forward at the curvature ahead,
+    minus beta_ref's rate (beta_ref[j+1] - beta_ref[j]) / T: omega = kappa v - beta_ref_dot holds the course
+    while the sideslip turns (not in the paper)."""
+    out = np.empty(len(kappa) - 1)
+    for j in range(len(out)):
+        out[j] = omega_9 + v_r * (kappa[j] - kappa_r) - (beta_ref[j + 1] - beta_ref[j]) / T
+    return out
 
 
 @jit
