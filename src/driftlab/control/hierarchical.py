@@ -19,6 +19,7 @@ from driftlab.control import CONTROLLERS
 from driftlab.control.allocation import AxleSteering, allocate_axles, allocation_params
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
 from driftlab.drivetrain import drivetrain_of
+from driftlab.kernels import jit
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR, \
     wrap_angle, yaw_rate_reference
@@ -70,7 +71,16 @@ class PaperControllerParams(Params):
 
 def curvature_ahead(path: ReferencePath, s: float, v_r: float, T: float, n: int) -> np.ndarray:
     """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper)."""
-    return path.kappa_ahead(s, v_r * np.arange(n) * T)
+    return path.kappa_ahead(s, offsets_ahead(v_r, T, n))
+
+
+@jit
+def offsets_ahead(v_r: float, T: float, n: int) -> np.ndarray:
+    """v_r j T (m), j = 0..n-1: the arc length covered at the reference speed by each step ahead."""
+    out = np.empty(n)
+    for j in range(n):
+        out[j] = v_r * j * T
+    return out
 
 
 class HierarchicalController:

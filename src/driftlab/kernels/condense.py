@@ -147,21 +147,29 @@ def hessian(W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray) -> np.ndarray:
     H = np.empty((n, n))
     WB = np.empty((nx, nu))
     blk = np.empty((nu, nu))
-    # loops ordered so that the innermost one runs over independent outputs (no add chains)
+    rows = np.zeros(nx, dtype=np.bool_)  # rows of B_d that are not all zero (e_d's is: eq. 8)
+    for i in range(nx):
+        for c in range(nu):
+            if Bd[i, c] != 0.0:
+                rows[i] = True
+    # loops ordered so that the innermost one runs over independent outputs (no add chains); zeros of B_d skipped
     for l in range(Nc):
         for m in range(l, Nc):
             WB[:, :] = 0.0
             for r in range(nx):
-                for i in range(nx):
-                    w = W[l, m, r, i]
-                    for c in range(nu):
-                        WB[r, c] += w * Bd[i, c]
+                if rows[r]:
+                    for i in range(nx):
+                        if rows[i]:
+                            w = W[l, m, r, i]
+                            for c in range(nu):
+                                WB[r, c] += w * Bd[i, c]
             blk[:, :] = 0.0
             for i in range(nx):
                 for r in range(nu):
                     b = Bd[i, r]
-                    for c in range(nu):
-                        blk[r, c] += b * WB[i, c]
+                    if b != 0.0:
+                        for c in range(nu):
+                            blk[r, c] += b * WB[i, c]
             for r in range(nu):
                 for c in range(nu):
                     H[l * nu + r, m * nu + c] = 2.0 * blk[r, c]

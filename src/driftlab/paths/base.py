@@ -61,9 +61,10 @@ NEWTON_STEPS = 8
 NEWTON_TOL = 1e-9
 """The projection's Newton step below which it stops, m."""
 
-T_S, T_X, T_Y, T_PSI, T_KAPPA = range(5)
-"""Rows of a tabulated path's table: arc length, position, heading, curvature at each grid point."""
-TABLE_ROWS = 5
+T_S, T_X, T_Y, T_PSI, T_KAPPA, T_SLOPE = range(6)
+"""Rows of a tabulated path's table: arc length, position, heading, curvature at each grid point, and the
+curvature's slope in the cell starting there (1/m^2; the last entry unused)."""
+TABLE_ROWS = 6
 G_LENGTH, G_DS, G_UNIFORM, G_END, G_TURN, G_K_END = range(6)
 """Entries of a tabulated path's geometry: table length (m), grid step (m), 1.0 if the grid is uniform,
 what lies past the table (:data:`END_STRAIGHT`, ...), heading gained per lap (rad), curvature past the end."""
@@ -115,23 +116,37 @@ def lateral_error(x: float, y: float, px: float, py: float, psi: float) -> float
 
 
 @jit
-def table_at(s: float, tab: np.ndarray, geo: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, psi, kappa) at ``s`` in [0, table length] from the table: exact within a cell for linearly
-    varying curvature, to second order in h (heading and curvature exact, position second order)."""
+def table_cell(s: float, tab: np.ndarray, geo: np.ndarray) -> tuple[int, float]:
+    """(i, h): the table's cell holding ``s`` in [0, table length] and ``s`` - its start (m)."""
     n = tab.shape[1]
     if geo[G_UNIFORM] != 0.0:
         i = min(int(s / geo[G_DS]), n - 2)
-        cell = geo[G_DS]
     else:
         i = min(max(np.searchsorted(tab[T_S], s, side="right") - 1, 0), n - 2)
-        cell = tab[T_S, i + 1] - tab[T_S, i]
-    h = s - tab[T_S, i]
+    return i, s - tab[T_S, i]
+
+
+@jit
+def table_at(s: float, tab: np.ndarray, geo: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, psi, kappa) at ``s`` in [0, table length] from the table: exact within a cell for linearly
+    varying curvature, to second order in h (heading and curvature exact, position second order)."""
+    i, h = table_cell(s, tab, geo)
     psi0 = tab[T_PSI, i]
     k0 = tab[T_KAPPA, i]
-    dk = (tab[T_KAPPA, i + 1] - k0) / cell
+    dk = tab[T_SLOPE, i]
     pm = psi0 + 0.5 * k0 * h
     return (tab[T_X, i] + math.cos(pm) * h, tab[T_Y, i] + math.sin(pm) * h, psi0 + k0 * h + 0.5 * dk * h * h,
             k0 + dk * h)
+
+
+@jit
+def curve_kappa(s: float, tab: np.ndarray, geo: np.ndarray) -> float:
+    """The curvature (1/m) of :func:`curve_point` alone (no position or heading)."""
+    _, h, past = lap_of(s, geo[G_LENGTH], geo[G_END] == END_LAPS)
+    if past > 0.0:
+        return geo[G_K_END] if geo[G_END] == END_ARC else 0.0
+    i, h = table_cell(h, tab, geo)
+    return tab[T_KAPPA, i] + tab[T_SLOPE, i] * h
 
 
 @jit
@@ -167,7 +182,7 @@ def curve_kappa_ahead(s: float, ds: np.ndarray, tab: np.ndarray, geo: np.ndarray
     """Curvature (1/m) of a tabulated path at arc lengths ``s + ds`` (m)."""
     out = np.empty(ds.shape[0])
     for j in range(ds.shape[0]):
-        out[j] = curve_point(s + ds[j], tab, geo)[3]
+        out[j] = curve_kappa(s + ds[j], tab, geo)
     return out
 
 
@@ -302,6 +317,8 @@ class CurvaturePath(LappedPath):
         dy = np.sin(psi_mid) * np.diff(s)
         self._table = np.empty((TABLE_ROWS, len(s)))
         self._table[T_S], self._table[T_PSI], self._table[T_KAPPA] = s, psi, kappa
+        self._table[T_SLOPE, :-1] = np.diff(kappa) / (s[1] - s[0] if uniform else np.diff(s))
+        self._table[T_SLOPE, -1] = 0.0
         self._table[T_X] = np.concatenate(([0.0], np.cumsum(dx)))
         self._table[T_Y] = np.concatenate(([0.0], np.cumsum(dy)))
         self.length = length
@@ -327,7 +344,7 @@ class CurvaturePath(LappedPath):
         return self._kappa_of_s(s)
 
     def _point_on(self, s: float) -> PathPoint:
-        return PathPoint(s, *curve_point(s, self._table, self._geo)[:3], self._kappa_of_s(s))
+        return PathPoint(s, *table_at(s, self._table, self._geo)[:3], self._kappa_of_s(s))
 
     def point(self, s: float) -> PathPoint:
         if not self._linear:
@@ -337,7 +354,7 @@ class CurvaturePath(LappedPath):
     def kappa(self, s: float) -> float:
         if not self._linear:
             return super().kappa(s)
-        return curve_point(s, self._table, self._geo)[3]
+        return curve_kappa(s, self._table, self._geo)
 
     def kappa_ahead(self, s: float, ds) -> np.ndarray:
         if not self._linear:
