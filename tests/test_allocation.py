@@ -127,3 +127,33 @@ def test_lower_layer_then_nominal_plant_returns_the_commanded_body_forces(beta, 
     got = (f.FXf, f.FXr, f.FYf, f.FYr)
     for g, want, Fz in zip(got, u, (VEH.Fz_f, VEH.Fz_r, VEH.Fz_f, VEH.Fz_r)):
         assert g == pytest.approx(want, abs=2e-3 * VEH.mu * Fz)
+
+
+@settings(max_examples=200, deadline=None)
+@given(beta=st.floats(-0.8, 0.8), omega=st.floats(-0.6, 0.6), v=st.floats(5, 20),
+       rf=st.floats(0.0, 0.9), pf=st.floats(-math.pi, math.pi), rr=st.floats(0.0, 0.9), pr=st.floats(-math.pi, math.pi))
+def test_both_axles_in_one_call_solve_eq19_as_brentq_does(beta, omega, v, rf, pf, rr, pr):
+    """allocate_axles (one compiled call for both axles) against an independent root of eq. 19 by bisection
+    (scipy brentq) on [-delta_max, delta_max], and eq. 20's torque at that root."""
+    from scipy.optimize import brentq
+
+    from driftlab.control.allocation import allocate_axles
+
+    loads = (VEH.Fz_f, VEH.Fz_r)
+    u = [rf * VEH.mu * loads[0] * math.cos(pf), rr * VEH.mu * loads[1] * math.cos(pr),
+         rf * VEH.mu * loads[0] * math.sin(pf), rr * VEH.mu * loads[1] * math.sin(pr)]  # FXf, FXr, FYf, FYr
+    theta = axle_velocity_angles(beta, omega, v, VEH.a, VEH.b)
+    for rear, st_ in enumerate(allocate_axles(u, theta, VEH, TIRE, ALLOC, DMAX)):
+        FX, FY, Fz = u[rear], u[2 + rear], loads[rear]
+        B, C = TIRE.axle(bool(rear))
+
+        def eq19(d):
+            return inverse_lateral(-FX * math.sin(d) + FY * math.cos(d), Fz, VEH.mu, B, C, ALLOC.epsilon) - theta[rear] + d
+
+        lo, hi = eq19(-DMAX), eq19(DMAX)
+        assume(lo < 0.0 < hi)  # one root inside the limits (L increases through it)
+        root = brentq(eq19, -DMAX, DMAX, xtol=1e-14)
+        assume(abs(root) < DMAX - 1e-3)
+        assert st_.converged
+        assert st_.delta == pytest.approx(root, abs=1e-8)
+        assert st_.torque == pytest.approx((FX * math.cos(root) + FY * math.sin(root)) * R, rel=1e-7, abs=1e-6)

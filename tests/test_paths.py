@@ -252,3 +252,35 @@ def test_bad_kind_params_are_config_errors():
         make_path({"kind": "circle", "direction": "left"})
     with pytest.raises(ConfigError, match="path.file"):
         make_path({"kind": "waypoints"})
+
+
+@pytest.mark.parametrize("name", ["spiral", "figure8", "clothoid", "track"])
+def test_compiled_projection_is_the_nearest_point_of_a_dense_sampling(name):
+    """The compiled projection of a tabulated path (the sample track's design for ``track``) against brute force:
+    the point of the path, sampled every millimetre within 4 m of the answer, nearest to (x, y)."""
+    from driftlab.paths.sample_track import design
+
+    path = design() if name == "track" else make_path(name)
+    rng = np.random.default_rng(7)
+    for s in rng.uniform(1.0, 0.95 * path.extent(600.0), 12):
+        e = rng.uniform(-3.0, 3.0)
+        x, y = offset(path, s, e)
+        pr = path.project(x, y, s + rng.uniform(-1.0, 1.0))
+        grid = np.arange(pr.s - 4.0, pr.s + 4.0, 1e-3)
+        pts = [path.point(si) for si in grid]
+        dist = np.hypot(np.array([p.x for p in pts]) - x, np.array([p.y for p in pts]) - y)
+        best = int(np.argmin(dist))
+        assert 0 < best < len(grid) - 1  # a minimum inside the window, not at its edge
+        assert pr.s == pytest.approx(grid[best], abs=1e-3)
+        assert abs(pr.e_d) == pytest.approx(dist[best], abs=1e-6)
+        assert pr.kappa_r == pytest.approx(path.kappa(pr.s), abs=1e-15)
+
+
+def test_tabulated_curvature_is_the_law_between_grid_points():
+    """The clothoid's curvature read from its table (linear interpolation) equals its law anywhere, knots or not."""
+    k0, k1, length = 0.0, 1.0 / 20.0, 100.0  # the clothoid kind's defaults: a straight ramped to R 20 m, then held
+    path = make_path("clothoid")
+    s = np.concatenate((np.random.default_rng(3).uniform(0.0, 150.0, 500), [0.0, 0.05, 99.99, 100.0, 100.01]))
+    law = k0 + (k1 - k0) * np.clip(s / length, 0.0, 1.0)
+    np.testing.assert_allclose(path.kappa_ahead(0.0, s), law, rtol=0, atol=1e-15)
+    np.testing.assert_allclose([path.kappa(si) for si in s], law, rtol=0, atol=1e-15)

@@ -110,6 +110,8 @@ class HierarchicalController:
         self._alloc_par = allocation_params(self.vehicle, self.tire, cfg.allocation, self.delta_max)
         self._axle_tires = (self.tire.axle(False), self.tire.axle(True))
         self._loads = (self.vehicle.Fz_f, self.vehicle.Fz_r)
+        self._full = self.drivetrain.full
+        self._complete = (self.drivetrain.complete(0), self.drivetrain.complete(1))
         self._diag_keys = (*self.error_names, *COMMAND_COLUMNS, "omega_r", "kappa_r", "s_path", "qp_status",
                            "qp_iterations", "nr_converged_f", "nr_converged_r")
         self.reset()
@@ -177,7 +179,7 @@ class HierarchicalController:
         if self.saturation == "delivered-lateral":
             steer = [self._saturated_torque(st, u[ix], theta[rear], loads[rear], rear)
                      for rear, ((_, ix, _), st) in enumerate(zip(AXLES, steer))]
-        full = self.drivetrain.full
+        full = self._full
         if not full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
             steer = [self.drivetrain.restrict(rear, st) for rear, st in enumerate(steer)]
         front, rear_s = steer
@@ -192,7 +194,7 @@ class HierarchicalController:
             delivered = None
             for rear, (_, ix, iy) in enumerate(AXLES):
                 st = steer[rear]
-                if (mp.anti_windup and abs(st.delta) >= self.delta_max - 1e-9) or not self.drivetrain.complete(rear):
+                if (mp.anti_windup and abs(st.delta) >= self.delta_max - 1e-9) or not self._complete[rear]:
                     B, C = self._axle_tires[rear]
                     delivered = u.copy() if delivered is None else delivered
                     delivered[ix], delivered[iy], _ = axle_body_force(st.delta, st.torque, theta[rear] - st.delta,

@@ -176,6 +176,7 @@ class LTVMPC:
         self.qbar, self.rbar, self.du_max = views[F_QBAR], views[F_RBAR], views[F_DU_MAX]
         self._compensate = mpc.compensation != "none"
         self._zoh_key: tuple | None = None
+        self._zoh = mpc.discretization == "zoh"
         self._no_d = np.zeros(nx)
         self._no_seq = np.zeros(0)  # the horizon's sequences when the references are frozen
         self.reset()
@@ -245,11 +246,11 @@ class LTVMPC:
         horizon : the references ahead (preview, not in the paper); None freezes them (the paper).
         """
         if horizon is None:
-            if self.p.discretization == "zoh":
+            if self._zoh:
                 self._zoh_model(kappa_r, v_r)
             kappa = omega_seq = beta_seq = self._no_seq
         else:
-            if self.p.discretization != "euler":
+            if self._zoh:
                 raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
             kappa = np.asarray(horizon.kappa, dtype=float)
             omega_seq = np.asarray(horizon.omega_r, dtype=float)
