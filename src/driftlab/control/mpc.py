@@ -117,9 +117,8 @@ class DisturbanceEstimator:
 
     def update(self, x_measured: np.ndarray) -> np.ndarray:
         """Take the measured error state; return the disturbance to feed the prediction."""
-        if self._predicted is not None:
-            self.d_raw, self.d_hat = estimate(np.asarray(x_measured, dtype=float), self._predicted, self.d_hat,
-                                              self.alpha)
+        if self._predicted is not None:  # d_raw, d_hat overwritten in place (no arrays handed back by the kernel)
+            estimate(np.asarray(x_measured, dtype=float), self._predicted, self.alpha, self.d_raw, self.d_hat)
         if self.mode == "none":
             return np.zeros(self.nx)
         return self.d_raw if self.mode == "direct" else self.d_hat
@@ -130,11 +129,14 @@ class DisturbanceEstimator:
 
 
 @jit
-def estimate(x_measured: np.ndarray, predicted: np.ndarray, d_hat: np.ndarray, alpha: float):
-    """(d_k, low-passed d): d_k = measured - predicted with e_phi's difference wrapped to [-pi, pi) (eq. 17)."""
-    d = x_measured - predicted
-    d[E_PHI] = (d[E_PHI] + math.pi) % (2.0 * math.pi) - math.pi
-    return d, alpha * d_hat + (1.0 - alpha) * d
+def estimate(x_measured: np.ndarray, predicted: np.ndarray, alpha: float, d_raw: np.ndarray, d_hat: np.ndarray) -> None:
+    """d_k = measured - predicted with e_phi's difference wrapped to [-pi, pi) (eq. 17) into ``d_raw``, and its
+    low-pass alpha d_hat + (1 - alpha) d_k into ``d_hat``."""
+    for r in range(d_raw.shape[0]):
+        d_raw[r] = x_measured[r] - predicted[r]
+    d_raw[E_PHI] = (d_raw[E_PHI] + math.pi) % (2.0 * math.pi) - math.pi
+    for r in range(d_hat.shape[0]):
+        d_hat[r] = alpha * d_hat[r] + (1.0 - alpha) * d_raw[r]
 
 
 class LTVMPC:
