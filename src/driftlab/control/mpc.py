@@ -179,6 +179,9 @@ class LTVMPC:
         self._compensate = mpc.compensation != "none"
         self._zoh_key: tuple | None = None
         self._zoh = mpc.discretization == "zoh"
+        lay = self._lay
+        assert F_U == F_Z + 1 and F_X_NEXT == F_U + 1  # the solution's span below
+        self._solution_span = (int(lay[L_OFFSETS + F_Z]), int(lay[L_OFFSETS + F_X_NEXT + 1]))
         self._no_d = np.zeros(nx)
         self._no_seq = np.zeros(0)  # the horizon's sequences when the references are frozen
         self.reset()
@@ -264,28 +267,28 @@ class LTVMPC:
                       beta, v, v_r, kappa_r, 0.0 if omega_r is None else omega_r, kappa, omega_seq, beta_seq,
                       horizon is not None)
         view = self._view
-        H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
-        z = view[F_Z]
-        shortcut = ok
-        t_qp = time.perf_counter()  # DAQP's time; the shortcut ran in the kernel with the condensing
-        flag, iterations = 1, 0
-        if ok:
+        if ok:  # the shortcut, inside the kernel: z, u, x_next are adjacent there, copied at once (the solution keeps them)
             self.qp_routes["unconstrained"] += 1
-        else:
-            flag = self._load(H, f, bupper, blower)
-            z, info = np.zeros(self.n), {}
-            if flag >= 0:
-                z, _, flag, info = self._solver.solve()
+            out = self._ws[self._solution_span[0]:self._solution_span[1]].copy()
+            dU, u, x_next = out[:self.n], out[self.n:self.n + NU], out[self.n + NU:]
+            self._last_pred_parts = (view[F_A_SEQ], view[F_BD], view[F_FREE], dU)
+            return MPCSolution(du=dU[:NU], u=u, status=1, ok=True, iterations=0, x_next_nominal=x_next)
+        H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
+        t_qp = time.perf_counter()  # DAQP's time
+        flag = self._load(H, f, bupper, blower)
+        z, info = np.zeros(self.n), {}
+        if flag >= 0:
+            z, _, flag, info = self._solver.solve()
+        ok = flag >= 1 and bool(np.all(np.isfinite(z)))
+        self.qp_routes["daqp"] += 1
+        if not ok and flag == -1:
+            # Infeasible (the force already applied lies outside a shrunken octagon): the
+            # octagon rows become soft constraints with a penalized slack; bounds stay hard.
+            z, _, flag, info = self._solve_soft(H, f, bupper, blower)
             ok = flag >= 1 and bool(np.all(np.isfinite(z)))
-            self.qp_routes["daqp"] += 1
-            if not ok and flag == -1:
-                # Infeasible (the force already applied lies outside a shrunken octagon): the
-                # octagon rows become soft constraints with a penalized slack; bounds stay hard.
-                z, _, flag, info = self._solve_soft(H, f, bupper, blower)
-                ok = flag >= 1 and bool(np.all(np.isfinite(z)))
-                self.soft_solves += ok
-                self.qp_routes["soft"] += 1
-            iterations = int(info.get("iterations", 0))
+            self.soft_solves += ok
+            self.qp_routes["soft"] += 1
+        iterations = int(info.get("iterations", 0))
         t_qp = time.perf_counter() - t_qp
         if ok:
             du = z[:NU].copy()
@@ -296,11 +299,8 @@ class LTVMPC:
             du = np.zeros(NU)
             dU = np.zeros(self.n)
         self._last_pred_parts = (view[F_A_SEQ], view[F_BD], view[F_FREE], dU)
-        if shortcut:  # copies: the workspace is overwritten next step, the solution keeps them
-            u, x_next = view[F_U].copy(), view[F_X_NEXT].copy()
-        else:  # the kernel wrote u and x_next only for its own solution
-            u = u_prev + du
-            x_next = self.nominal_next(x, u)
+        u = u_prev + du  # the kernel writes u and x_next only for its own solution
+        x_next = self.nominal_next(x, u)
         return MPCSolution(du=du, u=u, status=int(flag), ok=bool(ok), iterations=iterations,
                            x_next_nominal=x_next, qp_seconds=t_qp)
 

@@ -382,7 +382,9 @@ class CirclePath(ReferencePath):
         return 1.0 / self.radius
 
     def kappa_ahead(self, s: float, ds) -> np.ndarray:
-        return np.full(np.atleast_1d(ds).shape, 1.0 / self.radius)
+        out = np.empty(np.shape(ds) or (1,))
+        out.fill(1.0 / self.radius)
+        return out
 
     def point(self, s: float) -> PathPoint:
         R = self.radius
