@@ -102,8 +102,8 @@ def horizon_weights(A_seq: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
             for r in range(nx):
                 for c in range(nx):
                     Puu[r, c] += Pxx[r, c] + Pxu[r, c] + Pxu[c, r]
-            Pxx[:, :] = nxx
-            Pxu[:, :] = nxu
+            Pxx, nxx = nxx, Pxx  # the new values become current; the old buffers are zeroed before reuse
+            Pxu, nxu = nxu, Pxu
         for r in range(nx):  # + Qbar_k: the weight of output x_k (qbar block k - 1)
             Pxx[r, r] += qbar[(k - 1) * nx + r]
         if k <= Nc:

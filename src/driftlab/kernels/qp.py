@@ -144,14 +144,13 @@ def mpc_step(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
     B = input_matrix(beta, v, par[P_MASS], par[P_IZ], par[P_A], par[P_B], nx)  # beta, v frozen (eq. 8)
     Bd = field(ws, lay, F_BD).reshape((nx, nu))
     c_seq = field(ws, lay, F_C_SEQ).reshape((Np, nx))
-    _sample(Bd, B, Gz, T, zoh)
+    Bd[:, :] = B
+    _sample_rows(Bd.T, Gz, T, zoh)  # each column of B
     c_seq[:, :] = 0.0
     if par[P_AFFINE] != 0.0:
-        cc = np.zeros((nx, 1))
         for j in range(Np):
-            cc[:, 0] = 0.0
-            affine_into(cc[:, 0], v_r, kappa[j] if varying else kappa_r, omega_seq[j] if varying else omega_r, 0.0)
-            _sample(c_seq[j:j + 1].T, cc, Gz, T, zoh)
+            affine_into(c_seq[j], v_r, kappa[j] if varying else kappa_r, omega_seq[j] if varying else omega_r, 0.0)
+        _sample_rows(c_seq, Gz, T, zoh)
     if varying:
         for j in range(Np):
             c_seq[j, E_OMEGA] -= omega_seq[j + 1] - omega_seq[j]  # e_omega = omega - omega_r: the reference's move
@@ -187,14 +186,18 @@ def mpc_step(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
 
 
 @jit
-def _sample(out: np.ndarray, M: np.ndarray, Gz: np.ndarray, T: float, zoh: bool) -> None:
-    """out = T M (Euler) or Gamma M (ZOH, Gamma = int_0^T e^{As} ds): a continuous-time column block sampled."""
-    for r in range(out.shape[0]):
-        for c in range(out.shape[1]):
-            if zoh:
+def _sample_rows(M: np.ndarray, Gz: np.ndarray, T: float, zoh: bool) -> None:
+    """Each row m of ``M`` (a continuous-time vector) sampled in place: T m (Euler) or Gamma m (ZOH,
+    Gamma = int_0^T e^{As} ds)."""
+    tmp = np.empty(M.shape[1])
+    for j in range(M.shape[0]):
+        if zoh:
+            tmp[:] = M[j]
+            for r in range(M.shape[1]):
                 acc = 0.0
-                for k in range(Gz.shape[1]):
-                    acc += Gz[r, k] * M[k, c]
-                out[r, c] = acc
-            else:
-                out[r, c] = T * M[r, c]
+                for k in range(M.shape[1]):
+                    acc += Gz[r, k] * tmp[k]
+                M[j, r] = acc
+        else:
+            for r in range(M.shape[1]):
+                M[j, r] = T * M[j, r]
