@@ -104,3 +104,9 @@ def jit(fn):
     The decorated object is called like ``fn``; ``.py_func`` is ``fn`` itself (uncompiled).
     """
     return numba.njit(cache=True)(fn)
+
+
+def jit_inline(fn):
+    """:func:`jit`, and inlined into the kernels that call it: for small helpers called with constant
+    arguments (a field index), which numba would otherwise compile once for every constant."""
+    return numba.njit(cache=True, inline="always")(fn)

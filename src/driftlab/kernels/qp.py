@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from driftlab.kernels import jit
+from driftlab.kernels import jit, jit_inline
 from driftlab.kernels.condense import free_response, gradient, hessian, horizon_weights, one_step
 from driftlab.models.tracking import E_BETA, E_OMEGA, affine_into, input_matrix, state_matrix_into
 
@@ -91,7 +91,7 @@ def workspace_layout(Np: int, Nc: int, nx: int, nu: int, m: int) -> np.ndarray:
     return np.array([Np, Nc, nx, nu, m, *np.concatenate(([0], np.cumsum(sizes)))], dtype=np.int64)
 
 
-@jit
+@jit_inline
 def field(ws: np.ndarray, lay: np.ndarray, k: int) -> np.ndarray:
     """Field ``k`` of the workspace, flat (a view)."""
     return ws[lay[L_OFFSETS + k]:lay[L_OFFSETS + k + 1]]
