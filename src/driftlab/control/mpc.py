@@ -170,15 +170,15 @@ class LTVMPC:
         views[F_GAMMA_POW][:] = self.gamma ** np.arange(1, Np + 1)
         views[F_DU_MAX][:] = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
         views[F_A_IEQ][:], views[F_OCT_N][:], views[F_OCT_RADIUS][:] = self.A_ieq, self._oct_n, self._oct_radius
+        self._zoh = mpc.discretization == "zoh"
         par = np.zeros(N_PARAMS)
         par[P_T], par[P_MASS], par[P_IZ], par[P_A], par[P_B] = T, vehicle.m, vehicle.Iz, vehicle.a, vehicle.b
         par[P_KAPPA_SIGN] = kappa_sq_sign_of(mpc.kappa_sq_sign)
-        par[P_AFFINE], par[P_ZOH] = float(mpc.affine_term), float(mpc.discretization == "zoh")
+        par[P_AFFINE], par[P_ZOH] = float(mpc.affine_term), float(self._zoh)
         views[F_PARAMS][:] = par
         self.qbar, self.rbar, self.du_max = views[F_QBAR], views[F_RBAR], views[F_DU_MAX]
         self._compensate = mpc.compensation != "none"
         self._zoh_key: tuple | None = None
-        self._zoh = mpc.discretization == "zoh"
         lay = self._lay
         assert F_U == F_Z + 1 and F_X_NEXT == F_U + 1  # the solution's span below
         self._solution_span = (int(lay[L_OFFSETS + F_Z]), int(lay[L_OFFSETS + F_X_NEXT + 1]))
