@@ -34,7 +34,18 @@ def unconstrained_if_feasible(H: np.ndarray, f: np.ndarray, A: np.ndarray, blowe
             return np.zeros(n), False
         d = np.sqrt(s)
         L[j, j] = d
-        for i in range(j + 1, n):
+        i = j + 1
+        while i + 3 < n:  # four rows at once: their sums overlap, each in the order of k as one row alone
+            s0, s1, s2, s3 = H[i, j], H[i + 1, j], H[i + 2, j], H[i + 3, j]
+            for k in range(j):
+                ljk = L[j, k]
+                s0 -= L[i, k] * ljk
+                s1 -= L[i + 1, k] * ljk
+                s2 -= L[i + 2, k] * ljk
+                s3 -= L[i + 3, k] * ljk
+            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = s0 / d, s1 / d, s2 / d, s3 / d
+            i += 4
+        for i in range(i, n):
             s = H[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
