@@ -49,13 +49,13 @@ from driftlab.kernels import jit
 from driftlab.kernels.condense import one_step, predict
 from driftlab.kernels.qp import (F_A_IEQ, F_A_SEQ, F_BD, F_BLOWER, F_BUPPER, F_C_SEQ, F_DU_MAX, F_F, F_FREE, F_GAMMA_POW,
                                  F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_U, F_X_NEXT,
-                                 F_Z, K_VALID, L_OFFSETS, N_PARAMS, P_A, P_AFFINE, P_B, P_IZ, P_KAPPA_SIGN, P_MASS, P_T,
-                                 P_ZOH, mpc_step, workspace_layout, workspace_shapes)
+                                 F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
+                                 P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, mpc_step, workspace_layout, workspace_shapes)
 from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, kappa_sq_sign_of, state_matrix
 
-NX = 4
+NX = NX_PAPER
 """Error states of the paper's model (the sideslip controller has NX + 1)."""
-NU = 4
+NU = NU_AXLES
 OCTAGON_ANGLES = (0.0, 0.25 * math.pi, 0.5 * math.pi, 0.75 * math.pi)
 AXLE_INPUTS = ((U_FXF, U_FYF), (U_FXR, U_FYR))
 """(FX index, FY index) of the front and the rear axle."""

@@ -32,8 +32,15 @@ def free_response(A_seq: np.ndarray, Bd: np.ndarray, c_seq: np.ndarray, x: np.nd
                   d: np.ndarray, gamma_pow: np.ndarray, use_d: bool) -> np.ndarray:
     """The outputs with dU = 0, shape (Np, nx): x_{j+1} = A_j x_j + B_d u_prev + c_j, plus gamma^{j+1} D_{j+1}
     with D_{j+1} = A_j D_j + d (eq. 18; D_j = S_j d when A_j is constant). SI units of the error state."""
-    Np, nx = A_seq.shape[0], A_seq.shape[1]
-    nu = Bd.shape[1]
+    return free_response_sized(A_seq, Bd, c_seq, x, u_prev, d, gamma_pow, use_d, A_seq.shape[1], Bd.shape[1])
+
+
+@jit
+def free_response_sized(A_seq: np.ndarray, Bd: np.ndarray, c_seq: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
+                        d: np.ndarray, gamma_pow: np.ndarray, use_d: bool, nx: int, nu: int) -> np.ndarray:
+    """:func:`free_response` with the sizes given (nx, nu): called with constants, as
+    :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
+    Np = A_seq.shape[0]
     Bu = np.zeros(nx)
     for k in range(nu):
         for r in range(nx):
@@ -70,7 +77,14 @@ def horizon_weights(A_seq: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
     W depends on the A_j and Q only, so it is formed once while they stay (the frozen model on a
     circle) and every step when they change. Zeros of A_j are skipped (Euler's A_d is sparse).
     """
-    Np, nx = A_seq.shape[0], A_seq.shape[1]
+    return horizon_weights_sized(A_seq, qbar, Nc, A_seq.shape[1])
+
+
+@jit
+def horizon_weights_sized(A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int) -> np.ndarray:
+    """:func:`horizon_weights` with the sizes given (nx): called with constants, as
+    :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
+    Np = A_seq.shape[0]
     Pxx_s = np.empty((Nc, nx, nx))
     Pxu_s = np.empty((Nc, nx, nx))
     Puu_s = np.empty((Nc, nx, nx))
@@ -141,8 +155,14 @@ def horizon_weights(A_seq: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
 @jit
 def hessian(W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray) -> np.ndarray:
     """H = 2 (Theta' Qbar Theta + Rbar) from :func:`horizon_weights`: blocks 2 B_d' W[l, m] B_d, N^-2."""
-    Nc, nx = W.shape[0], W.shape[2]
-    nu = Bd.shape[1]
+    return hessian_sized(W, Bd, rbar, W.shape[2], Bd.shape[1])
+
+
+@jit
+def hessian_sized(W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray, nx: int, nu: int) -> np.ndarray:
+    """:func:`hessian` with the sizes given (nx, nu): called with constants, as
+    :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
+    Nc = W.shape[0]
     n = nu * Nc
     H = np.empty((n, n))
     WB = np.empty((nx, nu))
@@ -183,8 +203,15 @@ def hessian(W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray) -> np.ndarray:
 def gradient(A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
     """f = 2 Theta' Qbar y (y = ``free``, (Np, nx)) by the adjoint recursion of the module doc, in v = B_d u:
     lambda_x,k = A_k' lambda_x,k+1 + Q y_k, lambda_v,k = lambda_x,k+1 + lambda_v,k+1; f[l] = 2 B_d' (lambda_x + lambda_v)_{l+1}."""
-    Np, nx = A_seq.shape[0], A_seq.shape[1]
-    nu = Bd.shape[1]
+    return gradient_sized(A_seq, Bd, free, qbar, Nc, A_seq.shape[1], Bd.shape[1])
+
+
+@jit
+def gradient_sized(A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int, nx: int,
+                   nu: int) -> np.ndarray:
+    """:func:`gradient` with the sizes given (nx, nu): called with constants, as
+    :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
+    Np = A_seq.shape[0]
     f = np.empty(nu * Nc)
     lx = np.zeros(nx)
     lv = np.zeros(nx)

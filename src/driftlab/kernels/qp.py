@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from driftlab.kernels import jit, jit_inline
-from driftlab.kernels.condense import free_response, gradient, hessian, horizon_weights, one_step
+from driftlab.kernels.condense import free_response_sized, gradient_sized, hessian_sized, horizon_weights_sized, one_step
 from driftlab.models.tracking import E_BETA, E_OMEGA, affine_into, input_matrix, state_matrix_into
 
 
@@ -85,6 +85,8 @@ ZOH (1: A_seq and Gamma are set by the caller; 0: Euler, formed here)."""
 N_PARAMS = 8
 K_VALID, K_V_R = range(2)
 """Entries of the ``key`` field: 1.0 while A_seq and W hold for ``key_kappa`` and v_r, and that v_r."""
+NX_PAPER, NU_AXLES = 4, 4
+"""Error states of the paper's model (the sideslip controller's has one more) and inputs (two axles' FX, FY)."""
 L_NP, L_NC, L_NX, L_NU, L_M, L_OFFSETS = range(6)
 """Entries of the layout (int64): Np, Nc, nx, nu, octagon rows, then the offset of each field (and the end)."""
 
@@ -125,7 +127,20 @@ def mpc_step(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
 
     Returns whether z is feasible. ``d``: the disturbance (eq. 17), used when ``use_d``.
     """
-    Np, Nc, nx, nu, m = lay[L_NP], lay[L_NC], lay[L_NX], lay[L_NU], lay[L_M]
+    # the sizes as constants, so that numba compiles the step for each model and unrolls its short loops
+    if lay[L_NX] == NX_PAPER:
+        return mpc_step_sized(ws, lay, x, u_prev, d, use_d, beta, v, v_r, kappa_r, omega_r, kappa, omega_seq, beta_seq,
+                              varying, NX_PAPER, NU_AXLES)
+    return mpc_step_sized(ws, lay, x, u_prev, d, use_d, beta, v, v_r, kappa_r, omega_r, kappa, omega_seq, beta_seq,
+                          varying, NX_PAPER + 1, NU_AXLES)
+
+
+@jit
+def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray, d: np.ndarray, use_d: bool,
+                   beta: float, v: float, v_r: float, kappa_r: float, omega_r: float, kappa: np.ndarray,
+                   omega_seq: np.ndarray, beta_seq: np.ndarray, varying: bool, nx: int, nu: int) -> bool:
+    """:func:`mpc_step` for ``nx`` error states and ``nu`` inputs (the layout's, given as constants)."""
+    Np, Nc, m = lay[L_NP], lay[L_NC], lay[L_M]
     n = nu * Nc
     par = field(ws, lay, F_PARAMS)
     T = par[P_T]
@@ -150,7 +165,7 @@ def mpc_step(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
                 for r in range(nx):
                     for c in range(nx):
                         A_seq[j, r, c] = (1.0 if r == c else 0.0) + T * Ac[r, c]
-        W[:, :, :, :] = horizon_weights(A_seq, field(ws, lay, F_QBAR), Nc)
+        W[:, :, :, :] = horizon_weights_sized(A_seq, field(ws, lay, F_QBAR), Nc, nx)
         key[K_VALID], key[K_V_R] = 1.0, v_r
     B = input_matrix(beta, v, par[P_MASS], par[P_IZ], par[P_A], par[P_B], nx)  # beta, v frozen (eq. 8)
     Bd = field(ws, lay, F_BD).reshape((nx, nu))
@@ -173,9 +188,9 @@ def mpc_step(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
     blower, bupper = field(ws, lay, F_BLOWER), field(ws, lay, F_BUPPER)
     qbar, du_max = field(ws, lay, F_QBAR), field(ws, lay, F_DU_MAX)
     oct_n, oct_radius = field(ws, lay, F_OCT_N).reshape((m, nu)), field(ws, lay, F_OCT_RADIUS)
-    free[:, :] = free_response(A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d)
-    H[:, :] = hessian(W, Bd, field(ws, lay, F_RBAR))
-    f[:] = gradient(A_seq, Bd, free, qbar, Nc)
+    free[:, :] = free_response_sized(A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d, nx, nu)
+    H[:, :] = hessian_sized(W, Bd, field(ws, lay, F_RBAR), nx, nu)
+    f[:] = gradient_sized(A_seq, Bd, free, qbar, Nc, nx, nu)
     for i in range(n):
         blower[i] = -du_max[i]
         bupper[i] = du_max[i]
