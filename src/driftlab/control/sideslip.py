@@ -141,7 +141,7 @@ class SideslipController(HierarchicalController):
     def _tracking(self, meas: Measurement, proj, v_r: float):
         T, Np = self.T, self.mp.Np
         e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
-        k_now = self.path.point(proj.s + v_r * self.params.beta_lead).kappa_r
+        k_now = self.path.kappa(proj.s + v_r * self.params.beta_lead)
         # not in the paper: a drift entry from grip waits until the car has turned in (entry_turn_in)
         waiting = self.params.entry_turn_in and waits_for_turn_in(self.beta_ref, self.beta_ref_rate, self.target(k_now),
                                                                   k_now, meas.omega, omega_9)
@@ -154,9 +154,7 @@ class SideslipController(HierarchicalController):
         kappa_target = kappa if lead == 0.0 else curvature_ahead(self.path, proj.s + v_r * lead, v_r, T, n_ahead)
         # while waiting the horizon sees beta_ref held at 0: when the entry will start is not known
         beta_ref = np.zeros(n_ahead) if waiting else self.beta_ref_ahead(kappa_target)
-        beta_ref_dot = np.diff(beta_ref) / T
-        # omega = kappa v - beta_ref_dot holds the course while the sideslip turns
-        omega_r = omega_9 + v_r * (kappa[:-1] - proj.kappa_r) - beta_ref_dot
+        omega_r = yaw_rate_ahead(omega_9, v_r, kappa, proj.kappa_r, beta_ref, T)
         x = np.array((proj.e_d, e_phi, meas.v - v_r, meas.omega - omega_r[0], meas.beta - beta_ref[0]))
         horizon = None
         if self.preview:
@@ -166,7 +164,7 @@ class SideslipController(HierarchicalController):
             if self.params.tail_feedforward:
                 veh = self.vehicle
                 # the course rate the references ahead ask for, omega_r + beta_ref_dot = eq. 9 + v_r (kappa_j - kappa_0)
-                u_tail = tail_feedforward(meas.beta, meas.v, omega_r + beta_ref_dot, veh.m, veh.a, veh.b, self.mp.Nc,
+                u_tail = tail_feedforward(meas.beta, meas.v, omega_r + np.diff(beta_ref) / T, veh.m, veh.a, veh.b, self.mp.Nc,
                                           self.mpc.du_max[:4])
             horizon = HorizonReference(kappa[:-1], omega_r, beta_ref[:-1], u_tail)
         return x, float(omega_r[0]), horizon
@@ -216,6 +214,18 @@ def waits_for_turn_in(beta_ref: float, rate: float, target: float, kappa: float,
     ``target`` that is not 0, and the yaw rate ``omega`` short of eq. 9's ``omega_9`` (rad/s) in the direction of the
     turn of curvature ``kappa`` (1/m). A ramp under way (a reversal passing through 0) never waits."""
     return beta_ref == 0.0 and rate == 0.0 and target != 0.0 and kappa * (omega - omega_9) < 0.0
+
+
+@jit
+def yaw_rate_ahead(omega_9: float, v_r: float, kappa: np.ndarray, kappa_r: float, beta_ref: np.ndarray, T: float
+                   ) -> np.ndarray:
+    """omega_r (rad/s) at steps 0..len(kappa)-2: eq. 9's omega_9 with its feed-forward at the curvature ahead,
+    minus beta_ref's rate (beta_ref[j+1] - beta_ref[j]) / T: omega = kappa v - beta_ref_dot holds the course
+    while the sideslip turns (not in the paper)."""
+    out = np.empty(len(kappa) - 1)
+    for j in range(len(out)):
+        out[j] = omega_9 + v_r * (kappa[j] - kappa_r) - (beta_ref[j + 1] - beta_ref[j]) / T
+    return out
 
 
 @jit

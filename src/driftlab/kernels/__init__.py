@@ -31,7 +31,7 @@ KERNEL_SOURCES = (
     "kernels/__init__.py", "kernels/condense.py", "kernels/qp.py",
     "models/bicycle.py", "tires/simple_mf.py", "control/allocation.py", "plants/nominal.py",
     "tires/mf52.py", "plants/double_track.py", "models/tracking.py", "control/mpc.py",
-    "control/sideslip.py", "estimators.py",
+    "control/sideslip.py", "estimators.py", "paths/base.py", "control/hierarchical.py",
 )
 """Files (relative to the driftlab package) that define or call kernels; their hash names the cache."""
 
@@ -104,3 +104,9 @@ def jit(fn):
     The decorated object is called like ``fn``; ``.py_func`` is ``fn`` itself (uncompiled).
     """
     return numba.njit(cache=True)(fn)
+
+
+def jit_inline(fn):
+    """:func:`jit`, and inlined into the kernels that call it: for small helpers called with constant
+    arguments (a field index), which numba would otherwise compile once for every constant."""
+    return numba.njit(cache=True, inline="always")(fn)
