@@ -450,7 +450,7 @@ ESTIMATOR_STUDY = {
                  "robustness_sideslip_circle30_none.json", "robustness_sideslip_circle30_kalman.json",
                  "robustness_sideslip_circle30_kalman-belief.json", "robustness_sideslip_circle30_kalman-belief_seed2.json",
                  "robustness_sideslip_circle30_noisy_kalman-belief.json"),
-    "figure8": ("robustness_sideslip_figure8_none.json", "robustness_sideslip_figure8_kalman.json",
+    "figure8": ("robustness_paper_figure8_none.json", "robustness_sideslip_figure8_none.json", "robustness_sideslip_figure8_kalman.json",
                 "robustness_sideslip_figure8_kalman-belief.json", "robustness_sideslip_figure8_kalman-belief_seed2.json"),
 }
 """The Monte Carlo cells of docs/robustness.md's estimator tables (benchmarks/robustness.py --estimator ...)."""
@@ -510,9 +510,6 @@ BLOCKS = {
     "sideslip-figure8": block_sideslip_figure8,
     "drivetrains-full": lambda: block_drivetrains(False),
     "drivetrains-circle30": lambda: block_drivetrains(True),
-    "robustness-sideslip-circle30": lambda: block_robustness("mismatch", "robustness_sideslip_circle30.json"),
-    "robustness-sideslip-figure8": lambda: block_robustness("mismatch", "robustness_sideslip_figure8.json"),
-    "robustness-sideslip-circle30-noisy": lambda: block_robustness("mismatch", "robustness_sideslip_circle30_noisy.json"),
     "robustness-estimator-circle30": lambda: block_robustness_estimator("circle30"),
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
 }
