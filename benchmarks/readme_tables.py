@@ -380,6 +380,35 @@ def block_bench_routes() -> str:
     return "\n".join(out)
 
 
+STEP_TARGETS_US = {"circle30": 25.0, "spiral": 40.0}
+"""Issue 11's controller-step targets (median, µs) by path; p99 <= 100 µs on every one."""
+
+
+def block_bench_targets() -> str:
+    """Issue 11's targets against bench.json (the quiet `driftlab bench --reference` run) and compiled.json."""
+    d = _load("bench.json")
+    comp = d["routes"]["compiled"]["controller_step_us"]
+
+    def verdict(ok: bool) -> str:
+        return "reached" if ok else "**not reached**"
+
+    out = ["| target | measured (median) | |", "|---|---|---|"]
+    for key, v in comp.items():
+        if "median_us" not in v:
+            continue
+        ctrl, path = key.split("/")
+        target = STEP_TARGETS_US[path]
+        out.append(f"| {ctrl} step ≤ {target:.0f} µs, p99 ≤ 100 µs, {path} | {v['median_us']:.1f} µs, p99 {v['p99_us']:.0f} µs | "
+                   f"{verdict(v['median_us'] <= target and v['p99_us'] <= 100.0)} |")
+    for plant, target in (("nominal", 1000.0), ("double-track", 250.0)):
+        rt = d["realtime_factor"][plant]["realtime_factor"]
+        out.append(f"| {plant} closed loop ≥ {target:.0f}× real time | {rt:.0f}× | {verdict(rt >= target)} |")
+    mc = _load("compiled.json")["monte_carlo"]
+    out.append(f"| {mc['samples']}-run Monte Carlo ≤ {mc['target_s'] / 60:.0f} min | {mc['wall_s']:.0f} s | "
+               f"{verdict(mc['wall_s'] <= mc['target_s'])} |")
+    return "\n".join(out)
+
+
 def block_saturation_handling() -> str:
     """The paper controller's handlings of a saturated steering axle (benchmarks/sideslip_runs.py --only paper4)."""
     from driftlab.paper import CIRCLE30_BOUNDS as BOUNDS
@@ -500,6 +529,7 @@ BLOCKS = {
     "bench-scaling": block_bench_scaling,
     "bench-realtime": block_bench_realtime,
     "bench-routes": block_bench_routes,
+    "bench-targets": block_bench_targets,
     "saturation-handling": block_saturation_handling,
     "robustness-mismatch": lambda: block_robustness("mismatch"),
     "robustness-matched": lambda: block_robustness("matched"),
