@@ -47,6 +47,48 @@ def _on_sigterm(signum, frame):
     raise Terminated
 
 
+class _StartUp:
+    """SIGINT held back while the parser and the libraries load (main thread only), then let through.
+
+    A KeyboardInterrupt raised inside a C extension's import can surface as an ImportError with a
+    traceback (numpy's "PyCapsule_Import could not import module datetime"). Blocked, the signal
+    waits; unblocked once the imports are done, it arrives between two Python statements and is
+    reported in one line like any other interrupt.
+    """
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.blocked = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
+        if self.blocked:
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.blocked:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending SIGINT is delivered here
+        return False
+
+
+def _resend_swallowed_interrupt(previous_hook):
+    """An unraisable-exception hook: a KeyboardInterrupt that a C callback swallowed (numba's object
+    cache notifies llvmlite through one while kernels load) is sent again 10 ms later, when the
+    main thread is back in Python, so Ctrl-C still ends the run cleanly instead of being lost."""
+    import signal
+    import threading
+
+    def hook(args):
+        if args.exc_type is not None and issubclass(args.exc_type, KeyboardInterrupt):
+            threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGINT)).start()
+            return
+        previous_hook(args)
+
+    return hook
+
+
 def main(argv: list[str] | None = None) -> int:
     import signal
     import threading
@@ -54,16 +96,20 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is not threading.main_thread():
         return _main(argv)
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = _resend_swallowed_interrupt(previous_hook)
     try:
         return _main(argv)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        sys.unraisablehook = previous_hook
 
 
 def _main(argv: list[str] | None) -> int:
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
+        with _StartUp():
+            parser = build_parser()
+            args = parser.parse_args(argv)
         return args.func(args)
     except DriftlabInputError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
