@@ -69,11 +69,6 @@ class PaperControllerParams(Params):
                             "lateral force the tire delivers at the limit)", choices=("command", "delivered-lateral"))
 
 
-def curvature_ahead(path: ReferencePath, s: float, v_r: float, T: float, n: int) -> np.ndarray:
-    """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper)."""
-    return path.kappa_ahead(s, offsets_ahead(v_r, T, n))
-
-
 @jit
 def offsets_ahead(v_r: float, T: float, n: int) -> np.ndarray:
     """v_r j T (m), j = 0..n-1: the arc length covered at the reference speed by each step ahead."""
@@ -114,6 +109,7 @@ class HierarchicalController:
         self._complete = (self.drivetrain.complete(0), self.drivetrain.complete(1))
         self._diag_keys = (*self.error_names, *COMMAND_COLUMNS, "omega_r", "kappa_r", "s_path", "qp_status",
                            "qp_iterations", "nr_converged_f", "nr_converged_r")
+        self._offsets_key: tuple[float, int] | None = None  # (v_r, n) of the offsets ahead kept in self._offsets
         self.reset()
 
     def reset(self) -> None:
@@ -225,6 +221,14 @@ class HierarchicalController:
         torque = veh.r * (FX + fy_wheel * math.sin(st.delta)) / math.cos(st.delta)
         return dataclasses.replace(st, torque=torque)
 
+    def _curvature_ahead(self, s: float, v_r: float, n: int) -> np.ndarray:
+        """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper);
+        the offsets ahead are kept while v_r and n stay."""
+        if self._offsets_key != (v_r, n):
+            self._offsets = offsets_ahead(v_r, self.T, n)
+            self._offsets_key = (v_r, n)
+        return self.path.kappa_ahead(s, self._offsets)
+
     def _course_error_and_yaw_reference(self, meas: Measurement, proj, v_r: float) -> tuple[float, float]:
         """e_phi of eq. 4 and omega_r of eq. 9."""
         e_phi = wrap_angle(meas.psi + meas.beta - proj.psi_r)
@@ -236,7 +240,7 @@ class HierarchicalController:
         x = np.array((proj.e_d, e_phi, meas.v - v_r, meas.omega - omega_r))
         horizon = None
         if self.preview:
-            kappa = curvature_ahead(self.path, proj.s, v_r, self.T, self.mp.Np + 1)
+            kappa = self._curvature_ahead(proj.s, v_r, self.mp.Np + 1)
             # eq. 9's feed-forward part follows the curvature ahead; its feedback part stays frozen
             horizon = HorizonReference(kappa, omega_r + v_r * (kappa - proj.kappa_r))
         return x, omega_r, horizon

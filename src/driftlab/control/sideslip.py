@@ -35,9 +35,9 @@ import numpy as np
 
 from driftlab.config import Config, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.hierarchical import HierarchicalController, curvature_ahead
+from driftlab.control.hierarchical import HierarchicalController
 from driftlab.control.mpc import HorizonReference
-from driftlab.kernels import jit
+from driftlab.kernels import jit, jit_inline
 from driftlab.models.bicycle import body_rates
 from driftlab.paths import ReferencePath
 from driftlab.signals import Measurement
@@ -118,6 +118,23 @@ class SideslipController(HierarchicalController):
                  else math.radians(params.beta_accel))
         self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
         super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q)
+        Np = self.mp.Np
+        # the references' workspace (written in place each step by sideslip_references): constants, then the
+        # horizon's kappa, omega_r, beta_ref and the tail's input moves
+        self._n_ahead = n = Np + 2 if self.preview else 2
+        tail = self.preview and params.tail_feedforward
+        ws = np.zeros(N_REF_PARAMS + 3 * n - 2 + (4 * Np if tail else 0))
+        par = ws[:N_REF_PARAMS]
+        par[R_BETA_STAR], par[R_KAPPA_STRAIGHT], par[R_RATE_STEP] = self.beta_star, params.kappa_straight, self.rate_step
+        par[R_ACCEL_STEP], par[R_T], par[R_ENTRY] = self.accel_step, self.T, float(params.entry_turn_in)
+        par[R_TAIL], par[R_MASS], par[R_A], par[R_B] = float(tail), veh.m, veh.a, veh.b
+        par[R_NC], par[R_DU_MAX:R_DU_MAX + 4] = self.mp.Nc, self.mpc.du_max[:4]
+        self._ref_ws = ws
+        kappa_h, self._ref_omega, beta_h, u_tail = reference_views(ws, n)
+        u_tail = u_tail.reshape((Np, 4)) if tail else None
+        # B stays at the measured beta over the horizon (eq. 8); evaluating it at the sideslip asked
+        # for at each step was measured worse on the figure-8 (docs/sideslip-mpc.md)
+        self._horizon = HorizonReference(kappa_h, self._ref_omega, beta_h[:-1], u_tail) if self.preview else None
 
     def reset(self) -> None:
         super().reset()
@@ -139,35 +156,17 @@ class SideslipController(HierarchicalController):
                           self.params.kappa_straight, self.rate_step, self.accel_step, self.T)
 
     def _tracking(self, meas: Measurement, proj, v_r: float):
-        T, Np = self.T, self.mp.Np
         e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
-        k_now = self.path.kappa(proj.s + v_r * self.params.beta_lead)
-        # not in the paper: a drift entry from grip waits until the car has turned in (entry_turn_in)
-        waiting = self.params.entry_turn_in and waits_for_turn_in(self.beta_ref, self.beta_ref_rate, self.target(k_now),
-                                                                  k_now, meas.omega, omega_9)
-        if self._started and not waiting:
-            self.beta_ref, self.beta_ref_rate = self._ramp(self.beta_ref, self.beta_ref_rate, self.target(k_now))
-        self._started = True
-        n_ahead = Np + 2 if self.preview else 2
-        kappa = curvature_ahead(self.path, proj.s, v_r, T, n_ahead)
         lead = self.params.beta_lead
-        kappa_target = kappa if lead == 0.0 else curvature_ahead(self.path, proj.s + v_r * lead, v_r, T, n_ahead)
-        # while waiting the horizon sees beta_ref held at 0: when the entry will start is not known
-        beta_ref = np.zeros(n_ahead) if waiting else self.beta_ref_ahead(kappa_target)
-        omega_r = yaw_rate_ahead(omega_9, v_r, kappa, proj.kappa_r, beta_ref, T)
-        x = np.array((proj.e_d, e_phi, meas.v - v_r, meas.omega - omega_r[0], meas.beta - beta_ref[0]))
-        horizon = None
-        if self.preview:
-            # B stays at the measured beta over the horizon (eq. 8); evaluating it at the sideslip asked
-            # for at each step was measured worse on the figure-8 (docs/sideslip-mpc.md)
-            u_tail = None
-            if self.params.tail_feedforward:
-                veh = self.vehicle
-                # the course rate the references ahead ask for, omega_r + beta_ref_dot = eq. 9 + v_r (kappa_j - kappa_0)
-                u_tail = tail_feedforward(meas.beta, meas.v, omega_r + np.diff(beta_ref) / T, veh.m, veh.a, veh.b, self.mp.Nc,
-                                          self.mpc.du_max[:4])
-            horizon = HorizonReference(kappa[:-1], omega_r, beta_ref[:-1], u_tail)
-        return x, float(omega_r[0]), horizon
+        k_now = self.path.kappa(proj.s + v_r * lead)
+        kappa = self._curvature_ahead(proj.s, v_r, self._n_ahead)
+        kappa_target = kappa if lead == 0.0 else self._curvature_ahead(proj.s + v_r * lead, v_r, self._n_ahead)
+        x = np.empty(len(self.error_names))
+        self.beta_ref, self.beta_ref_rate = sideslip_references(
+            self._ref_ws, x, kappa, kappa_target, self.beta_ref, self.beta_ref_rate, self._started, k_now, omega_9,
+            proj.kappa_r, v_r, proj.e_d, e_phi, meas.v, meas.omega, meas.beta)
+        self._started = True
+        return x, float(self._ref_omega[0]), self._horizon
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
         if not self.params.allocation_midstep:
@@ -198,14 +197,75 @@ def tail_feedforward(beta: float, v: float, course_rate: np.ndarray, m: float, a
     ``course_rate[j]`` rad/s: the force m v course_rate perpendicular to the velocity, split between the axles
     without a yaw moment (FY b/L, a/L; FX halves). Row j is u_c[j] - u_c[Nc - 1] for j >= Nc, 0 before, moved at
     most ``du_max`` (eq. 13's rate bounds, N per step) from row to row. docs/derivations.md eq. 10.3."""
+    out = np.zeros((len(course_rate) - 1, 4))
+    tail_feedforward_into(out, beta, v, course_rate, m, a, b, Nc, du_max)
+    return out
+
+
+@jit
+def tail_feedforward_into(out: np.ndarray, beta: float, v: float, course_rate: np.ndarray, m: float, a: float, b: float,
+                          Nc: int, du_max: np.ndarray) -> None:
+    """:func:`tail_feedforward` written into ``out`` (Np, 4), whose rows before Nc are zero."""
     Np = len(course_rate) - 1
-    out = np.zeros((Np, 4))
     L = a + b
     dirs = np.array((-0.5 * math.sin(beta), -0.5 * math.sin(beta), b / L * math.cos(beta), a / L * math.cos(beta)))
     for j in range(Nc, Np):
         want = m * v * (course_rate[j] - course_rate[Nc - 1]) * dirs
         out[j] = np.minimum(np.maximum(want, out[j - 1] - du_max), out[j - 1] + du_max)
-    return out
+
+
+REF_PARAMS = ("beta_star", "kappa_straight", "rate_step", "accel_step", "T", "entry_turn_in", "tail_feedforward", "m",
+              "a", "b", "Nc", "du_max")
+"""The constants at the head of the references' workspace (:func:`sideslip_references`); du_max has four entries."""
+(R_BETA_STAR, R_KAPPA_STRAIGHT, R_RATE_STEP, R_ACCEL_STEP, R_T, R_ENTRY, R_TAIL, R_MASS, R_A, R_B, R_NC,
+ R_DU_MAX) = range(len(REF_PARAMS))
+N_REF_PARAMS = R_DU_MAX + 4
+
+
+@jit_inline
+def reference_views(ws: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The views of the references' workspace for ``n`` curvatures ahead: the horizon's kappa (n - 1), omega_r
+    (n - 1), beta_ref (n), and the tail's input moves (flat, 4 (n - 2) entries, or none)."""
+    o = N_REF_PARAMS
+    return ws[o:o + n - 1], ws[o + n - 1:o + 2 * n - 2], ws[o + 2 * n - 2:o + 3 * n - 2], ws[o + 3 * n - 2:]
+
+
+@jit
+def sideslip_references(ws: np.ndarray, x: np.ndarray, kappa: np.ndarray, kappa_target: np.ndarray, beta_ref: float,
+                        rate: float, started: bool, k_now: float, omega_9: float, kappa_r: float, v_r: float, e_d: float,
+                        e_phi: float, v: float, omega: float, beta: float) -> tuple[float, float]:
+    """One step of the sideslip references (not in the paper), in one call: beta_ref's limiter moved toward the
+    target at ``k_now`` (1/m; unless it is the first step, or a drift entry waits for the turn-in), then into the
+    workspace ``ws`` (its layout: :data:`REF_PARAMS`, then n - 1 curvatures, n - 1 yaw-rate references, n sideslip
+    references, and the tail's (Np, 4) input moves with ``tail_feedforward``) the horizon's references from
+    the ``n = len(kappa)`` curvatures ahead (``kappa_target``: where beta_ref's targets are read), and the error
+    state (e_d, e_phi, e_v, e_omega, e_beta) into ``x``. Returns beta_ref (rad) and its rate (rad/s)."""
+    T = ws[R_T]
+    n = kappa.shape[0]
+    target = ramp_target(k_now, ws[R_BETA_STAR], ws[R_KAPPA_STRAIGHT])
+    # not in the paper: a drift entry from grip waits until the car has turned in (entry_turn_in)
+    waiting = ws[R_ENTRY] != 0.0 and waits_for_turn_in(beta_ref, rate, target, k_now, omega, omega_9)
+    if started and not waiting:
+        beta_ref, rate = ramp(beta_ref, rate, target, ws[R_RATE_STEP], ws[R_ACCEL_STEP], T)
+    kappa_h, omega_h, beta_h, tail = reference_views(ws, n)
+    if waiting:  # the horizon sees beta_ref held at 0: when the entry will start is not known
+        beta_h[:] = 0.0
+    else:
+        ramp_ahead_into(beta_h, beta_ref, rate, kappa_target, ws[R_BETA_STAR], ws[R_KAPPA_STRAIGHT], ws[R_RATE_STEP],
+                        ws[R_ACCEL_STEP], T)
+    yaw_rate_ahead(omega_h, omega_9, v_r, kappa, kappa_r, beta_h, T)
+    kappa_h[:] = kappa[:n - 1]
+    x[0], x[1], x[2], x[3], x[4] = e_d, e_phi, v - v_r, omega - omega_h[0], beta - beta_h[0]
+    if ws[R_TAIL] != 0.0:
+        # the course rate the references ahead ask for, omega_r + beta_ref_dot = eq. 9 + v_r (kappa_j - kappa_0)
+        course = np.empty(n - 1)
+        for j in range(n - 1):
+            course[j] = omega_h[j] + (beta_h[j + 1] - beta_h[j]) / T
+        tail = tail.reshape((n - 2, 4))
+        tail[:, :] = 0.0
+        tail_feedforward_into(tail, beta, v, course, ws[R_MASS], ws[R_A], ws[R_B], int(ws[R_NC]),
+                              ws[R_DU_MAX:R_DU_MAX + 4])
+    return beta_ref, rate
 
 
 @jit
@@ -217,15 +277,13 @@ def waits_for_turn_in(beta_ref: float, rate: float, target: float, kappa: float,
 
 
 @jit
-def yaw_rate_ahead(omega_9: float, v_r: float, kappa: np.ndarray, kappa_r: float, beta_ref: np.ndarray, T: float
-                   ) -> np.ndarray:
-    """omega_r (rad/s) at steps 0..len(kappa)-2: eq. 9's omega_9 with its feed-forward at the curvature ahead,
-    minus beta_ref's rate (beta_ref[j+1] - beta_ref[j]) / T: omega = kappa v - beta_ref_dot holds the course
+def yaw_rate_ahead(out: np.ndarray, omega_9: float, v_r: float, kappa: np.ndarray, kappa_r: float, beta_ref: np.ndarray,
+                   T: float) -> None:
+    """omega_r (rad/s) at steps 0..len(kappa)-2 into ``out``: eq. 9's omega_9 with its feed-forward at the curvature
+    ahead, minus beta_ref's rate (beta_ref[j+1] - beta_ref[j]) / T: omega = kappa v - beta_ref_dot holds the course
     while the sideslip turns (not in the paper)."""
-    out = np.empty(len(kappa) - 1)
-    for j in range(len(out)):
+    for j in range(len(kappa) - 1):
         out[j] = omega_9 + v_r * (kappa[j] - kappa_r) - (beta_ref[j + 1] - beta_ref[j]) / T
-    return out
 
 
 @jit
@@ -260,12 +318,19 @@ def ramp_ahead(beta_ref: float, rate: float, kappa: np.ndarray, beta_star: float
                rate_step: float, accel_step: float, T: float) -> np.ndarray:
     """The limited beta_ref (rad) at steps 0..len(kappa)-1 from (beta_ref, rate) now, toward the targets at ``kappa``."""
     out = np.empty(len(kappa))
+    ramp_ahead_into(out, beta_ref, rate, kappa, beta_star, kappa_straight, rate_step, accel_step, T)
+    return out
+
+
+@jit
+def ramp_ahead_into(out: np.ndarray, beta_ref: float, rate: float, kappa: np.ndarray, beta_star: float,
+                    kappa_straight: float, rate_step: float, accel_step: float, T: float) -> None:
+    """:func:`ramp_ahead` written into ``out`` (len(kappa) entries)."""
     b, r = beta_ref, rate
     out[0] = b
     for j in range(1, len(kappa)):
         b, r = ramp(b, r, ramp_target(kappa[j], beta_star, kappa_straight), rate_step, accel_step, T)
         out[j] = b
-    return out
 
 
 @CONTROLLERS.register("sideslip-mpc", SideslipParams, profiles=PROFILES,
