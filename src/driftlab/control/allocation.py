@@ -24,6 +24,7 @@ import numpy as np
 
 from driftlab.config import AllocationParams
 from driftlab.kernels import jit
+from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR
 from driftlab.tires.simple_mf import inverse_lateral, inverse_lateral_slope
 
@@ -93,10 +94,12 @@ def axle_steering(FX: float, FY: float, theta: float, Fz: float, mu: float, B: f
     return delta_new, torque, it, converged
 
 
-A_FZ_F, A_FZ_R, A_MU, A_B_F, A_C_F, A_B_R, A_C_R, A_EPS, A_MAX_ITER, A_TOL, A_DELTA_MAX, A_RADIUS = range(12)
+(A_FZ_F, A_FZ_R, A_MU, A_B_F, A_C_F, A_B_R, A_C_R, A_EPS, A_MAX_ITER, A_TOL, A_DELTA_MAX, A_RADIUS, A_MASS, A_IZ,
+ A_LF, A_LR) = range(16)
 """Entries of :func:`allocation_params`: axle loads (N), mu, each axle's tire B, C, [allocation]'s epsilon,
-max_iter, tol (rad), the steering limit (rad), the wheel radius (m)."""
-N_ALLOCATION_PARAMS = 12
+max_iter, tol (rad), the steering limit (rad), the wheel radius (m), the mass (kg), yaw inertia (kg m^2), and the
+distances a, b of the axles from the centre of gravity (m)."""
+N_ALLOCATION_PARAMS = 16
 
 
 def allocation_params(vehicle, tire, alloc: AllocationParams, delta_max: float) -> np.ndarray:
@@ -107,7 +110,31 @@ def allocation_params(vehicle, tire, alloc: AllocationParams, delta_max: float) 
     (par[A_B_F], par[A_C_F]), (par[A_B_R], par[A_C_R]) = tire.axle(False), tire.axle(True)
     par[A_EPS], par[A_MAX_ITER], par[A_TOL] = alloc.epsilon, alloc.max_iter, alloc.tol
     par[A_DELTA_MAX] = delta_max
+    par[A_MASS], par[A_IZ], par[A_LF], par[A_LR] = vehicle.m, vehicle.Iz, vehicle.a, vehicle.b
     return par
+
+
+@jit
+def allocation_state(beta: float, omega: float, v: float, u: np.ndarray, half_step: float, m: float, Iz: float,
+                     a: float, b: float) -> tuple[float, float, float]:
+    """(beta rad, omega rad/s, v m/s) at which the lower layer evaluates eq. 3: the measurement (Algorithm 1) when
+    ``half_step`` is 0; otherwise (not in the paper) moved by eq. 1 under the commanded forces ``u`` (N) over
+    ``half_step`` s, the middle of the held step (docs/derivations.md eq. 10.2). m, Iz, a, b: the belief."""
+    if half_step == 0.0:
+        return beta, omega, v
+    rates = body_rates(beta, omega, v, u[U_FXF], u[U_FXR], u[U_FYF], u[U_FYR], m, Iz, a, b)  # eq. 1
+    return beta + half_step * rates[0], omega + half_step * rates[1], v + half_step * rates[2]
+
+
+@jit
+def allocate_at(u: np.ndarray, beta: float, omega: float, v: float, half_step: float, par: np.ndarray):
+    """The lower layer of one controller step in one call: eq. 3's axle velocity directions at
+    :func:`allocation_state` (``par``: :func:`allocation_params`), then Algorithm 1 for both axles; returns
+    (theta_f, theta_r) rad, then :func:`axle_pair`'s eight values."""
+    b_, o_, v_ = allocation_state(beta, omega, v, u, half_step, par[A_MASS], par[A_IZ], par[A_LF], par[A_LR])
+    theta_f, theta_r = axle_velocity_angles(b_, o_, v_, par[A_LF], par[A_LR])  # eq. 3
+    df, tf, itf, cf, dr, tr, itr, cr = axle_pair(u, theta_f, theta_r, par)
+    return theta_f, theta_r, df, tf, itf, cf, dr, tr, itr, cr
 
 
 @jit

@@ -16,11 +16,11 @@ import numpy as np
 
 from driftlab.config import Config, MPCParams, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.allocation import AxleSteering, allocate_axles, allocation_params
+from driftlab.control.allocation import A_IZ, A_LF, A_LR, A_MASS, AxleSteering, allocate_at, allocation_params, \
+    allocation_state
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
 from driftlab.drivetrain import drivetrain_of
 from driftlab.kernels import jit
-from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR, \
     wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
@@ -103,6 +103,7 @@ class HierarchicalController:
         self.delta_max = math.radians(self.mp.delta_max)
         self.drivetrain = drivetrain_of(self.vehicle)  # belief: the actuators the controller thinks there are
         self._alloc_par = allocation_params(self.vehicle, self.tire, cfg.allocation, self.delta_max)
+        self._half_step = 0.0  # the lower layer on the measurement (Algorithm 1); see _allocation_state
         self._axle_tires = (self.tire.axle(False), self.tire.axle(True))
         self._loads = (self.vehicle.Fz_f, self.vehicle.Fz_r)
         self._full = self.drivetrain.full
@@ -169,9 +170,12 @@ class HierarchicalController:
         self._iterations.append(sol.iterations)
         u = sol.u  # the MPC's command: logged as F*_cmd even when anti-windup changes u_prev
         self.u_prev = u
-        theta = axle_velocity_angles(*self._allocation_state(meas, u), veh.a, veh.b)  # eq. 3
+        # eq. 3 at _allocation_state, then Algorithm 1 for both axles
+        theta_f, theta_r, df, tf, itf, cf, dr, tr, itr, cr = allocate_at(u, meas.beta, meas.omega, meas.v,
+                                                                        self._half_step, self._alloc_par)
+        theta = (theta_f, theta_r)
         loads = self._loads
-        steer = list(allocate_axles(u, theta, veh, self.tire, self.cfg.allocation, self.delta_max, self._alloc_par))
+        steer = [AxleSteering(df, tf, itf, cf), AxleSteering(dr, tr, itr, cr)]
         if self.saturation == "delivered-lateral":
             steer = [self._saturated_torque(st, u[ix], theta[rear], loads[rear], rear)
                      for rear, ((_, ix, _), st) in enumerate(zip(AXLES, steer))]
@@ -205,8 +209,11 @@ class HierarchicalController:
                            (t1 - t0, t2 - t1 - qp, qp, t3 - t2))
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
-        """(beta, omega, v) at which the lower layer evaluates eq. 3: the measurement (Algorithm 1)."""
-        return meas.beta, meas.omega, meas.v
+        """(beta, omega, v) at which the lower layer evaluates eq. 3 under the command ``u``: the measurement
+        (Algorithm 1), or moved to the middle of the held step when ``_half_step`` is not 0 (:func:`allocation_state`)."""
+        par = self._alloc_par
+        return allocation_state(meas.beta, meas.omega, meas.v, np.asarray(u, dtype=float), self._half_step, par[A_MASS],
+                                par[A_IZ], par[A_LF], par[A_LR])
 
     def _saturated_torque(self, st: AxleSteering, FX: float, theta: float, Fz: float, rear: int) -> AxleSteering:
         """Not in the paper: on an axle at its steering limit, the torque that gives the commanded body

@@ -38,7 +38,6 @@ from driftlab.control import CONTROLLERS
 from driftlab.control.hierarchical import HierarchicalController
 from driftlab.control.mpc import HorizonReference
 from driftlab.kernels import jit, jit_inline
-from driftlab.models.bicycle import body_rates
 from driftlab.paths import ReferencePath
 from driftlab.signals import Measurement
 
@@ -118,6 +117,8 @@ class SideslipController(HierarchicalController):
                  else math.radians(params.beta_accel))
         self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
         super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q)
+        if params.allocation_midstep:  # the command is held over [t, t + T]: eq. 3 aimed at its middle
+            self._half_step = 0.5 * self.T
         Np = self.mp.Np
         # the references' workspace (written in place each step by sideslip_references): constants, then the
         # horizon's kappa, omega_r, beta_ref and the tail's input moves
@@ -167,14 +168,6 @@ class SideslipController(HierarchicalController):
             proj.kappa_r, v_r, proj.e_d, e_phi, meas.v, meas.omega, meas.beta)
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon
-
-    def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
-        if not self.params.allocation_midstep:
-            return meas.beta, meas.omega, meas.v
-        veh = self.vehicle
-        rates = body_rates(meas.beta, meas.omega, meas.v, *u, veh.m, veh.Iz, veh.a, veh.b)  # eq. 1
-        h = 0.5 * self.T  # the command is held over [t, t + T]: aim at its middle
-        return meas.beta + h * rates[0], meas.omega + h * rates[1], meas.v + h * rates[2]
 
     def _references_logged(self) -> dict[str, float]:
         return {"beta_ref": float(self.beta_ref)}
