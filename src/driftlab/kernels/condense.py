@@ -32,20 +32,21 @@ def free_response(A_seq: np.ndarray, Bd: np.ndarray, c_seq: np.ndarray, x: np.nd
                   d: np.ndarray, gamma_pow: np.ndarray, use_d: bool) -> np.ndarray:
     """The outputs with dU = 0, shape (Np, nx): x_{j+1} = A_j x_j + B_d u_prev + c_j, plus gamma^{j+1} D_{j+1}
     with D_{j+1} = A_j D_j + d (eq. 18; D_j = S_j d when A_j is constant). SI units of the error state."""
-    return free_response_sized(A_seq, Bd, c_seq, x, u_prev, d, gamma_pow, use_d, A_seq.shape[1], Bd.shape[1])
+    free = np.empty((A_seq.shape[0], A_seq.shape[1]))
+    free_response_sized(free, A_seq, Bd, c_seq, x, u_prev, d, gamma_pow, use_d, A_seq.shape[1], Bd.shape[1])
+    return free
 
 
 @jit
-def free_response_sized(A_seq: np.ndarray, Bd: np.ndarray, c_seq: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
-                        d: np.ndarray, gamma_pow: np.ndarray, use_d: bool, nx: int, nu: int) -> np.ndarray:
-    """:func:`free_response` with the sizes given (nx, nu): called with constants, as
+def free_response_sized(free: np.ndarray, A_seq: np.ndarray, Bd: np.ndarray, c_seq: np.ndarray, x: np.ndarray,
+                        u_prev: np.ndarray, d: np.ndarray, gamma_pow: np.ndarray, use_d: bool, nx: int, nu: int) -> None:
+    """:func:`free_response` written into ``free`` (Np, nx), with the sizes given (nx, nu): called with constants, as
     :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
     Np = A_seq.shape[0]
     Bu = np.zeros(nx)
     for k in range(nu):
         for r in range(nx):
             Bu[r] += Bd[r, k] * u_prev[k]
-    free = np.empty((Np, nx))
     xf = x.copy()
     xn = np.empty(nx)
     D = np.zeros(nx)
@@ -66,7 +67,6 @@ def free_response_sized(A_seq: np.ndarray, Bd: np.ndarray, c_seq: np.ndarray, x:
                 free[j, r] = xf[r] + gamma_pow[j] * D[r]
         else:
             free[j, :] = xf
-    return free
 
 
 @jit
@@ -155,16 +155,17 @@ def horizon_weights_sized(A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int)
 @jit
 def hessian(W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray) -> np.ndarray:
     """H = 2 (Theta' Qbar Theta + Rbar) from :func:`horizon_weights`: blocks 2 B_d' W[l, m] B_d, N^-2."""
-    return hessian_sized(W, Bd, rbar, W.shape[2], Bd.shape[1])
+    H = np.empty((Bd.shape[1] * W.shape[0], Bd.shape[1] * W.shape[0]))
+    hessian_sized(H, W, Bd, rbar, W.shape[2], Bd.shape[1])
+    return H
 
 
 @jit
-def hessian_sized(W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray, nx: int, nu: int) -> np.ndarray:
-    """:func:`hessian` with the sizes given (nx, nu): called with constants, as
+def hessian_sized(H: np.ndarray, W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray, nx: int, nu: int) -> None:
+    """:func:`hessian` written into ``H`` (every entry), with the sizes given (nx, nu): called with constants, as
     :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
     Nc = W.shape[0]
     n = nu * Nc
-    H = np.empty((n, n))
     WB = np.empty((nx, nu))
     blk = np.empty((nu, nu))
     rows = np.zeros(nx, dtype=np.bool_)  # rows of B_d that are not all zero (e_d's is: eq. 8)
@@ -196,23 +197,23 @@ def hessian_sized(W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray, nx: int, nu: 
                     H[m * nu + c, l * nu + r] = 2.0 * blk[r, c]
     for i in range(n):
         H[i, i] += 2.0 * rbar[i]
-    return H
 
 
 @jit
 def gradient(A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
     """f = 2 Theta' Qbar y (y = ``free``, (Np, nx)) by the adjoint recursion of the module doc, in v = B_d u:
     lambda_x,k = A_k' lambda_x,k+1 + Q y_k, lambda_v,k = lambda_x,k+1 + lambda_v,k+1; f[l] = 2 B_d' (lambda_x + lambda_v)_{l+1}."""
-    return gradient_sized(A_seq, Bd, free, qbar, Nc, A_seq.shape[1], Bd.shape[1])
+    f = np.empty(Bd.shape[1] * Nc)
+    gradient_sized(f, A_seq, Bd, free, qbar, Nc, A_seq.shape[1], Bd.shape[1])
+    return f
 
 
 @jit
-def gradient_sized(A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int, nx: int,
-                   nu: int) -> np.ndarray:
-    """:func:`gradient` with the sizes given (nx, nu): called with constants, as
+def gradient_sized(f: np.ndarray, A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int,
+                   nx: int, nu: int) -> None:
+    """:func:`gradient` written into ``f`` (every entry), with the sizes given (nx, nu): called with constants, as
     :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
     Np = A_seq.shape[0]
-    f = np.empty(nu * Nc)
     lx = np.zeros(nx)
     lv = np.zeros(nx)
     ln = np.empty(nx)
@@ -234,7 +235,6 @@ def gradient_sized(A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np
                     if i == 0:
                         f[(k - 1) * nu + c] = 0.0
                     f[(k - 1) * nu + c] += 2.0 * Bd[i, c] * g
-    return f
 
 
 @jit

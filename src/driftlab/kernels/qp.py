@@ -25,13 +25,24 @@ def unconstrained_if_feasible(H: np.ndarray, f: np.ndarray, A: np.ndarray, blowe
     ``feasible`` is False also when H is not numerically positive definite (z* is then zeros).
     """
     n = H.shape[0]
-    L = np.zeros((n, n))
+    z = np.empty(n)
+    ok = unconstrained_into(z, np.empty((n, n)), H, f, A, blower, bupper)
+    return z, ok
+
+
+@jit
+def unconstrained_into(z: np.ndarray, L: np.ndarray, H: np.ndarray, f: np.ndarray, A: np.ndarray, blower: np.ndarray,
+                       bupper: np.ndarray) -> bool:
+    """:func:`unconstrained_if_feasible` with z* written into ``z`` (n) and ``L`` (n, n) the scratch of its
+    Cholesky factor (only its lower triangle is written and read); returns ``feasible``."""
+    n = H.shape[0]
     for j in range(n):  # Cholesky, H = L L'
         s = H[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
-            return np.zeros(n), False
+            z[:] = 0.0
+            return False
         d = np.sqrt(s)
         L[j, j] = d
         i = j + 1
@@ -50,7 +61,6 @@ def unconstrained_if_feasible(H: np.ndarray, f: np.ndarray, A: np.ndarray, blowe
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             L[i, j] = s / d
-    z = np.empty(n)
     for i in range(n):  # L w = -f
         s = -f[i]
         for k in range(i):
@@ -63,22 +73,23 @@ def unconstrained_if_feasible(H: np.ndarray, f: np.ndarray, A: np.ndarray, blowe
         z[i] = s / L[i, i]
     for i in range(n):
         if z[i] < blower[i] or z[i] > bupper[i]:
-            return z, False
+            return False
     for r in range(A.shape[0]):
         s = 0.0
         for k in range(n):
             s += A[r, k] * z[k]
         if s < blower[n + r] or s > bupper[n + r]:
-            return z, False
-    return z, True
+            return False
+    return True
 
 
 WS_FIELDS = ("qbar", "rbar", "gamma_pow", "A_ieq", "oct_n", "oct_radius", "du_max", "params", "A_seq", "W", "gamma_zoh",
-             "key_kappa", "key", "Bd", "c_seq", "free", "H", "f", "blower", "bupper", "z", "u", "x_next")
+             "key_kappa", "key", "Bd", "c_seq", "free", "H", "f", "blower", "bupper", "z", "u", "x_next", "chol")
 """The MPC's workspace, one float64 array (not in the paper): constants set at construction, the model kept while
-the curvatures ahead stay, and each step's outputs. One array, so the kernel's call passes few arguments."""
+the curvatures ahead stay, each step's outputs, and the scratch of the shortcut's Cholesky factor. One array, so the
+kernel's call passes few arguments."""
 (F_QBAR, F_RBAR, F_GAMMA_POW, F_A_IEQ, F_OCT_N, F_OCT_RADIUS, F_DU_MAX, F_PARAMS, F_A_SEQ, F_W, F_GAMMA_ZOH, F_KEY_KAPPA,
- F_KEY, F_BD, F_C_SEQ, F_FREE, F_H, F_F, F_BLOWER, F_BUPPER, F_Z, F_U, F_X_NEXT) = range(len(WS_FIELDS))
+ F_KEY, F_BD, F_C_SEQ, F_FREE, F_H, F_F, F_BLOWER, F_BUPPER, F_Z, F_U, F_X_NEXT, F_CHOL) = range(len(WS_FIELDS))
 P_T, P_MASS, P_IZ, P_A, P_B, P_KAPPA_SIGN, P_AFFINE, P_ZOH = range(8)
 """Entries of the ``params`` field: T (s), m (kg), Iz (kg m^2), a, b (m), eq. 7's kappa^2 sign, affine term on (1/0),
 ZOH (1: A_seq and Gamma are set by the caller; 0: Euler, formed here)."""
@@ -95,7 +106,7 @@ def workspace_shapes(Np: int, Nc: int, nx: int, nu: int, m: int) -> tuple[tuple[
     """The shape of each field of :data:`WS_FIELDS`, in order."""
     n = nu * Nc
     return ((Np * nx,), (n,), (Np,), (m, n), (m, nu), (m,), (n,), (N_PARAMS,), (Np, nx, nx), (Nc, Nc, nx, nx),
-            (nx, nx), (Np,), (2,), (nx, nu), (Np, nx), (Np, nx), (n, n), (n,), (n + m,), (n + m,), (n,), (nu,), (nx,))
+            (nx, nx), (Np,), (2,), (nx, nu), (Np, nx), (Np, nx), (n, n), (n,), (n + m,), (n + m,), (n,), (nu,), (nx,), (n, n))
 
 
 def workspace_layout(Np: int, Nc: int, nx: int, nu: int, m: int) -> np.ndarray:
@@ -196,9 +207,9 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
     blower, bupper = field(ws, lay, F_BLOWER), field(ws, lay, F_BUPPER)
     qbar, du_max = field(ws, lay, F_QBAR), field(ws, lay, F_DU_MAX)
     oct_n, oct_radius = field(ws, lay, F_OCT_N).reshape((m, nu)), field(ws, lay, F_OCT_RADIUS)
-    free[:, :] = free_response_sized(A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d, nx, nu)
-    H[:, :] = hessian_sized(W, Bd, field(ws, lay, F_RBAR), nx, nu)
-    f[:] = gradient_sized(A_seq, Bd, free, qbar, Nc, nx, nu)
+    free_response_sized(free, A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d, nx, nu)
+    hessian_sized(H, W, Bd, field(ws, lay, F_RBAR), nx, nu)
+    gradient_sized(f, A_seq, Bd, free, qbar, Nc, nx, nu)
     for i in range(n):
         blower[i] = -du_max[i]
         bupper[i] = du_max[i]
@@ -208,9 +219,9 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
             s += oct_n[r, k] * u_prev[k]
         blower[n + r] = -oct_radius[r] - s
         bupper[n + r] = oct_radius[r] - s
-    zz, ok = unconstrained_if_feasible(H, f, field(ws, lay, F_A_IEQ).reshape((m, n)), blower, bupper)
     z = field(ws, lay, F_Z)
-    z[:] = zz
+    ok = unconstrained_into(z, field(ws, lay, F_CHOL).reshape((n, n)), H, f, field(ws, lay, F_A_IEQ).reshape((m, n)),
+                            blower, bupper)
     if ok:
         u = field(ws, lay, F_U)
         for k in range(nu):
