@@ -184,7 +184,7 @@ class LTVMPC:
         self._zoh_key: tuple | None = None
         lay = self._lay
         assert F_U == F_Z + 1 and F_X_NEXT == F_U + 1  # the solution's span below
-        self._solution_span = (int(lay[L_OFFSETS + F_Z]), int(lay[L_OFFSETS + F_X_NEXT + 1]))
+        self._solution_span = slice(int(lay[L_OFFSETS + F_Z]), int(lay[L_OFFSETS + F_X_NEXT + 1]))
         self._no_d = np.zeros(nx)
         self._no_seq = np.zeros(0)  # the horizon's sequences when the references are frozen
         self._no_tail = np.zeros((0, NU))  # no known input moves past the control horizon
@@ -276,10 +276,11 @@ class LTVMPC:
         view = self._view
         if ok:  # the shortcut, inside the kernel: z, u, x_next are adjacent there, copied at once (the solution keeps them)
             self.qp_routes["unconstrained"] += 1
-            out = self._ws[self._solution_span[0]:self._solution_span[1]].copy()
-            dU, u, x_next = out[:self.n], out[self.n:self.n + NU], out[self.n + NU:]
+            out = self._ws[self._solution_span].copy()
+            n = self.n
+            dU = out[:n]
             self._last_pred_parts = (view[F_A_SEQ], view[F_BD], view[F_FREE], dU)
-            return MPCSolution(du=dU[:NU], u=u, status=1, ok=True, iterations=0, x_next_nominal=x_next)
+            return MPCSolution(dU[:NU], out[n:n + NU], 1, True, 0, out[n + NU:])  # du, u, status, ok, iterations, x_next
         H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
         t_qp = time.perf_counter()  # DAQP's time
         flag = self._load(H, f, bupper, blower)

@@ -74,7 +74,21 @@ def unconstrained_into(z: np.ndarray, L: np.ndarray, H: np.ndarray, f: np.ndarra
     for i in range(n):
         if z[i] < blower[i] or z[i] > bupper[i]:
             return False
-    for r in range(A.shape[0]):
+    m = A.shape[0]
+    r = 0
+    while r + 3 < m:  # four rows at once, as in the Cholesky: each sum in the order of k as one row alone
+        s0 = s1 = s2 = s3 = 0.0
+        for k in range(n):
+            zk = z[k]
+            s0 += A[r, k] * zk
+            s1 += A[r + 1, k] * zk
+            s2 += A[r + 2, k] * zk
+            s3 += A[r + 3, k] * zk
+        if (s0 < blower[n + r] or s0 > bupper[n + r] or s1 < blower[n + r + 1] or s1 > bupper[n + r + 1]
+                or s2 < blower[n + r + 2] or s2 > bupper[n + r + 2] or s3 < blower[n + r + 3] or s3 > bupper[n + r + 3]):
+            return False
+        r += 4
+    for r in range(r, m):
         s = 0.0
         for k in range(n):
             s += A[r, k] * z[k]
