@@ -77,12 +77,15 @@ def horizon_weights(A_seq: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
     W depends on the A_j and Q only, so it is formed once while they stay (the frozen model on a
     circle) and every step when they change. Zeros of A_j are skipped (Euler's A_d is sparse).
     """
-    return horizon_weights_sized(A_seq, qbar, Nc, A_seq.shape[1])
+    W = np.empty((Nc, Nc, A_seq.shape[1], A_seq.shape[1]))
+    horizon_weights_sized(W, A_seq, qbar, Nc, A_seq.shape[1])
+    return W
 
 
 @jit
-def horizon_weights_sized(A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int) -> np.ndarray:
-    """:func:`horizon_weights` with the sizes given (nx): called with constants, as
+def horizon_weights_sized(W: np.ndarray, A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int) -> None:
+    """:func:`horizon_weights` written into ``W`` (Nc, Nc, nx, nx; every entry), with the sizes given (nx): called
+    with constants, as
     :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
     Np = A_seq.shape[0]
     Pxx_s = np.empty((Nc, nx, nx))
@@ -124,7 +127,6 @@ def horizon_weights_sized(A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int)
             Pxx_s[k - 1] = Pxx
             Pxu_s[k - 1] = Pxu
             Puu_s[k - 1] = Puu
-    W = np.empty((Nc, Nc, nx, nx))
     Zx = np.empty((nx, nx))
     Zu = np.empty((nx, nx))
     Zxn = np.empty((nx, nx))
@@ -149,7 +151,6 @@ def horizon_weights_sized(A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int)
                             for c in range(nx):
                                 Zxn[r, c] += a * Zx[i, c]
                 Zx[:, :] = Zxn
-    return W
 
 
 @jit

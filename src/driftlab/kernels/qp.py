@@ -192,7 +192,7 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
                 for r in range(nx):
                     for c in range(nx):
                         A_seq[j, r, c] = (1.0 if r == c else 0.0) + T * Ac[r, c]
-        W[:, :, :, :] = horizon_weights_sized(A_seq, field(ws, lay, F_QBAR), Nc, nx)
+        horizon_weights_sized(W, A_seq, field(ws, lay, F_QBAR), Nc, nx)
         key[K_VALID], key[K_V_R] = 1.0, v_r
     B = input_matrix(beta, v, par[P_MASS], par[P_IZ], par[P_A], par[P_B], nx)  # beta, v frozen (eq. 8)
     Bd = field(ws, lay, F_BD).reshape((nx, nu))
