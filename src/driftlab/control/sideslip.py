@@ -39,6 +39,7 @@ from driftlab.control.hierarchical import HierarchicalController
 from driftlab.control.mpc import HorizonReference
 from driftlab.kernels import jit, jit_inline
 from driftlab.paths import ReferencePath
+from driftlab.models.tracking import wrap_angle, yaw_rate_reference
 from driftlab.signals import Measurement
 
 
@@ -130,6 +131,7 @@ class SideslipController(HierarchicalController):
         par[R_ACCEL_STEP], par[R_T], par[R_ENTRY] = self.accel_step, self.T, float(params.entry_turn_in)
         par[R_TAIL], par[R_MASS], par[R_A], par[R_B] = float(tail), veh.m, veh.a, veh.b
         par[R_NC], par[R_DU_MAX:R_DU_MAX + 4] = self.mp.Nc, self.mpc.du_max[:4]
+        par[R_K1], par[R_K2] = self.mp.k1, self.mp.k2
         self._ref_ws = ws
         kappa_h, self._ref_omega, beta_h, u_tail = reference_views(ws, n)
         u_tail = u_tail.reshape((Np, 4)) if tail else None
@@ -157,15 +159,14 @@ class SideslipController(HierarchicalController):
                           self.params.kappa_straight, self.rate_step, self.accel_step, self.T)
 
     def _tracking(self, meas: Measurement, proj, v_r: float):
-        e_phi, omega_9 = self._course_error_and_yaw_reference(meas, proj, v_r)  # eq. 4, eq. 9
         lead = self.params.beta_lead
         k_now = self.path.kappa(proj.s + v_r * lead)
         kappa = self._curvature_ahead(proj.s, v_r, self._n_ahead)
         kappa_target = kappa if lead == 0.0 else self._curvature_ahead(proj.s + v_r * lead, v_r, self._n_ahead)
         x = np.empty(len(self.error_names))
         self.beta_ref, self.beta_ref_rate = sideslip_references(
-            self._ref_ws, x, kappa, kappa_target, self.beta_ref, self.beta_ref_rate, self._started, k_now, omega_9,
-            proj.kappa_r, v_r, proj.e_d, e_phi, meas.v, meas.omega, meas.beta)
+            self._ref_ws, x, kappa, kappa_target, self.beta_ref, self.beta_ref_rate, self._started, k_now, proj.psi_r,
+            proj.kappa_r, v_r, proj.e_d, meas.psi, meas.v, meas.omega, meas.beta)
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon
 
@@ -208,9 +209,9 @@ def tail_feedforward_into(out: np.ndarray, beta: float, v: float, course_rate: n
 
 
 REF_PARAMS = ("beta_star", "kappa_straight", "rate_step", "accel_step", "T", "entry_turn_in", "tail_feedforward", "m",
-              "a", "b", "Nc", "du_max")
+              "a", "b", "Nc", "k1", "k2", "du_max")
 """The constants at the head of the references' workspace (:func:`sideslip_references`); du_max has four entries."""
-(R_BETA_STAR, R_KAPPA_STRAIGHT, R_RATE_STEP, R_ACCEL_STEP, R_T, R_ENTRY, R_TAIL, R_MASS, R_A, R_B, R_NC,
+(R_BETA_STAR, R_KAPPA_STRAIGHT, R_RATE_STEP, R_ACCEL_STEP, R_T, R_ENTRY, R_TAIL, R_MASS, R_A, R_B, R_NC, R_K1, R_K2,
  R_DU_MAX) = range(len(REF_PARAMS))
 N_REF_PARAMS = R_DU_MAX + 4
 
@@ -225,16 +226,19 @@ def reference_views(ws: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.
 
 @jit
 def sideslip_references(ws: np.ndarray, x: np.ndarray, kappa: np.ndarray, kappa_target: np.ndarray, beta_ref: float,
-                        rate: float, started: bool, k_now: float, omega_9: float, kappa_r: float, v_r: float, e_d: float,
-                        e_phi: float, v: float, omega: float, beta: float) -> tuple[float, float]:
-    """One step of the sideslip references (not in the paper), in one call: beta_ref's limiter moved toward the
-    target at ``k_now`` (1/m; unless it is the first step, or a drift entry waits for the turn-in), then into the
+                        rate: float, started: bool, k_now: float, psi_r: float, kappa_r: float, v_r: float, e_d: float,
+                        psi: float, v: float, omega: float, beta: float) -> tuple[float, float]:
+    """One step of the sideslip references (not in the paper), in one call: e_phi (eq. 4) and eq. 9's yaw-rate
+    reference from the projection (psi_r rad, kappa_r 1/m, e_d m) and the measurement, beta_ref's limiter moved
+    toward the target at ``k_now`` (1/m; unless it is the first step, or a drift entry waits for the turn-in), then into the
     workspace ``ws`` (its layout: :data:`REF_PARAMS`, then n - 1 curvatures, n - 1 yaw-rate references, n sideslip
     references, and the tail's (Np, 4) input moves with ``tail_feedforward``) the horizon's references from
     the ``n = len(kappa)`` curvatures ahead (``kappa_target``: where beta_ref's targets are read), and the error
     state (e_d, e_phi, e_v, e_omega, e_beta) into ``x``. Returns beta_ref (rad) and its rate (rad/s)."""
     T = ws[R_T]
     n = kappa.shape[0]
+    e_phi = wrap_angle(psi + beta - psi_r)  # eq. 4
+    omega_9 = yaw_rate_reference(e_d, e_phi, kappa_r, v_r, ws[R_K1], ws[R_K2])  # eq. 9
     target = ramp_target(k_now, ws[R_BETA_STAR], ws[R_KAPPA_STRAIGHT])
     # not in the paper: a drift entry from grip waits until the car has turned in (entry_turn_in)
     waiting = ws[R_ENTRY] != 0.0 and waits_for_turn_in(beta_ref, rate, target, k_now, omega, omega_9)

@@ -47,11 +47,13 @@ U_FXF, U_FXR, U_FYF, U_FYR = 0, 1, 2, 3
 INPUT_NAMES = ("FXf", "FXr", "FYf", "FYr")
 
 
+@jit
 def wrap_angle(angle: float) -> float:
     """Angle wrapped to [-pi, pi); used only when forming errors."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+@jit
 def yaw_rate_reference(e_d: float, e_phi: float, kappa_r: float, v_r: float, k1: float, k2: float) -> float:
     """Feedback yaw-rate reference of eq. 9, rad/s.
 
