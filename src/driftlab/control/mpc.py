@@ -188,6 +188,7 @@ class LTVMPC:
         self._no_d = np.zeros(nx)
         self._no_seq = np.zeros(0)  # the horizon's sequences when the references are frozen
         self._no_tail = np.zeros((0, NU))  # no known input moves past the control horizon
+        self._horizon_seen: HorizonReference | None = None  # the last horizon whose own arrays solve passed on
         self.reset()
 
     def reset(self) -> None:
@@ -259,6 +260,8 @@ class LTVMPC:
             if self._zoh:
                 self._zoh_model(kappa_r, v_r)
             kappa = omega_seq = beta_seq = self._no_seq
+        elif horizon is self._horizon_seen:  # the caller's arrays, filled in place since the last step
+            kappa, omega_seq, beta_seq, u_tail = self._horizon_arrays
         else:
             if self._zoh:
                 raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
@@ -267,6 +270,13 @@ class LTVMPC:
             beta_seq = self._no_seq if horizon.beta_ref is None else np.asarray(horizon.beta_ref, dtype=float)
             if horizon.u_tail is not None:
                 u_tail = np.ascontiguousarray(horizon.u_tail, dtype=float)
+            # the same horizon passed again (a controller that refills its arrays) is taken as is, when these are
+            # its own arrays (not copies of lists, say, whose later changes a copy would miss)
+            own = (kappa is horizon.kappa and omega_seq is horizon.omega_r
+                   and (horizon.beta_ref is None or beta_seq is horizon.beta_ref)
+                   and (horizon.u_tail is None or u_tail is horizon.u_tail))
+            self._horizon_seen = horizon if own else None
+            self._horizon_arrays = (kappa, omega_seq, beta_seq, u_tail)
         use_d = d is not None and self._compensate
         x = np.asarray(x, dtype=float)
         u_prev = np.asarray(u_prev, dtype=float)
