@@ -48,8 +48,8 @@ from driftlab.errors import ConfigError
 from driftlab.kernels import jit
 from driftlab.kernels.condense import one_step, predict
 from driftlab.kernels.qp import (F_A_IEQ, F_A_SEQ, F_BD, F_BLOWER, F_BUPPER, F_C_SEQ, F_DU_MAX, F_F, F_FREE, F_GAMMA_POW,
-                                 F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_U, F_X_NEXT,
-                                 F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
+                                 F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_ROW_END, F_U,
+                                 F_X_NEXT, F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
                                  P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, mpc_step, workspace_layout, workspace_shapes)
 from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, kappa_sq_sign_of, state_matrix
 
@@ -173,6 +173,7 @@ class LTVMPC:
         views[F_GAMMA_POW][:] = self.gamma ** np.arange(1, Np + 1)
         views[F_DU_MAX][:] = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
         views[F_A_IEQ][:], views[F_OCT_N][:], views[F_OCT_RADIUS][:] = self.A_ieq, self._oct_n, self._oct_radius
+        views[F_ROW_END][:] = [np.flatnonzero(row)[-1] + 1 if row.any() else 0 for row in self.A_ieq]  # zeros past it
         self._zoh = mpc.discretization == "zoh"
         par = np.zeros(N_PARAMS)
         par[P_T], par[P_MASS], par[P_IZ], par[P_A], par[P_B] = T, vehicle.m, vehicle.Iz, vehicle.a, vehicle.b

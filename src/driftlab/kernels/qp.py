@@ -26,15 +26,17 @@ def unconstrained_if_feasible(H: np.ndarray, f: np.ndarray, A: np.ndarray, blowe
     """
     n = H.shape[0]
     z = np.empty(n)
-    ok = unconstrained_into(z, np.empty((n, n)), H, f, A, blower, bupper)
+    ok = unconstrained_into(z, np.empty((n, n)), H, f, A, blower, bupper, np.full(A.shape[0], float(n)))
     return z, ok
 
 
 @jit
 def unconstrained_into(z: np.ndarray, L: np.ndarray, H: np.ndarray, f: np.ndarray, A: np.ndarray, blower: np.ndarray,
-                       bupper: np.ndarray) -> bool:
+                       bupper: np.ndarray, row_end: np.ndarray) -> bool:
     """:func:`unconstrained_if_feasible` with z* written into ``z`` (n) and ``L`` (n, n) the scratch of its
-    Cholesky factor (only its lower triangle is written and read); returns ``feasible``."""
+    Cholesky factor (only its lower triangle is written and read); returns ``feasible``. ``row_end[r]``: the columns
+    of row r of ``A`` past which it is zero (the MPC's octagon rows of control step j end at 4 (j + 1)); the row's
+    sum stops there, which leaves its value as it was (only exact zeros are left out)."""
     n = H.shape[0]
     for j in range(n):  # Cholesky, H = L L'
         s = H[j, j]
@@ -78,7 +80,8 @@ def unconstrained_into(z: np.ndarray, L: np.ndarray, H: np.ndarray, f: np.ndarra
     r = 0
     while r + 3 < m:  # four rows at once, as in the Cholesky: each sum in the order of k as one row alone
         s0 = s1 = s2 = s3 = 0.0
-        for k in range(n):
+        end = int(max(max(row_end[r], row_end[r + 1]), max(row_end[r + 2], row_end[r + 3])))
+        for k in range(end):
             zk = z[k]
             s0 += A[r, k] * zk
             s1 += A[r + 1, k] * zk
@@ -90,7 +93,7 @@ def unconstrained_into(z: np.ndarray, L: np.ndarray, H: np.ndarray, f: np.ndarra
         r += 4
     for r in range(r, m):
         s = 0.0
-        for k in range(n):
+        for k in range(int(row_end[r])):
             s += A[r, k] * z[k]
         if s < blower[n + r] or s > bupper[n + r]:
             return False
@@ -98,12 +101,13 @@ def unconstrained_into(z: np.ndarray, L: np.ndarray, H: np.ndarray, f: np.ndarra
 
 
 WS_FIELDS = ("qbar", "rbar", "gamma_pow", "A_ieq", "oct_n", "oct_radius", "du_max", "params", "A_seq", "W", "gamma_zoh",
-             "key_kappa", "key", "Bd", "c_seq", "free", "H", "f", "blower", "bupper", "z", "u", "x_next", "chol")
+             "key_kappa", "key", "Bd", "c_seq", "free", "H", "f", "blower", "bupper", "z", "u", "x_next", "chol",
+             "row_end")
 """The MPC's workspace, one float64 array (not in the paper): constants set at construction, the model kept while
 the curvatures ahead stay, each step's outputs, and the scratch of the shortcut's Cholesky factor. One array, so the
 kernel's call passes few arguments."""
 (F_QBAR, F_RBAR, F_GAMMA_POW, F_A_IEQ, F_OCT_N, F_OCT_RADIUS, F_DU_MAX, F_PARAMS, F_A_SEQ, F_W, F_GAMMA_ZOH, F_KEY_KAPPA,
- F_KEY, F_BD, F_C_SEQ, F_FREE, F_H, F_F, F_BLOWER, F_BUPPER, F_Z, F_U, F_X_NEXT, F_CHOL) = range(len(WS_FIELDS))
+ F_KEY, F_BD, F_C_SEQ, F_FREE, F_H, F_F, F_BLOWER, F_BUPPER, F_Z, F_U, F_X_NEXT, F_CHOL, F_ROW_END) = range(len(WS_FIELDS))
 P_T, P_MASS, P_IZ, P_A, P_B, P_KAPPA_SIGN, P_AFFINE, P_ZOH = range(8)
 """Entries of the ``params`` field: T (s), m (kg), Iz (kg m^2), a, b (m), eq. 7's kappa^2 sign, affine term on (1/0),
 ZOH (1: A_seq and Gamma are set by the caller; 0: Euler, formed here)."""
@@ -120,7 +124,7 @@ def workspace_shapes(Np: int, Nc: int, nx: int, nu: int, m: int) -> tuple[tuple[
     """The shape of each field of :data:`WS_FIELDS`, in order."""
     n = nu * Nc
     return ((Np * nx,), (n,), (Np,), (m, n), (m, nu), (m,), (n,), (N_PARAMS,), (Np, nx, nx), (Nc, Nc, nx, nx),
-            (nx, nx), (Np,), (2,), (nx, nu), (Np, nx), (Np, nx), (n, n), (n,), (n + m,), (n + m,), (n,), (nu,), (nx,), (n, n))
+            (nx, nx), (Np,), (2,), (nx, nu), (Np, nx), (Np, nx), (n, n), (n,), (n + m,), (n + m,), (n,), (nu,), (nx,), (n, n), (m,))
 
 
 def workspace_layout(Np: int, Nc: int, nx: int, nu: int, m: int) -> np.ndarray:
@@ -235,7 +239,7 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
         bupper[n + r] = oct_radius[r] - s
     z = field(ws, lay, F_Z)
     ok = unconstrained_into(z, field(ws, lay, F_CHOL).reshape((n, n)), H, f, field(ws, lay, F_A_IEQ).reshape((m, n)),
-                            blower, bupper)
+                            blower, bupper, field(ws, lay, F_ROW_END))
     if ok:
         u = field(ws, lay, F_U)
         for k in range(nu):
