@@ -48,8 +48,8 @@ from driftlab.errors import ConfigError
 from driftlab.kernels import jit
 from driftlab.kernels.condense import one_step, predict
 from driftlab.kernels.qp import (F_A_IEQ, F_A_SEQ, F_BD, F_BLOWER, F_BUPPER, F_C_SEQ, F_DU_MAX, F_F, F_FREE, F_GAMMA_POW,
-                                 F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_U, F_X_NEXT,
-                                 F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
+                                 F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_ROW_END, F_U,
+                                 F_X_NEXT, F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
                                  P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, mpc_step, workspace_layout, workspace_shapes)
 from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, kappa_sq_sign_of, state_matrix
 
@@ -173,6 +173,7 @@ class LTVMPC:
         views[F_GAMMA_POW][:] = self.gamma ** np.arange(1, Np + 1)
         views[F_DU_MAX][:] = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
         views[F_A_IEQ][:], views[F_OCT_N][:], views[F_OCT_RADIUS][:] = self.A_ieq, self._oct_n, self._oct_radius
+        views[F_ROW_END][:] = [np.flatnonzero(row)[-1] + 1 if row.any() else 0 for row in self.A_ieq]  # zeros past it
         self._zoh = mpc.discretization == "zoh"
         par = np.zeros(N_PARAMS)
         par[P_T], par[P_MASS], par[P_IZ], par[P_A], par[P_B] = T, vehicle.m, vehicle.Iz, vehicle.a, vehicle.b
@@ -184,10 +185,11 @@ class LTVMPC:
         self._zoh_key: tuple | None = None
         lay = self._lay
         assert F_U == F_Z + 1 and F_X_NEXT == F_U + 1  # the solution's span below
-        self._solution_span = (int(lay[L_OFFSETS + F_Z]), int(lay[L_OFFSETS + F_X_NEXT + 1]))
+        self._solution_span = slice(int(lay[L_OFFSETS + F_Z]), int(lay[L_OFFSETS + F_X_NEXT + 1]))
         self._no_d = np.zeros(nx)
         self._no_seq = np.zeros(0)  # the horizon's sequences when the references are frozen
         self._no_tail = np.zeros((0, NU))  # no known input moves past the control horizon
+        self._horizon_seen: HorizonReference | None = None  # the last horizon whose own arrays solve passed on
         self.reset()
 
     def reset(self) -> None:
@@ -259,6 +261,8 @@ class LTVMPC:
             if self._zoh:
                 self._zoh_model(kappa_r, v_r)
             kappa = omega_seq = beta_seq = self._no_seq
+        elif horizon is self._horizon_seen:  # the caller's arrays, filled in place since the last step
+            kappa, omega_seq, beta_seq, u_tail = self._horizon_arrays
         else:
             if self._zoh:
                 raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
@@ -267,6 +271,13 @@ class LTVMPC:
             beta_seq = self._no_seq if horizon.beta_ref is None else np.asarray(horizon.beta_ref, dtype=float)
             if horizon.u_tail is not None:
                 u_tail = np.ascontiguousarray(horizon.u_tail, dtype=float)
+            # the same horizon passed again (a controller that refills its arrays) is taken as is, when these are
+            # its own arrays (not copies of lists, say, whose later changes a copy would miss)
+            own = (kappa is horizon.kappa and omega_seq is horizon.omega_r
+                   and (horizon.beta_ref is None or beta_seq is horizon.beta_ref)
+                   and (horizon.u_tail is None or u_tail is horizon.u_tail))
+            self._horizon_seen = horizon if own else None
+            self._horizon_arrays = (kappa, omega_seq, beta_seq, u_tail)
         use_d = d is not None and self._compensate
         x = np.asarray(x, dtype=float)
         u_prev = np.asarray(u_prev, dtype=float)
@@ -276,10 +287,11 @@ class LTVMPC:
         view = self._view
         if ok:  # the shortcut, inside the kernel: z, u, x_next are adjacent there, copied at once (the solution keeps them)
             self.qp_routes["unconstrained"] += 1
-            out = self._ws[self._solution_span[0]:self._solution_span[1]].copy()
-            dU, u, x_next = out[:self.n], out[self.n:self.n + NU], out[self.n + NU:]
+            out = self._ws[self._solution_span].copy()
+            n = self.n
+            dU = out[:n]
             self._last_pred_parts = (view[F_A_SEQ], view[F_BD], view[F_FREE], dU)
-            return MPCSolution(du=dU[:NU], u=u, status=1, ok=True, iterations=0, x_next_nominal=x_next)
+            return MPCSolution(dU[:NU], out[n:n + NU], 1, True, 0, out[n + NU:])  # du, u, status, ok, iterations, x_next
         H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
         t_qp = time.perf_counter()  # DAQP's time
         flag = self._load(H, f, bupper, blower)
