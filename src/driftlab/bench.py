@@ -311,7 +311,7 @@ def scaling(cfg, duration: float) -> list[dict]:
     return rows
 
 
-def realtime(cfg, duration: float, repeat: int = 3) -> dict:
+def realtime(cfg, duration: float, repeat: int = 7) -> dict:
     """Real-time factor of each plant: median wall time of ``repeat`` whole runs of ``duration`` s."""
     from driftlab.config import with_parts
     from driftlab.plants import PLANTS
