@@ -98,18 +98,11 @@ STAGES = ("tracking", "linearize_condense", "qp", "newton_raphson")
 def record_run(cfg, duration: float) -> dict:
     """One closed loop of ``cfg`` (its path and plant) through :class:`driftlab.sim.ClosedLoop`, with the
     paper's controller built to time its own stages; keeps each whole-step time, each stage time and each QP."""
-    from driftlab.control import build_controller
-    from driftlab.estimators import build_estimator
-    from driftlab.paths import build_path
-    from driftlab.plants import build_plant
-    from driftlab.sim import ClosedLoop, GaussianSensor
+    from driftlab.sim import build_loop
 
-    path = build_path(cfg.path)
-    ctrl = build_controller(cfg, path)
+    loop = build_loop(cfg)
+    ctrl = loop.controller
     ctrl.profile = True  # the controller times its own stages
-    loop = ClosedLoop(build_plant(cfg), ctrl, path, GaussianSensor(cfg.measurement),
-                      cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,
-                      estimator=build_estimator(cfg))
     step_us, qps = [], []
     stages: dict[str, list[float]] = {k: [] for k in STAGES}
     for _ in range(int(round(duration / cfg.mpc.T))):

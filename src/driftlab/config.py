@@ -177,6 +177,12 @@ class MeasurementParams(Params):
     seed: int = param(0, "-", "seed of the noise generator", ge=0)
     actuator_delay_steps: int = param(0, "-", "controller steps between a command and its application", ge=0, le=100)
 
+    @property
+    def state_sd(self) -> tuple[float, float, float, float, float, float]:
+        """The standard deviations in the order of the state (x, y, psi, beta, omega, v)."""
+        return (self.noise_position, self.noise_position, self.noise_psi, self.noise_beta, self.noise_omega,
+                self.noise_v)
+
 
 
 @dataclass(frozen=True)

@@ -34,12 +34,13 @@ import numpy as np
 from driftlab.config import Params, param
 from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit
+from driftlab.models.tracking import INPUT_NAMES
 from driftlab.registry import Registry
 from driftlab.signals import STATE_NAMES, Measurement
 
 ESTIMATORS = Registry("estimator", "build(cfg, params) -> Estimator")
 
-FORCE_NAMES = ("FXf", "FXr", "FYf", "FYr")
+FORCE_NAMES = INPUT_NAMES
 """The commanded axle forces (body frame, N) the loop hands to :meth:`Estimator.update`, from the
 controller's diagnostics ``FXf_cmd`` ...; None where the controller logs none."""
 RATE_NAMES = ("r_beta", "r_omega", "r_v")
@@ -51,6 +52,9 @@ EXACT_VAR = 1e-12
 
 class Estimator(Protocol):
     """What :class:`driftlab.sim.ClosedLoop` calls between ``sensor.read`` and ``controller.step``."""
+
+    uses_forces: bool
+    """Whether :meth:`update` reads ``forces`` (the loop hands them on only then)."""
 
     def reset(self) -> None:
         """Forget everything of a previous run."""
@@ -72,6 +76,8 @@ class NoEstimatorParams(Params):
 
 class PassThrough:
     """Kind ``none``: the measurement, unchanged."""
+
+    uses_forces = False
 
     def reset(self) -> None:
         pass
@@ -282,6 +288,7 @@ class KalmanFilter:
         self.veh = np.array((veh.m, veh.Iz, veh.a, veh.b, veh.mu * veh.g))
         self.dFX_max, self.dFY_max = float(dFX_max), float(dFY_max)
         self.belief = params.model == "belief"
+        self.uses_forces = self.belief  # the kinematic model needs none
         self.scale = float(params.process_scale)
         self.reset()
 
@@ -326,9 +333,7 @@ class KalmanFilter:
                      doc="not in the paper: extended Kalman filter on the planar kinematics, R from [measurement], "
                          "process noise from the force-rate bounds (docs/estimator.md)")
 def build_kalman(cfg, params: KalmanParams) -> KalmanFilter:
-    m = cfg.measurement
-    sd = (m.noise_position, m.noise_position, m.noise_psi, m.noise_beta, m.noise_omega, m.noise_v)
-    return KalmanFilter(cfg.mpc.T, sd, cfg.controller.vehicle, cfg.mpc.dFX_max, cfg.mpc.dFY_max, params)
+    return KalmanFilter(cfg.mpc.T, cfg.measurement.state_sd, cfg.controller.vehicle, cfg.mpc.dFX_max, cfg.mpc.dFY_max, params)
 
 
 def build_estimator(cfg) -> Estimator:

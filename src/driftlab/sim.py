@@ -22,6 +22,7 @@ import numpy as np
 
 from driftlab.config import Config, LimitsParams, MeasurementParams
 from driftlab.control import Controller, build_controller
+from driftlab.control.hierarchical import COMMAND_COLUMNS
 from driftlab.errors import DriftlabInputError
 from driftlab.estimators import FORCE_NAMES, PassThrough, build_estimator
 from driftlab.paths import ReferencePath, build_path, path_metrics
@@ -40,7 +41,7 @@ its commanded body forces, the QP's status and iterations, ...), then the plant'
 extra columns (the double-track plant: per-wheel slip, utilization, load), then the estimator's
 (kind ``kalman``, not in the paper: x_est ... v_est, the estimate the controller saw, and its rate states).
 """
-FORCE_COLUMNS = tuple(f"{n}_cmd" for n in FORCE_NAMES)
+FORCE_COLUMNS = COMMAND_COLUMNS
 """The controller diagnostics a model-driven estimator reads: the commanded axle forces."""
 ZERO_FORCES = (0.0,) * len(FORCE_NAMES)
 """The axle forces of ZERO_COMMAND, which fills the actuator delay at the start."""
@@ -73,7 +74,7 @@ class GaussianSensor:
     """What the controller sees: the true state plus seeded Gaussian noise (none by default)."""
 
     def __init__(self, p: MeasurementParams = MeasurementParams()):
-        self.sd = (p.noise_position, p.noise_position, p.noise_psi, p.noise_beta, p.noise_omega, p.noise_v)
+        self.sd = p.state_sd
         self.active = any(sd > 0 for sd in self.sd)
         self.seed = p.seed
         self.reset()
@@ -175,7 +176,9 @@ class ClosedLoop:
         t0 = time.perf_counter()
         command, diag = self.controller.step(meas)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
-        forces = tuple(diag[c] for c in FORCE_COLUMNS) if FORCE_COLUMNS[-1] in diag else None
+        forces = None
+        if self.estimator.uses_forces and FORCE_COLUMNS[-1] in diag:
+            forces = tuple(diag[c] for c in FORCE_COLUMNS)
         self._queue.append((command, forces))
         applied: ActuatorCommand
         applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with

@@ -38,8 +38,8 @@ from driftlab.control import CONTROLLERS
 from driftlab.control.hierarchical import HierarchicalController
 from driftlab.control.mpc import HorizonReference
 from driftlab.kernels import jit, jit_inline
+from driftlab.models.tracking import E_BETA, E_D, E_OMEGA, E_PHI, E_V, wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
-from driftlab.models.tracking import wrap_angle, yaw_rate_reference
 from driftlab.signals import Measurement
 
 
@@ -252,7 +252,7 @@ def sideslip_references(ws: np.ndarray, x: np.ndarray, kappa: np.ndarray, kappa_
                         ws[R_ACCEL_STEP], T)
     yaw_rate_ahead(omega_h, omega_9, v_r, kappa, kappa_r, beta_h, T)
     kappa_h[:] = kappa[:n - 1]
-    x[0], x[1], x[2], x[3], x[4] = e_d, e_phi, v - v_r, omega - omega_h[0], beta - beta_h[0]
+    x[E_D], x[E_PHI], x[E_V], x[E_OMEGA], x[E_BETA] = e_d, e_phi, v - v_r, omega - omega_h[0], beta - beta_h[0]
     if ws[R_TAIL] != 0.0:
         # the course rate the references ahead ask for, omega_r + beta_ref_dot = eq. 9 + v_r (kappa_j - kappa_0)
         course = np.empty(n - 1)
