@@ -263,7 +263,7 @@ def test_sigterm_while_saving_leaves_nothing(tmp_path, capsys):
     finally:
         if p.poll() is None:
             p.kill()
-    assert p.returncode == 143
+    assert p.returncode == 143, err
     one_line(err, "terminated")
     assert {q.name: q.read_bytes() for q in out.iterdir()} == before
     assert [q.name for q in tmp_path.iterdir()] == ["run"]
@@ -573,3 +573,26 @@ def test_sigint_during_start_up_is_one_line(delay, tmp_path):
     _, err = p.communicate(timeout=30)
     assert "Traceback" not in err
     assert p.returncode in (130, -signal.SIGINT) or p.returncode == 0  # 0: it finished before the signal
+
+
+@pytest.mark.parametrize("sig, code", [("SIGTERM", 143), ("SIGINT", 130)])
+def test_signal_inside_an_import_waits_for_the_import(sig, code, tmp_path):
+    """A signal that arrives while a module is being imported ends the run after the import, not inside it
+    (inside a C extension's import it would surface as an ImportError with a traceback)."""
+    (tmp_path / "slow_module.py").write_text(
+        "import os, signal, time\n"
+        f"os.kill(os.getpid(), signal.{sig})\n"
+        "time.sleep(0.2)\n"
+        "DONE = True\n")
+    script = ("import sys, signal\n"
+              "from driftlab.cli import _on_signal, Terminated\n"
+              f"signal.signal(signal.{sig}, _on_signal)\n"
+              "try:\n"
+              "    import slow_module\n"
+              "    import time; time.sleep(5)\n"
+              "except KeyboardInterrupt as exc:\n"
+              "    print('after import' if getattr(sys.modules.get('slow_module'), 'DONE', False) else 'inside import')\n"
+              f"    sys.exit({code} if isinstance(exc, Terminated) else 130)\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=30, env=env)
+    assert (p.returncode, p.stdout.strip()) == (code, "after import"), p.stderr

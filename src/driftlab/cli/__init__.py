@@ -43,34 +43,30 @@ class Terminated(KeyboardInterrupt):
     removed, pool workers ended, nothing half-written left in place."""
 
 
-def _on_sigterm(signum, frame):
-    raise Terminated
+def _importing(frame) -> bool:
+    """Whether the main thread is inside an import (a frame of importlib's bootstrap on its stack)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
 
 
-class _StartUp:
-    """SIGINT held back while the parser and the libraries load (main thread only), then let through.
+def _on_signal(signum, frame):
+    """SIGINT and SIGTERM: KeyboardInterrupt and :class:`Terminated`, but never inside an import.
 
-    A KeyboardInterrupt raised inside a C extension's import can surface as an ImportError with a
-    traceback (numpy's "PyCapsule_Import could not import module datetime"). Blocked, the signal
-    waits; unblocked once the imports are done, it arrives between two Python statements and is
-    reported in one line like any other interrupt.
+    Raised inside a C extension's import (numpy's at start-up, matplotlib's when a run's figures
+    are drawn), the interrupt can surface as an ImportError with a traceback and exit 1 ("PyCapsule_Import
+    could not import module datetime"). Inside an import the signal is sent again 10 ms later
+    instead, until the import is done, and then ends the run with its one line like any other.
     """
+    import signal
+    import threading
 
-    def __enter__(self):
-        import signal
-        import threading
-
-        self.blocked = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
-        if self.blocked:
-            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        return self
-
-    def __exit__(self, *exc):
-        import signal
-
-        if self.blocked:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending SIGINT is delivered here
-        return False
+    if _importing(frame):
+        threading.Timer(0.01, os.kill, (os.getpid(), signum)).start()
+        return
+    raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
 
 def _resend_swallowed_interrupt(previous_hook):
@@ -82,7 +78,8 @@ def _resend_swallowed_interrupt(previous_hook):
 
     def hook(args):
         if args.exc_type is not None and issubclass(args.exc_type, KeyboardInterrupt):
-            threading.Timer(0.01, os.kill, (os.getpid(), signal.SIGINT)).start()
+            signum = signal.SIGTERM if issubclass(args.exc_type, Terminated) else signal.SIGINT
+            threading.Timer(0.01, os.kill, (os.getpid(), signum)).start()
             return
         previous_hook(args)
 
@@ -95,21 +92,21 @@ def main(argv: list[str] | None = None) -> int:
 
     if threading.current_thread() is not threading.main_thread():
         return _main(argv)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     previous_hook = sys.unraisablehook
     sys.unraisablehook = _resend_swallowed_interrupt(previous_hook)
     try:
         return _main(argv)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         sys.unraisablehook = previous_hook
 
 
 def _main(argv: list[str] | None) -> int:
     try:
-        with _StartUp():
-            parser = build_parser()
-            args = parser.parse_args(argv)
+        parser = build_parser()
+        args = parser.parse_args(argv)
         return args.func(args)
     except DriftlabInputError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
