@@ -109,7 +109,7 @@ class HierarchicalController:
         self._full = self.drivetrain.full
         self._complete = (self.drivetrain.complete(0), self.drivetrain.complete(1))
         self._diag_keys = (*self.error_names, *COMMAND_COLUMNS, "omega_r", "kappa_r", "s_path", "qp_status",
-                           "qp_iterations", "nr_converged_f", "nr_converged_r")
+                           "qp_iterations", "nr_converged_f", "nr_converged_r", *self.REFERENCE_NAMES)
         self._offsets_key: tuple[float, int] | None = None  # (v_r, n) of the offsets ahead kept in self._offsets
         self.reset()
 
@@ -122,19 +122,21 @@ class HierarchicalController:
         self._iterations: list[int] = []
 
     def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
-        out = self.step_detail(meas)
-        diag = dict(zip(self._diag_keys, (*out.errors.tolist(), *out.u_cmd.tolist(), out.omega_r, out.kappa_r, out.s,
-                                          float(out.mpc.status), float(out.mpc.iterations), float(out.front.converged),
-                                          float(out.rear.converged))))
-        diag.update(self._references_logged())
+        cmd, u, x, omega_r, s, kappa_r, sol, front, rear, stage_s = self._advance(meas)
+        diag = dict(zip(self._diag_keys, (*x.tolist(), *u.tolist(), omega_r, kappa_r, s, float(sol.status),
+                                          float(sol.iterations), float(front[3]), float(rear[3]),
+                                          *self._references_logged())))
         if self.profile:
-            for name, sec in zip(("tracking", "linearize_condense", "qp", "newton_raphson"), out.stage_s):
+            for name, sec in zip(("tracking", "linearize_condense", "qp", "newton_raphson"), stage_s):
                 diag[f"time_{name}_us"] = sec * 1e6
-        return out.command, diag
+        return cmd, diag
 
-    def _references_logged(self) -> dict[str, float]:
-        """References beyond eq. 9's omega_r to log each step (none for the paper's controller)."""
-        return {}
+    REFERENCE_NAMES: tuple[str, ...] = ()
+    """References beyond eq. 9's omega_r logged each step (none for the paper's controller)."""
+
+    def _references_logged(self) -> tuple[float, ...]:
+        """The values of :attr:`REFERENCE_NAMES` at this step."""
+        return ()
 
     def summary(self) -> dict:
         its = self._iterations
@@ -154,6 +156,13 @@ class HierarchicalController:
 
     def step_detail(self, meas: Measurement) -> ControlStep:
         """One step with everything it computed (:meth:`step` returns the command and a flat digest)."""
+        cmd, u, x, omega_r, s, kappa_r, sol, front, rear, stage_s = self._advance(meas)
+        return ControlStep(cmd, u, x, omega_r, s, kappa_r, sol, AxleSteering(*front), AxleSteering(*rear), stage_s)
+
+    def _advance(self, meas: Measurement) -> tuple:
+        """One step: (command, u_cmd, errors, omega_r, s, kappa_r, MPC solution, front, rear, stage times), the fields
+        of :class:`ControlStep` with each axle's result as the tuple (delta, torque, iterations, converged) of
+        :class:`AxleSteering` (built only where an option changes it: the step stays cheap)."""
         clock = time.perf_counter if self.profile else _no_clock
         t0 = clock()
         veh, mp = self.vehicle, self.mp
@@ -175,15 +184,18 @@ class HierarchicalController:
                                                                         self._half_step, self._alloc_par)
         theta = (theta_f, theta_r)
         loads = self._loads
-        steer = [AxleSteering(df, tf, itf, cf), AxleSteering(dr, tr, itr, cr)]
-        if self.saturation == "delivered-lateral":
-            steer = [self._saturated_torque(st, u[ix], theta[rear], loads[rear], rear)
-                     for rear, ((_, ix, _), st) in enumerate(zip(AXLES, steer))]
+        steer = [(df, tf, itf, cf), (dr, tr, itr, cr)]
         full = self._full
-        if not full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
-            steer = [self.drivetrain.restrict(rear, st) for rear, st in enumerate(steer)]
+        if self.saturation == "delivered-lateral" or not full:
+            axles = [AxleSteering(*st) for st in steer]
+            if self.saturation == "delivered-lateral":
+                axles = [self._saturated_torque(st, u[ix], theta[rear], loads[rear], rear)
+                         for rear, ((_, ix, _), st) in enumerate(zip(AXLES, axles))]
+            if not full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
+                axles = [self.drivetrain.restrict(rear, st) for rear, st in enumerate(axles)]
+            steer = [(st.delta, st.torque, st.iterations, st.converged) for st in axles]
         front, rear_s = steer
-        self.nr_failures += (not front.converged) + (not rear_s.converged)
+        self.nr_failures += (not front[3]) + (not rear_s[3])
         t3 = clock()
         if mp.anti_windup or not full:
             # Not in the paper: remember what the tires can deliver at the steering actually
@@ -191,22 +203,24 @@ class HierarchicalController:
             # unattainable force through its u_prev (docs/paper-gaps.md, "wind-up"); likewise
             # on an axle lacking an actuator, whose force is confined to the lower layer's
             # feasible set (docs/drivetrains.md)
-            delivered = None
-            for rear, (_, ix, iy) in enumerate(AXLES):
-                st = steer[rear]
-                if (mp.anti_windup and abs(st.delta) >= self.delta_max - 1e-9) or not self._complete[rear]:
-                    B, C = self._axle_tires[rear]
-                    delivered = u.copy() if delivered is None else delivered
-                    delivered[ix], delivered[iy], _ = axle_body_force(st.delta, st.torque, theta[rear] - st.delta,
-                                                                      loads[rear], veh.mu, B, C, veh.r)
-            if delivered is not None:  # otherwise u_prev and the nominal prediction stand as the MPC left them
+            at_limit = self.delta_max - 1e-9
+            windup = mp.anti_windup
+            held = ((windup and abs(front[0]) >= at_limit) or not self._complete[0],
+                    (windup and abs(rear_s[0]) >= at_limit) or not self._complete[1])
+            if held[0] or held[1]:  # otherwise u_prev and the nominal prediction stand as the MPC left them
+                delivered = u.copy()
+                for rear, (_, ix, iy) in enumerate(AXLES):
+                    if held[rear]:
+                        delta, torque = steer[rear][0], steer[rear][1]
+                        B, C = self._axle_tires[rear]
+                        delivered[ix], delivered[iy], _ = axle_body_force(delta, torque, theta[rear] - delta,
+                                                                          loads[rear], veh.mu, B, C, veh.r)
                 self.u_prev = delivered
                 # d_k must compare with what the model was told was applied (eq. 17)
                 self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
-        cmd = ActuatorCommand(front.delta, rear_s.delta, front.torque, rear_s.torque)
+        cmd = ActuatorCommand(front[0], rear_s[0], front[1], rear_s[1])
         qp = sol.qp_seconds if self.profile else 0.0
-        return ControlStep(cmd, sol.u, x, omega_r, proj.s, proj.kappa_r, sol, front, rear_s,
-                           (t1 - t0, t2 - t1 - qp, qp, t3 - t2))
+        return cmd, sol.u, x, omega_r, proj.s, proj.kappa_r, sol, front, rear_s, (t1 - t0, t2 - t1 - qp, qp, t3 - t2)
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
         """(beta, omega, v) at which the lower layer evaluates eq. 3 under the command ``u``: the measurement

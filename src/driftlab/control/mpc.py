@@ -58,6 +58,7 @@ NX = NX_PAPER
 NU = NU_AXLES
 OCTAGON_ANGLES = (0.0, 0.25 * math.pi, 0.5 * math.pi, 0.75 * math.pi)
 AXLE_INPUTS = ((U_FXF, U_FYF), (U_FXR, U_FYR))
+_FLOAT = np.dtype(float)
 """(FX index, FY index) of the front and the rear axle."""
 
 
@@ -202,7 +203,7 @@ class LTVMPC:
         """Steps on which the hard QP was infeasible and the softened one was used."""
         self.qp_routes = {"unconstrained": 0, "daqp": 0, "soft": 0}
         """Solves by route: the feasible unconstrained minimizer, DAQP, DAQP with the octagon softened."""
-        self._last_pred_parts = None
+        self._last_dU: np.ndarray | None = None  # the increments of the last solve (last_prediction)
         self._view[F_KEY][K_VALID] = 0.0  # the model over the horizon formed afresh
         self._zoh_key = None
 
@@ -279,19 +280,26 @@ class LTVMPC:
             self._horizon_seen = horizon if own else None
             self._horizon_arrays = (kappa, omega_seq, beta_seq, u_tail)
         use_d = d is not None and self._compensate
-        x = np.asarray(x, dtype=float)
-        u_prev = np.asarray(u_prev, dtype=float)
-        ok = mpc_step(self._ws, self._lay, x, u_prev, np.asarray(d, dtype=float) if use_d else self._no_d, use_d,
+        # float arrays as they come (the controller's own), anything else converted
+        if type(x) is not np.ndarray or x.dtype is not _FLOAT:
+            x = np.asarray(x, dtype=float)
+        if type(u_prev) is not np.ndarray or u_prev.dtype is not _FLOAT:
+            u_prev = np.asarray(u_prev, dtype=float)
+        if not use_d:
+            d = self._no_d
+        elif type(d) is not np.ndarray or d.dtype is not _FLOAT:
+            d = np.asarray(d, dtype=float)
+        ok = mpc_step(self._ws, self._lay, x, u_prev, d, use_d,
                       beta, v, v_r, kappa_r, 0.0 if omega_r is None else omega_r, kappa, omega_seq, beta_seq,
                       horizon is not None, u_tail)
-        view = self._view
         if ok:  # the shortcut, inside the kernel: z, u, x_next are adjacent there, copied at once (the solution keeps them)
             self.qp_routes["unconstrained"] += 1
             out = self._ws[self._solution_span].copy()
             n = self.n
             dU = out[:n]
-            self._last_pred_parts = (view[F_A_SEQ], view[F_BD], view[F_FREE], dU)
+            self._last_dU = dU
             return MPCSolution(dU[:NU], out[n:n + NU], 1, True, 0, out[n + NU:])  # du, u, status, ok, iterations, x_next
+        view = self._view
         H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
         t_qp = time.perf_counter()  # DAQP's time
         flag = self._load(H, f, bupper, blower)
@@ -317,7 +325,7 @@ class LTVMPC:
             self.failures += 1
             du = np.zeros(NU)
             dU = np.zeros(self.n)
-        self._last_pred_parts = (view[F_A_SEQ], view[F_BD], view[F_FREE], dU)
+        self._last_dU = dU
         u = u_prev + du  # the kernel writes u and x_next only for its own solution
         x_next = self.nominal_next(x, u)
         return MPCSolution(du=du, u=u, status=int(flag), ok=bool(ok), iterations=iterations,
@@ -342,10 +350,10 @@ class LTVMPC:
     @property
     def last_prediction(self) -> np.ndarray | None:
         """Predicted outputs Psi x_bar + D_corr + Theta dU over the horizon of the last solve, shape (Np, nx)."""
-        if self._last_pred_parts is None:
+        if self._last_dU is None:
             return None
-        A_seq, Bd, free, dU = self._last_pred_parts
-        return predict(A_seq, Bd, free, np.asarray(dU, dtype=float), self.Nc)
+        view = self._view
+        return predict(view[F_A_SEQ], view[F_BD], view[F_FREE], np.asarray(self._last_dU, dtype=float), self.Nc)
 
     def _solve_soft(self, H, f, bupper, blower):
         sense = np.zeros(len(bupper), dtype=np.int32)

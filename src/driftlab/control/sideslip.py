@@ -170,8 +170,10 @@ class SideslipController(HierarchicalController):
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon
 
-    def _references_logged(self) -> dict[str, float]:
-        return {"beta_ref": float(self.beta_ref)}
+    REFERENCE_NAMES = ("beta_ref",)
+
+    def _references_logged(self) -> tuple[float, ...]:
+        return (float(self.beta_ref),)
 
 
 def yaw_feasible_accel(a: float, b: float, Iz: float, dFY_max: float, T: float) -> float:
