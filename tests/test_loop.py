@@ -66,3 +66,36 @@ def test_the_loop_stops_at_a_limit_and_keeps_the_rows_before_it():
     assert len(r["t"]) == round(r.metrics["stopped_at"] / 0.05) > 0
     assert abs(np.degrees(r.metrics["stop_state"]["beta"])) > 30.0
     assert np.all(np.abs(np.degrees(r["beta"])) <= 30.0)
+
+
+def test_record_is_the_frozen_dataclass_it_replaces():
+    """signals.record: the same behaviour as @dataclass(frozen=True) (the reference), only a faster __init__."""
+    import dataclasses
+
+    import pytest
+
+    from driftlab.signals import record
+
+    @record
+    class Fast:
+        a: float
+        b: float = 2.0
+
+    @dataclasses.dataclass(frozen=True)
+    class Plain:
+        a: float
+        b: float = 2.0
+
+    for args, kw in (((1.0,), {}), ((1.0, 3.0), {}), ((), {"a": 1.0, "b": 5.0})):
+        f, p = Fast(*args, **kw), Plain(*args, **kw)
+        assert dataclasses.asdict(f) == dataclasses.asdict(p) and f.__dict__ == p.__dict__
+        assert f == Fast(*args, **kw) and hash(f) == hash(Fast(*args, **kw)) and repr(f).split("Fast")[1] == repr(p).split("Plain")[1]
+        assert dataclasses.replace(f, b=7.0) == Fast(f.a, 7.0)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            f.a = 0.0
+    with pytest.raises(TypeError):
+        Fast()
+    with pytest.raises(TypeError):
+        Fast(1.0, 2.0, 3.0)
+    with pytest.raises(TypeError, match="default factory"):
+        record(type("Bad", (), {"__annotations__": {"a": "list"}, "a": dataclasses.field(default_factory=list)}))

@@ -7,7 +7,7 @@ positive), SI units, radians; angles are never wrapped.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, fields
 
 STATE_NAMES = ("x", "y", "psi", "beta", "omega", "v")
 """Field order of :class:`Measurement`."""
@@ -19,7 +19,34 @@ WHEEL_NAMES = ("fl", "fr", "rl", "rr")
 """Suffixes of per-wheel columns: front left, front right, rear left, rear right."""
 
 
-@dataclass(frozen=True)
+def record(cls):
+    """``@dataclass(frozen=True)`` for the small records a loop makes every step (not in the paper: speed).
+
+    The same frozen dataclass (fields, ``replace``, ``asdict``, equality, hashing, assignment refused), with an
+    ``__init__`` that fills the instance's ``__dict__`` directly instead of one ``object.__setattr__`` per field:
+    0.2 instead of 0.5 us for four fields, a few records per controller step. Fields may have plain defaults.
+    """
+    cls = dataclass(frozen=True)(cls)
+    if "__post_init__" in vars(cls) or "__slots__" in vars(cls):
+        raise TypeError(f"record {cls.__name__}: no __post_init__ or __slots__")
+    env, params = {}, []
+    for f in fields(cls):
+        if f.default_factory is not MISSING:
+            raise TypeError(f"record {cls.__name__}.{f.name}: a default factory is not supported")
+        if f.default is MISSING:
+            params.append(f.name)
+        else:
+            env[f"_default_{f.name}"] = f.default
+            params.append(f"{f.name}=_default_{f.name}")
+    body = "".join(f"    d[{f.name!r}] = {f.name}\n" for f in fields(cls))
+    exec(f"def __init__(self, {', '.join(params)}):\n    d = self.__dict__\n{body}", env)  # noqa: S102
+    init = env["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"
+    cls.__init__ = init
+    return cls
+
+
+@record
 class Measurement:
     """The vehicle state (the plant's truth, or what a sensor reports of it).
 
@@ -40,7 +67,7 @@ class Measurement:
     """Speed of the centre of gravity, m/s."""
 
 
-@dataclass(frozen=True)
+@record
 class ActuatorCommand:
     """What a controller sends to the vehicle for one controller step."""
 
@@ -57,7 +84,7 @@ class ActuatorCommand:
 ZERO_COMMAND = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
+@record
 class AxleForces:
     """Axle forces in the body frame, N, and each axle's tire utilization |F| / (mu Fz)."""
 

@@ -19,14 +19,14 @@ Building blocks:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from driftlab.kernels import jit
+from driftlab.signals import record
 
 
-@dataclass(frozen=True)
+@record
 class PathPoint:
     """The path at one arc length."""
 
@@ -42,7 +42,7 @@ class PathPoint:
     """Curvature, 1/m (positive turning left)."""
 
 
-@dataclass(frozen=True)
+@record
 class Projection:
     """The vehicle relative to the path."""
 
