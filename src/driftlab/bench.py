@@ -328,9 +328,12 @@ def realtime(cfg, duration: float, repeat: int = 7) -> dict:
 
 # --------------------------------------------------------------------------- compiled vs reference
 
-def route_bench(cfg, duration: float | None) -> dict:
+def route_bench(cfg, duration: float | None, repeat: int = 7) -> dict:
     """This process's route (compiled, or the reference when ``NUMBA_DISABLE_JIT=1``): the controller step of every
-    registered controller on each of :data:`ROUTE_PATHS` (nominal plant), and each plant's real-time factor."""
+    registered controller on each of :data:`ROUTE_PATHS` (nominal plant), and each plant's real-time factor.
+
+    Each controller and path is run ``repeat`` times; its median and p99 are the medians of the runs' (a run of
+    circle30 takes a tenth of a second, so one burst of the shared machine's load would otherwise set it)."""
     from driftlab.config import with_parts
     from driftlab.control import CONTROLLERS
     from driftlab.kernels import DISABLED, NOTICE
@@ -339,7 +342,7 @@ def route_bench(cfg, duration: float | None) -> dict:
 
     from driftlab.errors import DriftlabInputError
 
-    out: dict = {"route": "reference" if DISABLED else "compiled", "controller_step_us": {}}
+    out: dict = {"route": "reference" if DISABLED else "compiled", "controller_step_us": {}, "repeats": repeat}
     for kind in CONTROLLERS.names():
         for name in ROUTE_PATHS:
             c = with_parts(cfg, path=PRESETS[name], plant={"kind": "nominal"}, controller={"kind": kind})
@@ -348,11 +351,13 @@ def route_bench(cfg, duration: float | None) -> dict:
             except DriftlabInputError as exc:  # a controller that refuses this vehicle (e.g. another drivetrain's)
                 out["controller_step_us"][f"{kind}/{name}"] = {"skipped": str(exc).splitlines()[0]}
                 continue
-            res = simulate(c, duration, progress=False, prediction_times=())
-            m = res.metrics
-            steps = res["t"].size
+            runs = [simulate(c, duration, progress=False, prediction_times=()) for _ in range(repeat)]
+            m = runs[-1].metrics
+            medians = [r.metrics["controller_step_us_median"] for r in runs]
             out["controller_step_us"][f"{kind}/{name}"] = {
-                "median_us": m["controller_step_us_median"], "p99_us": m["controller_step_us_p99"], "n": int(steps),
+                "median_us": float(np.median(medians)),
+                "p99_us": float(np.median([r.metrics["controller_step_us_p99"] for r in runs])),
+                "median_us_runs": medians, "n": int(runs[-1]["t"].size),
                 "status": m["status"], **{k: v for k, v in m.items() if k.startswith("qp_route_")}}
     rt = realtime(with_parts(cfg, path=PRESETS["circle30"]), 80.0 if duration is None else duration)
     out["realtime_factor"] = rt
@@ -361,7 +366,8 @@ def route_bench(cfg, duration: float | None) -> dict:
 
 
 def reference_bench(cfg, duration: float | None) -> dict:
-    """:func:`route_bench` of the reference route: a subprocess with ``NUMBA_DISABLE_JIT=1`` (same source, uncompiled)."""
+    """:func:`route_bench` of the reference route, each run once: a subprocess with ``NUMBA_DISABLE_JIT=1`` (same
+    source, uncompiled; two hundred times slower, so its noise does not matter for the ratio)."""
     import subprocess
     import sys
     import tempfile
@@ -372,7 +378,7 @@ def reference_bench(cfg, duration: float | None) -> dict:
         cfg_file = Path(tmp) / "config.toml"
         cfg_file.write_text(config_to_toml(cfg), encoding="utf-8")
         code = ("import json, sys; from driftlab.bench import route_bench; from driftlab.config import load_config; "
-                f"print(json.dumps(route_bench(load_config({str(cfg_file)!r}), {duration!r})))")
+                f"print(json.dumps(route_bench(load_config({str(cfg_file)!r}), {duration!r}, repeat=1)))")
         env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
         done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
