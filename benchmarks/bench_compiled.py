@@ -49,9 +49,11 @@ for kind in kinds:
         except Exception as exc:  # a controller that refuses the default vehicle (another drivetrain's)
             out["controller_step_us"][f"{kind}/{name}"] = {"skipped": str(exc).splitlines()[0]}
             continue
-        m = simulate(c, DURATION, progress=False, prediction_times=()).metrics  # None: the path's own duration
-        out["controller_step_us"][f"{kind}/{name}"] = {"median_us": m["controller_step_us_median"],
-                                                       "p99_us": m["controller_step_us_p99"]}
+        # None: the path's own duration; the medians of REPEAT runs' medians and p99s (as driftlab bench)
+        ms = [simulate(c, DURATION, progress=False, prediction_times=()).metrics for _ in range(REPEAT)]
+        out["controller_step_us"][f"{kind}/{name}"] = {
+            "median_us": statistics.median(m["controller_step_us_median"] for m in ms),
+            "p99_us": statistics.median(m["controller_step_us_p99"] for m in ms), "repeats": REPEAT}
 for plant in ("nominal", "double-track"):
     c = with_parts(cfg, path=PRESETS["circle30"], plant={"kind": plant})
     simulate(c, 0.1, progress=False, prediction_times=())
@@ -138,6 +140,7 @@ def main(argv=None) -> int:
     ap.add_argument("--baseline", help="checkout of the code before the kernels (its src/ is used)")
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated seconds per timed run (default: each path's own, circle30 80 s, spiral 60 s)")
+    ap.add_argument("--repeat", type=int, default=5, help="timed runs per controller and path (their medians)")
     ap.add_argument("--mc-samples", type=int, default=0, help="Monte Carlo runs to time (0: skip)")
     ap.add_argument("--skip-compile", action="store_true", help="skip the cold-cache measurement")
     ap.add_argument("--out", default="bench/compiled.json")
@@ -146,7 +149,7 @@ def main(argv=None) -> int:
     if not args.skip_compile:
         print("compile time (cold cache) ...", file=sys.stderr)
         out["compile"] = compile_cost()
-    code = MEASURE.replace("DURATION", repr(args.duration))
+    code = MEASURE.replace("DURATION", repr(args.duration)).replace("REPEAT", repr(args.repeat))
     print("compiled route ...", file=sys.stderr)
     out["compiled"] = run_py(code, {})
     if args.baseline:
