@@ -18,17 +18,18 @@ import sys
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from driftlab.cli.common import EXIT_BAD_INPUT, Parser  # noqa: E402
-from driftlab.errors import DriftlabInputError  # noqa: E402
+# argparse and the rest load inside main(), after its signal handlers are in place: a Ctrl-C before them is
+# Python's own traceback, so the module that defines them imports as little as it can
 
 MODULES = ("run", "sweep", "reproduce", "validation", "animate", "bench", "export_fmu", "equilibrium", "compare")
 """driftlab.cli.<module>: each registers its sub-commands."""
 
 
-def build_parser() -> Parser:
+def build_parser() -> "driftlab.cli.common.Parser":  # noqa: F821 (imported inside)
     import importlib
 
     from driftlab import __version__
+    from driftlab.cli.common import Parser
 
     parser = Parser(prog="driftlab", description="Autonomous drift control of 4WD-4WS vehicles (Xiao et al.)")
     parser.add_argument("--version", action="version", version=f"driftlab {__version__}")
@@ -104,6 +105,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None) -> int:
+    from driftlab.cli.common import EXIT_BAD_INPUT
+    from driftlab.errors import DriftlabInputError
+
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
