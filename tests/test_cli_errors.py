@@ -230,3 +230,19 @@ def test_not_held_exits_3_with_truncated_result(tmp_path, capsys, sets):
     # the logged rows are all within the limit; the state that broke it is in metrics.json
     assert np.max(np.abs(ts["e_d_true"])) <= limit
     assert abs(m["stop_state"]["e_d_true"]) > limit
+
+
+def test_compensation_reaches_the_sideslip_controller_or_is_refused(tmp_path, capsys):
+    """--compensation sets sideslip-mpc's own key; an mpc.compensation it would ignore is one line, exit 2."""
+    import json
+
+    rc = main(["run", "circle30", "--controller", "sideslip-mpc", "--compensation", "none", "--duration", "0.3",
+               "--no-plots", "--out", str(tmp_path / "a")])
+    assert rc == 0
+    assert json.loads((tmp_path / "a" / "metrics.json").read_text())["compensation"] == "none"
+    capsys.readouterr()
+    rc = main(["run", "circle30", "--controller", "sideslip-mpc", "--set", 'mpc.compensation="none"', "--duration",
+               "0.3", "--no-plots", "--out", str(tmp_path / "b")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "controller.compensation" in err
+    assert not (tmp_path / "b").exists()

@@ -39,7 +39,8 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True) -> N
                    help="not in the paper: state estimator between the sensor and the controller (default: the "
                         "config's [estimator], none; kalman: docs/estimator.md)")
     p.add_argument("--compensation", choices=("none", "direct", "filtered"),
-                   help="error compensation (default: the config's mpc.compensation, filtered)")
+                   help="error compensation: mpc.compensation (default filtered), or the controller's own "
+                        "controller.compensation for a kind that has one (sideslip-mpc: default direct)")
     p.add_argument("--profile", metavar="NAME",
                    help="a named parameter set of the controller kind (e.g. sideslip-mpc's 'reversal' for a "
                         "figure-8); applied before --set; recorded in config.toml as the values it sets")
@@ -61,8 +62,11 @@ def load_from_args(args):
     if getattr(args, "estimator", None):
         parts["estimator"] = {"kind": args.estimator}
     sets = []
-    if getattr(args, "compensation", None):
-        sets.append(f'mpc.compensation="{args.compensation}"')
-    if getattr(args, "profile", None):
-        sets += profile_sets(load_config(args.config, [], parts=parts).controller.kind, args.profile)
+    if getattr(args, "compensation", None) or getattr(args, "profile", None):
+        controller = load_config(args.config, [], parts=parts).controller
+        if getattr(args, "compensation", None):  # a kind with its own compensation key takes it from there
+            section = "controller" if hasattr(controller.params, "compensation") else "mpc"
+            sets.append(f'{section}.compensation="{args.compensation}"')
+        if getattr(args, "profile", None):
+            sets += profile_sets(controller.kind, args.profile)
     return load_config(args.config, [*sets, *args.set], parts=parts)

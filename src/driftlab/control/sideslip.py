@@ -33,7 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from driftlab.config import Config, Params, param
+from driftlab.config import Config, MPCParams, Params, param
+from driftlab.errors import ConfigError
 from driftlab.control import CONTROLLERS
 from driftlab.control.hierarchical import HierarchicalController
 from driftlab.control.mpc import HorizonReference
@@ -107,6 +108,9 @@ class SideslipController(HierarchicalController):
 
     def __init__(self, cfg: Config, path: ReferencePath, params: SideslipParams, profile: bool = False):
         self.params = params
+        if cfg.mpc.compensation != MPCParams.compensation and cfg.mpc.compensation != params.compensation:
+            raise ConfigError(f"mpc.compensation = {cfg.mpc.compensation!r} does not apply to sideslip-mpc, which takes "
+                              f"its own controller.compensation (now {params.compensation!r}): set that instead")
         # gamma = 1: the disturbance accumulates over the whole horizon, or the action is not integral
         mp = dataclasses.replace(cfg.mpc, affine_term=True, compensation=params.compensation,
                                  anti_windup=params.anti_windup, gamma=1.0)
