@@ -66,14 +66,15 @@ class Registry:
         except KeyError:
             raise ConfigError(f"unknown {self.part} kind {name!r}; known: {', '.join(self._kinds)}") from None
 
-    def profile_sets(self, kind: str, name: str, section: str | None = None) -> list[str]:
-        """Kind ``kind``'s named profile ``name`` as ``section.key=value`` overrides (``section``: the part's)."""
+    def profile_sets(self, kind: str, name: str, section: str | None = None, flag: str = "--profile") -> list[str]:
+        """Kind ``kind``'s named profile ``name`` as ``section.key=value`` overrides (``section``: the part's;
+        ``flag``: the option that asked for it, for the error)."""
         import tomli_w
 
         profiles = self[kind].profiles or {}
         if name not in profiles:
-            known = ", ".join(profiles) or "none"
-            raise ConfigError(f"--profile {name!r}: {self.part} kind {kind!r} has no such profile; known: {known}")
+            known = f"its profiles: {', '.join(profiles)}" if profiles else "it has none"
+            raise ConfigError(f"{flag} {name!r}: {self.part} kind {kind!r} has no such profile; {known}")
         section = section or self.part
         return [f"{section}.{k}={tomli_w.dumps({'v': v}).split('=', 1)[1].strip()}" for k, v in profiles[name].items()]
 

@@ -73,7 +73,8 @@ def check_out_dir(out: str | os.PathLike, overwrite: bool,
     if p.is_dir():
         held = [kind for kind, markers in kinds if any((p / m).exists() for m in markers)]
         if held and not overwrite:
-            raise DriftlabInputError(f"--out {p} already holds a {held[0]}; pass --overwrite to replace it")
+            raise DriftlabInputError(f"--out {p} already holds a {held[0]}; pass --overwrite (overwrite=True from "
+                                     "Python) to replace it")
         if not held and any(p.iterdir()):
             raise DriftlabInputError(f"--out {p} is a folder with other files in it; give a new or empty folder")
         if held and not _only_driftlab_outputs(p):

@@ -12,7 +12,8 @@ EXIT_NOT_HELD = 3
 
 class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
-        raise DriftlabInputError(f"driftlab: error: {self.prog.removeprefix('driftlab').strip() or 'usage'}: {message}")
+        command = self.prog.removeprefix("driftlab").strip()  # the sub-command's name; none for the top level
+        raise DriftlabInputError(f"driftlab: error: {command + ': ' if command else ''}{message}")
 
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
@@ -44,6 +45,8 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True) -> N
     p.add_argument("--profile", metavar="NAME",
                    help="a named parameter set of the controller kind (e.g. sideslip-mpc's 'reversal' for a "
                         "figure-8); applied before --set; recorded in config.toml as the values it sets")
+    p.add_argument("--estimator-profile", metavar="NAME",
+                   help="a named parameter set of the estimator kind (kalman's 'belief'); applied before --set")
 
 
 def load_from_args(args):
@@ -62,11 +65,16 @@ def load_from_args(args):
     if getattr(args, "estimator", None):
         parts["estimator"] = {"kind": args.estimator}
     sets = []
-    if getattr(args, "compensation", None) or getattr(args, "profile", None):
-        controller = load_config(args.config, [], parts=parts).controller
+    if getattr(args, "compensation", None) or getattr(args, "profile", None) or getattr(args, "estimator_profile", None):
+        base = load_config(args.config, [], parts=parts)
+        controller = base.controller
         if getattr(args, "compensation", None):  # a kind with its own compensation key takes it from there
             section = "controller" if hasattr(controller.params, "compensation") else "mpc"
             sets.append(f'{section}.compensation="{args.compensation}"')
         if getattr(args, "profile", None):
             sets += profile_sets(controller.kind, args.profile)
+        if getattr(args, "estimator_profile", None):
+            from driftlab.estimators import ESTIMATORS
+
+            sets += ESTIMATORS.profile_sets(base.estimator.kind, args.estimator_profile, flag="--estimator-profile")
     return load_config(args.config, [*sets, *args.set], parts=parts)
