@@ -1,7 +1,7 @@
 """Export the controller and the double-track plant as FMI 2.0 FMUs, couple them with fmpy, compare with the in-process loop.
 
     pip install -e '.[fmu]'
-    python examples/fmu_cosim.py [--seconds 10] [--out fmus] [--plot fmu_cosim.png]
+    python examples/fmu_cosim.py [--seconds 10] [--out fmus] [--plot fmu_cosim.png] [--overwrite]
 
 The same as `driftlab export-fmu controller --out fmus` and `driftlab export-fmu plant --out fmus`,
 then a Gauss-Seidel master (driftlab.fmu.master.run_coupled: plant outputs -> controller,
@@ -33,11 +33,12 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--out", default="fmus", help="folder for the two .fmu files")
     ap.add_argument("--plot", default="fmu_cosim.png")
+    ap.add_argument("--overwrite", action="store_true", help="replace the .fmu files already in --out")
     args = ap.parse_args()
 
     cfg = load_config(None, ['plant.kind="double-track"'])  # the paper's controller, circle30, double-track plant
-    controller = export_fmu("controller", cfg, args.out)
-    plant = export_fmu("plant", cfg, args.out)
+    controller = export_fmu("controller", cfg, args.out, overwrite=args.overwrite)
+    plant = export_fmu("plant", cfg, args.out, overwrite=args.overwrite)
     print(f"-> {controller}, {plant}")
     n = steps_for(args.seconds, cfg.mpc.T)
     try:

@@ -241,3 +241,25 @@ def test_compare_configurations_writes_table_json_and_figure(tmp_path):
     assert by[("4wd-4ws", "paper")]["status"] == "ok"
     assert set(by[("4wd-4ws", "paper")]["wheels"]) == set(WHEELS)
     assert (tmp_path / "drivetrains.png").stat().st_size > 0
+
+
+def test_compare_configurations_keeps_the_folder_rules(tmp_path):
+    """A comparison is replaced only with --overwrite, and never over a folder of other files."""
+    from driftlab.errors import DriftlabInputError
+
+    out = tmp_path / "cc"
+    argv = ["compare-configurations", "--paths", "circle30", "--mu", "1.0", "--duration", "0.3", "--out", str(out)]
+    args = _compare_parser().parse_args(argv)
+    assert args.func(args) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["drivetrains.json", "drivetrains.md", "drivetrains.png"]
+    with pytest.raises(DriftlabInputError, match="already holds a comparison; pass --overwrite"):
+        args.func(args)
+    args = _compare_parser().parse_args([*argv, "--overwrite"])
+    assert args.func(args) == 0
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("precious")
+    args = _compare_parser().parse_args([*argv[:-1], str(mine), "--overwrite"])
+    with pytest.raises(DriftlabInputError, match="other files"):
+        args.func(args)
+    assert (mine / "notes.txt").read_text() == "precious"

@@ -277,3 +277,18 @@ def test_plant_fmu_in_a_c_host(fmus, tmp_path):
     env.pop("LD_PRELOAD")
     bare = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=60)
     assert bare.returncode == 1 and "undefined symbol" in bare.stdout
+
+
+def test_export_replaces_an_fmu_only_with_overwrite(tmp_path):
+    pytest.importorskip("pythonfmu")
+    from driftlab.config import load_config
+    from driftlab.errors import DriftlabInputError
+    from driftlab.fmu import export_fmu
+
+    fmu = export_fmu("plant", load_config(None), tmp_path)
+    before = fmu.read_bytes()
+    with pytest.raises(DriftlabInputError, match="already holds DriftlabPlant.fmu; pass --overwrite"):
+        export_fmu("plant", load_config(None), tmp_path)
+    assert fmu.read_bytes() == before
+    assert export_fmu("plant", load_config(None), tmp_path, overwrite=True) == fmu
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["DriftlabPlant.fmu"]  # no temporary left

@@ -149,26 +149,16 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None, fp
     if not (speedup > 0 and math.isfinite(speedup)):
         raise DriftlabInputError(f"--speedup must be > 0, got {speedup}")
     c, cfg, geometry, title = load_run_for_animation(run_dir)
-    dest = Path(out) if out else Path(run_dir) / "animation.gif"
+    from driftlab.results import atomic_file, check_out_file
+
+    dest = check_out_file(Path(out) if out else Path(run_dir) / "animation.gif", overwrite, (".gif", ".mp4"))
     suffix = dest.suffix.lower()
-    if suffix not in (".gif", ".mp4"):
-        raise DriftlabInputError(f"--out {dest}: the file must end in .gif or .mp4")
     ffmpeg = find_ffmpeg()
     if suffix == ".mp4" and ffmpeg is None:
         raise DriftlabInputError(f"--out {dest}: writing .mp4 needs ffmpeg on PATH (or pip install imageio-ffmpeg); "
                                  "use a .gif name instead")
-    if dest.exists() and dest.is_dir():
-        raise DriftlabInputError(f"--out {dest} is a folder")
-    if dest.exists() and not overwrite:
-        raise DriftlabInputError(f"--out {dest} already exists; pass --overwrite to replace it")
-    parent = dest.resolve().parent
-    if not parent.is_dir():
-        raise DriftlabInputError(f"--out {dest}: folder {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise DriftlabInputError(f"--out {dest}: no write permission in {parent}")
 
     from driftlab.parallel import ProgressBar
-    from driftlab.results import remove_stale_temps, temp_prefix
 
     t = c["t"]
     n_frames = frame_count(float(t[0]), float(t[-1]), fps, speedup)
@@ -176,20 +166,14 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None, fp
     rows = np.clip(np.searchsorted(t, frame_t + 1e-9, side="right") - 1, 0, len(t) - 1)
     scene = _Scene(c, cfg, geometry, title)
     bar = ProgressBar(n_frames, "animate", enabled=progress)
-    remove_stale_temps(parent)
-    tmp = parent / f"{temp_prefix(dest.name)}{os.urandom(4).hex()}.tmp{dest.suffix}"
     try:
-        frames = (scene.frame(int(k), float(tf)) for k, tf in zip(rows, frame_t))
-        if suffix == ".mp4":
-            _write_mp4(ffmpeg, tmp, frames, scene.size, fps, bar)
-        else:
-            # the last frame has every colour (the trace is empty in the first)
-            _write_gif(tmp, frames, fps, bar, scene.frame(int(rows[-1]), float(frame_t[-1])))
-        os.replace(tmp, dest)
-    except BaseException:
-        if tmp.exists():
-            tmp.unlink()
-        raise
+        with atomic_file(dest) as tmp:
+            frames = (scene.frame(int(k), float(tf)) for k, tf in zip(rows, frame_t))
+            if suffix == ".mp4":
+                _write_mp4(ffmpeg, tmp, frames, scene.size, fps, bar)
+            else:
+                # the last frame has every colour (the trace is empty in the first)
+                _write_gif(tmp, frames, fps, bar, scene.frame(int(rows[-1]), float(frame_t[-1])))
     finally:
         scene.close()
     return dest

@@ -168,6 +168,41 @@ def atomic_dir(out: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
+def check_out_file(out: str | os.PathLike, overwrite: bool, suffixes: tuple[str, ...], flag: str = "--out") -> Path:
+    """Refuse an output file (option ``flag``) whose name does not end in one of ``suffixes``, that is a folder,
+    that exists (unless ``overwrite``), or whose folder does not exist or cannot be written; the file's path."""
+    dest = Path(out)
+    if dest.suffix.lower() not in suffixes:
+        raise DriftlabInputError(f"{flag} {dest}: the file must end in {' or '.join(suffixes)}")
+    if dest.is_dir():
+        raise DriftlabInputError(f"{flag} {dest} is a folder")
+    if dest.exists() and not overwrite:
+        raise DriftlabInputError(f"{flag} {dest} already exists; pass --overwrite to replace it")
+    parent = dest.resolve().parent
+    if not parent.is_dir():
+        raise DriftlabInputError(f"{flag} {dest}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise DriftlabInputError(f"{flag} {dest}: no write permission in {parent}")
+    return dest
+
+
+@contextmanager
+def atomic_file(dest: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary file name beside ``dest`` (same suffix); on success it is renamed onto ``dest``, otherwise
+    removed. Temporary files left by a driftlab that was killed are removed first."""
+    dest = Path(dest)
+    parent = dest.resolve().parent
+    remove_stale_temps(parent)
+    tmp = parent / f"{temp_prefix(dest.name)}{os.urandom(4).hex()}.tmp{dest.suffix}"
+    try:
+        yield tmp
+        os.replace(tmp, dest)
+    except BaseException:
+        with suppress(OSError):
+            tmp.unlink()
+        raise
+
+
 def write_timeseries(path: Path, columns: dict[str, np.ndarray]) -> None:
     """CSV with a header row; full float precision."""
     names = list(columns)

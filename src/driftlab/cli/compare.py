@@ -7,6 +7,10 @@ from pathlib import Path
 
 from driftlab.cli.common import add_config_args, load_from_args
 from driftlab.errors import DriftlabInputError
+from driftlab.results import atomic_dir, check_out_dir
+
+COMPARISON_FILES = ("drivetrains.json",)
+"""The file that marks a folder as holding a comparison (--overwrite replaces it)."""
 
 
 def _list(text: str, name: str) -> list[str]:
@@ -26,16 +30,14 @@ def cmd_compare(args) -> int:
     except ValueError:
         raise DriftlabInputError(f"--mu must be comma-separated numbers, got {args.mu!r}") from None
     paths = _list(args.paths, "--paths")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise DriftlabInputError(f"--out {out} is a file, not a folder")
+    out = check_out_dir(args.out, args.overwrite, (("comparison", COMPARISON_FILES),))
     base = load_from_args(args)
     rows = compare(paths, mus, duration=args.duration, base=base, log=print)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "drivetrains.json").write_text(json.dumps(rows, indent=1))
-    (out / "drivetrains.txt").write_text(table(rows) + "\n")
-    figure(rows, out / "drivetrains.png")
-    print(f"-> {out}/drivetrains.json, drivetrains.txt, drivetrains.png")
+    with atomic_dir(out) as tmp:
+        (tmp / "drivetrains.json").write_text(json.dumps(rows, indent=1))
+        (tmp / "drivetrains.md").write_text(f"```\n{table(rows)}\n```\n")
+        figure(rows, tmp / "drivetrains.png")
+    print(f"-> {out}/drivetrains.json, drivetrains.md, drivetrains.png")
     return 0
 
 
@@ -47,5 +49,6 @@ def register(sub) -> None:
     p.add_argument("--mu", default="1.0,0.8", help="comma-separated road mu, also the controller's belief (default 1.0,0.8)")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default: the path's)")
     p.add_argument("--out", default="compare-configurations", help="result folder (default ./compare-configurations)")
+    p.add_argument("--overwrite", action="store_true", help="replace a comparison already in --out")
     add_config_args(p)
     p.set_defaults(func=cmd_compare)

@@ -13,6 +13,21 @@ SHOWN = (("delta_f_deg", "deg"), ("delta_r_deg", "deg"), ("torque_f", "N m"), ("
          ("octagon_util_r", "-"), ("alpha_f_deg", "deg"), ("alpha_r_deg", "deg"), ("split", "-"), ("omega", "rad/s"))
 
 
+MAP_SUFFIXES = (".png", ".pdf", ".svg")
+"""The map's file formats."""
+
+
+def _positive_list(text: str, flag: str) -> list[float]:
+    """Comma-separated finite numbers > 0 (radii, m; speeds, m/s)."""
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise DriftlabInputError(f"{flag} must be comma-separated numbers, got {text!r}") from None
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        raise DriftlabInputError(f"{flag} must be comma-separated finite numbers > 0, got {text!r}")
+    return values
+
+
 def cmd_equilibrium(args) -> int:
     from driftlab.experiments.equilibrium import equilibrium, equilibrium_map, plant_equilibrium, plot_equilibrium_map
 
@@ -22,11 +37,15 @@ def cmd_equilibrium(args) -> int:
             raise DriftlabInputError(f"--{name} must be a finite number, got {v}")
     cfg = load_from_args(args)
     if args.map:
-        radii = [float(x) for x in args.map_radii.split(",")]
-        speeds = [float(x) for x in args.map_speeds.split(",")]
+        from driftlab.results import atomic_file, check_out_file
+
+        radii = _positive_list(args.map_radii, "--map-radii")
+        speeds = _positive_list(args.map_speeds, "--map-speeds")
+        dest = check_out_file(args.map, args.overwrite, MAP_SUFFIXES, flag="--map")
         emap = equilibrium_map(cfg, radii, speeds)
-        plot_equilibrium_map(emap, args.map)
-        print(f"equilibrium map of the controller's model over R {radii} m, v {speeds} m/s -> {args.map}")
+        with atomic_file(dest) as tmp:
+            plot_equilibrium_map(emap, tmp)
+        print(f"equilibrium map of the controller's model over R {radii} m, v {speeds} m/s -> {dest}")
         return 0
     if args.radius is None or args.speed is None or args.beta is None:
         raise DriftlabInputError("equilibrium: give --radius R --speed V --beta B (or --map FILE.png)")
@@ -52,7 +71,9 @@ def register(sub) -> None:
     p.add_argument("--beta", type=float, help="sideslip, deg")
     p.add_argument("--on-plant", action="store_true", help="also solve the double-track plant's own steady state")
     p.add_argument("--json", action="store_true", help="also print the results as JSON")
-    p.add_argument("--map", metavar="FILE.png", help="draw the beta range the controller's model holds vs R and v")
+    p.add_argument("--map", metavar="FILE.png", help="draw the beta range the controller's model holds vs R and v "
+                                                     "(.png, .pdf or .svg; its folder must exist)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --map file")
     p.add_argument("--map-radii", default="15,20,30,40,60", help="radii of the map, m (comma-separated)")
     p.add_argument("--map-speeds", default="6,8,10,12", help="speeds of the map, m/s (comma-separated)")
     add_config_args(p)

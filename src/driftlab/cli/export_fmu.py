@@ -12,7 +12,7 @@ def cmd_export_fmu(args) -> int:
     cfg = load_from_args(args)
     if args.which == "plant" and not args.plant and cfg.plant.kind == "nominal":
         cfg = with_parts(cfg, plant={"kind": "double-track"})  # the plant FMU's default: the double-track plant
-    fmu = export_fmu(args.which, cfg, args.out)
+    fmu = export_fmu(args.which, cfg, args.out, overwrite=args.overwrite)
     print(f"{args.which} FMU -> {fmu}")
     return 0
 
@@ -26,6 +26,7 @@ def register(sub) -> None:
     p.add_argument("which", choices=tuple(FMU_KINDS), help="controller (measured state in, commands out) or "
                                                            "plant (commands in, state and axle forces out)")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for the .fmu (created if missing)")
+    p.add_argument("--overwrite", action="store_true", help="replace the .fmu already in --out")
     p.add_argument("--path", dest="path", metavar="PATH", help="reference path: a preset, a kind or a waypoint file "
                                                                "(default: the config's [path])")
     add_part_args(p, path_positional=False)

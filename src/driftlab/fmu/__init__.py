@@ -43,8 +43,9 @@ def _require_pythonfmu():
     return pythonfmu
 
 
-def export_fmu(which: str, cfg, out_dir: str | Path) -> Path:
-    """Build the FMU of ``which`` ("controller" or "plant") for config ``cfg`` into ``out_dir``; its path.
+def export_fmu(which: str, cfg, out_dir: str | Path, overwrite: bool = False) -> Path:
+    """Build the FMU of ``which`` ("controller" or "plant") for config ``cfg`` into ``out_dir``; its path. An FMU
+    already there is replaced only with ``overwrite``; the file appears whole or not at all.
 
     The controller FMU is ``cfg``'s controller (its belief, [mpc], [allocation], the path);
     the plant FMU is ``cfg``'s plant (the true [vehicle], the [plant] table). Both embed
@@ -56,14 +57,17 @@ def export_fmu(which: str, cfg, out_dir: str | Path) -> Path:
         raise DriftlabInputError(f"the controller FMU takes the measurement as it is: [estimator] kind must be none, "
                                  f"got {cfg.estimator.kind!r}")
     pythonfmu = _require_pythonfmu()
+    from driftlab.results import atomic_file
     from driftlab.config import config_to_dict
     from driftlab.fmu.slaves import CONFIG_RESOURCE, TIR_RESOURCE
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise DriftlabInputError(f"--out {out}: a file is in the way; give a folder")
-    out.mkdir(parents=True, exist_ok=True)
     model = FMU_KINDS[which]
+    if (out / f"{model}.fmu").exists() and not overwrite:
+        raise DriftlabInputError(f"--out {out} already holds {model}.fmu; pass --overwrite to replace it")
+    out.mkdir(parents=True, exist_ok=True)
     data = config_to_dict(cfg)
     with tempfile.TemporaryDirectory(prefix="driftlab_fmu_") as tmp:
         tmp = Path(tmp)
@@ -82,15 +86,16 @@ def export_fmu(which: str, cfg, out_dir: str | Path) -> Path:
         script = tmp / f"{model}.py"
         script.write_text(_SCRIPT.format(which=which, model=model, base=_BASE_CLASS[which]), encoding="utf-8")
         dest = out / f"{model}.fmu"
-        try:
-            pythonfmu.FmuBuilder.build_FMU(script, dest=dest, project_files=files,
-                                           canHandleVariableCommunicationStepSize=(which == "plant"))
-        finally:
-            # the builder leaves the script's folder on sys.path and its module imported
-            while str(tmp) in sys.path:
-                sys.path.remove(str(tmp))
-            sys.modules.pop(model, None)
-        _finish_model_description(dest, which, tmp)
+        with atomic_file(dest) as target:
+            try:
+                pythonfmu.FmuBuilder.build_FMU(script, dest=target, project_files=files,
+                                               canHandleVariableCommunicationStepSize=(which == "plant"))
+            finally:
+                # the builder leaves the script's folder on sys.path and its module imported
+                while str(tmp) in sys.path:
+                    sys.path.remove(str(tmp))
+                sys.modules.pop(model, None)
+            _finish_model_description(target, which, tmp)
     return dest
 
 
