@@ -4,7 +4,7 @@
 
 Runs, one at a time, circle30 and the spiral (the paper's paths, as a check that their numbers
 are unchanged), circles of radius 20 m and 40 m, the 20 m figure-8 and the sample track
-(configs/track.csv), each on the nominal and the double-track plant, each for its path's
+(src/driftlab/data/track.csv), each on the nominal and the double-track plant, each for its path's
 default duration. Records per run: status, stopped_at (s) and where on the path (arc length,
 section), max and RMS |e_d| (m), steady sideslip (deg, mean over the last 20 s), and the
 per-lap / per-section lateral errors of driftlab.paths.path_metrics. Nothing is tuned: a run

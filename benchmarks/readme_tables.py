@@ -160,7 +160,7 @@ PATH_CASES = (
     ("circle, R 30 m (circle30)", "circle30"),
     ("circle, R 40 m", {"kind": "circle", "radius": 40.0}),
     ("figure-8, R 20 m (`figure8`)", "figure8"),
-    ("sample track (`track`, configs/track.csv)", "track"),
+    ("sample track (`track`, driftlab/data/track.csv)", "track"),
 )
 
 

@@ -597,3 +597,13 @@ def test_signal_inside_an_import_waits_for_the_import(sig, code, tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
     p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=30, env=env)
     assert (p.returncode, p.stdout.strip()) == (code, "after import"), p.stderr
+
+
+def test_the_version_is_the_package_metadata_version():
+    """driftlab --version and pyproject.toml's [project] version are one number."""
+    import tomllib
+
+    from driftlab import __version__
+
+    pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+    assert tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]["version"] == __version__

@@ -136,7 +136,7 @@ def test_bad_files_are_refused_naming_the_row(tmp_path):
 
 
 def test_sample_track_follows_its_design():
-    """configs/track.csv (waypoints every 2.5 m, to the mm) through the spline: closed, one turn a lap,
+    """src/driftlab/data/track.csv (waypoints every 2.5 m, to the mm) through the spline: closed, one turn a lap,
     the lap length and the curvature of the design, its sections in the designed order."""
     track, plan = make_path("track"), design()
     assert SAMPLE_TRACK.is_file() and track.closed and track.turn_per_lap == pytest.approx(2 * math.pi)

@@ -20,8 +20,8 @@ from driftlab.paths import kinds  # noqa: E402,F401 - registers the kinds
 from driftlab.paths.metrics import path_metrics, sections  # noqa: E402
 from driftlab.paths.table import PATH_COLUMNS, path_table  # noqa: E402
 
-SAMPLE_TRACK = Path(__file__).resolve().parents[3] / "configs" / "track.csv"
-"""The sample closed track shipped in the repository (configs/track.csv; docs/paths.md)."""
+SAMPLE_TRACK = Path(__file__).resolve().parents[1] / "data" / "track.csv"
+"""The sample closed track, package data (driftlab/data/track.csv; docs/paths.md): found where driftlab is installed."""
 
 PRESETS: dict[str, dict] = {
     "circle30": {"kind": "circle", "radius": 30.0},
