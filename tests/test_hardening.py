@@ -607,3 +607,16 @@ def test_the_version_is_the_package_metadata_version():
 
     pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
     assert tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]["version"] == __version__
+
+
+def test_a_run_without_a_config_is_saved_with_a_warning_and_animates(tmp_path, capsys):
+    """A loop run from Python without config= has no config.toml: save_run says so, animate still draws it."""
+    from driftlab.animate import animate
+    from driftlab.sim import build_loop
+
+    result = build_loop(load_config()).run(1.0, progress=False)
+    save_run(tmp_path / "r", result, plots=False)
+    line = one_line(capsys.readouterr().err, "warning", "no config.toml")
+    assert "config=cfg" in line and not (tmp_path / "r" / "config.toml").exists()
+    gif = animate(tmp_path / "r", progress=False)
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")

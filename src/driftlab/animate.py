@@ -64,7 +64,7 @@ def load_run_for_animation(run_dir: str | os.PathLike):
         raise DriftlabInputError(f"RUN_DIR {d} does not exist")
     if not d.is_dir():
         raise DriftlabInputError(f"RUN_DIR {d} is not a folder")
-    for name in ("timeseries.csv", "config.toml", "metrics.json", "path.csv"):
+    for name in ("timeseries.csv", "metrics.json", "path.csv"):
         if not (d / name).is_file():
             raise DriftlabInputError(f"RUN_DIR {d} is not a run folder: {name} is missing")
     try:
@@ -73,8 +73,11 @@ def load_run_for_animation(run_dir: str | os.PathLike):
         raise DriftlabInputError(f"{d / 'metrics.json'} is not valid JSON: {exc}") from None
     if not isinstance(metrics, dict):
         raise DriftlabInputError(f"{d / 'metrics.json'} is not a table of metrics")
-    cfg = load_config(d / "config.toml")
-    title = run_title(metrics, cfg)
+    # a run saved from a loop without a config (save_run of ClosedLoop.run()) has no config.toml: the car is drawn
+    # with the default vehicle's dimensions
+    has_config = (d / "config.toml").is_file()
+    cfg = load_config(d / "config.toml" if has_config else None)
+    title = run_title(metrics, cfg if has_config else None)
     try:
         geometry = read_timeseries(d / "path.csv")
     except (ValueError, OSError, IndexError) as exc:

@@ -268,6 +268,9 @@ def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool
         write_timeseries(tmp / PATH_FILE, geometry)
         if result.config is not None:
             (tmp / "config.toml").write_text(config_to_toml(result.config), encoding="utf-8")
+        else:
+            warn(f"{out}: the run has no config (ClosedLoop.run(..., config=cfg) records one), so no config.toml: "
+                 "it cannot be repeated with --config")
         if result.predictions:
             preds = {f"{t:g}": p.tolist() for t, p in result.predictions.items()}
             write_json(tmp / "predictions.json", {"columns": list(result.prediction_names),
