@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
-         ROOT / "docs" / "sideslip-mpc.md")
+         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
 
 
@@ -512,6 +512,15 @@ def block_robustness_estimator(path: str) -> str:
     return "\n".join(lines)
 
 
+def block_columns() -> str:
+    """driftlab.columns.COLUMN_DOCS as a table (docs/columns.md)."""
+    from driftlab.columns import COLUMN_DOCS
+
+    lines = ["| column | unit | written by | meaning |", "|---|---|---|---|"]
+    lines += [f"| `{name}` | {unit} | {writer} | {meaning} |" for name, (unit, writer, meaning) in COLUMN_DOCS.items()]
+    return "\n".join(lines)
+
+
 def _fmt(x, spec: str = ".3f") -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
@@ -542,6 +551,7 @@ BLOCKS = {
     "drivetrains-circle30": lambda: block_drivetrains(True),
     "robustness-estimator-circle30": lambda: block_robustness_estimator("circle30"),
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
+    "columns": block_columns,
 }
 
 

@@ -40,6 +40,7 @@ e_d, e_phi, e_v, e_omega as it computed them from its possibly noisy measurement
 its commanded body forces, the QP's status and iterations, ...), then the plant's
 extra columns (the double-track plant: per-wheel slip, utilization, load), then the estimator's
 (kind ``kalman``, not in the paper: x_est ... v_est, the estimate the controller saw, and its rate states).
+Each column's unit and meaning: :mod:`driftlab.columns` (docs/columns.md).
 """
 FORCE_COLUMNS = COMMAND_COLUMNS
 """The controller diagnostics a model-driven estimator reads: the commanded axle forces."""
