@@ -32,7 +32,11 @@ def main() -> None:
     from driftlab.gym import rollout  # registers driftlab/Drift-*-v0; a clear error without the [gym] extra
     import gymnasium
 
-    env = gymnasium.make(args.env, action_mode=args.mode)
+    try:
+        env = gymnasium.make(args.env, action_mode=args.mode)
+    except gymnasium.error.Error as exc:  # an unknown id names the registered ones
+        known = ", ".join(sorted(k for k in gymnasium.registry if k.startswith("driftlab/")))
+        raise DriftlabInputError(f"--env {args.env}: {exc}; driftlab's: {known}") from None
     env.action_space.seed(args.seed)
     episodes = rollout(env, lambda obs, info: env.action_space.sample(), args.episodes, args.seed)
     for i, ep in enumerate(episodes):

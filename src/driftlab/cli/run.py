@@ -36,7 +36,7 @@ def cmd_run(args) -> int:
     path = build_path(cfg.path)
     cfg = resolve_duration(cfg, args.duration, path)
     name = path.name
-    out = args.out if args.out is not None else f"runs/{name}-{cfg.plant.kind}"
+    out = args.out if args.out is not None else f"runs/{name}-{cfg.plant.kind}-{cfg.controller.kind}"
     check_out_dir(out, args.overwrite)
     result = simulate(cfg, progress=None, path=path)
     save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite)
@@ -81,7 +81,7 @@ def register(sub) -> None:
     p = sub.add_parser("run", help="run a controller in closed loop on a path and a plant")
     add_part_args(p)
     p.add_argument("--duration", type=float, help="simulated seconds (default: the config's, else the path's: circle 80, spiral 60)")
-    p.add_argument("--out", help="result folder (default runs/PATH-PLANT)")
+    p.add_argument("--out", help="result folder (default runs/PATH-PLANT-CONTROLLER)")
     p.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     add_config_args(p)
