@@ -335,6 +335,7 @@ def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
         **beta_reference_metrics(c, T),
         "max_abs_lateral_error": float(np.max(np.abs(e_d))),
         "rms_lateral_error": float(np.sqrt(np.mean(e_d ** 2))),
+        "steady_window_s": float(min(STEADY_WINDOW, t[-1] + T - t[0])),  # shorter: the whole run, transient included
         "steady_state_lateral_error": float(np.mean(e_d[steady])),
         "steady_sideslip_deg": float(np.degrees(np.mean(beta[steady]))),
         "steady_yaw_rate": float(np.mean(omega[steady])),

@@ -28,7 +28,7 @@ def _stop_reason(m: dict, cfg) -> str:
 def cmd_run(args) -> int:
     from driftlab.paths import build_path
     from driftlab.results import check_out_dir, save_run
-    from driftlab.sim import resolve_duration, simulate
+    from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
 
     if args.duration is not None and not 0 < args.duration < float("inf"):
         raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
@@ -47,8 +47,10 @@ def cmd_run(args) -> int:
                 if "max_abs_lateral_error" in m else "")
         print(f"{what}: status {m['status']} at t = {m['stopped_at']:.2f} s ({_stop_reason(m, cfg)}){done} -> {out}")
         return EXIT_NOT_HELD
+    window = m.get("steady_window_s", STEADY_WINDOW)
+    steady = "steady" if window >= STEADY_WINDOW else f"steady (the whole {window:g} s run, start included)"
     print(f"{what}: max|e_d| {m['max_abs_lateral_error']:.3f} m, "
-          f"RMS {m['rms_lateral_error']:.3f} m, steady {m['steady_state_lateral_error']:.3f} m, "
+          f"RMS {m['rms_lateral_error']:.3f} m, {steady} {m['steady_state_lateral_error']:.3f} m, "
           f"beta {m['steady_sideslip_deg']:.1f} deg, omega {m['steady_yaw_rate']:.3f} rad/s, "
           f"v {m['steady_speed']:.2f} m/s, status ok -> {out}")
     return 0
