@@ -142,7 +142,7 @@ NOTICE = "from driftlab.models.bicycle import body_rates; body_rates(0.1, 0.2, 1
 def test_a_cold_cache_prints_the_compile_notice_once_then_the_cache_is_used(tmp_path):
     env = {"NUMBA_CACHE_DIR": str(tmp_path)}
     first = _run_in_subprocess(NOTICE, env)
-    assert "driftlab: compiling kernels (first run only) ..." in first.stderr
+    assert "driftlab: compiling kernels (cached for the next runs) ..." in first.stderr
     assert any(tmp_path.rglob("*.nbi"))  # numba's index files: the compiled code was kept
     second = _run_in_subprocess(NOTICE, env)
     assert "compiling" not in second.stderr

@@ -39,7 +39,7 @@ def cli(capsys, argv):
 
 def one_line(err: str, *needles: str) -> str:
     # a cold kernel cache adds its one documented notice line before the message
-    lines = [ln for ln in err.strip().splitlines() if "compiling kernels (first run only)" not in ln]
+    lines = [ln for ln in err.strip().splitlines() if "compiling kernels (cached for the next runs)" not in ln]
     assert len(lines) == 1 and "Traceback" not in err, err
     for n in needles:
         assert n in lines[0], lines[0]

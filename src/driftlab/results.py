@@ -289,12 +289,10 @@ def run_title(metrics: dict, cfg=None) -> str:
     """What a figure shows: path, plant, controller, compensation, and the belief where it differs from the truth."""
     m = metrics
     parts = [f"{m.get('path')} on {m.get('plant')}", f"controller {m.get('controller')}"]
-    if cfg is not None:
-        parts.append(f"compensation {m.get('compensation', cfg.mpc.compensation)}")
-        if cfg.controller.vehicle != cfg.vehicle or cfg.controller.tire != cfg.tire:
-            parts.append(f"road mu {cfg.vehicle.mu:g}, belief mu {cfg.controller.vehicle.mu:g}")
-    elif m.get("compensation"):
+    if m.get("compensation"):  # a controller without error compensation reports none
         parts.append(f"compensation {m['compensation']}")
+    if cfg is not None and (cfg.controller.vehicle != cfg.vehicle or cfg.controller.tire != cfg.tire):
+        parts.append(f"road mu {cfg.vehicle.mu:g}, belief mu {cfg.controller.vehicle.mu:g}")
     if m.get("status") not in (None, "ok") and m.get("stopped_at") is not None:
         parts.append(f"{m['status']} at {m['stopped_at']:.1f} s")
     return ", ".join(parts)

@@ -250,7 +250,8 @@ class ClosedLoop:
             "duration": duration,
         })
         if config is not None:
-            metrics.update({"compensation": summary.get("compensation", config.mpc.compensation),
+            # a controller without error compensation (rwd-drift, a user's) reports none: None, not [mpc]'s
+            metrics.update({"compensation": summary.get("compensation"),
                             "road_mu": config.vehicle.mu, "controller_mu": config.controller.vehicle.mu})
         return SimResult(columns, metrics, config, self.path, predictions, names)
 

@@ -182,7 +182,9 @@ def parse_vary(cfg: Config, text: str) -> tuple[str, list]:
         raise ConfigError(f"{flag} {text!r}: count {count} is more than {MAX_RUNS} runs per sweep")
     if count < 1:
         raise ConfigError(f"{flag} {text!r}: count must be >= 1, got {count}")
-    values = np.linspace(start, stop, count).tolist()
+    # 12 significant digits: the grid's values as written (0.7, not linspace's 0.7000000000000001), in sweep.csv
+    # and in the runs alike
+    values = [float(f"{v:.12g}") for v in np.linspace(start, stop, count)]
     if tp is int:
         values = [int(round(v)) for v in values]
     return name, values

@@ -41,7 +41,8 @@ def cmd_run(args) -> int:
     result = simulate(cfg, progress=None, path=path)
     save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite)
     m = result.metrics
-    what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind} ({m.get('compensation', cfg.mpc.compensation)})"
+    what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
+                                                                              if m.get("compensation") else "")
     if m["status"] != "ok":
         done = (f"; up to then max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m"
                 if "max_abs_lateral_error" in m else "")

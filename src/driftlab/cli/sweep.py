@@ -109,7 +109,7 @@ def cmd_sweep(args) -> int:
     md = summary["e_d_ok_runs"]["max_abs_lateral_error"]
     med = f", median max|e_d| {md['median']:.3f} m" if md["n"] else ""
     print(f"sweep of {len(rows)} runs ({'grid ' + 'x'.join(map(str, definition['shape'])) if definition['mode'] == 'grid' else 'Monte Carlo'}) "
-          f"of {path_name} on {cfg.plant.kind}: success {100 * summary['success_rate']:.0f} %{med}; "
+          f"of {path_name} on {cfg.plant.kind}, controller {cfg.controller.kind}: success {100 * summary['success_rate']:.0f} %{med}; "
           f"{timing['wall_s']:.1f} s on {jobs} worker(s) -> {out}")
     if n_err:
         first = next(r for r in rows if r["status"] == "error")

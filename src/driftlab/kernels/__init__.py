@@ -15,7 +15,7 @@ machine and source version.
   timestamp of the file a kernel is defined in, not of the kernels it calls; the hash makes
   an edit anywhere recompile everything.
 - When a kernel has to be compiled (cold cache), one line goes to stderr first:
-  ``driftlab: compiling kernels (first run only) ...``.
+  ``driftlab: compiling kernels (cached for the next runs) ...``.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ class _CompileNotice(_event.Listener):
             return
         if not self.announced:
             self.announced = True
-            print("driftlab: compiling kernels (first run only) ...", file=sys.stderr, flush=True)
+            print("driftlab: compiling kernels (cached for the next runs) ...", file=sys.stderr, flush=True)
         if self.depth == 0:
             self.t0 = time.perf_counter()
         self.depth += 1
