@@ -3,6 +3,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+BASE := $(VENV)/.installed-base
 OUT ?= runs/circle30
 
 .PHONY: run test venv bench clean
@@ -11,13 +12,18 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 
+# `make run` needs driftlab alone; the tests need every extra (the full install counts for both)
+$(BASE): $(BIN)/python pyproject.toml
+	$(BIN)/pip install -q -e .
+	touch $(BASE)
+
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/pip install -q -e '.[test,compare,dask,anim,gym,fmu]'
-	touch $(STAMP)
+	touch $(STAMP) $(BASE)
 
 venv: $(STAMP)
 
-run: $(STAMP)
+run: $(BASE)
 	$(BIN)/driftlab run circle30 --plant double-track --out $(OUT) --overwrite
 
 test: $(STAMP)
