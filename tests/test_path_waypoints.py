@@ -163,3 +163,19 @@ def test_sample_track_closes_and_has_positive_straights():
     plan = design()
     end = plan.point(plan.length - 1e-9)
     assert math.hypot(end.x, end.y) < 1e-6
+
+
+def test_a_run_past_an_open_paths_end_says_how_far(tmp_path):
+    """An open path continues straight past its end; the metrics say how far the run went there."""
+    from driftlab.config import load_config
+    from driftlab.sim import simulate
+
+    f = tmp_path / "open.csv"
+    f.write_text("x,y\n0,0\n10,0\n20,1\n30,3\n40,6\n")
+    cfg = load_config(None, ['path.kind="waypoints"', f'path.file="{f}"'])
+    r = simulate(cfg, 6.0, progress=False, prediction_times=())
+    past = r.metrics["past_path_end_m"]
+    assert past == pytest.approx(max(0.0, r["s_true"].max() - r.path.length))
+    assert past > 10.0  # about 60 m driven on a path of about 41 m
+    closed = simulate(load_config(None), 1.0, progress=False, prediction_times=())
+    assert "past_path_end_m" not in closed.metrics

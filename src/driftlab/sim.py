@@ -236,6 +236,9 @@ class ClosedLoop:
             by_part = path_metrics(columns, self.path)  # not in the paper: per lap and per section
             metrics.update(by_part["summary"])
             metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
+            if not self.path.closed and math.isfinite(self.path.length):
+                # not in the paper: an open path continues straight past its end; how far the run went there, m
+                metrics["past_path_end_m"] = max(0.0, float(np.nanmax(columns["s_true"])) - self.path.length)
         step_us = step_us[:k_end]
         metrics.update({
             "controller_step_us_median": float(np.median(step_us)) if k_end else None,

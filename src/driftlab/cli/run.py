@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 from driftlab.cli.common import EXIT_NOT_HELD, add_config_args, add_part_args, load_from_args
 from driftlab.errors import DriftlabInputError
@@ -54,6 +55,9 @@ def cmd_run(args) -> int:
           f"RMS {m['rms_lateral_error']:.3f} m, {steady} {m['steady_state_lateral_error']:.3f} m, "
           f"beta {m['steady_sideslip_deg']:.1f} deg, omega {m['steady_yaw_rate']:.3f} rad/s, "
           f"v {m['steady_speed']:.2f} m/s, status ok -> {out}")
+    if m.get("past_path_end_m", 0.0) > 0.0:
+        print(f"driftlab: note: the run went {m['past_path_end_m']:.1f} m past the end of the open path {name} "
+              "(on its final heading); a shorter --duration ends it there", file=sys.stderr)
     return 0
 
 
