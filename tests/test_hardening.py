@@ -620,3 +620,59 @@ def test_a_run_without_a_config_is_saved_with_a_warning_and_animates(tmp_path, c
     assert "config=cfg" in line and not (tmp_path / "r" / "config.toml").exists()
     gif = animate(tmp_path / "r", progress=False)
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_an_import_that_hangs_is_interrupted_after_all(tmp_path):
+    """The deferral inside an import is bounded: a module that takes 20 s to import is interrupted within seconds."""
+    (tmp_path / "hung_module.py").write_text("import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\n"
+                                             "time.sleep(20)\n")
+    script = ("import sys, signal, time\n"
+              "from driftlab.cli import _on_signal\n"
+              "signal.signal(signal.SIGINT, _on_signal)\n"
+              "t0 = time.monotonic()\n"
+              "try:\n"
+              "    import hung_module\n"
+              "except KeyboardInterrupt:\n"
+              "    print(round(time.monotonic() - t0))\n"
+              "    sys.exit(130)\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=30, env=env)
+    assert p.returncode == 130 and 1 <= int(p.stdout) <= 5, (p.stdout, p.stderr)
+
+
+def test_a_sigint_the_caller_ignores_stays_ignored(tmp_path):
+    """driftlab started with SIGINT ignored (a background job of a script, trap '' INT) is not ended by SIGINT."""
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); from driftlab.cli import main; "
+            f"sys.exit(main(['run', 'circle30', '--duration', '3', '--no-plots', '--out', {str(tmp_path / 'o')!r}]))")
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(1.0)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, err
+    assert (tmp_path / "o" / "metrics.json").is_file()
+
+
+def test_only_this_outputs_stale_temps_are_removed(tmp_path, capsys):
+    """Cleaning up after a killed driftlab touches the temporaries of the name being written, and no number
+    that cannot be a pid (a backup's date) counts as a dead writer."""
+    backup = tmp_path / ".emacs.d.old-20190101"
+    backup.mkdir()
+    (backup / "init.el").write_text("mine")
+    huge = tmp_path / ".x.old-99999999999"
+    huge.write_text("mine too")
+    other_stale = tmp_path / f".other.old-{_dead_pid()}"  # another name's leftover: not ours to judge
+    other_stale.mkdir()
+    rc, _, err = cli(capsys, ["run", "circle30", "--out", tmp_path / "run", *SHORT])
+    assert rc == 0, err
+    assert (backup / "init.el").read_text() == "mine" and huge.read_text() == "mine too" and other_stale.is_dir()
+    stale = tmp_path / f".run.old-{_dead_pid()}"
+    stale.mkdir()
+    too_big = tmp_path / ".run.old-20190101"
+    too_big.mkdir()
+    rc, _, err = cli(capsys, ["run", "circle30", "--out", tmp_path / "run", "--overwrite", *SHORT])
+    assert rc == 0, err
+    assert not stale.exists() and too_big.is_dir()

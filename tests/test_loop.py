@@ -99,3 +99,15 @@ def test_record_is_the_frozen_dataclass_it_replaces():
         Fast(1.0, 2.0, 3.0)
     with pytest.raises(TypeError, match="default factory"):
         record(type("Bad", (), {"__annotations__": {"a": "list"}, "a": dataclasses.field(default_factory=list)}))
+    for spec in ({"init": False}, {"kw_only": True}):
+        with pytest.raises(TypeError, match="init=False, kw_only"):
+            record(type("Bad", (), {"__annotations__": {"a": "float"}, "a": dataclasses.field(default=1.0, **spec)}))
+
+    @record
+    class Named:
+        d: float  # a field named like the generated __init__'s local once was
+
+    assert Named(3.0).d == 3.0
+    import inspect
+
+    assert str(inspect.signature(Fast)) == str(inspect.signature(Plain))

@@ -100,20 +100,28 @@ def temp_prefix(name: str) -> str:
     return f".{name}.{os.getpid()}-"
 
 
+PID_MAX = 1 << 22
+"""Linux's largest pid (pid_max at most 2^22): a larger number in a name is not a writer's pid (a date, say)."""
+
+
 def _alive(pid: int) -> bool:
+    """Whether ``pid`` may be a running process (a number that cannot be a pid counts as alive: nothing removed)."""
+    if not 0 < pid <= PID_MAX:
+        return True
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except PermissionError:  # someone else's process
+    except (PermissionError, OverflowError, ValueError):  # someone else's process; not a pid
         return True
     return True
 
 
-def remove_stale_temps(folder: Path) -> None:
-    """Remove driftlab's temporary files and folders in ``folder`` whose writer has gone (killed while saving)."""
+def remove_stale_temps(folder: Path, name: str) -> None:
+    """Remove driftlab's temporary files and folders for ``name`` in ``folder`` (``.NAME.<pid>-...`` and
+    ``.NAME.old-<pid>``) whose writer has gone (killed while saving); nothing of any other name."""
     try:
-        entries = list(folder.iterdir())
+        entries = [e for e in folder.iterdir() if e.name.startswith(f".{name}.")]
     except OSError:
         return
     for entry in entries:
@@ -142,7 +150,7 @@ def atomic_dir(out: str | os.PathLike) -> Iterator[Path]:
     dest = Path(out).resolve()
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
-        remove_stale_temps(dest.parent)
+        remove_stale_temps(dest.parent, dest.name)
         tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(dest.name), suffix=".tmp", dir=dest.parent))
     except OSError as exc:
         raise DriftlabInputError(f"--out {out} cannot be written: {exc.strerror or exc}") from None
@@ -192,7 +200,7 @@ def atomic_file(dest: str | os.PathLike) -> Iterator[Path]:
     removed. Temporary files left by a driftlab that was killed are removed first."""
     dest = Path(dest)
     parent = dest.resolve().parent
-    remove_stale_temps(parent)
+    remove_stale_temps(parent, dest.name)
     tmp = parent / f"{temp_prefix(dest.name)}{os.urandom(4).hex()}.tmp{dest.suffix}"
     try:
         yield tmp

@@ -22,26 +22,31 @@ WHEEL_NAMES = ("fl", "fr", "rl", "rr")
 def record(cls):
     """``@dataclass(frozen=True)`` for the small records a loop makes every step (not in the paper: speed).
 
-    The same frozen dataclass (fields, ``replace``, ``asdict``, equality, hashing, assignment refused), with an
-    ``__init__`` that fills the instance's ``__dict__`` directly instead of one ``object.__setattr__`` per field:
-    0.2 instead of 0.5 us for four fields, a few records per controller step. Fields may have plain defaults.
+    The same frozen dataclass (fields, ``replace``, ``asdict``, equality, hashing, pickling, assignment refused),
+    with an ``__init__`` that fills the instance's ``__dict__`` directly instead of one ``object.__setattr__`` per
+    field: 0.2 instead of 0.5 us for four fields, a few records per controller step. Fields may have plain
+    defaults; a default factory, ``init=False``, ``kw_only``, ``__post_init__`` and ``__slots__`` are refused.
     """
     cls = dataclass(frozen=True)(cls)
     if "__post_init__" in vars(cls) or "__slots__" in vars(cls):
         raise TypeError(f"record {cls.__name__}: no __post_init__ or __slots__")
-    env, params = {}, []
+    env, params, annotations = {}, [], {}
     for f in fields(cls):
-        if f.default_factory is not MISSING:
-            raise TypeError(f"record {cls.__name__}.{f.name}: a default factory is not supported")
+        if f.default_factory is not MISSING or not f.init or f.kw_only or f.name in ("self", "_record_dict"):
+            raise TypeError(f"record {cls.__name__}.{f.name}: a default factory, init=False, kw_only and the names "
+                            "self and _record_dict are not supported")
+        annotations[f.name] = f.type
         if f.default is MISSING:
             params.append(f.name)
         else:
             env[f"_default_{f.name}"] = f.default
             params.append(f"{f.name}=_default_{f.name}")
-    body = "".join(f"    d[{f.name!r}] = {f.name}\n" for f in fields(cls))
-    exec(f"def __init__(self, {', '.join(params)}):\n    d = self.__dict__\n{body}", env)  # noqa: S102
+    body = "".join(f"    _record_dict[{f.name!r}] = {f.name}\n" for f in fields(cls))
+    exec(f"def __init__(self, {', '.join(params)}):\n    _record_dict = self.__dict__\n{body}", env)  # noqa: S102
     init = env["__init__"]
     init.__qualname__ = f"{cls.__qualname__}.__init__"
+    init.__module__ = cls.__module__
+    init.__annotations__ = {**annotations, "return": None}
     cls.__init__ = init
     return cls
 

@@ -182,11 +182,14 @@ def parse_vary(cfg: Config, text: str) -> tuple[str, list]:
         raise ConfigError(f"{flag} {text!r}: count {count} is more than {MAX_RUNS} runs per sweep")
     if count < 1:
         raise ConfigError(f"{flag} {text!r}: count must be >= 1, got {count}")
-    # 12 significant digits: the grid's values as written (0.7, not linspace's 0.7000000000000001), in sweep.csv
-    # and in the runs alike
-    values = [float(f"{v:.12g}") for v in np.linspace(start, stop, count)]
+    grid = np.linspace(start, stop, count)
     if tp is int:
-        values = [int(round(v)) for v in values]
+        values = [int(round(v)) for v in grid]
+    else:
+        # 12 significant digits: the grid's values as written (0.7, not linspace's 0.7000000000000001; 0, not
+        # -1.1e-16), in sweep.csv and in the runs alike
+        scale = max(abs(start), abs(stop))
+        values = [0.0 if abs(v) <= 1e-12 * scale else float(f"{v:.12g}") for v in grid]
     return name, values
 
 

@@ -53,20 +53,39 @@ def _importing(frame) -> bool:
     return False
 
 
+DEFER_S, DEFER_MAX_S = 0.01, 2.0
+"""A signal inside an import is sent again every DEFER_S seconds, for at most DEFER_MAX_S (an import that hangs
+is interrupted after all)."""
+_resends: list = []
+"""The pending resends (threading.Timer), cancelled when main() returns."""
+_deferred_since: dict[int, float] = {}
+
+
+def _send_again(signum: int) -> None:
+    import threading
+
+    timer = threading.Timer(DEFER_S, os.kill, (os.getpid(), signum))
+    timer.daemon = True
+    _resends.append(timer)
+    timer.start()
+
+
 def _on_signal(signum, frame):
-    """SIGINT and SIGTERM: KeyboardInterrupt and :class:`Terminated`, but never inside an import.
+    """SIGINT and SIGTERM: KeyboardInterrupt and :class:`Terminated`, but not inside an import.
 
     Raised inside a C extension's import (numpy's at start-up, matplotlib's when a run's figures
     are drawn), the interrupt can surface as an ImportError with a traceback and exit 1 ("PyCapsule_Import
     could not import module datetime"). Inside an import the signal is sent again 10 ms later
-    instead, until the import is done, and then ends the run with its one line like any other.
+    instead, until the import is done (for at most 2 s), and then ends the run with its one line.
     """
     import signal
-    import threading
+    import time
 
-    if _importing(frame):
-        threading.Timer(0.01, os.kill, (os.getpid(), signum)).start()
+    now = time.monotonic()
+    if _importing(frame) and now - _deferred_since.setdefault(signum, now) < DEFER_MAX_S:
+        _send_again(signum)
         return
+    _deferred_since.pop(signum, None)
     raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
 
@@ -75,12 +94,10 @@ def _resend_swallowed_interrupt(previous_hook):
     cache notifies llvmlite through one while kernels load) is sent again 10 ms later, when the
     main thread is back in Python, so Ctrl-C still ends the run cleanly instead of being lost."""
     import signal
-    import threading
 
     def hook(args):
         if args.exc_type is not None and issubclass(args.exc_type, KeyboardInterrupt):
-            signum = signal.SIGTERM if issubclass(args.exc_type, Terminated) else signal.SIGINT
-            threading.Timer(0.01, os.kill, (os.getpid(), signum)).start()
+            _send_again(signal.SIGTERM if issubclass(args.exc_type, Terminated) else signal.SIGINT)
             return
         previous_hook(args)
 
@@ -93,14 +110,21 @@ def main(argv: list[str] | None = None) -> int:
 
     if threading.current_thread() is not threading.main_thread():
         return _main(argv)
-    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    # a signal the caller ignores (SIG_IGN: `trap '' INT`, a background job of a script) stays ignored
+    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(sig) is not signal.SIG_IGN}
     previous_hook = sys.unraisablehook
     sys.unraisablehook = _resend_swallowed_interrupt(previous_hook)
     try:
         return _main(argv)
     finally:
+        for timer in _resends:
+            timer.cancel()
+        _resends.clear()
+        _deferred_since.clear()
         for sig, handler in previous.items():
-            signal.signal(sig, handler)
+            if handler is not None:  # None: a handler installed from C, which cannot be put back from Python
+                signal.signal(sig, handler)
         sys.unraisablehook = previous_hook
 
 

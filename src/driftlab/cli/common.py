@@ -50,7 +50,8 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True) -> N
 
 
 def load_from_args(args):
-    """The resolved Config: --config, then the shorthands (PATH, --plant, --controller, --compensation), then --set."""
+    """The resolved Config: --config, then the shorthands (PATH, --plant, --controller; the profiles, then
+    --compensation), then --set."""
     from driftlab.config import load_config
     from driftlab.control import profile_sets
     from driftlab.paths import table_for
@@ -66,15 +67,15 @@ def load_from_args(args):
         parts["estimator"] = {"kind": args.estimator}
     sets = []
     if getattr(args, "compensation", None) or getattr(args, "profile", None) or getattr(args, "estimator_profile", None):
-        base = load_config(args.config, [], parts=parts)
+        base = load_config(args.config, list(args.set), parts=parts)  # the kinds, --set included
         controller = base.controller
-        if getattr(args, "compensation", None):  # a kind with its own compensation key takes it from there
-            section = "controller" if hasattr(controller.params, "compensation") else "mpc"
-            sets.append(f'{section}.compensation="{args.compensation}"')
         if getattr(args, "profile", None):
             sets += profile_sets(controller.kind, args.profile)
         if getattr(args, "estimator_profile", None):
             from driftlab.estimators import ESTIMATORS
 
             sets += ESTIMATORS.profile_sets(base.estimator.kind, args.estimator_profile, flag="--estimator-profile")
+        if getattr(args, "compensation", None):  # after the profiles: the flag wins; a kind with its own key takes it
+            section = "controller" if hasattr(controller.params, "compensation") else "mpc"
+            sets.append(f'{section}.compensation="{args.compensation}"')
     return load_config(args.config, [*sets, *args.set], parts=parts)
