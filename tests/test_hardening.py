@@ -46,6 +46,16 @@ def one_line(err: str, *needles: str) -> str:
     return lines[0]
 
 
+@contextlib.contextmanager
+def reaped(p: subprocess.Popen):
+    """The block with the child ``p``; killed on the way out if it is still running (a failed assertion)."""
+    try:
+        yield p
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
 def spawn(*argv, **kw) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "driftlab", *map(str, argv)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kw)
@@ -163,15 +173,12 @@ def test_sigterm_ends_the_sweep_and_its_workers(tmp_path, executor):
     out = tmp_path / "s"
     p = spawn("sweep", "circle30", "--samples", "60", "--seed", "1", "--duration", "30", "--jobs", "2", "--out", out,
               *executor)
-    try:
+    with reaped(p):
         workers = wait_for(lambda: len(children(p.pid)) >= 3 and children(p.pid), 60, "the pool's workers")
         time.sleep(1.0)  # mid-run
         assert p.poll() is None, p.communicate()
         p.send_signal(signal.SIGTERM)
         _, err = p.communicate(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
     assert p.returncode == 143, err
     one_line(err, "terminated", "no partial result")
     wait_for(lambda: not any(_alive(w) for w in workers), 15, f"workers {sorted(workers)} to end")
@@ -230,14 +237,11 @@ def test_killed_while_saving_leaves_a_temp_that_the_next_run_removes(tmp_path, c
     assert cli(capsys, ["run", "circle30", "--out", out, "--duration", "0.5"])[0] == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     p = spawn("run", "circle30", "--out", out, "--overwrite", "--duration", "5")
-    try:
+    with reaped(p):
         temp = wait_for(lambda: [d for d in tmp_path.iterdir() if d.name.startswith(f".run.{p.pid}-")], 60,
                         "the temporary folder")
         p.send_signal(signal.SIGKILL)
         p.wait(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
     assert {q.name: q.read_bytes() for q in out.iterdir()} == before  # the good run intact
     assert temp[0].exists()  # SIGKILL: nobody could clean up
     user_hidden = tmp_path / ".notes"
@@ -256,14 +260,11 @@ def test_sigterm_while_saving_leaves_nothing(tmp_path, capsys):
     assert cli(capsys, ["run", "circle30", "--out", out, "--duration", "0.5"])[0] == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     p = spawn("run", "circle30", "--out", out, "--overwrite", "--duration", "5")
-    try:
+    with reaped(p):
         wait_for(lambda: [d for d in tmp_path.iterdir() if d.name.startswith(f".run.{p.pid}-")], 60,
                  "the temporary folder")
         p.send_signal(signal.SIGTERM)
         _, err = p.communicate(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
     assert p.returncode == 143, err
     one_line(err, "terminated")
     assert {q.name: q.read_bytes() for q in out.iterdir()} == before
@@ -645,13 +646,10 @@ def test_a_sigint_the_caller_ignores_stays_ignored(tmp_path):
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); from driftlab.cli import main; "
             f"sys.exit(main(['run', 'circle30', '--duration', '3', '--no-plots', '--out', {str(tmp_path / 'o')!r}]))")
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
+    with reaped(p):
         time.sleep(1.0)
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=120)
-    finally:
-        if p.poll() is None:
-            p.kill()
     assert p.returncode == 0, err
     assert (tmp_path / "o" / "metrics.json").is_file()
 
