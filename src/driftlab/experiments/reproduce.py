@@ -759,6 +759,9 @@ def reproduce(cfg, out: str | os.PathLike, plants: list[str], jobs: int = 1, qui
             raise DriftlabInputError(f"--plants: unknown plant {p!r}; known: {', '.join(PLANTS.names())}")
     if not plants:
         raise DriftlabInputError("--plants: give at least one plant")
+    if cfg.controller.kind != "paper":  # its sections are the paper's results (the compensation ablation among them)
+        raise DriftlabInputError(f"reproduce runs the paper's controller; the config's [controller] kind is "
+                                 f"{cfg.controller.kind!r} (its section 'beyond the paper' runs sideslip-mpc itself)")
     dest = Path(out)
     if dest.exists() and not dest.is_dir():
         raise DriftlabInputError(f"--out {dest} exists and is not a folder")
