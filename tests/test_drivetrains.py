@@ -254,8 +254,10 @@ def test_compare_configurations_keeps_the_folder_rules(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["drivetrains.json", "drivetrains.md", "drivetrains.png"]
     with pytest.raises(DriftlabInputError, match="already holds a comparison; pass --overwrite"):
         args.func(args)
+    (out / "drivetrains.txt").write_text("the previous version's table")  # replaced with the rest
     args = _compare_parser().parse_args([*argv, "--overwrite"])
     assert args.func(args) == 0
+    assert not (out / "drivetrains.txt").exists()
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("precious")

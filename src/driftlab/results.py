@@ -45,6 +45,8 @@ OUTPUT_SUFFIXES = (".csv", ".json", ".toml", ".png", ".gif", ".mp4", ".md", ".ht
 """What driftlab writes into a result folder; --overwrite replaces only folders made of these."""
 OUTPUT_SUBFOLDERS = ("runs", "figures", "validation")
 """Sub-folders ``driftlab reproduce`` writes."""
+OUTPUT_FILES_BEFORE = ("drivetrains.txt",)
+"""Files earlier versions wrote under other suffixes (compare-configurations' table), replaced like the rest."""
 
 
 def _only_driftlab_outputs(p: Path) -> bool:
@@ -52,7 +54,7 @@ def _only_driftlab_outputs(p: Path) -> bool:
         if entry.is_dir():
             if entry.name not in OUTPUT_SUBFOLDERS:
                 return False
-        elif entry.suffix not in OUTPUT_SUFFIXES:
+        elif entry.suffix not in OUTPUT_SUFFIXES and entry.name not in OUTPUT_FILES_BEFORE:
             return False
     return True
 
