@@ -45,8 +45,8 @@ def cmd_run(args) -> int:
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")
     if m["status"] != "ok":
-        done = (f"; up to then max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m"
-                if "max_abs_lateral_error" in m else "")
+        done = (f"; over the steps logged before it, max|e_d| {m['max_abs_lateral_error']:.3f} m, "
+                f"RMS {m['rms_lateral_error']:.3f} m" if "max_abs_lateral_error" in m else "")
         print(f"{what}: status {m['status']} at t = {m['stopped_at']:.2f} s ({_stop_reason(m, cfg)}){done} -> {out}")
         return EXIT_NOT_HELD
     window = m.get("steady_window_s", STEADY_WINDOW)
