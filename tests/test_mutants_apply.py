@@ -1,0 +1,45 @@
+"""Every mutant of benchmarks/mutation.py still applies to the current source (no test runs).
+
+A mutant whose fragment no longer occurs exactly once is reported ``invalid`` by the tool and
+silently drops out of the score; this keeps the list from going stale when code moves.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "src" / "driftlab"
+
+
+def _load_mutation():
+    spec = importlib.util.spec_from_file_location("driftlab_benchmarks_mutation", ROOT / "benchmarks" / "mutation.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses resolve their module by name
+    spec.loader.exec_module(module)
+    return module
+
+
+MUTANTS = _load_mutation().MUTANTS
+
+
+def test_ids_unique():
+    ids = [m.id for m in MUTANTS]
+    assert len(ids) == len(set(ids))
+
+
+@pytest.mark.parametrize("m", MUTANTS, ids=[m.id for m in MUTANTS])
+def test_mutant_applies(m):
+    path = PACKAGE / m.file
+    assert path.is_file(), f"{m.id}: no file src/driftlab/{m.file}"
+    text = path.read_text()
+    assert m.new != m.old, f"{m.id}: new == old"
+    count = text.count(m.old)
+    assert count == 1, f"{m.id}: fragment occurs {count} times in {m.file}"
+    mutated = text.replace(m.old, m.new)
+    assert mutated != text
+    compile(mutated, str(path), "exec")
