@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
-         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md")
+         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
 
 
@@ -512,6 +512,17 @@ def block_robustness_estimator(path: str) -> str:
     return "\n".join(lines)
 
 
+def block_mutation_retargeted() -> str:
+    """The mutants retargeted to the compiled kernels, as measured (mutation_retargeted.json; docs/testing.md)."""
+    d = _load("mutation_retargeted.json")
+    b = d["by_batch"]
+    survived = [m["id"] for m in d["mutants"] if m.get("status") != "caught"]
+    return (f"**{d['caught']} of {d['judged']} retargeted mutants caught** (batch A {b['A']['caught']}/{b['A']['judged']}, "
+            f"batch B {b['B']['caught']}/{b['B']['judged']}; survived: {', '.join(survived) or 'none'}), measured "
+            f"{d['date_utc'][:10]} at commit {d['commit']} on the {len(d['test_files'])} test files above "
+            f"(`benchmarks/results/mutation_retargeted.json`).")
+
+
 def block_columns() -> str:
     """driftlab.columns.COLUMN_DOCS as a table (docs/columns.md)."""
     from driftlab.columns import COLUMN_DOCS
@@ -552,6 +563,7 @@ BLOCKS = {
     "robustness-estimator-circle30": lambda: block_robustness_estimator("circle30"),
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
     "columns": block_columns,
+    "mutation-retargeted": block_mutation_retargeted,
 }
 
 
