@@ -23,8 +23,10 @@ def add_config_args(p: argparse.ArgumentParser) -> None:
                         "--set controller.vehicle.mu=1.0 (the controller's belief) (repeatable)")
 
 
-def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True) -> None:
-    """PATH (a preset, a path kind or a waypoint CSV), --plant, --controller, --compensation."""
+def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True,
+                  plant_default: str = "the config's, nominal") -> None:
+    """PATH (a preset, a path kind or a waypoint CSV), --plant (``plant_default``: its help's default), --controller,
+    --compensation."""
     from driftlab.control import CONTROLLERS
     from driftlab.plants import PLANTS
 
@@ -32,7 +34,7 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True) -> N
         p.add_argument("path", nargs="?", metavar="PATH",
                        help="reference path: a preset (circle30, spiral, ...), a path kind (circle, ...) or a "
                             "waypoint CSV file; default: the config's [path] (circle30)")
-    p.add_argument("--plant", choices=PLANTS.names(), help="simulated vehicle (default: the config's, nominal)")
+    p.add_argument("--plant", choices=PLANTS.names(), help=f"simulated vehicle (default: {plant_default})")
     p.add_argument("--controller", choices=CONTROLLERS.names(), help="controller kind (default: the config's, paper)")
     from driftlab.estimators import ESTIMATORS
 

@@ -29,6 +29,7 @@ def register(sub) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace the .fmu already in --out")
     p.add_argument("--path", dest="path", metavar="PATH", help="reference path: a preset, a kind or a waypoint file "
                                                                "(default: the config's [path])")
-    add_part_args(p, path_positional=False)
+    add_part_args(p, path_positional=False,
+                  plant_default="double-track for the plant FMU, unless the config's [plant] names another kind")
     add_config_args(p)
     p.set_defaults(func=cmd_export_fmu)
