@@ -58,8 +58,9 @@ NX = NX_PAPER
 NU = NU_AXLES
 OCTAGON_ANGLES = (0.0, 0.25 * math.pi, 0.5 * math.pi, 0.75 * math.pi)
 AXLE_INPUTS = ((U_FXF, U_FYF), (U_FXR, U_FYR))
-_FLOAT = np.dtype(float)
 """(FX index, FY index) of the front and the rear axle."""
+_FLOAT = np.dtype(float)
+"""float64: the arrays solve() passes to the kernel without converting them."""
 
 
 @dataclass
