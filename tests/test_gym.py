@@ -169,3 +169,16 @@ def test_missing_gymnasium_is_one_clear_error(monkeypatch):
     monkeypatch.delitem(sys.modules, "driftlab.gym")
     with pytest.raises(dgym.MissingExtraError, match=r"pip install 'driftlab\[gym\]'"):
         importlib.import_module("driftlab.gym")
+
+
+def test_reward_target_follows_a_paths_drift_profile():
+    """On track-sections the reward asks for the profile's drift in a corner (its sign: the turn's) and grip in the
+    chicane; without a profile, -sign(kappa) beta_ref."""
+    import math
+
+    env = dgym.DriftEnv("track-sections")
+    assert env.beta_target(70.0, 0.05) == pytest.approx(math.radians(-20.0))  # corner 1, left
+    assert env.beta_target(220.0, -0.025) == 0.0  # the chicane's right-hand arc: grip
+    plain = dgym.DriftEnv("circle30")
+    assert plain.beta_target(10.0, 1 / 30) == pytest.approx(-plain.beta_ref)
+    assert plain.beta_target(10.0, -1 / 30) == pytest.approx(plain.beta_ref) and plain.beta_target(10.0, 0.0) == 0.0

@@ -175,7 +175,8 @@ class DriftEnv(gymnasium.Env):
     plant : plant kind shorthand (``"nominal"``, ``"double-track"``); None: the config's.
     episode_seconds : episode length, s (``truncated`` after it); None: [scenario] duration or the path's.
     beta_ref : drift target |beta|, rad; the reward's target is -sign(kappa_r) beta_ref, sideslip
-        opposite to the turn (default 35 deg, the paper's steady circle30 drift).
+        opposite to the turn (default 35 deg, the paper's steady circle30 drift). On a path with a drift
+        profile (not in the paper; docs/paths.md) the target is sign(kappa_r) beta*(s) instead.
     preview : arc lengths ahead of the vehicle's projection at which the curvature is observed, m.
     randomize : ``{key: (low, high)}`` over keys of the true [vehicle] (mu, m, Iz, a, b, r): drawn
         uniformly at each ``reset`` from the env's RNG (domain randomization of the truth only;
@@ -310,17 +311,25 @@ class DriftEnv(gymnasium.Env):
 
     # ------------------------------------------------------------------ pieces
     def reward(self, err: dict[str, float], action: np.ndarray, prev_action: np.ndarray) -> float:
-        """The per-step reward (see the class doc) from the true errors ``err`` (e_d, beta, e_v, kappa_r)."""
+        """The per-step reward (see the class doc) from the true errors ``err`` (e_d, beta, e_v, kappa_r, beta_target)."""
         w, s = self.reward_weights, self.reward_scales
         if not all(math.isfinite(v) for v in err.values()):
             return 0.0
-        beta_star = -math.copysign(self.beta_ref, err["kappa_r"]) if err["kappa_r"] != 0.0 else 0.0
         r = (w["e_d"] * math.exp(-(err["e_d"] / s["e_d"]) ** 2)
-             + w["beta"] * math.exp(-((err["beta"] - beta_star) / s["beta"]) ** 2)
+             + w["beta"] * math.exp(-((err["beta"] - err["beta_target"]) / s["beta"]) ** 2)
              + w["e_v"] * math.exp(-(err["e_v"] / s["e_v"]) ** 2))
         if w["action_rate"]:
             r -= w["action_rate"] * float(np.sum((action - prev_action) ** 2)) / 4.0
         return float(r)
+
+    def beta_target(self, s: float, kappa: float) -> float:
+        """The reward's sideslip target at arc length ``s`` (m) and curvature ``kappa`` (1/m), rad: 0 on a straight."""
+        if kappa == 0.0:
+            return 0.0
+        star = self.path.beta_star(s)
+        if star is None:
+            return -math.copysign(self.beta_ref, kappa)
+        return star if kappa > 0.0 else -star
 
     def _v_ref(self, s: float) -> float:
         v = self.path.v_ref(s)
@@ -334,7 +343,8 @@ class DriftEnv(gymnasium.Env):
             proj = self.path.project(truth.x, truth.y, loop.s_true)  # what the loop's next step computes
             e_d_true, s_true, kappa_true = proj.e_d, proj.s, proj.kappa_r
         status = check_held(truth, e_d_true, loop.limits)
-        truth_err = {"e_d": e_d_true, "beta": truth.beta, "e_v": truth.v - self._v_ref(s_true), "kappa_r": kappa_true}
+        truth_err = {"e_d": e_d_true, "beta": truth.beta, "e_v": truth.v - self._v_ref(s_true), "kappa_r": kappa_true,
+                     "beta_target": self.beta_target(s_true, kappa_true)}
         if status == "diverged":  # nothing finite to observe: the last observation again
             return self._obs_vector(self._meas_errors), status, truth_err
         meas = self._sensor.take(truth)

@@ -14,7 +14,8 @@ from kind ``paper`` (docs/sideslip-mpc.md):
 - anti-windup for saturated steering (``mpc.anti_windup`` forced on by default);
 - beta_ref along the path: ``beta_ref`` degrees in a left turn, mirrored in a right one,
   0 where |kappa| < ``kappa_straight``, moved at most ``beta_rate`` deg/s, so
-  grip -> drift -> grip and a reversal are commanded as ramps;
+  grip -> drift -> grip and a reversal are commanded as ramps; a path's drift profile (a
+  waypoint file's ``beta`` column, or ``[path] beta`` per section) replaces the constant;
 - the yaw-rate reference is eq. 9's minus d(beta_ref)/dt (holding the course while the
   sideslip turns needs omega = kappa v - beta_ref_dot), and, with ``preview``, the horizon
   sees kappa, beta_ref and omega_r at every predicted step (time-varying condensing);
@@ -51,7 +52,8 @@ class SideslipParams(Params):
     SECTION = "controller"
 
     beta_ref: float = param(-30.0, "deg", "sideslip held in a left (kappa > 0) turn; mirrored in a right turn "
-                            "(the drift of a CCW circle has beta < 0)", ge=-60, le=60)
+                            "(the drift of a CCW circle has beta < 0); a path's drift profile ([path] beta, a waypoint "
+                            "file's beta column) replaces it", ge=-60, le=60)
     beta_weight: float = param(3000.0, "-", "output weight on e_beta (issue 10's prototype: 3000 on the circle "
                                "and spiral; profile 'reversal' for a figure-8)", ge=0, le=1e12)
     beta_rate: float = param(60.0, "deg/s", "rate limit of beta_ref (issue 10's prototype: 40-80)", gt=0)
@@ -131,12 +133,14 @@ class SideslipController(HierarchicalController):
         tail = self.preview and params.tail_feedforward
         ws = np.zeros(N_REF_PARAMS + 3 * n - 2 + (4 * Np if tail else 0))
         par = ws[:N_REF_PARAMS]
-        par[R_BETA_STAR], par[R_KAPPA_STRAIGHT], par[R_RATE_STEP] = self.beta_star, params.kappa_straight, self.rate_step
+        par[R_KAPPA_STRAIGHT], par[R_RATE_STEP] = params.kappa_straight, self.rate_step
         par[R_ACCEL_STEP], par[R_T], par[R_ENTRY] = self.accel_step, self.T, float(params.entry_turn_in)
         par[R_TAIL], par[R_MASS], par[R_A], par[R_B] = float(tail), veh.m, veh.a, veh.b
         par[R_NC], par[R_DU_MAX:R_DU_MAX + 4] = self.mp.Nc, self.mpc.du_max[:4]
         par[R_K1], par[R_K2] = self.mp.k1, self.mp.k2
         self._ref_ws = ws
+        self._beta_star_h = np.full(n, self.beta_star)  # the targets' beta* ahead; refilled from a drift profile
+        self._profiled = path.drift is not None
         kappa_h, self._ref_omega, beta_h, u_tail = reference_views(ws, n)
         u_tail = u_tail.reshape((Np, 4)) if tail else None
         # B stays at the measured beta over the horizon (eq. 8); evaluating it at the sideslip asked
@@ -149,27 +153,33 @@ class SideslipController(HierarchicalController):
         self.beta_ref_rate = 0.0
         self._started = False
 
-    def target(self, kappa: float) -> float:
-        """The sideslip asked for at curvature ``kappa``, before the rate limit, rad."""
-        return ramp_target(kappa, self.beta_star, self.params.kappa_straight)
+    def target(self, kappa: float, beta_star: float | None = None) -> float:
+        """The sideslip asked for at curvature ``kappa`` (1/m) where the path asks for ``beta_star`` (rad; None:
+        the constant ``beta_ref``), before the rate limit, rad."""
+        return ramp_target(kappa, self.beta_star if beta_star is None else beta_star, self.params.kappa_straight)
 
     def _ramp(self, beta_ref: float, rate: float, target: float) -> tuple[float, float]:
         """One step of the limiter toward ``target``: (beta_ref, its rate) after T."""
         return ramp(beta_ref, rate, target, self.rate_step, self.accel_step, self.T)
 
-    def beta_ref_ahead(self, kappa: np.ndarray) -> np.ndarray:
-        """The limited beta_ref at steps 0..len(kappa)-1 from the present value, rad."""
-        return ramp_ahead(self.beta_ref, self.beta_ref_rate, np.asarray(kappa, dtype=float), self.beta_star,
-                          self.params.kappa_straight, self.rate_step, self.accel_step, self.T)
+    def beta_ref_ahead(self, kappa: np.ndarray, beta_star: np.ndarray | None = None) -> np.ndarray:
+        """The limited beta_ref at steps 0..len(kappa)-1 from the present value, rad, toward the targets at ``kappa``
+        (1/m) and ``beta_star`` (rad, one a step; None: the constant ``beta_ref``)."""
+        kappa = np.asarray(kappa, dtype=float)
+        star = np.full(len(kappa), self.beta_star) if beta_star is None else np.asarray(beta_star, dtype=float)
+        return ramp_ahead(self.beta_ref, self.beta_ref_rate, kappa, star, self.params.kappa_straight, self.rate_step,
+                          self.accel_step, self.T)
 
     def _tracking(self, meas: Measurement, proj, v_r: float):
         lead = self.params.beta_lead
         k_now = self.path.kappa(proj.s + v_r * lead)
         kappa = self._curvature_ahead(proj.s, v_r, self._n_ahead)
         kappa_target = kappa if lead == 0.0 else self._curvature_ahead(proj.s + v_r * lead, v_r, self._n_ahead)
+        if self._profiled:  # the drift profile at the targets' arc lengths (the offsets kappa_target was read at)
+            self._beta_star_h = self.path.beta_star_ahead(proj.s + v_r * lead, self._offsets)
         x = np.empty(len(self.error_names))
         self.beta_ref, self.beta_ref_rate = sideslip_references(
-            self._ref_ws, x, kappa, kappa_target, self.beta_ref, self.beta_ref_rate, self._started, k_now, proj.psi_r,
+            self._ref_ws, x, kappa, kappa_target, self._beta_star_h, self.beta_ref, self.beta_ref_rate, self._started, k_now, proj.psi_r,
             proj.kappa_r, v_r, proj.e_d, meas.psi, meas.v, meas.omega, meas.beta)
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon
@@ -214,10 +224,10 @@ def tail_feedforward_into(out: np.ndarray, beta: float, v: float, course_rate: n
         out[j] = np.minimum(np.maximum(want, out[j - 1] - du_max), out[j - 1] + du_max)
 
 
-REF_PARAMS = ("beta_star", "kappa_straight", "rate_step", "accel_step", "T", "entry_turn_in", "tail_feedforward", "m",
+REF_PARAMS = ("kappa_straight", "rate_step", "accel_step", "T", "entry_turn_in", "tail_feedforward", "m",
               "a", "b", "Nc", "k1", "k2", "du_max")
 """The constants at the head of the references' workspace (:func:`sideslip_references`); du_max has four entries."""
-(R_BETA_STAR, R_KAPPA_STRAIGHT, R_RATE_STEP, R_ACCEL_STEP, R_T, R_ENTRY, R_TAIL, R_MASS, R_A, R_B, R_NC, R_K1, R_K2,
+(R_KAPPA_STRAIGHT, R_RATE_STEP, R_ACCEL_STEP, R_T, R_ENTRY, R_TAIL, R_MASS, R_A, R_B, R_NC, R_K1, R_K2,
  R_DU_MAX) = range(len(REF_PARAMS))
 N_REF_PARAMS = R_DU_MAX + 4
 
@@ -231,7 +241,8 @@ def reference_views(ws: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.
 
 
 @jit
-def sideslip_references(ws: np.ndarray, x: np.ndarray, kappa: np.ndarray, kappa_target: np.ndarray, beta_ref: float,
+def sideslip_references(ws: np.ndarray, x: np.ndarray, kappa: np.ndarray, kappa_target: np.ndarray,
+                        beta_star: np.ndarray, beta_ref: float,
                         rate: float, started: bool, k_now: float, psi_r: float, kappa_r: float, v_r: float, e_d: float,
                         psi: float, v: float, omega: float, beta: float) -> tuple[float, float]:
     """One step of the sideslip references (not in the paper), in one call: e_phi (eq. 4) and eq. 9's yaw-rate
@@ -239,13 +250,14 @@ def sideslip_references(ws: np.ndarray, x: np.ndarray, kappa: np.ndarray, kappa_
     toward the target at ``k_now`` (1/m; unless it is the first step, or a drift entry waits for the turn-in), then into the
     workspace ``ws`` (its layout: :data:`REF_PARAMS`, then n - 1 curvatures, n - 1 yaw-rate references, n sideslip
     references, and the tail's (Np, 4) input moves with ``tail_feedforward``) the horizon's references from
-    the ``n = len(kappa)`` curvatures ahead (``kappa_target``: where beta_ref's targets are read), and the error
+    the ``n = len(kappa)`` curvatures ahead (``kappa_target`` and ``beta_star``, rad: the curvatures and the drift
+    asked for where beta_ref's targets are read, ``k_now`` and ``beta_star[0]`` the first), and the error
     state (e_d, e_phi, e_v, e_omega, e_beta) into ``x``. Returns beta_ref (rad) and its rate (rad/s)."""
     T = ws[R_T]
     n = kappa.shape[0]
     e_phi = wrap_angle(psi + beta - psi_r)  # eq. 4
     omega_9 = yaw_rate_reference(e_d, e_phi, kappa_r, v_r, ws[R_K1], ws[R_K2])  # eq. 9
-    target = ramp_target(k_now, ws[R_BETA_STAR], ws[R_KAPPA_STRAIGHT])
+    target = ramp_target(k_now, beta_star[0], ws[R_KAPPA_STRAIGHT])
     # not in the paper: a drift entry from grip waits until the car has turned in (entry_turn_in)
     waiting = ws[R_ENTRY] != 0.0 and waits_for_turn_in(beta_ref, rate, target, k_now, omega, omega_9)
     if started and not waiting:
@@ -254,7 +266,7 @@ def sideslip_references(ws: np.ndarray, x: np.ndarray, kappa: np.ndarray, kappa_
     if waiting:  # the horizon sees beta_ref held at 0: when the entry will start is not known
         beta_h[:] = 0.0
     else:
-        ramp_ahead_into(beta_h, beta_ref, rate, kappa_target, ws[R_BETA_STAR], ws[R_KAPPA_STRAIGHT], ws[R_RATE_STEP],
+        ramp_ahead_into(beta_h, beta_ref, rate, kappa_target, beta_star, ws[R_KAPPA_STRAIGHT], ws[R_RATE_STEP],
                         ws[R_ACCEL_STEP], T)
     yaw_rate_ahead(omega_h, omega_9, v_r, kappa, kappa_r, beta_h, T)
     kappa_h[:] = kappa[:n - 1]
@@ -317,22 +329,23 @@ def ramp(beta_ref: float, rate: float, target: float, rate_step: float, accel_st
 
 
 @jit
-def ramp_ahead(beta_ref: float, rate: float, kappa: np.ndarray, beta_star: float, kappa_straight: float,
+def ramp_ahead(beta_ref: float, rate: float, kappa: np.ndarray, beta_star: np.ndarray, kappa_straight: float,
                rate_step: float, accel_step: float, T: float) -> np.ndarray:
-    """The limited beta_ref (rad) at steps 0..len(kappa)-1 from (beta_ref, rate) now, toward the targets at ``kappa``."""
+    """The limited beta_ref (rad) at steps 0..len(kappa)-1 from (beta_ref, rate) now, toward the targets at ``kappa``
+    (1/m) and ``beta_star`` (rad, the drift asked for at each step)."""
     out = np.empty(len(kappa))
     ramp_ahead_into(out, beta_ref, rate, kappa, beta_star, kappa_straight, rate_step, accel_step, T)
     return out
 
 
 @jit
-def ramp_ahead_into(out: np.ndarray, beta_ref: float, rate: float, kappa: np.ndarray, beta_star: float,
+def ramp_ahead_into(out: np.ndarray, beta_ref: float, rate: float, kappa: np.ndarray, beta_star: np.ndarray,
                     kappa_straight: float, rate_step: float, accel_step: float, T: float) -> None:
     """:func:`ramp_ahead` written into ``out`` (len(kappa) entries)."""
     b, r = beta_ref, rate
     out[0] = b
     for j in range(1, len(kappa)):
-        b, r = ramp(b, r, ramp_target(kappa[j], beta_star, kappa_straight), rate_step, accel_step, T)
+        b, r = ramp(b, r, ramp_target(kappa[j], beta_star[j], kappa_straight), rate_step, accel_step, T)
         out[j] = b
 
 

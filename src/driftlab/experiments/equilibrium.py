@@ -109,29 +109,54 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
     }
 
 
+def _run_samples(path, cfg: Config, n: int) -> np.ndarray:
+    """Arc lengths (m) over what the run will drive (v_ref times the run's duration; one lap of a closed path)."""
+    duration = cfg.scenario.duration or path.default_duration
+    return np.linspace(0.0, min(cfg.scenario.v_ref * duration, path.length), n)
+
+
 def path_demand(path, cfg: Config, kappa_straight: float, n: int = 2000) -> float:
     """The largest |kappa| the run will meet (over the arc length v_ref times the run's duration), 1/m."""
-    duration = cfg.scenario.duration or path.default_duration
-    s_end = min(cfg.scenario.v_ref * duration, path.length)
-    kappa = np.array([path.point(s).kappa_r for s in np.linspace(0.0, s_end, n)])
+    kappa = np.array([path.point(s).kappa_r for s in _run_samples(path, cfg, n)])
     k = float(np.max(np.abs(kappa)))
     return k if k >= kappa_straight else 0.0
+
+
+def drift_demands(path, cfg: Config, params, n: int = 2000) -> list[tuple[float, float]]:
+    """(|kappa| 1/m, beta deg) pairs to check for a run of the sideslip controller: its constant beta_ref at the
+    tightest curvature, or, on a path with a drift profile (not in the paper), each sideslip the profile asks for
+    (to 1 deg) at the tightest curvature where it asks for it. Straights and grip (beta 0) ask for no drift."""
+    if path.drift is None:
+        kappa = path_demand(path, cfg, params.kappa_straight, n)
+        return [(kappa, params.beta_ref)] if kappa and params.beta_ref else []
+    s = _run_samples(path, cfg, n)
+    kappa = np.abs([path.point(si).kappa_r for si in s])
+    beta = np.degrees(path.beta_star_ahead(0.0, s))
+    worst: dict[float, tuple[float, float]] = {}
+    for k, b in zip(kappa, beta):
+        if k < params.kappa_straight or b == 0.0:
+            continue
+        key = float(round(b))
+        if key not in worst or k > worst[key][0]:
+            worst[key] = (float(k), float(b))
+    return sorted(worst.values(), key=lambda kb: kb[1])
 
 
 def refuse_without_equilibrium(cfg: Config, params, path) -> None:
     """ConfigError (one line) if the sideslip controller's request has no equilibrium in its own model.
 
     Checked at the tightest curvature of the run (the steering and grip demands both grow with
-    |kappa| at a given beta and v); a path with no curve asks for no drift.
+    |kappa| at a given beta and v), for each sideslip a path's drift profile asks for; a path with no
+    curve asks for no drift.
     """
-    kappa = path_demand(path, cfg, params.kappa_straight)
-    if kappa == 0.0 or params.beta_ref == 0.0:
-        return
-    R, v = 1.0 / kappa, cfg.scenario.v_ref
-    eq = equilibrium(cfg, R, v, params.beta_ref)
-    if not eq["exists"]:
-        raise ConfigError(f"sideslip-mpc: no drift equilibrium at R {R:.1f} m, v {v:g} m/s, beta {params.beta_ref:g} deg "
-                          f"in the controller's model ({eq['reason']}); controller.check_equilibrium=false runs anyway")
+    v = cfg.scenario.v_ref
+    for kappa, beta in drift_demands(path, cfg, params):
+        R = 1.0 / kappa
+        eq = equilibrium(cfg, R, v, beta)
+        if not eq["exists"]:
+            where = " (the path's drift profile)" if path.drift is not None else ""
+            raise ConfigError(f"sideslip-mpc: no drift equilibrium at R {R:.1f} m, v {v:g} m/s, beta {beta:g} deg{where} "
+                              f"in the controller's model ({eq['reason']}); controller.check_equilibrium=false runs anyway")
 
 
 def equilibrium_map(cfg: Config, radii, speeds, betas_deg=None) -> dict:

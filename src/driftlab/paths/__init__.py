@@ -14,27 +14,35 @@ from driftlab.registry import Registry
 
 PATHS = Registry("path", "build(params) -> ReferencePath")
 
-from driftlab.paths.base import (CirclePath, ClothoidThenCirclePath, CurvaturePath, LappedPath, MirroredPath,  # noqa: E402
-                                 PathPoint, Projection, ReferencePath)
+from driftlab.paths.base import (CirclePath, ClothoidThenCirclePath, CurvaturePath, DriftProfile, LappedPath,  # noqa: E402
+                                 MirroredPath, PathPoint, Projection, ReferencePath)
 from driftlab.paths import kinds  # noqa: E402,F401 - registers the kinds
 from driftlab.paths.metrics import path_metrics, sections  # noqa: E402
 from driftlab.paths.table import PATH_COLUMNS, path_table  # noqa: E402
 
 SAMPLE_TRACK = Path(__file__).resolve().parents[1] / "data" / "track.csv"
 """The sample closed track, package data (driftlab/data/track.csv; docs/paths.md): found where driftlab is installed."""
+SAMPLE_TRACK_SECTIONS = SAMPLE_TRACK.with_name("track_sections.csv")
+"""The sample track with a drift profile (a ``beta`` column: drift in the corners and the sweeper, grip through
+the chicane; :mod:`driftlab.paths.sample_track`), package data."""
 
 PRESETS: dict[str, dict] = {
     "circle30": {"kind": "circle", "radius": 30.0},
     "spiral": {"kind": "spiral"},
     "figure8": {"kind": "figure8", "radius": 20.0},
     "track": {"kind": "waypoints", "file": str(SAMPLE_TRACK)},
+    "track-sections": {"kind": "waypoints", "file": str(SAMPLE_TRACK_SECTIONS)},
 }
-"""Named ``[path]`` tables: the paper's two paths, a 20 m figure-8 and the sample track (not in the paper)."""
+"""Named ``[path]`` tables: the paper's two paths, a 20 m figure-8 and the sample track, plain and with drift
+and grip sections (not in the paper)."""
 
 
 def build_path(part) -> ReferencePath:
     """The path of a config's ``[path]`` (a :class:`driftlab.config.PartConfig`)."""
-    return PATHS[part.kind].build(part.params)
+    path = PATHS[part.kind].build(part.params)
+    if isinstance(part.params, kinds.PathParams):
+        path = kinds.with_drift_sections(path, part.params)
+    return path
 
 
 def table_for(name: str) -> dict:
@@ -62,6 +70,6 @@ def make_path(table: str | dict) -> ReferencePath:
     return build_path(load_config(None, [], parts={"path": table_for(table) if isinstance(table, str) else dict(table)}).path)
 
 
-__all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "build_path", "make_path", "table_for", "path_table", "path_metrics", "sections",
-           "PATH_COLUMNS", "ReferencePath", "LappedPath", "CurvaturePath", "CirclePath", "ClothoidThenCirclePath",
+__all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "SAMPLE_TRACK_SECTIONS", "build_path", "make_path", "table_for", "path_table", "path_metrics", "sections",
+           "PATH_COLUMNS", "ReferencePath", "DriftProfile", "LappedPath", "CurvaturePath", "CirclePath", "ClothoidThenCirclePath",
            "MirroredPath", "PathPoint", "Projection"]

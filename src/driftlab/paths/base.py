@@ -186,6 +186,45 @@ def curve_kappa_ahead(s: float, ds: np.ndarray, tab: np.ndarray, geo: np.ndarray
     return out
 
 
+class DriftProfile:
+    """Not in the paper: the drift angle beta* asked for along a path, in the convention of the sideslip-reference
+    controller's ``beta_ref`` (the sideslip held in a left turn, mirrored in a right one; 0 asks for grip; on a
+    straight the controller asks for 0 whatever the profile says).
+
+    ``s`` (m, ascending, from 0) and ``beta_deg`` (deg) are knots: ``steps`` holds each value from its knot to
+    the next (``[path] beta``, per section), else beta* is linear between knots (a waypoint file's ``beta``
+    column). ``period`` (m): a closed path's lap length, the profile repeating every lap; None: past the last
+    knot its value holds.
+    """
+
+    def __init__(self, s, beta_deg, steps: bool, period: float | None = None):
+        self.s = np.asarray(s, dtype=float)
+        self.beta = np.radians(np.asarray(beta_deg, dtype=float))
+        self.steps = steps
+        self.period = period
+        if self.s.ndim != 1 or self.s.shape != self.beta.shape or len(self.s) == 0:
+            raise ValueError("a drift profile needs as many arc lengths as values, at least one")
+        if self.s[0] != 0.0 or np.any(np.diff(self.s) <= 0.0):
+            raise ValueError("a drift profile's arc lengths must start at 0 and increase")
+        if period is not None and self.s[-1] >= period:
+            raise ValueError(f"a drift profile's arc lengths must lie within the lap ({period:g} m)")
+
+    def ahead(self, s: float, ds) -> np.ndarray:
+        """beta* (rad) at arc lengths ``s + ds`` (m)."""
+        at = s + np.atleast_1d(np.asarray(ds, dtype=float))
+        if self.period is not None:
+            at = at - np.floor(at / self.period) * self.period
+        if self.steps:
+            return self.beta[np.maximum(np.searchsorted(self.s, at, side="right") - 1, 0)]
+        if self.period is not None:  # linear across the lap's end, back to the first knot
+            return np.interp(at, np.append(self.s, self.period), np.append(self.beta, self.beta[0]))
+        return np.interp(at, self.s, self.beta)
+
+    def at(self, s: float) -> float:
+        """beta* (rad) at arc length ``s`` (m)."""
+        return float(self.ahead(s, 0.0)[0])
+
+
 class ReferencePath:
     """What a controller and the closed loop need of a path (every path kind derives from this).
 
@@ -225,6 +264,19 @@ class ReferencePath:
         if self.v_ref(s) is None:
             return None
         return np.array([self.v_ref(s + d) for d in np.atleast_1d(np.asarray(ds, dtype=float))])
+
+    drift: DriftProfile | None = None
+    """Not in the paper: the drift angle asked for along the path (a waypoint file's ``beta`` column, or
+    ``[path] beta``), read by the sideslip-reference controller; None: its own constant ``beta_ref``."""
+
+    def beta_star(self, s: float) -> float | None:
+        """The drift angle beta* asked for at ``s`` (rad; the value in a left turn, mirrored in a right one by
+        the controller, 0: grip); None where the path has no drift profile. Not in the paper."""
+        return None if self.drift is None else self.drift.at(s)
+
+    def beta_star_ahead(self, s: float, ds) -> np.ndarray | None:
+        """beta* (rad) at arc lengths ``s + ds``; None when the path has no drift profile. Not in the paper."""
+        return None if self.drift is None else self.drift.ahead(s, ds)
 
     def project(self, x: float, y: float, s_guess: float) -> Projection:
         """The point of the path closest to (x, y) (m), searched near ``s_guess`` (m) by Newton's
@@ -436,6 +488,7 @@ class MirroredPath(ReferencePath):
         self.default_duration = inner.default_duration
         self.length = inner.length
         self.closed = inner.closed
+        self.drift = inner.drift  # beta* is given for a left turn: the mirror's right turns mirror it already
 
     def point(self, s: float) -> PathPoint:
         p = self.inner.point(s)

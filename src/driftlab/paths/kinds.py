@@ -16,9 +16,40 @@ import numpy as np
 from driftlab.config import Params, param
 from driftlab.errors import ConfigError
 from driftlab.paths import PATHS
-from driftlab.paths.base import CirclePath, ClothoidThenCirclePath, CurvaturePath, MirroredPath, ReferencePath
+from driftlab.paths.base import (CirclePath, ClothoidThenCirclePath, CurvaturePath, DriftProfile, MirroredPath,
+                                 ReferencePath)
 
 DIRECTIONS = ("ccw", "cw")
+
+
+@dataclass(frozen=True)
+class PathParams(Params):
+    """What every path kind takes: the drift asked for along it, per section (not in the paper). A kind whose
+    parameters derive from this gets ``beta_from``/``beta`` applied by :func:`driftlab.paths.build_path`."""
+
+    SECTION = "path"
+
+    beta_from: list[float] = param([], "m", "not in the paper: arc lengths where each drift section starts, from 0, "
+                                   "increasing (per lap on a closed path); with beta", ge=0)
+    beta: list[float] = param([], "deg", "not in the paper: the sideslip sideslip-mpc holds in each section's left "
+                              "turns, mirrored in right turns (0: grip); empty: the controller's beta_ref everywhere",
+                              ge=-60, le=60)
+
+
+def with_drift_sections(path: ReferencePath, p: PathParams) -> ReferencePath:
+    """``path`` with ``[path] beta_from``/``beta`` as its drift profile (held from each section's start), checked."""
+    if not p.beta and not p.beta_from:
+        return path
+    if len(p.beta) != len(p.beta_from):
+        raise ConfigError(f"path.beta has {len(p.beta)} value(s) and path.beta_from {len(p.beta_from)}: "
+                          f"give one section start (m) for each sideslip (deg)")
+    if path.drift is not None:
+        raise ConfigError("path.beta is given twice: the waypoint file has a beta column; drop one of them")
+    try:
+        path.drift = DriftProfile(p.beta_from, p.beta, steps=True, period=path.length if path.closed else None)
+    except ValueError as e:
+        raise ConfigError(f"path.beta_from: {e}") from None
+    return path
 
 
 def _turning(path: ReferencePath, direction: str) -> ReferencePath:
@@ -27,7 +58,7 @@ def _turning(path: ReferencePath, direction: str) -> ReferencePath:
 
 
 @dataclass(frozen=True)
-class CircleParams(Params):
+class CircleParams(PathParams):
     """A circle through the origin, tangent to +x."""
 
     SECTION = "path"
@@ -44,7 +75,7 @@ def build_circle(p: CircleParams) -> ReferencePath:
 
 
 @dataclass(frozen=True)
-class SpiralParams(Params):
+class SpiralParams(PathParams):
     """The paper's variable-curvature spiral: curvature linear in arc length, then held as a circle."""
 
     SECTION = "path"
@@ -74,7 +105,7 @@ def _curvature_of_radius(name: str, radius: float) -> float:
 
 
 @dataclass(frozen=True)
-class ClothoidParams(Params):
+class ClothoidParams(PathParams):
     """A clothoid: curvature linear in arc length from 1/radius_start to 1/radius_end over ``length``,
     then (``hold``) held as a circle, or the path ends (and continues straight past its end). Not in the paper
     (its spiral is this kind with 30 m -> 18 m over 240 m, held)."""
@@ -126,7 +157,7 @@ def figure8_lobe(radius: float, transition: float) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class Figure8Params(Params):
+class Figure8Params(PathParams):
     """Two circles of ``radius`` meeting at the start point, driven left lobe then right lobe (``ccw``; ``cw``:
     right first), the curvature ramped linearly from +1/radius to -1/radius over ``transition`` centred on
     each crossing, so the drift reverses there. Not in the paper."""
@@ -158,7 +189,7 @@ def build_figure8(p: Figure8Params) -> ReferencePath:
 
 
 @dataclass(frozen=True)
-class WaypointsParams(Params):
+class WaypointsParams(PathParams):
     """A path through the waypoints of a CSV file (columns x, y in m, optional v in m/s), smoothed by a
     cubic spline and parametrised by arc length. Not in the paper."""
 

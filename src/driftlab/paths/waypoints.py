@@ -1,11 +1,15 @@
 """A path through waypoints read from a CSV file: a cubic smoothing spline, parametrised by arc length.
 
-Not in the paper. The file has a header naming its columns, ``x,y`` or ``x,y,v`` (m, m, m/s), one
-waypoint a row, in driving order; blank lines and lines starting with ``#`` are skipped. The
+Not in the paper. The file has a header naming its columns, ``x,y`` and optionally ``v`` and ``beta``
+(m, m, m/s, deg), one waypoint a row, in driving order; blank lines and lines starting with ``#`` are
+skipped. The
 spline (``scipy.interpolate.splprep``, periodic when the path is closed) goes through every
 waypoint when ``smoothing`` is 0, else within about ``smoothing`` m RMS of them. Its heading
 and curvature are the spline's own (first and second derivatives), not finite differences.
-A ``v`` column is the speed profile ``v_ref(s)``, linear in arc length between waypoints.
+A ``v`` column is the speed profile ``v_ref(s)``, linear in arc length between waypoints. A ``beta``
+column is the drift profile (:class:`driftlab.paths.base.DriftProfile`): the sideslip the
+``sideslip-mpc`` controller is asked to hold in a left turn there (mirrored in a right turn, 0: grip),
+linear in arc length between waypoints.
 
 Bad files raise :class:`driftlab.errors.DriftlabInputError` with one line naming the file, the
 row (waypoints counted from 1) and its line in the file.
@@ -20,7 +24,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline, splev, splprep
 
 from driftlab.errors import DriftlabInputError
-from driftlab.paths.base import LappedPath, PathPoint
+from driftlab.paths.base import DriftProfile, LappedPath, PathPoint
 
 MIN_SPACING = 1e-3
 """Consecutive waypoints closer than this (m) are a repeated point."""
@@ -29,8 +33,15 @@ SUBDIVISIONS = 8
 """Arc-length quadrature cells per spline interval (5-point Gauss-Legendre in each)."""
 
 
-def read_waypoints(file: str | Path) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
-    """(xy of shape (n, 2) in m, v in m/s or None, the file line of each row) from a waypoint CSV."""
+OPTIONAL_COLUMNS = ("v", "beta")
+"""Columns a waypoint file may add to x, y: the speed (m/s) and the drift angle asked for (deg)."""
+BETA_LIMIT = 60.0
+"""Largest |beta| (deg) a waypoint file may ask for, as [controller] beta_ref."""
+
+
+def read_waypoints(file: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """(xy of shape (n, 2) in m, the optional columns present (``v`` m/s, ``beta`` deg), the file line of each
+    row) from a waypoint CSV."""
     p = Path(file)
     try:
         text = p.read_text(encoding="utf-8")
@@ -50,8 +61,11 @@ def read_waypoints(file: str | Path) -> tuple[np.ndarray, np.ndarray | None, np.
         fields = [f.strip() for f in line.split(",")]
         if header is None:
             header = [f.lower() for f in fields]
-            if sorted(header) not in (["x", "y"], ["v", "x", "y"]):
-                raise DriftlabInputError(f"{p} line {lineno}: the header must name the columns x,y or x,y,v, got {line!r}")
+            extra = set(header) - {"x", "y"}
+            if (len(set(header)) != len(header) or not {"x", "y"} <= set(header)
+                    or not extra <= set(OPTIONAL_COLUMNS)):
+                raise DriftlabInputError(f"{p} line {lineno}: the header must name the columns x,y and optionally "
+                                         f"v and beta, each once, got {line!r}")
             continue
         row = len(rows) + 1
         if len(fields) != len(header):
@@ -68,7 +82,7 @@ def read_waypoints(file: str | Path) -> tuple[np.ndarray, np.ndarray | None, np.
         rows.append(values)
         lines.append(lineno)
     if header is None:
-        raise DriftlabInputError(f"waypoint file {p} is empty: expected a header x,y[,v] and at least 4 rows")
+        raise DriftlabInputError(f"waypoint file {p} is empty: expected a header x,y[,v][,beta] and at least 4 rows")
     data = np.array(rows, dtype=float).reshape(-1, len(header))
     col = {name: data[:, i] for i, name in enumerate(header)}
     xy = np.column_stack((col["x"], col["y"]))
@@ -78,7 +92,14 @@ def read_waypoints(file: str | Path) -> tuple[np.ndarray, np.ndarray | None, np.
         if len(bad):
             i = int(bad[0])
             raise DriftlabInputError(f"{p} row {i + 1} (line {lines[i]}): v = {v[i]:g} m/s must be > 0")
-    return xy, v, np.array(lines)
+    beta = col.get("beta")
+    if beta is not None:
+        bad = np.nonzero(np.abs(beta) > BETA_LIMIT)[0]
+        if len(bad):
+            i = int(bad[0])
+            raise DriftlabInputError(f"{p} row {i + 1} (line {lines[i]}): beta = {beta[i]:g} deg must be within "
+                                     f"+-{BETA_LIMIT:g}")
+    return xy, {k: col[k] for k in OPTIONAL_COLUMNS if k in col}, np.array(lines)
 
 
 def curvature(dx, dy, ddx, ddy):
@@ -88,10 +109,11 @@ def curvature(dx, dy, ddx, ddy):
 
 class SplinePath(LappedPath):
     """The arc-length parametrised spline through waypoints ``xy`` (m), closed or open, with an optional
-    speed ``v`` (m/s) at each waypoint. The path starts at the first waypoint, heading along the spline."""
+    speed ``v`` (m/s) and drift angle ``beta`` (deg, :class:`DriftProfile`) at each waypoint. The path starts at
+    the first waypoint, heading along the spline."""
 
     def __init__(self, name: str, xy: np.ndarray, closed: bool, smoothing: float = 0.0, v: np.ndarray | None = None,
-                 default_duration: float = 100.0):
+                 default_duration: float = 100.0, beta: np.ndarray | None = None):
         self.name = name
         self.default_duration = default_duration
         self.closed = closed
@@ -120,6 +142,8 @@ class SplinePath(LappedPath):
         if closed:
             self.turn_per_lap = 2.0 * math.pi * round(self.turn_per_lap / (2.0 * math.pi))
         self._v = None if v is None else np.asarray(v, dtype=float)
+        if beta is not None:
+            self.drift = DriftProfile(self.waypoint_s, beta, steps=False, period=self.length if closed else None)
 
     def _speed(self, u: np.ndarray) -> np.ndarray:
         dx, dy = splev(u, self._tck, der=1)
@@ -177,7 +201,7 @@ def load_waypoint_path(file: str | Path, smoothing: float = 0.0, closed: str = "
     ``closed`` or ``open`` force it. On a closed path a last waypoint within half a spacing of the first is
     dropped as the first's repeat (the track closes through the first)."""
     p = Path(file)
-    xy, v, lines = read_waypoints(p)
+    xy, extra, lines = read_waypoints(p)
     if len(xy) < 4:
         raise DriftlabInputError(f"{p}: {len(xy)} waypoint(s); at least 4 are needed")
     gaps = np.hypot(*np.diff(xy, axis=0).T)
@@ -186,7 +210,7 @@ def load_waypoint_path(file: str | Path, smoothing: float = 0.0, closed: str = "
     is_closed = closed == "closed" or (closed == "auto" and end_gap <= 1.5 * spacing)
     if is_closed and end_gap <= 0.5 * spacing:
         xy, lines = xy[:-1], lines[:-1]
-        v = None if v is None else v[:-1]
+        extra = {k: c[:-1] for k, c in extra.items()}
         rep = rep[rep < len(xy) - 1]
     if len(rep):
         i = int(rep[0]) + 1
@@ -194,7 +218,7 @@ def load_waypoint_path(file: str | Path, smoothing: float = 0.0, closed: str = "
                                  f"by at least {MIN_SPACING * 1e3:g} mm)")
     if len(xy) < 4:
         raise DriftlabInputError(f"{p}: {len(xy)} distinct waypoint(s); at least 4 are needed")
-    path = SplinePath(p.stem, xy, is_closed, smoothing, v, default_duration)
+    path = SplinePath(p.stem, xy, is_closed, smoothing, extra.get("v"), default_duration, extra.get("beta"))
     s = np.linspace(0.0, path.length, max(int(path.length / 0.1), 10) + 1)
     k = np.abs(path.kappa_table(s))
     worst = int(np.argmax(k))
