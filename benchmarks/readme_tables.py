@@ -491,12 +491,7 @@ def block_robustness_estimator(path: str) -> str:
              "median RMS e_d [m] | failed runs (road μ) | wall [s] |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for name in ESTIMATOR_STUDY[path]:
-        doc = _load(name)
-        d = doc["definition"]
-        ctrl = d["controller"] + (f", profile `{d['profile']}`" if d.get("profile") else "")
-        est = d.get("estimator", "none")
-        est += f", profile `{d['estimator_profile']}`" if d.get("estimator_profile") else ""
-        for c in doc["cells"]:
+        for ctrl, est, d, c, ok in _robustness_cells(name):
             s = c["summary"]
             mx, rms = s["e_d_ok_runs"]["max_abs_lateral_error"], s["e_d_ok_runs"]["rms_lateral_error"]
             by: dict[str, list[float]] = {}
@@ -504,12 +499,132 @@ def block_robustness_estimator(path: str) -> str:
                 if r["status"] != "ok":
                     by.setdefault(r["status"], []).append(r["vehicle.mu"])
             failed = "; ".join(f"{len(v)} {st} ({min(v):.2f}-{max(v):.2f})" for st, v in sorted(by.items())) or "none"
-            ok = sum(r["status"] == "ok" for r in c["rows"])
             runs = f"{s['runs']}" + (f" (seed {d['seed']})" if d.get("seed", 1) != 1 else "")
-            lines.append(f"| {ctrl} | {est} | {c['noise']} | {runs} | {ok} ({100 * s['success_rate']:.1f} %) | "
+            lines.append(f"| {ctrl} | {est} | {c['noise']} | {runs} | {_success(ok, s)} | "
                          f"{_fmt(mx.get('median'))} | {_fmt(mx.get('p90'))} | {_fmt(rms.get('median'))} | {failed} | "
                          f"{s['timing']['wall_s']:.0f} |")
     return "\n".join(lines)
+
+
+def _robustness_cells(name: str):
+    """Each Monte Carlo cell of one robustness_*.json: (controller label, estimator label, definition, cell, runs held)."""
+    doc = _load(name)
+    d = doc["definition"]
+    ctrl = d["controller"] + (f", profile `{d['profile']}`" if d.get("profile") else "")
+    est = d.get("estimator", "none")
+    est += f", profile `{d['estimator_profile']}`" if d.get("estimator_profile") else ""
+    for c in doc["cells"]:
+        yield ctrl, est, d, c, sum(r["status"] == "ok" for r in c["rows"])
+
+
+def _success(ok: int, summary: dict) -> str:
+    return f"{ok} ({100 * summary['success_rate']:.1f} %)"
+
+
+# --------------------------------------------------------------------------- issue 10's acceptance
+
+def _check(measured, op: str, bound) -> bool:
+    """``measured op bound`` (op "≤", "≥" or "=="); a missing measurement fails."""
+    if measured is None or (isinstance(measured, float) and not math.isfinite(measured)):
+        return False
+    return {"≤": measured <= bound, "≥": measured >= bound, "==": measured == bound}[op]
+
+
+def _acceptance_row(criterion: str, checks: list[tuple], extra: bool = False) -> str:
+    """One row: ``checks`` are (quantity, measured, op, bound, measured text, bound text); the verdict is computed,
+    naming the quantities outside their bound. ``extra``: shown beside the criterion, not part of it."""
+    bad = [q for q, m, op, b, _, _ in checks if not _check(m, op, b)]
+    verdict = "met" if not bad else "**not met**: " + ", ".join(bad)
+    names = " / ".join(q for q, *_ in checks)
+    return (f"| {criterion}: {names} | {' / '.join(bt for *_, bt in checks)} | "
+            f"{' / '.join(mt for *_, mt, _ in checks)} | {f'({verdict})' if extra else verdict} |")
+
+
+def _le(quantity: str, x, bound: float, unit: str, spec: str) -> tuple:
+    """A (quantity, measured, "≤", bound, texts) check, the measurement formatted as ``spec`` (".3f" m, ".2f" deg)."""
+    return quantity, x, "≤", bound, ("—" if x is None else f"{x:{spec}}{unit}"), f"≤ {bound:g}{unit}"
+
+
+def _status(r: dict) -> tuple:
+    ok = r["status"] == "ok"
+    return "status", r["status"], "==", "ok", "ok" if ok else f"**{r['status']} at {r['stopped_at']:.1f} s**", "ok"
+
+
+# Issue 10's bounds (double-track plant, controller belief nominal, road mu on the truth).
+ACCEPTANCE_CIRCLE = {"steady_beta_deg": 0.2, "rms": 0.08, "max": 0.5, "steady_e_d": 0.01}
+ACCEPTANCE_SPIRAL = {"rms": 0.1, "steady_beta_deg": 0.3}
+ACCEPTANCE_FIGURE8 = {"laps": 3, "rms": 0.15, "max": 0.6, "beta_outside_reversals_deg": 1.5}
+ACCEPTANCE_FIGURE8_TIGHT = {"rms": 0.25}
+ACCEPTANCE_TRACK = {"max": 1.0}
+ACCEPTANCE_MONTE_CARLO = {"circle30": 200, "figure8": 100, "success_pct": 98.0}
+"""Runs at least, by path; and the success rate at least, %."""
+ACCEPTANCE_MONTE_CARLO_FILES = ("robustness_sideslip_circle30_kalman-belief.json", "robustness_sideslip_figure8_kalman-belief.json",
+                                "robustness_sideslip_circle30_none.json", "robustness_sideslip_figure8_none.json")
+"""The configuration that meets issue 10's Monte Carlo (the extended Kalman filter on the belief model), then the same
+controller without a filter."""
+
+
+def block_sideslip_acceptance() -> str:
+    """Issue 10's acceptance, criterion by criterion, from sideslip_runs.json, beyond.json and the Monte Carlo JSON."""
+    runs = _load("sideslip_runs.json")
+
+    def row(table: str, case: str, controller: str) -> dict:
+        return next(r for r in runs[table] if r["case"] == case and r["controller"] == controller)
+
+    out = ["| criterion | bound | measured | verdict |", "|---|---|---|---|"]
+    b = ACCEPTANCE_CIRCLE
+    for beta in (-20, -30):
+        for mu in ("1.0", "0.6"):
+            r = row("circle_spiral", f"circle mu {mu}", f"sideslip-mpc beta_ref {beta}")
+            out.append(_acceptance_row(f"circle30, β_ref {_signed(beta, 'd')}°, road μ {mu}", [
+                _le("steady \\|β − β_ref\\|", abs(r["steady_beta_minus_ref_deg"]), b["steady_beta_deg"], "°", ".2f"),
+                _le("RMS e_d", r["rms_lateral_error"], b["rms"], " m", ".3f"),
+                _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f"),
+                _le("\\|steady e_d\\|", abs(r["steady_state_lateral_error"]), b["steady_e_d"], " m", ".3f")]))
+    b = ACCEPTANCE_SPIRAL
+    for mu in ("1.0", "0.8"):
+        r = row("circle_spiral", f"spiral mu {mu}", "sideslip-mpc beta_ref -30")
+        out.append(_acceptance_row(f"spiral, β_ref −30°, road μ {mu}", [
+            _status(r), _le("RMS e_d", r["rms_lateral_error"], b["rms"], " m", ".3f"),
+            _le("steady \\|β − β_ref\\|", abs(r["steady_beta_minus_ref_deg"]), b["steady_beta_deg"], "°", ".2f")]))
+    for radius, b in (("20", ACCEPTANCE_FIGURE8), ("17.5", ACCEPTANCE_FIGURE8_TIGHT)):
+        for mu in ("1.0", "0.8"):
+            r = row("figure8", f"figure8 R {radius} v 9 mu {mu}", "sideslip-mpc profile reversal")
+            checks = [_status(r), _le("RMS e_d", r["rms_lateral_error"], b["rms"], " m", ".3f")]
+            if radius == "20":
+                # a figure-8 lap has two crossings; the run starts at one and its last lap ends at one, so
+                # the switches inside the run are 2 * laps - 1 (benchmarks/sideslip_runs.py counts those reached)
+                switches = round(2 * r["laps"]) - 1
+                checks = [("laps", r["laps"], "≥", b["laps"], f"{r['laps']:g}", f"≥ {b['laps']}"),
+                          ("reversals", r["reversals"], "==", switches, f"{r['reversals']} of {switches}",
+                           f"every switch ({switches})"), *checks,
+                          _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f"),
+                          _le("mean \\|β − β_ref\\| outside 2 s after each reversal",
+                              r.get("mean_abs_beta_err_outside_reversals_deg"), b["beta_outside_reversals_deg"], "°", ".2f")]
+            out.append(_acceptance_row(f"figure-8 R {radius} m, 9 m/s, profile `reversal`, road μ {mu}", checks))
+    b = ACCEPTANCE_TRACK
+    r = row("figure8", "track mu 1.0", "sideslip-mpc profile reversal")
+    out.append(_acceptance_row("track (grip and drift sections), profile `reversal`, road μ 1.0",
+                               [_status(r), _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f")]))
+    for r in _load("beyond.json")["rows"]:
+        if r["path"] == "track" and r["controller"] == "sideslip-mpc" and r["road_mu"] < 1.0:
+            out.append(_acceptance_row(f"track, road μ {r['road_mu']:g} (beyond the criterion; beyond.json)",
+                                       [_status(r), _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f")],
+                                       extra=True))
+    b = ACCEPTANCE_MONTE_CARLO
+    for name in ACCEPTANCE_MONTE_CARLO_FILES:
+        for ctrl, est, d, c, ok in _robustness_cells(name):
+            (mu_lo, mu_hi), (m_lo, m_hi) = c["spread"]["vehicle.mu"], c["spread"]["vehicle.m"]
+            filtered = est != "none"
+            how = f"with the extended Kalman filter ({est})" if filtered else "**without a filter** (beside the criterion)"
+            s = c["summary"]
+            out.append(_acceptance_row(
+                f"Monte Carlo {d['path'].replace('figure8', 'figure-8')}, {ctrl} {how}, noise {c['noise']} (road μ {mu_lo:.1f}-{mu_hi:.1f}, "
+                f"m and I_z ±{100 * (m_hi - m_lo) / (m_hi + m_lo):.0f} %)",
+                [("runs", s["runs"], "≥", b[d["path"]], f"{s['runs']}", f"≥ {b[d['path']]}"),
+                 ("success", 100 * s["success_rate"], "≥", b["success_pct"], _success(ok, s), f"≥ {b['success_pct']:g} %")],
+                extra=not filtered))
+    return "\n".join(out)
 
 
 def block_mutation_retargeted() -> str:
@@ -564,6 +679,7 @@ BLOCKS = {
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
     "columns": block_columns,
     "mutation-retargeted": block_mutation_retargeted,
+    "sideslip-acceptance": block_sideslip_acceptance,
 }
 
 

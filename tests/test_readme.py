@@ -29,5 +29,13 @@ def test_every_generated_block_is_current():
 
 def test_the_headline_blocks_are_in_the_readme():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
-    for name in ("circle30", "spiral", "ablation", "validation", "speed", "robustness-mismatch"):
+    for name in ("circle30", "spiral", "ablation", "validation", "speed", "robustness-mismatch", "sideslip-acceptance"):
         assert f"<!-- BEGIN generated: {name} -->" in text, name
+
+
+def test_the_acceptance_verdicts_are_computed_from_the_numbers():
+    rt = _tables()
+    assert rt._acceptance_row("c", [rt._le("max", 0.499, 0.5, " m", ".3f")]) == "| c: max | ≤ 0.5 m | 0.499 m | met |"
+    row = rt._acceptance_row("c", [rt._le("max", 0.501, 0.5, " m", ".3f"), rt._le("RMS", None, 0.1, " m", ".3f")])
+    assert row.endswith("| 0.501 m / — | **not met**: max, RMS |")
+    assert rt._acceptance_row("c", [rt._le("max", 0.6, 0.5, " m", ".3f")], extra=True).endswith("| (**not met**: max) |")
