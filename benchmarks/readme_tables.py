@@ -211,6 +211,7 @@ def block_paths_runs() -> str:
 def _case_label(case: str) -> str:
     """sideslip_runs.json's case names in the docs' words ("circle mu 0.6" -> "circle30, μ 0.6")."""
     out = case.replace("circle mu", "circle30, μ").replace("spiral mu", "spiral, μ").replace("track mu", "track, μ")
+    out = out.replace("track-sections mu", "track-sections, μ")
     out = out.replace("figure8 local path ", "local path ").replace("figure8 ", "").replace(" v 9 mu", ", μ")
     return out
 
@@ -606,6 +607,12 @@ def block_sideslip_acceptance() -> str:
     r = row("figure8", "track mu 1.0", "sideslip-mpc profile reversal")
     out.append(_acceptance_row("track (grip and drift sections), profile `reversal`, road μ 1.0",
                                [_status(r), _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f")]))
+    for mu in ("1.0", "0.8", "0.6"):  # the same track with a drift profile: grip through the chicane as well
+        r = row("figure8", f"track-sections mu {mu}", "sideslip-mpc profile reversal")
+        out.append(_acceptance_row(f"track-sections (drift in the corners, grip through the chicane), profile `reversal`, "
+                                   f"road μ {mu}{'' if mu == '1.0' else ' (beyond the criterion)'}",
+                                   [_status(r), _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f")],
+                                   extra=mu != "1.0"))
     for r in _load("beyond.json")["rows"]:
         if r["path"] == "track" and r["controller"] == "sideslip-mpc" and r["road_mu"] < 1.0:
             out.append(_acceptance_row(f"track, road μ {r['road_mu']:g} (beyond the criterion; beyond.json)",
