@@ -239,7 +239,7 @@ def block_sideslip_circle_spiral() -> str:
     for r in _load("sideslip_runs.json")["circle_spiral"]:
         ok = r["status"] == "ok"
         status = "ok" if ok else f"{r['status']} at {r['stopped_at']:.2f} s"
-        beta = (_signed(r.get("steady_beta_minus_ref_deg")) if "steady_beta_minus_ref_deg" in r
+        beta = (_signed(r.get("steady_beta_error_deg")) if "steady_beta_error_deg" in r
                 else f"(β {_signed(r['steady_sideslip_deg'], '.2f')})") if ok else "—"
         t_max = r.get("t_of_max_abs_lateral_error")
         out.append(f"| {_case_label(r['case'])} | {_controller_label(r['controller'])} | {status} | "
@@ -259,7 +259,7 @@ def block_sideslip_figure8() -> str:
         if not ok:
             out.append(f"{head} {r['status']} at {r['stopped_at']:.2f} s | — | — | — | | | |")
             continue
-        err = r.get("mean_abs_beta_err_outside_reversals_deg")
+        err = r.get("mean_abs_beta_error_outside_reversals_deg")
         out.append(f"{head} ok | {f3(r['max_abs_lateral_error'])} | {f3(r['rms_lateral_error'])} | "
                    f"{'' if err is None else f'{err:.2f}'} | {r['t_of_max_abs_lateral_error']:.2f} | "
                    f"{f3(r['max_abs_lateral_error_after_5s'])} | {f3(r['rms_lateral_error_after_5s'])} |")
@@ -578,7 +578,7 @@ def block_sideslip_acceptance() -> str:
         for mu in ("1.0", "0.6"):
             r = row("circle_spiral", f"circle mu {mu}", f"sideslip-mpc beta_ref {beta}")
             out.append(_acceptance_row(f"circle30, β_ref {_signed(beta, 'd')}°, road μ {mu}", [
-                _le("steady \\|β − β_ref\\|", abs(r["steady_beta_minus_ref_deg"]), b["steady_beta_deg"], "°", ".2f"),
+                _le("steady \\|β − β_ref\\|", abs(r["steady_beta_error_deg"]), b["steady_beta_deg"], "°", ".2f"),
                 _le("RMS e_d", r["rms_lateral_error"], b["rms"], " m", ".3f"),
                 _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f"),
                 _le("\\|steady e_d\\|", abs(r["steady_state_lateral_error"]), b["steady_e_d"], " m", ".3f")]))
@@ -587,21 +587,22 @@ def block_sideslip_acceptance() -> str:
         r = row("circle_spiral", f"spiral mu {mu}", "sideslip-mpc beta_ref -30")
         out.append(_acceptance_row(f"spiral, β_ref −30°, road μ {mu}", [
             _status(r), _le("RMS e_d", r["rms_lateral_error"], b["rms"], " m", ".3f"),
-            _le("steady \\|β − β_ref\\|", abs(r["steady_beta_minus_ref_deg"]), b["steady_beta_deg"], "°", ".2f")]))
+            _le("steady \\|β − β_ref\\|", abs(r["steady_beta_error_deg"]), b["steady_beta_deg"], "°", ".2f")]))
     for radius, b in (("20", ACCEPTANCE_FIGURE8), ("17.5", ACCEPTANCE_FIGURE8_TIGHT)):
         for mu in ("1.0", "0.8"):
             r = row("figure8", f"figure8 R {radius} v 9 mu {mu}", "sideslip-mpc profile reversal")
             checks = [_status(r), _le("RMS e_d", r["rms_lateral_error"], b["rms"], " m", ".3f")]
             if radius == "20":
                 # a figure-8 lap has two crossings; the run starts at one and its last lap ends at one, so
-                # the switches inside the run are 2 * laps - 1 (benchmarks/sideslip_runs.py counts those reached)
+                # the switches inside the run are 2 * laps - 1; the vehicle's drift must reverse at each
+                # (benchmarks/sideslip_runs.py drift_reversals: beta's sign before and after the switch)
                 switches = round(2 * r["laps"]) - 1
                 checks = [("laps", r["laps"], "≥", b["laps"], f"{r['laps']:g}", f"≥ {b['laps']}"),
-                          ("reversals", r["reversals"], "==", switches, f"{r['reversals']} of {switches}",
-                           f"every switch ({switches})"), *checks,
+                          ("switches the drift reversed at", r["drift_reversals"], "==", switches,
+                           f"{r['drift_reversals']} of {r['switches_passed']}", f"every switch ({switches})"), *checks,
                           _le("max \\|e_d\\|", r["max_abs_lateral_error"], b["max"], " m", ".3f"),
                           _le("mean \\|β − β_ref\\| outside 2 s after each reversal",
-                              r.get("mean_abs_beta_err_outside_reversals_deg"), b["beta_outside_reversals_deg"], "°", ".2f")]
+                              r.get("mean_abs_beta_error_outside_reversals_deg"), b["beta_outside_reversals_deg"], "°", ".2f")]
             out.append(_acceptance_row(f"figure-8 R {radius} m, 9 m/s, profile `reversal`, road μ {mu}", checks))
     b = ACCEPTANCE_TRACK
     r = row("figure8", "track mu 1.0", "sideslip-mpc profile reversal")

@@ -74,24 +74,35 @@ def run_on(cfg, path, duration):
     return build_loop(cfg, path).run(duration, prediction_times=(), config=cfg)
 
 
-def summarize(res, reversal_times=(), skip=2.0) -> dict:
+METRIC_KEYS = ("status", "stopped_at", "max_abs_lateral_error", "rms_lateral_error", "steady_state_lateral_error",
+               "steady_sideslip_deg", "failed_steps", "qp_soft_solves", "nr_nonconverged", "steady_beta_error_deg",
+               "mean_abs_beta_error_outside_reversals_deg", "beta_reversals")
+"""What a row takes from the run's metrics.json as it is (beta's errors: driftlab.sim.beta_reference_metrics)."""
+
+
+def summarize(res, reversal_times=()) -> dict:
+    """The run's metrics (METRIC_KEYS) and, with the times the car passed the path's switches, how many of them the
+    vehicle's drift reversed at (:func:`drift_reversals`) and the largest |beta - beta_ref|."""
     c, m = res.columns, res.metrics
-    out = {k: m.get(k) for k in ("status", "stopped_at", "max_abs_lateral_error", "rms_lateral_error",
-                                 "steady_state_lateral_error", "steady_sideslip_deg", "failed_steps",
-                                 "qp_soft_solves", "nr_nonconverged")}
-    if len(c["t"]) and "beta_ref" in c:
-        t = c["t"]
-        steady = t >= t[-1] + res.config.mpc.T - 20.0 - 1e-9
-        err = np.degrees(c["beta"] - c["beta_ref"])
-        out["steady_beta_minus_ref_deg"] = float(np.mean(err[steady]))
-        out["steady_mean_abs_beta_err_deg"] = float(np.mean(np.abs(err[steady])))
-        if reversal_times:
-            calm = np.ones_like(t, dtype=bool)
-            for tr in reversal_times:
-                calm &= ~((t >= tr) & (t < tr + skip))
-            out["mean_abs_beta_err_outside_reversals_deg"] = float(np.mean(np.abs(err[calm])))
-            out["max_abs_beta_err_deg"] = float(np.max(np.abs(err)))
+    out = {k: m.get(k) for k in METRIC_KEYS if k in m}
+    if len(c["t"]) and "beta_ref" in c and reversal_times:
+        out["drift_reversals"] = drift_reversals(c, reversal_times, math.radians(abs(res.config.controller.params.beta_ref)))
+        out["max_abs_beta_err_deg"] = float(np.max(np.abs(np.degrees(c["beta"] - c["beta_ref"]))))
     return out
+
+
+def drift_reversals(c: dict, switch_times, beta_star: float, before=(-1.5, -0.5), after=(1.5, 2.5)) -> int:
+    """How many of the path's switches (times, s) the vehicle's drift reversed at: its mean beta over ``before`` and
+    over ``after`` the switch (s) of opposite signs, each at least half the commanded drift ``beta_star`` (rad)."""
+    t, beta = c["t"], c["beta"]
+    n = 0
+    for ts in switch_times:
+        pre = beta[(t >= ts + before[0]) & (t < ts + before[1])]
+        post = beta[(t >= ts + after[0]) & (t < ts + after[1])]
+        if len(pre) and len(post):
+            b0, b1 = float(np.mean(pre)), float(np.mean(post))
+            n += b0 * b1 < 0.0 and min(abs(b0), abs(b1)) >= 0.5 * beta_star
+    return n
 
 
 def reversal_times(res, switches):
@@ -167,7 +178,7 @@ def cases_figure8(laps=3.0):
                     r = run_on(load_config(None, base + ov), path, dur)
                     rev = reversal_times(r, switches)
                     row = {"case": f"figure8{start} R {R:g} v {v:g} mu {mu}", "controller": name, "laps": laps,
-                           "reversals": len(rev), **summarize(r, rev), **entry_and_laps(r),
+                           "switches_passed": len(rev), **summarize(r, rev), **entry_and_laps(r),
                            "seconds": round(time.time() - t0, 1)}
                     rows.append(row)
                     print(row, file=sys.stderr)
