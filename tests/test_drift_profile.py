@@ -169,3 +169,46 @@ def test_cli_names_a_bad_section_list_in_one_line(capsys):
                "path.beta_from=[0]", "--duration", "0.5", "--no-plots", "--out", "/nonexistent/never-written"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "path.beta has 2 value(s) and path.beta_from 1" in err[0]
+
+
+def _ring(tmp_path, name: str, columns: str, value) -> str:
+    """A closed waypoint circle of R 25 m with extra columns (``value(i)`` their text for waypoint i)."""
+    rows = [(25 * math.sin(t), 25 - 25 * math.cos(t)) for t in np.linspace(0, 2 * math.pi, 72, endpoint=False)]
+    f = tmp_path / name
+    f.write_text(f"x,y,{columns}\n" + "".join(f"{x:.4f},{y:.4f},{value(i)}\n" for i, (x, y) in enumerate(rows)))
+    return str(f)
+
+
+def test_the_equilibrium_check_reads_the_paths_speed_profile(tmp_path):
+    """beta -35 deg on R 25 m has no equilibrium at 10 m/s and has one at 14 m/s (equilibrium()): a file asking for
+    it at v 14 runs, the same file without its v column is refused at [scenario] v_ref 10."""
+    from driftlab.experiments.equilibrium import drift_demands, equilibrium
+
+    cfg0 = load_config(None, ['controller.kind="sideslip-mpc"'])
+    assert not equilibrium(cfg0, 25.0, 10.0, -35.0)["exists"] and equilibrium(cfg0, 25.0, 14.0, -35.0)["exists"]
+    fast = _ring(tmp_path, "fast.csv", "v,beta", lambda i: "14,-35")
+    slow = _ring(tmp_path, "slow.csv", "beta", lambda i: "-35")
+    sets = ['controller.kind="sideslip-mpc"', 'path.kind="waypoints"', "scenario.duration=5"]
+    cfg = load_config(None, sets + [f'path.file="{fast}"'])
+    demands = drift_demands(make_path(fast), cfg, cfg.controller.params)
+    assert {round(v) for _, _, v in demands} == {14} and {round(b) for _, b, _ in demands} == {-35}
+    run([f'path.kind="waypoints"', f'path.file="{fast}"'], 0.2)
+    with pytest.raises(ConfigError, match=r"v 10 m/s, beta -35 deg \(the path's drift profile\)"):
+        run([f'path.kind="waypoints"', f'path.file="{slow}"'], 5.0)
+
+
+def test_a_section_past_the_end_of_an_open_path_is_refused():
+    with pytest.raises(ConfigError, match="past the end of the open path"):
+        make_path({"kind": "clothoid", "hold": False, "beta": [-20.0, 0.0], "beta_from": [0.0, 5000.0]})
+    make_path({"kind": "spiral", "beta": [-20.0, 0.0], "beta_from": [0.0, 5000.0]})  # the spiral never ends
+
+
+@pytest.mark.parametrize("controller, needle", [("sideslip-mpc", "replaced controller.beta_ref"),
+                                                ("paper", "controller paper does not read the path's drift profile")])
+def test_run_notes_who_reads_the_drift_profile(capsys, tmp_path, controller, needle):
+    from driftlab.cli import main
+
+    rc = main(["run", "circle30", "--controller", controller, "--set", "path.beta=[-30, 0]", "--set",
+               "path.beta_from=[0, 50]", "--duration", "0.5", "--no-plots", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert rc == 0 and needle in err and "Traceback" not in err

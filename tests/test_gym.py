@@ -182,3 +182,10 @@ def test_reward_target_follows_a_paths_drift_profile():
     plain = dgym.DriftEnv("circle30")
     assert plain.beta_target(10.0, 1 / 30) == pytest.approx(-plain.beta_ref)
     assert plain.beta_target(10.0, -1 / 30) == pytest.approx(plain.beta_ref) and plain.beta_target(10.0, 0.0) == 0.0
+
+
+def test_reward_asks_for_grip_where_a_spline_is_nearly_straight():
+    """A waypoint spline's straights have |kappa| of 1e-14 to 1e-9: grip, as sideslip-mpc's kappa_straight says."""
+    env = dgym.DriftEnv("track")
+    assert env.beta_target(10.0, 1e-9) == 0.0 and env.beta_target(10.0, -1e-9) == 0.0
+    assert env.beta_target(10.0, 2e-3) == pytest.approx(-env.beta_ref)

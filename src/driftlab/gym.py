@@ -37,6 +37,7 @@ except ModuleNotFoundError as exc:
 from driftlab.config import Config, load_config, with_parts
 from driftlab.control import build_controller
 from driftlab.control.allocation import allocate_axles
+from driftlab.control.sideslip import SideslipParams
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.models.tracking import wrap_angle
 from driftlab.paths import PRESETS, build_path, table_for
@@ -57,6 +58,9 @@ KAPPA_CAP = 1.0
 """Bound of the observed curvature, 1/m (radius 1 m; the circle kind allows radius > 1 m)."""
 DEFAULT_BETA_REF = math.radians(35.0)
 """The paper's steady drift on circle30 (Sec. 4, "Constant Curvature Circular": sideslip 35 deg, opposite to the yaw rate)."""
+STRAIGHT_KAPPA = SideslipParams.kappa_straight
+"""Below this |kappa| (1/m) the reward asks for grip: sideslip-mpc's default ``kappa_straight`` (a waypoint spline's
+straights have |kappa| of 1e-14 to 1e-9, not 0)."""
 DEFAULT_REWARD_WEIGHTS = {"e_d": 0.4, "beta": 0.4, "e_v": 0.2, "action_rate": 0.0}
 DEFAULT_REWARD_SCALES = {"e_d": 1.0, "beta": 0.15, "e_v": 1.0}
 """Widths of the reward's Gaussian terms: m, rad, m/s (not in the paper: a design choice)."""
@@ -323,8 +327,9 @@ class DriftEnv(gymnasium.Env):
         return float(r)
 
     def beta_target(self, s: float, kappa: float) -> float:
-        """The reward's sideslip target at arc length ``s`` (m) and curvature ``kappa`` (1/m), rad: 0 on a straight."""
-        if kappa == 0.0:
+        """The reward's sideslip target at arc length ``s`` (m) and curvature ``kappa`` (1/m), rad: 0 on a straight
+        (|kappa| below sideslip-mpc's default ``kappa_straight``, as that controller asks)."""
+        if abs(kappa) < STRAIGHT_KAPPA:
             return 0.0
         star = self.path.beta_star(s)
         if star is None:

@@ -26,6 +26,18 @@ def _stop_reason(m: dict, cfg) -> str:
     return "the state left the reals"
 
 
+def _note_drift_profile(path, metrics: dict, kind: str) -> None:
+    """A note on stderr when the path carries a drift profile: which controller read it, or that this one did not."""
+    if path.drift is None:
+        return
+    if metrics.get("beta_star_source") == "path":
+        print("driftlab: note: the path's drift profile (path.beta or a beta column) replaced controller.beta_ref",
+              file=sys.stderr)
+    else:
+        print(f"driftlab: note: controller {kind} does not read the path's drift profile (path.beta or a beta column); "
+              "sideslip-mpc does", file=sys.stderr)
+
+
 def cmd_run(args) -> int:
     from driftlab.paths import build_path
     from driftlab.results import check_out_dir, save_run
@@ -42,6 +54,7 @@ def cmd_run(args) -> int:
     result = simulate(cfg, progress=None, path=path)
     save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite)
     m = result.metrics
+    _note_drift_profile(path, m, cfg.controller.kind)
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")
     if m["status"] != "ok":

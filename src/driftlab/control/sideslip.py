@@ -184,6 +184,10 @@ class SideslipController(HierarchicalController):
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon
 
+    def summary(self) -> dict:
+        """The paper controller's summary, and where beta* came from: ``"path"`` (its drift profile) or ``"beta_ref"``."""
+        return {**super().summary(), "beta_star_source": "path" if self._profiled else "beta_ref"}
+
     REFERENCE_NAMES = ("beta_ref",)
 
     def _references_logged(self) -> tuple[float, ...]:

@@ -109,48 +109,56 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
     }
 
 
+def _run_speeds(path, cfg: Config, s: np.ndarray) -> np.ndarray:
+    """The reference speed (m/s) at arc lengths ``s``: the path's speed profile where it has one, else [scenario] v_ref."""
+    v = path.v_ref_ahead(0.0, s)
+    return np.full(len(s), cfg.scenario.v_ref) if v is None else v
+
+
 def _run_samples(path, cfg: Config, n: int) -> np.ndarray:
-    """Arc lengths (m) over what the run will drive (v_ref times the run's duration; one lap of a closed path)."""
+    """Arc lengths (m) over what the run can drive: its duration at the fastest reference speed (the path's speed
+    profile or [scenario] v_ref), one lap of a closed path at most."""
     duration = cfg.scenario.duration or path.default_duration
-    return np.linspace(0.0, min(cfg.scenario.v_ref * duration, path.length), n)
+    lap = path.length if math.isfinite(path.length) else 0.0
+    v_path = _run_speeds(path, cfg, np.linspace(0.0, lap, 200)) if lap else np.array([cfg.scenario.v_ref])
+    v_max = max(cfg.scenario.v_ref, float(np.max(v_path)))
+    return np.linspace(0.0, min(v_max * duration, path.length), n)
 
 
 def path_demand(path, cfg: Config, kappa_straight: float, n: int = 2000) -> float:
-    """The largest |kappa| the run will meet (over the arc length v_ref times the run's duration), 1/m."""
+    """The largest |kappa| the run will meet (over the arc length the run can drive), 1/m."""
     kappa = np.array([path.point(s).kappa_r for s in _run_samples(path, cfg, n)])
     k = float(np.max(np.abs(kappa)))
     return k if k >= kappa_straight else 0.0
 
 
-def drift_demands(path, cfg: Config, params, n: int = 2000) -> list[tuple[float, float]]:
-    """(|kappa| 1/m, beta deg) pairs to check for a run of the sideslip controller: its constant beta_ref at the
-    tightest curvature, or, on a path with a drift profile (not in the paper), each sideslip the profile asks for
-    (to 1 deg) at the tightest curvature where it asks for it. Straights and grip (beta 0) ask for no drift."""
-    if path.drift is None:
-        kappa = path_demand(path, cfg, params.kappa_straight, n)
-        return [(kappa, params.beta_ref)] if kappa and params.beta_ref else []
+def drift_demands(path, cfg: Config, params, n: int = 2000) -> list[tuple[float, float, float]]:
+    """(|kappa| 1/m, beta deg, v m/s) to check for a run of the sideslip controller: at each reference speed of the
+    run (to 0.1 m/s: [scenario] v_ref, or the path's speed profile), each sideslip asked for (its constant beta_ref,
+    or, on a path with a drift profile, not in the paper, each value of the profile to 1 deg) at the tightest
+    curvature where it is asked for. Straights and grip (beta 0) ask for no drift."""
     s = _run_samples(path, cfg, n)
     kappa = np.abs([path.point(si).kappa_r for si in s])
-    beta = np.degrees(path.beta_star_ahead(0.0, s))
-    worst: dict[float, tuple[float, float]] = {}
-    for k, b in zip(kappa, beta):
+    beta = np.full(len(s), params.beta_ref) if path.drift is None else np.degrees(path.beta_star_ahead(0.0, s))
+    speed = _run_speeds(path, cfg, s)
+    worst: dict[tuple[float, float], tuple[float, float, float]] = {}
+    for k, b, v in zip(kappa, beta, speed):
         if k < params.kappa_straight or b == 0.0:
             continue
-        key = float(round(b))
+        key = (float(round(b)), round(float(v), 1))
         if key not in worst or k > worst[key][0]:
-            worst[key] = (float(k), float(b))
-    return sorted(worst.values(), key=lambda kb: kb[1])
+            worst[key] = (float(k), float(b), float(v))
+    return sorted(worst.values(), key=lambda kbv: (kbv[1], kbv[2]))
 
 
 def refuse_without_equilibrium(cfg: Config, params, path) -> None:
     """ConfigError (one line) if the sideslip controller's request has no equilibrium in its own model.
 
     Checked at the tightest curvature of the run (the steering and grip demands both grow with
-    |kappa| at a given beta and v), for each sideslip a path's drift profile asks for; a path with no
-    curve asks for no drift.
+    |kappa| at a given beta and v), for each sideslip a path's drift profile asks for and each speed of
+    its speed profile; a path with no curve asks for no drift.
     """
-    v = cfg.scenario.v_ref
-    for kappa, beta in drift_demands(path, cfg, params):
+    for kappa, beta, v in drift_demands(path, cfg, params):
         R = 1.0 / kappa
         eq = equilibrium(cfg, R, v, beta)
         if not eq["exists"]:

@@ -45,6 +45,9 @@ def with_drift_sections(path: ReferencePath, p: PathParams) -> ReferencePath:
                           f"give one section start (m) for each sideslip (deg)")
     if path.drift is not None:
         raise ConfigError("path.beta is given twice: the waypoint file has a beta column; drop one of them")
+    if not path.closed and math.isfinite(path.length) and p.beta_from[-1] >= path.length:
+        raise ConfigError(f"path.beta_from: a section starts at {p.beta_from[-1]:g} m, past the end of the open path "
+                          f"({path.length:g} m; straight after it, where sideslip-mpc asks for grip)")
     try:
         path.drift = DriftProfile(p.beta_from, p.beta, steps=True, period=path.length if path.closed else None)
     except ValueError as e:
@@ -190,12 +193,12 @@ def build_figure8(p: Figure8Params) -> ReferencePath:
 
 @dataclass(frozen=True)
 class WaypointsParams(PathParams):
-    """A path through the waypoints of a CSV file (columns x, y in m, optional v in m/s), smoothed by a
-    cubic spline and parametrised by arc length. Not in the paper."""
+    """A path through the waypoints of a CSV file (columns x, y in m, optional v in m/s and beta in deg), smoothed by
+    a cubic spline and parametrised by arc length. Not in the paper."""
 
     SECTION = "path"
 
-    file: str = param("", "-", "CSV file of waypoints: header x,y[,v]; relative paths from the working directory")
+    file: str = param("", "-", "CSV file of waypoints: header x,y[,v][,beta]; relative paths from the working directory")
     smoothing: float = param(0.0, "m", "RMS distance the spline may stray from the waypoints (0: through every point)", ge=0)
     closed: str = param("auto", "-", "auto: closed when the last point is within 1.5 spacings of the first | closed | open",
                         choices=("auto", "closed", "open"))
@@ -203,11 +206,11 @@ class WaypointsParams(PathParams):
     duration: float = param(100.0, "s", "default run length on this path", gt=0)
 
 
-@PATHS.register("waypoints", WaypointsParams, doc="a CSV of waypoints (x, y, optional v) through a smoothing spline; closed if the ends meet")
+@PATHS.register("waypoints", WaypointsParams, doc="a CSV of waypoints (x, y, optional v and beta) through a smoothing spline; closed if the ends meet")
 def build_waypoints(p: WaypointsParams) -> ReferencePath:
     from driftlab.paths.waypoints import load_waypoint_path
 
     if not p.file:
-        raise ConfigError("path.file must name a CSV file of waypoints (columns x,y[,v])")
+        raise ConfigError("path.file must name a CSV file of waypoints (columns x,y[,v][,beta])")
     return load_waypoint_path(p.file, smoothing=p.smoothing, closed=p.closed, min_radius=p.min_radius,
                               default_duration=p.duration)
