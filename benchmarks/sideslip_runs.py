@@ -206,17 +206,21 @@ def entry_and_laps(res, entry=5.0) -> dict:
             "rms_lateral_error_after_5s": float(np.sqrt(np.mean(e[late] ** 2))) if late.any() else None}
 
 
-def paper_saturation():
+PAPER_CASES = (("circle30 nominal", []), ("circle30 double-track", DT), ("spiral nominal", ['path.kind="spiral"']),
+               ("spiral double-track", DT + ['path.kind="spiral"']),
+               ("spiral double-track mu 0.8", DT + ['path.kind="spiral"', "vehicle.mu=0.8", "controller.vehicle.mu=1.0"]))
+"""The cases of :func:`paper_saturation`: the paper's circle and spiral, each on both plants, and the spiral at road mu 0.8."""
+PAPER_HANDLINGS = (("paper (eq. 20 of the command)", []), ("mpc.anti_windup", ["mpc.anti_windup=true"]),
+                   ("saturation delivered-lateral", ['controller.saturation="delivered-lateral"']),
+                   ("delivered-lateral + anti_windup", ['controller.saturation="delivered-lateral"', "mpc.anti_windup=true"]))
+"""(name, --set overrides) of each handling of saturated steering :func:`paper_saturation` measures."""
+
+
+def paper_saturation(handlings=PAPER_HANDLINGS):
     """Issue 10 item 4: the paper's controller with each handling of saturated steering, on the paper's cases."""
     rows = []
-    cases = (("circle30 nominal", []), ("circle30 double-track", DT), ("spiral nominal", ['path.kind="spiral"']),
-             ("spiral double-track", DT + ['path.kind="spiral"']),
-             ("spiral double-track mu 0.8", DT + ['path.kind="spiral"', "vehicle.mu=0.8", "controller.vehicle.mu=1.0"]))
-    handlings = (("paper (eq. 20 of the command)", []), ("mpc.anti_windup", ["mpc.anti_windup=true"]),
-                 ("saturation delivered-lateral", ['controller.saturation="delivered-lateral"']),
-                 ("delivered-lateral + anti_windup", ['controller.saturation="delivered-lateral"', "mpc.anti_windup=true"]))
     for hname, hov in handlings:
-        for cname, cov in cases:
+        for cname, cov in PAPER_CASES:
             r = simulate(load_config(None, cov + hov), prediction_times=())
             rows.append({"handling": hname, "case": cname, **summarize(r)})
             print(rows[-1], file=sys.stderr)

@@ -367,8 +367,39 @@ def test_delivered_lateral_torque_gives_the_commanded_body_fx():
     veh, tire = cfg.controller.vehicle, cfg.controller.tire
     d_max = math.radians(cfg.mpc.delta_max)
     theta, FX = -0.64, 900.0  # alpha = theta + delta_max = -1.9 deg: well inside the friction circle
-    st = ctrl._saturated_torque(AxleSteering(-d_max, 123.0, 5, True), FX, theta, veh.Fz_r, 1)
+    st = ctrl._saturated_torque(AxleSteering(-d_max, 123.0, 5, True), FX, -2000.0, theta, veh.Fz_r, 1)
     FXb, FYb, util = axle_body_force(-d_max, st.torque, theta + d_max, veh.Fz_r, veh.mu, *tire.axle(True), veh.r)
     assert util < 1.0 and FXb == pytest.approx(FX, abs=1e-6)
     free = AxleSteering(-0.3, 123.0, 5, True)  # not at the limit: eq. 20's torque is kept
-    assert ctrl._saturated_torque(free, FX, theta, veh.Fz_r, 1) is free
+    assert ctrl._saturated_torque(free, FX, -2000.0, theta, veh.Fz_r, 1) is free
+
+
+def test_projected_torque_is_the_nearest_deliverable_force():
+    """saturation = "projected": at the steering limit the wheel force is the point nearest the command among those
+    the axle delivers there (eq. 2's lateral force, any wheel Fx within mu Fz), found here by brute force."""
+    from driftlab.control.allocation import AxleSteering
+    from driftlab.control.hierarchical import HierarchicalController
+    from driftlab.tires.simple_mf import lateral_force
+
+    cfg = load_config(None, ['controller.saturation="projected"'])
+    ctrl = HierarchicalController(cfg, StraightCurve(), saturation="projected")
+    veh, tire = cfg.controller.vehicle, cfg.controller.tire
+    d_max = math.radians(cfg.mpc.delta_max)
+    theta = -0.63  # alpha = theta + delta_max, about -1.3 deg at -delta_max
+    cap = veh.mu * veh.Fz_r
+    fy = lateral_force(theta + d_max, veh.Fz_r, veh.mu, *tire.axle(True))
+    fx_grid = np.linspace(-cap, cap, 400001)
+    fx_grid = fx_grid[np.hypot(fx_grid, fy) <= cap]  # the chord the axle can deliver at -delta_max
+    cd, sd = math.cos(-d_max), math.sin(-d_max)
+    bx, by = fx_grid * cd - fy * sd, fx_grid * sd + fy * cd  # eq. 17 inverted: body frame
+    for FX, FY in ((300.0, -2600.0), (1300.0, -5000.0), (3000.0, -5000.0), (-800.0, 900.0), (-4000.0, 3500.0)):
+        st = ctrl._saturated_torque(AxleSteering(-d_max, 123.0, 5, True), FX, FY, theta, veh.Fz_r, 1)
+        best = fx_grid[np.argmin(np.hypot(bx - FX, by - FY))]
+        assert st.torque / veh.r == pytest.approx(best, abs=cap * 2.0 / 400000 * 2)
+        eq20 = FX * cd + FY * sd  # eq. 20's wheel Fx, kept wherever it lies on the chord
+        if abs(eq20) < fx_grid[-1]:
+            assert st.torque == pytest.approx(eq20 * veh.r, rel=1e-12)
+    clipped = ctrl._saturated_torque(AxleSteering(-d_max, 0.0, 5, True), 3000.0, -5000.0, theta, veh.Fz_r, 1)
+    assert math.hypot(clipped.torque / veh.r, fy) == pytest.approx(cap, rel=1e-12)  # on the friction circle
+    free = AxleSteering(-0.3, 123.0, 5, True)  # not at the limit: eq. 20's torque is kept
+    assert ctrl._saturated_torque(free, 1300.0, -5000.0, theta, veh.Fz_r, 1) is free

@@ -66,7 +66,10 @@ class PaperControllerParams(Params):
                           "curvature at s + v_r j T and the matching yaw-rate reference at each predicted step j")
     saturation: str = param("command", "-", "torque of an axle at its steering limit: command (eq. 20 of the commanded "
                             "force, the paper) | delivered-lateral (not in the paper: the commanded body FX with the "
-                            "lateral force the tire delivers at the limit)", choices=("command", "delivered-lateral"))
+                            "lateral force the tire delivers at the limit) | projected (not in the paper: eq. 20 of the "
+                            "commanded force projected onto the forces the axle can deliver at the limit, eq. 2's "
+                            "lateral force within the friction circle mu Fz)",
+                            choices=("command", "delivered-lateral", "projected"))
 
 
 @jit
@@ -186,11 +189,11 @@ class HierarchicalController:
         loads = self._loads
         steer = [(df, tf, itf, cf), (dr, tr, itr, cr)]
         full = self._full
-        if self.saturation == "delivered-lateral" or not full:
+        if self.saturation != "command" or not full:
             axles = [AxleSteering(*st) for st in steer]
-            if self.saturation == "delivered-lateral":
-                axles = [self._saturated_torque(st, u[ix], theta[rear], loads[rear], rear)
-                         for rear, ((_, ix, _), st) in enumerate(zip(AXLES, axles))]
+            if self.saturation != "command":
+                axles = [self._saturated_torque(st, u[ix], u[iy], theta[rear], loads[rear], rear)
+                         for rear, ((_, ix, iy), st) in enumerate(zip(AXLES, axles))]
             if not full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
                 axles = [self.drivetrain.restrict(rear, st) for rear, st in enumerate(axles)]
             steer = [(st.delta, st.torque, st.iterations, st.converged) for st in axles]
@@ -229,18 +232,23 @@ class HierarchicalController:
         return allocation_state(meas.beta, meas.omega, meas.v, np.asarray(u, dtype=float), self._half_step, par[A_MASS],
                                 par[A_IZ], par[A_LF], par[A_LR])
 
-    def _saturated_torque(self, st: AxleSteering, FX: float, theta: float, Fz: float, rear: int) -> AxleSteering:
-        """Not in the paper: on an axle at its steering limit, the torque that gives the commanded body
-        FX together with the lateral force the tire delivers there, instead of eq. 20's torque of the
-        commanded (unattainable) force (docs/paper-gaps.md, "wind-up")."""
+    def _saturated_torque(self, st: AxleSteering, FX: float, FY: float, theta: float, Fz: float,
+                          rear: int) -> AxleSteering:
+        """Not in the paper: the torque of an axle at its steering limit under ``saturation`` (docs/paper-gaps.md,
+        "wind-up"), from the commanded body force (FX, FY), N, and the lateral force the tire delivers there.
+        ``delivered-lateral``: the torque that gives the commanded body FX together with that lateral force.
+        ``projected``: eq. 20's torque of the commanded force projected onto the forces the axle can deliver at
+        the limit (:func:`projected_wheel_fx`). Off the limit eq. 20's torque is kept."""
         if abs(st.delta) < self.delta_max - 1e-9:
             return st
         veh = self.vehicle
         B, C = self.tire.axle(bool(rear))
         fy_wheel = lateral_force(theta - st.delta, Fz, veh.mu, B, C)  # eq. 2 at the saturated steering
-        # body FX = Fx cos(delta) - Fy sin(delta) (eq. 17 inverted), solved for the wheel's Fx
-        torque = veh.r * (FX + fy_wheel * math.sin(st.delta)) / math.cos(st.delta)
-        return dataclasses.replace(st, torque=torque)
+        if self.saturation == "projected":
+            fx_wheel = projected_wheel_fx(FX, FY, st.delta, fy_wheel, veh.mu * Fz)
+        else:  # body FX = Fx cos(delta) - Fy sin(delta) (eq. 17 inverted), solved for the wheel's Fx
+            fx_wheel = (FX + fy_wheel * math.sin(st.delta)) / math.cos(st.delta)
+        return dataclasses.replace(st, torque=veh.r * fx_wheel)
 
     def _curvature_ahead(self, s: float, v_r: float, n: int) -> np.ndarray:
         """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper);
@@ -265,6 +273,20 @@ class HierarchicalController:
             # eq. 9's feed-forward part follows the curvature ahead; its feedback part stays frozen
             horizon = HorizonReference(kappa, omega_r + v_r * (kappa - proj.kappa_r))
         return x, omega_r, horizon
+
+
+def projected_wheel_fx(FX: float, FY: float, delta: float, fy_wheel: float, cap: float) -> float:
+    """Not in the paper (``saturation = "projected"``): the wheel-frame Fx, N, of the point nearest the commanded
+    body force (FX, FY), N, among the forces an axle steered at ``delta`` (rad) can deliver: wheel lateral force
+    ``fy_wheel`` (eq. 2 at the limit), wheel Fx free within the friction circle ``cap`` = mu Fz, N.
+
+    Those forces are a chord of the circle along the wheel's x axis; the nearest point of the chord is the
+    command's wheel Fx (eq. 20's, FX cos delta + FY sin delta) clipped to the chord's half length
+    sqrt(cap^2 - fy_wheel^2). Inside the chord eq. 20's torque is kept; past it eq. 20 asks the tire for a force
+    outside its friction circle, which costs it lateral force as well (docs/paper-gaps.md, issue 10 item 4)."""
+    half = math.sqrt(max(cap * cap - fy_wheel * fy_wheel, 0.0))
+    fx = FX * math.cos(delta) + FY * math.sin(delta)
+    return min(max(fx, -half), half)
 
 
 def _no_clock() -> float:
