@@ -417,7 +417,7 @@ def block_saturation_handling() -> str:
     rows = _load("sideslip_runs.json")["paper_saturation"]
     cases = list(dict.fromkeys(r["case"] for r in rows))
     labels = {"mpc.anti_windup": "`mpc.anti_windup`", "saturation delivered-lateral": '`saturation = "delivered-lateral"`',
-              "delivered-lateral + anti_windup": "both"}
+              "delivered-lateral + anti_windup": "both", "saturation projected": '`saturation = "projected"`'}
     out = ["| handling | " + " | ".join(c + (" max / RMS / ss [m]" if i == 0 else "") for i, c in enumerate(cases)) + " |",
            "|---|" + "---|" * len(cases)]
     for handling in dict.fromkeys(r["handling"] for r in rows):

@@ -212,7 +212,8 @@ PAPER_CASES = (("circle30 nominal", []), ("circle30 double-track", DT), ("spiral
 """The cases of :func:`paper_saturation`: the paper's circle and spiral, each on both plants, and the spiral at road mu 0.8."""
 PAPER_HANDLINGS = (("paper (eq. 20 of the command)", []), ("mpc.anti_windup", ["mpc.anti_windup=true"]),
                    ("saturation delivered-lateral", ['controller.saturation="delivered-lateral"']),
-                   ("delivered-lateral + anti_windup", ['controller.saturation="delivered-lateral"', "mpc.anti_windup=true"]))
+                   ("delivered-lateral + anti_windup", ['controller.saturation="delivered-lateral"', "mpc.anti_windup=true"]),
+                   ("saturation projected", ['controller.saturation="projected"']))
 """(name, --set overrides) of each handling of saturated steering :func:`paper_saturation` measures."""
 
 
