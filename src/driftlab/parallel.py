@@ -3,7 +3,8 @@
 Used by ``sweep`` and ``reproduce``. Each task is plain, picklable data; ``fn(task)``
 runs in a worker; a task that raises becomes ``on_error(task, exc)``, and so does a task
 whose worker process died under it, with ``exc`` a :class:`WorkerLost` naming how: the
-other tasks still run. Results come back in task order. On SIGINT or SIGTERM (raised as
+other tasks still run. Results come back in task order; ``on_done(i, result)``, if given, is
+called in this process as each one arrives (in the order they finish: a sweep's journal). On SIGINT or SIGTERM (raised as
 KeyboardInterrupt by the CLI) the workers are ended before the exception goes on.
 """
 
@@ -43,23 +44,33 @@ class ProgressBar:
 
 
 def map_tasks(fn: Callable[[Any], Any], tasks: list, jobs: int, on_error: Callable[[Any, BaseException], Any],
-              dask: str | None = None, label: str = "tasks") -> list:
-    """``[fn(t) for t in tasks]`` on ``jobs`` workers (in this process when jobs == 1 and no Dask)."""
+              dask: str | None = None, label: str = "tasks",
+              on_done: Callable[[int, Any], None] | None = None) -> list:
+    """``[fn(t) for t in tasks]`` on ``jobs`` workers (in this process when jobs == 1 and no Dask);
+    ``on_done(i, result)`` is called here as each result arrives."""
     if not tasks:
         return []
     bar = ProgressBar(len(tasks), label)
+    results: list = [None] * len(tasks)
+
+    def finished(i: int, result: Any) -> None:
+        results[i] = result
+        if on_done is not None:
+            on_done(i, result)
+        bar.tick()
+
     if dask:
-        return _map_dask(fn, tasks, jobs, on_error, dask, bar)
-    if jobs <= 1:
-        out = []
-        for t in tasks:
+        _map_dask(fn, tasks, jobs, on_error, dask, finished)
+    elif jobs <= 1:
+        for i, t in enumerate(tasks):
             try:
-                out.append(fn(t))
+                result = fn(t)
             except Exception as exc:  # noqa: BLE001 - a failed task is a result, never a lost batch
-                out.append(on_error(t, exc))
-            bar.tick()
-        return out
-    return _map_pool(fn, tasks, jobs, on_error, bar)
+                result = on_error(t, exc)
+            finished(i, result)
+    else:
+        _map_pool(fn, tasks, jobs, on_error, finished)
+    return results
 
 
 class WorkerLost(RuntimeError):
@@ -96,7 +107,7 @@ def _tracked(fn, i, task):
         _STARTED[i] = 0
 
 
-def _map_pool(fn, tasks, jobs, on_error, bar) -> list:
+def _map_pool(fn, tasks, jobs, on_error, finished) -> None:
     """Spawned workers, fed a few tasks ahead (a million queued futures would hold gigabytes).
 
     When a worker dies, only its task is lost: that task becomes ``on_error(task, WorkerLost)``,
@@ -107,7 +118,6 @@ def _map_pool(fn, tasks, jobs, on_error, bar) -> list:
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = multiprocessing.get_context("spawn")
-    results: list = [None] * len(tasks)
     pending = list(range(len(tasks)))
     stalled = 0
     while pending:
@@ -132,9 +142,8 @@ def _map_pool(fn, tasks, jobs, on_error, bar) -> list:
                     if isinstance(exc, BrokenProcessPool):
                         broken = True
                         continue
-                    results[i] = on_error(tasks[i], exc) if exc is not None else fut.result()
                     done.add(i)
-                    bar.tick()
+                    finished(i, on_error(tasks[i], exc) if exc is not None else fut.result())
         except BaseException:
             _kill_pool(ex)
             raise
@@ -147,10 +156,8 @@ def _map_pool(fn, tasks, jobs, on_error, bar) -> list:
         if stalled >= 2:  # workers that die before they start anything would be respawned forever
             lost = {i: "its worker processes die before they start a task" for i in pending}
         for i, reason in lost.items():
-            results[i] = on_error(tasks[i], WorkerLost(reason))
-            bar.tick()
+            finished(i, on_error(tasks[i], WorkerLost(reason)))
         pending = [i for i in pending if i not in lost]
-    return results
 
 
 def _lost_tasks(started, workers: dict, unfinished: set[int]) -> dict[int, str]:
@@ -277,7 +284,7 @@ def _signals_deferred():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _map_dask(fn, tasks, jobs, on_error, address, bar) -> list:
+def _map_dask(fn, tasks, jobs, on_error, address, finished) -> None:
     """A loopback LocalCluster (``local``) or the scheduler at ``address``."""
     import logging
 
@@ -311,11 +318,10 @@ def _map_dask(fn, tasks, jobs, on_error, address, bar) -> list:
 
             todo = iter(range(len(tasks)))
             queue = distributed.as_completed([submit(i) for i in itertools.islice(todo, window)])
-            results: list = [None] * len(tasks)
             for fut in queue:
                 i = index.pop(fut.key)
                 if fut.status == "finished":
-                    results[i] = fut.result()
+                    result = fut.result()
                 else:
                     try:
                         exc = fut.exception()
@@ -323,13 +329,12 @@ def _map_dask(fn, tasks, jobs, on_error, address, bar) -> list:
                         exc = e
                     if isinstance(exc, distributed.KilledWorker):
                         exc = WorkerLost("its Dask worker died while running it")
-                    results[i] = on_error(tasks[i], exc)
+                    result = on_error(tasks[i], exc)
                 fut.release()
-                bar.tick()
+                finished(i, result)
                 nxt = next(todo, None)
                 if nxt is not None:
                     queue.add(submit(nxt))
-            return results
         finally:
             client.close()
     finally:

@@ -31,14 +31,20 @@ the other runs go on in a fresh pool.
 
 Output, written atomically into ``--out``: ``sweep.csv`` (one row per run),
 ``sweep.json`` (the definition, a summary and the same rows) and ``sweep.png``.
+
+While the runs go on, each finished row is appended to a journal beside ``--out``
+(:class:`Journal`, ``.OUT.sweep-journal.jsonl``), so that an interrupted sweep resumes
+(``--resume``) with the runs it has not finished; it is removed once the sweep is written.
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import csv
 import io
 import itertools
+import json
 import math
 import os
 import time
@@ -48,7 +54,7 @@ from typing import Any
 import numpy as np
 
 from driftlab.config import BELIEF_TABLES, Config, config_from_dict, key_type, set_nested
-from driftlab.errors import ConfigError
+from driftlab.errors import ConfigError, DriftlabInputError
 from driftlab.parallel import WorkerLost, map_tasks
 from driftlab.signals import STATE_NAMES
 
@@ -402,6 +408,169 @@ def write_sweep(out: str | os.PathLike, rows: list[dict], cols: list[str], defin
     return Path(out)
 
 
+# --------------------------------------------------------------------------- the journal
+
+
+JOURNAL_NAME = ".{}.sweep-journal.jsonl"
+"""The journal of the sweep into folder NAME, beside it (not a temporary name: the next command keeps it)."""
+JOURNAL_FORMAT = "driftlab sweep journal"
+JOURNAL_VERSION = 1
+NOT_COMPARED = ("config_file", "set")
+"""Definition keys a resumed sweep may give differently: how the config was given, not what it resolves to
+(``base_config``, compared)."""
+
+
+def journal_path(out: str | os.PathLike) -> Path:
+    dest = Path(out).resolve()
+    return dest.with_name(JOURNAL_NAME.format(dest.name))
+
+
+def _plain(value: Any) -> Any:
+    """json.dumps' fallback: numpy scalars and arrays as Python numbers and lists."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON")
+
+
+def _line(obj: dict) -> bytes:
+    # NaN and inf as JSON's extension (NaN, Infinity), read back as such: a row's values round-trip exactly
+    return (json.dumps(obj, default=_plain) + "\n").encode("utf-8")
+
+
+def _normal(definition: dict) -> dict:
+    """``definition`` as the journal holds it: through JSON, without the keys that are not compared."""
+    return {k: v for k, v in json.loads(_line(definition)).items() if k not in NOT_COMPARED}
+
+
+def _first_difference(old: Any, new: Any, where: str = "") -> str | None:
+    """The first key whose value differs between two JSON values, as ``key: OLD in the journal, NEW now``."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        for k in [*old, *(k for k in new if k not in old)]:
+            d = _first_difference(old.get(k, "(none)"), new.get(k, "(none)"), f"{where}{k}.")
+            if d:
+                return d
+        return None
+    if old == new:
+        return None
+
+    def short(v: Any) -> str:
+        text = json.dumps(v)
+        return text if len(text) <= 60 else text[:57] + "..."
+
+    return f"{where.rstrip('.')} is {short(old)} in the journal, {short(new)} now"
+
+
+class Journal:
+    """The finished rows of one sweep, kept beside ``--out`` while it runs: JSON lines, the first a header
+    (format, version, the number of runs, the definition), then one row a line (``_timing`` included) in the
+    order the runs finish.
+
+    The file appears (header and first row, written under a temporary name and renamed) when the first run
+    finishes; each further row is one ``write`` of a whole line with its newline. A line without its newline
+    (the process was killed while writing it) is no row: it is ignored when the journal is read, and cut off
+    before the next row is appended. Rows with status ``lost`` are not kept: a resumed sweep runs them again.
+    """
+
+    def __init__(self, path: Path, definition: dict, runs: int, done: dict[int, dict] | None = None,
+                 size: int | None = None):
+        self.path, self.runs = path, runs
+        self.header = {"format": JOURNAL_FORMAT, "version": JOURNAL_VERSION, "runs": runs, "definition": definition}
+        self.done: dict[int, dict] = dict(done or {})
+        self.resumed = len(self.done)
+        self._size = size  # the length of the complete lines of the journal read, None for a new one
+        self._fd: int | None = None
+
+    @classmethod
+    def open(cls, out: str | os.PathLike, definition: dict, runs: int, resume: bool, overwrite: bool) -> "Journal":
+        """The journal of the sweep into ``out``: the one found there with ``resume`` (its definition
+        must be ``definition``'s), else a new one. A journal found without ``resume`` is refused unless
+        ``overwrite`` (it is then replaced when the first run finishes)."""
+        path = journal_path(out)
+        found = cls.read(path)
+        if found is None:
+            return cls(path, definition, runs)
+        header, done, size = found
+        if not resume:
+            if overwrite:
+                return cls(path, definition, runs)
+            raise DriftlabInputError(f"--out {out} has an unfinished sweep ({len(done)} of {header.get('runs')} "
+                                     f"runs finished, in {path}): pass --resume to continue it or --overwrite to "
+                                     "start afresh")
+        diff = _first_difference(_normal(header.get("definition", {})), _normal(definition))
+        if diff is None and header.get("runs") != runs:
+            diff = f"runs is {header.get('runs')} in the journal, {runs} now"
+        if diff:
+            raise DriftlabInputError(f"--resume: the unfinished sweep in {path} is another sweep: {diff}; give "
+                                     "its options again, or drop --resume and pass --overwrite to start afresh")
+        if any(not 0 <= i < runs for i in done):
+            raise DriftlabInputError(f"--resume: {path} holds run {max(done)}, but the sweep has {runs} runs")
+        return cls(path, definition, runs, done, size)
+
+    @staticmethod
+    def read(path: Path) -> tuple[dict, dict[int, dict], int] | None:
+        """(header, {run: row}, length of its complete lines) of the journal at ``path``; None if there is none."""
+        try:
+            data = path.read_bytes()
+        except (FileNotFoundError, NotADirectoryError):
+            return None
+        except OSError as exc:
+            raise DriftlabInputError(f"sweep journal {path} cannot be read: {exc.strerror or exc}") from None
+        *lines, _truncated = data.split(b"\n")  # the part after the last newline: a write cut short, ignored
+        try:
+            header = json.loads(lines[0]) if lines else None
+        except ValueError:
+            header = None
+        if not isinstance(header, dict) or header.get("format") != JOURNAL_FORMAT:
+            raise DriftlabInputError(f"{path} is not a driftlab sweep journal; move it away to run this sweep")
+        if header.get("version") != JOURNAL_VERSION:
+            raise DriftlabInputError(f"{path} is a sweep journal of version {header.get('version')}, this driftlab "
+                                     f"reads version {JOURNAL_VERSION}; pass --overwrite to start afresh")
+        done: dict[int, dict] = {}
+        for n, line in enumerate(lines[1:], start=2):
+            try:
+                row = json.loads(line)
+            except ValueError:
+                row = None
+            if not isinstance(row, dict) or not isinstance(row.get("run"), int) or "status" not in row:
+                raise DriftlabInputError(f"sweep journal {path}: line {n} is not a row; pass --overwrite to "
+                                         "start afresh")
+            done[row["run"]] = row
+        return header, done, sum(len(line) + 1 for line in lines)
+
+    def add(self, row: dict) -> None:
+        """Keep one finished row (not a lost one)."""
+        if row.get("status") == "lost":
+            return
+        line = _line(row)
+        if self._fd is None:
+            if self._size is None:
+                from driftlab.results import atomic_file
+
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                with atomic_file(self.path) as tmp:
+                    tmp.write_bytes(_line(self.header) + line)
+                line = b""
+            else:
+                os.truncate(self.path, self._size)  # a last line cut short
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        view = memoryview(line)
+        while view:  # a write to a file is whole but for a full disk: then the rest, or the error
+            view = view[os.write(self._fd, view):]
+        self.done[row["run"]] = row
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def remove(self) -> None:
+        """The sweep is written: the journal goes."""
+        self.close()
+        with contextlib.suppress(FileNotFoundError):
+            self.path.unlink()
+
+
+
 # --------------------------------------------------------------------------- running
 
 
@@ -444,12 +613,20 @@ def free_memory_bytes() -> int | None:
 
 
 def sweep(base: dict, runs: list[dict[str, Any]], jobs: int, dask: str | None = None,
-          matched: bool = False) -> tuple[list[dict], dict]:
-    """Run every override set of ``runs`` on top of ``base``; rows in run order, and timing."""
-    tasks = [{"run": i, "base": base, "overrides": ov, "matched": matched} for i, ov in enumerate(runs)]
+          matched: bool = False, journal: Journal | None = None) -> tuple[list[dict], dict]:
+    """Run every override set of ``runs`` on top of ``base``; rows in run order, and timing.
+
+    With a ``journal``, the runs it holds are not run again (their rows are its rows) and every row that
+    finishes is added to it."""
+    done = dict(journal.done) if journal is not None else {}  # journal.done grows as the runs finish
+    tasks = [{"run": i, "base": base, "overrides": ov, "matched": matched} for i, ov in enumerate(runs)
+             if i not in done]
     t0 = time.perf_counter()
-    rows = map_tasks(run_one, tasks, jobs, error_row, dask=dask, label="sweep")
+    new = map_tasks(run_one, tasks, jobs, error_row, dask=dask, label="sweep",
+                    on_done=None if journal is None else lambda i, row: journal.add(row))
     wall = time.perf_counter() - t0
+    by_run = {**done, **{r["run"]: r for r in new}}
+    rows = [by_run[i] for i in range(len(runs))]
     timings = [r.pop("_timing", {}) for r in rows]
     per_run = [t.get("wall_s") for t in timings if t.get("wall_s") is not None]
     steps = [t.get("controller_step_us_median") for t in timings if t.get("controller_step_us_median") is not None]
@@ -457,7 +634,8 @@ def sweep(base: dict, runs: list[dict[str, Any]], jobs: int, dask: str | None = 
         "executor": f"dask {dask}" if dask else "process pool",
         "workers": jobs,
         "wall_s": wall,
-        "wall_s_per_run": wall / len(rows) if rows else None,
+        "wall_s_per_run": wall / len(new) if new else None,
+        "runs_from_journal": len(done),
         "run_s_median": float(np.median(per_run)) if per_run else None,
         "controller_step_us_median": float(np.median(steps)) if steps else None,
     }

@@ -142,7 +142,9 @@ def _main(argv: list[str] | None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
         how = "terminated" if isinstance(exc, Terminated) else "interrupted"
-        print(f"driftlab: {how}; no partial result was left in place", file=sys.stderr)
+        # a command may say more in the exception (a sweep: the runs kept for --resume)
+        print(f"driftlab: {how}; {str(exc).splitlines()[0] if str(exc) else 'no partial result was left in place'}",
+              file=sys.stderr)
         return 143 if isinstance(exc, Terminated) else 130
     except BrokenPipeError:  # the reader went away (driftlab config | head): not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

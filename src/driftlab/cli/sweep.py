@@ -13,9 +13,9 @@ from driftlab.errors import ConfigError, DriftlabInputError
 from driftlab.parallel import import_distributed
 from driftlab.paths import build_path
 from driftlab.sim import resolve_duration
-from driftlab.sweep import (CONFIRM_SECONDS, MAX_RUNS, apply_overrides, check_sweep_out, columns_of, default_spreads,
-                            estimate, free_memory_bytes, grid_runs, monte_carlo_runs, parse_spread, parse_vary,
-                            summarize, sweep, write_sweep)
+from driftlab.sweep import (CONFIRM_SECONDS, MAX_RUNS, Journal, apply_overrides, check_sweep_out, columns_of,
+                            default_spreads, estimate, free_memory_bytes, grid_runs, monte_carlo_runs, parse_spread,
+                            parse_vary, summarize, sweep, write_sweep)
 
 ESTIMATE_FROM = 200
 """Sweeps of this many runs or more are estimated (short probe runs) before they start."""
@@ -77,11 +77,23 @@ def cmd_sweep(args) -> int:
         raise DriftlabInputError("give --vary section.key=start:stop:count (a grid) or --samples N --seed S (Monte Carlo)")
 
     path_name = build_path(cfg.path).name
+    definition.update({"path": path_name, "plant": cfg.plant.kind, "controller": cfg.controller.kind,
+                       "estimator": cfg.estimator.kind,
+                       "duration": cfg.scenario.duration, "matched": args.matched,
+                       "sides": {n: ("belief" if n.startswith("controller.") else "truth") for n in varied
+                                 if n != "measurement.seed"},
+                       "config_file": args.config, "set": list(args.set), "base_config": base})
     out = args.out if args.out is not None else f"runs/sweep-{path_name}-{cfg.plant.kind}"
+    # the journal first: --overwrite for a finished sweep in --out would otherwise discard it unasked
+    journal = Journal.open(out, definition, n_runs, args.resume, args.overwrite) if str(out).strip() else None
     check_sweep_out(out, args.overwrite)
     if args.dask:
         import_distributed()
-    _confirm_size(base, first, n_runs, jobs, args)
+    if args.resume:
+        print(f"driftlab: resuming the sweep into {out}: {journal.resumed} of {n_runs} runs finished before, "
+              f"{n_runs - journal.resumed} to run" if journal.resumed else
+              f"driftlab: --resume: no unfinished sweep into {out}; running all {n_runs} runs", file=sys.stderr)
+    _confirm_size(base, first, n_runs - journal.resumed, jobs, args)
     runs = make_runs()
     if definition["mode"] == "grid":
         # Every grid point is chosen by the user: an invalid one is bad input, found before anything runs.
@@ -92,17 +104,22 @@ def cmd_sweep(args) -> int:
                 point = ", ".join(f"{k}={v:g}" for k, v in ov.items())
                 raise ConfigError(f"--vary: grid point {i} ({point}) is not a valid config: {exc}") from None
 
-    rows, timing = sweep(base, runs, jobs, args.dask, matched=args.matched)
-    cols = columns_of(rows, varied)
-    summary = summarize(rows)
-    definition.update({"path": path_name, "plant": cfg.plant.kind, "controller": cfg.controller.kind,
-                       "estimator": cfg.estimator.kind,
-                       "duration": cfg.scenario.duration, "matched": args.matched,
-                       "sides": {n: ("belief" if n.startswith("controller.") else "truth") for n in varied
-                                 if n != "measurement.seed"},
-                       "config_file": args.config, "set": list(args.set), "base_config": base})
-    summary["timing"] = timing
-    write_sweep(out, rows, cols, definition, summary)
+    try:
+        rows, timing = sweep(base, runs, jobs, args.dask, matched=args.matched, journal=journal)
+        cols = columns_of(rows, varied)
+        summary = summarize(rows)
+        summary["timing"] = timing
+        write_sweep(out, rows, cols, definition, summary)
+    except KeyboardInterrupt as exc:
+        journal.close()
+        if not journal.done:
+            raise
+        # the CLI's one line: what is kept, and how to go on
+        raise type(exc)(f"no partial result was left in {out}; {len(journal.done)} of {n_runs} runs finished "
+                        f"and are kept in {journal.path}: the same command with --resume continues") from None
+    finally:
+        journal.close()
+    journal.remove()
 
     n_err = summary["status_counts"].get("error", 0)
     n_lost = summary["status_counts"].get("lost", 0)
@@ -167,7 +184,11 @@ def register(sub) -> None:
                         "or the address of a scheduler, tcp://host:port (needs driftlab[dask])")
     p.add_argument("--duration", type=float, help="simulated seconds per run (default: the config's, else the path's)")
     p.add_argument("--out", help="result folder (default runs/sweep-PATH-PLANT)")
-    p.add_argument("--overwrite", action="store_true", help="replace a sweep already in --out")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a sweep already in --out (and start afresh over an unfinished one's journal)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted sweep into the same --out: the runs its journal holds are not run "
+                        "again (the sweep's options must be the same; without a journal every run is run)")
     p.add_argument("--yes", action="store_true",
                    help="start a sweep estimated to need over an hour or half the free memory (it is refused "
                         "otherwise; from 200 runs the estimate is printed before it starts)")
