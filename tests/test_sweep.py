@@ -214,7 +214,9 @@ def test_interrupted_sweep_leaves_the_old_one(tmp_path, capsys, monkeypatch):
     rc, _, err = cli(capsys, [*args, "--overwrite", "--set", "vehicle.m=1700"])
     assert rc == 130 and "interrupted" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s"]  # no temporary folder left behind
+    # no temporary folder left behind; the runs, all finished, are in the journal for --resume
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".s.sweep-journal.jsonl", "s"]
+    assert "2 of 2 runs finished" in err and "--resume" in err
 
 
 def test_matched_sets_the_belief_too_and_unmatched_leaves_it_nominal():

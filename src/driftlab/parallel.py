@@ -53,23 +53,23 @@ def map_tasks(fn: Callable[[Any], Any], tasks: list, jobs: int, on_error: Callab
     bar = ProgressBar(len(tasks), label)
     results: list = [None] * len(tasks)
 
-    def finished(i: int, result: Any) -> None:
+    def deliver(i: int, result: Any) -> None:
         results[i] = result
         if on_done is not None:
             on_done(i, result)
         bar.tick()
 
     if dask:
-        _map_dask(fn, tasks, jobs, on_error, dask, finished)
+        _map_dask(fn, tasks, jobs, on_error, dask, deliver)
     elif jobs <= 1:
         for i, t in enumerate(tasks):
             try:
                 result = fn(t)
             except Exception as exc:  # noqa: BLE001 - a failed task is a result, never a lost batch
                 result = on_error(t, exc)
-            finished(i, result)
+            deliver(i, result)
     else:
-        _map_pool(fn, tasks, jobs, on_error, finished)
+        _map_pool(fn, tasks, jobs, on_error, deliver)
     return results
 
 
@@ -107,7 +107,7 @@ def _tracked(fn, i, task):
         _STARTED[i] = 0
 
 
-def _map_pool(fn, tasks, jobs, on_error, finished) -> None:
+def _map_pool(fn, tasks, jobs, on_error, deliver) -> None:
     """Spawned workers, fed a few tasks ahead (a million queued futures would hold gigabytes).
 
     When a worker dies, only its task is lost: that task becomes ``on_error(task, WorkerLost)``,
@@ -143,7 +143,7 @@ def _map_pool(fn, tasks, jobs, on_error, finished) -> None:
                         broken = True
                         continue
                     done.add(i)
-                    finished(i, on_error(tasks[i], exc) if exc is not None else fut.result())
+                    deliver(i, on_error(tasks[i], exc) if exc is not None else fut.result())
         except BaseException:
             _kill_pool(ex)
             raise
@@ -156,7 +156,7 @@ def _map_pool(fn, tasks, jobs, on_error, finished) -> None:
         if stalled >= 2:  # workers that die before they start anything would be respawned forever
             lost = {i: "its worker processes die before they start a task" for i in pending}
         for i, reason in lost.items():
-            finished(i, on_error(tasks[i], WorkerLost(reason)))
+            deliver(i, on_error(tasks[i], WorkerLost(reason)))
         pending = [i for i in pending if i not in lost]
 
 
@@ -284,7 +284,7 @@ def _signals_deferred():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _map_dask(fn, tasks, jobs, on_error, address, finished) -> None:
+def _map_dask(fn, tasks, jobs, on_error, address, deliver) -> None:
     """A loopback LocalCluster (``local``) or the scheduler at ``address``."""
     import logging
 
@@ -331,7 +331,7 @@ def _map_dask(fn, tasks, jobs, on_error, address, finished) -> None:
                         exc = WorkerLost("its Dask worker died while running it")
                     result = on_error(tasks[i], exc)
                 fut.release()
-                finished(i, result)
+                deliver(i, result)
                 nxt = next(todo, None)
                 if nxt is not None:
                     queue.add(submit(nxt))
