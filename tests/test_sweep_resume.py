@@ -13,24 +13,11 @@ import pytest
 
 from driftlab import sweep as sw
 from driftlab.cli import main
+from test_hardening import cli, one_line  # its one_line allows the cold kernel cache's notice line
 
 GRID = ["sweep", "circle30", "--vary", "vehicle.mu=0.7:1.0:4", "--duration", "0.5", "--jobs", "1"]
 MC = ["sweep", "circle30", "--samples", "4", "--seed", "3", "--duration", "0.5",
       "--set", "measurement.noise_position=0.02", "--set", "measurement.noise_psi=0.002"]
-
-
-def cli(capsys, argv):
-    rc = main([str(a) for a in argv])
-    cap = capsys.readouterr()
-    return rc, cap.out, cap.err
-
-
-def one_line(err: str, *needles: str) -> str:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    for n in needles:
-        assert n in lines[0], (n, lines[0])
-    return lines[0]
 
 
 def journal_of(out: Path) -> Path:
@@ -145,7 +132,11 @@ def test_a_broken_line_inside_the_journal_is_refused(tmp_path, capsys, monkeypat
     journal_of(out).write_bytes(b"\n".join([lines[0], lines[1][:30], *lines[2:]]))
     rc, _, err = cli(capsys, [*GRID, "--out", out, "--resume"])
     assert rc == 2
-    one_line(err, "line 2 is not a row")
+    one_line(err, "line 2 is not a row", "--overwrite")
+    ran = counting(monkeypatch)
+    rc, _, err = cli(capsys, [*GRID, "--out", out, "--overwrite"])  # as it says: the sweep starts afresh
+    assert rc == 0 and ran == [0, 1, 2, 3], err
+    assert not journal_of(out).exists()
 
 
 @pytest.mark.parametrize("change, needle", [

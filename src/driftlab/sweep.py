@@ -486,13 +486,13 @@ class Journal:
         must be ``definition``'s), else a new one. A journal found without ``resume`` is refused unless
         ``overwrite`` (it is then replaced when the first run finishes)."""
         path = journal_path(out)
+        if overwrite and not resume and cls.is_journal(path):  # even one this driftlab cannot read
+            return cls(path, definition, runs)
         found = cls.read(path)
         if found is None:
             return cls(path, definition, runs)
         header, done, size = found
         if not resume:
-            if overwrite:
-                return cls(path, definition, runs)
             raise DriftlabInputError(f"--out {out} has an unfinished sweep ({len(done)} of {header.get('runs')} "
                                      f"runs finished, in {path}): pass --resume to continue it or --overwrite to "
                                      "start afresh")
@@ -505,6 +505,15 @@ class Journal:
         if any(not 0 <= i < runs for i in done):
             raise DriftlabInputError(f"--resume: {path} holds run {max(done)}, but the sweep has {runs} runs")
         return cls(path, definition, runs, done, size)
+
+    @staticmethod
+    def is_journal(path: Path) -> bool:
+        """Whether ``path`` is a file that starts with a journal's header (a file of any other kind is never replaced)."""
+        try:
+            with open(path, "rb") as fh:
+                return json.loads(fh.readline()).get("format") == JOURNAL_FORMAT
+        except (OSError, ValueError, AttributeError):
+            return False
 
     @staticmethod
     def read(path: Path) -> tuple[dict, dict[int, dict], int] | None:
