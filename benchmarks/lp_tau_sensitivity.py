@@ -1,9 +1,11 @@
 """Sensitivity of the paper's controller to the one constant the paper leaves out of the
-compensation: the low-pass time constant mpc.lp_tau. Nominal plant, circle30 and spiral.
+compensation: the low-pass time constant mpc.lp_tau. circle30 and the spiral, on one plant,
+with one handling of a saturated steering axle (``controller.saturation``; docs/paper-gaps.md).
 
-    python benchmarks/lp_tau_sensitivity.py [--plant nominal]
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/lp_tau_sensitivity.py [--plant nominal] [--saturation command]
 
-Prints a Markdown table and writes benchmarks/results/lp_tau_<plant>.json.
+Writes benchmarks/results/lp_tau_<plant>_<saturation>.json (the runs' metrics.json, one row per
+lp_tau and path); docs/paper-gaps.md's table is generated from it (benchmarks/readme_tables.py).
 """
 
 from __future__ import annotations
@@ -11,42 +13,46 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 TAUS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.45, 0.5, 0.7, 1.0)
+"""The time constants measured, s (0.45: driftlab's default)."""
+PATHS = ("circle30", "spiral")
 
 
-def one(args):
-    tau, scenario, plant = args
+def one(task: dict) -> dict:
+    """One run's metrics, and the RMS of the yaw rate's step-to-step change over the steady window (an oscillation)."""
     from driftlab.config import load_config
+    from driftlab.paths import PRESETS
     from driftlab.sim import simulate
 
-    r = simulate(load_config(None, [f"mpc.lp_tau={tau}"]), scenario, plant, progress=False)
-    m = r.metrics
+    sets = [f"mpc.lp_tau={task['lp_tau']}", f'plant.kind="{task["plant"]}"',
+            f'controller.saturation="{task["saturation"]}"'] + [f"path.{k}={json.dumps(v)}" for k, v in
+                                                                PRESETS[task["path"]].items()]
+    r = simulate(load_config(None, sets), prediction_times=())
+    m = dict(r.metrics)
     st = r["t"] >= r["t"][-1] - 20.0
     m["omega_step_rms_steady"] = float(np.sqrt(np.mean(np.diff(r["omega"][st]) ** 2))) if st.sum() > 2 else None
-    return tau, scenario, m
+    return {**task, **m}
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser()
+def main(argv: list[str] | None = None) -> int:
+    from driftlab.control.hierarchical import PaperControllerParams
+    from driftlab.parallel import map_tasks
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--plant", default="nominal")
-    args = ap.parse_args()
-    jobs = [(tau, sc, args.plant) for tau in TAUS for sc in ("circle30", "spiral")]
-    with ProcessPoolExecutor() as ex:
-        rows = list(ex.map(one, jobs))
-    print("| lp_tau [s] | scenario | status | max abs e_d [m] | RMS e_d [m] | steady e_d [m] | beta [deg] | omega [rad/s] | RMS d(omega) steady |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for tau, sc, m in rows:
-        print(f"| {tau} | {sc} | {m['status']} | {m['max_abs_lateral_error']:.3f} | {m['rms_lateral_error']:.3f} | "
-              f"{m['steady_state_lateral_error']:.3f} | {m['steady_sideslip_deg']:.1f} | {m['steady_yaw_rate']:.3f} | "
-              f"{m['omega_step_rms_steady']:.1e} |")
-    out = Path(__file__).resolve().parent / "results" / f"lp_tau_{args.plant}.json"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(json.dumps([{"lp_tau": t, "scenario": s, **m} for t, s, m in rows], indent=1) + "\n")
+    ap.add_argument("--saturation", default=PaperControllerParams.saturation)
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args(argv)
+    tasks = [{"lp_tau": tau, "path": p, "plant": args.plant, "saturation": args.saturation} for tau in TAUS for p in PATHS]
+    rows = map_tasks(one, tasks, args.jobs, on_error=lambda task, e: {**task, "status": "error", "error": repr(e)})
+    out = Path(__file__).resolve().parent / "results" / f"lp_tau_{args.plant}_{args.saturation}.json"
+    out.write_text(json.dumps({"command": "PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/lp_tau_sensitivity.py "
+                                          + " ".join(sys.argv[1:] if argv is None else argv), "rows": rows}, indent=1) + "\n")
+    print(f"-> {out}")
     return 0
 
 

@@ -436,6 +436,42 @@ def block_saturation_handling() -> str:
     return "\n".join(out)
 
 
+def block_lp_tau() -> str:
+    """The paper's controller against mpc.lp_tau on the nominal plant, with each handling of a saturated steering
+    axle (benchmarks/lp_tau_sensitivity.py; docs/paper-gaps.md, item 14)."""
+    from driftlab.config import MPCParams
+
+    runs = {sat: {(r["lp_tau"], r["path"]): r for r in _load(f"lp_tau_nominal_{sat}.json")["rows"]}
+            for sat in ("command", "projected")}
+
+    def spiral(r: dict) -> str:
+        if r["status"] != "ok":
+            return f"**{r['status']} at {r['stopped_at']:.1f} s**"
+        return (f"ok, {f3(r['max_abs_lateral_error'])} / {f3(r['rms_lateral_error'])} m, ω {r['steady_yaw_rate']:.3f} rad/s, "
+                f"RMS Δω {r['omega_step_rms_steady']:.0e} rad/s")
+
+    out = ["| lp_tau [s] | circle30 max / RMS / steady e_d [m] (both handlings) | spiral, `saturation = \"command\"` | "
+           "spiral, `saturation = \"projected\"` (the default) |", "|---|---|---|---|"]
+    for tau in sorted({k[0] for k in runs["command"]}):
+        c, cp = runs["command"][(tau, "circle30")], runs["projected"][(tau, "circle30")]
+        same = all(c[k] == cp[k] for k in ("max_abs_lateral_error", "rms_lateral_error", "steady_state_lateral_error"))
+        circle = (f"{f3(c['max_abs_lateral_error'])} / {f3(c['rms_lateral_error'])} / {_signed(c['steady_state_lateral_error'])}"
+                  + ("" if same else " (differ)"))
+        label = f"**{tau:g}**" if tau == MPCParams.lp_tau else f"{tau:g}"  # bold: driftlab's default
+        out.append(f"| {label} | {circle} | {spiral(runs['command'][(tau, 'spiral')])} | "
+                   f"{spiral(runs['projected'][(tau, 'spiral')])} |")
+    return "\n".join(out)
+
+
+def block_noise_attribution() -> str:
+    """Which noise channel loses the paper's controller at low road mu (benchmarks/noise_attribution.py)."""
+    d = _load("noise_attribution_paper.json")
+    mu = d["road_mu"]
+    out = [f"| noise (high level, one channel changed; {len(mu)} roads, μ {mu[0]:.2f}-{mu[-1]:.2f}) | runs held |", "|---|---|"]
+    out += [f"| {name} | {v['ok']} of {v['runs']} |" for name, v in d["variants"].items()]
+    return "\n".join(out)
+
+
 def block_robustness(study: str, name: str = "robustness.json") -> str:
     doc = _load(name)
     return doc["table_markdown"][study]
@@ -453,6 +489,26 @@ def block_drivetrains(only_circle30_dry: bool) -> str:
     if only_circle30_dry:
         rows = [r for r in rows if r["path"] == "circle30" and r["road_mu"] == 1.0]
     return markdown_table(rows)
+
+
+PAPER_REAR_UTIL_CLAIM = 0.80
+"""The paper's claim: the 4WD-4WS vehicle's rear tire utilization stays below 80 % while it drifts."""
+
+
+def block_drivetrains_claim() -> str:
+    """The paper's rear-utilization and tire-wear claims against drivetrains.json: every held run of the 4WD-4WS and
+    RWD-FWS cars, rear axle and each rear wheel, and the frictional work (docs/drivetrains.md, section 6)."""
+    rows = [r for r in _load("drivetrains.json")["rows"] if r["status"] == "ok" and r["drivetrain"] in ("4wd-4ws", "rwd-fws")]
+    out = ["| path | road μ | drivetrain | controller | β [°] | rear axle util max | inner rear (rl) util max, s saturated | "
+           "outer rear (rr) util max | work front / rear [kJ/lap] |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        a, w = r["axles"], r["wheels"]
+        mark = lambda u: f"**{u:.2f}**" if u >= PAPER_REAR_UTIL_CLAIM else f"{u:.2f}"  # noqa: E731 - bold: the claim fails
+        out.append(f"| {r['path']} | {r['road_mu']:g} | {r['drivetrain']} | {r['controller']} | "
+                   f"{_signed(r['steady_sideslip_deg'], '.1f')} | {mark(a['rear']['util_max'])} | "
+                   f"{mark(w['rl']['util_max'])}, {w['rl']['saturated_s']:.0f} | {mark(w['rr']['util_max'])} | "
+                   f"{a['front']['work_kJ_per_lap']:.1f} / {a['rear']['work_kJ_per_lap']:.1f} |")
+    return "\n".join(out)
 
 
 def block_robustness_failures() -> str:
@@ -674,6 +730,8 @@ BLOCKS = {
     "bench-routes": block_bench_routes,
     "bench-targets": block_bench_targets,
     "saturation-handling": block_saturation_handling,
+    "lp-tau": block_lp_tau,
+    "noise-attribution": block_noise_attribution,
     "robustness-mismatch": lambda: block_robustness("mismatch"),
     "robustness-matched": lambda: block_robustness("matched"),
     "robustness-failures": block_robustness_failures,
@@ -682,6 +740,7 @@ BLOCKS = {
     "sideslip-circle-spiral": block_sideslip_circle_spiral,
     "sideslip-figure8": block_sideslip_figure8,
     "drivetrains-full": lambda: block_drivetrains(False),
+    "drivetrains-claim": block_drivetrains_claim,
     "drivetrains-circle30": lambda: block_drivetrains(True),
     "robustness-estimator-circle30": lambda: block_robustness_estimator("circle30"),
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),

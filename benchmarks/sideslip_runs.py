@@ -221,7 +221,8 @@ PAPER_CASES = (("circle30 nominal", []), ("circle30 double-track", DT), ("spiral
                ("spiral double-track", DT + ['path.kind="spiral"']),
                ("spiral double-track mu 0.8", DT + ['path.kind="spiral"', "vehicle.mu=0.8", "controller.vehicle.mu=1.0"]))
 """The cases of :func:`paper_saturation`: the paper's circle and spiral, each on both plants, and the spiral at road mu 0.8."""
-PAPER_HANDLINGS = (("paper (eq. 20 of the command)", []), ("mpc.anti_windup", ["mpc.anti_windup=true"]),
+PAPER_HANDLINGS = (("paper (eq. 20 of the command)", ['controller.saturation="command"']),
+                   ("mpc.anti_windup", ['controller.saturation="command"', "mpc.anti_windup=true"]),
                    ("saturation delivered-lateral", ['controller.saturation="delivered-lateral"']),
                    ("delivered-lateral + anti_windup", ['controller.saturation="delivered-lateral"', "mpc.anti_windup=true"]),
                    ("saturation projected", ['controller.saturation="projected"']))

@@ -182,7 +182,13 @@ def test_sigterm_ends_the_sweep_and_its_workers(tmp_path, executor):
     assert p.returncode == 143, err
     one_line(err, "terminated", "no partial result")
     wait_for(lambda: not any(_alive(w) for w in workers), 15, f"workers {sorted(workers)} to end")
-    assert not out.exists() and list(tmp_path.iterdir()) == []
+    # nothing but, when some runs had finished, their journal (whole lines, a header first) for --resume
+    journal = tmp_path / ".s.sweep-journal.jsonl"
+    assert not out.exists() and set(tmp_path.iterdir()) <= {journal}
+    if journal.exists():
+        lines = journal.read_text().splitlines()
+        assert json.loads(lines[0])["format"] == "driftlab sweep journal" and len(lines) >= 2
+        assert all(json.loads(line) for line in lines[1:]) and "--resume" in err
 
 
 def _alive(pid: int) -> bool:

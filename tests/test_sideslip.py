@@ -358,7 +358,6 @@ def test_paper_preview_follows_the_curvature_ahead():
 
 def test_delivered_lateral_torque_gives_the_commanded_body_fx():
     """At the steering limit the torque makes body FX = command with the lateral force the tire delivers."""
-    from driftlab.control.allocation import AxleSteering
     from driftlab.control.hierarchical import HierarchicalController
     from driftlab.tires.simple_mf import axle_body_force
 
@@ -367,17 +366,16 @@ def test_delivered_lateral_torque_gives_the_commanded_body_fx():
     veh, tire = cfg.controller.vehicle, cfg.controller.tire
     d_max = math.radians(cfg.mpc.delta_max)
     theta, FX = -0.64, 900.0  # alpha = theta + delta_max = -1.9 deg: well inside the friction circle
-    st = ctrl._saturated_torque(AxleSteering(-d_max, 123.0, 5, True), FX, -2000.0, theta, veh.Fz_r, 1)
-    FXb, FYb, util = axle_body_force(-d_max, st.torque, theta + d_max, veh.Fz_r, veh.mu, *tire.axle(True), veh.r)
+    torque = ctrl.saturated_torque(-d_max, 123.0, FX, -2000.0, theta, veh.Fz_r, 1)
+    FXb, FYb, util = axle_body_force(-d_max, torque, theta + d_max, veh.Fz_r, veh.mu, *tire.axle(True), veh.r)
     assert util < 1.0 and FXb == pytest.approx(FX, abs=1e-6)
-    free = AxleSteering(-0.3, 123.0, 5, True)  # not at the limit: eq. 20's torque is kept
-    assert ctrl._saturated_torque(free, FX, -2000.0, theta, veh.Fz_r, 1) is free
+    # not at the limit: eq. 20's torque is kept
+    assert ctrl.saturated_torque(-0.3, 123.0, FX, -2000.0, theta, veh.Fz_r, 1) == 123.0
 
 
 def test_projected_torque_is_the_nearest_deliverable_force():
     """saturation = "projected": at the steering limit the wheel force is the point nearest the command among those
     the axle delivers there (eq. 2's lateral force, any wheel Fx within mu Fz), found here by brute force."""
-    from driftlab.control.allocation import AxleSteering
     from driftlab.control.hierarchical import HierarchicalController
     from driftlab.tires.simple_mf import lateral_force
 
@@ -393,13 +391,13 @@ def test_projected_torque_is_the_nearest_deliverable_force():
     cd, sd = math.cos(-d_max), math.sin(-d_max)
     bx, by = fx_grid * cd - fy * sd, fx_grid * sd + fy * cd  # eq. 17 inverted: body frame
     for FX, FY in ((300.0, -2600.0), (1300.0, -5000.0), (3000.0, -5000.0), (-800.0, 900.0), (-4000.0, 3500.0)):
-        st = ctrl._saturated_torque(AxleSteering(-d_max, 123.0, 5, True), FX, FY, theta, veh.Fz_r, 1)
+        torque = ctrl.saturated_torque(-d_max, 123.0, FX, FY, theta, veh.Fz_r, 1)
         best = fx_grid[np.argmin(np.hypot(bx - FX, by - FY))]
-        assert st.torque / veh.r == pytest.approx(best, abs=cap * 2.0 / 400000 * 2)
+        assert torque / veh.r == pytest.approx(best, abs=cap * 2.0 / 400000 * 2)
         eq20 = FX * cd + FY * sd  # eq. 20's wheel Fx, kept wherever it lies on the chord
         if abs(eq20) < fx_grid[-1]:
-            assert st.torque == pytest.approx(eq20 * veh.r, rel=1e-12)
-    clipped = ctrl._saturated_torque(AxleSteering(-d_max, 0.0, 5, True), 3000.0, -5000.0, theta, veh.Fz_r, 1)
-    assert math.hypot(clipped.torque / veh.r, fy) == pytest.approx(cap, rel=1e-12)  # on the friction circle
-    free = AxleSteering(-0.3, 123.0, 5, True)  # not at the limit: eq. 20's torque is kept
-    assert ctrl._saturated_torque(free, 1300.0, -5000.0, theta, veh.Fz_r, 1) is free
+            assert torque == pytest.approx(eq20 * veh.r, rel=1e-12)
+    clipped = ctrl.saturated_torque(-d_max, 0.0, 3000.0, -5000.0, theta, veh.Fz_r, 1)
+    assert math.hypot(clipped / veh.r, fy) == pytest.approx(cap, rel=1e-12)  # on the friction circle
+    # not at the limit: eq. 20's torque is kept
+    assert ctrl.saturated_torque(-0.3, 123.0, 1300.0, -5000.0, theta, veh.Fz_r, 1) == 123.0

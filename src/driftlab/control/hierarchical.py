@@ -7,7 +7,6 @@ Registered as controller kind ``paper``. Its model of the vehicle is the belief
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -64,11 +63,14 @@ class PaperControllerParams(Params):
 
     preview: bool = param(False, "-", "not in the paper (which freezes kappa_r over the horizon): the MPC sees the "
                           "curvature at s + v_r j T and the matching yaw-rate reference at each predicted step j")
-    saturation: str = param("command", "-", "torque of an axle at its steering limit: command (eq. 20 of the commanded "
-                            "force, the paper) | delivered-lateral (not in the paper: the commanded body FX with the "
-                            "lateral force the tire delivers at the limit) | projected (not in the paper: eq. 20 of the "
-                            "commanded force projected onto the forces the axle can deliver at the limit, eq. 2's "
-                            "lateral force within the friction circle mu Fz)",
+    saturation: str = param("projected", "-", "torque of an axle at its steering limit, which the paper leaves open: "
+                            "projected (the default; not in the paper: eq. 20 of the commanded force projected onto the "
+                            "forces the axle can deliver at the limit, eq. 2's lateral force within the friction circle "
+                            "mu Fz, as Algorithm 1 holds F_y within mu F_z; the default because it is the one handling "
+                            "measured that holds the spiral on the double-track plant with every paper reproduction "
+                            "inside the paper's bounds, issue 10 item 4, docs/paper-gaps.md) | command (eq. 20 of the "
+                            "commanded force as written, even outside the friction circle) | delivered-lateral (not in "
+                            "the paper: the commanded body FX with the lateral force the tire delivers at the limit)",
                             choices=("command", "delivered-lateral", "projected"))
 
 
@@ -95,6 +97,7 @@ class HierarchicalController:
         self.path = path
         self.vehicle = cfg.controller.vehicle  # belief, not truth
         self.tire = cfg.controller.tire
+        self._axle_tires = (self.tire.axle(False), self.tire.axle(True))  # (B, C) of the front, rear axle
         self.mp = cfg.mpc if mpc is None else mpc
         self.T = self.mp.T
         self.profile = profile
@@ -189,13 +192,15 @@ class HierarchicalController:
         loads = self._loads
         steer = [(df, tf, itf, cf), (dr, tr, itr, cr)]
         full = self._full
-        if self.saturation != "command" or not full:
-            axles = [AxleSteering(*st) for st in steer]
-            if self.saturation != "command":
-                axles = [self._saturated_torque(st, u[ix], u[iy], theta[rear], loads[rear], rear)
-                         for rear, ((_, ix, iy), st) in enumerate(zip(AXLES, axles))]
-            if not full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
-                axles = [self.drivetrain.restrict(rear, st) for rear, st in enumerate(axles)]
+        if self.saturation != "command":  # not in the paper: an axle at its steering limit gets another torque
+            at_limit = self.delta_max - 1e-9
+            for rear, (_, ix, iy) in enumerate(AXLES):
+                delta, torque, its, conv = steer[rear]
+                if abs(delta) >= at_limit:
+                    steer[rear] = (delta, self.saturated_torque(delta, torque, u[ix], u[iy], theta[rear], loads[rear],
+                                                                rear), its, conv)
+        if not full:  # not in the paper: only the actuators of the drivetrain (docs/drivetrains.md)
+            axles = [self.drivetrain.restrict(rear, AxleSteering(*st)) for rear, st in enumerate(steer)]
             steer = [(st.delta, st.torque, st.iterations, st.converged) for st in axles]
         front, rear_s = steer
         self.nr_failures += (not front[3]) + (not rear_s[3])
@@ -232,23 +237,18 @@ class HierarchicalController:
         return allocation_state(meas.beta, meas.omega, meas.v, np.asarray(u, dtype=float), self._half_step, par[A_MASS],
                                 par[A_IZ], par[A_LF], par[A_LR])
 
-    def _saturated_torque(self, st: AxleSteering, FX: float, FY: float, theta: float, Fz: float,
-                          rear: int) -> AxleSteering:
-        """Not in the paper: the torque of an axle at its steering limit under ``saturation`` (docs/paper-gaps.md,
-        "wind-up"), from the commanded body force (FX, FY), N, and the lateral force the tire delivers there.
+    def saturated_torque(self, delta: float, torque: float, FX: float, FY: float, theta: float, Fz: float,
+                         rear: int) -> float:
+        """Not in the paper: the torque, N m, of an axle steered at ``delta`` (rad) under ``saturation``
+        (docs/paper-gaps.md, "wind-up"), from the commanded body force (FX, FY), N, and the lateral force the tire
+        delivers there (eq. 2 at the axle's velocity angle ``theta``, rad, and load ``Fz``, N, of the belief).
         ``delivered-lateral``: the torque that gives the commanded body FX together with that lateral force.
         ``projected``: eq. 20's torque of the commanded force projected onto the forces the axle can deliver at
-        the limit (:func:`projected_wheel_fx`). Off the limit eq. 20's torque is kept."""
-        if abs(st.delta) < self.delta_max - 1e-9:
-            return st
+        the limit (:func:`projected_wheel_fx`). Off the steering limit, or with ``command``, ``torque`` (eq. 20's)."""
         veh = self.vehicle
-        B, C = self.tire.axle(bool(rear))
-        fy_wheel = lateral_force(theta - st.delta, Fz, veh.mu, B, C)  # eq. 2 at the saturated steering
-        if self.saturation == "projected":
-            fx_wheel = projected_wheel_fx(FX, FY, st.delta, fy_wheel, veh.mu * Fz)
-        else:  # body FX = Fx cos(delta) - Fy sin(delta) (eq. 17 inverted), solved for the wheel's Fx
-            fx_wheel = (FX + fy_wheel * math.sin(st.delta)) / math.cos(st.delta)
-        return dataclasses.replace(st, torque=veh.r * fx_wheel)
+        B, C = self._axle_tires[rear]
+        return saturated_axle_torque(SATURATION_CODES[self.saturation], delta, torque, FX, FY, theta, Fz, veh.mu, B, C,
+                                     veh.r, self.delta_max)
 
     def _curvature_ahead(self, s: float, v_r: float, n: int) -> np.ndarray:
         """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper);
@@ -275,6 +275,25 @@ class HierarchicalController:
         return x, omega_r, horizon
 
 
+SATURATION_CODES = {"command": 0, "delivered-lateral": 1, "projected": 2}
+"""``controller.saturation`` as the code :func:`saturated_axle_torque` takes."""
+
+
+@jit
+def saturated_axle_torque(mode: int, delta: float, torque: float, FX: float, FY: float, theta: float, Fz: float,
+                          mu: float, B: float, C: float, r: float, delta_max: float) -> float:
+    """:meth:`HierarchicalController.saturated_torque` compiled: ``mode`` a :data:`SATURATION_CODES` value, the axle's
+    tire (mu, B, C) and wheel radius ``r`` (m) of the belief, ``delta_max`` (rad)."""
+    if mode == 0 or abs(delta) < delta_max - 1e-9:
+        return torque
+    fy_wheel = lateral_force(theta - delta, Fz, mu, B, C)  # eq. 2 at the saturated steering
+    if mode == 2:
+        return r * projected_wheel_fx(FX, FY, delta, fy_wheel, mu * Fz)
+    # body FX = Fx cos(delta) - Fy sin(delta) (eq. 17 inverted), solved for the wheel's Fx
+    return r * (FX + fy_wheel * math.sin(delta)) / math.cos(delta)
+
+
+@jit
 def projected_wheel_fx(FX: float, FY: float, delta: float, fy_wheel: float, cap: float) -> float:
     """Not in the paper (``saturation = "projected"``): the wheel-frame Fx, N, of the point nearest the commanded
     body force (FX, FY), N, among the forces an axle steered at ``delta`` (rad) can deliver: wheel lateral force
