@@ -6,7 +6,7 @@
   cache (a fresh ``NUMBA_CACHE_DIR``), then again warm; and the seconds numba spent compiling
   driftlab's kernels in a process that runs both plants and every controller (``kernels.NOTICE``).
 - ``baseline`` (with ``--baseline DIR``, a checkout of the code before the kernels, e.g.
-  ``git worktree add /tmp/before 1b8faf1``): the same closed-loop timings as ``driftlab bench``'s
+  ``git worktree add /tmp/before 1710f26``, the last main before the kernels): the same closed-loop timings as ``driftlab bench``'s
   ``routes`` (controller step on circle30 and the spiral, real-time factor of each plant), measured
   on that checkout in a subprocess, beside this checkout's compiled route, in the same call.
 - ``monte_carlo``: wall time of ``driftlab sweep circle30 --plant double-track --samples N --seed 1

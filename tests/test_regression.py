@@ -55,7 +55,8 @@ def test_spiral_nominal_held_in_drift():
 
 def test_spiral_double_track_held_in_drift_with_the_projected_handling():
     """Issue 10 item 4 (docs/paper-gaps.md): the wheel force projected onto the friction circle at the steering
-    limit holds the spiral on the double-track plant, in drift, within issue 3's double-track bounds."""
+    limit holds the spiral on the double-track plant in drift, max |e_d| within the paper's circle30 2.41 m (the
+    paper gives the spiral no bound; its RMS and steady state are above issue 3's circle30 double-track bounds)."""
     r = run("spiral", "double-track")
     m = r.metrics
     assert m["status"] == "ok" and m["duration"] == 60.0

@@ -401,3 +401,33 @@ def test_projected_torque_is_the_nearest_deliverable_force():
     assert math.hypot(clipped / veh.r, fy) == pytest.approx(cap, rel=1e-12)  # on the friction circle
     # not at the limit: eq. 20's torque is kept
     assert ctrl.saturated_torque(-0.3, 123.0, 1300.0, -5000.0, theta, veh.Fz_r, 1) == 123.0
+
+
+@pytest.mark.parametrize("slip", [0.5, 0.95, 1.5])  # alpha / peak slip: the chord long, short, and past the peak
+def test_projected_torque_keeps_eq_2s_lateral_force_where_eq_20_loses_it(slip):
+    """At the steering limit with a command whose eq. 20 wheel Fx leaves the friction circle: the nominal plant's
+    axle (axle_body_force, which scales an over-circle force back onto the circle) delivers eq. 2's full lateral
+    force under the projected torque, on the circle (utilization 1), and less lateral force under eq. 20's."""
+    from driftlab.control.hierarchical import HierarchicalController
+    from driftlab.tires.simple_mf import axle_body_force, lateral_force, peak_slip
+
+    cfg = load_config(None, [])
+    ctrl = HierarchicalController(cfg, StraightCurve(), saturation="projected")
+    veh, tire = cfg.controller.vehicle, cfg.controller.tire
+    B, C = tire.axle(True)
+    d_max = math.radians(cfg.mpc.delta_max)
+    alpha = -slip * peak_slip(B, C)
+    theta = alpha - d_max  # the rear's velocity angle that puts alpha at delta = -delta_max
+    fy = lateral_force(alpha, veh.Fz_r, veh.mu, B, C)
+    FX, FY = 4000.0, -4000.0  # eq. 20's wheel Fx = FX cos d + FY sin d, about 5.6 kN: outside the circle
+    eq20 = (FX * math.cos(-d_max) + FY * math.sin(-d_max)) * veh.r
+    projected = ctrl.saturated_torque(-d_max, eq20, FX, FY, theta, veh.Fz_r, 1)
+
+    def wheel_lateral(torque):
+        FXb, FYb, util = axle_body_force(-d_max, torque, alpha, veh.Fz_r, veh.mu, B, C, veh.r)
+        return -FXb * math.sin(-d_max) + FYb * math.cos(-d_max), util
+
+    fy_projected, util_projected = wheel_lateral(projected)
+    fy_eq20, util_eq20 = wheel_lateral(eq20)
+    assert fy_projected == pytest.approx(fy, rel=1e-9) and util_projected == pytest.approx(1.0, abs=1e-9)
+    assert util_eq20 == pytest.approx(1.0) and abs(fy_eq20) < abs(fy) * 0.999

@@ -228,3 +228,22 @@ def test_journal_rows_round_trip_exactly(tmp_path):
     assert list(done) == [0]
     cols = list(row)
     assert sw.rows_to_csv([done[0]], cols) == sw.rows_to_csv([row], cols)
+
+
+def test_a_journal_that_cannot_be_written_is_given_up_and_the_sweep_goes_on(capsys, monkeypatch, tmp_path, reference):
+    """A full disk under the journal (OSError from its write, from the second row on): one warning, the sweep
+    finishes with the same CSV, and no journal is left behind."""
+    real, calls = sw.Journal._append, []
+
+    def append(self, row):
+        calls.append(row["run"])
+        if len(calls) >= 2:
+            raise OSError(28, "No space left on device")
+        real(self, row)
+
+    monkeypatch.setattr(sw.Journal, "_append", append)
+    out = tmp_path / "s"
+    rc, _, err = cli(capsys, [*GRID, "--out", out])
+    assert rc == 0 and "cannot be written" in err and err.count("warning") == 1
+    assert (out / "sweep.csv").read_bytes() == reference["grid"]
+    assert not journal_of(out).exists() and calls == [0, 1]

@@ -479,6 +479,7 @@ class Journal:
         self.resumed = len(self.done)
         self._size = size  # the length of the complete lines of the journal read, None for a new one
         self._fd: int | None = None
+        self.failed: str | None = None  # why the journal could not be written; the sweep goes on without it
 
     @classmethod
     def open(cls, out: str | os.PathLike, definition: dict, runs: int, resume: bool, overwrite: bool) -> "Journal":
@@ -547,9 +548,21 @@ class Journal:
         return header, done, sum(len(line) + 1 for line in lines)
 
     def add(self, row: dict) -> None:
-        """Keep one finished row (not a lost one)."""
-        if row.get("status") == "lost":
+        """Keep one finished row (not a lost one). A journal that cannot be written (a full disk) is given up with
+        one warning: the sweep goes on, and only its resumability is lost."""
+        if row.get("status") == "lost" or self.failed is not None:
             return
+        try:
+            self._append(row)
+        except OSError as exc:
+            from driftlab.results import warn
+
+            self.failed = str(exc)
+            self.close()
+            warn(f"sweep journal {self.path} cannot be written ({exc}); the sweep goes on, but an interruption "
+                 "from here on cannot be resumed")
+
+    def _append(self, row: dict) -> None:
         line = _line(row)
         if self._fd is None:
             if self._size is None:

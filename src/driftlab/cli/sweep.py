@@ -85,7 +85,9 @@ def cmd_sweep(args) -> int:
                        "config_file": args.config, "set": list(args.set), "base_config": base})
     out = args.out if args.out is not None else f"runs/sweep-{path_name}-{cfg.plant.kind}"
     # the journal first: --overwrite for a finished sweep in --out would otherwise discard it unasked
-    journal = Journal.open(out, definition, n_runs, args.resume, args.overwrite) if str(out).strip() else None
+    if not str(out).strip():
+        check_sweep_out(out, args.overwrite)  # its one-line refusal of a blank --out, before a journal is named
+    journal = Journal.open(out, definition, n_runs, args.resume, args.overwrite)
     check_sweep_out(out, args.overwrite)
     if args.dask:
         import_distributed()
@@ -104,14 +106,20 @@ def cmd_sweep(args) -> int:
                 point = ", ".join(f"{k}={v:g}" for k, v in ov.items())
                 raise ConfigError(f"--vary: grid point {i} ({point}) is not a valid config: {exc}") from None
 
+    written = False
     try:
         rows, timing = sweep(base, runs, jobs, args.dask, matched=args.matched, journal=journal)
         cols = columns_of(rows, varied)
         summary = summarize(rows)
         summary["timing"] = timing
         write_sweep(out, rows, cols, definition, summary)
+        written = True
+        journal.remove()
     except KeyboardInterrupt as exc:
         journal.close()
+        if written:  # interrupted between the sweep's write and the journal's removal: the sweep is whole
+            journal.remove()
+            raise
         if not journal.done:
             raise
         # the CLI's one line: what is kept, and how to go on
@@ -119,7 +127,6 @@ def cmd_sweep(args) -> int:
                         f"and are kept in {journal.path}: the same command with --resume continues") from None
     finally:
         journal.close()
-    journal.remove()
 
     n_err = summary["status_counts"].get("error", 0)
     n_lost = summary["status_counts"].get("lost", 0)

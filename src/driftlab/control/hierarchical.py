@@ -66,9 +66,9 @@ class PaperControllerParams(Params):
     saturation: str = param("projected", "-", "torque of an axle at its steering limit, which the paper leaves open: "
                             "projected (the default; not in the paper: eq. 20 of the commanded force projected onto the "
                             "forces the axle can deliver at the limit, eq. 2's lateral force within the friction circle "
-                            "mu Fz, as Algorithm 1 holds F_y within mu F_z; the default because it is the one handling "
-                            "measured that holds the spiral on the double-track plant with every paper reproduction "
-                            "inside the paper's bounds, issue 10 item 4, docs/paper-gaps.md) | command (eq. 20 of the "
+                            "mu Fz, as Algorithm 1 holds F_y within mu F_z; the default because it holds the spiral on "
+                            "the double-track plant while circle30 stays inside the paper's bounds and every circle30 "
+                            "reproduction unchanged, issue 10 item 4, docs/paper-gaps.md) | command (eq. 20 of the "
                             "commanded force as written, even outside the friction circle) | delivered-lateral (not in "
                             "the paper: the commanded body FX with the lateral force the tire delivers at the limit)",
                             choices=("command", "delivered-lateral", "projected"))
@@ -103,10 +103,12 @@ class HierarchicalController:
         self.profile = profile
         self.preview = preview
         self.saturation = saturation
+        self._saturation_code = SATURATION_CODES[saturation]
         self.mpc = LTVMPC(self.mp, self.vehicle, q)
         self.error_names = ERROR_NAMES if self.mpc.nx == len(ERROR_NAMES) else ERROR_NAMES_BETA
         self.estimator = DisturbanceEstimator(self.mp.compensation, self.mp.T, self.mp.lp_tau, self.mpc.nx)
         self.delta_max = math.radians(self.mp.delta_max)
+        self._at_limit = self.delta_max - AT_LIMIT_TOL  # |delta| at or above this: the axle is at its steering limit
         self.drivetrain = drivetrain_of(self.vehicle)  # belief: the actuators the controller thinks there are
         self._alloc_par = allocation_params(self.vehicle, self.tire, cfg.allocation, self.delta_max)
         self._half_step = 0.0  # the lower layer on the measurement (Algorithm 1); see _allocation_state
@@ -192,8 +194,8 @@ class HierarchicalController:
         loads = self._loads
         steer = [(df, tf, itf, cf), (dr, tr, itr, cr)]
         full = self._full
-        if self.saturation != "command":  # not in the paper: an axle at its steering limit gets another torque
-            at_limit = self.delta_max - 1e-9
+        if self._saturation_code:  # not in the paper: an axle at its steering limit gets another torque
+            at_limit = self._at_limit
             for rear, (_, ix, iy) in enumerate(AXLES):
                 delta, torque, its, conv = steer[rear]
                 if abs(delta) >= at_limit:
@@ -211,7 +213,7 @@ class HierarchicalController:
             # unattainable force through its u_prev (docs/paper-gaps.md, "wind-up"); likewise
             # on an axle lacking an actuator, whose force is confined to the lower layer's
             # feasible set (docs/drivetrains.md)
-            at_limit = self.delta_max - 1e-9
+            at_limit = self._at_limit
             windup = mp.anti_windup
             held = ((windup and abs(front[0]) >= at_limit) or not self._complete[0],
                     (windup and abs(rear_s[0]) >= at_limit) or not self._complete[1])
@@ -247,16 +249,20 @@ class HierarchicalController:
         the limit (:func:`projected_wheel_fx`). Off the steering limit, or with ``command``, ``torque`` (eq. 20's)."""
         veh = self.vehicle
         B, C = self._axle_tires[rear]
-        return saturated_axle_torque(SATURATION_CODES[self.saturation], delta, torque, FX, FY, theta, Fz, veh.mu, B, C,
+        return saturated_axle_torque(self._saturation_code, delta, torque, FX, FY, theta, Fz, veh.mu, B, C,
                                      veh.r, self.delta_max)
 
     def _curvature_ahead(self, s: float, v_r: float, n: int) -> np.ndarray:
         """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper);
         the offsets ahead are kept while v_r and n stay."""
+        return self.path.kappa_ahead(s, self._offsets_ahead(v_r, n))
+
+    def _offsets_ahead(self, v_r: float, n: int) -> np.ndarray:
+        """:func:`offsets_ahead` (m), kept while v_r and n stay."""
         if self._offsets_key != (v_r, n):
             self._offsets = offsets_ahead(v_r, self.T, n)
             self._offsets_key = (v_r, n)
-        return self.path.kappa_ahead(s, self._offsets)
+        return self._offsets
 
     def _course_error_and_yaw_reference(self, meas: Measurement, proj, v_r: float) -> tuple[float, float]:
         """e_phi of eq. 4 and omega_r of eq. 9."""
@@ -275,6 +281,8 @@ class HierarchicalController:
         return x, omega_r, horizon
 
 
+AT_LIMIT_TOL = 1e-9
+"""An axle steered within this (rad) of delta_max is at its steering limit (Algorithm 1 saturates it there)."""
 SATURATION_CODES = {"command": 0, "delivered-lateral": 1, "projected": 2}
 """``controller.saturation`` as the code :func:`saturated_axle_torque` takes."""
 
@@ -284,7 +292,7 @@ def saturated_axle_torque(mode: int, delta: float, torque: float, FX: float, FY:
                           mu: float, B: float, C: float, r: float, delta_max: float) -> float:
     """:meth:`HierarchicalController.saturated_torque` compiled: ``mode`` a :data:`SATURATION_CODES` value, the axle's
     tire (mu, B, C) and wheel radius ``r`` (m) of the belief, ``delta_max`` (rad)."""
-    if mode == 0 or abs(delta) < delta_max - 1e-9:
+    if mode == 0 or abs(delta) < delta_max - AT_LIMIT_TOL:
         return torque
     fy_wheel = lateral_force(theta - delta, Fz, mu, B, C)  # eq. 2 at the saturated steering
     if mode == 2:
@@ -296,8 +304,10 @@ def saturated_axle_torque(mode: int, delta: float, torque: float, FX: float, FY:
 @jit
 def projected_wheel_fx(FX: float, FY: float, delta: float, fy_wheel: float, cap: float) -> float:
     """Not in the paper (``saturation = "projected"``): the wheel-frame Fx, N, of the point nearest the commanded
-    body force (FX, FY), N, among the forces an axle steered at ``delta`` (rad) can deliver: wheel lateral force
-    ``fy_wheel`` (eq. 2 at the limit), wheel Fx free within the friction circle ``cap`` = mu Fz, N.
+    body force (FX, FY), N, among the forces an axle steered at ``delta`` (rad) can deliver while keeping eq. 2's
+    lateral force ``fy_wheel`` at the limit: wheel Fx free within the friction circle ``cap`` = mu Fz, N. (A tire
+    asked for more also reaches the circle's arcs past the chord's ends, with less lateral force; the chord is
+    kept, as Algorithm 1 clips only F_y.)
 
     Those forces are a chord of the circle along the wheel's x axis; the nearest point of the chord is the
     command's wheel Fx (eq. 20's, FX cos delta + FY sin delta) clipped to the chord's half length

@@ -175,8 +175,8 @@ class SideslipController(HierarchicalController):
         k_now = self.path.kappa(proj.s + v_r * lead)
         kappa = self._curvature_ahead(proj.s, v_r, self._n_ahead)
         kappa_target = kappa if lead == 0.0 else self._curvature_ahead(proj.s + v_r * lead, v_r, self._n_ahead)
-        if self._profiled:  # the drift profile at the targets' arc lengths (the offsets kappa_target was read at)
-            self._beta_star_h = self.path.beta_star_ahead(proj.s + v_r * lead, self._offsets)
+        if self._profiled:  # the drift profile at the targets' arc lengths (those kappa_target was read at)
+            self._beta_star_h = self.path.beta_star_ahead(proj.s + v_r * lead, self._offsets_ahead(v_r, self._n_ahead))
         x = np.empty(len(self.error_names))
         self.beta_ref, self.beta_ref_rate = sideslip_references(
             self._ref_ws, x, kappa, kappa_target, self._beta_star_h, self.beta_ref, self.beta_ref_rate, self._started, k_now, proj.psi_r,
