@@ -2,9 +2,9 @@
 
     python benchmarks/figures.py [--out docs/figures]
 
-circle30 on the double-track plant (path, states, commands), the model validation, a frame of
-`driftlab animate` at t = 40 s, and the paper's and the sideslip controller's runs on the
-figure-8 and the sample track. figure8_beta.png comes from benchmarks/beyond_runs.py,
+circle30 and the spiral on the double-track plant (path, states; circle30's commands), the model
+validation, a frame of `driftlab animate` at t = 40 s, the paper's and the sideslip controller's runs
+on the figure-8 and the sample track, and the sideslip controller on track-sections (its drift profile). figure8_beta.png comes from benchmarks/beyond_runs.py,
 drivetrains.png from benchmarks/drivetrains.py, equilibrium_map.png from `driftlab equilibrium
 --map`, bench.png from benchmarks/plot_bench.py.
 """
@@ -24,10 +24,14 @@ RUNS = (
     ("circle30_double-track", "circle30", "paper", None,
      (("path.png", "circle30_double-track_path.png"), ("states.png", "circle30_double-track_states.png"),
       ("commands.png", "circle30_double-track_commands.png"))),
+    ("spiral_double-track", "spiral", "paper", None,
+     (("path.png", "spiral_double-track_path.png"), ("states.png", "spiral_double-track_states.png"))),
     ("figure8_double-track", "figure8", "paper", None, (("path.png", "figure8_double-track_path.png"),)),
     ("track_double-track", "track", "paper", None, (("path.png", "track_double-track_path.png"),)),
     ("track_double-track_sideslip", "track", "sideslip-mpc", "reversal",
      (("path.png", "track_double-track_sideslip_path.png"),)),
+    ("track-sections_double-track_sideslip", "track-sections", "sideslip-mpc", "reversal",
+     (("states.png", "track-sections_double-track_sideslip_states.png"),)),
 )
 ANIMATION_FRAME_S = 40.0
 FPS, SPEEDUP = 10.0, 8.0
