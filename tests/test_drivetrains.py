@@ -265,3 +265,13 @@ def test_compare_configurations_keeps_the_folder_rules(tmp_path):
     with pytest.raises(DriftlabInputError, match="other files"):
         args.func(args)
     assert (mine / "notes.txt").read_text() == "precious"
+
+
+def test_rwd_drift_names_a_straight_start_instead_of_an_infinite_radius():
+    """The sample track starts on a straight (its spline's curvature there is ~1e-16, not 0): one line saying so."""
+    from driftlab.paths import PRESETS
+    from driftlab.sim import build_loop
+
+    with pytest.raises(ConfigError, match="the path starts on a straight"):
+        build_loop(load_config(None, ['vehicle.drivetrain="rwd-fws"', 'controller.kind="rwd-drift"'],
+                               parts={"path": PRESETS["track"]}))

@@ -271,8 +271,14 @@ def equilibrium_scan(cfg: Config, radius: float, speeds, mus) -> list[dict]:
 
 def check_drift_equilibrium(cfg: Config, path: ReferencePath) -> None:
     """ConfigError (one line) when the model has no drift at the path's start curvature and [scenario] v_ref."""
+    from driftlab.control.sideslip import SideslipParams
+
     veh, v = cfg.controller.vehicle, cfg.scenario.v_ref
-    omega = path.point(0.0).kappa_r * v
+    kappa = path.point(0.0).kappa_r
+    if abs(kappa) < SideslipParams.kappa_straight:  # a spline's straight is not exactly 0
+        raise ConfigError(f"rwd-drift: the path starts on a straight (|kappa| {abs(kappa):.1e} 1/m at s = 0): this "
+                          "controller holds the drift equilibrium of the circle it starts on; start the path in its turn")
+    omega = kappa * v
     model = RwdDriftModel(veh, cfg.controller.tire)
     fx_max = cfg.controller.params.fx_margin * veh.mu * veh.Fz_r
     if model.search_drift_equilibrium(omega, v, math.radians(cfg.mpc.delta_max), fx_max) is None:
