@@ -266,6 +266,19 @@ def block_sideslip_figure8() -> str:
     return "\n".join(out)
 
 
+def block_sideslip_exit() -> str:
+    """Drift -> grip on a 30 m circle (benchmarks/sideslip_runs.py --only exit, docs/sideslip-mpc.md)."""
+    out = ["| case | controller | status | grip section from [s] | β_ref at 0 from [s] | β from the section's start, max / min [°] | "
+           "settled (\\|β\\| < 0.5° to the end) at [s] | max abs e_d [m] |", "|---|---|---|---|---|---|---|---|"]
+    for r in _load("sideslip_runs.json")["exit"]:
+        status = "ok" if r["status"] == "ok" else f"**{r['status']} at {r['stopped_at']:.2f} s**"
+        settled = "—" if r["settled_at_s"] is None else f"{r['settled_at_s']:.1f}"
+        out.append(f"| {r['case'].replace('circle exit mu', 'circle R 30 m, μ')} | {_controller_label(r['controller'])} | "
+                   f"{status} | {r['exit_s']:.2f} | {r['beta_ref_zero_from_s']:.2f} | {_signed(r['beta_max_after_exit_deg'], '.1f')} / "
+                   f"{_signed(r['beta_min_after_exit_deg'], '.1f')} | {settled} | {f3(r['max_abs_lateral_error'])} |")
+    return "\n".join(out)
+
+
 def block_speed() -> str:
     """Whole CLI runs (benchmarks/bench_run.py) and `driftlab bench --reference` (benchmarks/results/*.json)."""
     runs, bench = _load("runs.json")["runs"], _load("bench.json")
@@ -739,6 +752,7 @@ BLOCKS = {
     "paths-runs": block_paths_runs,
     "sideslip-circle-spiral": block_sideslip_circle_spiral,
     "sideslip-figure8": block_sideslip_figure8,
+    "sideslip-exit": block_sideslip_exit,
     "drivetrains-full": lambda: block_drivetrains(False),
     "drivetrains-claim": block_drivetrains_claim,
     "drivetrains-circle30": lambda: block_drivetrains(True),

@@ -1,6 +1,6 @@
 """Issue 10's acceptance table, measured: the sideslip-reference MPC beside the paper's controller.
 
-    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/sideslip_runs.py [--only circle,figure8,paper4,equilibrium]
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/sideslip_runs.py [--only circle,exit,figure8,paper4,equilibrium]
 
 The Monte Carlo of issue 10 is benchmarks/robustness.py's (docs/robustness.md).
 
@@ -140,6 +140,35 @@ def cases_circle_spiral():
     return rows
 
 
+EXIT_SETTLED_DEG = 0.5
+"""|beta| (deg) that a drift exit has settled below, from then to the end of the run."""
+
+
+def cases_exit():
+    """Drift -> grip on a 30 m circle (a clothoid of equal radii, held): the drift profile asks for -30 deg over the
+    first half lap (94.25 m) and for grip after it; 50 s. How far beta swings past 0, and when it settles."""
+    circle = ['path.kind="clothoid"', "path.radius_start=30", "path.radius_end=30", "path.length=10",
+              "path.beta=[-30, 0]", "path.beta_from=[0, 94.25]"]
+    rows = []
+    for mu in (1.0, 0.6):
+        for name, ov in (("sideslip-mpc default", []), ("sideslip-mpc beta_weight 1e4", ["controller.beta_weight=10000.0"])):
+            r = simulate(load_config(None, DT + SIDESLIP + circle + [f"vehicle.mu={mu}", "controller.vehicle.mu=1.0"] + ov),
+                         duration=50.0, prediction_times=())
+            c = r.columns
+            t, beta, beta_ref = c["t"], np.degrees(c["beta"]), c["beta_ref"]
+            exit_at = float(t[np.argmax((c["s_path"] >= 94.25))])  # where the grip section starts
+            late = t >= exit_at
+            calm = np.abs(beta) < EXIT_SETTLED_DEG
+            unsettled = np.nonzero(late & ~calm)[0]
+            settled = float(t[unsettled[-1] + 1]) if len(unsettled) and unsettled[-1] + 1 < len(t) else None
+            rows.append({"case": f"circle exit mu {mu}", "controller": name, **summarize(r), "exit_s": exit_at,
+                         "beta_max_after_exit_deg": float(beta[late].max()), "beta_min_after_exit_deg": float(beta[late].min()),
+                         "beta_ref_zero_from_s": float(t[np.argmax(late & (beta_ref == 0.0))]),
+                         "settled_below_deg": EXIT_SETTLED_DEG, "settled_at_s": settled})
+            print(rows[-1], file=sys.stderr)
+    return rows
+
+
 REVERSAL_VARIANTS = (
     ("sideslip-mpc profile reversal without tail_feedforward (the profile before)", ["controller.tail_feedforward=false"]),
     ("sideslip-mpc profile reversal + beta_accel_auto", ["controller.beta_accel_auto=true"]),
@@ -262,7 +291,7 @@ def equilibria():
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", default="circle,paper4,figure8,equilibrium")
+    ap.add_argument("--only", default="circle,exit,paper4,figure8,equilibrium")
     args = ap.parse_args(argv)
     only = set(args.only.split(","))
     data = json.loads(OUT.read_text()) if OUT.exists() else {}
@@ -270,6 +299,8 @@ def main(argv=None):
         data["circle_spiral"] = cases_circle_spiral()
     if "figure8" in only:
         data["figure8"] = cases_figure8()
+    if "exit" in only:
+        data["exit"] = cases_exit()
     if "paper4" in only:
         data["paper_saturation"] = paper_saturation()
     if "equilibrium" in only:
