@@ -150,8 +150,12 @@ def cases_exit():
     circle = ['path.kind="clothoid"', "path.radius_start=30", "path.radius_end=30", "path.length=10",
               "path.beta=[-30, 0]", "path.beta_from=[0, 94.25]"]
     rows = []
+    variants = (("sideslip-mpc default", []), ("sideslip-mpc beta_weight 1e4", ["controller.beta_weight=10000.0"]))
+    low_mu = (("sideslip-mpc beta_rate 15", ["controller.beta_rate=15"]),
+              ("sideslip-mpc beta_accel_auto", ["controller.beta_accel_auto=true"]),
+              ("sideslip-mpc belief mu 0.6", ["controller.vehicle.mu=0.6"]))
     for mu in (1.0, 0.6):
-        for name, ov in (("sideslip-mpc default", []), ("sideslip-mpc beta_weight 1e4", ["controller.beta_weight=10000.0"])):
+        for name, ov in variants + (low_mu if mu < 1.0 else ()):
             r = simulate(load_config(None, DT + SIDESLIP + circle + [f"vehicle.mu={mu}", "controller.vehicle.mu=1.0"] + ov),
                          duration=50.0, prediction_times=())
             c = r.columns
