@@ -704,15 +704,29 @@ def block_sideslip_acceptance() -> str:
     return "\n".join(out)
 
 
-def block_mutation_retargeted() -> str:
-    """The mutants retargeted to the compiled kernels, as measured (mutation_retargeted.json; docs/testing.md)."""
-    d = _load("mutation_retargeted.json")
+def _mutation_sentence(name: str, what: str) -> str:
+    """One measured mutation run (a benchmarks/results JSON of benchmarks/mutation.py) in a sentence."""
+    d = _load(name)
     b = d["by_batch"]
     survived = [m["id"] for m in d["mutants"] if m.get("status") != "caught"]
-    return (f"**{d['caught']} of {d['judged']} retargeted mutants caught** (batch A {b['A']['caught']}/{b['A']['judged']}, "
+    commit = f" at commit {d['commit']}" if d.get("commit") else ""
+    return (f"**{d['caught']} of {d['judged']} {what} caught** (batch A {b['A']['caught']}/{b['A']['judged']}, "
             f"batch B {b['B']['caught']}/{b['B']['judged']}; survived: {', '.join(survived) or 'none'}), measured "
-            f"{d['date_utc'][:10]} at commit {d['commit']} on the {len(d['test_files'])} test files above "
-            f"(`benchmarks/results/mutation_retargeted.json`).")
+            f"{d['date_utc'][:10]}{commit} on the {len(d['test_files'])} test files above "
+            f"(`benchmarks/results/{name}`).")
+
+
+def block_mutation_retargeted() -> str:
+    """The mutants retargeted to the compiled kernels, as measured (mutation_retargeted.json; docs/testing.md)."""
+    return _mutation_sentence("mutation_retargeted.json", "retargeted mutants")
+
+
+def block_mutation_rest() -> str:
+    """The other mutants measured again after the kernels (mutation_rest.json), and the whole list's score."""
+    rest, ret = _load("mutation_rest.json"), _load("mutation_retargeted.json")
+    caught, judged = rest["caught"] + ret["caught"], rest["judged"] + ret["judged"]
+    return (_mutation_sentence("mutation_rest.json", "other mutants") +
+            f" With the retargeted ones: **{caught} of {judged} mutants caught, {100 * caught / judged:.1f} %**.")
 
 
 def block_columns() -> str:
@@ -760,6 +774,7 @@ BLOCKS = {
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
     "columns": block_columns,
     "mutation-retargeted": block_mutation_retargeted,
+    "mutation-rest": block_mutation_rest,
     "sideslip-acceptance": block_sideslip_acceptance,
 }
 
