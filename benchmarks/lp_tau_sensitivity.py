@@ -28,10 +28,8 @@ def one(task: dict) -> dict:
     from driftlab.paths import PRESETS
     from driftlab.sim import simulate
 
-    sets = [f"mpc.lp_tau={task['lp_tau']}", f'plant.kind="{task["plant"]}"',
-            f'controller.saturation="{task["saturation"]}"'] + [f"path.{k}={json.dumps(v)}" for k, v in
-                                                                PRESETS[task["path"]].items()]
-    r = simulate(load_config(None, sets), prediction_times=())
+    sets = [f"mpc.lp_tau={task['lp_tau']}", f'plant.kind="{task["plant"]}"', f'controller.saturation="{task["saturation"]}"']
+    r = simulate(load_config(None, sets, parts={"path": PRESETS[task["path"]]}), prediction_times=())
     m = dict(r.metrics)
     st = r["t"] >= r["t"][-1] - 20.0
     m["omega_step_rms_steady"] = float(np.sqrt(np.mean(np.diff(r["omega"][st]) ** 2))) if st.sum() > 2 else None

@@ -13,6 +13,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from readme_tables import STEP_TARGETS_US  # noqa: E402 - issue 11's targets, one copy (this folder)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,7 +35,8 @@ def main() -> int:
     pieces = [k for k in br if k != "total"]
     axes[1].bar(pieces, [br[k]["median_us"] for k in pieces], color="C1")
     axes[1].set_ylabel("median [us]")
-    axes[1].set_title(f"controller step: median {d['controller_step_us']['median_us']:.0f} us (target 150)")
+    axes[1].set_title(f"controller step: median {d['controller_step_us']['median_us']:.0f} us "
+                      f"(target {STEP_TARGETS_US['circle30']:.0f}, circle30)")
     axes[1].tick_params(axis="x", labelrotation=15)
     for Np in sorted({r["Np"] for r in d["scaling"]}):
         rows = [r for r in d["scaling"] if r["Np"] == Np and r["median_us"]]

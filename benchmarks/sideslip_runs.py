@@ -217,21 +217,19 @@ def cases_figure8(laps=3.0):
                     print(row, file=sys.stderr)
     from driftlab.paths import PRESETS
 
-    track = [f"path.{k}={json.dumps(v)}" for k, v in PRESETS["track"].items()]
     for name, ov in (("sideslip-mpc profile reversal", []), *REVERSAL_VARIANTS[:3]):
         t0 = time.time()
-        r = simulate(load_config(None, DT + track + ["vehicle.mu=1.0", "controller.vehicle.mu=1.0"] + SIDESLIP
-                                 + profile("reversal") + ov), prediction_times=())
+        r = simulate(load_config(None, DT + ["vehicle.mu=1.0", "controller.vehicle.mu=1.0"] + SIDESLIP
+                                 + profile("reversal") + ov, parts={"path": PRESETS["track"]}), prediction_times=())
         rows.append({"case": "track mu 1.0", "controller": name, **summarize(r), **entry_and_laps(r),
                      "seconds": round(time.time() - t0, 1)})
         print(rows[-1], file=sys.stderr)
     # the same track with a drift profile (grip through the chicane): the profile replaces beta_ref
-    sections = [f"path.{k}={json.dumps(v)}" for k, v in PRESETS["track-sections"].items()]
     for mu in (1.0, 0.8, 0.6):
         for name, ov in (("sideslip-mpc profile reversal", profile("reversal")), ("sideslip-mpc default", [])):
             t0 = time.time()
-            r = simulate(load_config(None, DT + sections + [f"vehicle.mu={mu}", "controller.vehicle.mu=1.0"] + SIDESLIP
-                                     + ov), prediction_times=())
+            r = simulate(load_config(None, DT + [f"vehicle.mu={mu}", "controller.vehicle.mu=1.0"] + SIDESLIP + ov,
+                                     parts={"path": PRESETS["track-sections"]}), prediction_times=())
             rows.append({"case": f"track-sections mu {mu}", "controller": name, **summarize(r), **entry_and_laps(r),
                          "seconds": round(time.time() - t0, 1)})
             print(rows[-1], file=sys.stderr)

@@ -102,8 +102,7 @@ class HierarchicalController:
         self.T = self.mp.T
         self.profile = profile
         self.preview = preview
-        self.saturation = saturation
-        self._saturation_code = SATURATION_CODES[saturation]
+        self._saturation_code = SATURATION_CODES[saturation]  # controller.saturation, as the kernel takes it
         self.mpc = LTVMPC(self.mp, self.vehicle, q)
         self.error_names = ERROR_NAMES if self.mpc.nx == len(ERROR_NAMES) else ERROR_NAMES_BETA
         self.estimator = DisturbanceEstimator(self.mp.compensation, self.mp.T, self.mp.lp_tau, self.mpc.nx)

@@ -125,13 +125,6 @@ def _run_samples(path, cfg: Config, n: int) -> np.ndarray:
     return np.linspace(0.0, min(v_max * duration, path.length), n)
 
 
-def path_demand(path, cfg: Config, kappa_straight: float, n: int = 2000) -> float:
-    """The largest |kappa| the run will meet (over the arc length the run can drive), 1/m."""
-    kappa = np.array([path.point(s).kappa_r for s in _run_samples(path, cfg, n)])
-    k = float(np.max(np.abs(kappa)))
-    return k if k >= kappa_straight else 0.0
-
-
 def drift_demands(path, cfg: Config, params, n: int = 2000) -> list[tuple[float, float, float]]:
     """(|kappa| 1/m, beta deg, v m/s) to check for a run of the sideslip controller: at each reference speed of the
     run (to 0.1 m/s: [scenario] v_ref, or the path's speed profile), each sideslip asked for (its constant beta_ref,
