@@ -60,6 +60,8 @@ COLUMN_DOCS: dict[str, tuple[str, str, str]] = {
     "time_linearize_condense_us": ("us", "controller, profiling", "wall time of linearizing and condensing"),
     "time_qp_us": ("us", "controller, profiling", "wall time of DAQP when the shortcut declined"),
     "time_newton_raphson_us": ("us", "controller, profiling", "wall time of the lower layer"),
+    # a road whose mu varies ([road] mu, not in the paper)
+    "mu_road": ("-", "plant on a [road]", "true road mu applied over the step: the section's at the car's position at its start"),
     # the double-track plant, per wheel
     "kappa_{w}": ("-", "double-track plant", "longitudinal slip ratio of the wheel (not the path curvature kappa_r)"),
     "alpha_{w}": ("rad", "double-track plant", "slip angle of the wheel"),

@@ -186,6 +186,27 @@ class MeasurementParams(Params):
 
 
 @dataclass(frozen=True)
+class RoadParams(Params):
+    """Not in the paper: a road whose adhesion varies along the path (empty: vehicle.mu everywhere, the paper's road).
+
+    Who owns the road's mu: with ``mu`` empty, ``vehicle.mu`` (one mu everywhere, as before); with ``mu`` given,
+    ``[road] mu`` does, and ``vehicle.mu`` is the road's mu at the start (``mu[0]``): the loader sets it so where a
+    file leaves it out, and a config setting both otherwise is refused (docs/identification.md)."""
+
+    SECTION = "road"
+
+    mu: list[float] = param([], "-", "road adhesion coefficient of each section, from its start (like [path] beta)",
+                            gt=0, le=3)
+    mu_from: list[float] = param([], "m", "arc lengths where each mu section starts, from 0, increasing (per lap "
+                                 "on a closed path); with mu", ge=0)
+
+    @property
+    def varies(self) -> bool:
+        """True where the road is given by sections (otherwise vehicle.mu holds everywhere)."""
+        return bool(self.mu)
+
+
+@dataclass(frozen=True)
 class PartConfig:
     """A part chosen by kind from its registry, with the kind's parameters."""
 
@@ -249,8 +270,11 @@ class Config:
     measurement: MeasurementParams = field(default_factory=MeasurementParams)
     estimator: PartConfig = field(default_factory=lambda: _default_part("estimator"))
     """Not in the paper: what sits between the sensor and the controller (default none, a pass-through)."""
+    road: RoadParams = field(default_factory=RoadParams)
+    """Not in the paper: the road's mu along the path (default: vehicle.mu everywhere)."""
 
     def __post_init__(self) -> None:
+        check_road(self.road, self.vehicle)
         if self.mpc.Nc > self.mpc.Np:
             raise ConfigError(f"mpc.Nc = {self.mpc.Nc} must not exceed mpc.Np = {self.mpc.Np}")
         regs = _part_registries()
@@ -277,13 +301,27 @@ class Config:
             c, vehicle=dataclasses.replace(c.vehicle, **veh), tire=dataclasses.replace(c.tire, **tire)))
 
 
+def check_road(road: RoadParams, vehicle: VehicleParams) -> None:
+    """ConfigError unless ``road`` is physical and agrees with ``vehicle.mu`` (its owner rule, :class:`RoadParams`)."""
+    if not road.mu and not road.mu_from:
+        return
+    if len(road.mu) != len(road.mu_from):
+        raise ConfigError(f"road.mu has {len(road.mu)} value(s) and road.mu_from {len(road.mu_from)}: "
+                          f"give one section start (m) for each mu")
+    if road.mu_from[0] != 0.0 or any(b <= a for a, b in zip(road.mu_from, road.mu_from[1:])):
+        raise ConfigError(f"road.mu_from = {road.mu_from}: the sections must start at 0 m and increase")
+    if vehicle.mu != road.mu[0]:
+        raise ConfigError(f"vehicle.mu = {vehicle.mu:g} and road.mu = {road.mu} both set the road's mu: with [road] mu, "
+                          f"vehicle.mu is the mu at the start, road.mu[0] = {road.mu[0]:g} (leave vehicle.mu out)")
+
+
 def _names(cls: type) -> set[str]:
     return {f.name for f in fields(cls)}
 
 
 PLAIN_SECTIONS: dict[str, type] = {
     "vehicle": VehicleParams, "tire": TireParams, "mpc": MPCParams, "allocation": AllocationParams,
-    "scenario": ScenarioParams, "limits": LimitsParams, "measurement": MeasurementParams,
+    "scenario": ScenarioParams, "limits": LimitsParams, "measurement": MeasurementParams, "road": RoadParams,
 }
 """Sections that are one parameter dataclass each (the others are chosen by kind)."""
 SECTION_ORDER = tuple(f.name for f in fields(Config))
@@ -375,7 +413,7 @@ def config_from_dict(data: dict) -> Config:
             raise ConfigError(f"[{section}] must be a table of keys, got {values!r}")
     built: dict[str, Any] = {}
     for section, cls in PLAIN_SECTIONS.items():
-        built[section] = _build_params(section, cls, data.get(section, {}))
+        built[section] = _build_params(section, cls, _road_start(data, section))
     for part in ("path", "plant", "estimator"):
         values = dict(data.get(part, {}))
         kind = _kind_of(part, values)
@@ -393,6 +431,15 @@ def config_from_dict(data: dict) -> Config:
         belief[table] = _build_params(f"controller.{table}", cls, {**truth, **given})
     built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values), **belief)
     return Config(**{s: built[s] for s in SECTION_ORDER})
+
+
+def _road_start(data: dict, section: str) -> dict:
+    """The table of ``section``; [vehicle] with ``mu`` taken from ``[road] mu[0]`` where only the road gives it."""
+    table = data.get(section, {})
+    road_mu = data.get("road", {}).get("mu") if isinstance(data.get("road"), dict) else None
+    if section != "vehicle" or "mu" in table or not isinstance(road_mu, list) or not road_mu:
+        return table
+    return {**table, "mu": road_mu[0]}
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:

@@ -284,7 +284,7 @@ def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     """Every part of ``cfg`` built through its registry (``path``: already built from ``cfg.path``), composed
     into a :class:`ClosedLoop`."""
     path = path or build_path(cfg.path)
-    plant = build_plant(cfg)
+    plant = build_plant(cfg, path)
     controller = build_controller(cfg, path)
     return ClosedLoop(plant, controller, path, GaussianSensor(cfg.measurement),
                       cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,

@@ -186,43 +186,61 @@ def curve_kappa_ahead(s: float, ds: np.ndarray, tab: np.ndarray, geo: np.ndarray
     return out
 
 
-class DriftProfile:
-    """Not in the paper: the drift angle beta* asked for along a path, in the convention of the sideslip-reference
-    controller's ``beta_ref`` (the sideslip held in a left turn, mirrored in a right one; 0 asks for grip; on a
-    straight the controller asks for 0 whatever the profile says).
+class ArcSchedule:
+    """Not in the paper: a value given along a path's arc length, per section or between knots (``[path] beta``,
+    ``[road] mu``, a waypoint file's ``beta`` column all are one).
 
-    ``s`` (m, ascending, from 0) and ``beta_deg`` (deg) are knots: ``steps`` holds each value from its knot to
-    the next (``[path] beta``, per section), else beta* is linear between knots (a waypoint file's ``beta``
-    column). ``period`` (m): a closed path's lap length, the profile repeating every lap; None: past the last
-    knot its value holds.
+    ``s`` (m, ascending, from 0) and ``values`` are knots: ``steps`` holds each value from its knot to the next
+    (per section), else the value is linear between knots. ``period`` (m): a closed path's lap length, the
+    schedule repeating every lap; None: past the last knot its value holds. ``what`` names the schedule in the
+    errors (ValueError) its knots raise.
     """
 
-    def __init__(self, s, beta_deg, steps: bool, period: float | None = None):
+    def __init__(self, s, values, steps: bool, period: float | None = None, what: str = "a schedule"):
         self.s = np.asarray(s, dtype=float)
-        self.beta = np.radians(np.asarray(beta_deg, dtype=float))
+        self.values = np.asarray(values, dtype=float)
         self.steps = steps
         self.period = period
-        if self.s.ndim != 1 or self.s.shape != self.beta.shape or len(self.s) == 0:
-            raise ValueError("a drift profile needs as many arc lengths as values, at least one")
+        if self.s.ndim != 1 or self.s.shape != self.values.shape or len(self.s) == 0:
+            raise ValueError(f"{what} needs as many arc lengths as values, at least one")
         if self.s[0] != 0.0 or np.any(np.diff(self.s) <= 0.0):
-            raise ValueError("a drift profile's arc lengths must start at 0 and increase")
+            raise ValueError(f"{what}'s arc lengths must start at 0 and increase")
         if period is not None and self.s[-1] >= period:
-            raise ValueError(f"a drift profile's arc lengths must lie within the lap ({period:g} m)")
+            raise ValueError(f"{what}'s arc lengths must lie within the lap ({period:g} m)")
 
     def ahead(self, s: float, ds) -> np.ndarray:
-        """beta* (rad) at arc lengths ``s + ds`` (m)."""
+        """The values at arc lengths ``s + ds`` (m)."""
         at = s + np.atleast_1d(np.asarray(ds, dtype=float))
         if self.period is not None:
             at = at - np.floor(at / self.period) * self.period
         if self.steps:
-            return self.beta[np.maximum(np.searchsorted(self.s, at, side="right") - 1, 0)]
+            return self.values[np.maximum(np.searchsorted(self.s, at, side="right") - 1, 0)]
         if self.period is not None:  # linear across the lap's end, back to the first knot
-            return np.interp(at, np.append(self.s, self.period), np.append(self.beta, self.beta[0]))
-        return np.interp(at, self.s, self.beta)
+            return np.interp(at, np.append(self.s, self.period), np.append(self.values, self.values[0]))
+        return np.interp(at, self.s, self.values)
 
     def at(self, s: float) -> float:
-        """beta* (rad) at arc length ``s`` (m)."""
+        """The value at arc length ``s`` (m)."""
         return float(self.ahead(s, 0.0)[0])
+
+
+class DriftProfile(ArcSchedule):
+    """Not in the paper: the drift angle beta* asked for along a path, in the convention of the sideslip-reference
+    controller's ``beta_ref`` (the sideslip held in a left turn, mirrored in a right one; 0 asks for grip; on a
+    straight the controller asks for 0 whatever the profile says).
+
+    An :class:`ArcSchedule` of ``beta_deg`` (deg at the knots ``s``, m), its values in rad: ``steps`` holds each
+    value from its knot to the next (``[path] beta``, per section), else beta* is linear between knots (a waypoint
+    file's ``beta`` column); ``period`` as there.
+    """
+
+    def __init__(self, s, beta_deg, steps: bool, period: float | None = None):
+        super().__init__(s, np.radians(np.asarray(beta_deg, dtype=float)), steps, period, what="a drift profile")
+
+    @property
+    def beta(self) -> np.ndarray:
+        """beta* at the knots, rad."""
+        return self.values
 
 
 class ReferencePath:

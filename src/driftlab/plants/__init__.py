@@ -14,11 +14,17 @@ from driftlab.plants.base import Plant  # noqa: E402
 from driftlab.plants import nominal, double_track  # noqa: E402,F401 - register the kinds
 
 
-def build_plant(cfg) -> Plant:
-    """The plant of ``cfg.plant``, for the true vehicle of ``cfg``, with only the actuators of its drivetrain."""
+def build_plant(cfg, path=None) -> Plant:
+    """The plant of ``cfg.plant``, for the true vehicle of ``cfg``, with only the actuators of its drivetrain, on
+    the road of ``cfg.road`` (not in the paper; ``path``: the path that road lies along, built from ``cfg.path``
+    where None and needed)."""
     from driftlab.drivetrain import DrivetrainPlant, drivetrain_of
+    from driftlab.road import RoadPlant, build_road
 
     plant = PLANTS[cfg.plant.kind].build(cfg, cfg.plant.params)
+    road = build_road(cfg, path)
+    if road is not None:
+        plant = RoadPlant(plant, road)
     drivetrain = drivetrain_of(cfg.vehicle)
     return plant if drivetrain.full else DrivetrainPlant(plant, drivetrain)
 

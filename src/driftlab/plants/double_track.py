@@ -149,6 +149,7 @@ class DoubleTrackPlant:
         else:
             coeffs = load_mf52(tir)
         self.tire = MF52(coeffs, mu=vehicle.mu, shifts=plant.tire_shifts)
+        self._tires = {float(vehicle.mu): self.tire}  # one tire a road mu (set_road_mu), its constants formed once
         _check_tire(self.tire, coeffs, (vehicle.Fz_f / 2, vehicle.Fz_r / 2))
         self.dt = float(plant.dt)
         v, p = vehicle, plant
@@ -221,11 +222,22 @@ class DoubleTrackPlant:
             omega=s[IOM], v=math.hypot(s[IVX], s[IVY]),
         )
 
+    def set_road_mu(self, mu: float) -> None:
+        """The road's mu under the car from now on (a road whose mu varies, :mod:`driftlab.road`; not in the
+        paper): the tire's LMUX, LMUY scaled by it, as ``vehicle.mu`` does (the relaxation lengths stay those at
+        the start's mu)."""
+        mu = float(mu)
+        if mu not in self._tires:
+            self._tires[mu] = MF52(self.tire.c, mu=mu, shifts=self.plant.tire_shifts)
+        self.tire = self._tires[mu]
+        self._params[P_MU] = mu
+        self._cache = None
+
     def axle_forces(self) -> AxleForces:
         w = self.wheel_values()
         FXf, FYf = w["Fxb"][0] + w["Fxb"][1], w["Fyb"][0] + w["Fyb"][1]
         FXr, FYr = w["Fxb"][2] + w["Fxb"][3], w["Fyb"][2] + w["Fyb"][3]
-        mu = self.vehicle.mu
+        mu = float(self._params[P_MU])
         Fzf, Fzr = w["Fz"][0] + w["Fz"][1], w["Fz"][2] + w["Fz"][3]
         util_f = math.hypot(FXf, FYf) / (mu * Fzf) if Fzf > 0 else 0.0
         util_r = math.hypot(FXr, FYr) / (mu * Fzr) if Fzr > 0 else 0.0

@@ -78,6 +78,10 @@ class NominalPlant:
     def measure(self) -> Measurement:
         return Measurement(*self.state)
 
+    def set_road_mu(self, mu: float) -> None:
+        """The road's mu under the car from now on (a road whose mu varies, :mod:`driftlab.road`; not in the paper)."""
+        self._P[P_MU] = mu
+
     def axle_forces(self) -> AxleForces:
         _, _, _, beta, omega, v = self.state
         c = self._cmd
