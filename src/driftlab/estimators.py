@@ -61,7 +61,9 @@ class Estimator(Protocol):
 
     def update(self, meas: Measurement, forces: tuple[float, float, float, float] | None) -> Measurement:
         """One sample: the estimate at the time of ``meas``. ``forces``: the axle forces commanded for the
-        step that just ended (None on the first step, or from a controller that logs none)."""
+        step that just ended (None on the first step, or from a controller that logs none). An estimator whose
+        ``uses_command`` is True (optional, kind ``friction``) is called ``update(meas, forces, command)`` with the
+        :class:`ActuatorCommand` applied over that step (None on the first)."""
 
     def columns(self) -> dict[str, float]:
         """What the last update adds to the run's row (same keys every step; none for the pass-through)."""
@@ -340,5 +342,7 @@ def build_estimator(cfg) -> Estimator:
     """The estimator of ``cfg.estimator``."""
     return ESTIMATORS[cfg.estimator.kind].build(cfg, cfg.estimator.params)
 
+
+from driftlab import friction  # noqa: E402,F401 - registers kind friction (not in the paper)
 
 __all__ = ["ESTIMATORS", "Estimator", "KalmanFilter", "KalmanParams", "PassThrough", "build_estimator", "ekf_step", "jerk_bounds", "kalman_update", "rate_bounds"]

@@ -99,3 +99,14 @@ class AxleForces:
     FYr: float
     util_f: float
     util_r: float
+
+
+@record
+class FrictionEstimate(Measurement):
+    """A state estimate with the road's mu estimated online (estimator kind ``friction``, not in the paper): what
+    a controller that reads it uses as its belief's mu on this step (docs/identification.md)."""
+
+    mu: float
+    """Estimated road adhesion coefficient, -."""
+    mu_sd: float
+    """Its standard deviation, -."""

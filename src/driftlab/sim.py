@@ -132,6 +132,7 @@ class ClosedLoop:
         self.plant, self.controller, self.path = plant, controller, path
         self.sensor = sensor if sensor is not None else GaussianSensor()
         self.estimator = estimator if estimator is not None else PassThrough()
+        self._estimator_reads_command = getattr(self.estimator, "uses_command", False)  # optional (kind friction)
         self.delay_steps = int(delay_steps)
         self.limits = limits
         self.v0 = v0
@@ -148,6 +149,7 @@ class ClosedLoop:
         self.estimator.reset()
         self._queue = deque([(ZERO_COMMAND, ZERO_FORCES)] * self.delay_steps)
         self._forces = None
+        self._applied: ActuatorCommand | None = None
         self.k = 0
         self.s_true = 0.0
         self.status = "ok"
@@ -173,7 +175,9 @@ class ClosedLoop:
             self.status = status
             self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
             return None
-        meas = self.estimator.update(self.sensor.read(truth), self._forces)
+        sensed = self.sensor.read(truth)
+        meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
+                else self.estimator.update(sensed, self._forces))
         t0 = time.perf_counter()
         command, diag = self.controller.step(meas)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
@@ -183,6 +187,7 @@ class ClosedLoop:
         self._queue.append((command, forces))
         applied: ActuatorCommand
         applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
+        self._applied = applied
         try:
             self.plant.advance(applied, self.T)
         except (FloatingPointError, OverflowError, ZeroDivisionError, ValueError):

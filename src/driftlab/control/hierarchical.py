@@ -15,7 +15,7 @@ import numpy as np
 
 from driftlab.config import Config, MPCParams, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.allocation import A_IZ, A_LF, A_LR, A_MASS, AxleSteering, allocate_at, allocation_params, \
+from driftlab.control.allocation import A_IZ, A_LF, A_LR, A_MASS, A_MU, AxleSteering, allocate_at, allocation_params, \
     allocation_state
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
 from driftlab.drivetrain import drivetrain_of
@@ -23,7 +23,7 @@ from driftlab.kernels import jit
 from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR, \
     wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
-from driftlab.signals import ActuatorCommand, Measurement
+from driftlab.signals import ActuatorCommand, FrictionEstimate, Measurement
 from driftlab.tires.simple_mf import axle_body_force, lateral_force
 
 AXLES = (("front", U_FXF, U_FYF), ("rear", U_FXR, U_FYR))
@@ -110,6 +110,9 @@ class HierarchicalController:
         self._at_limit = self.delta_max - AT_LIMIT_TOL  # |delta| at or above this: the axle is at its steering limit
         self.drivetrain = drivetrain_of(self.vehicle)  # belief: the actuators the controller thinks there are
         self._alloc_par = allocation_params(self.vehicle, self.tire, cfg.allocation, self.delta_max)
+        self.mu = self.vehicle.mu
+        """The road mu the controller uses on this step: the belief's, or an online estimate it was handed (kind
+        ``friction``, not in the paper: the estimate's owner is the estimator; see :meth:`set_road_mu`)."""
         self._half_step = 0.0  # the lower layer on the measurement (Algorithm 1); see _allocation_state
         self._axle_tires = (self.tire.axle(False), self.tire.axle(True))
         self._loads = (self.vehicle.Fz_f, self.vehicle.Fz_r)
@@ -121,12 +124,22 @@ class HierarchicalController:
         self.reset()
 
     def reset(self) -> None:
+        if self.mu != self.vehicle.mu:  # back to the belief's mu where an estimate had moved it
+            self.set_road_mu(self.vehicle.mu)
         self.u_prev = np.zeros(NU)
         self.s = 0.0
         self.estimator.reset()
         self.mpc.reset()
         self.nr_failures = 0
         self._iterations: list[int] = []
+
+    def set_road_mu(self, mu: float) -> None:
+        """Not in the paper: use road mu ``mu`` from this step on, in the friction octagon (eq. 12), the lower layer
+        (Algorithm 1's clamp and inverse tire, eq. 15-16) and the saturated-axle and anti-windup forces (eq. 2).
+        A :class:`FrictionEstimate` handed to :meth:`step` calls it with its ``mu``."""
+        self.mu = float(mu)
+        self._alloc_par[A_MU] = self.mu
+        self.mpc.set_mu(self.mu)
 
     def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
         cmd, u, x, omega_r, s, kappa_r, sol, front, rear, stage_s = self._advance(meas)
@@ -172,6 +185,8 @@ class HierarchicalController:
         :class:`AxleSteering` (built only where an option changes it: the step stays cheap)."""
         clock = time.perf_counter if self.profile else _no_clock
         t0 = clock()
+        if isinstance(meas, FrictionEstimate) and meas.mu != self.mu:  # an online mu (not in the paper)
+            self.set_road_mu(meas.mu)
         veh, mp = self.vehicle, self.mp
         proj = self.path.project(meas.x, meas.y, self.s)
         self.s = proj.s
@@ -223,7 +238,7 @@ class HierarchicalController:
                         delta, torque = steer[rear][0], steer[rear][1]
                         B, C = self._axle_tires[rear]
                         delivered[ix], delivered[iy], _ = axle_body_force(delta, torque, theta[rear] - delta,
-                                                                          loads[rear], veh.mu, B, C, veh.r)
+                                                                          loads[rear], self.mu, B, C, veh.r)
                 self.u_prev = delivered
                 # d_k must compare with what the model was told was applied (eq. 17)
                 self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
@@ -248,7 +263,7 @@ class HierarchicalController:
         the limit (:func:`projected_wheel_fx`). Off the steering limit, or with ``command``, ``torque`` (eq. 20's)."""
         veh = self.vehicle
         B, C = self._axle_tires[rear]
-        return saturated_axle_torque(self._saturation_code, delta, torque, FX, FY, theta, Fz, veh.mu, B, C,
+        return saturated_axle_torque(self._saturation_code, delta, torque, FX, FY, theta, Fz, self.mu, B, C,
                                      veh.r, self.delta_max)
 
     def _curvature_ahead(self, s: float, v_r: float, n: int) -> np.ndarray:

@@ -212,7 +212,7 @@ class LTVMPC:
         Nc = self.Nc
         fac = math.cos(math.pi / 8.0) if self.p.octagon == "inscribed" else 1.0
         radii = (self.veh.mu * self.veh.Fz_f * fac, self.veh.mu * self.veh.Fz_r * fac)
-        rows, dirs, radius = [], [], []
+        rows, dirs, radius, loads = [], [], [], []
         for j in range(Nc):
             for axle, (ix, iy) in enumerate(AXLE_INPUTS):
                 for th in OCTAGON_ANGLES:
@@ -222,9 +222,22 @@ class LTVMPC:
                     rows.append(np.concatenate((np.tile(n_u, j + 1), np.zeros(NU * (Nc - j - 1)))))
                     dirs.append(n_u)
                     radius.append(radii[axle])
+                    loads.append((self.veh.Fz_f, self.veh.Fz_r)[axle])
         self.A_ieq = np.array(rows)
         self._oct_radius = np.array(radius)
+        self._oct_load = np.array(loads)  # each row's axle load, N: the octagon of another mu (set_mu)
+        self._oct_fac = fac
         self._oct_n = np.array(dirs)  # maps u_prev to n . u_prev per row
+
+    @property
+    def octagon_radius(self) -> np.ndarray:
+        """A copy of the friction octagon's face distances (eq. 12), one per constraint row, N."""
+        return self._view[F_OCT_RADIUS].copy()
+
+    def set_mu(self, mu: float) -> None:
+        """The friction octagon (eq. 12) of road mu ``mu`` from the next solve on (an online estimate; not in the
+        paper, whose octagon is fixed by the belief's mu)."""
+        self._view[F_OCT_RADIUS][:] = mu * self._oct_load * self._oct_fac
 
     def _zoh_model(self, kappa_r: float, v_r: float) -> None:
         """Under ZOH: A_d = e^{A T} repeated over the horizon and Gamma = int_0^T e^{As} ds into the workspace,
