@@ -29,7 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
-         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md")
+         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md",
+         ROOT / "docs" / "identification.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
 
 
@@ -276,6 +277,37 @@ def block_sideslip_exit() -> str:
         out.append(f"| {r['case'].replace('circle exit mu', 'circle R 30 m, μ')} | {_controller_label(r['controller'])} | "
                    f"{status} | {r['exit_s']:.2f} | {r['beta_ref_zero_from_s']:.2f} | {_signed(r['beta_max_after_exit_deg'], '.1f')} / "
                    f"{_signed(r['beta_min_after_exit_deg'], '.1f')} | {settled} | {f3(r['max_abs_lateral_error'])} |")
+    return "\n".join(out)
+
+
+def _friction_rows(label: str, part: dict | None) -> list[str]:
+    """Table rows of one case of identification.json (its runs without and with the estimate)."""
+    out = []
+    for name, r in (part or {}).get("runs", {}).items():
+        status = "ok" if r["status"] == "ok" else f"**{r['status']} at {r['stopped_at']:.2f} s**"
+        exc = "—" if "mu_excited_share" not in r else f"{100 * r['mu_excited_share']:.1f} %"
+        err = ("—" if "mu_error_when_excited_mean" not in r else
+               f"{r['mu_error_when_excited_mean']:+.3f} / {r['mu_error_when_excited_max_abs']:.3f}")
+        out.append(f"| {label}: {part['case']} | {name} | {status} over {r['duration']:g} s | "
+                   f"{f3(r['max_abs_lateral_error'])} | {f3(r['rms_lateral_error'])} | {exc} | {err} | {r['seconds']:.0f} |")
+    return out
+
+
+def block_friction() -> str:
+    """Issue 23's road-mu acceptance (benchmarks/identification_runs.py, docs/identification.md)."""
+    data = _load("identification.json")
+    out = ["| case | estimator | status | max abs e_d [m] | RMS e_d [m] | excited share | estimate − truth when excited, "
+           "mean / max abs | wall [s] |", "|---|---|---|---|---|---|---|---|"]
+    for label, part in (("wet patch", "wet"), ("one road", "track")):
+        out += _friction_rows(label, data.get(part))
+    u = data.get("unknown")
+    if u:
+        lost = ", ".join(f"μ {mu:g}: {st}" + ("" if t is None else f" at {t:.1f} s")
+                         for mu, st, t in u["not_completed"]) or "none"
+        out += ["", f"Friction unknown: {u['case']}: **{u['completed']}/{u['draws']} completed "
+                f"({100 * u['completed_share']:.1f} %)**; not completed: {lost}; max abs e_d of the completed runs: "
+                f"median {f3(u['max_abs_lateral_error_median'])} m, largest {f3(u['max_abs_lateral_error_max'])} m. "
+                f"Sweep wall time {u['wall_s']:.0f} s on {u['jobs']} workers ({u['machine']})."]
     return "\n".join(out)
 
 
@@ -776,6 +808,7 @@ BLOCKS = {
     "mutation-retargeted": block_mutation_retargeted,
     "mutation-rest": block_mutation_rest,
     "sideslip-acceptance": block_sideslip_acceptance,
+    "friction": block_friction,
 }
 
 

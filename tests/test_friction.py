@@ -91,9 +91,13 @@ def test_the_band_shrinks_with_excitation_and_not_without():
         grip.append((0.02, omega, v, ActuatorCommand(tf + 0.01, tr + 0.01, 0.0, 100.0)))
     out = drive(calm, grip, 0.6)
     assert all(e.mu == 1.0 for e in out) and calm.excited == 0
-    sds = [e.mu_sd for e in out]
-    assert sds[0] > p.mu_sd0 and all(b > a for a, b in zip(sds, sds[1:]))  # the random walk widens it
-    assert sds[-1] == pytest.approx(math.sqrt(p.mu_sd0 ** 2 + len(out) * p.mu_rate ** 2 * T), rel=1e-12)
+    assert all(e.mu_sd == p.mu_sd0 for e in out)  # the prior's spread: the random walk is held there
+    # once learned, a stretch without excitation widens the band by the random walk, back to the prior's
+    after = drive(excited, grip, 0.6)
+    sds = [e.mu_sd for e in after]
+    assert all(b > a for a, b in zip(sds, sds[1:] if sds[-1] < p.mu_sd0 else sds[1:-1]))
+    assert sds[0] ** 2 == pytest.approx(sd[-1] ** 2 + p.mu_rate ** 2 * T, rel=1e-12)
+    assert all(e.mu == pytest.approx(0.6, abs=1e-3) for e in after)
 
 
 def test_the_gate_credits_only_the_axle_past_it():
@@ -138,3 +142,24 @@ def test_the_controller_uses_the_estimate_it_is_handed():
 def test_lateral_force_is_linear_in_mu():
     """What the estimate rests on: eq. 2 at a fixed slip is mu times the mu = 1 force."""
     assert lateral_force(0.1, 5000.0, 0.6, -11.52, 1.62) == pytest.approx(0.6 * lateral_force(0.1, 5000.0, 1.0, -11.52, 1.62))
+
+
+def test_the_drift_asked_for_is_lowered_where_the_estimate_leaves_it_no_equilibrium():
+    """Below the belief's mu the sideslip target is capped at the largest drift with an equilibrium there."""
+    from driftlab.control import build_controller
+    from driftlab.experiments.equilibrium import BETA_STEP_DEG, equilibrium, largest_drift
+    from driftlab.paths import build_path
+
+    cfg = load_config(None, ['controller.kind="sideslip-mpc"'])
+    ctrl = build_controller(cfg, build_path(cfg.path))
+    star = math.radians(-30.0)
+    assert ctrl.drift_cap(1 / 30, 10.0, star) == math.inf  # at the belief's mu: checked before the run
+    m = Measurement(0.0, 0.0, 0.0, 0.0, 0.0, 10.0)
+    ctrl.step(FrictionEstimate(m.x, m.y, m.psi, m.beta, m.omega, m.v, 0.37, 0.05))
+    cap = ctrl.drift_cap(1 / 30, 10.0, star)
+    low = cfg.with_belief(mu=0.35)  # 0.37 rounded down to the grid
+    got = largest_drift(low, 30.0, 10.0, -30.0)
+    assert cap == pytest.approx(abs(math.radians(got)), rel=1e-12) and cap < abs(star)
+    assert got == 0.0 or equilibrium(low, 30.0, 10.0, got)["exists"]
+    assert not equilibrium(low, 30.0, 10.0, got - BETA_STEP_DEG)["exists"]
+    assert ctrl.drift_cap(0.0, 10.0, star) == math.inf  # a straight asks for grip anyway

@@ -17,7 +17,7 @@ form: 1/P+ = 1/P- + H' R^-1 H, mu+ = mu- + P+ H' R^-1 (y - h(mu-))). The excitat
 B scales the cornering stiffness with mu, a real tyre's stiffness does not depend on the road's mu, so an axle
 in its linear range says nothing about mu: H holds only the axles whose |alpha| is at least ``gate`` times
 their peak slip (where the force is near mu Fz whatever the stiffness). Without excitation H = 0: mu holds
-and its variance grows by the random walk. R: the sensor's declared noise carried through the differences,
+and its variance grows by the random walk, up to the prior's (what is known of a road without data). R: the sensor's declared noise carried through the differences,
 plus the belief model's error ``model_sd`` m g per equation (a moment: times (a + b) / 2).
 """
 
@@ -139,7 +139,7 @@ class FrictionEstimator:
         last, self._last = self._last, meas
         self.excited = 0
         if last is not None and command is not None:
-            self.var += self.q  # the random walk over the step
+            self.var = min(self.var + self.q, self.p.mu_sd0 ** 2)  # the random walk, up to the prior's spread
             T = self.T
             beta, omega, v = 0.5 * (last.beta + meas.beta), 0.5 * (last.omega + meas.omega), 0.5 * (last.v + meas.v)
             if v >= max(self.p.v_min, 0.1):

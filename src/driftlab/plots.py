@@ -195,3 +195,33 @@ def plot_run(c: dict, geometry: dict, title: str, out: Path, metrics: dict | Non
     plot_forces(c, out, title)
     if "kappa_fl" in c:
         plot_wheels(c, out, title)
+    if "mu_est" in c:
+        plot_friction(c, out / "friction.png", title, None if cfg is None else cfg.vehicle.mu)
+
+
+def plot_friction(c: dict, path: Path, title: str = "", mu_road: float | None = None) -> None:
+    """Not in the paper: the online road-mu estimate (estimator kind friction) and its +-2 sd band against the
+    truth (the ``mu_road`` column where the road varies, else ``mu_road``, the config's vehicle.mu), and when
+    an axle was past the excitation gate."""
+    t = c["t"]
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 4.6), sharex=True, gridspec_kw={"height_ratios": (3, 1)})
+    fig.suptitle(title, fontsize=9)
+    lo, hi = c["mu_est"] - 2.0 * c["mu_sd"], c["mu_est"] + 2.0 * c["mu_sd"]
+    ax.fill_between(t, lo, hi, color="C0", alpha=0.2, lw=0, label="estimate +-2 sd")
+    ax.plot(t, c["mu_est"], "C0", lw=1.2, label="estimate")
+    truth = c.get("mu_road", None if mu_road is None else np.full(len(t), mu_road))
+    if truth is not None:
+        ax.plot(t, truth, "k--", lw=1, label="road (truth)")
+    ax.set_ylabel("mu [-]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    exc = c["mu_excited"]
+    bx.step(t, np.bitwise_and(exc.astype(int), 1), "C1", where="post", lw=1, label="front past the gate")
+    bx.step(t, np.bitwise_and(exc.astype(int), 2) / 2 + 0.02, "C2", where="post", lw=1, label="rear past the gate")
+    bx.set_ylim(-0.1, 1.15)
+    bx.set_yticks((0, 1), ("no", "yes"))
+    bx.set_ylabel("excited")
+    bx.set_xlabel("t [s]")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=7, loc="best")
+    _save(fig, path)

@@ -147,8 +147,30 @@ class SideslipController(HierarchicalController):
         # for at each step was measured worse on the figure-8 (docs/sideslip-mpc.md)
         self._horizon = HorizonReference(kappa_h, self._ref_omega, beta_h[:-1], u_tail) if self.preview else None
 
+    MU_GRID = 0.05
+    """Not in the paper: the online mu is rounded down to this grid for the drift check (:meth:`drift_cap`)."""
+
+    def drift_cap(self, kappa: float, v_r: float, beta_star: float) -> float:
+        """Not in the paper: the largest |beta*| (rad) up to |``beta_star``| whose drift has an equilibrium in the
+        controller's model at its online mu (rounded down to MU_GRID), on the curvature ``kappa`` (1/m) at ``v_r``
+        (m/s); inf where no check is asked for (``check_equilibrium`` off, a mu not below the belief's, that the
+        check before the run passed, a straight, grip). Results are kept per (mu, R, v, beta*)."""
+        if (not self.params.check_equilibrium or self.mu >= self.vehicle.mu or beta_star == 0.0
+                or abs(kappa) < self.params.kappa_straight):
+            return math.inf
+        mu = max(math.floor(self.mu / self.MU_GRID + 1e-9) * self.MU_GRID, self.MU_GRID)
+        target = self.target(kappa, beta_star)
+        key = (round(mu, 4), round(1.0 / kappa, 1), round(v_r, 1), round(target, 4))
+        if key not in self._caps:
+            from driftlab.experiments.equilibrium import largest_drift
+
+            cfg = self.cfg.with_belief(mu=key[0])
+            self._caps[key] = abs(math.radians(largest_drift(cfg, key[1], key[2], math.degrees(target))))
+        return self._caps[key]
+
     def reset(self) -> None:
         super().reset()
+        self._caps: dict[tuple, float] = {}
         self.beta_ref = 0.0  # the run starts in grip: beta_ref ramps in from 0
         self.beta_ref_rate = 0.0
         self._started = False
@@ -177,9 +199,13 @@ class SideslipController(HierarchicalController):
         kappa_target = kappa if lead == 0.0 else self._curvature_ahead(proj.s + v_r * lead, v_r, self._n_ahead)
         if self._profiled:  # the drift profile at the targets' arc lengths (those kappa_target was read at)
             self._beta_star_h = self.path.beta_star_ahead(proj.s + v_r * lead, self._offsets_ahead(v_r, self._n_ahead))
+        star = self._beta_star_h
+        cap = self.drift_cap(k_now, v_r, float(star[0]))
+        if cap < abs(float(star[0])):  # an online mu under which the drift asked for has no equilibrium
+            star = np.clip(star, -cap, cap)
         x = np.empty(len(self.error_names))
         self.beta_ref, self.beta_ref_rate = sideslip_references(
-            self._ref_ws, x, kappa, kappa_target, self._beta_star_h, self.beta_ref, self.beta_ref_rate, self._started, k_now, proj.psi_r,
+            self._ref_ws, x, kappa, kappa_target, star, self.beta_ref, self.beta_ref_rate, self._started, k_now, proj.psi_r,
             proj.kappa_r, v_r, proj.e_d, meas.psi, meas.v, meas.omega, meas.beta)
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon

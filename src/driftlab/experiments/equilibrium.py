@@ -160,6 +160,22 @@ def refuse_without_equilibrium(cfg: Config, params, path) -> None:
                               f"in the controller's model ({eq['reason']}); controller.check_equilibrium=false runs anyway")
 
 
+BETA_STEP_DEG = 2.5
+"""Step (deg) by which :func:`largest_drift` lowers a sideslip that has no equilibrium."""
+
+
+def largest_drift(cfg: Config, radius: float, speed: float, beta_deg: float) -> float:
+    """Not in the paper: the sideslip (deg, the sign of ``beta_deg``) nearest ``beta_deg`` in steps of BETA_STEP_DEG
+    toward 0 whose drift on ``radius`` (m, > 0 left) at ``speed`` (m/s) has an equilibrium in the controller's model
+    (:func:`equilibrium`); 0 (grip) where none has."""
+    b = abs(beta_deg)
+    while b > 0.0:
+        if equilibrium(cfg, radius, speed, math.copysign(b, beta_deg))["exists"]:
+            return math.copysign(b, beta_deg)
+        b -= BETA_STEP_DEG
+    return 0.0
+
+
 def equilibrium_map(cfg: Config, radii, speeds, betas_deg=None) -> dict:
     """Which sideslips the controller's model can hold, over a grid of radius and speed.
 

@@ -1,0 +1,137 @@
+"""Issue 23's acceptance for the road's mu, measured: a wet patch and a friction the controller does not know.
+
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/identification_runs.py [--only wet,track,unknown] [--jobs 2]
+
+- ``wet``: circle30, double-track plant, sideslip-mpc (beta_ref -30 deg), ``road.mu = [1.0, 0.6, 1.0]`` from
+  ``[0, 60, 100]`` m every lap, belief mu 1.0; with no estimator and with the online estimate (kind friction).
+  Its figure: docs/figures/friction_wet.png (the estimate and its band against the truth).
+- ``track``: track-sections at road mu 0.55 (belief 1.0), without and with the estimate; its figure
+  docs/figures/friction_track.png.
+- ``unknown``: 40 Monte Carlo draws of the road's mu (vehicle.mu) uniform in [0.5, 1.0] (seed 23) on
+  track-sections, double-track plant, sideslip-mpc, belief mu 1.0, with the online estimate; the wall time
+  of the sweep is recorded (the machine is shared: a figure of load, not of speed).
+
+Writes benchmarks/results/identification.json (the parts run replace theirs, the others are kept); the
+per-draw rows go to benchmarks/rows/identification_unknown.json (untracked). docs/identification.md renders
+the summary (benchmarks/readme_tables.py, block ``friction``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from driftlab.config import config_to_dict, load_config
+from driftlab.paths import PRESETS
+from driftlab.sim import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results" / "identification.json"
+ROWS = ROOT / "benchmarks" / "rows"
+FIGURE = ROOT / "docs" / "figures" / "friction_wet.png"
+FIGURE_TRACK = ROOT / "docs" / "figures" / "friction_track.png"
+TRACK_MU = 0.55
+"""The road mu of the one track-sections run drawn (``--only track``): one the defaults lose (issue 23)."""
+BASE = ['plant.kind="double-track"', 'controller.kind="sideslip-mpc"', "controller.vehicle.mu=1.0"]
+WET = ["road.mu=[1.0, 0.6, 1.0]", "road.mu_from=[0, 60, 100]"]
+FRICTION = ['estimator.kind="friction"']
+DRAWS, SEED, MU_LOW, MU_HIGH = 40, 23, 0.5, 1.0
+
+
+def summarize(r) -> dict:
+    m = r.metrics
+    out = {k: m.get(k) for k in ("status", "stopped_at", "duration", "max_abs_lateral_error", "rms_lateral_error",
+                                  "steady_state_lateral_error", "steady_beta_error_deg")}
+    c = r.columns
+    if "mu_est" in c and len(c["t"]):
+        truth = c["mu_road"] if "mu_road" in c else np.full(len(c["t"]), r.config.vehicle.mu)
+        excited = c["mu_excited"] > 0
+        out["mu_excited_share"] = float(np.mean(excited))
+        out["mu_est_min"], out["mu_est_final"] = float(np.min(c["mu_est"])), float(c["mu_est"][-1])
+        if excited.any():
+            err = c["mu_est"][excited] - truth[excited]
+            out["mu_error_when_excited_mean"] = float(np.mean(err))
+            out["mu_error_when_excited_max_abs"] = float(np.max(np.abs(err)))
+    return out
+
+
+def wet() -> dict:
+    from driftlab.plots import plot_friction
+
+    rows = {}
+    for name, est in (("none", []), ("friction", FRICTION)):
+        t0 = time.time()
+        r = simulate(load_config(None, BASE + WET + est), progress=False, prediction_times=())
+        rows[name] = {**summarize(r), "seconds": round(time.time() - t0, 1)}
+        print(name, rows[name], file=sys.stderr)
+        if name == "friction":
+            FIGURE.parent.mkdir(parents=True, exist_ok=True)
+            plot_friction(r.columns, FIGURE, "wet patch: circle30, double-track, sideslip-mpc, road mu 1.0 / 0.6 "
+                          "from 60 m / 1.0 from 100 m, belief 1.0")
+    return {"case": "circle30 double-track sideslip-mpc beta_ref -30 deg, road.mu [1.0, 0.6, 1.0] from "
+                    "[0, 60, 100] m, belief 1.0", "runs": rows}
+
+
+def track() -> dict:
+    """One track-sections run at road mu TRACK_MU, belief 1.0, with and without the estimate; the figure of it."""
+    from driftlab.plots import plot_friction
+
+    rows = {}
+    for name, est in (("none", []), ("friction", FRICTION)):
+        t0 = time.time()
+        r = simulate(load_config(None, BASE + est + [f"vehicle.mu={TRACK_MU}"], parts={"path": PRESETS["track-sections"]}),
+                     progress=False, prediction_times=())
+        rows[name] = {**summarize(r), "seconds": round(time.time() - t0, 1)}
+        print(name, rows[name], file=sys.stderr)
+        if name == "friction":
+            plot_friction(r.columns, FIGURE_TRACK, f"track-sections, double-track, sideslip-mpc, road mu {TRACK_MU}, "
+                          "belief 1.0", TRACK_MU)
+    return {"case": f"track-sections double-track sideslip-mpc, road mu {TRACK_MU}, belief 1.0", "runs": rows}
+
+
+def unknown(jobs: int) -> dict:
+    from driftlab.sweep import monte_carlo_runs, sweep
+
+    cfg = load_config(None, BASE + FRICTION, parts={"path": PRESETS["track-sections"]})
+    runs = monte_carlo_runs(DRAWS, SEED, [("vehicle.mu", MU_LOW, MU_HIGH, float)])
+    t0 = time.time()
+    rows, timing = sweep(config_to_dict(cfg), runs, jobs)
+    wall = time.time() - t0
+    ROWS.mkdir(exist_ok=True)
+    (ROWS / "identification_unknown.json").write_text(json.dumps(rows, indent=1, default=str), encoding="utf-8")
+    done = [r for r in rows if r["status"] == "ok"]
+    lost = sorted((round(r["vehicle.mu"], 3), r["status"], r.get("stopped_at")) for r in rows if r["status"] != "ok")
+    return {"case": f"track-sections double-track sideslip-mpc, {DRAWS} draws of road mu uniform in "
+                    f"[{MU_LOW}, {MU_HIGH}] (seed {SEED}), belief 1.0, estimator friction",
+            "draws": DRAWS, "completed": len(done), "completed_share": len(done) / DRAWS, "not_completed": lost,
+            "max_abs_lateral_error_median": float(np.median([r["max_abs_lateral_error"] for r in done])) if done else None,
+            "max_abs_lateral_error_max": float(max(r["max_abs_lateral_error"] for r in done)) if done else None,
+            "wall_s": round(wall, 1), "jobs": jobs, "machine": "shared, loaded (8 sessions on 2 cores)"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", default="wet,track,unknown")
+    ap.add_argument("--jobs", type=int, default=2)
+    args = ap.parse_args(argv)
+    parts = set(args.only.split(","))
+    data = json.loads(OUT.read_text(encoding="utf-8")) if OUT.is_file() else {}
+    if "wet" in parts:
+        data["wet"] = wet()
+    if "track" in parts:
+        data["track"] = track()
+    if "unknown" in parts:
+        data["unknown"] = unknown(args.jobs)
+    tmp = OUT.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    tmp.replace(OUT)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
