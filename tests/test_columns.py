@@ -13,10 +13,12 @@ CASES = [
     ['plant.kind="nominal"'],
     ['plant.kind="double-track"', 'controller.kind="sideslip-mpc"', 'estimator.kind="kalman"'],
     ['plant.kind="double-track"', 'vehicle.drivetrain="rwd-fws"', 'controller.kind="rwd-drift"', "vehicle.mu=0.4"],
+    ['estimator.kind="friction"', "road.mu=[1.0, 0.6]", "road.mu_from=[0, 1]"],
 ]
 
 
-@pytest.mark.parametrize("sets", CASES, ids=["paper-nominal", "sideslip-double-track-kalman", "rwd-drift"])
+@pytest.mark.parametrize("sets", CASES, ids=["paper-nominal", "sideslip-double-track-kalman", "rwd-drift",
+                                             "friction-road"])
 def test_every_column_is_documented(sets):
     r = simulate(load_config(None, sets), 0.2, progress=False, prediction_times=())
     missing = [name for name in r.columns if describe(name) is None]

@@ -163,3 +163,18 @@ def test_the_drift_asked_for_is_lowered_where_the_estimate_leaves_it_no_equilibr
     assert got == 0.0 or equilibrium(low, 30.0, 10.0, got)["exists"]
     assert not equilibrium(low, 30.0, 10.0, got - BETA_STEP_DEG)["exists"]
     assert ctrl.drift_cap(0.0, 10.0, star) == math.inf  # a straight asks for grip anyway
+
+
+def test_a_run_folder_has_the_estimate_its_band_and_the_figure(tmp_path):
+    from driftlab.cli import main
+    from driftlab.results import read_timeseries
+
+    out = tmp_path / "run"
+    rc = main(["run", "circle30", "--duration", "1", "--out", str(out), "--set", 'estimator.kind="friction"',
+               "--set", "road.mu=[1.0, 0.6]", "--set", "road.mu_from=[0, 5]", "--set", "controller.vehicle.mu=1.0"])
+    assert rc == 0 and (out / "friction.png").is_file()
+    c = read_timeseries(out / "timeseries.csv")
+    assert {"mu_est", "mu_sd", "mu_excited", "mu_road"} <= set(c)
+    assert c["mu_road"][0] == 1.0 and c["mu_road"][-1] == 0.6 and np.all(c["mu_sd"] > 0)
+    again = load_config(out / "config.toml")
+    assert again.estimator.kind == "friction" and again.road.mu == [1.0, 0.6] and again.vehicle.mu == 1.0

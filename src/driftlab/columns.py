@@ -82,6 +82,10 @@ COLUMN_DOCS: dict[str, tuple[str, str, str]] = {
     "r_beta": ("rad/s", "kalman estimator", "rate state of beta (model kinematic: d beta/dt; belief: its error)"),
     "r_omega": ("rad/s^2", "kalman estimator", "rate state of omega"),
     "r_v": ("m/s^2", "kalman estimator", "rate state of v"),
+    # the online road-mu estimate (kind friction, not in the paper; docs/identification.md)
+    "mu_est": ("-", "friction estimator", "estimated road mu the controller used on this step"),
+    "mu_sd": ("-", "friction estimator", "standard deviation of mu_est (its band: +-2 mu_sd)"),
+    "mu_excited": ("-", "friction estimator", "axles past the excitation gate on this step: bit 0 front, bit 1 rear"),
 }
 
 
