@@ -529,8 +529,7 @@ def block_robustness_failures() -> str:
     doc = _load("robustness.json")
     lines = []
     for study in doc["table_markdown"]:
-        bad = [(c["plant"], c["noise"], r) for c in doc["cells"] if c["study"] == study for r in c["rows"]
-               if r["status"] != "ok"]
+        bad = [(c["plant"], c["noise"], r) for c in doc["cells"] if c["study"] == study for r in c["failed"]]
         if not bad:
             lines.append(f"- {study}: every run held.")
             continue
@@ -565,9 +564,8 @@ def block_robustness_estimator(path: str) -> str:
             s = c["summary"]
             mx, rms = s["e_d_ok_runs"]["max_abs_lateral_error"], s["e_d_ok_runs"]["rms_lateral_error"]
             by: dict[str, list[float]] = {}
-            for r in c["rows"]:
-                if r["status"] != "ok":
-                    by.setdefault(r["status"], []).append(r["vehicle.mu"])
+            for r in c["failed"]:
+                by.setdefault(r["status"], []).append(r["vehicle.mu"])
             failed = "; ".join(f"{len(v)} {st} ({min(v):.2f}-{max(v):.2f})" for st, v in sorted(by.items())) or "none"
             runs = f"{s['runs']}" + (f" (seed {d['seed']})" if d.get("seed", 1) != 1 else "")
             lines.append(f"| {ctrl} | {est} | {c['noise']} | {runs} | {_success(ok, s)} | "
@@ -584,7 +582,7 @@ def _robustness_cells(name: str):
     est = d.get("estimator", "none")
     est += f", profile `{d['estimator_profile']}`" if d.get("estimator_profile") else ""
     for c in doc["cells"]:
-        yield ctrl, est, d, c, sum(r["status"] == "ok" for r in c["rows"])
+        yield ctrl, est, d, c, c["held"]
 
 
 def _success(ok: int, summary: dict) -> str:
