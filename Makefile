@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 BASE := $(VENV)/.installed-base
 OUT ?= runs/circle30
 
-.PHONY: run test venv bench clean
+.PHONY: run test check venv bench rows clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -26,8 +26,17 @@ venv: $(STAMP)
 run: $(BASE)
 	$(BIN)/driftlab run circle30 --plant double-track --out $(OUT) --overwrite
 
+# the fast suite: unit and physics tests (the inner loop of every change)
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# what `make test` leaves out: full-length closed loops and the check that every generated number is current
+check: $(STAMP)
+	$(BIN)/python -m pytest -m slow
+
+# the per-run rows of every Monte Carlo summary, into the untracked benchmarks/rows/ (hours on two cores)
+rows: $(STAMP)
+	$(BIN)/python benchmarks/regenerate_rows.py
 
 bench: $(STAMP)
 	$(BIN)/driftlab bench --out bench/controller --overwrite

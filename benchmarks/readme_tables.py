@@ -12,7 +12,7 @@ A generated block sits between ``<!-- BEGIN generated: NAME -->`` and
   benchmark scripts under benchmarks/ wrote into benchmarks/results/ (timings are not
   re-measured by a check; the scripts that measure them are named in each block).
 
-``tests/test_readme.py`` runs the check, so a README number cannot go stale.
+``make check`` runs the check (tests/test_readme.py, marked slow), so a README number cannot go stale.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
+FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
          ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -15,6 +17,7 @@ def _tables():
     return mod
 
 
+@pytest.mark.slow  # re-runs about 22 full-length closed loops: make check
 def test_every_generated_block_is_current():
     rt = _tables()
     stale = []
@@ -27,10 +30,17 @@ def test_every_generated_block_is_current():
     assert not stale, f"stale generated blocks (python benchmarks/readme_tables.py --write): {stale}"
 
 
-def test_the_headline_blocks_are_in_the_readme():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+def test_the_headline_blocks_are_in_the_readme_and_the_results_page():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for name in ("circle30", "bench-targets"):
+        assert f"<!-- BEGIN generated: {name} -->" in readme, name
+    results = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
     for name in ("circle30", "spiral", "ablation", "validation", "speed", "robustness-mismatch", "sideslip-acceptance"):
-        assert f"<!-- BEGIN generated: {name} -->" in text, name
+        assert f"<!-- BEGIN generated: {name} -->" in results, name
+
+
+def test_the_readme_stays_short():
+    assert len((ROOT / "README.md").read_text(encoding="utf-8").splitlines()) <= 250
 
 
 def test_the_acceptance_verdicts_are_computed_from_the_numbers():

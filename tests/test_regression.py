@@ -18,6 +18,8 @@ from driftlab.config import load_config
 from driftlab.paper import CIRCLE30_BOUNDS
 from driftlab.sim import simulate
 
+pytestmark = pytest.mark.slow  # full-length closed loops: make check
+
 
 def run(path: str, plant: str):
     return simulate(load_config(None, [f'path.kind="{path}"', f'plant.kind="{plant}"']), progress=False, prediction_times=())
