@@ -126,6 +126,7 @@ def trajectories():
 
 
 @pytest.mark.parametrize("plant", ["nominal", "double-track"])
+@pytest.mark.slow  # circle30 in full, on the uncompiled route too: make check
 def test_compiled_and_reference_routes_drive_the_same_circle30(trajectories, plant):
     """The README's circle30 on both plants: the compiled kernels and the same source uncompiled agree to 1e-6 m."""
     compiled, reference = trajectories[0][plant], trajectories[1][plant]

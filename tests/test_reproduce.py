@@ -12,6 +12,8 @@ from driftlab.config import load_config
 from driftlab import paper as PAPER
 from driftlab.experiments import reproduce as rp
 
+pytestmark = pytest.mark.slow  # the module's fixture runs `driftlab reproduce --quick`: make check
+
 
 def _tables(md: str) -> list[tuple[list[str], list[list[str]]]]:
     """Every Markdown table as (header cells, rows of cells), with escaped pipes restored."""

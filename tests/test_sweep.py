@@ -44,6 +44,7 @@ def metric_names() -> list[str]:
     return [*names[:i], *names[i + 1:], *(f"stop_{k}" for k in sw.STOP_STATE_KEYS)]
 
 
+@pytest.mark.slow  # a process pool of full runs: make check
 def test_grid_through_process_pool(tmp_path, capsys):
     out = tmp_path / "grid"
     rc, stdout, err = cli(capsys, [*GRID, "--out", out])
@@ -82,6 +83,7 @@ def test_integer_keys_are_rounded(tmp_path, capsys):
     assert [r["mpc.Np"] for r in rows] == ["10", "20"]
 
 
+@pytest.mark.slow  # a process pool and a Dask cluster of full runs: make check
 def test_monte_carlo_pool_and_dask_identical(tmp_path, capsys):
     pytest.importorskip("distributed")
     a, b = tmp_path / "pool", tmp_path / "dask"

@@ -79,6 +79,7 @@ def test_interrupted_then_resumed_is_the_uninterrupted_sweep(tmp_path, capsys, m
     assert [r["run"] for r in doc["rows"]] == [0, 1, 2, 3]
 
 
+@pytest.mark.slow  # a process pool of full runs, twice: make check
 def test_pool_interrupted_after_k_journal_rows_resumes_identically(tmp_path, capsys, monkeypatch, reference):
     """Monte Carlo with noise on a process pool, interrupted in the parent once the journal holds 2 rows."""
     out = tmp_path / "mc"
