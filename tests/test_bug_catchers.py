@@ -293,7 +293,7 @@ def test_closed_loop_applies_each_command_after_the_configured_delay(delay):
     """Command k is applied over [t_(k+delay), t_(k+delay+1)]; zero commands fill the first ``delay`` steps."""
     from driftlab.paths import build_path
     from driftlab.plants.nominal import NominalPlant, NominalPlantParams
-    from driftlab.signals import ActuatorCommand
+    from driftlab.signals import ActuatorCommand, ControlOutput
     from driftlab.sim import ClosedLoop
 
     class OpenLoop:  # a trivial controller: command k has delta_f = 1e-3 (k + 1)
@@ -304,7 +304,7 @@ def test_closed_loop_applies_each_command_after_the_configured_delay(delay):
 
         def step(self, meas):
             self.k += 1
-            return ActuatorCommand(1e-3 * self.k, 0.0, 0.0, 0.0), {}
+            return ControlOutput(ActuatorCommand(1e-3 * self.k, 0.0, 0.0, 0.0))
 
         def summary(self):
             return {}

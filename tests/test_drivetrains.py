@@ -62,7 +62,7 @@ def test_paper_controller_commands_only_the_actuators_it_believes_in(kind):
     loop.reset()
     for _ in range(5):
         row = loop.step()
-    cmd = loop.controller.step(loop.plant.measure())[0]
+    cmd = loop.controller.step(loop.plant.measure()).command
     assert cmd.delta_r == 0.0 and cmd.torque_f == 0.0
     assert cmd.delta_f != 0.0 and row is not None
     # the MPC's remembered force on the undriven front axle is the lower layer's feasible one:

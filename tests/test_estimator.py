@@ -18,7 +18,7 @@ from driftlab.config import Config, VehicleParams, config_to_toml, load_config
 from driftlab.errors import ConfigError, DriftlabInputError
 from driftlab.estimators import ESTIMATORS, KalmanFilter, KalmanParams, PassThrough, build_estimator
 from driftlab.results import read_timeseries
-from driftlab.signals import Measurement
+from driftlab.signals import BodyForces, Measurement
 
 T = 0.05
 HIGH = (0.1, 0.1, 0.01, 0.025, 0.025, 0.1)
@@ -136,7 +136,7 @@ def belief_on_circle(steps: int, extra_FYf: float = 0.0) -> tuple[dict, Measurem
         truth = circle(k)
         f.update(truth, forces)
         FXf, FXr, FYf, FYr = steady_forces(truth)
-        forces = (FXf, FXr, FYf + extra_FYf, FYr)
+        forces = BodyForces(FXf, FXr, FYf + extra_FYf, FYr)
     return f.columns(), truth
 
 
@@ -223,7 +223,7 @@ import json
 import numpy as np
 from driftlab.config import VehicleParams
 from driftlab.estimators import KalmanFilter, KalmanParams
-from driftlab.signals import Measurement
+from driftlab.signals import BodyForces, Measurement
 rng = np.random.default_rng(3)
 out = {}
 for model in ("kinematic", "belief"):
@@ -232,7 +232,7 @@ for model in ("kinematic", "belief"):
     for k in range(200):
         chi = k * 0.05 / 3.0
         y = np.array((30 * np.sin(chi), 30 * (1 - np.cos(chi)), chi + 0.5, -0.5, 1 / 3, 10.0)) + rng.standard_normal(6) * 0.05
-        e = f.update(Measurement(*y), (-300.0, -300.0, 2500.0, 1400.0))
+        e = f.update(Measurement(*y), BodyForces(-300.0, -300.0, 2500.0, 1400.0))
         est.append([e.x, e.y, e.psi, e.beta, e.omega, e.v])
     out[model] = est
 print(json.dumps(out))

@@ -101,7 +101,7 @@ def test_fmpy_simulates_each_fmu_alone(fmus):
     got = fmpy.simulate_fmu(str(controller), stop_time=0.5, start_values=meas, output=list(COMMAND_NAMES))
     ctrl = build_controller(cfg, build_path(cfg.path))
     for _ in range(10):
-        cmd, _ = ctrl.step(Measurement(**meas))
+        cmd = ctrl.step(Measurement(**meas)).command
     assert [got[n][-1] for n in COMMAND_NAMES] == list(dataclasses.astuple(cmd))
 
 

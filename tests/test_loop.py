@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from driftlab import ActuatorCommand, ClosedLoop, Controller, build_controller, build_path, build_plant, load_config
+from driftlab import ActuatorCommand, ClosedLoop, ControlOutput, Controller, build_controller, build_path, build_plant, load_config
 from driftlab.config import LimitsParams
 
 
@@ -19,7 +19,7 @@ class Counter:
 
     def step(self, meas):
         self.k += 1
-        return ActuatorCommand(0.0, 0.0, float(self.k), 0.0), {"k": float(self.k)}
+        return ControlOutput(ActuatorCommand(0.0, 0.0, float(self.k), 0.0), diagnostics={"k": float(self.k)})
 
     def summary(self):
         return {"steps": self.k}
@@ -58,7 +58,7 @@ def test_the_loop_stops_at_a_limit_and_keeps_the_rows_before_it():
 
     class Yank(Counter):
         def step(self, meas):  # full rear lock to one side: the car spins
-            return ActuatorCommand(0.6, -0.6, 0.0, 3000.0), {}
+            return ControlOutput(ActuatorCommand(0.6, -0.6, 0.0, 3000.0))
 
     loop = ClosedLoop(build_plant(cfg), Yank(), path, limits=LimitsParams(beta_max=30.0))
     r = loop.run(10.0)

@@ -30,7 +30,7 @@ _EXPORTS = {
     "driftlab.control": ("CONTROLLERS", "Controller", "build_controller"),
     "driftlab.control.hierarchical": ("HierarchicalController",),
     "driftlab.estimators": ("ESTIMATORS", "Estimator", "build_estimator"),
-    "driftlab.signals": ("Measurement", "ActuatorCommand", "AxleForces"),
+    "driftlab.signals": ("Measurement", "ActuatorCommand", "AxleForces", "BodyForces", "ControlOutput"),
     "driftlab.sim": ("ClosedLoop", "GaussianSensor", "SimResult", "build_loop", "simulate", "compute_metrics"),
     "driftlab.results": ("save_run", "read_timeseries"),
     "driftlab.errors": ("DriftlabInputError", "ConfigError"),

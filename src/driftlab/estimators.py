@@ -34,15 +34,11 @@ import numpy as np
 from driftlab.config import Params, param
 from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit
-from driftlab.models.tracking import INPUT_NAMES
 from driftlab.registry import Registry
-from driftlab.signals import STATE_NAMES, Measurement
+from driftlab.signals import STATE_NAMES, BodyForces, Measurement
 
 ESTIMATORS = Registry("estimator", "build(cfg, params) -> Estimator")
 
-FORCE_NAMES = INPUT_NAMES
-"""The commanded axle forces (body frame, N) the loop hands to :meth:`Estimator.update`, from the
-controller's diagnostics ``FXf_cmd`` ...; None where the controller logs none."""
 RATE_NAMES = ("r_beta", "r_omega", "r_v")
 """The filter's rate states: rad/s, rad/s^2, m/s^2 (model kinematic: the rates; belief: the rate error of eq. 1)."""
 NX = 9
@@ -59,9 +55,10 @@ class Estimator(Protocol):
     def reset(self) -> None:
         """Forget everything of a previous run."""
 
-    def update(self, meas: Measurement, forces: tuple[float, float, float, float] | None) -> Measurement:
-        """One sample: the estimate at the time of ``meas``. ``forces``: the axle forces commanded for the
-        step that just ended (None on the first step, or from a controller that logs none)."""
+    def update(self, meas: Measurement, forces: BodyForces | None) -> Measurement:
+        """One sample: the estimate at the time of ``meas``. ``forces``: the body forces the controller asked for
+        (:attr:`driftlab.signals.ControlOutput.forces`) with the command of the step that just ended (None on the
+        first step, or from a controller that asks for none)."""
 
     def columns(self) -> dict[str, float]:
         """What the last update adds to the run's row (same keys every step; none for the pass-through)."""
@@ -312,10 +309,11 @@ class KalmanFilter:
             kalman_update(self.z, self.P, self.K, y, self.R)
         else:
             if forces is not None:
-                self._forces[:] = forces
+                f = self._forces
+                f[0], f[1], f[2], f[3] = forces.FXf, forces.FXr, forces.FYf, forces.FYr
             elif self.belief:
-                raise DriftlabInputError('estimator.model = "belief" needs the axle forces the controller commanded '
-                                         '(its FXf_cmd ... FYr_cmd); this controller logs none: use "kinematic"')
+                raise DriftlabInputError('estimator.model = "belief" needs the body forces the controller asks for '
+                                         '(ControlOutput.forces); this controller asks for none: use "kinematic"')
             else:
                 self._forces[:] = 0.0
             ekf_step(self.z, self.P, self.K, y, self.R, self._forces, self.belief, self.veh, self.dFX_max,

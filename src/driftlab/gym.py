@@ -42,7 +42,7 @@ from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.models.tracking import wrap_angle
 from driftlab.paths import PRESETS, build_path, table_for
 from driftlab.plants import build_plant
-from driftlab.signals import ActuatorCommand, Measurement
+from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
 from driftlab.sim import ClosedLoop, GaussianSensor, check_held, steps_for
 
 ACTION_MODES = ("forces", "actuators")
@@ -111,13 +111,14 @@ class _ActionController:
     def reset(self) -> None:
         self.pending = None
 
-    def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
+    def step(self, meas: Measurement) -> ControlOutput:
         if isinstance(self.pending, ActuatorCommand):
-            return self.pending, {}
+            return ControlOutput(self.pending)
         u = self.pending  # (FXf, FXr, FYf, FYr), N
         cmd, front, rear = lower_layer(u, meas, self.vehicle, self.tire, self.alloc, self.delta_max)
-        return cmd, {"FXf_cmd": u[0], "FXr_cmd": u[1], "FYf_cmd": u[2], "FYr_cmd": u[3],
-                     "nr_converged_f": float(front.converged), "nr_converged_r": float(rear.converged)}
+        return ControlOutput(cmd, BodyForces(*(float(x) for x in u)),
+                             {"FXf_cmd": u[0], "FXr_cmd": u[1], "FYf_cmd": u[2], "FYr_cmd": u[3],
+                              "nr_converged_f": float(front.converged), "nr_converged_r": float(rear.converged)})
 
     def summary(self) -> dict:
         return {}
@@ -410,13 +411,13 @@ def _check_ranges(ranges: dict) -> dict[str, tuple[float, float]]:
     return out
 
 
-class PaperMPCPolicy:
-    """The paper's controller as a policy of a :class:`DriftEnv` (its belief: the env's config).
+class ControllerPolicy:
+    """The config's controller (any registered kind) as a policy of a :class:`DriftEnv` (its belief: the env's config).
 
     ``policy(obs, info) -> action``: acts on ``info["measurement"]`` (the observation holds no
-    position). In ``forces`` mode the action is the MPC's commanded body forces
-    (:meth:`HierarchicalController.step_detail`'s ``u_cmd``), which the env's lower layer turns
-    into the same command the controller would send; in ``actuators`` mode, that command.
+    position). In ``forces`` mode the action is the body forces the controller asks for
+    (:attr:`driftlab.signals.ControlOutput.forces`; the paper's: its MPC's), which the env's lower
+    layer turns into the same command the controller would send; in ``actuators`` mode, that command.
     ``clipped`` counts steps whose action had to be clipped to [-1, 1] (then the env's run
     differs from the plain closed loop's).
     """
@@ -425,6 +426,7 @@ class PaperMPCPolicy:
         env = env.unwrapped
         self.mode, self.scale = env.action_mode, env.action_scale
         self.controller = build_controller(env.cfg, env.path)
+        self.kind = env.cfg.controller.kind
         self.clipped = 0
 
     def reset(self) -> None:
@@ -432,14 +434,24 @@ class PaperMPCPolicy:
         self.clipped = 0
 
     def __call__(self, obs, info) -> np.ndarray:
-        out = self.controller.step_detail(info["measurement"])
-        c = out.command
-        phys = out.u_cmd if self.mode == "forces" else np.array((c.delta_f, c.delta_r, c.torque_f, c.torque_r))
+        out = self.controller.step(info["measurement"])
+        c, f = out.command, out.forces
+        if self.mode == "forces":
+            if f is None:
+                raise DriftlabInputError(f"controller kind {self.kind!r} asks for no body forces: use "
+                                         "action_mode='actuators'")
+            phys = np.array((f.FXf, f.FXr, f.FYf, f.FYr))
+        else:
+            phys = np.array((c.delta_f, c.delta_r, c.torque_f, c.torque_r))
         a = np.asarray(phys, dtype=np.float64) / self.scale
         if np.any(np.abs(a) > 1.0):
             self.clipped += 1
             a = np.clip(a, -1.0, 1.0)
         return a
+
+
+PaperMPCPolicy = ControllerPolicy
+"""The name of :class:`ControllerPolicy` from when it ran the paper's controller only (the config's default kind)."""
 
 
 def rollout(env, policy, episodes: int, seed: int = 0) -> list[dict]:
@@ -479,5 +491,5 @@ def _register() -> None:
 
 _register()
 
-__all__ = ["DriftEnv", "PaperMPCPolicy", "InvalidDriftAction", "MissingExtraError", "env_ids", "lower_layer", "rollout",
+__all__ = ["DriftEnv", "ControllerPolicy", "PaperMPCPolicy", "InvalidDriftAction", "MissingExtraError", "env_ids", "lower_layer", "rollout",
            "resolve_config", "ACTION_MODES"]

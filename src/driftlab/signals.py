@@ -1,4 +1,5 @@
-"""The signals that pass between the parts of a closed loop: measurement, actuator command, axle forces.
+"""The signals that pass between the parts of a closed loop: measurement, actuator command, axle forces, and a
+controller's typed output (:class:`ControlOutput`).
 
 Plants, sensors and controllers all import these from here, so none of them depends
 on another's module. Conventions: ISO 8855 (x forward, y left, yaw counter-clockwise
@@ -8,6 +9,7 @@ positive), SI units, radians; angles are never wrapped.
 from __future__ import annotations
 
 from dataclasses import MISSING, dataclass, fields
+from collections.abc import Mapping
 
 STATE_NAMES = ("x", "y", "psi", "beta", "omega", "v")
 """Field order of :class:`Measurement`."""
@@ -15,6 +17,8 @@ COMMAND_NAMES = ("delta_f", "delta_r", "torque_f", "torque_r")
 """Field order of :class:`ActuatorCommand`."""
 AXLE_FORCE_NAMES = ("FXf", "FXr", "FYf", "FYr", "util_f", "util_r")
 """Field order of :class:`AxleForces`."""
+BODY_FORCE_NAMES = ("FXf", "FXr", "FYf", "FYr")
+"""Field order of :class:`BodyForces` (the MPC's input vector, eq. 10)."""
 WHEEL_NAMES = ("fl", "fr", "rl", "rr")
 """Suffixes of per-wheel columns: front left, front right, rear left, rear right."""
 
@@ -99,3 +103,54 @@ class AxleForces:
     FYr: float
     util_f: float
     util_r: float
+
+
+@record
+class BodyForces:
+    """Body-frame axle forces a controller asks for (the paper's MPC output u = (FXf, FXr, FYf, FYr), eq. 10), N."""
+
+    FXf: float
+    FXr: float
+    FYf: float
+    FYr: float
+
+
+ZERO_FORCES = BodyForces(0.0, 0.0, 0.0, 0.0)
+"""The body forces of ZERO_COMMAND (what fills an actuator delay at the start)."""
+
+
+class _NoDiagnostics(Mapping):
+    """An empty, immutable, hashable mapping: the default diagnostics of a :class:`ControlOutput`."""
+
+    __slots__ = ()
+    __hash__ = object.__hash__
+
+    def __getitem__(self, key):
+        raise KeyError(key)
+
+    def __iter__(self):
+        return iter(())
+
+    def __len__(self) -> int:
+        return 0
+
+
+NO_DIAGNOSTICS: Mapping[str, float] = _NoDiagnostics()
+
+
+@record
+class ControlOutput:
+    """What a controller's ``step`` returns: one typed record, read by the loop, the estimator, the gym env and the FMUs.
+
+    Nothing outside the controller reads a kind's module or a diagnostics key: the command is applied, the body
+    forces go to a model-driven estimator, the diagnostics are logged as columns (the kind declares them,
+    :mod:`driftlab.columns`).
+    """
+
+    command: ActuatorCommand
+    """Steering angles and axle torques to hold over the next step."""
+    forces: BodyForces | None = None
+    """The body-frame axle forces the controller asked for (its upper layer's command); None if it asks for none
+    (a controller acting on the actuators directly)."""
+    diagnostics: Mapping[str, float] = NO_DIAGNOSTICS
+    """Per-step values logged as the run's columns (the same keys every step)."""

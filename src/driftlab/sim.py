@@ -22,12 +22,12 @@ import numpy as np
 
 from driftlab.config import Config, LimitsParams, MeasurementParams
 from driftlab.control import Controller, build_controller
-from driftlab.control.hierarchical import COMMAND_COLUMNS
 from driftlab.errors import DriftlabInputError
-from driftlab.estimators import FORCE_NAMES, PassThrough, build_estimator
+from driftlab.estimators import PassThrough, build_estimator
 from driftlab.paths import ReferencePath, build_path, path_metrics
 from driftlab.plants import Plant, build_plant
-from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES, WHEEL_NAMES, ZERO_COMMAND, ActuatorCommand, Measurement
+from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES, WHEEL_NAMES, ZERO_COMMAND, ZERO_FORCES, \
+    ActuatorCommand, Measurement
 
 COLUMNS = ("t", *STATE_NAMES, *COMMAND_NAMES, *AXLE_FORCE_NAMES, "e_d_true", "s_true")
 """The loop's own timeseries.csv columns, one row per controller step, SI units and radians.
@@ -42,10 +42,6 @@ extra columns (the double-track plant: per-wheel slip, utilization, load), then 
 (kind ``kalman``, not in the paper: x_est ... v_est, the estimate the controller saw, and its rate states).
 Each column's unit and meaning: :mod:`driftlab.columns` (docs/columns.md).
 """
-FORCE_COLUMNS = COMMAND_COLUMNS
-"""The controller diagnostics a model-driven estimator reads: the commanded axle forces."""
-ZERO_FORCES = (0.0,) * len(FORCE_NAMES)
-"""The axle forces of ZERO_COMMAND, which fills the actuator delay at the start."""
 
 MAX_STEPS = 2_000_000
 """Longest run in controller steps (the log is held in memory)."""
@@ -175,12 +171,10 @@ class ClosedLoop:
             return None
         meas = self.estimator.update(self.sensor.read(truth), self._forces)
         t0 = time.perf_counter()
-        command, diag = self.controller.step(meas)
+        out = self.controller.step(meas)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
-        forces = None
-        if self.estimator.uses_forces and FORCE_COLUMNS[-1] in diag:
-            forces = tuple(diag[c] for c in FORCE_COLUMNS)
-        self._queue.append((command, forces))
+        # the body forces asked for go to a model-driven estimator with the command they belong to
+        self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))
         applied: ActuatorCommand
         applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
         try:
@@ -191,7 +185,7 @@ class ClosedLoop:
         f = self.plant.axle_forces()
         # the signals are flat frozen dataclasses of floats: their __dict__ is asdict() without its deep copy
         row = {"t": self.k * self.T, **truth.__dict__, **applied.__dict__, **f.__dict__,
-               "e_d_true": e_d_true, "s_true": self.s_true, **diag, **self.plant.extra_columns(),
+               "e_d_true": e_d_true, "s_true": self.s_true, **out.diagnostics, **self.plant.extra_columns(),
                **self.estimator.columns()}
         self.k += 1
         return row

@@ -2,10 +2,11 @@
 
 A controller is built once per run (by its registered factory, with the path it
 follows) and then called once per sample time ``T``. It sees a
-:class:`~driftlab.signals.Measurement` (possibly noisy) and returns the
-:class:`~driftlab.signals.ActuatorCommand` to hold over the next step, with a
-flat dict of per-step diagnostics that the loop logs as columns, the way it logs
-a plant's ``extra_columns``. Nothing outside a controller reads its attributes.
+:class:`~driftlab.signals.Measurement` (possibly noisy) and returns one typed
+:class:`~driftlab.signals.ControlOutput`: the :class:`~driftlab.signals.ActuatorCommand`
+to hold over the next step, the body forces it asked for (None if it asks for none),
+and a flat dict of per-step diagnostics that the loop logs as columns, the way it
+logs a plant's ``extra_columns``. Nothing outside a controller reads its attributes.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from driftlab.signals import ActuatorCommand, Measurement
+from driftlab.signals import ControlOutput, Measurement
 
 
 @runtime_checkable
@@ -27,8 +28,9 @@ class Controller(Protocol):
     def reset(self) -> None:
         """Forget everything of a previous run."""
 
-    def step(self, measurement: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
-        """One sample: the command to hold for T seconds, and diagnostics (same keys every step)."""
+    def step(self, measurement: Measurement) -> ControlOutput:
+        """One sample: the command to hold for T seconds, the body forces asked for, and diagnostics (same keys
+        every step)."""
 
     def summary(self) -> dict:
         """Counters of the run so far, for metrics.json. ``failed_steps`` (int), if present, is the

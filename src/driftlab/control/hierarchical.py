@@ -23,7 +23,7 @@ from driftlab.kernels import jit
 from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR, \
     wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
-from driftlab.signals import ActuatorCommand, Measurement
+from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
 from driftlab.tires.simple_mf import axle_body_force, lateral_force
 
 AXLES = (("front", U_FXF, U_FYF), ("rear", U_FXR, U_FYR))
@@ -128,15 +128,16 @@ class HierarchicalController:
         self.nr_failures = 0
         self._iterations: list[int] = []
 
-    def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
+    def step(self, meas: Measurement) -> ControlOutput:
         cmd, u, x, omega_r, s, kappa_r, sol, front, rear, stage_s = self._advance(meas)
-        diag = dict(zip(self._diag_keys, (*x.tolist(), *u.tolist(), omega_r, kappa_r, s, float(sol.status),
+        forces = u.tolist()
+        diag = dict(zip(self._diag_keys, (*x.tolist(), *forces, omega_r, kappa_r, s, float(sol.status),
                                           float(sol.iterations), float(front[3]), float(rear[3]),
                                           *self._references_logged())))
         if self.profile:
             for name, sec in zip(("tracking", "linearize_condense", "qp", "newton_raphson"), stage_s):
                 diag[f"time_{name}_us"] = sec * 1e6
-        return cmd, diag
+        return ControlOutput(cmd, BodyForces(*forces), diag)
 
     REFERENCE_NAMES: tuple[str, ...] = ()
     """References beyond eq. 9's omega_r logged each step (none for the paper's controller)."""

@@ -33,7 +33,7 @@ from driftlab.errors import ConfigError
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.models.tracking import wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
-from driftlab.signals import ActuatorCommand, Measurement
+from driftlab.signals import ActuatorCommand, ControlOutput, Measurement
 from driftlab.tires.simple_mf import lateral_force
 
 S_BETA, S_OMEGA, S_V = 0, 1, 2
@@ -197,7 +197,7 @@ class RwdDriftController:
             return None
         return np.linalg.solve(self.R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
 
-    def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
+    def step(self, meas: Measurement) -> ControlOutput:
         mp, v_r = self.cfg.mpc, self.cfg.scenario.v_ref
         proj = self.path.project(meas.x, meas.y, self.s)
         self.s = proj.s
@@ -239,7 +239,7 @@ class RwdDriftController:
         diag = {"e_d": proj.e_d, "e_phi": e_phi, "e_v": meas.v - v_r, "e_omega": meas.omega - omega_r,
                 "omega_r": omega_r, "kappa_r": proj.kappa_r, "s_path": proj.s,
                 "beta_eq": float(eq[0]), "delta_eq": float(eq[1]), "FXr_eq": float(eq[2]), "FXr_cmd": fxr}
-        return cmd, diag
+        return ControlOutput(cmd, None, diag)  # no body forces asked for: it commands the actuators
 
     def summary(self) -> dict:
         return {"equilibrium_failures": int(self.equilibrium_failures), "lqr_failures": int(self.lqr_failures),

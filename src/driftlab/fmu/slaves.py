@@ -258,7 +258,7 @@ class ControllerSlave(_ConfigSlave):
 
         if abs(step_size - self.T) > 1e-9 * self.T:
             return self._fail(f"driftlab: communication step {step_size} s; the controller samples at mpc.T = {self.T} s only")
-        cmd, _ = self._ctrl.step(Measurement(self.x, self.y, self.psi, self.beta, self.omega, self.v))
+        cmd = self._ctrl.step(Measurement(self.x, self.y, self.psi, self.beta, self.omega, self.v)).command
         self.delta_f, self.delta_r, self.torque_f, self.torque_r = cmd.delta_f, cmd.delta_r, cmd.torque_f, cmd.torque_r
         return True
 
