@@ -730,11 +730,11 @@ def block_mutation_rest() -> str:
 
 
 def block_columns() -> str:
-    """driftlab.columns.COLUMN_DOCS as a table (docs/columns.md)."""
-    from driftlab.columns import COLUMN_DOCS
+    """The loop's columns and every registered kind's declared ones (driftlab.columns.column_rows; docs/columns.md)."""
+    from driftlab.columns import column_rows
 
     lines = ["| column | unit | written by | meaning |", "|---|---|---|---|"]
-    lines += [f"| `{name}` | {unit} | {writer} | {meaning} |" for name, (unit, writer, meaning) in COLUMN_DOCS.items()]
+    lines += [f"| `{name}` | {unit} | {writer} | {meaning} |" for name, unit, writer, meaning in column_rows()]
     return "\n".join(lines)
 
 

@@ -16,11 +16,26 @@ CASES = [
 ]
 
 
+def declared(cfg) -> set[str]:
+    """The loop's columns and those the config's controller, plant and estimator kinds declare, wheels expanded."""
+    from driftlab.columns import LOOP_COLUMNS
+    from driftlab.control import CONTROLLERS
+    from driftlab.estimators import ESTIMATORS
+    from driftlab.plants import PLANTS
+
+    cols = [*LOOP_COLUMNS, *CONTROLLERS[cfg.controller.kind].columns, *PLANTS[cfg.plant.kind].columns,
+            *ESTIMATORS[cfg.estimator.kind].columns]
+    return {c.name.replace(WHEEL, w) for c in cols for w in (WHEEL_NAMES if WHEEL in c.name else ("",))}
+
+
 @pytest.mark.parametrize("sets", CASES, ids=["paper-nominal", "sideslip-double-track-kalman", "rwd-drift"])
 def test_every_column_is_documented(sets):
-    r = simulate(load_config(None, sets), 0.2, progress=False, prediction_times=())
+    cfg = load_config(None, sets)
+    r = simulate(cfg, 0.2, progress=False, prediction_times=())
     missing = [name for name in r.columns if describe(name) is None]
     assert not missing, f"undocumented columns: {missing}"
+    # each column is declared by the kind that writes it, not merely by some kind
+    assert set(r.columns) <= declared(cfg), sorted(set(r.columns) - declared(cfg))
 
 
 def test_the_profiling_columns_are_documented():

@@ -300,7 +300,7 @@ def test_yaw_reference_subtracts_beta_ref_rate_and_the_horizon_sees_it():
     ctrl.beta_ref = math.radians(-20.0)
     ctrl._started = True
     meas = Measurement(p.x, p.y, p.psi_r + 0.35, -0.35, 0.4, 9.8)
-    x, omega_r, horizon = ctrl._tracking(meas, ctrl.path.project(p.x, p.y, s0), v_r)
+    x, omega_r, horizon = ctrl._tracking(meas, ctrl.reference.at(meas, s0))
     e_phi = x[E_PHI]
     b = horizon.beta_ref
     assert b[0] == pytest.approx(math.radians(-20.0)) and b[-1] > b[0]  # the reversal starts inside the horizon
@@ -347,8 +347,8 @@ def test_paper_preview_follows_the_curvature_ahead():
     ctrl = HierarchicalController(cfg, path, preview=True)
     s0, v_r, mp = 55.0, cfg.scenario.v_ref, cfg.mpc
     p = path.point(s0)
-    x, omega_r, hz = ctrl._tracking(Measurement(p.x, p.y + 0.2, p.psi_r + 0.1, -0.1, 0.3, 10.2),
-                                    path.project(p.x, p.y + 0.2, s0), v_r)
+    meas = Measurement(p.x, p.y + 0.2, p.psi_r + 0.1, -0.1, 0.3, 10.2)
+    x, omega_r, hz = ctrl._tracking(meas, ctrl.reference.at(meas, s0))
     kappa = np.array([path.point(s0 + v_r * j * mp.T).kappa_r for j in range(mp.Np + 1)])
     np.testing.assert_allclose(hz.kappa, kappa)
     assert kappa[0] > 0 > kappa[-1]  # the switch to the right turn is inside the horizon

@@ -34,7 +34,7 @@ import numpy as np
 from driftlab.config import Params, param
 from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit
-from driftlab.registry import Registry
+from driftlab.registry import Column, Registry
 from driftlab.signals import STATE_NAMES, BodyForces, Measurement
 
 ESTIMATORS = Registry("estimator", "build(cfg, params) -> Estimator")
@@ -86,7 +86,7 @@ class PassThrough:
         return {}
 
 
-@ESTIMATORS.register("none", NoEstimatorParams, doc="the controller sees the measurement (the paper)")
+@ESTIMATORS.register("none", NoEstimatorParams, capabilities=("pass-through",), doc="the controller sees the measurement (the paper)")
 def build_none(cfg, params) -> PassThrough:
     return PassThrough()
 
@@ -327,7 +327,20 @@ class KalmanFilter:
                 **{n: float(z[6 + i]) for i, n in enumerate(RATE_NAMES)}}
 
 
-@ESTIMATORS.register("kalman", KalmanParams, profiles=PROFILES,
+KALMAN_COLUMNS = (
+    Column("x_est", "m", "estimated x: what the controller saw"),
+    Column("y_est", "m", "estimated y"),
+    Column("psi_est", "rad", "estimated yaw angle"),
+    Column("beta_est", "rad", "estimated sideslip"),
+    Column("omega_est", "rad/s", "estimated yaw rate"),
+    Column("v_est", "m/s", "estimated speed"),
+    Column("r_beta", "rad/s", "rate state of beta (model kinematic: d beta/dt; belief: its error)"),
+    Column("r_omega", "rad/s^2", "rate state of omega"),
+    Column("r_v", "m/s^2", "rate state of v"),
+)
+
+
+@ESTIMATORS.register("kalman", KalmanParams, profiles=PROFILES, columns=KALMAN_COLUMNS, sections=("measurement", "mpc"),
                      doc="not in the paper: extended Kalman filter on the planar kinematics, R from [measurement], "
                          "process noise from the force-rate bounds (docs/estimator.md)")
 def build_kalman(cfg, params: KalmanParams) -> KalmanFilter:

@@ -35,10 +35,9 @@ except ModuleNotFoundError as exc:
     raise MissingExtraError("driftlab.gym needs gymnasium >= 1.0: pip install 'driftlab[gym]'") from None
 
 from driftlab.config import Config, load_config, with_parts
-from driftlab.control import build_controller
-from driftlab.control.allocation import allocate_axles
-from driftlab.control.sideslip import SideslipParams
-from driftlab.models.bicycle import axle_velocity_angles
+from driftlab.control import build_controller, lower_layer
+from driftlab.control.reference import KAPPA_STRAIGHT
+from driftlab.estimators import ESTIMATORS
 from driftlab.models.tracking import wrap_angle
 from driftlab.paths import PRESETS, build_path, table_for
 from driftlab.plants import build_plant
@@ -58,9 +57,9 @@ KAPPA_CAP = 1.0
 """Bound of the observed curvature, 1/m (radius 1 m; the circle kind allows radius > 1 m)."""
 DEFAULT_BETA_REF = math.radians(35.0)
 """The paper's steady drift on circle30 (Sec. 4, "Constant Curvature Circular": sideslip 35 deg, opposite to the yaw rate)."""
-STRAIGHT_KAPPA = SideslipParams.kappa_straight
-"""Below this |kappa| (1/m) the reward asks for grip: sideslip-mpc's default ``kappa_straight`` (a waypoint spline's
-straights have |kappa| of 1e-14 to 1e-9, not 0)."""
+STRAIGHT_KAPPA = KAPPA_STRAIGHT
+"""Below this |kappa| (1/m) the reward asks for grip: the shared reference's straight (sideslip-mpc's default
+``kappa_straight``; a waypoint spline's straights have |kappa| of 1e-14 to 1e-9, not 0)."""
 DEFAULT_REWARD_WEIGHTS = {"e_d": 0.4, "beta": 0.4, "e_v": 0.2, "action_rate": 0.0}
 DEFAULT_REWARD_SCALES = {"e_d": 1.0, "beta": 0.15, "e_v": 1.0}
 """Widths of the reward's Gaussian terms: m, rad, m/s (not in the paper: a design choice)."""
@@ -122,17 +121,6 @@ class _ActionController:
 
     def summary(self) -> dict:
         return {}
-
-
-def lower_layer(u, meas: Measurement, vehicle, tire, alloc, delta_max: float):
-    """The paper's lower layer for body forces ``u`` = (FXf, FXr, FYf, FYr), N, at measurement ``meas``.
-
-    Returns (ActuatorCommand, front AxleSteering, rear AxleSteering); the same calls, in the
-    same order, as :meth:`HierarchicalController.step_detail` makes after its MPC.
-    """
-    theta = axle_velocity_angles(meas.beta, meas.omega, meas.v, vehicle.a, vehicle.b)  # eq. 3
-    front, rear = allocate_axles(u, theta, vehicle, tire, alloc, delta_max)
-    return ActuatorCommand(front.delta, rear.delta, front.torque, rear.torque), front, rear
 
 
 class InvalidDriftAction(DriftlabInputError, gymnasium.error.InvalidAction):
@@ -226,7 +214,7 @@ class DriftEnv(gymnasium.Env):
             raise DriftlabInputError(f"render_mode {render_mode!r}: DriftEnv has no rendering")
         self.render_mode = None
         self.cfg = resolve_config(config, path, plant, overrides)
-        if self.cfg.estimator.kind != "none":
+        if not ESTIMATORS[self.cfg.estimator.kind].has("pass-through"):
             raise DriftlabInputError(f"DriftEnv observes the sensor itself: [estimator] kind must be none, "
                                      f"got {self.cfg.estimator.kind!r}")
         self.action_mode = action_mode

@@ -6,12 +6,14 @@ from driftlab.cli.common import add_config_args, add_part_args, load_from_args
 
 
 def cmd_export_fmu(args) -> int:
-    from driftlab.config import with_parts
+    from driftlab.config import DEFAULT_KINDS, with_parts
     from driftlab.fmu import export_fmu
+    from driftlab.plants import PLANTS
 
     cfg = load_from_args(args)
-    if args.which == "plant" and not args.plant and cfg.plant.kind == "nominal":
-        cfg = with_parts(cfg, plant={"kind": "double-track"})  # the plant FMU's default: the double-track plant
+    if args.which == "plant" and not args.plant and cfg.plant.kind == DEFAULT_KINDS["plant"]:
+        # the plant FMU's default: the first plant kind that simulates each wheel (the double-track plant)
+        cfg = with_parts(cfg, plant={"kind": PLANTS.with_capability("wheels")[0]})
     fmu = export_fmu(args.which, cfg, args.out, overwrite=args.overwrite)
     print(f"{args.which} FMU -> {fmu}")
     return 0

@@ -34,8 +34,11 @@ def _note_drift_profile(path, metrics: dict, kind: str) -> None:
         print("driftlab: note: the path's drift profile (path.beta or a beta column) replaced controller.beta_ref",
               file=sys.stderr)
     else:
+        from driftlab.control import CONTROLLERS
+
+        readers = " and ".join(CONTROLLERS.with_capability("drift-profile")) or "no controller kind"
         print(f"driftlab: note: controller {kind} does not read the path's drift profile (path.beta or a beta column); "
-              "sideslip-mpc does", file=sys.stderr)
+              f"{readers} does", file=sys.stderr)
 
 
 def cmd_run(args) -> int:

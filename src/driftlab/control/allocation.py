@@ -159,3 +159,17 @@ def allocate_axles(u, theta: tuple[float, float], vehicle, tire, alloc: Allocati
         par = allocation_params(vehicle, tire, alloc, delta_max)
     df, tf, itf, cf, dr, tr, itr, cr = axle_pair(np.asarray(u, dtype=float), float(theta[0]), float(theta[1]), par)
     return AxleSteering(df, tf, itf, cf), AxleSteering(dr, tr, itr, cr)
+
+
+def lower_layer(u, meas, vehicle, tire, alloc: AllocationParams, delta_max: float):
+    """The paper's lower layer for body forces ``u`` = (FXf, FXr, FYf, FYr), N, at measurement ``meas``: eq. 3,
+    then Algorithm 1 for both axles (what the gym env's ``forces`` action mode applies).
+
+    Returns (ActuatorCommand, front AxleSteering, rear AxleSteering); the same calls, in the
+    same order, as :meth:`HierarchicalController.step_detail` makes after its MPC.
+    """
+    from driftlab.signals import ActuatorCommand
+
+    theta = axle_velocity_angles(meas.beta, meas.omega, meas.v, vehicle.a, vehicle.b)  # eq. 3
+    front, rear = allocate_axles(u, theta, vehicle, tire, alloc, delta_max)
+    return ActuatorCommand(front.delta, rear.delta, front.torque, rear.torque), front, rear

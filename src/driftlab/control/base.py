@@ -15,7 +15,16 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from driftlab.registry import Column
 from driftlab.signals import ControlOutput, Measurement
+
+FORCE_COMMAND_COLUMNS = (
+    Column("FXf_cmd", "N", "commanded front body-frame force along x (the MPC's output)"),
+    Column("FXr_cmd", "N", "commanded rear body-frame force along x"),
+    Column("FYf_cmd", "N", "commanded front body-frame force along y"),
+    Column("FYr_cmd", "N", "commanded rear body-frame force along y"),
+)
+"""The columns of a controller that logs the body forces it asks for (:attr:`ControlOutput.forces`)."""
 
 
 @runtime_checkable

@@ -17,18 +17,32 @@ from driftlab.config import Config, MPCParams, Params, param
 from driftlab.control import CONTROLLERS
 from driftlab.control.allocation import A_IZ, A_LF, A_LR, A_MASS, AxleSteering, allocate_at, allocation_params, \
     allocation_state
+from driftlab.control.base import FORCE_COMMAND_COLUMNS
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
+from driftlab.control.reference import REFERENCE_COLUMNS, Reference, ReferencePoint
 from driftlab.drivetrain import drivetrain_of
 from driftlab.kernels import jit
-from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR, \
-    wrap_angle, yaw_rate_reference
+from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR
 from driftlab.paths import ReferencePath
+from driftlab.registry import Column
 from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
 from driftlab.tires.simple_mf import axle_body_force, lateral_force
 
 AXLES = (("front", U_FXF, U_FYF), ("rear", U_FXR, U_FYR))
 """(name, FX index, FY index) of each axle in the MPC's input vector."""
 COMMAND_COLUMNS = tuple(f"{n}_cmd" for n in INPUT_NAMES)
+MPC_COLUMNS = (
+    *FORCE_COMMAND_COLUMNS,
+    Column("qp_status", "-", "QP exit flag: 1 solved (the unconstrained shortcut or DAQP); < 0 failed"),
+    Column("qp_iterations", "-", "DAQP's active-set iterations (0 on the shortcut)"),
+    Column("nr_converged_f", "-", "1 if the front axle's Newton-Raphson (Algorithm 1) converged"),
+    Column("nr_converged_r", "-", "1 if the rear axle's Newton-Raphson converged"),
+    Column("time_tracking_us", "us", "wall time of the tracking stage (profiling: driftlab bench only)"),
+    Column("time_linearize_condense_us", "us", "wall time of linearizing and condensing (profiling)"),
+    Column("time_qp_us", "us", "wall time of DAQP when the shortcut declined (profiling)"),
+    Column("time_newton_raphson_us", "us", "wall time of the lower layer (profiling)"),
+)
+"""The columns of the paper's hierarchy beyond the reference's: its MPC, its lower layer, its stage times."""
 
 
 @dataclass
@@ -74,15 +88,6 @@ class PaperControllerParams(Params):
                             choices=("command", "delivered-lateral", "projected"))
 
 
-@jit
-def offsets_ahead(v_r: float, T: float, n: int) -> np.ndarray:
-    """v_r j T (m), j = 0..n-1: the arc length covered at the reference speed by each step ahead."""
-    out = np.empty(n)
-    for j in range(n):
-        out[j] = v_r * j * T
-    return out
-
-
 class HierarchicalController:
     """The paper's controller (eq. 4-20). Build once per run; call :meth:`step` every ``T`` seconds.
 
@@ -95,6 +100,7 @@ class HierarchicalController:
                  mpc: MPCParams | None = None, q=None, saturation: str = "command"):
         self.cfg = cfg
         self.path = path
+        self.reference = Reference.of(cfg, path)  # speed, curvature, drift and yaw rate ahead: shared by every kind
         self.vehicle = cfg.controller.vehicle  # belief, not truth
         self.tire = cfg.controller.tire
         self._axle_tires = (self.tire.axle(False), self.tire.axle(True))  # (B, C) of the front, rear axle
@@ -117,7 +123,6 @@ class HierarchicalController:
         self._complete = (self.drivetrain.complete(0), self.drivetrain.complete(1))
         self._diag_keys = (*self.error_names, *COMMAND_COLUMNS, "omega_r", "kappa_r", "s_path", "qp_status",
                            "qp_iterations", "nr_converged_f", "nr_converged_r", *self.REFERENCE_NAMES)
-        self._offsets_key: tuple[float, int] | None = None  # (v_r, n) of the offsets ahead kept in self._offsets
         self.reset()
 
     def reset(self) -> None:
@@ -174,14 +179,13 @@ class HierarchicalController:
         clock = time.perf_counter if self.profile else _no_clock
         t0 = clock()
         veh, mp = self.vehicle, self.mp
-        proj = self.path.project(meas.x, meas.y, self.s)
-        self.s = proj.s
-        v_path = self.path.v_ref(proj.s)  # a path's speed profile (waypoint files) wins over [scenario] v_ref
-        v_r = self.cfg.scenario.v_ref if v_path is None else v_path
-        x, omega_r, horizon = self._tracking(meas, proj, v_r)
+        ref = self.reference.at(meas, self.s)  # a path's speed profile (waypoint files) wins over [scenario] v_ref
+        self.s = ref.s
+        v_r = ref.v_r
+        x, omega_r, horizon = self._tracking(meas, ref)
         d = self.estimator.update(x)
         t1 = clock()
-        sol = self.mpc.solve(x, self.u_prev, meas.beta, meas.v, proj.kappa_r, v_r, d, omega_r, horizon)
+        sol = self.mpc.solve(x, self.u_prev, meas.beta, meas.v, ref.kappa_r, v_r, d, omega_r, horizon)
         t2 = clock()
         self.estimator.remember_prediction(sol.x_next_nominal)
         self._iterations.append(sol.iterations)
@@ -230,7 +234,7 @@ class HierarchicalController:
                 self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
         cmd = ActuatorCommand(front[0], rear_s[0], front[1], rear_s[1])
         qp = sol.qp_seconds if self.profile else 0.0
-        return cmd, sol.u, x, omega_r, proj.s, proj.kappa_r, sol, front, rear_s, (t1 - t0, t2 - t1 - qp, qp, t3 - t2)
+        return cmd, sol.u, x, omega_r, ref.s, ref.kappa_r, sol, front, rear_s, (t1 - t0, t2 - t1 - qp, qp, t3 - t2)
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
         """(beta, omega, v) at which the lower layer evaluates eq. 3 under the command ``u``: the measurement
@@ -252,32 +256,16 @@ class HierarchicalController:
         return saturated_axle_torque(self._saturation_code, delta, torque, FX, FY, theta, Fz, veh.mu, B, C,
                                      veh.r, self.delta_max)
 
-    def _curvature_ahead(self, s: float, v_r: float, n: int) -> np.ndarray:
-        """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper);
-        the offsets ahead are kept while v_r and n stay."""
-        return self.path.kappa_ahead(s, self._offsets_ahead(v_r, n))
-
-    def _offsets_ahead(self, v_r: float, n: int) -> np.ndarray:
-        """:func:`offsets_ahead` (m), kept while v_r and n stay."""
-        if self._offsets_key != (v_r, n):
-            self._offsets = offsets_ahead(v_r, self.T, n)
-            self._offsets_key = (v_r, n)
-        return self._offsets
-
-    def _course_error_and_yaw_reference(self, meas: Measurement, proj, v_r: float) -> tuple[float, float]:
-        """e_phi of eq. 4 and omega_r of eq. 9."""
-        e_phi = wrap_angle(meas.psi + meas.beta - proj.psi_r)
-        return e_phi, yaw_rate_reference(proj.e_d, e_phi, proj.kappa_r, v_r, self.mp.k1, self.mp.k2)
-
-    def _tracking(self, meas: Measurement, proj, v_r: float) -> tuple[np.ndarray, float, HorizonReference | None]:
-        """Error state (eq. 4-5), yaw-rate reference (eq. 9), and the references ahead (None: frozen, the paper)."""
-        e_phi, omega_r = self._course_error_and_yaw_reference(meas, proj, v_r)
-        x = np.array((proj.e_d, e_phi, meas.v - v_r, meas.omega - omega_r))
+    def _tracking(self, meas: Measurement, ref: ReferencePoint) -> tuple[np.ndarray, float, HorizonReference | None]:
+        """Error state (eq. 4-5) at the reference point ``ref`` (its e_phi of eq. 4, omega_r of eq. 9), the yaw-rate
+        reference, and the references ahead (None: frozen, the paper)."""
+        v_r, omega_r = ref.v_r, ref.omega_r
+        x = np.array((ref.e_d, ref.e_phi, meas.v - v_r, meas.omega - omega_r))
         horizon = None
         if self.preview:
-            kappa = self._curvature_ahead(proj.s, v_r, self.mp.Np + 1)
+            kappa = self.reference.kappa_ahead(ref.s, v_r, self.mp.Np + 1)
             # eq. 9's feed-forward part follows the curvature ahead; its feedback part stays frozen
-            horizon = HorizonReference(kappa, omega_r + v_r * (kappa - proj.kappa_r))
+            horizon = HorizonReference(kappa, self.reference.yaw_rate_ahead(ref, kappa))
         return x, omega_r, horizon
 
 
@@ -322,7 +310,8 @@ def _no_clock() -> float:
     return 0.0
 
 
-@CONTROLLERS.register("paper", PaperControllerParams,
+@CONTROLLERS.register("paper", PaperControllerParams, columns=(*REFERENCE_COLUMNS, *MPC_COLUMNS),
+                      sections=("mpc", "allocation", "scenario"),
                       doc="the paper's hierarchical LTV-MPC (eq. 10-18) with the inverse-tire lower layer (Algorithm 1, eq. 19-20)")
 def build_paper_controller(cfg: Config, params: PaperControllerParams, path: ReferencePath) -> HierarchicalController:
     return HierarchicalController(cfg, path, preview=params.preview, saturation=params.saturation)

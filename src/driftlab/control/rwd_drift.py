@@ -31,8 +31,10 @@ from driftlab.control import CONTROLLERS
 from driftlab.drivetrain import DRIVETRAINS, drivetrain_of
 from driftlab.errors import ConfigError
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
-from driftlab.models.tracking import wrap_angle, yaw_rate_reference
+from driftlab.control.base import FORCE_COMMAND_COLUMNS
+from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, Reference
 from driftlab.paths import ReferencePath
+from driftlab.registry import Column
 from driftlab.signals import ActuatorCommand, ControlOutput, Measurement
 from driftlab.tires.simple_mf import lateral_force
 
@@ -159,6 +161,7 @@ class RwdDriftController:
         if drivetrain_of(veh) != DRIVETRAINS["rwd-fws"]:  # the model's inputs are front steer and rear drive
             raise ConfigError(f"controller kind rwd-drift needs controller.vehicle.drivetrain = \"rwd-fws\", got {veh.drivetrain!r}")
         self.cfg, self.path, self.p = cfg, path, params
+        self.reference = Reference.of(cfg, path)
         self.veh = veh
         self.model = RwdDriftModel(veh, cfg.controller.tire)
         self.T = cfg.mpc.T
@@ -198,11 +201,9 @@ class RwdDriftController:
         return np.linalg.solve(self.R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
 
     def step(self, meas: Measurement) -> ControlOutput:
-        mp, v_r = self.cfg.mpc, self.cfg.scenario.v_ref
-        proj = self.path.project(meas.x, meas.y, self.s)
+        proj = self.reference.at(meas, self.s)  # e_phi of eq. 4 and omega_r of eq. 9 at the path's speed there
         self.s = proj.s
-        e_phi = wrap_angle(meas.psi + meas.beta - proj.psi_r)  # eq. 4
-        omega_r = yaw_rate_reference(proj.e_d, e_phi, proj.kappa_r, v_r, mp.k1, mp.k2)  # eq. 9
+        v_r, e_phi, omega_r = proj.v_r, proj.e_phi, proj.omega_r
         omega_path = proj.kappa_r * v_r  # the drift is that of the path's circle; eq. 9's feedback is tracked about it
         if omega_path != self._eq_omega:
             eq = None
@@ -270,12 +271,10 @@ def equilibrium_scan(cfg: Config, radius: float, speeds, mus) -> list[dict]:
 
 
 def check_drift_equilibrium(cfg: Config, path: ReferencePath) -> None:
-    """ConfigError (one line) when the model has no drift at the path's start curvature and [scenario] v_ref."""
-    from driftlab.control.sideslip import SideslipParams
-
-    veh, v = cfg.controller.vehicle, cfg.scenario.v_ref
+    """ConfigError (one line) when the model has no drift at the path's start curvature and reference speed."""
+    veh, v = cfg.controller.vehicle, Reference.of(cfg, path).speed(0.0)
     kappa = path.point(0.0).kappa_r
-    if abs(kappa) < SideslipParams.kappa_straight:  # a spline's straight is not exactly 0
+    if abs(kappa) < KAPPA_STRAIGHT:  # a spline's straight is not exactly 0
         raise ConfigError(f"rwd-drift: the path starts on a straight (|kappa| {abs(kappa):.1e} 1/m at s = 0): this "
                           "controller holds the drift equilibrium of the circle it starts on; start the path in its turn")
     omega = kappa * v
@@ -285,7 +284,17 @@ def check_drift_equilibrium(cfg: Config, path: ReferencePath) -> None:
         raise ConfigError(no_equilibrium_message(veh, v, omega))
 
 
-@CONTROLLERS.register("rwd-drift", RwdDriftParams,
+RWD_COLUMNS = (
+    Column("beta_eq", "rad", "sideslip of the drift equilibrium the controller holds"),
+    Column("delta_eq", "rad", "front steering of that equilibrium"),
+    Column("FXr_eq", "N", "rear drive force of that equilibrium"),
+    next(c for c in FORCE_COMMAND_COLUMNS if c.name == "FXr_cmd"),
+)
+"""The columns rwd-drift writes beyond the reference's."""
+
+
+@CONTROLLERS.register("rwd-drift", RwdDriftParams, columns=(*REFERENCE_COLUMNS, *RWD_COLUMNS),
+                      sections=("mpc", "scenario"),
                       doc="not in the paper: RWD-FWS drift by the drift equilibrium of a friction-circle rear axle "
                           "(front steer, rear drive force) with LQR and integral action about it")
 def build_rwd_drift(cfg: Config, params: RwdDriftParams, path: ReferencePath) -> RwdDriftController:

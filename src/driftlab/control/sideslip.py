@@ -37,11 +37,13 @@ import numpy as np
 from driftlab.config import Config, MPCParams, Params, param
 from driftlab.errors import ConfigError
 from driftlab.control import CONTROLLERS
-from driftlab.control.hierarchical import HierarchicalController
+from driftlab.control.hierarchical import MPC_COLUMNS, HierarchicalController
 from driftlab.control.mpc import HorizonReference
+from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, ReferencePoint
 from driftlab.kernels import jit, jit_inline
 from driftlab.models.tracking import E_BETA, E_D, E_OMEGA, E_PHI, E_V, wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
+from driftlab.registry import Column
 from driftlab.signals import Measurement
 
 
@@ -57,7 +59,7 @@ class SideslipParams(Params):
     beta_weight: float = param(3000.0, "-", "output weight on e_beta (issue 10's prototype: 3000 on the circle "
                                "and spiral; profile 'reversal' for a figure-8)", ge=0, le=1e12)
     beta_rate: float = param(60.0, "deg/s", "rate limit of beta_ref (issue 10's prototype: 40-80)", gt=0)
-    kappa_straight: float = param(1e-3, "1/m", "beta_ref = 0 where |kappa| is below this (straights)", ge=0)
+    kappa_straight: float = param(KAPPA_STRAIGHT, "1/m", "beta_ref = 0 where |kappa| is below this (straights)", ge=0)
     beta_accel: float = param(0.0, "deg/s^2", "acceleration limit of beta_ref (0: none, a ramp at beta_rate whose "
                               "corners jump omega_r by beta_rate)", ge=0)
     beta_accel_auto: bool = param(False, "-", "not in the paper: beta_accel from the MPC's lateral-force rate bound, the "
@@ -140,7 +142,7 @@ class SideslipController(HierarchicalController):
         par[R_K1], par[R_K2] = self.mp.k1, self.mp.k2
         self._ref_ws = ws
         self._beta_star_h = np.full(n, self.beta_star)  # the targets' beta* ahead; refilled from a drift profile
-        self._profiled = path.drift is not None
+        self._profiled = self.reference.has_drift_profile
         kappa_h, self._ref_omega, beta_h, u_tail = reference_views(ws, n)
         u_tail = u_tail.reshape((Np, 4)) if tail else None
         # B stays at the measured beta over the horizon (eq. 8); evaluating it at the sideslip asked
@@ -170,17 +172,18 @@ class SideslipController(HierarchicalController):
         return ramp_ahead(self.beta_ref, self.beta_ref_rate, kappa, star, self.params.kappa_straight, self.rate_step,
                           self.accel_step, self.T)
 
-    def _tracking(self, meas: Measurement, proj, v_r: float):
-        lead = self.params.beta_lead
-        k_now = self.path.kappa(proj.s + v_r * lead)
-        kappa = self._curvature_ahead(proj.s, v_r, self._n_ahead)
-        kappa_target = kappa if lead == 0.0 else self._curvature_ahead(proj.s + v_r * lead, v_r, self._n_ahead)
+    def _tracking(self, meas: Measurement, ref: ReferencePoint):
+        lead, v_r, reference, n = self.params.beta_lead, ref.v_r, self.reference, self._n_ahead
+        k_now = reference.kappa(ref.s + v_r * lead)
+        kappa = reference.kappa_ahead(ref.s, v_r, n)
+        kappa_target = kappa if lead == 0.0 else reference.kappa_ahead(ref.s + v_r * lead, v_r, n)
         if self._profiled:  # the drift profile at the targets' arc lengths (those kappa_target was read at)
-            self._beta_star_h = self.path.beta_star_ahead(proj.s + v_r * lead, self._offsets_ahead(v_r, self._n_ahead))
+            self._beta_star_h = reference.drift_ahead(ref.s + v_r * lead, v_r, n)
         x = np.empty(len(self.error_names))
+        # e_phi (eq. 4) and eq. 9 are computed again inside the kernel, with beta_ref's rate taken out
         self.beta_ref, self.beta_ref_rate = sideslip_references(
-            self._ref_ws, x, kappa, kappa_target, self._beta_star_h, self.beta_ref, self.beta_ref_rate, self._started, k_now, proj.psi_r,
-            proj.kappa_r, v_r, proj.e_d, meas.psi, meas.v, meas.omega, meas.beta)
+            self._ref_ws, x, kappa, kappa_target, self._beta_star_h, self.beta_ref, self.beta_ref_rate, self._started,
+            k_now, ref.psi_r, ref.kappa_r, v_r, ref.e_d, meas.psi, meas.v, meas.omega, meas.beta)
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon
 
@@ -353,7 +356,18 @@ def ramp_ahead_into(out: np.ndarray, beta_ref: float, rate: float, kappa: np.nda
         out[j] = b
 
 
-@CONTROLLERS.register("sideslip-mpc", SideslipParams, profiles=PROFILES,
+SIDESLIP_COLUMNS = (
+    Column("e_beta", "rad", "sideslip error beta - beta_ref (not in the paper)"),
+    Column("omega_r", "rad/s", "yaw-rate reference: eq. 9's minus d beta_ref / dt (not in the paper)"),
+    Column("beta_ref", "rad", "the rate-limited sideslip reference (set in degrees as controller.beta_ref)"),
+)
+"""The columns sideslip-mpc writes beyond (or, omega_r, other than) the paper controller's."""
+
+
+@CONTROLLERS.register("sideslip-mpc", SideslipParams, profiles=PROFILES, capabilities=("drift-profile",),
+                      columns=(*(c for c in (*REFERENCE_COLUMNS, *MPC_COLUMNS) if c.name != "omega_r"),
+                               *SIDESLIP_COLUMNS),
+                      sections=("mpc", "allocation", "scenario"),
                       doc="not in the paper: the paper's hierarchy with the sideslip as a fifth tracked output "
                           "(beta_ref along the path, exact affine term, direct compensation, preview)")
 def build_sideslip_controller(cfg: Config, params: SideslipParams, path: ReferencePath) -> SideslipController:

@@ -197,9 +197,10 @@ def _failed(job: dict, exc: BaseException) -> dict:
 def execute(jobs: list[dict], n_jobs: int) -> dict[str, dict]:
     """Run the jobs (a process pool when n_jobs > 1, :func:`driftlab.parallel.map_tasks`); status by name."""
     from driftlab.parallel import map_tasks
+    from driftlab.plants import PLANTS
 
-    # The long runs first so the pool's tail is short.
-    order = sorted(jobs, key=lambda j: 0 if j.get("plant") == "double-track" else 1)
+    # The long runs first so the pool's tail is short: a plant that simulates each wheel is the slow one.
+    order = sorted(jobs, key=lambda j: 0 if "plant" in j and PLANTS[j["plant"]].has("wheels") else 1)
     results = map_tasks(_dispatch, order, n_jobs, _failed, label="reproduce")
     return {r["name"]: r for r in results}
 
@@ -751,6 +752,7 @@ def build_report(root: Path, plants: list[str], status: dict[str, dict], quick: 
 def reproduce(cfg, out: str | os.PathLike, plants: list[str], jobs: int = 1, quick: bool = False,
               overwrite: bool = False, echo=print) -> Path:
     """Run everything and write the report folder atomically; returns its path."""
+    from driftlab.config import DEFAULT_KINDS
     from driftlab.plants import PLANTS
     from driftlab.results import atomic_dir
 
@@ -759,7 +761,7 @@ def reproduce(cfg, out: str | os.PathLike, plants: list[str], jobs: int = 1, qui
             raise DriftlabInputError(f"--plants: unknown plant {p!r}; known: {', '.join(PLANTS.names())}")
     if not plants:
         raise DriftlabInputError("--plants: give at least one plant")
-    if cfg.controller.kind != "paper":  # its sections are the paper's results (the compensation ablation among them)
+    if cfg.controller.kind != DEFAULT_KINDS["controller"]:  # the paper's: its sections are the paper's results
         raise DriftlabInputError(f"reproduce runs the paper's controller; the config's [controller] kind is "
                                  f"{cfg.controller.kind!r} (its section 'beyond the paper' runs sideslip-mpc itself)")
     dest = Path(out)

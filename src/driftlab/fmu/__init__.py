@@ -53,7 +53,9 @@ def export_fmu(which: str, cfg, out_dir: str | Path, overwrite: bool = False) ->
     """
     if which not in FMU_KINDS:
         raise DriftlabInputError(f"unknown FMU {which!r}; known: {', '.join(FMU_KINDS)}")
-    if which == "controller" and cfg.estimator.kind != "none":
+    from driftlab.estimators import ESTIMATORS
+
+    if which == "controller" and not ESTIMATORS[cfg.estimator.kind].has("pass-through"):
         raise DriftlabInputError(f"the controller FMU takes the measurement as it is: [estimator] kind must be none, "
                                  f"got {cfg.estimator.kind!r}")
     pythonfmu = _require_pythonfmu()

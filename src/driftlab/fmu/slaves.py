@@ -28,7 +28,8 @@ KIND_KEYS = ("path.kind", "plant.kind", "controller.kind")
 CONTROLLER_SECTIONS = ("controller", "mpc", "allocation", "path", "scenario.v_ref")
 """What the controller FMU exposes: its kind and belief, [mpc], [allocation], the path, the reference speed."""
 PLANT_SECTIONS = ("vehicle", "plant")
-"""What the plant FMU exposes: the true vehicle and the plant kind's table (and [tire] for the nominal plant)."""
+"""What the plant FMU exposes: the true vehicle and the plant kind's table (and the sections the kind declares it
+reads, e.g. the nominal plant's [tire])."""
 INITIAL_NAMES = ("x", "y", "psi", "beta", "omega", "v")
 INITIAL_UNITS = ("m", "m", "rad", "rad", "rad/s", "m/s")
 
@@ -276,7 +277,10 @@ class PlantSlave(_ConfigSlave):
     """
 
     def sections(self, cfg) -> tuple[str, ...]:
-        return PLANT_SECTIONS + (("tire",) if cfg.plant.kind == "nominal" else ())
+        from driftlab.plants import PLANTS
+
+        # and the config sections the plant kind declares it reads (the nominal plant: [tire])
+        return PLANT_SECTIONS + tuple(s for s in PLANTS[cfg.plant.kind].sections if s not in PLANT_SECTIONS)
     description = "driftlab plant (4WD-4WS vehicle): actuator commands in, state and axle forces out"
 
     def __init__(self, **kwargs):

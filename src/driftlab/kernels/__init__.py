@@ -11,7 +11,7 @@ machine and source version.
   route* ``driftlab bench --reference`` times and ``tests/test_compiled.py`` compares
   trajectories with; it is not a second implementation.
 - The cache lives under ``NUMBA_CACHE_DIR`` (default: ``~/.cache/driftlab``), in a folder
-  named after a hash of every source file that holds kernels. numba checks only the
+  named after a hash of every source file that holds kernels (:func:`kernel_sources` finds them). numba checks only the
   timestamp of the file a kernel is defined in, not of the kernels it calls; the hash makes
   an edit anywhere recompile everything.
 - When a kernel has to be compiled (cold cache), one line goes to stderr first:
@@ -22,18 +22,30 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import sys
 import time
 from pathlib import Path
 
 _PKG = Path(__file__).resolve().parents[1]
-KERNEL_SOURCES = (
-    "kernels/__init__.py", "kernels/condense.py", "kernels/qp.py",
-    "models/bicycle.py", "tires/simple_mf.py", "control/allocation.py", "plants/nominal.py",
-    "tires/mf52.py", "plants/double_track.py", "models/tracking.py", "control/mpc.py",
-    "control/sideslip.py", "estimators.py", "paths/base.py", "control/hierarchical.py",
-)
-"""Files (relative to the driftlab package) that define or call kernels; their hash names the cache."""
+_KERNEL_MARK = re.compile(rb"^\s*@jit(_inline)?\b|\bnumba\.njit\(", re.M)
+"""A line that compiles a kernel: ``@jit``, ``@jit_inline`` (or numba itself, as in this module)."""
+
+
+def kernel_sources(root: Path = _PKG) -> tuple[str, ...]:
+    """Files of the driftlab package (relative to it, sorted) that define kernels: their hash names the cache.
+
+    Derived from the package's files, not kept by hand: a module with a ``@jit`` is in it from its first kernel
+    on. (A kernel's callees are kernels too, so they are defined in files of this list.)"""
+    found = []
+    for p in sorted(root.rglob("*.py")):
+        if _KERNEL_MARK.search(p.read_bytes()):
+            found.append(p.relative_to(root).as_posix())
+    return tuple(found)
+
+
+KERNEL_SOURCES = kernel_sources()
+"""Files (relative to the driftlab package) that define kernels; their hash names the cache."""
 
 DISABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
 """True on the reference route: every kernel runs as the plain Python it is written in."""

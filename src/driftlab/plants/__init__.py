@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from driftlab.registry import Registry
 
-PLANTS = Registry("plant", "build(cfg, params) -> Plant")
+PLANTS = Registry("plant", "build(cfg, params) -> Plant", package=__name__)
+"""A kind is one module of this package that registers itself (the registry imports every module here on first use)."""
 
 from driftlab.plants.base import Plant  # noqa: E402
-from driftlab.plants import nominal, double_track  # noqa: E402,F401 - register the kinds
 
 
 def build_plant(cfg) -> Plant:

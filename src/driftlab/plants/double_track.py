@@ -40,6 +40,7 @@ from driftlab.config import Params, VehicleParams, param
 from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit
 from driftlab.plants import PLANTS
+from driftlab.registry import Column
 from driftlab.signals import WHEEL_NAMES, ActuatorCommand, AxleForces, Measurement
 from driftlab.tires.mf52 import MF52, mf52_combined
 from driftlab.tires.tir import Mf52Coefficients, load_mf52
@@ -465,7 +466,22 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
     s[IAX], s[IAY], s[IOMD] = axp, ayp, omd
 
 
-@PLANTS.register("double-track", DoubleTrackParams,
+WHEEL_COLUMNS = (
+    Column("kappa_{w}", "-", "longitudinal slip ratio of the wheel (not the path curvature kappa_r)"),
+    Column("alpha_{w}", "rad", "slip angle of the wheel"),
+    Column("util_{w}", "-", "tire utilization of the wheel, |F| / (mu Fz)"),
+    Column("Fz_{w}", "N", "normal load of the wheel (load transfer included)"),
+    Column("Fx_{w}", "N", "longitudinal tire force in the wheel frame"),
+    Column("Fy_{w}", "N", "lateral tire force in the wheel frame"),
+    Column("vsx_{w}", "m/s", "sliding velocity of the contact patch along the wheel"),
+    Column("vsy_{w}", "m/s", "sliding velocity of the contact patch across the wheel"),
+    Column("pfric_{w}", "W", "frictional power |Fx vsx + Fy vsy| (the tire-wear proxy, docs/drivetrains.md)"),
+)
+"""The plant's extra columns, one per wheel ({w}: fl, fr, rl, rr)."""
+
+
+@PLANTS.register("double-track", DoubleTrackParams, columns=WHEEL_COLUMNS, sections=("vehicle",),
+                 capabilities=("wheels",),
                  doc="four wheels, each steered and driven, MF 5.2 combined-slip tire from a .tir file, load transfer, actuator lags")
 def build_double_track(cfg, params: DoubleTrackParams) -> DoubleTrackPlant:
     """The double-track plant of the true vehicle ``cfg.vehicle`` (its tire is the .tir file, not [tire])."""

@@ -132,7 +132,7 @@ def nominal_rk4(x: float, y: float, psi: float, beta: float, omega: float, v: fl
     return x, y, psi, beta, omega, v
 
 
-@PLANTS.register("nominal", NominalPlantParams, check=_check_nominal,
+@PLANTS.register("nominal", NominalPlantParams, check=_check_nominal, sections=("vehicle", "tire"),
                  doc="the controller's own 3-DoF model (eq. 1-3) with the true [vehicle] and [tire], integrated by RK4")
 def build_nominal(cfg, params: NominalPlantParams) -> NominalPlant:
     return NominalPlant(cfg.vehicle, cfg.tire, params)
