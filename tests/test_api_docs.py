@@ -17,7 +17,7 @@ def blocks() -> list[str]:
 def test_the_page_has_the_examples_the_api_promises():
     text = "\n".join(blocks())
     for needle in ("simulate(", "controller.vehicle.mu", "CurvaturePath", "PATHS.register", "class SteerLimited",
-                   "class OpenLoop", "ClosedLoop(", "loop.step()"):
+                   "class OpenLoop", "ClosedLoop(", "loop.step()", "Sweep.grid(", "Sweep.draws(", "run_sweep("):
         assert needle in text, needle
 
 

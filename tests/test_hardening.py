@@ -213,7 +213,7 @@ def _killed_at_run_1(task: dict) -> dict:
 def test_killed_worker_loses_only_its_run(tmp_path, capsys, monkeypatch, executor):
     if executor:
         pytest.importorskip("distributed")
-    monkeypatch.setattr(sw, "run_one", _killed_at_run_1)
+    monkeypatch.setattr(sw.run, "run_one", _killed_at_run_1)  # the name sweep() maps
     out = tmp_path / "s"
     rc, stdout, err = cli(capsys, ["sweep", "circle30", "--vary", "vehicle.mu=0.6:0.9:4", "--duration", "1",
                                    "--jobs", "2", "--out", out, *executor])

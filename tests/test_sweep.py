@@ -117,18 +117,20 @@ def test_monte_carlo_pool_and_dask_identical(tmp_path, capsys):
 
 
 def test_invalid_draw_is_a_row_not_a_lost_sweep(tmp_path, capsys):
+    """Each spread's ends are valid (checked before the first run), but a draw of mpc.Nc above its draw of
+    mpc.Np is not (the check across keys, config.py): that run is a row with status error, the rest run."""
     out = tmp_path / "bad"
-    rc, _, err = cli(capsys, ["sweep", "circle30", "--samples", "4", "--seed", "1", "--spread", "vehicle.mu=-0.5:1.0",
-                              "--duration", "1", "--jobs", "2", "--out", out])
-    assert rc == 0
+    rc, _, err = cli(capsys, ["sweep", "circle30", "--samples", "4", "--seed", "1", "--spread", "mpc.Np=8:30",
+                              "--spread", "mpc.Nc=8:30", "--duration", "1", "--jobs", "2", "--out", out])
+    assert rc == 0, err
     assert "warning" in err and "error" in err
     _, rows = read_csv(out / "sweep.csv")
     assert len(rows) == 4
     statuses = [r["status"] for r in rows]
     assert "error" in statuses and "ok" in statuses
     for r in rows:
-        if float(r["vehicle.mu"]) <= 0:
-            assert r["status"] == "error" and "vehicle.mu" in r["error"] and r["max_abs_lateral_error"] == ""
+        if int(r["mpc.Nc"]) > int(r["mpc.Np"]):
+            assert r["status"] == "error" and "mpc.Nc" in r["error"] and r["max_abs_lateral_error"] == ""
         else:
             assert r["status"] == "ok" and r["error"] == ""
     s = json.loads((out / "sweep.json").read_text())["summary"]
@@ -210,7 +212,7 @@ def test_interrupted_sweep_leaves_the_old_one(tmp_path, capsys, monkeypatch):
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sw, "plot_sweep", interrupted)
+    monkeypatch.setattr(sw.output, "plot_sweep", interrupted)  # the name write_sweep calls
     rc, _, err = cli(capsys, [*args, "--overwrite", "--set", "vehicle.m=1700"])
     assert rc == 130 and "interrupted" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -47,7 +47,7 @@ def counting(monkeypatch, stop_at: int | None = None) -> list[int]:
         ran.append(task["run"])
         return real(task)
 
-    monkeypatch.setattr(sw, "run_one", run_one)
+    monkeypatch.setattr(sw.run, "run_one", run_one)  # the name sweep() maps
     return ran
 
 

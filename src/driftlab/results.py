@@ -28,16 +28,22 @@ from driftlab.paths import path_table
 MARKER_FILES = ("metrics.json", "timeseries.csv", "config.toml")
 
 
-def json_safe(value):
-    """``value`` with NaN/inf as None and numpy scalars as Python ones, for JSON."""
+def json_safe(value, nonfinite: str = "null"):
+    """``value`` as plain JSON data: numpy scalars and arrays as Python numbers and lists, tuples as lists.
+
+    NaN and inf become None (``nonfinite="null"``: strict JSON) or stay (``"keep"``: JSON's NaN/Infinity
+    extension, which ``json`` reads back exactly: the sweep journal's rows). The one sanitizer of the JSON
+    driftlab writes."""
     if isinstance(value, float) and not math.isfinite(value):
-        return None
+        return None if nonfinite == "null" else value
     if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
+        return {k: json_safe(v, nonfinite) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
+        return [json_safe(v, nonfinite) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist(), nonfinite)
     if isinstance(value, np.generic):
-        return json_safe(value.item())
+        return json_safe(value.item(), nonfinite)
     return value
 
 

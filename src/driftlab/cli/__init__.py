@@ -1,7 +1,7 @@
 """Command line: ``driftlab run | config | paths | sweep | reproduce | validate-model | fit-tire | animate | bench | export-fmu | equilibrium | compare-configurations``.
 
 All argparse code lives in this package, one module per group of sub-commands, each
-with ``register(subparsers)``. Exit codes: 0 done; 2 bad input (one line on stderr
+with ``register(subparsers)``. Exit codes: 0 done; 1 failed (a sweep whose every run ended in error); 2 bad input (one line on stderr
 naming the problem); 3 the run was stopped because the vehicle could not be held
 (see metrics.json), or a sweep lost a run (its worker died); 130 interrupted (SIGINT), 143
 terminated (SIGTERM).

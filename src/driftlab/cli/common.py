@@ -8,6 +8,8 @@ from driftlab.errors import DriftlabInputError
 
 EXIT_BAD_INPUT = 2
 EXIT_NOT_HELD = 3
+EXIT_FAILED = 1
+"""Every run of a sweep failed (status error): the command did nothing useful, though it wrote its rows."""
 
 
 class Parser(argparse.ArgumentParser):
