@@ -38,6 +38,18 @@ def _note_drift_profile(path, metrics: dict, kind: str) -> None:
               "sideslip-mpc does", file=sys.stderr)
 
 
+def default_out(name: str, cfg) -> str:
+    """``runs/PATH-PLANT-CONTROLLER-HASH``: HASH is the first 8 hex digits of the SHA-1 of the resolved config
+    (config.toml's text), so two requests that differ anywhere (--set, --compensation, --estimator, --profile,
+    --duration) never share a default folder, and the same request finds its own."""
+    import hashlib
+
+    from driftlab.config import config_to_toml
+
+    digest = hashlib.sha1(config_to_toml(cfg).encode()).hexdigest()[:8]
+    return f"runs/{name}-{cfg.plant.kind}-{cfg.controller.kind}-{digest}"
+
+
 def cmd_run(args) -> int:
     from driftlab.paths import build_path
     from driftlab.results import check_out_dir, save_run
@@ -49,8 +61,10 @@ def cmd_run(args) -> int:
     path = build_path(cfg.path)
     cfg = resolve_duration(cfg, args.duration, path)
     name = path.name
-    out = args.out if args.out is not None else f"runs/{name}-{cfg.plant.kind}-{cfg.controller.kind}"
+    out = args.out if args.out is not None else default_out(name, cfg)
     check_out_dir(out, args.overwrite)
+    if args.out is None:
+        print(f"driftlab: writing to {out}", file=sys.stderr)
     result = simulate(cfg, progress=None, path=path)
     save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite)
     m = result.metrics
@@ -101,7 +115,7 @@ def register(sub) -> None:
     p = sub.add_parser("run", help="run a controller in closed loop on a path and a plant")
     add_part_args(p)
     p.add_argument("--duration", type=float, help="simulated seconds (default: the config's, else the path's: circle 80, spiral 60)")
-    p.add_argument("--out", help="result folder (default runs/PATH-PLANT-CONTROLLER)")
+    p.add_argument("--out", help="result folder (default runs/PATH-PLANT-CONTROLLER-HASH, HASH: of the resolved config; printed)")
     p.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     add_config_args(p)
