@@ -1,51 +1,112 @@
-"""Figures of a run (PNG, matplotlib's Agg backend)."""
+"""Figures of a run (PNG, matplotlib's Agg backend).
+
+Speed (issue 21 row 11): matplotlib is imported only when a figure is drawn (:func:`preload`), figures are
+built on a bare :class:`matplotlib.figure.Figure` (no pyplot bookkeeping) with fixed margins instead of
+``tight_layout`` (which lays every figure out twice), at DPI 100, and the PNGs are written with fast zlib
+compression. :mod:`driftlab.figure_workers` draws them in forked processes, in parallel.
+"""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from driftlab.signals import WHEEL_NAMES as WHEELS  # noqa: E402
+from driftlab.signals import WHEEL_NAMES as WHEELS
 
 WINDOWS = ((0, 20), (20, 40), (40, 60), (60, 80))
 """The paper's four path windows (Fig. 17), s; for circle30 only (other paths: four equal windows of the run)."""
+DPI = 100
+"""Pixels per inch of every run figure (an 8-inch figure is 800 px wide)."""
+PNG_COMPRESSION = 1
+"""zlib level of the PNGs: 1 writes a figure 4x faster than the default 6, for files ~1.3x larger."""
+TICKS = 6
+"""At most this many intervals between the major ticks of an axis."""
+TICK_STEPS = (1, 2, 2.5, 5, 10)
+"""Tick spacings allowed (times a power of ten): 0, 20, 40 s rather than 0, 15, 30."""
+
+
+def preload() -> None:
+    """Import what drawing needs (matplotlib and its Agg backend): a figure worker calls it while the run simulates."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
+
+def _figure(rows: int, cols: int, size: tuple[float, float], sharex: bool = False, left: float = 0.85,
+            right: float = 0.2, top: float = 0.45, bottom: float = 0.5, hspace: float = 0.12, wspace: float = 0.25):
+    """A figure of ``rows`` x ``cols`` axes (a 2-D array) with fixed margins in inches (no tight_layout pass)."""
+    preload()
+    from matplotlib.figure import Figure
+
+    from matplotlib.ticker import MaxNLocator
+
+    w, h = size
+    fig = Figure(figsize=size)
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False,
+                        gridspec_kw={"left": left / w, "right": 1 - right / w, "top": 1 - top / h,
+                                     "bottom": bottom / h, "hspace": hspace, "wspace": wspace})
+    ax_w = (w - left - right) / (cols + wspace * (cols - 1))
+    ax_h = (h - top - bottom) / (rows + hspace * (rows - 1))
+    for ax in axes.ravel():  # fewer ticks: each costs a handful of artists, the bulk of a figure's time
+        ax.xaxis.set_major_locator(MaxNLocator(TICKS, steps=TICK_STEPS))
+        ax.yaxis.set_major_locator(MaxNLocator(TICKS, steps=TICK_STEPS))
+        # axis labels at fixed places in the margins: no measuring of every tick label to place them
+        ax.yaxis.set_label_coords(-(left - 0.22) / ax_w, 0.5)
+        ax.xaxis.set_label_coords(0.5, -(bottom - 0.14) / ax_h)
+    return fig, axes
 
 
 def _save(fig, path: Path) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
+
+
+def _round_edges(a: float, b: float) -> tuple[float, float]:
+    return float(np.round(a, 1)), float(np.round(b, 1))
 
 
 def windows(t: np.ndarray, paper: bool) -> tuple[tuple[float, float], ...]:
-    """The paper's four 20 s windows, or four equal windows of the run."""
+    """The paper's four 20 s windows, or four equal windows of the run, their edges rounded to 0.1 s."""
     if paper:
         return WINDOWS
     edges = np.linspace(float(t[0]), float(t[-1]) + (t[1] - t[0] if len(t) > 1 else 0.0), 5)
-    return tuple((float(a), float(b)) for a, b in zip(edges[:-1], edges[1:]))
+    return tuple(_round_edges(a, b) for a, b in zip(edges[:-1], edges[1:]))
+
+
+def _mark_start(ax, x: np.ndarray, y: np.ndarray, label: str | None = None) -> None:
+    """A dot where the trajectory starts and an arrow along its first metres: where and which way it goes."""
+    if len(x) < 2:
+        return
+    ax.plot(x[:1], y[:1], "o", color="C2", ms=6, zorder=5, label=label)
+    d = np.hypot(x - x[0], y - y[0])
+    k = int(np.argmax(d > 0.08 * max(float(np.ptp(x)), float(np.ptp(y)), 1.0)))
+    if k > 0:
+        ax.annotate("", xy=(x[k], y[k]), xytext=(x[0], y[0]), zorder=6,
+                    arrowprops={"arrowstyle": "-|>", "color": "C2", "lw": 1.6})
 
 
 def plot_path(c: dict, geometry: dict, out: Path, title: str = "") -> None:
-    """Path vs reference (drawn from the run's path.csv geometry), whole run and in four windows."""
+    """Path vs reference (drawn from the run's path.csv geometry), whole run and in four windows; a green dot
+    and arrow where (and which way) the vehicle starts, on the whole run and at each window's start."""
     t = c["t"]
-    fig, axes = plt.subplots(1, 5, figsize=(20, 4.4))
+    fig, axes = _figure(1, 5, (20, 4.6), left=0.6, right=0.15, top=0.6, bottom=0.55, wspace=0.18)
+    axes = axes[0]
     rx, ry = geometry["x"], geometry["y"]
     axes[0].plot(rx, ry, "k--", lw=1, label="reference")
     axes[0].plot(c["x"], c["y"], "C0", lw=1.2, label="vehicle")
-    axes[0].set_title("whole run")
+    _mark_start(axes[0], c["x"], c["y"], "start, direction")
+    axes[0].set_title("whole run", y=1.0)
     axes[0].legend(loc="best", fontsize=8)
     for ax, (t0, t1) in zip(axes[1:], windows(t, title.startswith("circle30 "))):
         sel = (t >= t0) & (t < t1)
         ax.plot(rx, ry, "k--", lw=1)
         if np.any(sel):
             ax.plot(c["x"][sel], c["y"][sel], "C0", lw=1.2)
-        ax.set_title(f"{t0:g}-{t1:g} s")
+            _mark_start(ax, c["x"][sel], c["y"][sel])
+        ax.set_title(f"{t0:g}-{t1:g} s", y=1.0)  # a fixed y: no search for a place clear of the axis' labels
     for ax in axes:
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("x [m]")
@@ -59,9 +120,9 @@ def _stacked(t: np.ndarray, series: list, path: Path, height: float, title: str 
              onset: float | None = None) -> None:
     """One panel per (values, y label[, references]), sharing the time axis; ``references``: a list of
     (values, label) drawn dashed on the same panel; ``onset``: the drift onset, marked on every panel."""
-    fig, axes = plt.subplots(len(series), 1, figsize=(8, height), sharex=True)
+    fig, axes = _figure(len(series), 1, (8, height), sharex=True)
     fig.suptitle(title, fontsize=9)
-    for ax, (values, label, *refs) in zip(axes, series):
+    for ax, (values, label, *refs) in zip(axes[:, 0], series):
         ax.plot(t, values, label=label.split(" [")[0])
         for i, (ref, ref_label) in enumerate(refs[0] if refs else ()):
             ax.plot(t, np.broadcast_to(ref, t.shape), ls="--", lw=1, color=f"C{i + 1}", label=ref_label)
@@ -71,7 +132,7 @@ def _stacked(t: np.ndarray, series: list, path: Path, height: float, title: str 
             ax.legend(fontsize=7, loc="best")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
+    axes[-1, 0].set_xlabel("t [s]")
     _save(fig, path)
 
 
@@ -92,7 +153,7 @@ def plot_states(c: dict, out: Path, title: str = "", metrics: dict | None = None
                       (c["v"], "v [m/s]", v_refs)], out / "states.png", 7, title, onset)
 
 
-def plot_errors(c: dict, out: Path, title: str = "") -> None:
+def plot_errors(c: dict, out: Path, title: str = "", metrics: dict | None = None, cfg=None) -> None:
     """The tracking errors: e_d of the true position, and those the controller computed where it logs
     them (e_d from its measurement on the same panel; e_phi, e_v, e_omega)."""
     measured = [(c["e_d"], "e_d (controller)")] if "e_d" in c else []
@@ -105,31 +166,36 @@ def plot_errors(c: dict, out: Path, title: str = "") -> None:
     _stacked(c["t"], series, out / "errors.png", 2 + 1.6 * len(series), title)
 
 
-def plot_commands(c: dict, out: Path, title: str = "") -> None:
-    """Steering angle and torque commands (the paper's Fig. 19)."""
+def plot_commands(c: dict, out: Path, title: str = "", metrics: dict | None = None, cfg=None) -> None:
+    """Steering angle and torque commands (the paper's Fig. 19), with the steering limit +-mpc.delta_max."""
     t = c["t"]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    fig, axes = _figure(2, 1, (8, 5.5), sharex=True)
+    axes = axes[:, 0]
     fig.suptitle(title, fontsize=9)
     axes[0].plot(t, np.degrees(c["delta_f"]), label="front")
     axes[0].plot(t, np.degrees(c["delta_r"]), label="rear")
+    if cfg is not None:
+        lim = cfg.mpc.delta_max
+        axes[0].axhline(lim, color="r", ls="--", lw=1, label=f"limit +-{lim:g} deg (mpc.delta_max)")
+        axes[0].axhline(-lim, color="r", ls="--", lw=1)
     axes[0].set_ylabel("steering [deg]")
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper right", ncol=3)
     axes[1].plot(t, c["torque_f"], label="front")
     axes[1].plot(t, c["torque_r"], label="rear")
     axes[1].set_ylabel("axle torque [N m]")
     axes[1].set_xlabel("t [s]")
-    axes[1].legend(fontsize=8)
+    axes[1].legend(fontsize=8, loc="center right", ncol=2)
     for ax in axes:
         ax.grid(alpha=0.3)
     _save(fig, out / "commands.png")
 
 
-
-def plot_utilization(c: dict, out: Path, title: str = "") -> None:
+def plot_utilization(c: dict, out: Path, title: str = "", metrics: dict | None = None, cfg=None) -> None:
     """Tire utilization |F| / (mu Fz) of each axle (the paper's Fig. 20) and, where the plant has
     wheels, of each wheel (an axle's figure can hide a wheel near its limit)."""
     t = c["t"]
-    fig, ax = plt.subplots(figsize=(8, 3.8))
+    fig, axes = _figure(1, 1, (8, 3.8))
+    ax = axes[0, 0]
     fig.suptitle(title, fontsize=9)
     ax.plot(t, c["util_f"], label="front axle", lw=1.6)
     ax.plot(t, c["util_r"], label="rear axle", lw=1.6)
@@ -145,28 +211,27 @@ def plot_utilization(c: dict, out: Path, title: str = "") -> None:
     _save(fig, out / "utilization.png")
 
 
-def plot_forces(c: dict, out: Path, title: str = "") -> None:
-    """Commanded vs actual body-frame axle forces (the paper's Fig. 12); only for a controller that logs F*_cmd."""
-    if "FXf_cmd" not in c:
-        return
+def plot_forces(c: dict, out: Path, title: str = "", metrics: dict | None = None, cfg=None) -> None:
+    """Commanded vs actual body-frame axle forces (the paper's Fig. 12); for a controller that logs F*_cmd."""
     t = c["t"]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+    fig, axes = _figure(2, 2, (11, 6), sharex=True, wspace=0.28)
     fig.suptitle(title, fontsize=9)
     for ax, name in zip(axes.ravel(), ("FXf", "FXr", "FYf", "FYr")):
         ax.plot(t, c[name + "_cmd"], label="commanded")
         ax.plot(t, c[name], label="actual", alpha=0.8)
         ax.set_ylabel(f"{name} [N]")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].legend(fontsize=8, loc="upper right")
     for ax in axes[1]:
         ax.set_xlabel("t [s]")
     _save(fig, out / "forces.png")
 
 
-def plot_wheels(c: dict, out: Path, title: str = "") -> None:
+def plot_wheels(c: dict, out: Path, title: str = "", metrics: dict | None = None, cfg=None) -> None:
     """Per-wheel slip ratio, slip angle, utilization and normal load (double-track plant only)."""
     t = c["t"]
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    fig, axes = _figure(4, 1, (8, 9), sharex=True)
+    axes = axes[:, 0]
     fig.suptitle(title, fontsize=9)
     for ax, (key, label, scale) in zip(axes, (("kappa", "slip ratio [-]", 1.0), ("alpha", "slip angle [deg]", 180 / math.pi),
                                               ("util", "utilization [-]", 1.0), ("Fz", "normal load [N]", 1.0))):
@@ -174,24 +239,53 @@ def plot_wheels(c: dict, out: Path, title: str = "") -> None:
             ax.plot(t, c[f"{key}_{w}"] * scale, label=w, lw=1)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=4)
+    axes[0].legend(fontsize=8, ncol=4, loc="upper left")
     axes[-1].set_xlabel("t [s]")
     _save(fig, out / "wheels.png")
 
 
-FIGURES = ("path.png", "states.png", "errors.png", "commands.png", "utilization.png", "forces.png", "wheels.png")
-"""Every figure a run may have (forces: a controller that logs F*_cmd; wheels: a plant with wheels)."""
-
-
-def plot_run(c: dict, geometry: dict, title: str, out: Path, metrics: dict | None = None, cfg=None) -> None:
-    """Every figure of a run into folder ``out``, each titled ``title`` (results.run_title);
-    ``geometry``: the path's sampled x, y (path.csv); ``metrics``, ``cfg``: for the states' references."""
-    out = Path(out)
+def _plot_path(c, geometry, out, title, metrics, cfg):
     plot_path(c, geometry, out, title)
+
+
+def _plot_states(c, geometry, out, title, metrics, cfg):
     plot_states(c, out, title, metrics, cfg)
-    plot_errors(c, out, title)
-    plot_commands(c, out, title)
-    plot_utilization(c, out, title)
-    plot_forces(c, out, title)
-    if "kappa_fl" in c:
-        plot_wheels(c, out, title)
+
+
+def _drawer(fn):
+    return lambda c, geometry, out, title, metrics, cfg: fn(c, out, title, metrics, cfg)
+
+
+DRAW = {"path.png": _plot_path, "wheels.png": _drawer(plot_wheels), "errors.png": _drawer(plot_errors),
+        "forces.png": _drawer(plot_forces), "states.png": _plot_states, "commands.png": _drawer(plot_commands),
+        "utilization.png": _drawer(plot_utilization)}
+"""Each figure's drawing function f(columns, geometry, out, title, metrics, cfg)."""
+FIGURES = tuple(DRAW)
+"""Every figure a run may have (forces: a controller that logs F*_cmd; wheels: a plant with wheels)."""
+COST = {"path.png": 0.40, "wheels.png": 0.25, "errors.png": 0.22, "forces.png": 0.22, "states.png": 0.21,
+        "commands.png": 0.14, "utilization.png": 0.11}
+"""Relative drawing time of each figure (measured, s): how the figure worker splits them in two."""
+NEEDS = {"forces.png": "FXf_cmd", "wheels.png": "kappa_fl"}
+"""The column a figure needs, where not every run has it."""
+
+
+def figures_for(c: dict) -> list[str]:
+    """The figures a run with columns ``c`` has, the costliest first."""
+    return sorted((n for n in FIGURES if NEEDS.get(n, "t") in c), key=lambda n: -COST[n])
+
+
+def draw(name: str, c: dict, geometry: dict, out, title: str, metrics: dict | None = None, cfg=None) -> None:
+    """Draw the one figure ``name`` (of FIGURES) of a run into folder ``out``."""
+    DRAW[name](c, geometry, Path(out), title, metrics, cfg)
+
+
+def plot_run(c: dict, geometry: dict, title: str, out: Path, metrics: dict | None = None, cfg=None,
+             workers=None) -> None:
+    """Every figure of a run into folder ``out``, each titled ``title`` (results.run_title);
+    ``geometry``: the path's sampled x, y (path.csv); ``metrics``, ``cfg``: for the references;
+    ``workers``: a started :class:`driftlab.figure_workers.FigureWorkers` draws them in parallel."""
+    if workers is not None and workers.started:
+        workers.draw(c, geometry, out, title, metrics, cfg)
+        return
+    for name in figures_for(c):
+        draw(name, c, geometry, out, title, metrics, cfg)

@@ -262,8 +262,11 @@ def travelled_distance(c: dict[str, np.ndarray]) -> float:
     return float(np.sum(np.hypot(np.diff(x), np.diff(y)))) if len(x) > 1 else 0.0
 
 
-def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool = False) -> Path:
+def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool = False,
+             figure_workers=None) -> Path:
     """Write a :class:`driftlab.sim.SimResult` into ``out`` atomically; returns the folder.
+
+    ``figure_workers``: a started :class:`driftlab.figure_workers.FigureWorkers` draws the figures in parallel.
 
     The same folder rules as the CLI: a folder holding another run is replaced only with
     ``overwrite``, and a folder with files driftlab did not write is never replaced.
@@ -291,7 +294,7 @@ def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool
             from driftlab.plots import plot_run
 
             plot_run(result.columns, geometry, run_title(result.metrics, result.config), tmp, result.metrics,
-                     result.config)
+                     result.config, workers=figure_workers)
     return Path(out)
 
 

@@ -51,6 +51,14 @@ def default_out(name: str, cfg) -> str:
 
 
 def cmd_run(args) -> int:
+    from driftlab.figure_workers import FigureWorkers
+
+    # started first, so that matplotlib's import in the workers overlaps the config, the kernels and the run
+    with FigureWorkers(enabled=not args.no_plots) as workers:
+        return _run(args, workers)
+
+
+def _run(args, workers) -> int:
     from driftlab.paths import build_path
     from driftlab.results import check_out_dir, save_run
     from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
@@ -66,7 +74,7 @@ def cmd_run(args) -> int:
     if args.out is None:
         print(f"driftlab: writing to {out}", file=sys.stderr)
     result = simulate(cfg, progress=None, path=path)
-    save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite)
+    save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite, figure_workers=workers)
     m = result.metrics
     _note_drift_profile(path, m, cfg.controller.kind)
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"

@@ -1,0 +1,91 @@
+"""The run's figures: drawn by the forked figure worker exactly as in-process, failures reported, the worker
+ending with its parent (issue 21 rows 11, 16)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from driftlab import figure_workers, plots
+from driftlab.config import load_config
+from driftlab.paths import path_table
+from driftlab.results import run_title
+from driftlab.sim import simulate
+
+needs_fork = pytest.mark.skipif(not figure_workers.usable(), reason="no fork, one CPU or other threads")
+
+
+@pytest.fixture(scope="module")
+def dt_run():
+    return simulate(load_config(None, ['plant.kind="double-track"']), 3.0, progress=False)
+
+
+def _args(r):
+    return (r.columns, path_table(r.path, float(r["s_true"][-1])), run_title(r.metrics, r.config))
+
+
+@needs_fork
+def test_the_worker_draws_the_same_figures_as_in_process(tmp_path, dt_run):
+    c, geometry, title = _args(dt_run)
+    serial, forked = tmp_path / "serial", tmp_path / "forked"
+    serial.mkdir(), forked.mkdir()
+    plots.plot_run(c, geometry, title, serial, dt_run.metrics, dt_run.config)
+    with figure_workers.FigureWorkers() as w:
+        assert w.started
+        plots.plot_run(c, geometry, title, forked, dt_run.metrics, dt_run.config, workers=w)
+        assert not w.started  # done: ended
+    names = sorted(p.name for p in serial.iterdir())
+    assert names == sorted(plots.FIGURES) == sorted(p.name for p in forked.iterdir())
+    for n in names:
+        assert (serial / n).read_bytes() == (forked / n).read_bytes(), n
+
+
+def test_figures_for_skips_what_the_run_has_no_columns_for():
+    c = {"t": np.zeros(2), "kappa_fl": np.zeros(2)}
+    assert "forces.png" not in plots.figures_for(c) and "wheels.png" in plots.figures_for(c)
+    assert plots.figures_for(c)[0] == "path.png"  # the costliest first
+
+
+@needs_fork
+def test_a_figure_that_fails_in_the_worker_raises_in_the_parent(tmp_path, dt_run, monkeypatch):
+    c, geometry, title = _args(dt_run)
+    monkeypatch.setitem(plots.DRAW, "states.png", lambda *a: 1 / 0)  # the fork inherits the patched table
+    with figure_workers.FigureWorkers() as w:
+        with pytest.raises(figure_workers.FigureWorkerError, match="states.png: ZeroDivisionError"):
+            plots.plot_run(c, geometry, title, tmp_path, dt_run.metrics, dt_run.config, workers=w)
+
+
+@needs_fork
+def test_the_worker_ends_with_its_parent_even_killed(tmp_path):
+    # a parent that starts the worker and dies by SIGKILL without a word: the worker must not outlive it
+    code = ("import os, signal, sys; from driftlab.figure_workers import FigureWorkers; w = FigureWorkers(); "
+            "print(w._child[0], flush=True); os.kill(os.getpid(), signal.SIGKILL)")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(plots.__file__).parents[1]),
+                                                        os.environ.get("PYTHONPATH", "")])}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    pid = int(out.stdout.split()[0])
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return
+        with open(f"/proc/{pid}/stat") as f:  # a zombie waiting for init to reap it counts as ended
+            if f.read().split(")")[-1].split()[0] == "Z":
+                return
+        time.sleep(0.1)
+    pytest.fail(f"figure worker {pid} outlived its parent")
+
+
+def test_window_labels_are_rounded_and_abut():
+    t = np.arange(0.0, 15.15, 0.05)  # a figure-8's odd duration: 15.15 s
+    w = plots.windows(t, paper=False)
+    assert all(round(a, 1) == a and round(b, 1) == b for a, b in w)
+    assert all(w[i][1] == w[i + 1][0] for i in range(3))
+    assert w[0][0] == 0.0 and abs(w[-1][1] - 15.2) < 1e-9
