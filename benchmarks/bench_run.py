@@ -1,6 +1,13 @@
 """Wall time of whole CLI runs, start-up included, and the controller step inside them.
 
     python benchmarks/bench_run.py [--repeat 5] [--plants nominal,double-track] [--out bench/runs.json]
+    python benchmarks/bench_run.py --figures [--baseline-src OLD/src] [--repeat 5] [--out bench/run_figures.json]
+
+``--figures`` (issue 21 row 11): `driftlab run circle30 --plant double-track` with its figures, warm
+kernel cache, target <= 1.5 s on a quiet machine; with ``--baseline-src`` the same run of another source
+tree (e.g. ``git archive d196325 src | tar -x -C /tmp/old``) is timed alternately with it, so the two see the
+same load. Each sample records wall and CPU seconds (the process and its children) and the load average
+(1 min) before it: the machine is shared, and a wall time means little without its load.
 
 Targets (issue 2, 3): circle30 80 s on the nominal plant <= 1 s wall; on the
 double-track plant <= 3 s; controller step median <= 150 us. Medians over
@@ -40,12 +47,76 @@ def time_run(plant: str, scenario: str = "circle30") -> tuple[float, dict]:
     return wall, metrics
 
 
+FIGURES_TARGET_S = 1.5
+"""Issue 21's acceptance: circle30 on the double-track plant with its figures, warm cache, quiet machine."""
+
+
+def time_source(src: str, plant: str = "double-track", scenario: str = "circle30", plots: bool = True) -> dict:
+    """One whole run by ``python -m driftlab`` of the source tree ``src``: wall and CPU s, load before it."""
+    import resource
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH")) if p)}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "run")
+        load = os.getloadavg()[0]
+        cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "driftlab", "run", scenario, "--plant", plant, "--out", out,
+                        *(() if plots else ("--no-plots",))], check=True, stdout=subprocess.DEVNULL, env=env)
+        wall = time.perf_counter() - t0
+        cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        figures = len(list(Path(out).glob("*.png")))
+    return {"wall_s": wall, "cpu_s": (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime),
+            "load_1min_before": load, "figures": figures}
+
+
+def _summary(samples: list[dict]) -> dict:
+    return {"wall_s_median": statistics.median(s["wall_s"] for s in samples),
+            "cpu_s_median": statistics.median(s["cpu_s"] for s in samples),
+            "wall_s_min": min(s["wall_s"] for s in samples), "figures": samples[0]["figures"], "samples": samples}
+
+
+def main_figures(args) -> int:
+    """--figures: this source tree's run with figures (and --baseline-src's, alternately)."""
+    here = str(Path(__file__).resolve().parents[1] / "src")
+    trees = {"new": here, **({"baseline": args.baseline_src} if args.baseline_src else {})}
+    for src in trees.values():  # warm the kernel cache (and the OS file cache) of each tree
+        time_source(src, plots=False)
+    samples: dict[str, list] = {k: [] for k in trees}
+    for _ in range(args.repeat):
+        for key, src in trees.items():
+            samples[key].append(time_source(src))
+    results = {"machine": {"cpu": _cpu(), "cores": os.cpu_count(), "python": platform.python_version()},
+               "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "target_s": FIGURES_TARGET_S,
+               "case": "driftlab run circle30 --plant double-track (80 s, 7 figures), warm kernel cache",
+               "runs": {k: _summary(v) for k, v in samples.items()}}
+    if args.baseline_src:
+        results["baseline_src"] = args.baseline_label or args.baseline_src
+    for key, r in results["runs"].items():
+        loads = [s["load_1min_before"] for s in r["samples"]]
+        print(f"{key:9s} wall median {r['wall_s_median']:.2f} s (min {r['wall_s_min']:.2f}), CPU median "
+              f"{r['cpu_s_median']:.2f} s, {r['figures']} figures, load {min(loads):.1f}-{max(loads):.1f}")
+    from driftlab.results import write_json_atomic
+
+    write_json_atomic(args.out, results)
+    print(f"-> {args.out}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--plants", default="nominal,double-track")
-    ap.add_argument("--out", default="bench/runs.json", help="where to write the results (default bench/runs.json)")
+    ap.add_argument("--out", help="where to write the results (default bench/runs.json, with --figures "
+                                  "bench/run_figures.json)")
+    ap.add_argument("--figures", action="store_true", help="time circle30 on the double-track plant with its figures")
+    ap.add_argument("--baseline-src", help="with --figures: another source tree to time alternately (old vs new)")
+    ap.add_argument("--baseline-label", help="what --baseline-src is (e.g. a commit), recorded in the JSON")
     args = ap.parse_args()
+    if args.figures:
+        args.out = args.out or "bench/run_figures.json"
+        return main_figures(args)
+    args.out = args.out or "bench/runs.json"
     results = {"machine": {"cpu": _cpu(), "cores": os.cpu_count(), "python": platform.python_version()}, "runs": {}}
     for plant in args.plants.split(","):
         walls, steps = [], []

@@ -39,6 +39,7 @@ def test_the_worker_draws_the_same_figures_as_in_process(tmp_path, dt_run):
     with figure_workers.FigureWorkers() as w:
         assert w.started
         plots.plot_run(c, geometry, title, forked, dt_run.metrics, dt_run.config, workers=w)
+        w.wait()
         assert not w.started  # done: ended
     names = sorted(p.name for p in serial.iterdir())
     assert names == sorted(plots.FIGURES) == sorted(p.name for p in forked.iterdir())
@@ -59,6 +60,7 @@ def test_a_figure_that_fails_in_the_worker_raises_in_the_parent(tmp_path, dt_run
     with figure_workers.FigureWorkers() as w:
         with pytest.raises(figure_workers.FigureWorkerError, match="states.png: ZeroDivisionError"):
             plots.plot_run(c, geometry, title, tmp_path, dt_run.metrics, dt_run.config, workers=w)
+            w.wait()
 
 
 @needs_fork

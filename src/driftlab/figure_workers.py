@@ -132,12 +132,13 @@ def usable() -> bool:
 class FigureWorkers:
     """The figure worker, started at once where :func:`usable` (and ``enabled``).
 
-    ``started``: whether it runs; :meth:`draw` hands it a run and waits for its figures; :meth:`close` ends it
-    (also as a context manager).
+    ``started``: whether it runs; :meth:`submit` hands it a run, :meth:`wait` waits for its figures;
+    :meth:`close` ends it (also as a context manager).
     """
 
     def __init__(self, enabled: bool = True) -> None:
         self._child: tuple[int, int, int] | None = None  # (pid, to it, from it)
+        self.submitted = False
         if enabled and usable():
             to_r, to_w = os.pipe()
             from_r, from_w = os.pipe()
@@ -154,14 +155,19 @@ class FigureWorkers:
     def started(self) -> bool:
         return self._child is not None
 
-    def draw(self, c: dict, geometry: dict, out, title: str, metrics: dict | None = None, cfg=None) -> None:
-        """Draw every figure of a run into ``out``; returns when all are drawn."""
+    def submit(self, c: dict, geometry: dict, out, title: str, metrics: dict | None = None, cfg=None) -> None:
+        """Hand the worker a run to draw into folder ``out``; returns at once (:meth:`wait` for the figures)."""
         if self._child is None:
             raise FigureWorkerError("the figure worker is not running")
-        _, to_w, from_r = self._child
-        _send(to_w, (c, geometry, str(out), title, metrics, cfg))
+        _send(self._child[1], (c, geometry, str(out), title, metrics, cfg))
+        self.submitted = True
+
+    def wait(self) -> None:
+        """Wait until every figure handed over by :meth:`submit` is drawn, then end the worker."""
+        if self._child is None:
+            raise FigureWorkerError("the figure worker is not running")
         try:
-            error = _recv(from_r)
+            error = _recv(self._child[2])
         except EOFError:
             error = "the figure worker died"
         finally:

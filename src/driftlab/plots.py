@@ -283,9 +283,15 @@ def plot_run(c: dict, geometry: dict, title: str, out: Path, metrics: dict | Non
              workers=None) -> None:
     """Every figure of a run into folder ``out``, each titled ``title`` (results.run_title);
     ``geometry``: the path's sampled x, y (path.csv); ``metrics``, ``cfg``: for the references;
-    ``workers``: a started :class:`driftlab.figure_workers.FigureWorkers` draws them in parallel."""
+    ``workers``: a started :class:`driftlab.figure_workers.FigureWorkers` draws them in parallel (then this
+    only hands the run over: ``workers.wait()`` waits for the figures)."""
     if workers is not None and workers.started:
-        workers.draw(c, geometry, out, title, metrics, cfg)
-        return
+        from driftlab.figure_workers import FigureWorkerError
+
+        try:
+            workers.submit(c, geometry, out, title, metrics, cfg)
+            return
+        except FigureWorkerError:  # it died before it had the run: drawn here instead
+            workers.close()
     for name in figures_for(c):
         draw(name, c, geometry, out, title, metrics, cfg)

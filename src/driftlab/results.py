@@ -276,6 +276,12 @@ def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool
     s_max = float(np.nanmax(s_true)) if s_true is not None and len(s_true) else travelled_distance(result.columns)
     geometry = path_table(result.path, s_max)
     with atomic_dir(out) as tmp:
+        drawing = plots and len(result.columns.get("t", ())) > 1
+        if drawing:  # first: a figure worker draws while the files below are written
+            from driftlab.plots import plot_run
+
+            plot_run(result.columns, geometry, run_title(result.metrics, result.config), tmp, result.metrics,
+                     result.config, workers=figure_workers)
         write_timeseries(tmp / "timeseries.csv", result.columns)
         write_json(tmp / "metrics.json", result.metrics)
         write_timeseries(tmp / PATH_FILE, geometry)
@@ -290,11 +296,8 @@ def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool
                                                    "T": float(result.columns["t"][1] - result.columns["t"][0])
                                                    if len(result.columns["t"]) > 1 else None,
                                                    "by_time": preds})
-        if plots and len(result.columns.get("t", ())) > 1:
-            from driftlab.plots import plot_run
-
-            plot_run(result.columns, geometry, run_title(result.metrics, result.config), tmp, result.metrics,
-                     result.config, workers=figure_workers)
+        if drawing and figure_workers is not None and figure_workers.submitted:
+            figure_workers.wait()
     return Path(out)
 
 

@@ -25,6 +25,7 @@ from driftlab.control import Controller, build_controller
 from driftlab.control.hierarchical import COMMAND_COLUMNS
 from driftlab.errors import DriftlabInputError
 from driftlab.estimators import FORCE_NAMES, PassThrough, build_estimator
+from driftlab.drift_metrics import drift_metrics
 from driftlab.paths import ReferencePath, build_path, path_metrics
 from driftlab.plants import Plant, build_plant
 from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES, WHEEL_NAMES, ZERO_COMMAND, ActuatorCommand, Measurement
@@ -236,6 +237,7 @@ class ClosedLoop:
             by_part = path_metrics(columns, self.path)  # not in the paper: per lap and per section
             metrics.update(by_part["summary"])
             metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
+            metrics.update(drift_metrics(columns, self.T, self.path, metrics))  # not in the paper (issue 21)
             if not self.path.closed and math.isfinite(self.path.length):
                 # not in the paper: an open path continues straight past its end; how far the run went there, m
                 metrics["past_path_end_m"] = max(0.0, float(np.nanmax(columns["s_true"])) - self.path.length)

@@ -38,6 +38,27 @@ def _note_drift_profile(path, metrics: dict, kind: str) -> None:
               "sideslip-mpc does", file=sys.stderr)
 
 
+def _state_summary(m: dict, window_s: float) -> str:
+    """The steady state where the path has one (circle), else the per-section figures (figure-8, track)."""
+    if not m.get("steady_state_exists", True):
+        parts = []
+        for kind, plural in (("curve", "curves"), ("straight", "straights")):
+            if m.get(f"{kind}_rms_lateral_error") is not None:
+                beta = m.get(f"{kind}_mean_abs_beta_deg")
+                parts.append(f"{plural} RMS {m[f'{kind}_rms_lateral_error']:.3f} m"
+                             + (f" mean|beta| {beta:.1f} deg" if beta is not None else ""))
+        if "mean_abs_beta_error_deg" in m:
+            parts.append(f"mean|beta - beta_ref| {m['mean_abs_beta_error_deg']:.1f} deg")
+        return "no steady state on this path; " + ", ".join(parts)
+    window = m.get("steady_window_s", window_s)
+    steady = "steady" if window >= window_s else f"steady (the whole {window:g} s run, start included)"
+    beta = f"beta {m['steady_sideslip_deg']:.1f} deg"
+    if "steady_beta_ref_deg" in m:
+        beta += f" (beta_ref {m['steady_beta_ref_deg']:.1f}, error {m['steady_beta_error_deg']:+.1f} deg)"
+    return (f"{steady} {m['steady_state_lateral_error']:.3f} m, {beta}, omega {m['steady_yaw_rate']:.3f} rad/s, "
+            f"v {m['steady_speed']:.2f} m/s")
+
+
 def default_out(name: str, cfg) -> str:
     """``runs/PATH-PLANT-CONTROLLER-HASH``: HASH is the first 8 hex digits of the SHA-1 of the resolved config
     (config.toml's text), so two requests that differ anywhere (--set, --compensation, --estimator, --profile,
@@ -84,12 +105,14 @@ def _run(args, workers) -> int:
                 f"RMS {m['rms_lateral_error']:.3f} m" if "max_abs_lateral_error" in m else "")
         print(f"{what}: status {m['status']} at t = {m['stopped_at']:.2f} s ({_stop_reason(m, cfg)}){done} -> {out}")
         return EXIT_NOT_HELD
-    window = m.get("steady_window_s", STEADY_WINDOW)
-    steady = "steady" if window >= STEADY_WINDOW else f"steady (the whole {window:g} s run, start included)"
-    print(f"{what}: max|e_d| {m['max_abs_lateral_error']:.3f} m, "
-          f"RMS {m['rms_lateral_error']:.3f} m, {steady} {m['steady_state_lateral_error']:.3f} m, "
-          f"beta {m['steady_sideslip_deg']:.1f} deg, omega {m['steady_yaw_rate']:.3f} rad/s, "
-          f"v {m['steady_speed']:.2f} m/s, status ok -> {out}")
+    print(f"{what}: max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m, "
+          f"{_state_summary(m, STEADY_WINDOW)}, status ok -> {out}")
+    if m.get("beta_ref_held") is False:
+        err = m["steady_beta_error_deg"] if m.get("steady_state_exists", True) else \
+            m["mean_abs_beta_error_outside_reversals_deg"]
+        print(f"driftlab: warning: beta_ref not held: beta - beta_ref {err:+.1f} deg, beyond "
+              f"{m['beta_ref_hold_tolerance_deg']:g} deg (metrics.json: beta_ref_held false); the car holds "
+              "another drift than asked", file=sys.stderr)
     if m.get("past_path_end_m", 0.0) > 0.0:
         print(f"driftlab: note: the run went {m['past_path_end_m']:.1f} m past the end of the open path {name} "
               "(on its final heading); a shorter --duration ends it there", file=sys.stderr)

@@ -1,0 +1,95 @@
+"""Which of a run's metrics mean something on its path (not in the paper; issue 21 row 12).
+
+The paper's metrics are for a circle: averages over the last seconds of a run, where the vehicle holds one
+drift. On a path that changes under the vehicle (a figure-8, a track) there is no such state, and a
+sideslip reference the vehicle cannot reach is still "followed" with an error nobody reads. This module adds,
+in one place:
+
+- ``steady_state_exists``: the path's curvature (and the commanded sideslip, if any) is constant over the
+  steady window, so the ``steady_*`` metrics describe a state; else the CLI reports per-section ones
+  (``curve_mean_abs_beta_deg``, ``straight_mean_abs_beta_deg`` with the section errors of path_metrics);
+- where the controller commands a sideslip (column ``beta_ref``): ``drift_onset_time`` from the command
+  (the first time beta reaches ONSET_FRACTION of a commanded drift of at least DRIFT_BETA_MIN_DEG, with its
+  sign), replacing the sign rule of :func:`driftlab.sim.compute_metrics` (beta opposite to omega until the end),
+  which a sideslip that crosses zero at every curve reversal pushes to the last reversal;
+  ``steady_beta_ref_deg`` (mean commanded sideslip over the steady window) and ``beta_ref_held``: whether the
+  error stays within BETA_HELD_DEG (steady error where a steady state exists, else the mean |error| outside
+  the reversals).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+KAPPA_STEADY_REL = 0.01
+"""The path's curvature is constant over a window when it varies by at most this share of its largest |kappa|..."""
+KAPPA_STEADY_ABS = 1e-4
+"""... plus this, 1/m (a straight's curvature is zero to round-off)."""
+BETA_REF_STEADY_DEG = 0.1
+"""The commanded sideslip is constant over a window when it varies by at most this, deg."""
+DRIFT_BETA_MIN_DEG = 5.0
+"""A commanded sideslip of at least this (deg) is a drift; a smaller one is grip-level sideslip."""
+ONSET_FRACTION = 0.5
+"""The drift has begun when |beta| has reached this share of the commanded |beta_ref|, with its sign."""
+BETA_HELD_DEG = 2.0
+"""A commanded sideslip counts as held when the error beta - beta_ref stays within this, deg (10x issue 10's
+0.2 deg acceptance on the circle: beyond it the car holds another drift than asked)."""
+
+
+def steady_state_exists(kappa: np.ndarray, beta_ref: np.ndarray | None = None) -> bool:
+    """Whether curvature ``kappa`` (1/m) and commanded sideslip ``beta_ref`` (rad), sampled over the steady
+    window, are constant (see the constants above)."""
+    if len(kappa) == 0 or not np.all(np.isfinite(kappa)):
+        return False
+    if np.ptp(kappa) > KAPPA_STEADY_REL * float(np.max(np.abs(kappa))) + KAPPA_STEADY_ABS:
+        return False
+    return beta_ref is None or float(np.degrees(np.ptp(beta_ref))) <= BETA_REF_STEADY_DEG
+
+
+def commanded_drift_onset(t: np.ndarray, beta: np.ndarray, beta_ref: np.ndarray) -> float | None:
+    """The first time (s) a drift was commanded (|beta_ref| >= DRIFT_BETA_MIN_DEG) and beta had reached
+    ONSET_FRACTION of it with its sign; None if never."""
+    ref = np.abs(beta_ref)
+    hit = ((ref >= math.radians(DRIFT_BETA_MIN_DEG)) & (beta * beta_ref > 0)
+           & (np.abs(beta) >= ONSET_FRACTION * ref))
+    k = np.nonzero(hit)[0]
+    return float(t[k[0]]) if len(k) else None
+
+
+def section_beta(c: dict, sections: list[dict]) -> dict:
+    """Mean |beta| (deg) over the rows on curve and on straight sections (``sections``: path_metrics')."""
+    t, beta = c["t"], np.abs(np.degrees(c["beta"]))
+    out = {}
+    for kind in ("curve", "straight"):
+        rows = np.zeros(len(t), dtype=bool)
+        for sec in sections:
+            if sec["kind"] == kind:
+                rows |= (t >= sec["t_start"] - 1e-9) & (t < sec["t_end"] - 1e-9)
+        out[f"{kind}_mean_abs_beta_deg"] = float(np.mean(beta[rows])) if rows.any() else None
+    return out
+
+
+def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
+    """The metrics above for a run with columns ``c`` (t, beta, s_true, beta_ref where commanded) on ``path``,
+    controller step ``T`` (s); ``metrics``: the run's others (steady_window_s, sections,
+    steady_beta_error_deg, mean_abs_beta_error_outside_reversals_deg)."""
+    t = c["t"]
+    steady = t >= t[-1] + T - metrics["steady_window_s"] - 1e-9  # the rows compute_metrics averages over
+    kappa_steady = path.kappa_ahead(0.0, c["s_true"][steady])
+    has_ref = "beta_ref" in c and len(c["beta_ref"]) == len(c["t"])
+    out: dict = {"steady_state_exists": steady_state_exists(kappa_steady, c["beta_ref"][steady] if has_ref else None),
+                 **section_beta(c, metrics.get("sections") or [])}
+    if not has_ref:
+        return out
+    exists = out["steady_state_exists"]
+    error = metrics.get("steady_beta_error_deg") if exists else metrics.get("mean_abs_beta_error_outside_reversals_deg")
+    out.update({
+        "drift_onset_time": commanded_drift_onset(c["t"], c["beta"], c["beta_ref"]),
+        "drift_onset_rule": "commanded",
+        "steady_beta_ref_deg": float(np.degrees(np.mean(c["beta_ref"][steady]))),
+        "beta_ref_held": bool(error is not None and abs(error) <= BETA_HELD_DEG),
+        "beta_ref_hold_tolerance_deg": BETA_HELD_DEG,
+    })
+    return out
