@@ -60,3 +60,32 @@ def test_two_runs_by_default_do_not_collide_and_the_folder_is_printed(tmp_path, 
     # the same request again is refused by name (no silent overwrite)
     assert main(["run", "circle30", "--duration", "0.3", "--no-plots"]) == 2
     assert "--overwrite" in capsys.readouterr().err
+
+
+def test_explain_writes_lists_on_one_line_and_stays_toml(capsys):
+    import tomllib
+
+    from driftlab.cli import main
+    from driftlab.config import Config
+
+    assert main(["config", "--explain"]) == 0
+    text = capsys.readouterr().out
+    q = next(line for line in text.splitlines() if line.startswith("Q = "))
+    assert q.startswith("Q = [2900.0, 2000.0, 1000.0, 7500.0]  # ")
+    assert tomllib.loads(text)["mpc"]["Q"] == list(Config().mpc.Q)
+
+
+def test_paths_lists_presets_readably(capsys):
+    from driftlab.cli import main
+    from driftlab.paths import PRESETS
+
+    assert main(["paths"]) == 0
+    out = capsys.readouterr().out
+    listing = out[out.index("presets"):].splitlines()[1:]
+    assert [line.split()[0] for line in listing] == list(PRESETS)
+    from pathlib import Path
+
+    import driftlab
+
+    assert "{" not in out[out.index("presets"):] and "driftlab/data/track.csv" in out
+    assert str(Path(driftlab.__file__).resolve().parent) not in out  # no absolute paths

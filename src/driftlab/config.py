@@ -538,7 +538,9 @@ def explain(cfg: Config | None = None) -> str:
     cfg = cfg if cfg is not None else Config()
 
     def value(v: Any) -> str:
-        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip().replace("\n", " ")
+        if isinstance(v, (list, tuple)):  # one line, as written by hand: Q = [2900.0, 2000.0, 1000.0, 7500.0]
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
 
     def table(header: str, doc: str, obj: Any, lead: dict[str, tuple[Any, str]] | None = None) -> list[str]:
         lines = [f"[{header}]  # {doc}"]

@@ -138,8 +138,28 @@ def cmd_paths(args) -> int:
         for f in dataclasses.fields(kind.params):
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
             print(f"    {f.name} = {default!r}  [{f.metadata['unit']}] {f.metadata['doc']}")
-    print("presets (driftlab run NAME): " + ", ".join(f"{n} = {t}" for n, t in PRESETS.items()))
+    print("presets (driftlab run NAME):")
+    width = max(map(len, PRESETS))
+    for n, table in PRESETS.items():
+        print(f"    {n:<{width}}  {_preset_text(table)}")
     return 0
+
+
+def _preset_text(table: dict) -> str:
+    """A preset's [path] table in words: its kind and the values it sets, a package data file by its name."""
+    from pathlib import Path
+
+    import driftlab
+
+    package = Path(driftlab.__file__).resolve().parent
+    parts = []
+    for key, value in table.items():
+        if key == "kind":
+            continue
+        if key == "file" and Path(value).resolve().is_relative_to(package):
+            value = f"{Path(value).resolve().relative_to(package.parent).as_posix()} (package data)"
+        parts.append(f"{key} = {value:g}" if isinstance(value, float) else f"{key} = {value}")
+    return table["kind"] + (f": {', '.join(parts)}" if parts else " (its defaults)")
 
 
 def register(sub) -> None:
