@@ -212,6 +212,142 @@ MUTANTS = (
       "actuator delay one step too long", "B"),
 )
 
+R = "round3"
+"""Batch of issue 21 row 17: one-line bugs in the code written in round 2 (sideslip controller, drift profiles,
+waypoints, equilibrium check, estimator, MPC kernel, sweep journal, metrics, gym, double-track columns). The
+five the issue names are batch ``round3-issue``; the rest were planted by the helper of that row, measured on the
+tests before tests were written for them (docs/testing.md)."""
+RI = "round3-issue"
+ROUND3 = (
+    # --- the five survivors issue 21 names
+    M("r3-ebeta-index", "control/sideslip.py", "beta - beta_h[0]", "beta - beta_h[1]",
+      "e_beta against the next step's beta_ref (off by one in the horizon)", RI),
+    M("r3-demand-loosest", "experiments/equilibrium.py", "if key not in worst or k > worst[key][0]:",
+      "if key not in worst or k < worst[key][0]:", "drift demand checked at the loosest curvature", RI),
+    M("r3-gym-ephi", "gym.py", "e_phi = wrap_angle(meas.psi + meas.beta - proj.psi_r)  # eq. 4",
+      "e_phi = wrap_angle(meas.psi - proj.psi_r)  # eq. 4", "gym observation's e_phi without the sideslip of eq. 4", RI),
+    M("r3-cache-vr", "kernels/qp.py", "hit = key[K_VALID] != 0.0 and key[K_V_R] == v_r", "hit = key[K_VALID] != 0.0",
+      "MPC kernel's model cache ignores a change of v_r", RI),
+    M("r3-ekf-dvdbeta", "estimators.py", "D[2, 3] = (-FX * sb + FY * cb) / m", "D[2, 3] = (FX * sb + FY * cb) / m",
+      "EKF belief Jacobian dv'/dbeta: sign of the F_X term", RI),
+    # --- sideslip controller
+    M("r3-ramp-minmax", "control/sideslip.py", "moved = min(max(e, -rate_step), rate_step)",
+      "moved = max(min(e, -rate_step), rate_step)", "beta_ref rate limiter: min/max swapped", R),
+    M("r3-target-mirror", "control/sideslip.py", "return beta_star if kappa > 0.0 else -beta_star",
+      "return beta_star if kappa < 0.0 else -beta_star", "beta_ref's target mirrored in the left turn", R),
+    M("r3-ref-params-swap", "control/sideslip.py", "par[R_KAPPA_STRAIGHT], par[R_RATE_STEP] = params.kappa_straight, self.rate_step",
+      "par[R_KAPPA_STRAIGHT], par[R_RATE_STEP] = self.rate_step, params.kappa_straight",
+      "workspace constants kappa_straight and rate_step swapped", R),
+    M("r3-yaw-ahead-sign", "control/sideslip.py", "- (beta_ref[j + 1] - beta_ref[j]) / T", "+ (beta_ref[j + 1] - beta_ref[j]) / T",
+      "omega_r = kappa v + beta_ref_dot (sign)", R),
+    M("r3-yaw-ahead-ff", "control/sideslip.py", "out[j] = omega_9 + v_r * (kappa[j] - kappa_r)", "out[j] = omega_9 + v_r * kappa[j]",
+      "eq. 9's feed-forward counted twice ahead (kappa_r term dropped)", R),
+    M("r3-accel-auto-T", "control/sideslip.py", "return (a + b) * dFY_max * T / Iz", "return (a + b) * dFY_max / Iz",
+      "beta_accel_auto without the step T (a per-step bound taken per second)", R),
+    M("r3-tail-split", "control/sideslip.py", "b / L * math.cos(beta), a / L * math.cos(beta)",
+      "a / L * math.cos(beta), b / L * math.cos(beta)", "tail feed-forward's lateral split with a yaw moment", R),
+    M("r3-tail-bound", "control/sideslip.py", "np.minimum(np.maximum(want, out[j - 1] - du_max), out[j - 1] + du_max)",
+      "np.minimum(np.maximum(want, out[j - 1] - du_max), out[j] + du_max)", "tail feed-forward's upper rate bound from the wrong row", R),
+    M("r3-turn-in-sign", "control/sideslip.py", "kappa * (omega - omega_9) < 0.0", "kappa * (omega - omega_9) > 0.0",
+      "drift entry waits once the car has turned in, not before", R),
+    M("r3-ramp-land", "control/sideslip.py", "if e * (target - new) < 0.0:", "if e * (target - new) > 0.0:",
+      "acceleration-limited ramp lands on the target before reaching it", R),
+    # --- MPC kernel
+    M("r3-cache-kappa-first", "kernels/qp.py", "if key_kappa[j] != (kappa[j] if varying else kappa_r):",
+      "if key_kappa[0] != (kappa[0] if varying else kappa_r):", "model cache compares only the first curvature ahead", R),
+    M("r3-zoh-key", "control/mpc.py", "key = (kappa_r, v_r)", "key = (kappa_r,)", "ZOH model cache ignores v_r", R),
+    M("r3-beta-move-sign", "kernels/qp.py", "c_seq[j, E_BETA] -= beta_seq[j + 1] - beta_seq[j]",
+      "c_seq[j, E_BETA] += beta_seq[j + 1] - beta_seq[j]", "preview: beta_ref's move enters e_beta with the wrong sign", R),
+    M("r3-qp-lower", "kernels/qp.py", "if z[i] < blower[i] or z[i] > bupper[i]:", "if z[i] > bupper[i]:",
+      "QP shortcut ignores the lower bounds of the increments", R),
+    M("r3-qp-rowend", "kernels/qp.py", "end = int(max(max(row_end[r], row_end[r + 1]), max(row_end[r + 2], row_end[r + 3])))",
+      "end = int(row_end[r])", "QP shortcut's four-row block summed to the first row's end", R),
+    M("r3-chol-row", "kernels/qp.py", "s1 -= L[i + 1, k] * ljk", "s1 -= L[i, k] * ljk",
+      "Cholesky's four-row block: row i for row i + 1", R),
+    # --- EKF
+    M("r3-ekf-dbdbeta", "estimators.py", "D[0, 3] = (-FY * sb - FX * cb) / (m * vv)", "D[0, 3] = (-FY * sb + FX * cb) / (m * vv)",
+      "EKF Jacobian dbeta'/dbeta: sign of the F_X term", R),
+    M("r3-ekf-dbdv", "estimators.py", "D[0, 5] = -lat / v", "D[0, 5] = lat / v", "EKF Jacobian dbeta'/dv sign", R),
+    M("r3-ekf-chi-omega", "estimators.py", "            dchi += 0.5 * T\n", "            dchi += T\n",
+      "EKF Jacobian: the mid-step course's omega term a whole step", R),
+    M("r3-ekf-fpos", "estimators.py", "F[0, 5] += T * c", "F[0, 5] += T * s", "EKF Jacobian dx/dv with sin for cos", R),
+    M("r3-ekf-q-cross", "estimators.py", "P[st, rt] += q * T ** 3 / 2.0", "P[st, rt] += q * T ** 2 / 2.0",
+      "white-jerk process noise: cross term T^2/2 for T^3/2", R),
+    M("r3-ekf-fw", "estimators.py", "fw = (a * forces[2] - b * forces[3]) / Iz", "fw = (a * forces[2] + b * forces[3]) / Iz",
+      "EKF belief model: rear yaw moment sign", R),
+    # --- equilibrium check
+    M("r3-demand-grip", "experiments/equilibrium.py", "if k < params.kappa_straight or b == 0.0:", "if k < params.kappa_straight:",
+      "grip sections (beta 0) checked as drift demands", R),
+    M("r3-eq-split", "experiments/equilibrium.py", "return split * FX, (1.0 - split) * FX, b / L * FY, a / L * FY",
+      "return split * FX, (1.0 - split) * FX, a / L * FY, b / L * FY", "steady circle's lateral split with a yaw moment", R),
+    M("r3-eq-theta-ab", "experiments/equilibrium.py", "theta = axle_velocity_angles(beta, omega, speed, veh.a, veh.b)",
+      "theta = axle_velocity_angles(beta, omega, speed, veh.b, veh.a)", "eq. 3 with a, b swapped in the equilibrium", R),
+    M("r3-demand-vmax", "experiments/equilibrium.py", "v_max = max(cfg.scenario.v_ref, float(np.max(v_path)))",
+      "v_max = cfg.scenario.v_ref", "the run's reach ignores a faster speed profile", R),
+    # --- drift profiles and waypoints
+    M("r3-profile-knot", "paths/base.py", 'np.searchsorted(self.s, at, side="right") - 1', 'np.searchsorted(self.s, at, side="left") - 1',
+      "a section's value starts just after its knot, not at it", R),
+    M("r3-profile-lap-close", "paths/base.py", "np.append(self.beta, self.beta[0])", "np.append(self.beta, self.beta[-1])",
+      "linear profile held across the lap's end instead of closing to the first knot", R),
+    M("r3-wp-beta-abs", "paths/waypoints.py", "bad = np.nonzero(np.abs(beta) > BETA_LIMIT)[0]", "bad = np.nonzero(beta > BETA_LIMIT)[0]",
+      "a waypoint beta below -60 deg accepted", R),
+    M("r3-wp-drop-shift", "paths/waypoints.py", "extra = {k: c[:-1] for k, c in extra.items()}", "extra = {k: c[1:] for k, c in extra.items()}",
+      "closing repeat dropped from the v/beta columns at the wrong end", R),
+    M("r3-wp-waypoint-s", "paths/waypoints.py", "self.waypoint_s = s_nodes[::SUBDIVISIONS][: len(xy)]",
+      "self.waypoint_s = s_nodes[1::SUBDIVISIONS][: len(xy)]", "waypoint arc lengths one quadrature cell late", R),
+    M("r3-wp-v-period", "paths/waypoints.py", "np.interp(s, self.waypoint_s, self._v, period=self.length)",
+      "np.interp(s, self.waypoint_s, self._v)", "closed path's speed not interpolated across the lap's end", R),
+    M("r3-wp-beyond", "paths/waypoints.py", "k[beyond] = 0.0", "k[beyond] = k[beyond]",
+      "open spline's preview curvature past its end not the straight's 0", R),
+    M("r3-sections-last", "paths/kinds.py", "p.beta_from[-1] >= path.length", "p.beta_from[0] >= path.length",
+      "only the first section checked against an open path's end", R),
+    # --- metrics
+    M("r3-beta-steady", "sim.py", '"steady_beta_error_deg": float(np.mean(err[steady])),', '"steady_beta_error_deg": float(np.mean(err)),',
+      "steady beta error over the whole run", R),
+    M("r3-beta-flips", "sim.py", "if sign[nonzero[i + 1]] != sign[nonzero[i]]", "if sign[nonzero[i + 1]] == sign[nonzero[i]]",
+      "reversals counted where beta_ref keeps its sign", R),
+    M("r3-beta-settle", "sim.py", "calm &= ~((t >= t[k]) & (t < t[k] + REVERSAL_SETTLE))", "calm &= ~((t >= t[k]) & (t < t[k] + T))",
+      "settling time after a reversal one sample", R),
+    M("r3-beta-abs", "sim.py", '"mean_abs_beta_error_deg": float(np.mean(np.abs(err))),', '"mean_abs_beta_error_deg": float(abs(np.mean(err))),',
+      "mean |beta error| as |mean error|", R),
+    M("r3-sec-kappa", "paths/metrics.py", '"max_abs_kappa": float(np.max(np.abs(k[inside])))', '"max_abs_kappa": float(np.min(np.abs(k[inside])))',
+      "a section's max |kappa| as its min", R),
+    M("r3-sec-mid", "paths/metrics.py", "mid = 0.5 * (a + b) if i < len(runs) - 1 else b", "mid = a if i < len(runs) - 1 else b",
+      "a short straight given to the next section instead of split at its middle", R),
+    # --- gym
+    M("r3-gym-ev", "gym.py", "meas.v - self._v_ref(proj.s), proj.s)", "self._v_ref(proj.s) - meas.v, proj.s)",
+      "observed speed error's sign", R),
+    M("r3-gym-preview", "gym.py", "kappa = [self.path.point(s + d).kappa_r for d in self.preview]",
+      "kappa = [self.path.point(d).kappa_r for d in self.preview]", "observed curvature preview from the path's start", R),
+    # --- sweep journal
+    M("r3-journal-lost", "sweep.py", 'if row.get("status") == "lost" or self.failed is not None:', "if self.failed is not None:",
+      "lost rows journalled (a resumed sweep would not run them again)", R),
+    M("r3-journal-first-row", "sweep.py", "tmp.write_bytes(_line(self.header) + line)", "tmp.write_bytes(_line(self.header))",
+      "the first finished row not written to the new journal", R),
+    M("r3-journal-size", "sweep.py", "return header, done, sum(len(line) + 1 for line in lines)",
+      "return header, done, sum(len(line) for line in lines)", "journal length without the newlines: a resume cuts good rows", R),
+    M("r3-sweep-skip", "sweep.py", "for i, ov in enumerate(runs)\n             if i not in done]", "for i, ov in enumerate(runs)]",
+      "a resumed sweep runs the journalled runs again", R),
+    # --- double-track columns
+    M("r3-dt-slip-vel", "plants/double_track.py", "ub, wb = s[IVX] - s[IOM] * yi, s[IVY] + s[IOM] * xi  # the wheel",
+      "ub, wb = s[IVX] + s[IOM] * yi, s[IVY] + s[IOM] * xi  # the wheel", "slip velocity: yaw term of the wheel's u", R),
+    M("r3-dt-pfric", "plants/double_track.py", "return abs(Fx * vsx + Fy * vsy)", "return abs(Fx * vsx - Fy * vsy)",
+      "frictional power: lateral term sign", R),
+)
+MUTANTS = MUTANTS + ROUND3
+
+
+def _commit() -> str | None:
+    """The checked-out commit (short), '+' when the working tree differs from it; None outside git."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                              check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "src", "tests"], cwd=ROOT, capture_output=True,
+                               text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+" if dirty else "")
+
 
 def copy_tree(dst: Path) -> Path:
     tree = dst / "tree"
@@ -219,10 +355,17 @@ def copy_tree(dst: Path) -> Path:
     return tree
 
 
+REFERENCE = False
+"""``--reference``: the tests run on the reference route (NUMBA_DISABLE_JIT=1, the kernels' very source uncompiled),
+so a mutant of a kernel file costs no compile of every kernel; for test files without long closed loops."""
+
+
 def env_for(tree: Path) -> dict:
     env = dict(os.environ)
     env.update(PYTHONPATH=str(tree / "src"), PYTHONDONTWRITEBYTECODE="1", OPENBLAS_NUM_THREADS="1",
-               MPLBACKEND="Agg")
+               MPLBACKEND="Agg", NUMBA_CACHE_DIR=str(tree / "numba-cache"))  # private: a mutant's kernels stay here
+    if REFERENCE:
+        env["NUMBA_DISABLE_JIT"] = "1"
     return env
 
 
@@ -277,17 +420,22 @@ def run_mutant(tree: Path, m: Mutant, files: list[str], deselect: list[str], tim
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", default="", help="comma-separated mutant ids (default: all)")
+    ap.add_argument("--batch", default="", help="comma-separated batches (A, B, round3-issue, round3; default: all)")
     ap.add_argument("--tests", nargs="*", default=None, help="test files (default: every tests/test_*.py)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "mutation.json"))
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per test run")
     ap.add_argument("--all-failures", action="store_true", help="run every test on each mutant (no -x) and record all that fail")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
+    ap.add_argument("--reference", action="store_true", help="run the tests with NUMBA_DISABLE_JIT=1 (no compile per mutant)")
     a = ap.parse_args(argv)
+    global REFERENCE
+    REFERENCE = a.reference
     if a.list:
         for m in MUTANTS:
             print(f"{m.batch} {m.id:18s} {m.file:26s} {m.why}")
         return 0
-    chosen = [m for m in MUTANTS if not a.only or m.id in a.only.split(",")]
+    batches = set(filter(None, a.batch.split(",")))
+    chosen = [m for m in MUTANTS if (not a.only or m.id in a.only.split(",")) and (not batches or m.batch in batches)]
     unknown = set(filter(None, a.only.split(","))) - {m.id for m in MUTANTS}
     if unknown:
         print(f"mutation.py: unknown mutant id(s): {', '.join(sorted(unknown))}", file=sys.stderr)
@@ -313,7 +461,8 @@ def main(argv: list[str] | None = None) -> int:
                        "survived": [r["id"] for r in rs if r["status"] == "survived"]}
     out = {"score": score, "caught": caught, "judged": len(judged), "by_batch": by_batch, "mutants": results,
            "test_files": keep, "deselected_failing_unmutated": deselect, "left_out_files": left_out,
-           "python": sys.version.split()[0], "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+           "python": sys.version.split()[0], "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+           "commit": _commit(), "reference_route": a.reference}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
     print(f"score {caught}/{len(judged)}" + (f" = {100 * score:.1f} %" if score is not None else "") + f"  -> {a.out}")
