@@ -191,3 +191,175 @@ def test_ekf_prediction_is_eq1_of_the_belief_over_one_step():
     expect = (v * T * math.cos(chi), v * T * math.sin(chi), z0[2] + T * omega, beta + T * beta_dot,
               omega + T * omega_dot, v + T * v_dot, *z0[6:])
     np.testing.assert_allclose(z, expect, rtol=1e-12, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- more of the sideslip controller
+
+def test_right_turn_mirrors_beta_ref():
+    """In a right turn (clockwise circle) the target is -beta*: beta_ref ramps up from 0 by rate T a step."""
+    cfg = load_config(None, [SIDESLIP, "controller.check_equilibrium=false"])
+    path = make_path({"kind": "circle", "radius": 30.0, "direction": "cw"})
+    ctrl = build_controller(cfg, path)
+    rate_step = math.radians(ctrl.params.beta_rate) * cfg.mpc.T
+    for k in range(3):
+        p = path.point(0.5 * k)
+        ctrl.step_detail(Measurement(p.x, p.y, p.psi_r - 0.3, 0.3, -0.35, 10.0))
+        assert ctrl.beta_ref == pytest.approx(k * rate_step, abs=1e-12)
+
+
+def _ramp_run(accel_deg: float, steps: int = 200):
+    from driftlab.control.sideslip import ramp
+
+    T, rate = 0.05, math.radians(60.0)
+    b, r, out = 0.0, 0.0, [(0.0, 0.0)]
+    target = math.radians(-30.0)
+    for _ in range(steps):
+        b, r = ramp(b, r, target, rate * T, math.radians(accel_deg) * T, T)
+        out.append((b, r))
+    return np.array(out), target, T, rate, math.radians(accel_deg)
+
+
+@pytest.mark.parametrize("accel_deg", [0.0, 76.0, 400.0])
+def test_beta_ref_limiter_respects_its_rate_and_acceleration_and_lands_on_the_target(accel_deg):
+    """From rest: beta_ref moves toward the target monotonically, its rate within beta_rate, its rate's change
+    within beta_accel T (when set), each step's move equal to the rate it reports, and it ends on the target."""
+    run, target, T, rate, accel = _ramp_run(accel_deg)
+    b, r = run[:, 0], run[:, 1]
+    assert np.all(np.diff(b) <= 1e-15) and b[-1] == pytest.approx(target, abs=1e-12)
+    assert np.all(np.abs(r) <= rate + 1e-12)
+    assert np.all(b >= target - 1e-12)
+    assert np.all(np.abs(np.diff(b)) <= rate * T + 1e-12)  # no step moves faster than beta_rate
+    moving = r[1:] != 0.0  # the landing step reports rate 0 and moves by what was left, no more than a step's
+    np.testing.assert_allclose(np.diff(b)[moving], T * r[1:][moving], rtol=1e-9, atol=1e-15)
+    land = np.nonzero(~moving & (np.diff(b) != 0.0))[0]
+    assert len(land) <= 1 and all(abs(b[k + 1] - b[k]) <= (abs(r[k]) + accel * T) * T + 1e-12 for k in land)
+    if accel:
+        dr = np.abs(np.diff(r))[moving]  # (landing sets the rate to 0 at once)
+        assert np.all(dr <= accel * T * (1 + 1e-9))
+        assert dr.max() == pytest.approx(accel * T, rel=1e-9)  # the bound is reached
+
+
+def test_beta_accel_auto_is_the_yaw_acceleration_the_axle_rate_bounds_give_in_one_step():
+    """Not in the paper (docs/derivations.md eq. 10.1): the limiter's largest change of beta_ref's rate in a step,
+    times I_z, is the yaw moment (a + b) dFY_max T the two axles add in one step at their rate bounds, per step."""
+    cfg = load_config(None, [SIDESLIP, "controller.check_equilibrium=false", "controller.beta_accel_auto=true"])
+    ctrl = build_controller(cfg, make_path("circle30"))
+    T = cfg.mpc.T
+    ahead = ctrl.beta_ref_ahead(np.full(60, 1 / 30))
+    accel = abs(ahead[2] - 2.0 * ahead[1] + ahead[0]) / T ** 2  # from rest: the rate grows by accel T a step, rad/s^2
+    veh = cfg.controller.vehicle
+    assert veh.Iz * accel == pytest.approx((veh.a + veh.b) * cfg.mpc.dFY_max * T, rel=1e-9)
+
+
+def test_tail_feedforward_turns_the_course_without_a_yaw_moment_within_the_rate_bounds():
+    """Past the control horizon the input moves are the force m v d(course rate) perpendicular to the velocity
+    (beta), split so that a FYf - b FYr = 0, each row within du_max of the last; a slow enough rise is followed
+    exactly, though it sums to many du_max."""
+    from driftlab.control.sideslip import tail_feedforward
+
+    m, a, b, beta, v, Nc, Np = VEH.m, VEH.a, VEH.b, -0.5, 10.0, 5, 30
+    du_max = np.array((150.0, 150.0, 150.0, 150.0))
+    course = 0.3 + 0.004 * np.arange(Np + 1)  # rad/s
+    out = tail_feedforward(beta, v, course, m, a, b, Nc, du_max)
+    assert out.shape == (Np, 4) and np.all(out[:Nc] == 0.0)
+    FX, FY = out[:, 0] + out[:, 1], out[:, 2] + out[:, 3]
+    np.testing.assert_allclose(a * out[:, 2] - b * out[:, 3], 0.0, atol=1e-9)
+    np.testing.assert_allclose(FX * math.cos(beta) + FY * math.sin(beta), 0.0, atol=1e-9)
+    want = m * v * (course[:Np] - course[Nc - 1])
+    np.testing.assert_allclose(np.hypot(FX, FY)[Nc:], want[Nc:], rtol=1e-9)
+    assert np.abs(out).max() > 5 * du_max[0]
+    fast = tail_feedforward(beta, v, 0.3 + 0.5 * np.arange(Np + 1), m, a, b, Nc, du_max)
+    assert np.all(np.abs(np.diff(fast, axis=0)) <= du_max + 1e-9)
+
+
+def test_a_drift_entry_waits_only_while_the_car_has_not_turned_in():
+    from driftlab.control.sideslip import waits_for_turn_in
+
+    star, kappa, omega_9 = -0.5, 1 / 30, 0.33
+    assert waits_for_turn_in(0.0, 0.0, star, kappa, 0.1, omega_9)  # left turn, yaw rate short of eq. 9's
+    assert not waits_for_turn_in(0.0, 0.0, star, kappa, 0.4, omega_9)  # turned in
+    assert waits_for_turn_in(0.0, 0.0, -star, -kappa, -0.1, -omega_9)  # the mirror
+    assert not waits_for_turn_in(0.0, 0.0, -star, -kappa, -0.4, -omega_9)
+    assert not waits_for_turn_in(-0.1, -1.0, star, kappa, 0.1, omega_9)  # a ramp under way never waits
+    assert not waits_for_turn_in(0.0, 0.0, 0.0, kappa, 0.1, omega_9)  # grip asked for: nothing to wait for
+
+
+# --------------------------------------------------------------------------- more of the MPC kernel
+
+def test_mpc_model_cache_sees_a_change_of_the_last_curvature_ahead():
+    mp = MPCParams(affine_term=True)
+    q = (*mp.Q, 3000.0)
+    kappa = np.full(mp.Np + 1, 1 / 30)
+    ref = HorizonReference(kappa, 10.0 * kappa, np.full(mp.Np + 1, -0.4))
+    warm = LTVMPC(mp, VEH, q)
+    _solve(warm, 10.0, 1 / 30, ref, nx=5)
+    kappa2 = kappa.copy()
+    kappa2[mp.Np - 1] = 1 / 15  # the last step's A only
+    ref2 = HorizonReference(kappa2, 10.0 * kappa2, np.full(mp.Np + 1, -0.4))
+    H, f = _solve(warm, 10.0, 1 / 30, ref2, nx=5)
+    H0, f0 = _solve(LTVMPC(mp, VEH, q), 10.0, 1 / 30, ref2, nx=5)
+    np.testing.assert_allclose(H, H0, rtol=1e-12, atol=1e-12 * np.abs(H0).max())
+    np.testing.assert_allclose(f, f0, rtol=1e-12, atol=1e-12 * np.abs(f0).max())
+
+
+def test_a_known_rise_of_beta_ref_lowers_the_predicted_e_beta_by_as_much():
+    """e_beta = beta - beta_ref: with the preview, beta_ref rising by D over the first step, the model's next e_beta
+    (under the same forces) is D lower than with beta_ref held; nothing else changes."""
+    mp = MPCParams(affine_term=True)
+    q = (*mp.Q, 3000.0)
+    kappa = np.full(mp.Np + 1, 1 / 30)
+    x, u = np.array((0.3, -0.05, 0.4, 0.02, -0.01)), np.array((300.0, 900.0, 4000.0, 3500.0))
+    nxt = []
+    for rise in (0.0, 0.02):
+        mpc = LTVMPC(mp, VEH, q)
+        beta_ref = -0.4 + rise * np.minimum(np.arange(mp.Np + 1), 1)
+        mpc.solve(x, u, -0.4, 10.0, 1 / 30, 10.0, np.zeros(5), 1 / 3, HorizonReference(kappa, 10.0 * kappa, beta_ref))
+        nxt.append(mpc.nominal_next(x, u))
+    expect = np.zeros(5)
+    expect[E_BETA] = -0.02
+    np.testing.assert_allclose(nxt[1] - nxt[0], expect, atol=1e-12)
+
+
+def test_qp_shortcut_is_the_unconstrained_minimizer_and_checks_every_bound_and_row_to_its_end():
+    """z* = -H^-1 f (numpy's solve) on an SPD H of 12 (the Cholesky's four-row blocks); feasible exactly when every
+    bound and every row of A (each summed to its ``row_end``) holds, as numpy finds it."""
+    from driftlab.kernels.qp import unconstrained_into
+
+    rng = np.random.default_rng(7)
+    n, m = 12, 8
+    for trial in range(60):
+        M = rng.normal(size=(n, n))
+        H = M @ M.T + n * np.eye(n)
+        f = rng.normal(size=n) * 5.0
+        zs = -np.linalg.solve(H, f)
+        row_end = rng.integers(1, n + 1, size=m).astype(float)
+        A = rng.normal(size=(m, n))
+        for r in range(m):
+            A[r, int(row_end[r]):] = 0.0
+        Az = A @ zs
+        lo = np.concatenate((zs - rng.uniform(-0.05, 1.0, n) * np.abs(zs), Az - rng.uniform(-0.05, 1.0, m) * np.abs(Az)))
+        up = np.concatenate((zs + rng.uniform(-0.05, 1.0, n) * np.abs(zs), Az + rng.uniform(-0.05, 1.0, m) * np.abs(Az)))
+        z = np.empty(n)
+        ok = unconstrained_into(z, np.empty((n, n)), H, f, A, lo, up, row_end)
+        np.testing.assert_allclose(z, zs, rtol=1e-9, atol=1e-12)
+        vals = np.concatenate((zs, Az))
+        assert ok == bool(np.all((vals >= lo) & (vals <= up))), trial
+
+
+# --------------------------------------------------------------------------- more of the EKF
+
+def test_ekf_process_noise_is_a_white_jerk_held_over_the_step():
+    """Q of each (state, rate) pair is q (T^2/2, T)(T^2/2, T)': a jerk held over T moves the rate by T and the state
+    by T^2/2 (rank one, its ratio T/2), q the squared jerk bound."""
+    from driftlab.estimators import jerk_bounds
+
+    T = 0.05
+    z0 = np.array((0.0, 0.0, 0.2, -0.45, 0.6, 9.0, 0.3, -0.2, 0.5))
+    for belief in (True, False):
+        _, Q = _ekf_predict(z0, (2500.0, -1800.0, 5200.0, 6100.0), belief, T)
+        jerks = jerk_bounds(belief, VEH.m, VEH.Iz, VEH.a, VEH.b, VEH.mu * VEH.g, MPCParams().dFX_max,
+                            MPCParams().dFY_max, z0[5])
+        for i in range(3):
+            st, rt = 3 + i, 6 + i
+            g = np.array((T ** 2 / 2, T))
+            np.testing.assert_allclose(Q[np.ix_((st, rt), (st, rt))], jerks[i] ** 2 * np.outer(g, g), rtol=1e-12)
