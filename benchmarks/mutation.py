@@ -48,7 +48,8 @@ class Mutant:
     why: str
     """The plausible bug it stands for."""
     batch: str = "A"
-    """A: written with the tests of issue 15 (survivors got tests); B: written afterwards, held out."""
+    """A: written with the tests of issue 15 (survivors got tests); B: written afterwards, held out; round3-issue,
+    round3: issue 21 row 17 (:data:`ROUND3`)."""
 
 
 M = Mutant
@@ -334,7 +335,42 @@ ROUND3 = (
     M("r3-dt-pfric", "plants/double_track.py", "return abs(Fx * vsx + Fy * vsy)", "return abs(Fx * vsx - Fy * vsy)",
       "frictional power: lateral term sign", R),
 )
-MUTANTS = MUTANTS + ROUND3
+H = "round3-heldout"
+ROUND3_HELDOUT = (
+    # written after the tests of issue 21 row 17, with no test written for them: a measure of those tests
+    M("h3-rate-deg", "control/sideslip.py", "self.rate_step = math.radians(params.beta_rate) * cfg.mpc.T",
+      "self.rate_step = params.beta_rate * cfg.mpc.T", "beta_rate taken as rad/s (deg/rad)", H),
+    M("h3-e-omega-ff", "control/sideslip.py", "omega - omega_h[0], beta - beta_h[0]", "omega - omega_9, beta - beta_h[0]",
+      "e_omega against eq. 9 without beta_ref's rate", H),
+    M("h3-rmax", "control/sideslip.py", "r_max = rate_step / T", "r_max = rate_step", "acceleration-limited ramp: rate cap per step", H),
+    M("h3-stop-rate", "control/sideslip.py", "math.sqrt(2.0 * accel_step / T * abs(e))", "math.sqrt(accel_step / T * abs(e))",
+      "stopping rate sqrt(2 a e) without the 2", H),
+    M("h3-oct-lower", "kernels/qp.py", "blower[n + r] = -oct_radius[r] - s", "blower[n + r] = -oct_radius[r] + s",
+      "octagon row's lower bound: sign of n . u_prev", H),
+    M("h3-affine-omega", "kernels/qp.py", "omega_seq[j] if varying else omega_r, 0.0)", "omega_seq[j + 1] if varying else omega_r, 0.0)",
+      "affine term at the next step's omega_r (off by one)", H),
+    M("h3-ekf-chi", "estimators.py", "chi = z[2] + beta + 0.5 * T * (omega + beta_dot)", "chi = z[2] + beta + T * (omega + beta_dot)",
+      "EKF course at the end of the step instead of its middle (prediction and Jacobian)", H),
+    M("h3-eq-fn", "experiments/equilibrium.py", "Fn = m * speed * speed / radius", "Fn = m * speed / radius",
+      "centripetal force m v / R", H),
+    M("h3-demand-key", "experiments/equilibrium.py", "key = (float(round(b)), round(float(v), 1))", "key = (float(round(b)),)",
+      "drift demands of different speeds merged", H),
+    M("h3-wp-v-zero", "paths/waypoints.py", "bad = np.nonzero(v <= 0.0)[0]", "bad = np.nonzero(v < 0.0)[0]",
+      "a waypoint speed of 0 accepted", H),
+    M("h3-wp-preview-lap", "paths/waypoints.py", "return self.kappa_table(at - np.floor(at / self.length) * self.length)",
+      "return self.kappa_table(np.minimum(at, self.length))", "closed spline's preview clamped at the lap's end", H),
+    M("h3-beta-grip-flip", "sim.py", "nonzero = np.nonzero(sign)[0]", "nonzero = np.arange(len(sign))",
+      "a reversal counted at every pass through grip", H),
+    M("h3-gym-s-guess", "gym.py", "        self._s_meas = proj.s\n", "        self._s_meas = self._s_meas\n",
+      "gym projects from the start every step (s guess not kept)", H),
+    M("h3-journal-range", "sweep.py", "if any(not 0 <= i < runs for i in done):", "if any(not 0 <= i <= runs for i in done):",
+      "a journal holding run N of an N-run sweep accepted", H),
+    M("h3-dt-wheel-w", "plants/double_track.py", "w = -math.sin(d) * ub + math.cos(d) * wb", "w = math.sin(d) * ub + math.cos(d) * wb",
+      "slip velocity: wheel-frame rotation sign", H),
+    M("h3-dt-vsx-sign", "plants/double_track.py", "out.append((u - s[IW + i] * r, w))", "out.append((s[IW + i] * r - u, w))",
+      "slip velocity's longitudinal sign", H),
+)
+MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT
 
 
 def _commit() -> str | None:
@@ -417,6 +453,39 @@ def run_mutant(tree: Path, m: Mutant, files: list[str], deselect: list[str], tim
     return out
 
 
+def summarize(results: list[dict]) -> dict:
+    """Score, counts and survivors per batch of mutant results (``caught``/``survived``; others not judged)."""
+    judged = [r for r in results if r["status"] in ("caught", "survived")]
+    caught = sum(r["status"] == "caught" for r in judged)
+    by_batch = {}
+    for b in sorted({r["batch"] for r in judged}):
+        rs = [r for r in judged if r["batch"] == b]
+        by_batch[b] = {"caught": sum(r["status"] == "caught" for r in rs), "judged": len(rs),
+                       "survived": [r["id"] for r in rs if r["status"] == "survived"]}
+    return {"score": caught / len(judged) if judged else None, "caught": caught, "judged": len(judged),
+            "by_batch": by_batch}
+
+
+def merge(paths: list[str], out: str) -> int:
+    """Several runs' JSON (each on its own test files, e.g. each module's mutants on that module's tests) as one:
+    every mutant with the test files that judged it."""
+    results, files, runs = [], set(), []
+    for p in paths:
+        d = json.loads(Path(p).read_text())
+        for r in d["mutants"]:
+            results.append({**r, "test_files": d["test_files"]})
+        files.update(d["test_files"])
+        runs.append({k: d.get(k) for k in ("date_utc", "commit", "reference_route", "test_files")})
+    order = {m.id: i for i, m in enumerate(MUTANTS)}
+    results.sort(key=lambda r: order.get(r["id"], len(order)))
+    merged = {**summarize(results), "mutants": results, "test_files": sorted(files), "runs": runs,
+              "python": sys.version.split()[0], "date_utc": max(r["date_utc"] for r in runs),
+              "commit": runs[-1]["commit"]}
+    Path(out).write_text(json.dumps(merged, indent=1) + "\n")
+    print(f"score {merged['caught']}/{merged['judged']} merged from {len(paths)} runs -> {out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", default="", help="comma-separated mutant ids (default: all)")
@@ -427,7 +496,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--all-failures", action="store_true", help="run every test on each mutant (no -x) and record all that fail")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
     ap.add_argument("--reference", action="store_true", help="run the tests with NUMBA_DISABLE_JIT=1 (no compile per mutant)")
+    ap.add_argument("--merge", nargs="+", metavar="JSON", help="merge these runs' results into --out and exit")
     a = ap.parse_args(argv)
+    if a.merge:
+        return merge(a.merge, a.out)
     global REFERENCE
     REFERENCE = a.reference
     if a.list:
@@ -451,21 +523,15 @@ def main(argv: list[str] | None = None) -> int:
             res = run_mutant(tree, m, keep, deselect, a.timeout, stop_first=not a.all_failures)
             results.append(res)
             print(f"{res['status']:9s} {m.id:18s} {res.get('seconds', 0):6.1f} s  {res.get('detail', '')[:110]}", flush=True)
-    judged = [r for r in results if r["status"] in ("caught", "survived")]
-    caught = sum(r["status"] == "caught" for r in judged)
-    score = caught / len(judged) if judged else None
-    by_batch = {}
-    for b in sorted({r["batch"] for r in judged}):
-        rs = [r for r in judged if r["batch"] == b]
-        by_batch[b] = {"caught": sum(r["status"] == "caught" for r in rs), "judged": len(rs),
-                       "survived": [r["id"] for r in rs if r["status"] == "survived"]}
-    out = {"score": score, "caught": caught, "judged": len(judged), "by_batch": by_batch, "mutants": results,
+    summary = summarize(results)
+    score, caught, judged, by_batch = summary["score"], summary["caught"], summary["judged"], summary["by_batch"]
+    out = {**summary, "mutants": results,
            "test_files": keep, "deselected_failing_unmutated": deselect, "left_out_files": left_out,
            "python": sys.version.split()[0], "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
            "commit": _commit(), "reference_route": a.reference}
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(json.dumps(out, indent=1) + "\n")
-    print(f"score {caught}/{len(judged)}" + (f" = {100 * score:.1f} %" if score is not None else "") + f"  -> {a.out}")
+    print(f"score {caught}/{judged}" + (f" = {100 * score:.1f} %" if score is not None else "") + f"  -> {a.out}")
     for b, v in by_batch.items():
         print(f"  batch {b}: {v['caught']}/{v['judged']}, survived: {', '.join(v['survived']) or '-'}")
     return 0
