@@ -116,13 +116,14 @@ def test_the_reach_is_the_duration_at_the_fastest_reference_speed(tmp_path):
     from driftlab.experiments.equilibrium import drift_demands
 
     xy = _ring_rows(72)
-    v = 8.0 + 8.0 * np.minimum(np.arange(72) / 20.0, 1.0)
+    v = 8.0 + 8.0 * np.minimum(np.arange(72) / 32.0, 1.0)  # 16 m/s from 70 m on: beyond 10 m/s x 5 s
     f = _write(tmp_path, "ramp.csv", "x,y,v,beta", [(*p, vi, -20.0) for p, vi in zip(xy, v)])
     cfg = load_config(None, [SIDESLIP, "scenario.duration=5"])
     path = make_path(f)
     demands = drift_demands(path, cfg, cfg.controller.params)
     reach = min(16.0 * 5.0, path.length)
     top = max(path.v_ref(s) for s in np.linspace(0.0, reach, 2001))
+    assert top > max(path.v_ref(s) for s in np.linspace(0.0, 10.0 * 5.0, 2001)) + 1.0  # the test tells the two apart
     assert max(dv for _, _, dv in demands) == pytest.approx(top, abs=0.06)
 
 
