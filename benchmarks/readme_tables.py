@@ -729,6 +729,53 @@ def block_mutation_rest() -> str:
             f" With the retargeted ones: **{caught} of {judged} mutants caught, {100 * caught / judged:.1f} %**.")
 
 
+def _batch_counts(d: dict) -> str:
+    return ", ".join(f"{b} {v['caught']}/{v['judged']}" for b, v in sorted(d["by_batch"].items()))
+
+
+def block_mutation_round3() -> str:
+    """Issue 21 row 17: the round-3 mutants on the existing tests of their modules (before) and on the suite with
+    the new tests (mutation_round3_before.json, mutation_round3.json; docs/testing.md)."""
+    before, after = _load("mutation_round3_before.json"), _load("mutation_round3.json")
+    late = [m["id"] for m in after["mutants"] if m.get("status") != "caught"]
+    return (f"**Before** (each mutant on the existing tests of its module, {len(before['test_files'])} files, compiled): "
+            f"**{before['caught']} of {before['judged']} caught** ({_batch_counts(before)}). "
+            f"**After** (the {len(after['test_files'])} test files of the final run, "
+            f"{'on the reference route, NUMBA_DISABLE_JIT=1' if after.get('reference_route') else 'compiled'}): "
+            f"**{after['caught']} of {after['judged']} caught, {100 * after['score']:.1f} %** ({_batch_counts(after)}; "
+            f"survived: {', '.join(late) or 'none'}), measured {after['date_utc'][:10]} at commit {after.get('commit')} "
+            f"(`benchmarks/results/mutation_round3_before.json`, `mutation_round3.json`)." + _heldout_sentence())
+
+
+def _heldout_sentence() -> str:
+    """The held-out round-3 mutants (written after the tests, none written for them), first measured."""
+    if not (RESULTS / "mutation_round3_heldout.json").is_file():
+        return ""
+    d = _load("mutation_round3_heldout.json")
+    late = [m["id"] for m in d["mutants"] if m.get("status") != "caught"]
+    return (f" **Held out** (batch round3-heldout, written after the tests, none written for them; first measurement, "
+            f"on the {len(d['test_files'])} new test files): **{d['caught']} of {d['judged']} caught, "
+            f"{100 * d['score']:.1f} %** (survived: {', '.join(late) or 'none'}; "
+            f"`benchmarks/results/mutation_round3_heldout.json`).")
+
+
+def _first_failing(detail: str) -> str:
+    """``file::test`` of a FAILED/ERROR line of pytest's summary, shortened."""
+    m = re.match(r"(?:FAILED|ERROR) tests/(\S+?)(?: - .*)?$", detail or "")
+    return f"`{m.group(1)}`" if m else (detail or "-")
+
+
+def block_mutation_round3_table() -> str:
+    """Per round-3 mutant: the bug, whether the module's existing tests caught it, the first new test failing."""
+    before = {m["id"]: m for m in _load("mutation_round3_before.json")["mutants"]}
+    lines = ["| id | file | planted bug | existing tests | first failing test now |", "|---|---|---|---|---|"]
+    for m in _load("mutation_round3.json")["mutants"]:
+        b = before.get(m["id"], {}).get("status", "-")
+        now = _first_failing(m.get("detail", "")) if m.get("status") == "caught" else f"**{m.get('status')}**"
+        lines.append(f"| `{m['id']}` | `{m.get('file', '')}` | {m.get('why', '')} | {b} | {now} |")
+    return "\n".join(lines)
+
+
 def block_columns() -> str:
     """driftlab.columns.COLUMN_DOCS as a table (docs/columns.md)."""
     from driftlab.columns import COLUMN_DOCS
@@ -775,6 +822,8 @@ BLOCKS = {
     "columns": block_columns,
     "mutation-retargeted": block_mutation_retargeted,
     "mutation-rest": block_mutation_rest,
+    "mutation-round3": block_mutation_round3,
+    "mutation-round3-table": block_mutation_round3_table,
     "sideslip-acceptance": block_sideslip_acceptance,
 }
 

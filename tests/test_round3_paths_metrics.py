@@ -258,8 +258,11 @@ def test_a_resumed_journal_cuts_a_partial_line_and_keeps_the_complete_rows(tmp_p
 def test_a_resumed_sweep_does_not_run_the_journalled_runs(tmp_path, monkeypatch):
     import driftlab.sweep as sw
 
-    def no_run(task):
-        raise AssertionError(f"run {task['run']} ran again")
+    ran = []
+
+    def no_run(task):  # map_tasks turns an exception into an error row: count the calls instead
+        ran.append(task["run"])
+        return {"run": task["run"], "status": "ran again"}
 
     out = tmp_path / "sw"
     j = sw.Journal.open(out, {"d": 1}, 3, resume=False, overwrite=False)
@@ -269,7 +272,8 @@ def test_a_resumed_sweep_does_not_run_the_journalled_runs(tmp_path, monkeypatch)
     monkeypatch.setattr(sw, "run_one", no_run)
     j = sw.Journal.open(out, {"d": 1}, 3, resume=True, overwrite=False)
     rows, timing = sw.sweep({}, [{}, {}, {}], jobs=1, journal=j)
-    assert [r["run"] for r in rows] == [0, 1, 2] and timing["runs_from_journal"] == 3
+    assert ran == [] and timing["runs_from_journal"] == 3
+    assert [(r["run"], r["status"], r["rms_lateral_error"]) for r in rows] == [(i, "ok", 0.1 * i) for i in range(3)]
 
 
 # --------------------------------------------------------------------------- double-track columns
