@@ -239,6 +239,22 @@ def test_beta_ref_limiter_respects_its_rate_and_acceleration_and_lands_on_the_ta
         assert dr.max() == pytest.approx(accel * T, rel=1e-9)  # the bound is reached
 
 
+@pytest.mark.parametrize("accel_deg, distance_deg", [(76.0, 30.0), (40.0, 10.0), (200.0, 35.0)])
+def test_beta_ref_limiter_is_as_fast_as_its_bounds_allow(accel_deg, distance_deg):
+    """The limiter brakes at the last moment (its rate is the one that can still stop, sqrt(2 a e)): from rest it
+    reaches the target no later than the continuous rest-to-rest minimum time under the rate bound r and the
+    acceleration bound a, 2 sqrt(D / a) (or D / r + r / a when r is reached), and within 4 steps of it."""
+    from driftlab.control.sideslip import ramp
+
+    T, r, a, D = 0.05, math.radians(60.0), math.radians(accel_deg), math.radians(distance_deg)
+    b, rate, n = 0.0, 0.0, 0
+    while b != -D and n < 1000:
+        b, rate = ramp(b, rate, -D, r * T, a * T, T)
+        n += 1
+    t_min = D / r + r / a if D >= r * r / a else 2.0 * math.sqrt(D / a)
+    assert t_min - 4 * T <= n * T <= t_min + 1e-9
+
+
 def test_beta_accel_auto_is_the_yaw_acceleration_the_axle_rate_bounds_give_in_one_step():
     """Not in the paper (docs/derivations.md eq. 10.1): the limiter's largest change of beta_ref's rate in a step,
     times I_z, is the yaw moment (a + b) dFY_max T the two axles add in one step at their rate bounds, per step."""
@@ -318,6 +334,48 @@ def test_a_known_rise_of_beta_ref_lowers_the_predicted_e_beta_by_as_much():
     expect = np.zeros(5)
     expect[E_BETA] = -0.02
     np.testing.assert_allclose(nxt[1] - nxt[0], expect, atol=1e-12)
+
+
+def test_the_next_steps_yaw_reference_enters_only_e_omegas_reference_move():
+    """Step 0 of the prediction (eq. 7-8 with the affine term at omega_r[0], not in the paper's frozen form): moving
+    omega_r[1] by W changes the model's next state by -W on e_omega alone (e_omega = omega - omega_r)."""
+    mp = MPCParams(affine_term=True)
+    q = (*mp.Q, 3000.0)
+    kappa = np.full(mp.Np + 1, 1 / 30)
+    x, u = np.array((0.3, -0.05, 0.4, 0.02, -0.01)), np.array((300.0, 900.0, 4000.0, 3500.0))
+    nxt = []
+    for w in (0.0, 0.03):
+        omega_r = np.full(mp.Np + 1, 1 / 3) + w * (np.arange(mp.Np + 1) >= 1)
+        mpc = LTVMPC(mp, VEH, q)
+        mpc.solve(x, u, -0.4, 10.0, 1 / 30, 10.0, np.zeros(5), 1 / 3, HorizonReference(kappa, omega_r, np.full(mp.Np + 1, -0.4)))
+        nxt.append(mpc.nominal_next(x, u))
+    expect = np.zeros(5)
+    expect[E_OMEGA] = -0.03
+    np.testing.assert_allclose(nxt[1] - nxt[0], expect, atol=1e-12)
+
+
+def test_qp_octagon_rows_are_the_friction_octagon_of_each_steps_force():
+    """The QP's rows on dU say exactly: each axle's force at control step j, u_prev + du_0 + ... + du_j, inside the
+    octagon |n_k . F| <= mu Fz cos(pi/8) (eq. 13), for a u_prev away from zero (so its sign in the bounds matters)."""
+    mp = MPCParams()
+    mpc = LTVMPC(mp, VEH)
+    u_prev = np.array((2500.0, -1500.0, 3000.0, 2000.0))
+    mpc.solve(np.array((0.2, 0.0, 0.0, 0.0)), u_prev, -0.3, 10.0, 1 / 30, 10.0, np.zeros(4), 1 / 3)
+    _, _, A, lo, up = mpc.qp_data()
+    n = 4 * mp.Nc
+    radius = (VEH.mu * VEH.Fz_f * math.cos(math.pi / 8), VEH.mu * VEH.Fz_r * math.cos(math.pi / 8))
+    rng = np.random.default_rng(5)
+    agree = {True: 0, False: 0}
+    for _ in range(400):
+        dU = rng.normal(size=n) * 900.0
+        F = u_prev + np.cumsum(dU.reshape(mp.Nc, 4), axis=0)  # (FXf, FXr, FYf, FYr) at each control step
+        inside = all(abs(math.cos(t) * F[j, ix] + math.sin(t) * F[j, iy]) <= radius[axle]
+                     for j in range(mp.Nc) for axle, (ix, iy) in enumerate(((0, 2), (1, 3)))
+                     for t in (0.0, 0.25 * math.pi, 0.5 * math.pi, 0.75 * math.pi))
+        rows = A @ dU
+        assert bool(np.all((rows >= lo[n:]) & (rows <= up[n:]))) == inside
+        agree[inside] += 1
+    assert agree[True] > 20 and agree[False] > 20
 
 
 def test_qp_shortcut_is_the_unconstrained_minimizer_and_checks_every_bound_and_row_to_its_end():

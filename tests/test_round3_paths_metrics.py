@@ -5,6 +5,7 @@ answer built into synthetic columns, a rigid-body identity. docs/testing.md ("ro
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -62,6 +63,13 @@ def test_a_waypoint_beta_beyond_60_deg_either_way_is_refused(tmp_path, beta):
         make_path(_write(tmp_path, "b.csv", "x,y,beta", rows))
 
 
+@pytest.mark.parametrize("v", [0.0, -1.0])
+def test_a_waypoint_speed_not_above_zero_is_refused(tmp_path, v):
+    rows = [(x, y, v if i == 5 else 10.0) for i, (x, y) in enumerate(_ring_rows())]
+    with pytest.raises(DriftlabInputError, match=r"row 6 .*v = -?\d+ m/s must be > 0"):
+        make_path(_write(tmp_path, "v.csv", "x,y,v", rows))
+
+
 def test_a_closed_waypoint_file_keeps_each_rows_values_at_that_waypoint(tmp_path):
     """A ring whose last row repeats the first (dropped): the spline passes through every waypoint (smoothing 0) at
     its waypoint_s, and the v and beta columns give each row's own value there."""
@@ -79,6 +87,19 @@ def test_a_closed_waypoint_file_keeps_each_rows_values_at_that_waypoint(tmp_path
     # between the last waypoint and the lap's end the speed runs linearly back to the first's
     mid = 0.5 * (path.waypoint_s[-1] + path.length)
     assert path.v_ref(mid) == pytest.approx(0.5 * (v[-1] + v[0]), abs=1e-9)
+
+
+def test_a_closed_splines_preview_is_its_curvature_across_the_lap(tmp_path):
+    """kappa_ahead(s, ds) is kappa(s + ds) on a closed spline too, the lap's end crossed (an ellipse: kappa varies)."""
+    t = np.linspace(0.0, 2 * math.pi, 48, endpoint=False)
+    path = make_path(_write(tmp_path, "ellipse.csv", "x,y", np.column_stack((40 * np.sin(t), 20 - 20 * np.cos(t)))))
+    assert path.closed
+    ds = np.linspace(0.0, 60.0, 61)
+    s0 = path.length - 25.0
+    k = path.kappa_ahead(s0, ds)
+    np.testing.assert_allclose(k, [path.kappa(s0 + d) for d in ds], atol=1e-12)
+    np.testing.assert_allclose(k[40], path.kappa(15.0), atol=1e-12)  # a lap on
+    assert np.ptp(k) > 0.02
 
 
 def test_an_open_splines_preview_is_its_curvature_also_past_the_end(tmp_path):
@@ -177,6 +198,17 @@ def test_beta_reference_metrics_on_columns_with_known_answers():
     assert m["mean_abs_beta_error_outside_reversals_deg"] == pytest.approx((1.0 * n1 + 2.0 * (n - n10 - n1)) / (n - n10))
 
 
+@pytest.mark.parametrize("second, reversals", [(-0.3, 1), (0.3, 0)])
+def test_a_pass_through_grip_is_a_reversal_only_when_the_drift_changes_sign(second, reversals):
+    """beta_ref: drift 0.3, grip (0) for 5 s, then drift ``second``: one reversal if the sign changes, none if not."""
+    from driftlab.sim import beta_reference_metrics
+
+    t = np.arange(0.0, 40.0, 0.05)
+    beta_ref = np.where(t < 15.0, 0.3, np.where(t < 20.0, 0.0, second))
+    m = beta_reference_metrics({"t": t, "beta_ref": beta_ref, "beta": beta_ref}, 0.05)
+    assert m["beta_reversals"] == reversals and m["mean_abs_beta_error_deg"] == 0.0
+
+
 def test_figure8_sections_are_its_two_lobes_split_at_the_crossing():
     """The figure-8's curvature passes through 0 over a short stretch at the crossing: two curves (left, right)
     meeting at the lobe length, each with max |kappa| = 1/R."""
@@ -255,6 +287,23 @@ def test_a_resumed_journal_cuts_a_partial_line_and_keeps_the_complete_rows(tmp_p
     assert journal_path(out).read_bytes().count(b"\n") == 4  # header and three rows
 
 
+def test_a_journal_holding_a_run_the_sweep_does_not_have_is_refused(tmp_path):
+    """Runs are numbered 0..N-1: a journal (of the same definition and N) holding run N is not this sweep's."""
+    from driftlab.sweep import Journal, journal_path
+
+    out = tmp_path / "sw"
+    j = Journal.open(out, {"d": 1}, 4, resume=False, overwrite=False)
+    j.add(_row(3))
+    j.close()
+    assert sorted(Journal.open(out, {"d": 1}, 4, resume=True, overwrite=False).done) == [3]
+    head, *rest = journal_path(out).read_bytes().split(b"\n")
+    header = json.loads(head)
+    header["runs"] = 3  # as if written by a 3-run sweep
+    journal_path(out).write_bytes(b"\n".join([json.dumps(header).encode(), *rest]))
+    with pytest.raises(DriftlabInputError, match="holds run 3, but the sweep has 3 runs"):
+        Journal.open(out, {"d": 1}, 3, resume=True, overwrite=False)
+
+
 def test_a_resumed_sweep_does_not_run_the_journalled_runs(tmp_path, monkeypatch):
     import driftlab.sweep as sw
 
@@ -290,6 +339,27 @@ def test_slip_velocities_of_free_rolling_wheels_are_the_rigid_body_lateral_veloc
     for (vsx, vsy), (xi, _yi, _axle) in zip(plant.slip_velocities(), plant.wheel_geometry):
         assert vsx == pytest.approx(0.0, abs=1e-12)
         assert vsy == pytest.approx(v * math.sin(beta) + omega * xi, abs=1e-12)
+
+
+def test_slip_velocities_of_steered_driven_wheels_are_rigid_body_kinematics():
+    """After 0.3 s of steering and torque: each wheel's contact velocity (v_sx + Omega r, v_sy), turned by its steering
+    angle, is the rigid body's velocity at the wheel, (v_x - omega y_i, v_y + omega x_i)."""
+    from driftlab.plants import build_plant
+    from driftlab.plants.double_track import IDF, IDR, IOM, IVX, IVY, IW
+    from driftlab.signals import ActuatorCommand
+
+    cfg = load_config(None, ['plant.kind="double-track"'])
+    plant = build_plant(cfg)
+    plant.reset(Measurement(0.0, 0.0, 0.0, -0.3, 0.4, 10.0))
+    plant.advance(ActuatorCommand(0.2, -0.1, 300.0, 600.0), 0.3)
+    st, r = plant.state, cfg.vehicle.r
+    assert abs(st[IDF]) > 0.05 and abs(st[IDR]) > 0.02
+    for i, ((vsx, vsy), (xi, yi, axle)) in enumerate(zip(plant.slip_velocities(), plant.wheel_geometry)):
+        d = st[IDF] if axle == 0 else st[IDR]
+        u, w = vsx + st[IW + i] * r, vsy
+        body = (math.cos(d) * u - math.sin(d) * w, math.sin(d) * u + math.cos(d) * w)
+        assert body == pytest.approx((st[IVX] - st[IOM] * yi, st[IVY] + st[IOM] * xi), abs=1e-9)
+    assert max(abs(vsx) for vsx, _ in plant.slip_velocities()) > 0.01  # the wheels slip: torque and steering
 
 
 def test_frictional_power_is_the_dot_product_whatever_the_frame():
