@@ -86,7 +86,7 @@ class VehicleParams(Params):
 
 @dataclass(frozen=True)
 class TireParams(Params):
-    """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2), one pair per axle.
+    """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2), one pair per axle, or the Fiala tyre.
 
     The paper gives one pair (B, C) for both axles; the per-axle split is not in the paper
     (``driftlab fit-tire`` fits each axle of a .tir tire)."""
@@ -98,9 +98,26 @@ class TireParams(Params):
     B_r: float = param(-11.52, "1/rad", "rear stiffness factor", ne=0)
     C_r: float = param(1.62, "-", "rear shape factor, 1 < C < 2", gt=1, lt=2)
 
+    kind: str = param("mf", "-", "the tyre model: mf (eq. 2, the paper's) | fiala (not in the paper: the Fiala brush tyre "
+                      "with C_alpha_f, C_alpha_r and mu from [vehicle], the drive force derating the lateral capacity; "
+                      "docs/derivations.md section 13)", choices=("mf", "fiala"))
+    C_alpha_f: float = param(190750.0, "N/rad", "front axle cornering stiffness of the fiala kind (default: the slope of "
+                             "eq. 2, mu Fz C |B|, of the paper's tyre at its static front load, mu 1)", gt=0, le=1e7)
+    C_alpha_r: float = param(102170.0, "N/rad", "rear axle cornering stiffness of the fiala kind (default: the paper's "
+                             "slope at its static rear load)", gt=0, le=1e7)
+
     def axle(self, rear: bool) -> tuple[float, float]:
-        """(B, C) of the front (``rear=False``) or rear axle."""
+        """(B, C) of eq. 2 of the front (``rear=False``) or rear axle."""
         return (self.B_r, self.C_r) if rear else (self.B_f, self.C_f)
+
+    def axle_tire(self, rear: bool) -> tuple[int, float, float]:
+        """The axle's tyre as the kernels of :mod:`driftlab.tires.axle` take it: (kind code, p1, p2), (B, C) of
+        eq. 2 for ``mf``, (C_alpha, 0) for ``fiala``."""
+        from driftlab.tires.axle import TIRE_KIND_CODES
+
+        if self.kind == "fiala":
+            return TIRE_KIND_CODES["fiala"], (self.C_alpha_r if rear else self.C_alpha_f), 0.0
+        return (TIRE_KIND_CODES["mf"], *self.axle(rear))
 
 
 @dataclass(frozen=True)

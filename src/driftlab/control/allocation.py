@@ -26,6 +26,7 @@ from driftlab.config import AllocationParams
 from driftlab.kernels import jit
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.models.tracking import U_FXF, U_FXR, U_FYF, U_FYR
+from driftlab.tires.axle import MF, inverse as axle_inverse
 from driftlab.tires.simple_mf import inverse_lateral, inverse_lateral_slope
 
 
@@ -44,7 +45,8 @@ class AxleSteering:
 
 
 def solve_axle_steering(FX: float, FY: float, theta: float, Fz: float, mu: float, B: float, C: float,
-                        alloc: AllocationParams, delta_max: float, r: float, delta0: float = 0.0) -> AxleSteering:
+                        alloc: AllocationParams, delta_max: float, r: float, delta0: float = 0.0,
+                        kind: int = MF) -> AxleSteering:
     """Algorithm 1 for one axle (:func:`axle_steering` with the [allocation] parameters).
 
     Parameters
@@ -52,23 +54,26 @@ def solve_axle_steering(FX: float, FY: float, theta: float, Fz: float, mu: float
     FX, FY : commanded axle force in the body frame, N.
     theta : direction of the axle's velocity in the body frame, rad (alpha = theta - delta, eq. 3).
     Fz : axle normal load, N.  mu : road adhesion, -.
-    B, C : the axle's tire of eq. 2.  alloc : tolerance, iteration limit, friction clamp margin.
-    delta_max : steering limit, rad.  r : wheel radius, m.
-    delta0 : first iterate, rad (Algorithm 1 starts from 0).
+    B, C : the axle's tire of eq. 2 (or C_alpha, 0 of the Fiala tyre).  alloc : tolerance, iteration limit,
+    friction clamp margin.  delta_max : steering limit, rad.  r : wheel radius, m.
+    delta0 : first iterate, rad (Algorithm 1 starts from 0).  kind : the tyre kind's code (:mod:`driftlab.tires.axle`).
     """
     delta, torque, it, converged = axle_steering(float(FX), float(FY), float(theta), float(Fz), float(mu), float(B),
                                                  float(C), float(alloc.epsilon), int(alloc.max_iter),
-                                                 float(alloc.tol), float(delta_max), float(r), float(delta0))
+                                                 float(alloc.tol), float(delta_max), float(r), float(delta0), int(kind))
     return AxleSteering(delta, torque, it, converged)
 
 
 @jit
 def axle_steering(FX: float, FY: float, theta: float, Fz: float, mu: float, B: float, C: float, eps: float,
-                  max_iter: int, tol: float, delta_max: float, r: float, delta0: float) -> tuple[float, float, int, bool]:
+                  max_iter: int, tol: float, delta_max: float, r: float, delta0: float, kind: int
+                  ) -> tuple[float, float, int, bool]:
     """Algorithm 1 for one axle, compiled: (delta rad, torque N m, iterations, converged).
 
     Arguments as :func:`solve_axle_steering`, with [allocation]'s ``epsilon`` (friction clamp
-    margin, -), ``max_iter`` and ``tol`` (rad) passed one by one.
+    margin, -), ``max_iter`` and ``tol`` (rad) passed one by one. For the Fiala tyre (not in the paper) the
+    inverse is eq. 13.3 at the capacity the wheel's drive force F_x = FX cos delta + FY sin delta leaves (13.4),
+    and L' has the term of F_x's change with delta (docs/derivations.md eq. 13.6).
     """
     delta = delta0
     delta_new = delta
@@ -77,8 +82,14 @@ def axle_steering(FX: float, FY: float, theta: float, Fz: float, mu: float, B: f
     for it in range(1, max_iter + 1):
         sd, cd = math.sin(delta), math.cos(delta)
         F_lat = -FX * sd + FY * cd
-        L = inverse_lateral(F_lat, Fz, mu, B, C, eps) - theta + delta
-        dL = 1.0 + inverse_lateral_slope(F_lat, Fz, mu, B, C, eps) * (-FX * cd - FY * sd)
+        if kind == MF:
+            L = inverse_lateral(F_lat, Fz, mu, B, C, eps) - theta + delta
+            dL = 1.0 + inverse_lateral_slope(F_lat, Fz, mu, B, C, eps) * (-FX * cd - FY * sd)
+        else:
+            F_long = FX * cd + FY * sd
+            alpha, dF, dFx = axle_inverse(kind, F_lat, F_long, Fz, mu, B, C, eps)
+            L = alpha - theta + delta
+            dL = 1.0 - dF * F_long + dFx * F_lat  # dF_lat/ddelta = -F_long, dF_long/ddelta = F_lat
         if abs(dL) < 1e-6:
             dL = math.copysign(1e-6, dL)
         delta_new = delta - L / dL
@@ -95,11 +106,11 @@ def axle_steering(FX: float, FY: float, theta: float, Fz: float, mu: float, B: f
 
 
 (A_FZ_F, A_FZ_R, A_MU, A_B_F, A_C_F, A_B_R, A_C_R, A_EPS, A_MAX_ITER, A_TOL, A_DELTA_MAX, A_RADIUS, A_MASS, A_IZ,
- A_LF, A_LR) = range(16)
-"""Entries of :func:`allocation_params`: axle loads (N), mu, each axle's tire B, C, [allocation]'s epsilon,
-max_iter, tol (rad), the steering limit (rad), the wheel radius (m), the mass (kg), yaw inertia (kg m^2), and the
-distances a, b of the axles from the centre of gravity (m)."""
-N_ALLOCATION_PARAMS = 16
+ A_LF, A_LR, A_TIRE) = range(17)
+"""Entries of :func:`allocation_params`: axle loads (N), mu, each axle's tire B, C (or C_alpha, 0 of the Fiala
+tyre), [allocation]'s epsilon, max_iter, tol (rad), the steering limit (rad), the wheel radius (m), the mass (kg),
+yaw inertia (kg m^2), the distances a, b of the axles from the centre of gravity (m), the tyre kind's code."""
+N_ALLOCATION_PARAMS = 17
 
 
 def allocation_params(vehicle, tire, alloc: AllocationParams, delta_max: float) -> np.ndarray:
@@ -107,7 +118,7 @@ def allocation_params(vehicle, tire, alloc: AllocationParams, delta_max: float) 
     ``vehicle``, ``tire``: the controller's belief (static axle loads, mu, wheel radius; B, C per axle)."""
     par = np.zeros(N_ALLOCATION_PARAMS)
     par[A_FZ_F], par[A_FZ_R], par[A_MU], par[A_RADIUS] = vehicle.Fz_f, vehicle.Fz_r, vehicle.mu, vehicle.r
-    (par[A_B_F], par[A_C_F]), (par[A_B_R], par[A_C_R]) = tire.axle(False), tire.axle(True)
+    (par[A_TIRE], par[A_B_F], par[A_C_F]), (_, par[A_B_R], par[A_C_R]) = tire.axle_tire(False), tire.axle_tire(True)
     par[A_EPS], par[A_MAX_ITER], par[A_TOL] = alloc.epsilon, alloc.max_iter, alloc.tol
     par[A_DELTA_MAX] = delta_max
     par[A_MASS], par[A_IZ], par[A_LF], par[A_LR] = vehicle.m, vehicle.Iz, vehicle.a, vehicle.b
@@ -142,10 +153,11 @@ def axle_pair(u: np.ndarray, theta_f: float, theta_r: float, par: np.ndarray):
     """Algorithm 1 for both axles in one call: (delta, torque, iterations, converged) of the front, then of the
     rear, for body forces ``u`` = (FXf, FXr, FYf, FYr), N, and axle velocity directions theta_f, theta_r (rad)."""
     it, eps, tol, dmax, r = int(par[A_MAX_ITER]), par[A_EPS], par[A_TOL], par[A_DELTA_MAX], par[A_RADIUS]
+    kind = int(par[A_TIRE])
     df, tf, itf, cf = axle_steering(u[U_FXF], u[U_FYF], theta_f, par[A_FZ_F], par[A_MU], par[A_B_F], par[A_C_F], eps,
-                                    it, tol, dmax, r, 0.0)
+                                    it, tol, dmax, r, 0.0, kind)
     dr, tr, itr, cr = axle_steering(u[U_FXR], u[U_FYR], theta_r, par[A_FZ_R], par[A_MU], par[A_B_R], par[A_C_R], eps,
-                                    it, tol, dmax, r, 0.0)
+                                    it, tol, dmax, r, 0.0, kind)
     return df, tf, itf, cf, dr, tr, itr, cr
 
 

@@ -24,7 +24,7 @@ from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES,
     wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
 from driftlab.signals import ActuatorCommand, Measurement
-from driftlab.tires.simple_mf import axle_body_force, lateral_force
+from driftlab.tires.axle import axle_force, lateral
 
 AXLES = (("front", U_FXF, U_FYF), ("rear", U_FXR, U_FYR))
 """(name, FX index, FY index) of each axle in the MPC's input vector."""
@@ -97,7 +97,6 @@ class HierarchicalController:
         self.path = path
         self.vehicle = cfg.controller.vehicle  # belief, not truth
         self.tire = cfg.controller.tire
-        self._axle_tires = (self.tire.axle(False), self.tire.axle(True))  # (B, C) of the front, rear axle
         self.mp = cfg.mpc if mpc is None else mpc
         self.T = self.mp.T
         self.profile = profile
@@ -111,7 +110,7 @@ class HierarchicalController:
         self.drivetrain = drivetrain_of(self.vehicle)  # belief: the actuators the controller thinks there are
         self._alloc_par = allocation_params(self.vehicle, self.tire, cfg.allocation, self.delta_max)
         self._half_step = 0.0  # the lower layer on the measurement (Algorithm 1); see _allocation_state
-        self._axle_tires = (self.tire.axle(False), self.tire.axle(True))
+        self._axle_tires = (self.tire.axle_tire(False), self.tire.axle_tire(True))  # (kind, p1, p2) per axle
         self._loads = (self.vehicle.Fz_f, self.vehicle.Fz_r)
         self._full = self.drivetrain.full
         self._complete = (self.drivetrain.complete(0), self.drivetrain.complete(1))
@@ -221,9 +220,9 @@ class HierarchicalController:
                 for rear, (_, ix, iy) in enumerate(AXLES):
                     if held[rear]:
                         delta, torque = steer[rear][0], steer[rear][1]
-                        B, C = self._axle_tires[rear]
-                        delivered[ix], delivered[iy], _ = axle_body_force(delta, torque, theta[rear] - delta,
-                                                                          loads[rear], veh.mu, B, C, veh.r)
+                        kind, B, C = self._axle_tires[rear]
+                        delivered[ix], delivered[iy], _ = axle_force(kind, delta, torque, theta[rear] - delta,
+                                                                     loads[rear], veh.mu, B, C, veh.r)
                 self.u_prev = delivered
                 # d_k must compare with what the model was told was applied (eq. 17)
                 self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
@@ -247,9 +246,9 @@ class HierarchicalController:
         ``projected``: eq. 20's torque of the commanded force projected onto the forces the axle can deliver at
         the limit (:func:`projected_wheel_fx`). Off the steering limit, or with ``command``, ``torque`` (eq. 20's)."""
         veh = self.vehicle
-        B, C = self._axle_tires[rear]
+        kind, B, C = self._axle_tires[rear]
         return saturated_axle_torque(self._saturation_code, delta, torque, FX, FY, theta, Fz, veh.mu, B, C,
-                                     veh.r, self.delta_max)
+                                     veh.r, self.delta_max, kind)
 
     def _curvature_ahead(self, s: float, v_r: float, n: int) -> np.ndarray:
         """kappa_r at s + v_r j T, j = 0..n-1: where the vehicle is predicted to be at each step (not in the paper);
@@ -288,12 +287,13 @@ SATURATION_CODES = {"command": 0, "delivered-lateral": 1, "projected": 2}
 
 @jit
 def saturated_axle_torque(mode: int, delta: float, torque: float, FX: float, FY: float, theta: float, Fz: float,
-                          mu: float, B: float, C: float, r: float, delta_max: float) -> float:
+                          mu: float, B: float, C: float, r: float, delta_max: float, kind: int) -> float:
     """:meth:`HierarchicalController.saturated_torque` compiled: ``mode`` a :data:`SATURATION_CODES` value, the axle's
-    tire (mu, B, C) and wheel radius ``r`` (m) of the belief, ``delta_max`` (rad)."""
+    tire (mu, B, C; ``kind`` its code, :mod:`driftlab.tires.axle`) and wheel radius ``r`` (m) of the belief,
+    ``delta_max`` (rad). The Fiala tyre's lateral force is taken at zero drive (its chord, as eq. 2's)."""
     if mode == 0 or abs(delta) < delta_max - AT_LIMIT_TOL:
         return torque
-    fy_wheel = lateral_force(theta - delta, Fz, mu, B, C)  # eq. 2 at the saturated steering
+    fy_wheel = lateral(kind, theta - delta, Fz, mu, B, C, 0.0)  # eq. 2 at the saturated steering
     if mode == 2:
         return r * projected_wheel_fx(FX, FY, delta, fy_wheel, mu * Fz)
     # body FX = Fx cos(delta) - Fy sin(delta) (eq. 17 inverted), solved for the wheel's Fx

@@ -34,7 +34,7 @@ from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.models.tracking import wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
 from driftlab.signals import ActuatorCommand, Measurement
-from driftlab.tires.simple_mf import lateral_force
+from driftlab.tires.axle import MF, lateral
 
 S_BETA, S_OMEGA, S_V = 0, 1, 2
 """Indices of the model state (beta, omega, v)."""
@@ -62,17 +62,20 @@ class RwdDriftModel:
 
     def __init__(self, vehicle, tire):
         self.v = vehicle
-        self.Bf, self.Cf = tire.axle(False)
-        self.Br, self.Cr = tire.axle(True)
+        self.kind, self.Bf, self.Cf = tire.axle_tire(False)
+        _, self.Br, self.Cr = tire.axle_tire(True)
 
     def forces(self, beta: float, omega: float, v: float, delta: float, fxr: float) -> tuple[float, float, float, float]:
         """Body-frame axle forces (FXf, FXr, FYf, FYr), N."""
         veh = self.v
         th_f, th_r = axle_velocity_angles(beta, omega, v, veh.a, veh.b)  # eq. 3
-        fyf = lateral_force(th_f - delta, veh.Fz_f, veh.mu, self.Bf, self.Cf)  # eq. 2
-        cap = veh.mu * veh.Fz_r
-        xi = math.sqrt(max(0.0, 1.0 - (fxr / cap) ** 2))  # friction circle: what the drive leaves
-        fyr = xi * lateral_force(th_r, veh.Fz_r, veh.mu, self.Br, self.Cr)
+        fyf = lateral(self.kind, th_f - delta, veh.Fz_f, veh.mu, self.Bf, self.Cf, 0.0)  # eq. 2 (or Fiala's)
+        if self.kind == MF:
+            cap = veh.mu * veh.Fz_r
+            xi = math.sqrt(max(0.0, 1.0 - (fxr / cap) ** 2))  # friction circle: what the drive leaves
+            fyr = xi * lateral(MF, th_r, veh.Fz_r, veh.mu, self.Br, self.Cr, 0.0)
+        else:  # the Fiala tyre at the capacity the drive leaves (docs/derivations.md eq. 13.4)
+            fyr = lateral(self.kind, th_r, veh.Fz_r, veh.mu, self.Br, self.Cr, fxr)
         return -fyf * math.sin(delta), fxr, fyf * math.cos(delta), fyr
 
     def rates(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:

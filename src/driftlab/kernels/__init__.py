@@ -29,7 +29,8 @@ from pathlib import Path
 _PKG = Path(__file__).resolve().parents[1]
 KERNEL_SOURCES = (
     "kernels/__init__.py", "kernels/condense.py", "kernels/qp.py",
-    "models/bicycle.py", "tires/simple_mf.py", "control/allocation.py", "plants/nominal.py",
+    "models/bicycle.py", "tires/simple_mf.py", "tires/fiala.py", "tires/axle.py", "control/allocation.py",
+    "plants/nominal.py",
     "tires/mf52.py", "plants/double_track.py", "models/tracking.py", "control/mpc.py",
     "control/sideslip.py", "estimators.py", "paths/base.py", "control/hierarchical.py",
 )

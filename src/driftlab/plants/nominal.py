@@ -1,4 +1,4 @@
-"""Nominal plant: the 3-DoF bicycle (eq. 1) with the Magic Formula lateral tire at the true state.
+"""Nominal plant: the 3-DoF bicycle (eq. 1) with the Magic Formula lateral tire (or the Fiala tyre) at the true state.
 
 Per axle: lateral tire force from eq. 2 at the slip angle of eq. 3; longitudinal
 tire force = axle torque / r; the pair scaled back onto the friction circle
@@ -22,13 +22,14 @@ from driftlab.kernels import jit
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.plants import PLANTS
 from driftlab.signals import ActuatorCommand, AxleForces, Measurement
-from driftlab.tires.simple_mf import axle_body_force
+from driftlab.tires.axle import axle_force
 
 _V_MIN = 0.5  # m/s: keeps the slip angles and beta_dot finite near standstill
 
-P_M, P_IZ, P_A, P_B, P_FZF, P_FZR, P_MU, P_BF, P_CF, P_BR, P_CR, P_R = range(12)
+P_M, P_IZ, P_A, P_B, P_FZF, P_FZR, P_MU, P_BF, P_CF, P_BR, P_CR, P_R, P_TIRE = range(13)
 """Indices of the plant's parameter vector: m (kg), Iz (kg m^2), a, b (m), static axle loads (N),
-road mu, front and rear (B, C) of eq. 2, wheel radius r (m)."""
+road mu, front and rear tyre constants ((B, C) of eq. 2, or (C_alpha, 0) of the Fiala tyre), wheel radius r (m),
+the tyre kind's code (:mod:`driftlab.tires.axle`)."""
 
 
 @dataclass(frozen=True)
@@ -59,9 +60,9 @@ class NominalPlant:
         self.tire = tire
         self.dt = plant.dt
         # one float64 array for the kernels: the right-hand side runs 4 x (T / dt) times per controller step
-        (Bf, Cf), (Br, Cr) = tire.axle(False), tire.axle(True)
+        (kind, Bf, Cf), (_, Br, Cr) = tire.axle_tire(False), tire.axle_tire(True)
         self._P = np.array((vehicle.m, vehicle.Iz, vehicle.a, vehicle.b, vehicle.Fz_f, vehicle.Fz_r, vehicle.mu,
-                            Bf, Cf, Br, Cr, vehicle.r), dtype=float)
+                            Bf, Cf, Br, Cr, vehicle.r, kind), dtype=float)
         self._cmd = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
         self.state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -93,8 +94,9 @@ def nominal_forces(beta: float, omega: float, v: float, delta_f: float, delta_r:
                    torque_r: float, P: np.ndarray) -> tuple[float, float, float, float, float, float]:
     """Body-frame axle forces (FXf, FXr, FYf, FYr), N, and utilizations at this state and command (P: P_* indices)."""
     theta_f, theta_r = axle_velocity_angles(beta, omega, v if v > _V_MIN else _V_MIN, P[P_A], P[P_B])  # eq. 3
-    FXf, FYf, uf = axle_body_force(delta_f, torque_f, theta_f - delta_f, P[P_FZF], P[P_MU], P[P_BF], P[P_CF], P[P_R])
-    FXr, FYr, ur = axle_body_force(delta_r, torque_r, theta_r - delta_r, P[P_FZR], P[P_MU], P[P_BR], P[P_CR], P[P_R])
+    kind = int(P[P_TIRE])
+    FXf, FYf, uf = axle_force(kind, delta_f, torque_f, theta_f - delta_f, P[P_FZF], P[P_MU], P[P_BF], P[P_CF], P[P_R])
+    FXr, FYr, ur = axle_force(kind, delta_r, torque_r, theta_r - delta_r, P[P_FZR], P[P_MU], P[P_BR], P[P_CR], P[P_R])
     return FXf, FXr, FYf, FYr, uf, ur
 
 
