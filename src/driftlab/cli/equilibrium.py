@@ -55,6 +55,8 @@ def cmd_equilibrium(args) -> int:
     for name, e in models.items():
         head = f"{name}: R {args.radius:g} m, v {args.speed:g} m/s, beta {args.beta:g} deg: "
         print(head + ("exists" if e["exists"] else f"no equilibrium ({e.get('reason', '')})"))
+        if "beta_requested_deg" in e:  # a two-input drivetrain: the sideslip is solved for, not given
+            print(f"  {'beta_deg':16s} {e['beta_deg']:10.3f} deg (the sideslip {e['drivetrain']} holds)")
         for key, unit in SHOWN:
             if key in e:
                 print(f"  {key:16s} {e[key]:10.3f} {unit}")

@@ -26,9 +26,10 @@ import numpy as np
 from driftlab.config import Config
 from driftlab.control.allocation import solve_axle_steering
 from driftlab.control.mpc import OCTAGON_ANGLES
+from driftlab.drivetrain import drivetrain_of
 from driftlab.errors import ConfigError
 from driftlab.models.bicycle import axle_velocity_angles
-from driftlab.tires.simple_mf import peak_slip
+from driftlab.tires.axle import peak_slip
 
 SPLITS = np.linspace(-1.0, 2.0, 301)
 """Front share lam of the total longitudinal force searched (beyond [0, 1]: one axle brakes)."""
@@ -60,6 +61,11 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
             and abs(beta_deg) < 89):
         raise ConfigError(f"equilibrium: need |radius| > 0.5 m, speed > 0 and |beta| < 89 deg, "
                           f"got {radius}, {speed}, {beta_deg}")
+    dt = drivetrain_of(cfg.controller.vehicle)
+    if not dt.full:  # not in the paper: the actuators the controller believes in (docs/derivations.md section 14)
+        from driftlab.experiments.drive_equilibrium import drivetrain_equilibrium
+
+        return drivetrain_equilibrium(cfg, dt, radius, speed, beta_deg)
     veh, tire, alloc = cfg.controller.vehicle, cfg.controller.tire, cfg.allocation
     delta_max = math.radians(cfg.mpc.delta_max)
     fac = _octagon_factor(cfg.mpc.octagon)
@@ -73,11 +79,11 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
         axles = []
         for rear, (FX, FY) in enumerate(((u[0], u[2]), (u[1], u[3]))):
             Fz = loads[rear]
-            B, C = tire.axle(bool(rear))
+            kind, B, C = tire.axle_tire(bool(rear))
             cap = veh.mu * Fz
             util = math.hypot(FX, FY) / cap
             oct_util = max(abs(math.cos(t) * FX + math.sin(t) * FY) for t in OCTAGON_ANGLES) / (cap * fac)
-            st = solve_axle_steering(FX, FY, theta[rear], Fz, veh.mu, B, C, alloc, delta_max, veh.r)
+            st = solve_axle_steering(FX, FY, theta[rear], Fz, veh.mu, B, C, alloc, delta_max, veh.r, kind=kind)
             F_lat = -FX * math.sin(st.delta) + FY * math.cos(st.delta)
             alpha = theta[rear] - st.delta
             problem = ""
@@ -85,7 +91,7 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
                 problem = f"{'rear' if rear else 'front'} axle needs {100 * oct_util:.0f} % of the friction octagon"
             elif abs(st.delta) >= delta_max - 1e-9 or not st.converged:
                 problem = f"{'rear' if rear else 'front'} steering beyond +-{cfg.mpc.delta_max:g} deg"
-            elif abs(F_lat) >= (1.0 - alloc.epsilon) * cap or abs(alpha) > peak_slip(B, C) + 1e-9:
+            elif abs(F_lat) >= (1.0 - alloc.epsilon) * cap or abs(alpha) > peak_slip(kind, Fz, veh.mu, B, C) + 1e-9:
                 problem = f"{'rear' if rear else 'front'} tire past its peak"
             axles.append((st, util, oct_util, alpha, problem))
         worst = max(axles[0][2], axles[1][2])
@@ -208,81 +214,4 @@ def plot_equilibrium_map(emap: dict, out_path=None):
     return fig
 
 
-def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
-                      splits=(-1.0, -0.5, 0.0, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5, 2.0)) -> dict:
-    """The double-track plant's steady drift for (R, v, beta), by root finding on its own equations.
-
-    Body frame, steady circle: the inertial acceleration is omega x V, so the wheels' body forces
-    minus drag give m (-omega v_y, omega v_x) and no yaw moment; each wheel spins steadily,
-    T_i = r F_x,i + M_rr,i, with the axle torque split equally between its wheels (as the plant
-    does); the loads follow from the same accelerations (the plant's quasi-static transfer).
-    Unknowns: both steering angles, four slip ratios, two axle torques; the front share of the
-    total torque is fixed per solve (``splits``, the one free degree). Exists if some split solves
-    with both steering angles within +-delta_max and every wheel torque within the motor limit.
-    Keys as :func:`equilibrium` where they apply, plus ``wheel_util`` (four) and ``kappa`` (four).
-    """
-    from scipy.optimize import least_squares
-
-    from driftlab.plants.double_track import (P_FR, P_KD, P_M, P_MU, P_R, P_TMAX, P_VEPS, DoubleTrackParams,
-                                              DoubleTrackPlant, _loads)
-
-    params = cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams) else DoubleTrackParams()
-    plant = DoubleTrackPlant(cfg.vehicle, params)  # the truth, not the belief
-    P, geom, tire = plant.model_params, plant.wheel_geometry, plant.tire.combined
-    m, r, kd, fr, veps, Tmax = P[P_M], P[P_R], P[P_KD], P[P_FR], P[P_VEPS], P[P_TMAX]
-    beta = math.radians(beta_deg)
-    om = speed / radius
-    vx, vy = speed * math.cos(beta), speed * math.sin(beta)
-    ax, ay = -om * vy, om * vx
-    Fz = _loads(ax, ay, P)
-    delta_max = math.radians(cfg.mpc.delta_max)
-    guess = equilibrium(cfg, radius, speed, beta_deg)  # the controller's model as the first iterate
-
-    def wheels(z):
-        df, dr = z[0], z[1]
-        out = []
-        for i, (xi, yi, axle) in enumerate(geom):
-            d = df if axle == 0 else dr
-            cd, sd = math.cos(d), math.sin(d)
-            ub, wb = vx - om * yi, vy + om * xi
-            u, w = cd * ub + sd * wb, -sd * ub + cd * wb
-            den = max(abs(u), veps)
-            fx, fy, _ = tire(z[2 + i], w / den, Fz[i])
-            vr = u + z[2 + i] * den  # Omega r
-            Mrr = fr * Fz[i] * r * vr / math.sqrt(vr * vr + 0.01)
-            out.append((fx, fy, cd * fx - sd * fy, sd * fx + cd * fy, Mrr, xi, yi, axle))
-        return out
-
-    def residual(z, share):
-        w = wheels(z)
-        sFx = sum(q[2] for q in w) - kd * speed * vx
-        sFy = sum(q[3] for q in w) - kd * speed * vy
-        Mz = sum(q[5] * q[3] - q[6] * q[2] for q in w)
-        res = [(sFx - m * ax) / (m * 9.81), (sFy - m * ay) / (m * 9.81), Mz / (m * 9.81 * 1.0)]
-        for q in w:
-            T_i = 0.5 * (z[6] if q[7] == 0 else z[7])
-            res.append((T_i - r * q[0] - q[4]) / 1000.0)
-        res.append((z[6] - share * (z[6] + z[7])) / 1000.0)
-        return res
-
-    best = None
-    for share in splits:
-        T_tot = guess["torque_f"] + guess["torque_r"]
-        z0 = [math.radians(guess["delta_f_deg"]), math.radians(guess["delta_r_deg"]), 0.0, 0.0, 0.0, 0.0,
-              share * T_tot, (1 - share) * T_tot]
-        sol = least_squares(residual, z0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
-        z = sol.x
-        ok = bool(max(abs(x) for x in sol.fun) < 1e-7 and abs(z[0]) <= delta_max and abs(z[1]) <= delta_max
-              and max(abs(z[6]), abs(z[7])) <= 2 * Tmax)
-        w = wheels(z)
-        util = [math.hypot(q[0], q[1]) / (P[P_MU] * Fz[i]) if Fz[i] > 0 else math.inf for i, q in enumerate(w)]
-        cand = {"exists": ok, "split": share, "delta_f_deg": math.degrees(z[0]), "delta_r_deg": math.degrees(z[1]),
-                "torque_f": float(z[6]), "torque_r": float(z[7]), "kappa": [float(k) for k in z[2:6]],
-                "wheel_util": util, "residual": float(max(abs(x) for x in sol.fun))}
-        key = (not ok, max(util))
-        if best is None or key < best[0]:
-            best = (key, cand)
-    out = best[1]
-    out.update({"radius": radius, "speed": speed, "beta_deg": beta_deg, "omega": om,
-                "reason": "" if out["exists"] else "no torque split solves within the steering and motor limits"})
-    return out
+from driftlab.experiments.plant_equilibrium import plant_equilibrium  # noqa: E402,F401  (uses equilibrium)

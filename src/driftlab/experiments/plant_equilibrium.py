@@ -1,0 +1,126 @@
+"""The double-track plant's steady drift for (R, v, beta), by root finding on its own equations. Not in the paper.
+
+Body frame, steady circle: the inertial acceleration is omega x V, so the wheels' body forces minus drag give
+m (-omega v_y, omega v_x) and no yaw moment; each wheel spins steadily, T_i = r F_x,i + M_rr,i, with the axle
+torque split equally between its wheels (as the plant does); the loads follow from the same accelerations (the
+plant's quasi-static transfer). Unknowns: the steering angles, four slip ratios and the axle torques the true
+drivetrain (``[vehicle] drivetrain``) has. 4WD-4WS has one degree more than the balances: the front share of the
+total torque is fixed per solve (``splits``). 4WD-FWS has none. RWD-FWS and FWD-FWS have one too few: the sideslip
+is an unknown (docs/derivations.md section 14), started from the controller's model's.
+"""
+
+from __future__ import annotations
+
+import math
+
+from driftlab.config import Config
+from driftlab.drivetrain import FRONT, REAR, drivetrain_of
+from driftlab.experiments.drive_equilibrium import BETA_MATCH_DEG
+from driftlab.experiments.equilibrium import equilibrium
+
+Z_DF, Z_DR, Z_KAPPA, Z_TF, Z_TR = 0, 1, 2, 6, 7
+"""Entries of the full unknown vector: steering angles (rad), four slip ratios, axle torques (N m)."""
+
+
+def _wheels(z, state, geom, tire, Fz, r, fr, veps):
+    """Per wheel: (fx, fy, body fx, body fy, rolling-resistance torque, x_i, y_i, axle) at unknowns ``z``."""
+    vx, vy, om = state
+    out = []
+    for i, (xi, yi, axle) in enumerate(geom):
+        d = z[Z_DF] if axle == 0 else z[Z_DR]
+        cd, sd = math.cos(d), math.sin(d)
+        ub, wb = vx - om * yi, vy + om * xi
+        u, w = cd * ub + sd * wb, -sd * ub + cd * wb
+        den = max(abs(u), veps)
+        fx, fy, _ = tire(z[Z_KAPPA + i], w / den, Fz[i])
+        vr = u + z[Z_KAPPA + i] * den  # Omega r
+        Mrr = fr * Fz[i] * r * vr / math.sqrt(vr * vr + 0.01)
+        out.append((fx, fy, cd * fx - sd * fy, sd * fx + cd * fy, Mrr, xi, yi, axle))
+    return out
+
+
+def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
+                      splits=(-1.0, -0.5, 0.0, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5, 2.0)) -> dict:
+    """The steady state of the module doc. Exists if a solve converges with the steering within +-delta_max and
+    every wheel torque within the motor limit. Keys as :func:`driftlab.experiments.equilibrium.equilibrium` where
+    they apply, plus ``wheel_util`` (four), ``kappa`` (four) and, for a two-input drivetrain, ``beta_requested_deg``
+    (``beta_deg`` is then the sideslip solved for)."""
+    from scipy.optimize import least_squares
+
+    from driftlab.plants.double_track import (P_FR, P_KD, P_M, P_MU, P_R, P_TMAX, P_VEPS, DoubleTrackParams,
+                                              DoubleTrackPlant, _loads)
+
+    params = cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams) else DoubleTrackParams()
+    plant = DoubleTrackPlant(cfg.vehicle, params)  # the truth, not the belief
+    P, geom, tire = plant.model_params, plant.wheel_geometry, plant.tire.combined
+    m, r, kd, fr, veps, Tmax = P[P_M], P[P_R], P[P_KD], P[P_FR], P[P_VEPS], P[P_TMAX]
+    dt = drivetrain_of(cfg.vehicle)
+    om = speed / radius
+    delta_max = math.radians(cfg.mpc.delta_max)
+    guess = equilibrium(cfg, radius, speed, beta_deg)  # the controller's model as the first iterate
+    beta_free = sum(dt.driven) + sum(dt.steered) < 3
+    free = [Z_DF] + ([Z_DR] if dt.steered[REAR] else []) + list(range(Z_KAPPA, Z_KAPPA + 4)) \
+        + ([Z_TF] if dt.driven[FRONT] else []) + ([Z_TR] if dt.driven[REAR] else [])
+
+    def state_at(beta):
+        vx, vy = speed * math.cos(beta), speed * math.sin(beta)
+        ax, ay = -om * vy, om * vx
+        return (vx, vy, om), ax, ay, _loads(ax, ay, P)
+
+    fixed = state_at(math.radians(beta_deg))
+
+    def unpack(x):
+        z = [0.0] * 8
+        for k, j in enumerate(free):
+            z[j] = x[k]
+        return z, (state_at(x[-1]) if beta_free else fixed)
+
+    def residual(x, share):
+        z, (st, ax, ay, Fz) = unpack(x)
+        vx, vy, _ = st
+        w = _wheels(z, st, geom, tire, Fz, r, fr, veps)
+        sFx = sum(q[2] for q in w) - kd * speed * vx
+        sFy = sum(q[3] for q in w) - kd * speed * vy
+        Mz = sum(q[5] * q[3] - q[6] * q[2] for q in w)
+        res = [(sFx - m * ax) / (m * 9.81), (sFy - m * ay) / (m * 9.81), Mz / (m * 9.81 * 1.0)]
+        for q in w:
+            T_i = 0.5 * (z[Z_TF] if q[7] == 0 else z[Z_TR])
+            res.append((T_i - r * q[0] - q[4]) / 1000.0)
+        if dt.full:
+            res.append((z[Z_TF] - share * (z[Z_TF] + z[Z_TR])) / 1000.0)
+        return res
+
+    beta0 = math.radians(guess["beta_deg"]) if "beta_deg" in guess else math.radians(beta_deg)
+    best = None
+    T_tot = guess.get("torque_f", 0.0) + guess.get("torque_r", 0.0)
+    for share in (splits if dt.full else (None,)):
+        if dt.full:
+            z0 = [math.radians(guess["delta_f_deg"]), math.radians(guess["delta_r_deg"]), 0.0, 0.0, 0.0, 0.0,
+                  share * T_tot, (1 - share) * T_tot]
+        else:
+            z0 = [math.radians(guess.get("delta_f_deg", 0.0)), 0.0, 0.0, 0.0, 0.0, 0.0,
+                  guess.get("torque_f", 0.0), guess.get("torque_r", 0.0)]
+        x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
+        sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        z, (st, _, _, Fz) = unpack(sol.x)
+        ok = bool(max(abs(x) for x in sol.fun) < 1e-7 and abs(z[Z_DF]) <= delta_max and abs(z[Z_DR]) <= delta_max
+                  and max(abs(z[Z_TF]), abs(z[Z_TR])) <= 2 * Tmax)
+        w = _wheels(z, st, geom, tire, Fz, r, fr, veps)
+        util = [math.hypot(q[0], q[1]) / (P[P_MU] * Fz[i]) if Fz[i] > 0 else math.inf for i, q in enumerate(w)]
+        cand = {"exists": ok, "split": share if dt.full else float("nan"), "delta_f_deg": math.degrees(z[Z_DF]),
+                "delta_r_deg": math.degrees(z[Z_DR]), "torque_f": float(z[Z_TF]), "torque_r": float(z[Z_TR]),
+                "kappa": [float(k) for k in z[Z_KAPPA:Z_KAPPA + 4]], "wheel_util": util,
+                "residual": float(max(abs(x) for x in sol.fun))}
+        if beta_free:
+            cand.update({"beta_deg": math.degrees(sol.x[-1]), "beta_requested_deg": beta_deg})
+        key = (not ok, max(util))
+        if best is None or key < best[0]:
+            best = (key, cand)
+    out = best[1]
+    out.setdefault("beta_deg", beta_deg)
+    out.update({"radius": radius, "speed": speed, "omega": om, "drivetrain": dt.name,
+                "reason": "" if out["exists"] else "no torque split solves within the steering and motor limits"})
+    if out["exists"] and abs(out["beta_deg"] - beta_deg) > BETA_MATCH_DEG:
+        out.update({"exists": False, "reason": f"{dt.name} holds beta {out['beta_deg']:.1f} deg at this R and v, "
+                                               f"not {beta_deg:g}"})
+    return out

@@ -1,0 +1,80 @@
+"""Drivetrain-aware drift equilibria (issue 22 item 1, docs/derivations.md section 14): the reported state and
+inputs, put through the nominal plant's own axles, satisfy the closed-form steady-state force and moment balance
+of a circle (total force m v^2 / R perpendicular to the velocity, no yaw moment) to 0.1 %; the missing actuators
+are zero; the driven unsteered axle sits on its friction circle."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from driftlab.config import load_config
+from driftlab.errors import ConfigError
+from driftlab.experiments.equilibrium import equilibrium
+from driftlab.plants.nominal import NominalPlant, nominal_forces
+
+P1 = ["vehicle.m=1724", "vehicle.Iz=1300", "vehicle.a=1.35", "vehicle.b=1.15", "vehicle.mu=0.55",
+      'vehicle.drivetrain="rwd-fws"', "tire.B_f=-21.6", "tire.C_f=1.3", "tire.B_r=-26.8", "tire.C_r=1.3"]
+"""Hindiyeh & Gerdes (JDSMC 2014) vehicle P1 on gravel, its tyre as eq. 2 of the same slope (issue 22)."""
+FIALA = ['tire.kind="fiala"', "tire.C_alpha_f=120000", "tire.C_alpha_r=175000"]
+
+
+def balance_error(cfg, eq) -> float:
+    """Largest of the three balances' errors through the nominal plant's axles, as a share of m v^2 / R."""
+    veh = cfg.vehicle
+    R, v = eq["radius"], eq["speed"]
+    beta, omega = math.radians(eq["beta_deg"]), v / R
+    FXf, FXr, FYf, FYr, _, _ = nominal_forces(beta, omega, v, math.radians(eq["delta_f_deg"]),
+                                              math.radians(eq["delta_r_deg"]), eq["torque_f"], eq["torque_r"],
+                                              NominalPlant(veh, cfg.tire)._P)
+    Fn = veh.m * v * v / R
+    return max(abs(FXf + FXr + Fn * math.sin(beta)), abs(FYf + FYr - Fn * math.cos(beta)),
+               abs(veh.a * FYf - veh.b * FYr) / veh.L) / abs(Fn)
+
+
+@pytest.mark.parametrize("tire", [[], FIALA], ids=["mf", "fiala"])
+def test_rwd_drift_of_the_p1_car_balances_with_the_rear_on_its_friction_circle(tire):
+    cfg = load_config(None, P1 + tire)
+    eq = equilibrium(cfg, 14.23, 8.54, -20.0)
+    assert eq["delta_r_deg"] == 0.0 and eq["torque_f"] == 0.0 and eq["torque_r"] > 0
+    assert balance_error(cfg, eq) < 1e-3
+    assert eq["util_r"] == pytest.approx(1.0, abs=1e-9)  # the drive force sets the rear's lateral capacity
+    assert -23.0 < eq["beta_deg"] < -19.0  # a drift, counter-steered
+    assert eq["delta_f_deg"] < 0 < eq["radius"]
+    assert eq["exists"] == (abs(eq["beta_deg"] + 20.0) <= 1.0)
+
+
+def test_rwd_fws_sideslip_is_set_by_radius_and_speed():
+    """Two inputs for three balances: at one R and v the model holds isolated sideslips, not any."""
+    cfg = load_config(None, P1 + FIALA)
+    held = equilibrium(cfg, 14.23, 8.54, -20.0)
+    far = equilibrium(cfg, 14.23, 8.54, -35.0)
+    assert held["exists"] and not far["exists"] and "holds beta" in far["reason"]
+    assert far["beta_deg"] == pytest.approx(held["beta_deg"], abs=1e-6)
+
+
+@pytest.mark.parametrize("drivetrain,beta", [("4wd-fws", -20.0), ("4wd-fws", -5.0), ("fwd-fws", 2.0)])
+def test_front_steered_drivetrains_balance_with_the_rear_unsteered(drivetrain, beta):
+    cfg = load_config(None, [f'vehicle.drivetrain="{drivetrain}"'])
+    eq = equilibrium(cfg, 30.0, 10.0, beta)
+    assert eq["exists"], eq["reason"]
+    assert eq["delta_r_deg"] == 0.0
+    if drivetrain == "fwd-fws":
+        assert eq["torque_r"] == 0.0
+    assert balance_error(cfg, eq) < 1e-3
+
+
+def test_the_sideslip_refusal_honours_the_drivetrain():
+    """sideslip-mpc's refusal reads the belief's drivetrain: the paper's car as rwd-fws asks a drift it has not."""
+    from driftlab.control.sideslip import SideslipParams
+    from driftlab.experiments.equilibrium import refuse_without_equilibrium
+    from driftlab.paths import build_path
+
+    cfg = load_config(None, ['controller.kind="sideslip-mpc"', "controller.beta_ref=-20"])
+    refuse_without_equilibrium(cfg, cfg.controller.params, build_path(cfg.path))  # 4wd-4ws holds it
+    rwd = load_config(None, ['controller.kind="sideslip-mpc"', "controller.beta_ref=-20", 'vehicle.drivetrain="rwd-fws"'])
+    with pytest.raises(ConfigError) as exc:
+        refuse_without_equilibrium(rwd, rwd.controller.params, build_path(rwd.path))
+    assert "\n" not in str(exc.value) and "no drift equilibrium" in str(exc.value)
+    assert isinstance(cfg.controller.params, SideslipParams)
