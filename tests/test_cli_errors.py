@@ -44,7 +44,7 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
     ("[vehicle]\nmass = 1600\n", ("unknown key", "vehicle.mass")),
     ("[vehicle]\nm = \"heavy\"\n", ("vehicle.m", "number")),
     ("[mpc]\nNp = 2.5\n", ("mpc.Np", "integer")),
-    ("[vehicle]\nm = 0\n", ("vehicle.m", ">= 1")),
+    ("[vehicle]\nm = 0\n", ("vehicle.m", ">= 0.05")),
     ("[vehicle]\nm = -5.0\n", ("vehicle.m",)),
     ("[vehicle]\nmu = 0.0\n", ("vehicle.mu", "> 0")),
     ("[mpc]\nNp = 5\nNc = 8\n", ("mpc.Nc", "mpc.Np")),

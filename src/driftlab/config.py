@@ -57,16 +57,30 @@ class VehicleParams(Params):
 
     SECTION = "vehicle"
 
-    m: float = param(1600.0, "kg", "vehicle mass", ge=1, le=1e5)
-    Iz: float = param(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis", ge=0.1, le=1e6)
+    m: float = param(1600.0, "kg", "vehicle mass (down to a 1/28-scale model car)", ge=0.05, le=1e5)
+    Iz: float = param(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis; its radius of gyration "
+                      "sqrt(Iz / m) must lie within RADIUS_OF_GYRATION of the wheelbase", gt=0, le=1e6)
     a: float = param(1.015, "m", "distance from the centre of gravity to the front axle", gt=0, le=20)
     b: float = param(1.895, "m", "distance from the centre of gravity to the rear axle", gt=0, le=20)
-    r: float = param(0.325, "m", "wheel (rolling) radius", ge=0.05, le=3)
+    r: float = param(0.325, "m", "wheel (rolling) radius", ge=0.005, le=3)
     mu: float = param(1.0, "-", "road adhesion coefficient (not in the paper's table)", gt=0, le=3)
     g: float = param(9.81, "m/s^2", "gravitational acceleration", gt=0)
     drivetrain: str = param("4wd-4ws", "-", "not in the paper (whose car is 4wd-4ws): which axles steer and which are "
                             "driven, 4wd-4ws | 4wd-fws | rwd-fws | fwd-fws (docs/drivetrains.md)",
                             choices=("4wd-4ws", "4wd-fws", "rwd-fws", "fwd-fws"))
+
+    RADIUS_OF_GYRATION = (0.1, 1.0)
+    """Not in the paper: the radius of gyration sqrt(Iz / m) over the wheelbase a + b that a car can have (cars of
+    every scale lie near 0.35: the paper's 0.34, Hindiyeh & Gerdes' P1 0.35, F1TENTH 0.34); outside it the mass
+    would lie at the centre of gravity or beyond a wheelbase from it."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        lo, hi = self.RADIUS_OF_GYRATION
+        k = math.sqrt(self.Iz / self.m) / self.L
+        if not lo <= k <= hi:
+            raise ConfigError(f"vehicle.Iz = {self.Iz:g} is not physical with vehicle.m = {self.m:g}: its radius of "
+                              f"gyration sqrt(Iz / m) is {k:.2f} wheelbases (a + b), allowed {lo:g} to {hi:g}")
 
     @property
     def L(self) -> float:

@@ -32,7 +32,7 @@ def _wheels(z, state, geom, tire, Fz, r, fr, veps):
         ub, wb = vx - om * yi, vy + om * xi
         u, w = cd * ub + sd * wb, -sd * ub + cd * wb
         den = max(abs(u), veps)
-        fx, fy, _ = tire(z[Z_KAPPA + i], w / den, Fz[i])
+        fx, fy, _ = tire(z[Z_KAPPA + i], w / den, Fz[i], axle != 0)
         vr = u + z[Z_KAPPA + i] * den  # Omega r
         Mrr = fr * Fz[i] * r * vr / math.sqrt(vr * vr + 0.01)
         out.append((fx, fy, cd * fx - sd * fy, sd * fx + cd * fy, Mrr, xi, yi, axle))
@@ -51,8 +51,8 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
                                               DoubleTrackPlant, _loads)
 
     params = cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams) else DoubleTrackParams()
-    plant = DoubleTrackPlant(cfg.vehicle, params)  # the truth, not the belief
-    P, geom, tire = plant.model_params, plant.wheel_geometry, plant.tire.combined
+    plant = DoubleTrackPlant(cfg.vehicle, params, section=cfg.tire)  # the truth, not the belief
+    P, geom, tire = plant.model_params, plant.wheel_geometry, plant.wheel_tire
     m, r, kd, fr, veps, Tmax = P[P_M], P[P_R], P[P_KD], P[P_FR], P[P_VEPS], P[P_TMAX]
     dt = drivetrain_of(cfg.vehicle)
     om = speed / radius

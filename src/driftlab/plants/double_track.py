@@ -41,7 +41,8 @@ from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit
 from driftlab.plants import PLANTS
 from driftlab.signals import WHEEL_NAMES, ActuatorCommand, AxleForces, Measurement
-from driftlab.tires.mf52 import MF52, mf52_combined
+from driftlab.tires.combined import SectionTire, section_constants, tir_constants, wheel_forces
+from driftlab.tires.mf52 import MF52
 from driftlab.tires.tir import Mf52Coefficients, load_mf52
 
 WHEELS = WHEEL_NAMES
@@ -94,6 +95,11 @@ class DoubleTrackParams(Params):
     motor_tau: float = param(0.01, "s", "motor torque first-order lag time constant", ge=0)
     slip_v_eps: float = param(0.5, "m/s", "floor of |v_x| in the slip denominators (finite slip near standstill)", gt=0, le=5)
     tire_shifts: bool = param(False, "-", "keep the .tir pure-slip shifts (ply-steer, conicity; the car pulls at zero steer)")
+    tire: str = param("tir", "-", "the wheels' tyre: tir (MF 5.2 from tir_file) | section (not in the paper: the [tire] "
+                      "section's eq. 2 or Fiala tyre, per axle, with combined slip by the brush model's theoretical "
+                      "slips; for a car without a .tir, docs/derivations.md section 15)", choices=("tir", "section"))
+    slip_stiffness_ratio: float = param(1.0, "-", "tire = section: longitudinal slip stiffness over cornering stiffness "
+                                        "(1: an isotropic brush)", gt=0, le=20)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -101,6 +107,8 @@ class DoubleTrackParams(Params):
 
         if self.tir_file and not Path(self.tir_file).is_file():
             raise ConfigError(f"plant.tir_file = {self.tir_file!r}: no such file")
+        if self.tire == "section" and self.tire_relaxation:
+            raise ConfigError("plant.tire_relaxation needs plant.tire = \"tir\" (the .tir file's relaxation lengths)")
 
 
 def plant_tire_coefficients(plant: DoubleTrackParams) -> Mf52Coefficients:
@@ -139,17 +147,26 @@ class DoubleTrackPlant:
 
     name = "double-track"
 
-    def __init__(self, vehicle: VehicleParams, plant: DoubleTrackParams, tir: Mf52Coefficients | str | Path | None = None) -> None:
+    def __init__(self, vehicle: VehicleParams, plant: DoubleTrackParams, tir: Mf52Coefficients | str | Path | None = None,
+                 section=None) -> None:
+        """``section``: the [tire] section (a TireParams), the wheels' tyre when ``plant.tire = "section"``."""
         self.vehicle = vehicle
         self.plant = plant
-        if tir is None:
-            coeffs = plant_tire_coefficients(plant)
-        elif isinstance(tir, Mf52Coefficients):
-            coeffs = tir
+        if plant.tire == "section":
+            if section is None:
+                raise DriftlabInputError("plant.tire = \"section\" needs the [tire] section")
+            self.tire = SectionTire(section, vehicle, plant.slip_stiffness_ratio)
+            self._tire_k = self.tire.k
         else:
-            coeffs = load_mf52(tir)
-        self.tire = MF52(coeffs, mu=vehicle.mu, shifts=plant.tire_shifts)
-        _check_tire(self.tire, coeffs, (vehicle.Fz_f / 2, vehicle.Fz_r / 2))
+            if tir is None:
+                coeffs = plant_tire_coefficients(plant)
+            elif isinstance(tir, Mf52Coefficients):
+                coeffs = tir
+            else:
+                coeffs = load_mf52(tir)
+            self.tire = MF52(coeffs, mu=vehicle.mu, shifts=plant.tire_shifts)
+            _check_tire(self.tire, coeffs, (vehicle.Fz_f / 2, vehicle.Fz_r / 2))
+            self._tire_k = tir_constants(self.tire.k)
         self.dt = float(plant.dt)
         v, p = vehicle, plant
         L = v.L
@@ -159,15 +176,16 @@ class DoubleTrackPlant:
         )
         # Relaxation lengths at the static wheel loads (held constant; documented).
         Fz_static = (v.Fz_f / 2, v.Fz_f / 2, v.Fz_r / 2, v.Fz_r / 2)
-        self._sigma = tuple(self.tire.relaxation_lengths(fz) for fz in Fz_static)
+        self._sigma = tuple(self.tire.relaxation_lengths(fz) for fz in Fz_static) if isinstance(self.tire, MF52) \
+            else ()  # the section's tyre has no relaxation (refused with it)
         self._params = np.array((
             v.m, v.Iz, v.r, v.g, L, v.a, v.b, v.mu, p.h_cg, p.track_f, p.track_r, p.roll_stiffness_front,
             p.wheel_inertia, 0.5 * p.air_density * p.drag_coefficient_area, p.rolling_resistance,
             math.radians(p.steer_rate_max), p.steer_tau, p.torque_max, p.motor_tau, p.slip_v_eps,
             1.0 if p.tire_relaxation else 0.0), dtype=float)
         self._geom_arr = np.array(self._geom, dtype=float)
-        self._sig_k = np.array([sg.sigma_kappa for sg in self._sigma])
-        self._sig_a = np.array([sg.sigma_alpha for sg in self._sigma])
+        self._sig_k = np.array([sg.sigma_kappa for sg in self._sigma] or [1.0] * 4)
+        self._sig_a = np.array([sg.sigma_alpha for sg in self._sigma] or [1.0] * 4)
         self.state: list[float] = [0.0] * NSTATE
         """The state vector (layout ``I*``), a list of floats; the kernels work on a float64 copy."""
         self._command = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
@@ -271,14 +289,21 @@ class DoubleTrackPlant:
 
     def _kernel(self, kernel):
         """(function, tire constants) to run ``kernel`` with this plant's tire: the compiled kernel for the MF 5.2
-        tire; for another tire object (tests' idealized tires: ``combined(kappa, tan_alpha, Fz)``) the same
-        kernel's Python code, uncompiled, with that tire in place of :func:`mf52_combined`."""
-        if isinstance(self.tire, MF52):
-            return kernel, self.tire.k
+        tire and the section's; for another tire object (tests' idealized tires: ``combined(kappa, tan_alpha, Fz)``)
+        the same kernel's Python code, uncompiled, with that tire in place of :func:`wheel_forces`."""
+        if isinstance(self.tire, (MF52, SectionTire)):
+            return kernel, self._tire_k
         code = getattr(kernel, "py_func", kernel)
         tire = self.tire
-        scope = {**code.__globals__, "mf52_combined": lambda kappa, tan_alpha, Fz, K: tire.combined(kappa, tan_alpha, Fz)}
+        scope = {**code.__globals__,
+                 "wheel_forces": lambda kappa, tan_alpha, Fz, K, rear: tire.combined(kappa, tan_alpha, Fz)}
         return types.FunctionType(code.__code__, scope, code.__name__, code.__defaults__, code.__closure__), None
+
+    def wheel_tire(self, kappa: float, tan_alpha: float, Fz: float, rear: bool) -> tuple[float, ...]:
+        """(F_x, F_y, dF_x/dkappa), N, of a wheel of the front or ``rear`` axle (wheel frame)."""
+        if isinstance(self.tire, SectionTire):
+            return self.tire.combined(kappa, tan_alpha, Fz, rear)
+        return self.tire.combined(kappa, tan_alpha, Fz)[:3]
 
     @property
     def model_params(self) -> np.ndarray:
@@ -335,7 +360,7 @@ def _evaluate(s: np.ndarray, geom: np.ndarray, P: np.ndarray, K: np.ndarray) -> 
             kap, ta = s[IK + i], s[IA + i]
         else:
             kap, ta = (s[IW + i] * r - u) / den, w / den
-        f = mf52_combined(kap, ta, Fz[i], K)
+        f = wheel_forces(kap, ta, Fz[i], K, geom[i, 2] != 0.0)
         fx, fy = f[0], f[1]
         out[V_FZ, i] = Fz[i]
         out[V_KAPPA, i] = kap
@@ -354,7 +379,7 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
     """Integrate ``n`` steps of ``h`` seconds in place with the command (rad, N m per axle) held.
 
     ``geom``: (x_i, y_i, axle) per wheel, m; ``sig_k``, ``sig_a``: relaxation lengths per wheel, m;
-    ``P``: the ``P_*`` parameters; ``K``: the tire's :attr:`MF52.k`.
+    ``P``: the ``P_*`` parameters; ``K``: the tire's constants (:mod:`driftlab.tires.combined`).
     """
     cos, sin, exp, sqrt = math.cos, math.sin, math.exp, math.sqrt
     m, Iz, r = P[P_M], P[P_IZ], P[P_R]
@@ -408,10 +433,10 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
                 KR[i] = slipv / den + (KR[i] - slipv / den) * e
                 e = exp(-den * h / sig_a[i])
                 AR[i] = w / den + (AR[i] - w / den) * e
-                out = mf52_combined(KR[i], AR[i], fz, K)
+                out = wheel_forces(KR[i], AR[i], fz, K, i >= 2)
                 fx, fy, dfx = out[0], out[1], 0.0  # the relaxed slip, not Omega, carries the stiffness: explicit step
             else:
-                out = mf52_combined(slipv / den, w / den, fz, K)
+                out = wheel_forces(slipv / den, w / den, fz, K, i >= 2)
                 fx, fy, dfx = out[0], out[1], out[2]
             # wheel spin: Iw dOmega/dt = T - r Fx - Mrr, linearly implicit Euler in the
             # slip velocity s = Omega r - u (the stiff variable), with du/dt predicted
@@ -468,5 +493,6 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
 @PLANTS.register("double-track", DoubleTrackParams,
                  doc="four wheels, each steered and driven, MF 5.2 combined-slip tire from a .tir file, load transfer, actuator lags")
 def build_double_track(cfg, params: DoubleTrackParams) -> DoubleTrackPlant:
-    """The double-track plant of the true vehicle ``cfg.vehicle`` (its tire is the .tir file, not [tire])."""
-    return DoubleTrackPlant(cfg.vehicle, params)
+    """The double-track plant of the true vehicle ``cfg.vehicle`` (its tire the .tir file, or [tire] with
+    ``plant.tire = "section"``)."""
+    return DoubleTrackPlant(cfg.vehicle, params, section=cfg.tire)
