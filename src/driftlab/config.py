@@ -404,6 +404,11 @@ def config_from_dict(data: dict) -> Config:
             raise ConfigError(f"unknown section [{section}]; known sections: {', '.join(SECTION_ORDER)}")
         if not isinstance(values, dict):
             raise ConfigError(f"[{section}] must be a table of keys, got {values!r}")
+    if "preset" in data.get("vehicle", {}):  # not in the paper: a published car's tables under the file's own
+        from driftlab.vehicles import apply_preset
+
+        data = {k: dict(v) for k, v in data.items()}
+        apply_preset(data, data.get("plant", {}).get("kind", DEFAULT_KINDS["plant"]))
     built: dict[str, Any] = {}
     for section, cls in PLAIN_SECTIONS.items():
         built[section] = _build_params(section, cls, data.get(section, {}))

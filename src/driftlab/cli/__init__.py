@@ -21,7 +21,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 # argparse and the rest load inside main(), after its signal handlers are in place: a Ctrl-C before them is
 # Python's own traceback, so the module that defines them imports as little as it can
 
-MODULES = ("run", "sweep", "reproduce", "validation", "animate", "bench", "export_fmu", "equilibrium", "compare")
+MODULES = ("run", "sweep", "reproduce", "validation", "animate", "bench", "export_fmu", "equilibrium", "compare",
+           "vehicles")
 """driftlab.cli.<module>: each registers its sub-commands."""
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 
 from driftlab.errors import DriftlabInputError
 
@@ -18,6 +19,8 @@ class Parser(argparse.ArgumentParser):
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE.toml", help="TOML config; keys not given take the paper's defaults")
+    p.add_argument("--vehicle", metavar="NAME", help="a vehicle preset (driftlab vehicles lists them): its [vehicle], "
+                                                    "[tire], [plant] and limits under the config's and --set's values")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override one config value, e.g. --set vehicle.mu=0.8 (the road), "
                         "--set controller.vehicle.mu=1.0 (the controller's belief) (repeatable)")
@@ -67,9 +70,9 @@ def load_from_args(args):
         parts["controller"] = {"kind": args.controller}
     if getattr(args, "estimator", None):
         parts["estimator"] = {"kind": args.estimator}
-    sets = []
+    sets = [f"vehicle.preset={json.dumps(args.vehicle)}"] if getattr(args, "vehicle", None) else []
     if getattr(args, "compensation", None) or getattr(args, "profile", None) or getattr(args, "estimator_profile", None):
-        base = load_config(args.config, list(args.set), parts=parts)  # the kinds, --set included
+        base = load_config(args.config, [*sets, *args.set], parts=parts)  # the kinds, --set included
         controller = base.controller
         if getattr(args, "profile", None):
             sets += profile_sets(controller.kind, args.profile)

@@ -20,6 +20,8 @@ from driftlab.experiments.equilibrium import equilibrium
 
 Z_DF, Z_DR, Z_KAPPA, Z_TF, Z_TR = 0, 1, 2, 6, 7
 """Entries of the full unknown vector: steering angles (rad), four slip ratios, axle torques (N m)."""
+KAPPA_STARTS = (0.0, 0.05, 0.1, 0.2, 0.4)
+"""First iterates of the driven wheels' slip ratio for a drivetrain without the 4WD-4WS split (a drift spins them)."""
 
 
 def _wheels(z, state, geom, tire, Fz, r, fr, veps):
@@ -93,12 +95,14 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
     beta0 = math.radians(guess["beta_deg"]) if "beta_deg" in guess else math.radians(beta_deg)
     best = None
     T_tot = guess.get("torque_f", 0.0) + guess.get("torque_r", 0.0)
-    for share in (splits if dt.full else (None,)):
+    starts = [(share, 0.0) for share in splits] if dt.full else [(None, k) for k in KAPPA_STARTS]
+    for share, kappa0 in starts:
         if dt.full:
             z0 = [math.radians(guess["delta_f_deg"]), math.radians(guess["delta_r_deg"]), 0.0, 0.0, 0.0, 0.0,
                   share * T_tot, (1 - share) * T_tot]
-        else:
-            z0 = [math.radians(guess.get("delta_f_deg", 0.0)), 0.0, 0.0, 0.0, 0.0, 0.0,
+        else:  # a drift's driven wheels spin: started at slip ratios kappa0
+            kf, kr = (kappa0 if dt.driven[FRONT] else 0.0), (kappa0 if dt.driven[REAR] else 0.0)
+            z0 = [math.radians(guess.get("delta_f_deg", 0.0)), 0.0, kf, kf, kr, kr,
                   guess.get("torque_f", 0.0), guess.get("torque_r", 0.0)]
         x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
         sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
@@ -113,7 +117,7 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
                 "residual": float(max(abs(x) for x in sol.fun))}
         if beta_free:
             cand.update({"beta_deg": math.degrees(sol.x[-1]), "beta_requested_deg": beta_deg})
-        key = (not ok, max(util))
+        key = (not ok, abs(cand.get("beta_deg", beta_deg) - beta_deg), max(util))
         if best is None or key < best[0]:
             best = (key, cand)
     out = best[1]

@@ -1,0 +1,111 @@
+"""Vehicle presets: a published car as the config tables it sets (``--vehicle NAME``, ``[vehicle] preset``). Not in the
+paper, whose car is the default (``paper``). ``driftlab vehicles`` lists them with their sources; docs/vehicles.md.
+
+A preset is a registered function returning ``{section: {key: value}}`` for [vehicle], [tire], [mpc] and [limits],
+and ``{"plant": {kind: {key: value}}}`` for the plant kinds it fits (applied when that kind is chosen). Values given
+in the config file or by ``--set`` win over the preset's. The limits that are absolute numbers in the paper's config
+(rate bounds in N/s, limits in m, rad/s, the double-track plant's wheel inertia, motor and steering limits) follow
+the car by :func:`froude_scaled`, unless the source gives them.
+"""
+
+from __future__ import annotations
+
+import math
+
+from driftlab.config import LimitsParams, MPCParams, VehicleParams
+from driftlab.errors import ConfigError
+from driftlab.registry import Registry
+
+VEHICLES = Registry("vehicle preset", "a function returning the config tables of a published car")
+"""The presets by name; :attr:`Kind.doc` is the source."""
+
+
+def froude_scaled(m: float, L: float, r: float) -> dict:
+    """The paper's absolute limits carried to a car of mass ``m`` (kg), wheelbase ``L`` (m) and wheel radius ``r`` (m)
+    by dynamic similarity (equal Froude number v^2 / (g L), equal g; not in the paper, docs/vehicles.md): lengths
+    scale by l = L / L_paper, times by sqrt(l), forces by m / m_paper, so N/s by (m / m_paper) / sqrt(l), torques
+    by force times r / r_paper, wheel inertia by m r^2."""
+    from driftlab.plants.double_track import DoubleTrackParams
+
+    paper, mp, lp, pp = VehicleParams(), MPCParams(), LimitsParams(), DoubleTrackParams()
+    ell, force = L / paper.L, m / paper.m
+    time, rr = math.sqrt(ell), r / paper.r
+    return {
+        "mpc": {"dFX_max": mp.dFX_max * force / time, "dFY_max": mp.dFY_max * force / time},
+        "limits": {"e_d_max": lp.e_d_max * ell, "v_min": lp.v_min * time, "omega_max": lp.omega_max / time},
+        "plant": {"double-track": {
+            "wheel_inertia": pp.wheel_inertia * force * rr * rr, "torque_max": pp.torque_max * force * rr,
+            "steer_rate_max": pp.steer_rate_max / time, "steer_tau": pp.steer_tau * time, "motor_tau": pp.motor_tau * time,
+            "drag_coefficient_area": pp.drag_coefficient_area * ell * ell, "h_cg": pp.h_cg * ell,
+            "track_f": pp.track_f * ell, "track_r": pp.track_r * ell, "tire": "section"}},
+    }
+
+
+def _merge(base: dict, top: dict) -> dict:
+    """``base`` with ``top``'s tables merged over it, one level of tables deep (plant: per kind)."""
+    out = {k: dict(v) for k, v in base.items()}
+    for section, table in top.items():
+        if section == "plant":
+            out["plant"] = {kind: {**base.get("plant", {}).get(kind, {}), **t} for kind, t in
+                            {**base.get("plant", {}), **table}.items()}
+        else:
+            out[section] = {**out.get(section, {}), **table}
+    return out
+
+
+@VEHICLES.register("paper", dict, doc="Xiao et al., the paper's Table 2: the 4WD-4WS sedan, tyre eq. 2 "
+                                      "(the defaults; the double-track plant's MF 5.2 .tir)")
+def paper() -> dict:
+    return {}
+
+
+@VEHICLES.register("rwd-sedan", dict, doc="Hindiyeh & Gerdes, J. Dyn. Sys. Meas. Control 136 (2014) 051015, vehicle "
+                                          "P1 on gravel: m 1724 kg, Iz 1300 kg m^2, a 1.35 m, b 1.15 m, Fiala tyre "
+                                          "C_alpha 120 / 175 kN/rad, mu 0.55; rear-driven, front-steered")
+def rwd_sedan() -> dict:
+    veh = {"m": 1724.0, "Iz": 1300.0, "a": 1.35, "b": 1.15, "mu": 0.55, "drivetrain": "rwd-fws"}
+    own = {"vehicle": veh, "tire": {"kind": "fiala", "C_alpha_f": 120000.0, "C_alpha_r": 175000.0}}
+    return _merge(froude_scaled(veh["m"], veh["a"] + veh["b"], VehicleParams().r), own)
+
+
+F1TENTH = {"m": 3.74, "Iz": 0.04712, "a": 0.15875, "b": 0.17145, "mu": 1.0489, "C_Sf": 4.718, "C_Sr": 5.4562,
+           "h_cg": 0.074}
+"""The F1TENTH car's published single-track parameters (f1tenth_gym's defaults; O'Kelly et al., F1TENTH: an
+open-source evaluation environment, NeurIPS 2019 competition track, 2020): kg, kg m^2, m, -, 1/rad (F_y = mu C_S F_z
+alpha), m."""
+
+
+@VEHICLES.register("rc-10", dict, doc="F1TENTH 1/10-scale car (f1tenth_gym parameters, O'Kelly et al. 2020): m 3.74 kg, "
+                                      "Iz 0.04712 kg m^2, a 0.15875 m, b 0.17145 m, mu 1.0489, C_S 4.718 / 5.4562 1/rad "
+                                      "as a Fiala tyre, h_cg 0.074 m; wheel radius 0.05 m and track 0.27 m estimated; "
+                                      "the 4WD-4WS actuation is the paper's")
+def rc_10() -> dict:
+    p = F1TENTH
+    veh = {"m": p["m"], "Iz": p["Iz"], "a": p["a"], "b": p["b"], "mu": p["mu"], "r": 0.05}
+    v = VehicleParams(**veh)
+    tire = {"kind": "fiala", "C_alpha_f": p["mu"] * p["C_Sf"] * v.Fz_f, "C_alpha_r": p["mu"] * p["C_Sr"] * v.Fz_r}
+    own = {"vehicle": veh, "tire": tire, "plant": {"double-track": {"h_cg": p["h_cg"], "track_f": 0.27, "track_r": 0.27}}}
+    return _merge(froude_scaled(v.m, v.L, v.r), own)
+
+
+def preset_tables(name: str) -> dict:
+    """The tables of preset ``name`` (ConfigError naming the known ones if there is none)."""
+    if not isinstance(name, str) or name not in VEHICLES:
+        raise ConfigError(f"vehicle.preset = {name!r}: unknown vehicle preset; known: {', '.join(VEHICLES.names())}")
+    return VEHICLES[name].build()
+
+
+def apply_preset(data: dict, plant_kind: str) -> None:
+    """Put the tables of ``data``'s ``[vehicle] preset`` under ``data``'s own values (in place; the key removed)."""
+    vehicle = data.get("vehicle")
+    if not isinstance(vehicle, dict) or "preset" not in vehicle:
+        return
+    tables = preset_tables(vehicle.pop("preset"))
+    for section, table in tables.items():
+        if section == "plant":
+            table = table.get(plant_kind, {})
+            if not table:
+                continue
+        given = data.get(section, {})
+        if isinstance(given, dict):
+            data[section] = {**table, **given}
