@@ -11,8 +11,8 @@ import pytest
 
 from driftlab.config import load_config
 from driftlab.errors import ConfigError
+from driftlab.experiments.drive_equilibrium import steady_balance_error
 from driftlab.experiments.equilibrium import equilibrium
-from driftlab.plants.nominal import NominalPlant, nominal_forces
 
 P1 = ["vehicle.m=1724", "vehicle.Iz=1300", "vehicle.a=1.35", "vehicle.b=1.15", "vehicle.mu=0.55",
       'vehicle.drivetrain="rwd-fws"', "tire.B_f=-21.6", "tire.C_f=1.3", "tire.B_r=-26.8", "tire.C_r=1.3"]
@@ -20,25 +20,12 @@ P1 = ["vehicle.m=1724", "vehicle.Iz=1300", "vehicle.a=1.35", "vehicle.b=1.15", "
 FIALA = ['tire.kind="fiala"', "tire.C_alpha_f=120000", "tire.C_alpha_r=175000"]
 
 
-def balance_error(cfg, eq) -> float:
-    """Largest of the three balances' errors through the nominal plant's axles, as a share of m v^2 / R."""
-    veh = cfg.vehicle
-    R, v = eq["radius"], eq["speed"]
-    beta, omega = math.radians(eq["beta_deg"]), v / R
-    FXf, FXr, FYf, FYr, _, _ = nominal_forces(beta, omega, v, math.radians(eq["delta_f_deg"]),
-                                              math.radians(eq["delta_r_deg"]), eq["torque_f"], eq["torque_r"],
-                                              NominalPlant(veh, cfg.tire)._P)
-    Fn = veh.m * v * v / R
-    return max(abs(FXf + FXr + Fn * math.sin(beta)), abs(FYf + FYr - Fn * math.cos(beta)),
-               abs(veh.a * FYf - veh.b * FYr) / veh.L) / abs(Fn)
-
-
 @pytest.mark.parametrize("tire", [[], FIALA], ids=["mf", "fiala"])
 def test_rwd_drift_of_the_p1_car_balances_with_the_rear_on_its_friction_circle(tire):
     cfg = load_config(None, P1 + tire)
     eq = equilibrium(cfg, 14.23, 8.54, -20.0)
     assert eq["delta_r_deg"] == 0.0 and eq["torque_f"] == 0.0 and eq["torque_r"] > 0
-    assert balance_error(cfg, eq) < 1e-3
+    assert steady_balance_error(cfg, eq) < 1e-3
     assert eq["util_r"] == pytest.approx(1.0, abs=1e-9)  # the drive force sets the rear's lateral capacity
     assert -23.0 < eq["beta_deg"] < -19.0  # a drift, counter-steered
     assert eq["delta_f_deg"] < 0 < eq["radius"]
@@ -62,7 +49,7 @@ def test_front_steered_drivetrains_balance_with_the_rear_unsteered(drivetrain, b
     assert eq["delta_r_deg"] == 0.0
     if drivetrain == "fwd-fws":
         assert eq["torque_r"] == 0.0
-    assert balance_error(cfg, eq) < 1e-3
+    assert steady_balance_error(cfg, eq) < 1e-3
 
 
 def test_the_sideslip_refusal_honours_the_drivetrain():

@@ -163,3 +163,20 @@ def drivetrain_equilibrium(cfg, dt: Drivetrain, radius: float, speed: float, bet
                 "beta_requested_deg": beta_deg, "omega": speed / radius, "split": float("nan"),
                 "drivetrain": dt.name})
     return out
+
+
+def steady_balance_error(cfg, eq: dict) -> float:
+    """The largest error of a steady circle's closed-form balances (total force m v^2 / R perpendicular to the
+    velocity, no yaw moment) with the forces the nominal plant's own axles give at ``eq``'s state and inputs (the
+    truth ``cfg.vehicle``, ``cfg.tire``), as a share of m v^2 / R: the check of an equilibrium, not its solver."""
+    from driftlab.plants.nominal import NominalPlant, nominal_forces
+
+    veh = cfg.vehicle
+    R, v = eq["radius"], eq["speed"]
+    beta = math.radians(eq["beta_deg"])
+    FXf, FXr, FYf, FYr, _, _ = nominal_forces(beta, v / R, v, math.radians(eq["delta_f_deg"]),
+                                              math.radians(eq["delta_r_deg"]), eq["torque_f"], eq["torque_r"],
+                                              NominalPlant(veh, cfg.tire).model_params)
+    Fn = veh.m * v * v / R
+    return max(abs(FXf + FXr + Fn * math.sin(beta)), abs(FYf + FYr - Fn * math.cos(beta)),
+               abs(veh.a * FYf - veh.b * FYr) / veh.L) / abs(Fn)

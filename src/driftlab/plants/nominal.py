@@ -88,6 +88,11 @@ class NominalPlant:
     def extra_columns(self) -> dict[str, float]:
         return {}
 
+    @property
+    def model_params(self) -> np.ndarray:
+        """The parameters as the kernels take them (indices ``P_*`` of this module); read only."""
+        return self._P
+
 
 @jit
 def nominal_forces(beta: float, omega: float, v: float, delta_f: float, delta_r: float, torque_f: float,
