@@ -22,9 +22,22 @@ from driftlab.paths import PATHS
 from driftlab.plants import PLANTS
 
 PKG = Path(driftlab.__file__).resolve().parent
-GENERIC = ("sim.py", "sweep.py", "parallel.py", "results.py", "gym.py", *(f"fmu/{p.name}" for p in (PKG / "fmu").glob("*.py")))
-"""The generic layers (issue 20's acceptance list)."""
-NAMING_NO_KIND = (*GENERIC, "cli/run.py", "cli/export_fmu.py", "cli/common.py", "experiments/reproduce.py")
+
+
+def modules_of(*names: str) -> tuple[str, ...]:
+    """Each name's module file (``sim`` -> sim.py) or, where it is a package, every module of it (relative paths)."""
+    out = []
+    for name in names:
+        if (PKG / f"{name}.py").is_file():
+            out.append(f"{name}.py")
+        else:
+            out += sorted(p.relative_to(PKG).as_posix() for p in (PKG / name).rglob("*.py"))
+    return tuple(out)
+
+
+GENERIC = modules_of("sim", "sweep", "parallel", "results", "gym", "fmu")
+"""The generic layers (issue 20's acceptance list), as modules or packages: a module split into a package stays checked."""
+NAMING_NO_KIND = (*GENERIC, *modules_of("cli/run", "cli/export_fmu", "cli/common", "experiments/reproduce"))
 """Modules that must not compare with a kind's name (the generic layers, and the places issue 20 found doing it)."""
 SHARED = {"driftlab.control", "driftlab.control.base", "driftlab.control.reference", "driftlab.plants",
           "driftlab.plants.base"}
