@@ -32,17 +32,18 @@ from driftlab.config import Params, param
 from driftlab.estimators import ESTIMATORS
 from driftlab.kernels import jit
 from driftlab.models.bicycle import axle_velocity_angles
+from driftlab.registry import Column
 from driftlab.signals import ActuatorCommand, FrictionEstimate, Measurement
-from driftlab.tires.simple_mf import axle_body_force, peak_slip
+from driftlab.tires.axle import axle_force, peak_slip
 
 MU_MIN, MU_MAX = 0.05, 3.0
 """The estimate is held within these (the range of vehicle.mu: a road that still grips, at most 3)."""
 DMU = 1e-4
 """Step of the central difference of h in mu."""
 
-F_M, F_IZ, F_A, F_B, F_FZF, F_FZR, F_BF, F_CF, F_BR, F_CR, F_R = range(11)
-"""Indices of the belief vector the kernels take: m kg, Iz kg m^2, a, b m, static axle loads N, (B, C) per
-axle of eq. 2, wheel radius m."""
+F_M, F_IZ, F_A, F_B, F_FZF, F_FZR, F_KF, F_P1F, F_P2F, F_KR, F_P1R, F_P2R, F_R = range(13)
+"""Indices of the belief vector the kernels take: m kg, Iz kg m^2, a, b m, static axle loads N, each axle's tyre
+as :mod:`driftlab.tires.axle` takes it (kind code, p1, p2: B, C of eq. 2 for mf), wheel radius m."""
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,10 @@ def generalized_forces(beta: float, omega: float, v: float, delta_f: float, delt
     """h of the module doc: (lateral N, yaw moment N m, longitudinal N) of eq. 1 under the belief's axle forces
     (eq. 2 at eq. 3's slip, each axle at its own mu: the gate's Jacobian moves only the excited axles)."""
     theta_f, theta_r = axle_velocity_angles(beta, omega, v, P[F_A], P[F_B])  # eq. 3
-    FXf, FYf, _ = axle_body_force(delta_f, torque_f, theta_f - delta_f, P[F_FZF], mu_f, P[F_BF], P[F_CF], P[F_R])
-    FXr, FYr, _ = axle_body_force(delta_r, torque_r, theta_r - delta_r, P[F_FZR], mu_r, P[F_BR], P[F_CR], P[F_R])
+    FXf, FYf, _ = axle_force(int(P[F_KF]), delta_f, torque_f, theta_f - delta_f, P[F_FZF], mu_f, P[F_P1F], P[F_P2F],
+                             P[F_R])
+    FXr, FYr, _ = axle_force(int(P[F_KR]), delta_r, torque_r, theta_r - delta_r, P[F_FZR], mu_r, P[F_P1R], P[F_P2R],
+                             P[F_R])
     FX, FY = FXf + FXr, FYf + FYr
     cb, sb = math.cos(beta), math.sin(beta)
     return FY * cb - FX * sb, P[F_A] * FYf - P[F_B] * FYr, FX * cb + FY * sb
@@ -82,8 +85,8 @@ def friction_update(mu: float, var: float, y: np.ndarray, r_var: np.ndarray, bet
     the mean state (beta rad, omega rad/s, v m/s) under the command held; (mu, variance, excited axles: bit 0
     front, bit 1 rear). ``gate``: the share of each axle's peak slip its |alpha| must reach."""
     theta_f, theta_r = axle_velocity_angles(beta, omega, v, P[F_A], P[F_B])
-    ex_f = abs(theta_f - delta_f) >= gate * peak_slip(P[F_BF], P[F_CF])
-    ex_r = abs(theta_r - delta_r) >= gate * peak_slip(P[F_BR], P[F_CR])
+    ex_f = abs(theta_f - delta_f) >= gate * peak_slip(int(P[F_KF]), P[F_FZF], mu, P[F_P1F], P[F_P2F])
+    ex_r = abs(theta_r - delta_r) >= gate * peak_slip(int(P[F_KR]), P[F_FZR], mu, P[F_P1R], P[F_P2R])
     if not (ex_f or ex_r):
         return mu, var, 0
     h = generalized_forces(beta, omega, v, delta_f, delta_r, torque_f, torque_r, mu, mu, P)
@@ -112,8 +115,8 @@ class FrictionEstimator:
         self.T = float(T)
         self.p = params
         self.mu0 = float(veh.mu)
-        (Bf, Cf), (Br, Cr) = tire.axle(False), tire.axle(True)
-        self.P = np.array((veh.m, veh.Iz, veh.a, veh.b, veh.Fz_f, veh.Fz_r, Bf, Cf, Br, Cr, veh.r), dtype=float)
+        self.P = np.array((veh.m, veh.Iz, veh.a, veh.b, veh.Fz_f, veh.Fz_r, *tire.axle_tire(False), *tire.axle_tire(True),
+                           veh.r), dtype=float)
         self._sd = tuple(float(s) for s in sd)  # x, y, psi, beta, omega, v
         self._model_sd = params.model_sd * veh.m * veh.g
         self.q = params.mu_rate ** 2 * self.T
@@ -155,7 +158,15 @@ class FrictionEstimator:
         return {"mu_est": self.mu, "mu_sd": math.sqrt(self.var), "mu_excited": float(self.excited)}
 
 
-@ESTIMATORS.register("friction", FrictionParams,
+COLUMNS = (
+    Column("mu_est", "-", "estimated road mu the controller used on this step"),
+    Column("mu_sd", "-", "standard deviation of mu_est (its band: +-2 mu_sd)"),
+    Column("mu_excited", "-", "axles past the excitation gate on this step: bit 0 front, bit 1 rear"),
+)
+"""The columns kind friction adds to a run (docs/identification.md)."""
+
+
+@ESTIMATORS.register("friction", FrictionParams, columns=COLUMNS,
                      doc="not in the paper: the road's mu online, eq. 1's forces from the measured motion against the "
                          "belief's eq. 2 at and near the limit (EKF of a random-walk mu, excitation gate; "
                          "docs/identification.md); the state passes as measured")

@@ -14,10 +14,14 @@ from __future__ import annotations
 from driftlab.config import RoadParams
 from driftlab.errors import ConfigError
 from driftlab.paths.base import ArcSchedule, ReferencePath
+from driftlab.registry import Column
 from driftlab.signals import ActuatorCommand, Measurement
 
 MU_COLUMN = "mu_road"
 """The column of the true road mu applied over each step (written where [road] mu is given)."""
+ROAD_COLUMN = Column(MU_COLUMN, "-", "true road mu applied over the step, the section's at the car's position at its "
+                     "start (where [road] mu is given; not in the paper)")
+"""Declared by each plant kind that can be put on a road (its ``set_road_mu``)."""
 
 
 def road_schedule(road: RoadParams, path: ReferencePath) -> ArcSchedule:
