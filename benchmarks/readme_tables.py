@@ -232,6 +232,22 @@ def _signed(x, spec: str = ".3f") -> str:
     return text.lstrip("-") if float(text) == 0.0 else text.replace("-", "−")
 
 
+def block_speed_auto() -> str:
+    """Issue 22's friction-limited speed profile case (benchmarks/speed_profile_runs.py, docs/paths.md)."""
+    d = _load("speed_profile.json")
+    out = ["| controller | plant | result | max\\|e_d\\| [m] | RMS e_d [m] | top speed driven [m/s] | sqrt(mu g R) [m/s] |",
+           "|---|---|---|---|---|---|---|"]
+    for r in d["rows"]:
+        if r["status"] == "refused":
+            out.append(f"| {r['controller']} | {r['plant']} | refused: {r['reason'].split(': ', 1)[1]} | — | — | — | — |")
+            continue
+        res = "ok" if r["status"] == "ok" else stopped(r)
+        out.append(f"| {r['controller']} | {r['plant']} | {res} | {f3(r['max_abs_lateral_error'])} | "
+                   f"{f3(r['rms_lateral_error'])} | {r['v_max_driven']:.2f} | {r['v_limit']:.2f} |")
+    return "\n".join(out) + (f"\n\nThe plan's top speed: {d['v_plan_max']:.3f} m/s on the R {d['radius']:g} m circle "
+                             f"whose file asks {d['v_file']:g} m/s.")
+
+
 def block_sideslip_circle_spiral() -> str:
     """Issue 10's circle30 and spiral cases (benchmarks/sideslip_runs.py --only circle, docs/sideslip-mpc.md)."""
     out = ["| case | controller | status | max abs e_d [m] | RMS e_d [m] | steady e_d [m] | steady β − β_ref [°] | "
@@ -793,6 +809,7 @@ BLOCKS = {
     "ablation": block_ablation,
     "validation": block_validation,
     "paths": block_paths,
+    "speed-auto": block_speed_auto,
     "speed": block_speed,
     "speed-compiled": block_speed_compiled,
     "bench-breakdown": block_bench_breakdown,

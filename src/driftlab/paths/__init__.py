@@ -42,6 +42,7 @@ def build_path(part) -> ReferencePath:
     path = PATHS[part.kind].build(part.params)
     if isinstance(part.params, kinds.PathParams):
         path = kinds.with_drift_sections(path, part.params)
+        path = kinds.with_speed_plan(path, part.params)
     return path
 
 

@@ -255,8 +255,16 @@ class ReferencePath:
         :meth:`kappa` gives it (no interpolation): the MPC's curvature preview."""
         return np.array([self.kappa(s + d) for d in np.atleast_1d(np.asarray(ds, dtype=float))])
 
+    speed = None
+    """Not in the paper: the friction-limited speed profile of ``[path] speed = "auto"``
+    (:class:`driftlab.paths.speed.SpeedProfile`); None: the profile the path was given."""
+
     def v_ref(self, s: float) -> float | None:
         """Reference speed at ``s``, m/s; None where the path has no speed profile ([scenario] v_ref applies)."""
+        return self.given_v_ref(s) if self.speed is None else self.speed.at(s)
+
+    def given_v_ref(self, s: float) -> float | None:
+        """The speed profile the path was given at ``s`` (a waypoint file's ``v`` column), m/s; None: none."""
         return None
 
     def v_ref_ahead(self, s: float, ds) -> np.ndarray | None:
@@ -500,11 +508,8 @@ class MirroredPath(ReferencePath):
     def kappa_ahead(self, s: float, ds) -> np.ndarray:
         return -self.inner.kappa_ahead(s, ds)
 
-    def v_ref(self, s: float) -> float | None:
+    def given_v_ref(self, s: float) -> float | None:
         return self.inner.v_ref(s)
-
-    def v_ref_ahead(self, s: float, ds) -> np.ndarray | None:
-        return self.inner.v_ref_ahead(s, ds)
 
     def project(self, x: float, y: float, s_guess: float) -> Projection:
         p = self.inner.project(x, -y, s_guess)

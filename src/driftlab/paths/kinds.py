@@ -34,6 +34,19 @@ class PathParams(Params):
     beta: list[float] = param([], "deg", "not in the paper: the sideslip sideslip-mpc holds in each section's left "
                               "turns, mirrored in right turns (0: grip); empty: the controller's beta_ref everywhere",
                               ge=-60, le=60)
+    speed: str = param("given", "-", "not in the paper: given: the speed profile as given (a waypoint file's v "
+                       "column, else [scenario] v_ref) | auto: the fastest profile the road allows under it "
+                       "(docs/paths.md, eq. P1-P4)", choices=("given", "auto"))
+    speed_mu: float = param(1.0, "-", "not in the paper: the road friction the auto speed plan assumes (its own "
+                            "assumption: the paper's dry road; set it to the road you believe)", gt=0, le=2)
+    speed_share: float = param(1.0, "-", "not in the paper: share of speed_mu g the auto plan uses of the friction "
+                               "circle (1: the limit itself)", gt=0, le=1)
+    speed_max: float = param(0.0, "m/s", "not in the paper: the auto plan's cap where the path gives no speed "
+                             "(0: none; then a waypoint file's v column must cap it)", ge=0, le=150)
+    speed_a_drive: float = param(0.0, "m/s^2", "not in the paper: the auto plan's drive limit (0: the friction "
+                                 "circle only)", ge=0, le=50)
+    speed_a_brake: float = param(0.0, "m/s^2", "not in the paper: the auto plan's braking limit (0: the friction "
+                                 "circle only)", ge=0, le=50)
 
 
 def with_drift_sections(path: ReferencePath, p: PathParams) -> ReferencePath:
@@ -52,6 +65,23 @@ def with_drift_sections(path: ReferencePath, p: PathParams) -> ReferencePath:
         path.drift = DriftProfile(p.beta_from, p.beta, steps=True, period=path.length if path.closed else None)
     except ValueError as e:
         raise ConfigError(f"path.beta_from: {e}") from None
+    return path
+
+
+def with_speed_plan(path: ReferencePath, p: PathParams) -> ReferencePath:
+    """``path`` with the friction-limited speed profile of :mod:`driftlab.paths.speed` when ``[path] speed`` is
+    ``auto`` (capped by the profile the path was given, else by ``speed_max``), checked."""
+    if p.speed != "auto":
+        return path
+    from driftlab.paths.speed import plan
+
+    given = path.v_ref(0.0) is not None
+    if not given and p.speed_max <= 0:
+        raise ConfigError("path.speed = \"auto\" needs a cap: a waypoint file's v column or path.speed_max (m/s)")
+    cap = path.v_ref if given else (lambda s: p.speed_max)
+    cap_max = p.speed_max if not given else max(cap(x) for x in np.linspace(0.0, min(path.extent(), 1e4), 200))
+    length = path.length if math.isfinite(path.length) else cap_max * path.default_duration + 100.0
+    path.speed = plan(path, cap, p.speed_mu, p.speed_share, p.speed_a_drive, p.speed_a_brake, length)
     return path
 
 

@@ -183,7 +183,7 @@ class SplinePath(LappedPath):
         k[beyond] = 0.0
         return k
 
-    def v_ref(self, s: float) -> float | None:
+    def given_v_ref(self, s: float) -> float | None:
         if self._v is None:
             return None
         if self.closed:
