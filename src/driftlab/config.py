@@ -260,6 +260,7 @@ class Config:
                 raise ConfigError(f"[{part}] params of kind {kind.name!r} must be a {kind.params.__name__}")
             if kind.check is not None:
                 kind.check(self)
+        check_unread(self)
 
     def replace(self, **sections: Any) -> "Config":
         """A copy with whole sections replaced (each a dataclass of its kind)."""
@@ -275,6 +276,38 @@ class Config:
         c = self.controller
         return self.replace(controller=dataclasses.replace(
             c, vehicle=dataclasses.replace(c.vehicle, **veh), tire=dataclasses.replace(c.tire, **tire)))
+
+
+SHARED_TABLES = ("mpc", "allocation")
+"""Tables that several kinds read a part of (the MPC's, the lower layer's): each kind declares what it reads
+(its registration's ``sections``), and a key none of a config's kinds reads may not be set."""
+
+
+def _default(f: dataclasses.Field) -> Any:
+    return f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+
+
+def check_unread(cfg: Config) -> None:
+    """ConfigError (one line) when a key of a :data:`SHARED_TABLES` table differs from its default while none of
+    the config's kinds reads it: it would be ignored, or (a kind holding its own value) silently overridden."""
+    regs = _part_registries()
+    kinds = {part: regs[part][getattr(cfg, part).kind] for part in PARTS}
+    for section in SHARED_TABLES:
+        obj = getattr(cfg, section)
+        for f in fields(obj):
+            dotted, value = f"{section}.{f.name}", getattr(obj, f.name)
+            if value == _default(f) or any(k.reads(dotted) for k in kinds.values()):
+                continue
+            ctrl = kinds["controller"]
+            own = (ctrl.replaces or {}).get(dotted)
+            why = (f"controller kind {ctrl.name!r} reads its own {own} (now {_value_of(cfg, own)!r}): set that instead"
+                   if own else f"controller kind {ctrl.name!r} does not read it")
+            raise ConfigError(f"{dotted} = {value!r} does not apply: {why}")
+
+
+def _value_of(cfg: Config, dotted: str) -> Any:
+    obj, name = _owner(cfg, dotted)
+    return getattr(obj, name)
 
 
 def _names(cls: type) -> set[str]:

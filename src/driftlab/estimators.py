@@ -340,7 +340,8 @@ KALMAN_COLUMNS = (
 )
 
 
-@ESTIMATORS.register("kalman", KalmanParams, profiles=PROFILES, columns=KALMAN_COLUMNS, sections=("measurement", "mpc"),
+@ESTIMATORS.register("kalman", KalmanParams, profiles=PROFILES, columns=KALMAN_COLUMNS,
+                     sections=("measurement", "mpc.T", "mpc.dFX_max", "mpc.dFY_max"),
                      doc="not in the paper: extended Kalman filter on the planar kinematics, R from [measurement], "
                          "process noise from the force-rate bounds (docs/estimator.md)")
 def build_kalman(cfg, params: KalmanParams) -> KalmanFilter:

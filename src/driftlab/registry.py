@@ -14,7 +14,11 @@ gym, FMU) read the declarations, never the name:
 
 - ``columns``: the run's columns it writes, each a :class:`Column` with unit and meaning
   (docs/columns.md is generated from them, :mod:`driftlab.columns`);
-- ``sections``: the config sections it reads besides its own table (e.g. ``("mpc", "allocation")``);
+- ``sections``: the config sections (``"mpc"``) or single keys (``"mpc.T"``) it reads besides its own table; a
+  key of a shared table (:data:`driftlab.config.SHARED_TABLES`) that no part of a config reads is refused when it
+  is set (:func:`driftlab.config.check_unread`);
+- ``replaces``: ``{shared key: own key}`` where its own table holds the value (``{"mpc.compensation":
+  "controller.compensation"}``: sideslip-mpc's own defaults; ``--compensation`` sets the key that owns it);
 - ``profiles``: named parameter sets (not its defaults), ``--profile``;
 - ``capabilities``: named traits the generic layers ask for (:data:`CAPABILITIES`).
 
@@ -69,6 +73,23 @@ class Kind:
     """Config sections it reads besides its own table (e.g. a controller's ``mpc``, a plant's ``tire``)."""
     capabilities: frozenset[str] = frozenset()
     """Names from :data:`CAPABILITIES`."""
+    replaces: dict[str, str] | None = None
+    """``{shared dotted key: key of its own table}`` for what it holds in its own table instead."""
+
+    def reads(self, dotted: str) -> bool:
+        """Whether ``section.key`` is among what :attr:`sections` declares it reads (and its own table does not
+        replace)."""
+        if dotted in (self.replaces or {}):
+            return False
+        return dotted.split(".", 1)[0] in self.sections or dotted in self.sections
+
+    def owner_of(self, dotted: str) -> str | None:
+        """The dotted key that holds ``dotted``'s value for this kind: its own table's where it replaces it,
+        ``dotted`` where it reads it, None where it does not."""
+        own = (self.replaces or {}).get(dotted)
+        if own is not None:
+            return own
+        return dotted if self.reads(dotted) else None
 
     def has(self, capability: str) -> bool:
         """Whether the kind declares ``capability`` (one of :data:`CAPABILITIES`)."""
@@ -113,7 +134,7 @@ class Registry:
 
     def register(self, name: str, params: type, doc: str, check: Callable[[Any], None] | None = None,
                  profiles: dict[str, dict[str, Any]] | None = None, columns: Iterable[Column] = (),
-                 sections: Iterable[str] = (), capabilities: Iterable[str] = ()):
+                 sections: Iterable[str] = (), capabilities: Iterable[str] = (), replaces: dict[str, str] | None = None):
         """Decorator: register the decorated factory as kind ``name`` with what it declares (see the module doc)."""
         caps = frozenset(capabilities)
         unknown = caps - set(CAPABILITIES)
@@ -124,7 +145,8 @@ class Registry:
         def deco(build):
             if name in self._kinds:
                 raise ValueError(f"{self.part} kind {name!r} registered twice")
-            self._kinds[name] = Kind(name, params, build, doc, check, profiles, tuple(columns), tuple(sections), caps)
+            self._kinds[name] = Kind(name, params, build, doc, check, profiles, tuple(columns), tuple(sections), caps,
+                                     dict(replaces) if replaces else None)
             return build
 
         return deco

@@ -43,7 +43,8 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True,
                         "config's [estimator], none; kalman: docs/estimator.md)")
     p.add_argument("--compensation", choices=("none", "direct", "filtered"),
                    help="error compensation: mpc.compensation (default filtered), or the controller's own "
-                        "controller.compensation for a kind that has one (sideslip-mpc: default direct)")
+                        "controller.compensation for a kind that holds its own (sideslip-mpc: default direct); "
+                        "refused for a kind without one")
     p.add_argument("--profile", metavar="NAME",
                    help="a named parameter set of the controller kind (e.g. sideslip-mpc's 'reversal' for a "
                         "figure-8); applied before --set; recorded in config.toml as the values it sets")
@@ -77,7 +78,11 @@ def load_from_args(args):
             from driftlab.estimators import ESTIMATORS
 
             sets += ESTIMATORS.profile_sets(base.estimator.kind, args.estimator_profile, flag="--estimator-profile")
-        if getattr(args, "compensation", None):  # after the profiles: the flag wins; a kind with its own key takes it
-            section = "controller" if hasattr(controller.params, "compensation") else "mpc"
-            sets.append(f'{section}.compensation="{args.compensation}"')
+        if getattr(args, "compensation", None):  # after the profiles: the flag wins; the key that owns it for the kind
+            from driftlab.control import CONTROLLERS
+
+            key = CONTROLLERS[controller.kind].owner_of("mpc.compensation")
+            if key is None:
+                raise DriftlabInputError(f"--compensation: controller kind {controller.kind!r} has no error compensation")
+            sets.append(f'{key}="{args.compensation}"')
     return load_config(args.config, [*sets, *args.set], parts=parts)

@@ -91,13 +91,18 @@ class PaperControllerParams(Params):
 class HierarchicalController:
     """The paper's controller (eq. 4-20). Build once per run; call :meth:`step` every ``T`` seconds.
 
-    ``profile=True`` adds the wall time of each stage to the diagnostics (``driftlab bench``).
+    ``profile=True`` adds the wall time of each stage to the diagnostics (``driftlab bench``). ``preview`` and
+    ``saturation`` not given take :class:`PaperControllerParams`' defaults (the registered kind's); ``mpc``: [mpc]
+    as the kind reads it (None: ``cfg.mpc``); ``q``: the output weights (None: ``mpc.Q``).
     """
 
     name = "paper"
 
-    def __init__(self, cfg: Config, path: ReferencePath, profile: bool = False, preview: bool = False,
-                 mpc: MPCParams | None = None, q=None, saturation: str = "command"):
+    def __init__(self, cfg: Config, path: ReferencePath, profile: bool = False, preview: bool | None = None,
+                 mpc: MPCParams | None = None, q=None, saturation: str | None = None):
+        defaults = PaperControllerParams()  # the defaults live there only
+        preview = defaults.preview if preview is None else preview
+        saturation = defaults.saturation if saturation is None else saturation
         self.cfg = cfg
         self.path = path
         self.reference = Reference.of(cfg, path)  # speed, curvature, drift and yaw rate ahead: shared by every kind

@@ -7,11 +7,13 @@ so the drift angle is commanded instead of emerging from the model bias. What di
 from kind ``paper`` (docs/sideslip-mpc.md):
 
 - the error model has the e_beta row and the exact affine term of the linearization
-  (``mpc.affine_term`` forced on), so no model bias is left for the drift to come from;
+  (its own ``affine_term``, on), so no model bias is left for the drift to come from;
 - disturbance compensation with integral action: the raw one-step estimate d_k
-  (``compensation = "direct"``, eq. 17 with gamma = 1), which also integrates the
+  (its own ``compensation = "direct"``, eq. 17 with its own ``gamma = 1``), which also integrates the
   mismatch of the lower layer's per-axle tire belief against the road;
-- anti-windup for saturated steering (``mpc.anti_windup`` forced on by default);
+- anti-windup for saturated steering (its own ``anti_windup``, on);
+- these four keys are its own table's (with its own defaults): [mpc]'s ``compensation``, ``gamma``,
+  ``affine_term`` and ``anti_windup`` are refused for this kind when set, never silently overridden;
 - beta_ref along the path: ``beta_ref`` degrees in a left turn, mirrored in a right one,
   0 where |kappa| < ``kappa_straight``, moved at most ``beta_rate`` deg/s, so
   grip -> drift -> grip and a reversal are commanded as ramps; a path's drift profile (a
@@ -34,8 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from driftlab.config import Config, MPCParams, Params, param
-from driftlab.errors import ConfigError
+from driftlab.config import Config, Params, param
 from driftlab.control import CONTROLLERS
 from driftlab.control.hierarchical import MPC_COLUMNS, HierarchicalController
 from driftlab.control.mpc import HorizonReference
@@ -68,10 +69,19 @@ class SideslipParams(Params):
     beta_lead: float = param(0.0, "s", "beta_ref's target is read at the curvature v_r beta_lead ahead (0: where the "
                              "vehicle is; |beta_ref| / beta_rate centres a reversal's ramp on the curvature switch)", ge=0, le=10)
     preview: bool = param(True, "-", "the horizon sees kappa, beta_ref and omega_r ahead (false: frozen, as the paper)")
-    compensation: str = param("direct", "-", "error compensation (eq. 17-18) with gamma = 1 (integral action): direct, "
-                              "the raw d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
+    compensation: str = param("direct", "-", "error compensation (eq. 17-18; replaces mpc.compensation): direct, the raw "
+                              "d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
                               choices=("none", "direct", "filtered"))
-    anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers")
+    gamma: float = param(1.0, "-", "attenuation of the disturbance over the horizon (eq. 18; replaces mpc.gamma): 1, "
+                         "the disturbance accumulates over the whole horizon, or the action is not integral", gt=0, le=1)
+    affine_term: bool = param(True, "-", "the linearization's exact constant term (replaces mpc.affine_term): on, so no "
+                              "model bias is left for the drift to come from")
+    anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers "
+                              "(replaces mpc.anti_windup)")
+    saturation: str = param("command", "-", "torque of an axle at its steering limit, as the paper controller's "
+                            "controller.saturation: command (eq. 20 as written; what every result of "
+                            "docs/sideslip-mpc.md was measured with) | delivered-lateral | projected",
+                            choices=("command", "delivered-lateral", "projected"))
     tail_feedforward: bool = param(False, "-", "not in the paper: past the control horizon the predicted forces follow "
                                    "the centripetal force of the curvature ahead (rate-bounded as eq. 13) instead of "
                                    "being held at the last free step's (docs/derivations.md eq. 10.3)")
@@ -112,12 +122,8 @@ class SideslipController(HierarchicalController):
 
     def __init__(self, cfg: Config, path: ReferencePath, params: SideslipParams, profile: bool = False):
         self.params = params
-        if cfg.mpc.compensation != MPCParams.compensation and cfg.mpc.compensation != params.compensation:
-            raise ConfigError(f"mpc.compensation = {cfg.mpc.compensation!r} does not apply to sideslip-mpc, which takes "
-                              f"its own controller.compensation (now {params.compensation!r}): set that instead")
-        # gamma = 1: the disturbance accumulates over the whole horizon, or the action is not integral
-        mp = dataclasses.replace(cfg.mpc, affine_term=True, compensation=params.compensation,
-                                 anti_windup=params.anti_windup, gamma=1.0)
+        # its own table holds these (REPLACES): [mpc]'s are refused when set (driftlab.config.check_unread)
+        mp = dataclasses.replace(cfg.mpc, **{key.split(".")[1]: getattr(params, key.split(".")[1]) for key in REPLACES})
         q = (*cfg.mpc.Q, params.beta_weight)
         self.beta_star = math.radians(params.beta_ref)
         self.rate_step = math.radians(params.beta_rate) * cfg.mpc.T  # largest move of beta_ref per step
@@ -125,7 +131,7 @@ class SideslipController(HierarchicalController):
         accel = (yaw_feasible_accel(veh.a, veh.b, veh.Iz, cfg.mpc.dFY_max, cfg.mpc.T) if params.beta_accel_auto
                  else math.radians(params.beta_accel))
         self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
-        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q)
+        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q, saturation=params.saturation)
         if params.allocation_midstep:  # the command is held over [t, t + T]: eq. 3 aimed at its middle
             self._half_step = 0.5 * self.T
         Np = self.mp.Np
@@ -364,7 +370,12 @@ SIDESLIP_COLUMNS = (
 """The columns sideslip-mpc writes beyond (or, omega_r, other than) the paper controller's."""
 
 
+REPLACES = {f"mpc.{k}": f"controller.{k}" for k in ("compensation", "gamma", "affine_term", "anti_windup")}
+"""The keys of [mpc] whose value sideslip-mpc holds in its own table, with its own defaults."""
+
+
 @CONTROLLERS.register("sideslip-mpc", SideslipParams, profiles=PROFILES, capabilities=("drift-profile",),
+                      replaces=REPLACES,
                       columns=(*(c for c in (*REFERENCE_COLUMNS, *MPC_COLUMNS) if c.name != "omega_r"),
                                *SIDESLIP_COLUMNS),
                       sections=("mpc", "allocation", "scenario"),
