@@ -36,7 +36,7 @@ except ModuleNotFoundError as exc:
 
 from driftlab.config import Config, load_config, with_parts
 from driftlab.control import build_controller, lower_layer
-from driftlab.control.reference import KAPPA_STRAIGHT
+from driftlab.control.reference import KAPPA_STRAIGHT, Reference
 from driftlab.estimators import ESTIMATORS
 from driftlab.models.tracking import wrap_angle
 from driftlab.paths import PRESETS, build_path, table_for
@@ -219,6 +219,7 @@ class DriftEnv(gymnasium.Env):
                                      f"got {self.cfg.estimator.kind!r}")
         self.action_mode = action_mode
         self.path = build_path(self.cfg.path)
+        self._reference = Reference.of(self.cfg, self.path)
         self.T = self.cfg.mpc.T
         duration = episode_seconds or self.cfg.scenario.duration or self.path.default_duration
         self.max_steps = steps_for(duration, self.T)
@@ -326,8 +327,7 @@ class DriftEnv(gymnasium.Env):
         return star if kappa > 0.0 else -star
 
     def _v_ref(self, s: float) -> float:
-        v = self.path.v_ref(s)
-        return self.cfg.scenario.v_ref if v is None else v
+        return self._reference.speed(s)  # the reference every controller reads: a speed profile wins over v_ref
 
     def _observe(self, truth: Measurement) -> tuple[np.ndarray, str, dict[str, float]]:
         """Observation from the sensor's reading (held for the loop's next step), the true status and errors."""
