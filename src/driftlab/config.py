@@ -57,16 +57,30 @@ class VehicleParams(Params):
 
     SECTION = "vehicle"
 
-    m: float = param(1600.0, "kg", "vehicle mass", ge=1, le=1e5)
-    Iz: float = param(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis", ge=0.1, le=1e6)
+    m: float = param(1600.0, "kg", "vehicle mass (down to a 1/28-scale model car)", ge=0.05, le=1e5)
+    Iz: float = param(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis; its radius of gyration "
+                      "sqrt(Iz / m) must lie within RADIUS_OF_GYRATION of the wheelbase", gt=0, le=1e6)
     a: float = param(1.015, "m", "distance from the centre of gravity to the front axle", gt=0, le=20)
     b: float = param(1.895, "m", "distance from the centre of gravity to the rear axle", gt=0, le=20)
-    r: float = param(0.325, "m", "wheel (rolling) radius", ge=0.05, le=3)
+    r: float = param(0.325, "m", "wheel (rolling) radius", ge=0.005, le=3)
     mu: float = param(1.0, "-", "road adhesion coefficient (not in the paper's table)", gt=0, le=3)
     g: float = param(9.81, "m/s^2", "gravitational acceleration", gt=0)
     drivetrain: str = param("4wd-4ws", "-", "not in the paper (whose car is 4wd-4ws): which axles steer and which are "
                             "driven, 4wd-4ws | 4wd-fws | rwd-fws | fwd-fws (docs/drivetrains.md)",
                             choices=("4wd-4ws", "4wd-fws", "rwd-fws", "fwd-fws"))
+
+    RADIUS_OF_GYRATION = (0.1, 1.0)
+    """Not in the paper: the radius of gyration sqrt(Iz / m) over the wheelbase a + b that a car can have (cars of
+    every scale lie near 0.35: the paper's 0.34, Hindiyeh & Gerdes' P1 0.35, F1TENTH 0.34); outside it the mass
+    would lie at the centre of gravity or beyond a wheelbase from it."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        lo, hi = self.RADIUS_OF_GYRATION
+        k = math.sqrt(self.Iz / self.m) / self.L
+        if not lo <= k <= hi:
+            raise ConfigError(f"vehicle.Iz = {self.Iz:g} is not physical with vehicle.m = {self.m:g}: its radius of "
+                              f"gyration sqrt(Iz / m) is {k:.2f} wheelbases (a + b), allowed {lo:g} to {hi:g}")
 
     @property
     def L(self) -> float:
@@ -86,7 +100,7 @@ class VehicleParams(Params):
 
 @dataclass(frozen=True)
 class TireParams(Params):
-    """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2), one pair per axle.
+    """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2), one pair per axle, or the Fiala tyre.
 
     The paper gives one pair (B, C) for both axles; the per-axle split is not in the paper
     (``driftlab fit-tire`` fits each axle of a .tir tire)."""
@@ -98,9 +112,26 @@ class TireParams(Params):
     B_r: float = param(-11.52, "1/rad", "rear stiffness factor", ne=0)
     C_r: float = param(1.62, "-", "rear shape factor, 1 < C < 2", gt=1, lt=2)
 
+    kind: str = param("mf", "-", "the tyre model: mf (eq. 2, the paper's) | fiala (not in the paper: the Fiala brush tyre "
+                      "with C_alpha_f, C_alpha_r and mu from [vehicle], the drive force derating the lateral capacity; "
+                      "docs/derivations.md section 13)", choices=("mf", "fiala"))
+    C_alpha_f: float = param(190750.0, "N/rad", "front axle cornering stiffness of the fiala kind (default: the slope of "
+                             "eq. 2, mu Fz C |B|, of the paper's tyre at its static front load, mu 1)", gt=0, le=1e7)
+    C_alpha_r: float = param(102170.0, "N/rad", "rear axle cornering stiffness of the fiala kind (default: the paper's "
+                             "slope at its static rear load)", gt=0, le=1e7)
+
     def axle(self, rear: bool) -> tuple[float, float]:
-        """(B, C) of the front (``rear=False``) or rear axle."""
+        """(B, C) of eq. 2 of the front (``rear=False``) or rear axle."""
         return (self.B_r, self.C_r) if rear else (self.B_f, self.C_f)
+
+    def axle_tire(self, rear: bool) -> tuple[int, float, float]:
+        """The axle's tyre as the kernels of :mod:`driftlab.tires.axle` take it: (kind code, p1, p2), (B, C) of
+        eq. 2 for ``mf``, (C_alpha, 0) for ``fiala``."""
+        from driftlab.tires.axle import TIRE_KIND_CODES
+
+        if self.kind == "fiala":
+            return TIRE_KIND_CODES["fiala"], (self.C_alpha_r if rear else self.C_alpha_f), 0.0
+        return (TIRE_KIND_CODES["mf"], *self.axle(rear))
 
 
 @dataclass(frozen=True)
@@ -406,6 +437,11 @@ def config_from_dict(data: dict) -> Config:
             raise ConfigError(f"unknown section [{section}]; known sections: {', '.join(SECTION_ORDER)}")
         if not isinstance(values, dict):
             raise ConfigError(f"[{section}] must be a table of keys, got {values!r}")
+    if "preset" in data.get("vehicle", {}):  # not in the paper: a published car's tables under the file's own
+        from driftlab.vehicles import apply_preset
+
+        data = {k: dict(v) for k, v in data.items()}
+        apply_preset(data, data.get("plant", {}).get("kind", DEFAULT_KINDS["plant"]))
     built: dict[str, Any] = {}
     for section, cls in PLAIN_SECTIONS.items():
         built[section] = _build_params(section, cls, data.get(section, {}))
@@ -571,7 +607,9 @@ def explain(cfg: Config | None = None) -> str:
     cfg = cfg if cfg is not None else Config()
 
     def value(v: Any) -> str:
-        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip().replace("\n", " ")
+        if isinstance(v, (list, tuple)):  # one line, as written by hand: Q = [2900.0, 2000.0, 1000.0, 7500.0]
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
 
     def table(header: str, doc: str, obj: Any, lead: dict[str, tuple[Any, str]] | None = None) -> list[str]:
         lines = [f"[{header}]  # {doc}"]
