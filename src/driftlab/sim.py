@@ -54,6 +54,12 @@ STEADY_WINDOW = 20.0
 """Seconds at the end of a run over which the steady-state metrics are averaged."""
 
 
+def steady_mask(t: np.ndarray, T: float, seconds: float = STEADY_WINDOW) -> np.ndarray:
+    """The samples of the last ``seconds`` of a run sampled at ``t`` (one per controller step ``T``, s): the
+    steady window of every steady-state metric (the one mask; a run shorter than it is all of it)."""
+    return t >= t[-1] + T - seconds - 1e-9
+
+
 @dataclass
 class SimResult:
     """A closed-loop run: columns keyed by name, metrics, and the config that produced them."""
@@ -328,7 +334,7 @@ def check_held(m: Measurement, e_d: float, lim: LimitsParams) -> str:
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     """Tracking and drift metrics of a run (names as in metrics.json); e_d is the true position's error."""
     t, e_d, beta, omega = c["t"], c["e_d_true"], c["beta"], c["omega"]
-    steady = t >= t[-1] + T - STEADY_WINDOW - 1e-9
+    steady = steady_mask(t, T)
     opposite = beta * omega < 0.0
     # Drift onset: from this time on the sideslip stays opposite in sign to the yaw rate.
     onset = None
@@ -368,7 +374,7 @@ def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     if "beta_ref" not in c or len(c["t"]) == 0:
         return {}
     t, err = c["t"], np.degrees(c["beta"] - c["beta_ref"])
-    steady = t >= t[-1] + T - STEADY_WINDOW - 1e-9
+    steady = steady_mask(t, T)
     sign = np.sign(c["beta_ref"])
     nonzero = np.nonzero(sign)[0]
     flips = [nonzero[i + 1] for i in range(len(nonzero) - 1) if sign[nonzero[i + 1]] != sign[nonzero[i]]]

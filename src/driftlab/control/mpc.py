@@ -258,28 +258,7 @@ class LTVMPC:
         omega_r : yaw-rate reference, rad/s (needed by the five-state model's affine term).
         horizon : the references ahead (preview, not in the paper); None freezes them (the paper).
         """
-        u_tail = self._no_tail
-        if horizon is None:
-            if self._zoh:
-                self._zoh_model(kappa_r, v_r)
-            kappa = omega_seq = beta_seq = self._no_seq
-        elif horizon is self._horizon_seen:  # the caller's arrays, filled in place since the last step
-            kappa, omega_seq, beta_seq, u_tail = self._horizon_arrays
-        else:
-            if self._zoh:
-                raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
-            kappa = np.asarray(horizon.kappa, dtype=float)
-            omega_seq = np.asarray(horizon.omega_r, dtype=float)
-            beta_seq = self._no_seq if horizon.beta_ref is None else np.asarray(horizon.beta_ref, dtype=float)
-            if horizon.u_tail is not None:
-                u_tail = np.ascontiguousarray(horizon.u_tail, dtype=float)
-            # the same horizon passed again (a controller that refills its arrays) is taken as is, when these are
-            # its own arrays (not copies of lists, say, whose later changes a copy would miss)
-            own = (kappa is horizon.kappa and omega_seq is horizon.omega_r
-                   and (horizon.beta_ref is None or beta_seq is horizon.beta_ref)
-                   and (horizon.u_tail is None or u_tail is horizon.u_tail))
-            self._horizon_seen = horizon if own else None
-            self._horizon_arrays = (kappa, omega_seq, beta_seq, u_tail)
+        kappa, omega_seq, beta_seq, u_tail = self._horizon_inputs(horizon, kappa_r, v_r)
         use_d = d is not None and self._compensate
         # float arrays as they come (the controller's own), anything else converted
         if type(x) is not np.ndarray or x.dtype is not _FLOAT:
@@ -300,6 +279,36 @@ class LTVMPC:
             dU = out[:n]
             self._last_dU = dU
             return MPCSolution(dU[:NU], out[n:n + NU], 1, True, 0, out[n + NU:])  # du, u, status, ok, iterations, x_next
+        return self._solve_qp(x, u_prev)
+
+    def _horizon_inputs(self, horizon: HorizonReference | None, kappa_r: float, v_r: float) -> tuple:
+        """(kappa, omega_r, beta_ref, u_tail) over the horizon for the kernel: frozen (the paper; the ZOH model
+        updated for kappa_r, v_r) without ``horizon``, else its arrays (taken as they are when they are its own)."""
+        u_tail = self._no_tail
+        if horizon is None:
+            if self._zoh:
+                self._zoh_model(kappa_r, v_r)
+            return self._no_seq, self._no_seq, self._no_seq, u_tail
+        if horizon is self._horizon_seen:  # the caller's arrays, filled in place since the last step
+            return self._horizon_arrays
+        if self._zoh:
+            raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
+        kappa = np.asarray(horizon.kappa, dtype=float)
+        omega_seq = np.asarray(horizon.omega_r, dtype=float)
+        beta_seq = self._no_seq if horizon.beta_ref is None else np.asarray(horizon.beta_ref, dtype=float)
+        if horizon.u_tail is not None:
+            u_tail = np.ascontiguousarray(horizon.u_tail, dtype=float)
+        # the same horizon passed again (a controller that refills its arrays) is taken as is, when these are
+        # its own arrays (not copies of lists, say, whose later changes a copy would miss)
+        own = (kappa is horizon.kappa and omega_seq is horizon.omega_r
+               and (horizon.beta_ref is None or beta_seq is horizon.beta_ref)
+               and (horizon.u_tail is None or u_tail is horizon.u_tail))
+        self._horizon_seen = horizon if own else None
+        self._horizon_arrays = (kappa, omega_seq, beta_seq, u_tail)
+        return self._horizon_arrays
+
+    def _solve_qp(self, x: np.ndarray, u_prev: np.ndarray) -> MPCSolution:
+        """The QP the kernel loaded, by DAQP (soft octagon rows when infeasible; the last forces held when it fails)."""
         view = self._view
         H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
         t_qp = time.perf_counter()  # DAQP's time

@@ -21,7 +21,7 @@ import numpy as np
 from driftlab.config import Config, load_config
 from driftlab.errors import ConfigError
 from driftlab.plants.double_track import WHEELS
-from driftlab.sim import STEADY_WINDOW, simulate
+from driftlab.sim import STEADY_WINDOW, simulate, steady_mask
 
 SATURATED = 0.95
 """Utilization at and above which a tire (or axle) counts as saturated (issue 14)."""
@@ -44,11 +44,6 @@ CASES = (
     ("fwd-fws", "sideslip-mpc"),
 )
 """(drivetrain, controller kind) of each row; a kind not registered (the sideslip-mpc before it lands) is skipped."""
-
-
-def steady_mask(t: np.ndarray, T: float) -> np.ndarray:
-    """The last :data:`STEADY_WINDOW` seconds of a run (as :func:`driftlab.sim.compute_metrics`)."""
-    return t >= t[-1] + T - STEADY_WINDOW - 1e-9
 
 
 def frictional_work(power: np.ndarray, T: float) -> float:

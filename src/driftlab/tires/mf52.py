@@ -67,7 +67,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from driftlab.kernels import jit
+from driftlab.kernels import jit, jit_inline
 from driftlab.tires.tir import FRICTION_ELLIPSE, Mf52Coefficients, load_mf52
 
 (K_FZ0, K_PHX1, K_PHX2, K_PVX1, K_PVX2, K_PHY1, K_PHY2, K_PVY1, K_PVY2, K_PDX1, K_PDX2, K_PDY1, K_PDY2, K_CX, K_CY, K_PEX1, K_PEX2, K_PEX3, K_PEX4, K_LEX, K_PKX1, K_PKX2, K_PKX3, K_LKX, K_PEY1, K_PEY2, K_PEY3, K_LEY, K_KY0, K_PKY2F, K_RBX1, K_RBX2, K_CXA, K_REX1, K_REX2, K_SHXA, K_RBY1, K_RBY2, K_RBY3, K_CYK, K_REY1, K_REY2, K_RHY1, K_RHY2, K_RVY1, K_RVY2, K_RVY4, K_RVY5, K_RVY6, K_LVYKA, K_ELLIPSE) = range(51)
@@ -196,29 +196,16 @@ class MF52:
         return [self.combined(0.0, math.tan(a), Fz)[1] for a in alphas]
 
 
-@jit
-def mf52_combined(kappa: float, tan_alpha: float, Fz: float, k: np.ndarray) -> tuple[float, float, float, float, float, float, float, float]:
-    """The combined-slip forces of the module doc, compiled: ``(F_x, F_y, dF_x/dkappa, F_x0, F_y0, G_x, G_y, S_Vyk)``.
-
-    Wheel frame, N (and -); zero for ``Fz <= 0``; ``k`` from :meth:`MF52._constants`. The slope is that
-    of G_xa F_x0 with G_xa held constant (the plant's linearly implicit wheel-spin update); for the
-    friction ellipse it is the exact slope.
-    """
-    Fz0 = k[K_FZ0]
+@jit_inline
+def _pure_longitudinal(kappa: float, dfz: float, Fz: float, k: np.ndarray) -> tuple:
+    """Pure longitudinal slip: ``(kx, Dx, Kx, SVx, F_x0, dF_x0/dkappa)`` (shifted slip, peak, slope, shift; N)."""
     PHX1 = k[K_PHX1]
     PHX2 = k[K_PHX2]
     PVX1 = k[K_PVX1]
     PVX2 = k[K_PVX2]
-    PHY1 = k[K_PHY1]
-    PHY2 = k[K_PHY2]
-    PVY1 = k[K_PVY1]
-    PVY2 = k[K_PVY2]
     PDX1 = k[K_PDX1]
     PDX2 = k[K_PDX2]
-    PDY1 = k[K_PDY1]
-    PDY2 = k[K_PDY2]
     Cx = k[K_CX]
-    Cy = k[K_CY]
     PEX1 = k[K_PEX1]
     PEX2 = k[K_PEX2]
     PEX3 = k[K_PEX3]
@@ -228,37 +215,6 @@ def mf52_combined(kappa: float, tan_alpha: float, Fz: float, k: np.ndarray) -> t
     PKX2 = k[K_PKX2]
     PKX3 = k[K_PKX3]
     LKX = k[K_LKX]
-    PEY1 = k[K_PEY1]
-    PEY2 = k[K_PEY2]
-    PEY3 = k[K_PEY3]
-    LEY = k[K_LEY]
-    KY0 = k[K_KY0]
-    PKY2F = k[K_PKY2F]
-    RBX1 = k[K_RBX1]
-    RBX2 = k[K_RBX2]
-    Cxa = k[K_CXA]
-    REX1 = k[K_REX1]
-    REX2 = k[K_REX2]
-    SHxa = k[K_SHXA]
-    RBY1 = k[K_RBY1]
-    RBY2 = k[K_RBY2]
-    RBY3 = k[K_RBY3]
-    Cyk = k[K_CYK]
-    REY1 = k[K_REY1]
-    REY2 = k[K_REY2]
-    RHY1 = k[K_RHY1]
-    RHY2 = k[K_RHY2]
-    RVY1 = k[K_RVY1]
-    RVY2 = k[K_RVY2]
-    RVY4 = k[K_RVY4]
-    RVY5 = k[K_RVY5]
-    RVY6 = k[K_RVY6]
-    LVYKA = k[K_LVYKA]
-    ellipse = k[K_ELLIPSE]
-    if Fz <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    dfz = (Fz - Fz0) / Fz0
-    # pure longitudinal
     kx = kappa + PHX1 + PHX2 * dfz
     mux = PDX1 + PDX2 * dfz
     if mux < 1e-3:
@@ -279,7 +235,25 @@ def mf52_combined(kappa: float, tan_alpha: float, Fz: float, k: np.ndarray) -> t
     SVx = Fz * (PVX1 + PVX2 * dfz)
     Fx0 = Dx * math.sin(tx) + SVx
     dFx0 = Dx * math.cos(tx) * Cx / (1.0 + phx * phx) * Bx * (1.0 - Ex + Ex / (1.0 + u * u))
-    # pure lateral
+    return kx, Dx, Kx, SVx, Fx0, dFx0
+
+
+@jit_inline
+def _pure_lateral(tan_alpha: float, dfz: float, Fz: float, k: np.ndarray) -> tuple:
+    """Pure lateral slip: ``(ay, muy, Dy, Ky, SVy, F_y0)`` (shifted slip, friction, peak, slope, shift; N)."""
+    PHY1 = k[K_PHY1]
+    PHY2 = k[K_PHY2]
+    PVY1 = k[K_PVY1]
+    PVY2 = k[K_PVY2]
+    PDY1 = k[K_PDY1]
+    PDY2 = k[K_PDY2]
+    Cy = k[K_CY]
+    PEY1 = k[K_PEY1]
+    PEY2 = k[K_PEY2]
+    PEY3 = k[K_PEY3]
+    LEY = k[K_LEY]
+    KY0 = k[K_KY0]
+    PKY2F = k[K_PKY2F]
     ay = tan_alpha + PHY1 + PHY2 * dfz
     muy = PDY1 + PDY2 * dfz
     if muy < 1e-3:
@@ -297,30 +271,62 @@ def mf52_combined(kappa: float, tan_alpha: float, Fz: float, k: np.ndarray) -> t
     v = By * ay
     SVy = Fz * (PVY1 + PVY2 * dfz)
     Fy0 = Dy * math.sin(Cy * math.atan(v - Ey * (v - math.atan(v)))) + SVy
-    if ellipse != 0.0:
-        # Not PAC2002: the file has no combined-slip coefficients. Friction ellipse of
-        # ADAMS / Project Chrono (ChPac02Tire, use_friction_ellipsis): slips measured from
-        # the zero-force point, the force of each direction scaled by the slip vector's
-        # direction (docs/double-track.md, "Files without combined-slip coefficients").
-        kc = kx + SVx / Kx if Kx != 0.0 else kx
-        sx = abs(kc)
-        ya = ay + SVy / Ky
-        sy = abs(ya) / math.sqrt(1.0 + ya * ya)  # sin of the shifted slip angle
-        rx, ry = abs(Fx0 - SVx), abs(Fy0 - SVy)
-        A = Dy * sx
-        N = math.hypot(A, rx * sy)
-        if N > 0.0:
-            Gx = A / N
-            # exact dF_x/dkappa of F_x0 A / N (A, rx both depend on kappa)
-            sgx = 1.0 if kc >= 0.0 else -1.0
-            drx = dFx0 if Fx0 >= SVx else -dFx0
-            dFx = dFx0 * Gx + Fx0 * rx * sy * sy * (Dy * sgx * rx - A * drx) / (N * N * N)
-        else:  # at the zero-force point: the limit kappa -> 0 of A / N
-            Gx = Dy / math.hypot(Dy, Kx * sy)
-            dFx = Gx * dFx0
-        N = math.hypot(Dx * sy, ry * sx)
-        Gy = Dx * sy / N if N > 0.0 else Dx / math.hypot(Dx, Ky * sx)
-        return Gx * Fx0, Gy * Fy0, dFx, Fx0, Fy0, Gx, Gy, 0.0
+    return ay, muy, Dy, Ky, SVy, Fy0
+
+
+@jit_inline
+def _friction_ellipse(kx: float, Dx: float, Kx: float, SVx: float, Fx0: float, dFx0: float,
+                      ay: float, Dy: float, Ky: float, SVy: float, Fy0: float) -> tuple:
+    """Not PAC2002: the file has no combined-slip coefficients. Friction ellipse of ADAMS / Project Chrono
+    (ChPac02Tire, use_friction_ellipsis): slips measured from the zero-force point, the force of each
+    direction scaled by the slip vector's direction (docs/double-track.md, "Files without combined-slip
+    coefficients"). The 8-tuple of :func:`mf52_combined`."""
+    kc = kx + SVx / Kx if Kx != 0.0 else kx
+    sx = abs(kc)
+    ya = ay + SVy / Ky
+    sy = abs(ya) / math.sqrt(1.0 + ya * ya)  # sin of the shifted slip angle
+    rx, ry = abs(Fx0 - SVx), abs(Fy0 - SVy)
+    A = Dy * sx
+    N = math.hypot(A, rx * sy)
+    if N > 0.0:
+        Gx = A / N
+        # exact dF_x/dkappa of F_x0 A / N (A, rx both depend on kappa)
+        sgx = 1.0 if kc >= 0.0 else -1.0
+        drx = dFx0 if Fx0 >= SVx else -dFx0
+        dFx = dFx0 * Gx + Fx0 * rx * sy * sy * (Dy * sgx * rx - A * drx) / (N * N * N)
+    else:  # at the zero-force point: the limit kappa -> 0 of A / N
+        Gx = Dy / math.hypot(Dy, Kx * sy)
+        dFx = Gx * dFx0
+    N = math.hypot(Dx * sy, ry * sx)
+    Gy = Dx * sy / N if N > 0.0 else Dx / math.hypot(Dx, Ky * sx)
+    return Gx * Fx0, Gy * Fy0, dFx, Fx0, Fy0, Gx, Gy, 0.0
+
+
+@jit_inline
+def _combined_weights(kappa: float, tan_alpha: float, dfz: float, Fz: float, muy: float, Fx0: float, Fy0: float,
+                      dFx0: float, k: np.ndarray) -> tuple:
+    """PAC2002 combined slip: the weights G_xa, G_yk and the kappa-induced side force S_Vyk; the 8-tuple of
+    :func:`mf52_combined`."""
+    RBX1 = k[K_RBX1]
+    RBX2 = k[K_RBX2]
+    Cxa = k[K_CXA]
+    REX1 = k[K_REX1]
+    REX2 = k[K_REX2]
+    SHxa = k[K_SHXA]
+    RBY1 = k[K_RBY1]
+    RBY2 = k[K_RBY2]
+    RBY3 = k[K_RBY3]
+    Cyk = k[K_CYK]
+    REY1 = k[K_REY1]
+    REY2 = k[K_REY2]
+    RHY1 = k[K_RHY1]
+    RHY2 = k[K_RHY2]
+    RVY1 = k[K_RVY1]
+    RVY2 = k[K_RVY2]
+    RVY4 = k[K_RVY4]
+    RVY5 = k[K_RVY5]
+    RVY6 = k[K_RVY6]
+    LVYKA = k[K_LVYKA]
     # combined: Fx weight
     Bxa = RBX1 / math.sqrt(1.0 + RBX2 * RBX2 * kappa * kappa)
     Exa = REX1 + REX2 * dfz
@@ -346,3 +352,22 @@ def mf52_combined(kappa: float, tan_alpha: float, Fz: float, k: np.ndarray) -> t
         Fy += Svyk
     return Gxa * Fx0, Fy, Gxa * dFx0, Fx0, Fy0, Gxa, Gyk, Svyk
 
+
+@jit
+def mf52_combined(kappa: float, tan_alpha: float, Fz: float, k: np.ndarray) -> tuple[float, float, float, float, float, float, float, float]:
+    """The combined-slip forces of the module doc, compiled: ``(F_x, F_y, dF_x/dkappa, F_x0, F_y0, G_x, G_y, S_Vyk)``.
+
+    Wheel frame, N (and -); zero for ``Fz <= 0``; ``k`` from :meth:`MF52._constants`. The slope is that
+    of G_xa F_x0 with G_xa held constant (the plant's linearly implicit wheel-spin update); for the
+    friction ellipse it is the exact slope. Split into the compiled helpers above (inlined: one kernel).
+    """
+    Fz0 = k[K_FZ0]
+    ellipse = k[K_ELLIPSE]
+    if Fz <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dfz = (Fz - Fz0) / Fz0
+    kx, Dx, Kx, SVx, Fx0, dFx0 = _pure_longitudinal(kappa, dfz, Fz, k)
+    ay, muy, Dy, Ky, SVy, Fy0 = _pure_lateral(tan_alpha, dfz, Fz, k)
+    if ellipse != 0.0:
+        return _friction_ellipse(kx, Dx, Kx, SVx, Fx0, dFx0, ay, Dy, Ky, SVy, Fy0)
+    return _combined_weights(kappa, tan_alpha, dfz, Fz, muy, Fx0, Fy0, dFx0, k)
