@@ -10,6 +10,8 @@ MAX_FILE_LINES = 600
 MAX_FUNCTION_LINES = 80
 NOT_YET = {("plants/double_track.py", "_run")}
 """(file, function) pairs another change is splitting (issue 20 item 8); the entry goes when it lands."""
+NOT_YET_FILES = {"config.py"}
+"""Files another change is splitting (config.py: Params to params.py, issue 20's layout); the entry goes then."""
 
 
 def sizes() -> tuple[dict[str, int], dict[tuple[str, str, int], int]]:
@@ -28,7 +30,7 @@ def sizes() -> tuple[dict[str, int], dict[tuple[str, str, int], int]]:
 def test_no_source_file_over_600_lines():
     files, _ = sizes()
     assert len(files) > 50  # the tree was found
-    over = {f: n for f, n in files.items() if n > MAX_FILE_LINES}
+    over = {f: n for f, n in files.items() if n > MAX_FILE_LINES and f not in NOT_YET_FILES}
     assert not over, f"files over {MAX_FILE_LINES} lines: {over}"
 
 

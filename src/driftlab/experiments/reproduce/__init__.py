@@ -62,6 +62,7 @@ __all__ = ["CIRCLE_ROWS", "MODES", "OSC_FLOOR", "OSC_RATIO", "OSC_WINDOW", "PLAN
 def reproduce(cfg, out: str | os.PathLike, plants: list[str], jobs: int = 1, quick: bool = False,
               overwrite: bool = False, echo=print) -> Path:
     """Run everything and write the report folder atomically; returns its path."""
+    from driftlab.config import DEFAULT_KINDS
     from driftlab.plants import PLANTS
     from driftlab.results import atomic_dir
 
@@ -70,7 +71,7 @@ def reproduce(cfg, out: str | os.PathLike, plants: list[str], jobs: int = 1, qui
             raise DriftlabInputError(f"--plants: unknown plant {p!r}; known: {', '.join(PLANTS.names())}")
     if not plants:
         raise DriftlabInputError("--plants: give at least one plant")
-    if cfg.controller.kind != "paper":  # its sections are the paper's results (the compensation ablation among them)
+    if cfg.controller.kind != DEFAULT_KINDS["controller"]:  # the paper's: its sections are the paper's results
         raise DriftlabInputError(f"reproduce runs the paper's controller; the config's [controller] kind is "
                                  f"{cfg.controller.kind!r} (its section 'beyond the paper' runs sideslip-mpc itself)")
     dest = Path(out)

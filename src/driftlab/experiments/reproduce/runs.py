@@ -52,9 +52,10 @@ def _failed(job: dict, exc: BaseException) -> dict:
 def execute(jobs: list[dict], n_jobs: int) -> dict[str, dict]:
     """Run the jobs (a process pool when n_jobs > 1, :func:`driftlab.parallel.map_tasks`); status by name."""
     from driftlab.parallel import map_tasks
+    from driftlab.plants import PLANTS
 
-    # The long runs first so the pool's tail is short.
-    order = sorted(jobs, key=lambda j: 0 if j.get("plant") == "double-track" else 1)
+    # The long runs first so the pool's tail is short: a plant that simulates each wheel is the slow one.
+    order = sorted(jobs, key=lambda j: 0 if "plant" in j and PLANTS[j["plant"]].has("wheels") else 1)
     results = map_tasks(_dispatch, order, n_jobs, _failed, label="reproduce")
     return {r["name"]: r for r in results}
 
