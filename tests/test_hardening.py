@@ -166,29 +166,79 @@ def test_dask_nothing_listening_is_one_line(tmp_path, capsys):
 # --------------------------------------------------------------------------- row 3: SIGTERM to a sweep
 
 
+SLOW_TASK = """import os, pathlib, time
+def run_one(task):
+    pathlib.Path(os.environ["DRIFTLAB_TEST_READY"], str(os.getpid())).write_text(str(task["run"]))
+    time.sleep(600)  # a run that outlives any test: only the end of its worker stops it
+"""
+
+
+def spawn_busy_sweep(tmp_path, executor, jobs: int = 2) -> tuple[subprocess.Popen, Path]:
+    """A sweep whose runs each write a file (its worker's pid) in ``ready/`` and then never finish: the readiness
+    signal of a sweep mid-run, whatever the machine's load (a fixed sleep is not one)."""
+    (tmp_path / "slow_task.py").write_text(SLOW_TASK)
+    ready = tmp_path / "ready"
+    ready.mkdir()
+    argv = ["sweep", "circle30", "--samples", "60", "--seed", "1", "--jobs", str(jobs), "--out", str(tmp_path / "s"),
+            *executor]
+    script = ("import sys, slow_task\nimport driftlab.sweep as sw\nsw.run_one = slow_task.run_one\n"
+              f"from driftlab.cli import main\nsys.exit(main({argv!r}))\n")
+    env = {**os.environ, "DRIFTLAB_TEST_READY": str(ready),
+           "PYTHONPATH": os.pathsep.join([str(tmp_path), *(p for p in sys.path if p)])}
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=env, cwd=tmp_path)
+    return p, ready
+
+
+def wait_busy(p: subprocess.Popen, ready: Path, jobs: int = 2) -> set[int]:
+    """The sweep's live descendants once ``jobs`` workers are inside a run (workers, resource tracker, nannies)."""
+    wait_for(lambda: len(list(ready.iterdir())) >= jobs or p.poll() is not None, 120, f"{jobs} workers in a run")
+    assert p.poll() is None, p.communicate()
+    busy = {int(f.name) for f in ready.iterdir()}
+    tree = children(p.pid)
+    assert busy <= tree, (busy, tree)
+    return tree
+
+
 @pytest.mark.parametrize("executor", [[], ["--dask", "local"]], ids=["pool", "dask-local"])
 def test_sigterm_ends_the_sweep_and_its_workers(tmp_path, executor):
     if executor:
         pytest.importorskip("distributed")
-    out = tmp_path / "s"
-    p = spawn("sweep", "circle30", "--samples", "60", "--seed", "1", "--duration", "30", "--jobs", "2", "--out", out,
-              *executor)
+    p, ready = spawn_busy_sweep(tmp_path, executor)
     with reaped(p):
-        workers = wait_for(lambda: len(children(p.pid)) >= 3 and children(p.pid), 60, "the pool's workers")
-        time.sleep(1.0)  # mid-run
-        assert p.poll() is None, p.communicate()
+        workers = wait_busy(p, ready)
         p.send_signal(signal.SIGTERM)
         _, err = p.communicate(timeout=30)
     assert p.returncode == 143, err
     one_line(err, "terminated", "no partial result")
     wait_for(lambda: not any(_alive(w) for w in workers), 15, f"workers {sorted(workers)} to end")
-    # nothing but, when some runs had finished, their journal (whole lines, a header first) for --resume
+    # no run finished: nothing on disk but the journal's header, if any (for --resume)
     journal = tmp_path / ".s.sweep-journal.jsonl"
-    assert not out.exists() and set(tmp_path.iterdir()) <= {journal}
+    assert not (tmp_path / "s").exists()
     if journal.exists():
         lines = journal.read_text().splitlines()
-        assert json.loads(lines[0])["format"] == "driftlab sweep journal" and len(lines) >= 2
-        assert all(json.loads(line) for line in lines[1:]) and "--resume" in err
+        assert json.loads(lines[0])["format"] == "driftlab sweep journal" and len(lines) == 1
+
+
+@pytest.mark.parametrize("executor", [[], ["--dask", "local"]], ids=["pool", "dask-local"])
+def test_sigkill_of_a_sweep_ends_its_workers(tmp_path, executor):
+    """Issue 21 row 4: SIGKILL runs no handler of the parent; its workers (mid-run, each one sleeping in its task) and
+    the resource tracker must end with it all the same, not live on under PID 1."""
+    if executor:
+        pytest.importorskip("distributed")
+    p, ready = spawn_busy_sweep(tmp_path, executor)
+    tree: set[int] = set()
+    try:
+        with reaped(p):
+            tree = wait_busy(p, ready)
+            p.kill()
+            p.wait(timeout=30)
+        wait_for(lambda: not any(_alive(w) for w in tree), 15, f"the sweep's processes {sorted(tree)} to end")
+    finally:  # a failure leaves no sleeping orphan behind
+        for pid in tree:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+    assert p.returncode == -signal.SIGKILL
 
 
 def _alive(pid: int) -> bool:
@@ -567,18 +617,33 @@ def test_animate_mp4(tmp_path):
     assert mp4.stat().st_size > 0 and mp4.read_bytes()[4:8] == b"ftyp"
 
 
-@pytest.mark.parametrize("delay", [0.05, 0.2, 0.5])
+def _catches(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler for ``sig`` (its SigCgt mask in /proc)."""
+    with contextlib.suppress(OSError):
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("SigCgt:"):
+                return bool(int(line.split()[1], 16) >> (sig - 1) & 1)
+    return False
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.2])
 def test_sigint_during_start_up_is_one_line(delay, tmp_path):
-    """Ctrl-C while Python is still importing driftlab (the top-level API is lazy) gives one line, no traceback."""
+    """Ctrl-C while Python is still importing driftlab (the top-level API is lazy) gives one line, no traceback.
+
+    The readiness signal: driftlab's handlers are in place once the child catches SIGTERM (Python's own start-up
+    catches SIGINT only); before that a Ctrl-C is Python's traceback, whatever driftlab does. ``delay`` counts
+    from there: the imports of argparse, the sub-commands and the run still lie ahead."""
     import signal
     import time
 
     exe = Path(sys.executable).with_name("driftlab")
     p = subprocess.Popen([str(exe), "run", "circle30", "--no-plots", "--out", str(tmp_path / "o")],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(delay)
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=30)
+    with reaped(p):
+        wait_for(lambda: _catches(p.pid, signal.SIGTERM) or p.poll() is not None, 60, "driftlab's signal handlers")
+        time.sleep(delay)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=30)
     assert "Traceback" not in err
     assert p.returncode in (130, -signal.SIGINT) or p.returncode == 0  # 0: it finished before the signal
 

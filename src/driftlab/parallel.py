@@ -92,9 +92,38 @@ _STARTED = None
 """In a pool worker: shared slots, one per task, holding the pid of the worker running it (0: none)."""
 
 
-def _init_worker(started) -> None:
+PARENT_POLL_S = 0.5
+"""How often a worker's watchdog looks whether its parent still lives (where PR_SET_PDEATHSIG is missing)."""
+
+
+def _die_with_parent(parent: int) -> None:
+    """End this worker when the process that started it dies, however it dies (SIGKILL included).
+
+    A killed parent closes no pipe a busy worker reads, so without this a worker computes its
+    task to the end (and the pool's queue feeder keeps it alive) under PID 1. On Linux the kernel
+    sends SIGKILL at the parent's death (prctl PR_SET_PDEATHSIG); everywhere a daemon thread
+    polls the parent pid as a fallback. The check after prctl covers a parent dead before it.
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="driftlab-parent-watchdog", daemon=True).start()
+
+
+def _init_worker(started, parent: int) -> None:
     global _STARTED
     _STARTED = started
+    _die_with_parent(parent)
     # SIGINT at a terminal reaches the whole process group: the parent alone decides what to do.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -123,7 +152,8 @@ def _map_pool(fn, tasks, jobs, on_error, deliver) -> None:
     while pending:
         started = ctx.RawArray("q", len(tasks))
         n_workers = max(1, min(jobs, len(pending)))
-        ex = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_init_worker, initargs=(started,))
+        ex = ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(started, os.getpid()))
         todo, inflight, workers, done, broken = iter(pending), {}, {}, set(), False
         try:
             while True:
@@ -284,6 +314,11 @@ def _signals_deferred():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+_NO_DASHBOARD = {"dashboard": False, "dashboard_address": "127.0.0.1:0"}
+"""The local scheduler's HTTP server on a free loopback port, without the dashboard: ``dashboard_address=None``
+alone still binds port 8787 (and warns on stderr, over several lines, when another process holds it)."""
+
+
 def _map_dask(fn, tasks, jobs, on_error, address, deliver) -> None:
     """A loopback LocalCluster (``local``) or the scheduler at ``address``."""
     import logging
@@ -300,7 +335,7 @@ def _map_dask(fn, tasks, jobs, on_error, address, deliver) -> None:
             with dask.config.set({"distributed.scheduler.allowed-failures": 0}), _signals_deferred():
                 cluster = distributed.LocalCluster(n_workers=max(1, min(jobs, len(tasks))), threads_per_worker=1,
                                                    processes=True, host="127.0.0.1", dashboard_address=None,
-                                                   silence_logs=logging.CRITICAL)
+                                                   scheduler_kwargs=_NO_DASHBOARD, silence_logs=logging.CRITICAL)
                 client = distributed.Client(cluster)
         else:
             client = _connect(distributed, address)
