@@ -246,3 +246,96 @@ def test_compensation_reaches_the_sideslip_controller_or_is_refused(tmp_path, ca
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1 and "controller.compensation" in err
     assert not (tmp_path / "b").exists()
+
+
+# --------------------------------------------------------------------------- issue 21: the corpus grows
+
+
+def _rows(header: str, rows) -> str:
+    return header + "\n" + "".join(f"{x!r},{y!r}\n" for x, y in rows)
+
+
+def _circle(radius: float, n: int):
+    import math
+
+    return [(radius * math.cos(2 * math.pi * i / n), radius * math.sin(2 * math.pi * i / n)) for i in range(n)]
+
+
+BAD_FILES = {  # name: (text, needles of the one line)
+    "huge.csv": (_rows("x,y", [(i * 1e300, i * 1e300) for i in range(50)]), ("row 2", "100 km box")),
+    "wide.csv": (_rows("x,y", _circle(5e7, 50)), ("row 2", "100 km box")),
+    "long.csv": (_rows("x,y", [((-1) ** i * 4e4, 4e4 * (i % 3)) for i in range(8)]), ("km of path", "200 km")),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_FILES))
+def test_waypoint_file_out_of_bounds(tmp_path, capsys, name):
+    """Issue 21 rows 5-6: coordinates of 1e300 m (an overflow in the spline) or a 1e8 m span (a 36.5 GiB sampling
+    of the curvature) are refused while the file is read, with one line naming the row."""
+    text, needles = BAD_FILES[name]
+    rc, _, err = cli(capsys, ["run", write(tmp_path, name, text), "--out", tmp_path / "out", *SHORT])
+    assert rc == 2
+    assert_one_line(err, name, *needles)
+
+
+def test_waypoint_rows_are_bounded_while_reading(tmp_path, monkeypatch):
+    """Issue 21 row 6: the row bound stops the reader at the first row too many (the 2-million-row file took 49 s
+    and 3.9 GB), the line counted in the file."""
+    from driftlab.errors import DriftlabInputError
+    from driftlab.paths import waypoints
+
+    monkeypatch.setattr(waypoints, "MAX_ROWS", 10)
+    f = write(tmp_path, "many.csv", "# a comment\n" + _rows("x,y", _circle(50.0, 12)))
+    with pytest.raises(DriftlabInputError, match=r"many.csv row 11 \(line 13\): more than 10 waypoints"):
+        waypoints.read_waypoints(f)
+    monkeypatch.setattr(waypoints, "MAX_ROWS", 12)
+    assert len(waypoints.read_waypoints(f)[0]) == 12  # the bound itself is allowed
+
+
+@pytest.mark.parametrize("sets, needles", [
+    (["tire.B_f=11.52"], ("tire.B_f", "< 0")),  # issue 21 row 13: the docs' (ISO) sign is negative
+    (["tire.B_r=3"], ("tire.B_r", "< 0")),
+    (["plant.tire_scale_ky=1"], ("plant.tire_scale_ky", "double-track plant", "nominal plant")),  # row 14
+    (["plant.nosuch=1"], ("unknown key plant.nosuch",)),
+])
+def test_bad_set_names_the_real_cause(tmp_path, capsys, sets, needles):
+    argv = ["run", "circle30", "--out", tmp_path / "out", *SHORT]
+    for s in sets:
+        argv += ["--set", s]
+    rc, _, err = cli(capsys, argv)
+    assert rc == 2
+    assert_one_line(err, *needles)
+
+
+def test_a_folder_given_as_a_file_is_named_a_folder(tmp_path, capsys):
+    """Issue 21 row 14: a folder where a CSV or a .tir belongs is a folder, not "not found"."""
+    (tmp_path / "track.csv").mkdir()
+    (tmp_path / "tyre.tir").mkdir()
+    for argv in (["run", tmp_path / "track.csv"],
+                 ["run", "circle30", "--plant", "double-track", "--set", f'plant.tir_file="{tmp_path / "tyre.tir"}"'],
+                 ["fit-tire", tmp_path / "tyre.tir"]):
+        rc, _, err = cli(capsys, [*argv, "--out", tmp_path / "out", *SHORT] if argv[0] == "run" else argv)
+        assert rc == 2
+        assert_one_line(err, "is a folder, not a file")
+    from driftlab.errors import DriftlabInputError
+    from driftlab.paths.waypoints import read_waypoints
+    from driftlab.tires.tir import read_tir
+
+    for read, f in ((read_waypoints, "track.csv"), (read_tir, "tyre.tir")):
+        with pytest.raises(DriftlabInputError, match="is a folder, not a file"):
+            read(tmp_path / f)
+
+
+@pytest.mark.parametrize("argv, needles", [
+    (["--fps", "100000"], ("--fps", "60")),  # issue 21 row 7: was still drawing after 300 s
+    (["--fps", "nan"], ("--fps",)),
+    (["--fps", "50", "--speedup", "0.001"], ("frames", "raise --speedup")),
+    (["--speedup", "1e-320"], ("frames", "raise --speedup")),
+])
+def test_animate_frames_are_bounded(tmp_path, capsys, argv, needles):
+    run = tmp_path / "run"
+    assert cli(capsys, ["run", "circle30", "--duration", "1", "--no-plots", "--out", run])[0] == 0
+    rc, _, err = cli(capsys, ["animate", run, "--out", tmp_path / "a.gif", *argv])
+    assert rc == 2
+    assert_one_line(err, *needles)
+    assert not (tmp_path / "a.gif").exists()

@@ -90,7 +90,7 @@ def test_changing_a_part_kind_starts_from_that_kinds_defaults(tmp_path):
     assert load_config(p, [], parts={"plant": {"kind": "nominal"}}).plant.params.dt == 0.01  # same kind: kept
     with pytest.raises(ConfigError, match="unknown plant kind 'bogus'"):
         load_config(None, ['plant.kind="bogus"'])
-    with pytest.raises(ConfigError, match=r"unknown key plant\.h_cg"):
+    with pytest.raises(ConfigError, match=r"plant\.h_cg is a key of the double-track plant, not of the nominal"):
         load_config(None, ["plant.h_cg=0.5"])  # a double-track key on the nominal plant
 
 

@@ -125,6 +125,11 @@ FIGSIZE, DPI = (9.0, 4.5), 64
 frames; measured on circle30: about 10 s and 1.5 MB, where 800 x 400 at 20 fps, 4x took 70-115 s and 9 MB."""
 CLOSEUP_TRACE = 8.0
 """Seconds of trace drawn in the close-up."""
+MAX_FPS = 60.0
+"""Highest --fps: players show no more (a GIF frame lasts at least 20 ms, so a GIF plays at 50 fps at most)."""
+MAX_FRAMES = 3000
+"""Most frames an animation may have (at about 0.1 s a frame, five minutes of drawing): more is refused, naming
+the --speedup that fits, rather than drawn for hours."""
 
 
 def find_ffmpeg() -> str | None:
@@ -147,8 +152,8 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None, fp
     An existing file is replaced only with ``overwrite``. ``progress``: a bar on stderr (None: when
     it is a terminal).
     """
-    if not (fps > 0 and math.isfinite(fps)):
-        raise DriftlabInputError(f"--fps must be > 0, got {fps}")
+    if not (0 < fps <= MAX_FPS):
+        raise DriftlabInputError(f"--fps must be in (0, {MAX_FPS:g}], got {fps:g}")
     if not (speedup > 0 and math.isfinite(speedup)):
         raise DriftlabInputError(f"--speedup must be > 0, got {speedup}")
     c, cfg, geometry, title = load_run_for_animation(run_dir)
@@ -164,6 +169,11 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None, fp
     from driftlab.parallel import ProgressBar
 
     t = c["t"]
+    span = float(t[-1]) - float(t[0])
+    if not span * fps / speedup < MAX_FRAMES - 1:  # also an overflow to inf
+        raise DriftlabInputError(f"--fps {fps:g} --speedup {speedup:g}: {span * fps / speedup:.4g} frames for {span:g} s "
+                                 f"of run, more than {MAX_FRAMES}; raise --speedup to {span * fps / (MAX_FRAMES - 1):.3g} "
+                                 "or more, or lower --fps")
     n_frames = frame_count(float(t[0]), float(t[-1]), fps, speedup)
     frame_t = t[0] + np.arange(n_frames) * speedup / fps
     rows = np.clip(np.searchsorted(t, frame_t + 1e-9, side="right") - 1, 0, len(t) - 1)

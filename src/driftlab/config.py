@@ -93,9 +93,9 @@ class TireParams(Params):
 
     SECTION = "tire"
 
-    B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force", ne=0)
+    B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force", lt=0)
     C_f: float = param(1.62, "-", "front shape factor; the inverse tire (eq. 15) needs a peak at mu Fz: 1 < C < 2", gt=1, lt=2)
-    B_r: float = param(-11.52, "1/rad", "rear stiffness factor", ne=0)
+    B_r: float = param(-11.52, "1/rad", "rear stiffness factor; negative (ISO sign, as B_f)", lt=0)
     C_r: float = param(1.62, "-", "rear shape factor, 1 < C < 2", gt=1, lt=2)
 
     def axle(self, rear: bool) -> tuple[float, float]:
@@ -342,8 +342,9 @@ def _check_range(name: str, value: Any, meta: dict) -> None:
         raise ConfigError(f"{name} = {value!r} is not allowed: must be one of {', '.join(meta['choices'])}")
 
 
-def _build_params(section: str, cls: type, values: dict) -> Any:
-    """``cls(**values)`` with every value type-checked and range-checked, errors naming ``section.key``."""
+def _build_params(section: str, cls: type, values: dict, kind: str | None = None) -> Any:
+    """``cls(**values)`` with every value type-checked and range-checked, errors naming ``section.key`` (and, for
+    a part's ``kind``, the other kinds that have a key it lacks)."""
     if not isinstance(values, dict):
         raise ConfigError(f"[{section}] must be a table of keys, got {values!r}")
     hints = get_type_hints(cls)
@@ -352,6 +353,12 @@ def _build_params(section: str, cls: type, values: dict) -> Any:
     for key, value in values.items():
         if key not in known:
             listed = ", ".join(known) or "none"
+            owners = [] if kind is None else [
+                k for k in _part_registries()[section].names()
+                if k != kind and key in {f.name for f in fields(_part_registries()[section][k].params)}]
+            if owners:
+                raise ConfigError(f"{section}.{key} is a key of the {' and '.join(owners)} {section}, not of the "
+                                  f"{kind} {section} (set {section}.kind = \"{owners[0]}\"); the {kind} {section}'s keys: {listed}")
             raise ConfigError(f"unknown key {section}.{key}; known keys: {listed}")
         kwargs[key] = _coerce(f"{section}.{key}", value, hints[key], dict(known[key].metadata))
     return cls(**kwargs)  # the ranges are checked above under the names the user wrote; again in __post_init__
@@ -380,7 +387,7 @@ def config_from_dict(data: dict) -> Config:
         values = dict(data.get(part, {}))
         kind = _kind_of(part, values)
         values.pop("kind", None)
-        built[part] = PartConfig(kind.name, _build_params(part, kind.params, values))
+        built[part] = PartConfig(kind.name, _build_params(part, kind.params, values, kind.name))
     values = dict(data.get("controller", {}))
     kind = _kind_of("controller", values)
     values.pop("kind", None)
@@ -391,7 +398,8 @@ def config_from_dict(data: dict) -> Config:
             raise ConfigError(f"[controller.{table}] must be a table of keys, got {given!r}")
         truth = dataclasses.asdict(built[table])
         belief[table] = _build_params(f"controller.{table}", cls, {**truth, **given})
-    built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values), **belief)
+    built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values, kind.name),
+                                           **belief)
     return Config(**{s: built[s] for s in SECTION_ORDER})
 
 

@@ -11,3 +11,16 @@ class ConfigError(DriftlabInputError):
 
 class MissingExtraError(DriftlabInputError, ImportError):
     """An optional dependency of driftlab (an extra: gym, fmu, dask, ...) is not installed. Exit 2, one line."""
+
+
+def file_problem(path) -> str | None:
+    """Why ``path`` cannot be read as a file, in the words of a message (``"is a folder, not a file"``,
+    ``"not found"``), or None when it is a file."""
+    from pathlib import Path
+
+    p = Path(path)
+    if p.is_dir():
+        return "is a folder, not a file"
+    if not p.is_file():
+        return "not found" if not p.exists() else "is not a regular file"
+    return None

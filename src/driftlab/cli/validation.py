@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from driftlab.cli.common import add_config_args, load_from_args
-from driftlab.errors import DriftlabInputError
+from driftlab.errors import DriftlabInputError, file_problem
 
 
 def cmd_validate_model(args) -> int:
@@ -31,8 +30,8 @@ def cmd_fit_tire(args) -> int:
     cfg = load_from_args(args)
     params = cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams) else DoubleTrackParams()
     if args.tir_file:
-        if not Path(args.tir_file).is_file():
-            raise DriftlabInputError(f"tir file not found: {args.tir_file}")
+        if (why := file_problem(args.tir_file)) is not None:
+            raise DriftlabInputError(f"tir file {args.tir_file} {why}")
         params = dataclasses.replace(params, tir_file=args.tir_file)
     coeffs = plant_tire_coefficients(params)
     scaled = (params.tire_scale_ky, params.tire_scale_mu_y) != (1.0, 1.0)

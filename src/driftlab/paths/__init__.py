@@ -55,8 +55,10 @@ def table_for(name: str) -> dict:
     if name in PATHS:
         return {"kind": name}
     if name.lower().endswith(".csv") or Path(name).is_file():
-        if not Path(name).is_file():
-            raise ConfigError(f"path {name!r}: no such waypoint file")
+        from driftlab.errors import file_problem
+
+        if (why := file_problem(name)) is not None:
+            raise ConfigError(f"path {name!r}: waypoint file {why}")
         return {"kind": "waypoints", "file": str(Path(name).resolve())}
     raise ConfigError(f"unknown path preset {name!r}: give a preset ({', '.join(PRESETS)}), "
                       f"a path kind ({', '.join(PATHS.names())}) or a waypoint .csv file")

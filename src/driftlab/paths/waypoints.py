@@ -37,24 +37,38 @@ OPTIONAL_COLUMNS = ("v", "beta")
 """Columns a waypoint file may add to x, y: the speed (m/s) and the drift angle asked for (deg)."""
 BETA_LIMIT = 60.0
 """Largest |beta| (deg) a waypoint file may ask for, as [controller] beta_ref."""
+MAX_ROWS = 100_000
+"""Most waypoints a file may hold (a 20 km track at 0.2 m spacing): counted while reading, so a runaway file is
+refused at once, not after building a spline through millions of points."""
+MAX_EXTENT = 100e3
+"""Largest side (m) of the box around a file's waypoints, checked row by row: a drift path is a few km at most,
+and the spline's tightest-turn check samples every 0.1 m of it."""
+MAX_LENGTH = 2 * MAX_EXTENT
+"""Longest path (m, the sum of its waypoint spacings) a file may describe (a bound on that check's samples)."""
 
 
 def read_waypoints(file: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
     """(xy of shape (n, 2) in m, the optional columns present (``v`` m/s, ``beta`` deg), the file line of each
     row) from a waypoint CSV."""
+    from driftlab.errors import file_problem
+
     p = Path(file)
+    if (why := file_problem(p)) is not None:
+        raise DriftlabInputError(f"waypoint file {p} {why}")
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DriftlabInputError(f"waypoint file {p} not found") from None
-    except IsADirectoryError:
-        raise DriftlabInputError(f"waypoint file {p} is a folder") from None
+        with open(p, encoding="utf-8") as fh:
+            return _parse_waypoints(p, fh)
     except UnicodeDecodeError:
         raise DriftlabInputError(f"waypoint file {p} is not UTF-8 text") from None
+
+
+def _parse_waypoints(p: Path, fh) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
     header: list[str] | None = None
     rows: list[list[float]] = []
     lines: list[int] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    x_lo = y_lo = math.inf
+    x_hi = y_hi = -math.inf
+    for lineno, raw in enumerate(fh, start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
@@ -66,6 +80,7 @@ def read_waypoints(file: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray],
                     or not extra <= set(OPTIONAL_COLUMNS)):
                 raise DriftlabInputError(f"{p} line {lineno}: the header must name the columns x,y and optionally "
                                          f"v and beta, each once, got {line!r}")
+            ix, iy = header.index("x"), header.index("y")
             continue
         row = len(rows) + 1
         if len(fields) != len(header):
@@ -79,6 +94,13 @@ def read_waypoints(file: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray],
             if not math.isfinite(v):
                 raise DriftlabInputError(f"{p} row {row} (line {lineno}): {name} = {f} is not a finite number")
             values.append(v)
+        if row > MAX_ROWS:
+            raise DriftlabInputError(f"{p} row {row} (line {lineno}): more than {MAX_ROWS} waypoints")
+        x, y = values[ix], values[iy]
+        x_lo, x_hi, y_lo, y_hi = min(x_lo, x), max(x_hi, x), min(y_lo, y), max(y_hi, y)
+        if x_hi - x_lo > MAX_EXTENT or y_hi - y_lo > MAX_EXTENT:
+            raise DriftlabInputError(f"{p} row {row} (line {lineno}): ({x:g}, {y:g}) m takes the waypoints "
+                                     f"beyond a {MAX_EXTENT / 1e3:g} km box (waypoints are in m)")
         rows.append(values)
         lines.append(lineno)
     if header is None:
@@ -205,6 +227,9 @@ def load_waypoint_path(file: str | Path, smoothing: float = 0.0, closed: str = "
     if len(xy) < 4:
         raise DriftlabInputError(f"{p}: {len(xy)} waypoint(s); at least 4 are needed")
     gaps = np.hypot(*np.diff(xy, axis=0).T)
+    if gaps.sum() > MAX_LENGTH:
+        raise DriftlabInputError(f"{p}: the waypoints span {gaps.sum() / 1e3:.4g} km of path, more than "
+                                 f"{MAX_LENGTH / 1e3:g} km (waypoints are in m)")
     rep = np.nonzero(gaps < MIN_SPACING)[0]
     end_gap, spacing = float(np.hypot(*(xy[-1] - xy[0]))), float(np.median(gaps))
     is_closed = closed == "closed" or (closed == "auto" and end_gap <= 1.5 * spacing)

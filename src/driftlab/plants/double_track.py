@@ -99,8 +99,10 @@ class DoubleTrackParams(Params):
         super().__post_init__()
         from driftlab.errors import ConfigError
 
-        if self.tir_file and not Path(self.tir_file).is_file():
-            raise ConfigError(f"plant.tir_file = {self.tir_file!r}: no such file")
+        from driftlab.errors import file_problem
+
+        if self.tir_file and (why := file_problem(self.tir_file)) is not None:
+            raise ConfigError(f"plant.tir_file = {self.tir_file!r}: {why}")
 
 
 def plant_tire_coefficients(plant: DoubleTrackParams) -> Mf52Coefficients:

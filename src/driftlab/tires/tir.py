@@ -37,7 +37,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping
 
-from driftlab.errors import DriftlabInputError
+from driftlab.errors import DriftlabInputError, file_problem
 
 #: Sections a usable file must contain.
 REQUIRED_SECTIONS = ("DIMENSION", "VERTICAL", "LONGITUDINAL_COEFFICIENTS", "LATERAL_COEFFICIENTS")
@@ -177,8 +177,8 @@ def parse_tir(text: str, path: str = "<string>") -> TirFile:
 def read_tir(path: str | Path) -> TirFile:
     """Read and parse a ``.tir`` file."""
     p = Path(path)
-    if not p.is_file():
-        raise DriftlabInputError(f"tyre file not found: {p}")
+    if (why := file_problem(p)) is not None:
+        raise DriftlabInputError(f"tyre file {p} {why}")
     try:
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError:
