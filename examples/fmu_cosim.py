@@ -72,5 +72,6 @@ def main() -> None:
 if __name__ == "__main__":
     try:
         main()
-    except DriftlabInputError as exc:  # bad input or a missing extra: one line, no traceback
-        sys.exit(f"{Path(__file__).name}: error: {exc}")
+    except DriftlabInputError as exc:  # bad input or a missing extra: one line, no traceback, exit 2 (as driftlab's)
+        print(f"{Path(__file__).name}: error: {exc}", file=sys.stderr)
+        sys.exit(2)

@@ -66,6 +66,9 @@ def test_bad_config_file(tmp_path, capsys, toml, needles):
     (["nosuch.key=1"], ("unknown section", "nosuch")),
     (["vehicle.mass=1"], ("unknown key", "vehicle.mass")),
     (["vehicle"], ("section.key=value",)),
+    (["tire.B_f=11.52"], ("tire.B_f", "< 0")),  # issue 21 row 13: the docs' (ISO) sign is negative
+    (["tire.B_r=3"], ("tire.B_r", "< 0")),
+    (["plant.tire_scale_ky=1"], ("plant.tire_scale_ky", "double-track plant", "nominal plant")),  # issue 21 row 14
 ])
 def test_bad_set(tmp_path, capsys, sets, needles):
     argv = ["run", "circle30", "--out", tmp_path / "out", *SHORT]
@@ -290,21 +293,6 @@ def test_waypoint_rows_are_bounded_while_reading(tmp_path, monkeypatch):
         waypoints.read_waypoints(f)
     monkeypatch.setattr(waypoints, "MAX_ROWS", 12)
     assert len(waypoints.read_waypoints(f)[0]) == 12  # the bound itself is allowed
-
-
-@pytest.mark.parametrize("sets, needles", [
-    (["tire.B_f=11.52"], ("tire.B_f", "< 0")),  # issue 21 row 13: the docs' (ISO) sign is negative
-    (["tire.B_r=3"], ("tire.B_r", "< 0")),
-    (["plant.tire_scale_ky=1"], ("plant.tire_scale_ky", "double-track plant", "nominal plant")),  # row 14
-    (["plant.nosuch=1"], ("unknown key plant.nosuch",)),
-])
-def test_bad_set_names_the_real_cause(tmp_path, capsys, sets, needles):
-    argv = ["run", "circle30", "--out", tmp_path / "out", *SHORT]
-    for s in sets:
-        argv += ["--set", s]
-    rc, _, err = cli(capsys, argv)
-    assert rc == 2
-    assert_one_line(err, *needles)
 
 
 def test_a_folder_given_as_a_file_is_named_a_folder(tmp_path, capsys):

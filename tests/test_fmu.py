@@ -226,8 +226,8 @@ int main(int argc, char **argv) {  /* argv: binary, resources URI, 4 input refs,
 
 
 @pytest.mark.skipif(not __import__("os").environ.get("DRIFTLAB_FMU_C_HOST"),
-                    reason="on demand (DRIFTLAB_FMU_C_HOST=1): the C host segfaults in about 1 of 3 runs inside "
-                           "pythonfmu 0.7.0's embedded interpreter (docs/fmu.md), too flaky for CI")
+                    reason="on demand (DRIFTLAB_FMU_C_HOST=1): compiles a C host; it segfaulted in 1 of 3 runs "
+                           "before the exit-crash patch, 3 of 3 clean after (docs/fmu.md)")
 def test_plant_fmu_in_a_c_host(fmus, tmp_path):
     """docs/fmu.md's host requirements, checked: libpython loaded (LD_PRELOAD), driftlab on PYTHONPATH."""
     import os
@@ -292,3 +292,116 @@ def test_export_replaces_an_fmu_only_with_overwrite(tmp_path):
     assert fmu.read_bytes() == before
     assert export_fmu("plant", load_config(None), tmp_path, overwrite=True) == fmu
     assert sorted(p.name for p in tmp_path.iterdir()) == ["DriftlabPlant.fmu"]  # no temporary left
+
+
+HOST = """import sys, fmpy
+rows = fmpy.simulate_fmu(sys.argv[1], stop_time=1.0)
+print(len(rows))
+"""
+
+
+def test_fmus_exit_clean_in_fresh_interpreters(fmus, tmp_path):
+    """Issue 21 row 1: a plain fmpy host, one fresh interpreter per run, ended with exit status 0 and all its rows.
+
+    Unpatched, pythonfmu's binary corrupted the heap at exit (docs/fmu.md): "corrupted double-linked list",
+    exit 134, in 4 of 8 runs of the plant FMU here; each FMU runs in 3 interpreters at once."""
+    import os
+    import subprocess
+    import zipfile
+
+    from driftlab.fmu import FINALIZER, _elf_symbol_offset
+
+    _, controller, plant = fmus
+    for fmu in (controller, plant):
+        with zipfile.ZipFile(fmu) as z:
+            so = z.read(f"binaries/linux64/{fmu.stem}.so")
+        assert so[_elf_symbol_offset(so, FINALIZER)] == 0xC3  # the destructor returns at once
+    import driftlab
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(driftlab.__file__).parents[1]), *sys.path])}
+    runs = [(fmu, subprocess.Popen([sys.executable, "-c", HOST, str(fmu)], stdout=subprocess.PIPE,
+                                   stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path))
+            for fmu in (controller, plant) for _ in range(3)]
+    for fmu, p in runs:
+        out, err = p.communicate(timeout=300)
+        assert (p.returncode, out.split()[-1:]) == (0, ["21"]), f"{fmu.name}: exit {p.returncode}\n{out}{err}"
+
+
+def test_exit_crash_patch_is_one_byte_of_that_function():
+    """The patch changes only the first byte of the exported destructor function, and only once."""
+    import pythonfmu
+
+    from driftlab.fmu import FINALIZER, _elf_symbol_offset, patch_exit_crash
+
+    raw = (Path(pythonfmu.__file__).parent / "resources/binaries/linux64/libpythonfmu-export.so").read_bytes()
+    at = _elf_symbol_offset(raw, FINALIZER)
+    patched = patch_exit_crash(raw)
+    assert raw[at] != 0xC3 and patched[at] == 0xC3 and len(patched) == len(raw)
+    assert sum(a != b for a, b in zip(raw, patched)) == 1
+    assert patch_exit_crash(patched) == patched and patch_exit_crash(b"not an ELF file") == b"not an ELF file"
+
+
+def test_controller_starts_at_the_paths_start_and_refuses_rest(fmus, tmp_path):
+    """Issue 21 row 2: the controller FMU's default inputs are the loop's start (the path's start at v_ref), so
+    fmpy's default run is the in-process controller's; v = 0 is a logged error naming the input, not a bare
+    ZeroDivisionError."""
+    import fmpy
+
+    from driftlab.control import build_controller
+    from driftlab.paths import build_path
+    from driftlab.signals import Measurement
+
+    cfg, controller, _ = fmus
+    got = fmpy.simulate_fmu(str(controller), stop_time=0.5, output=list(COMMAND_NAMES))
+    start = build_path(cfg.path).point(0.0)
+    meas = Measurement(start.x, start.y, start.psi_r, 0.0, 0.0, cfg.scenario.v_ref)
+    ctrl = build_controller(cfg, build_path(cfg.path))
+    for _ in range(10):
+        cmd, _ = ctrl.step(meas)
+    assert len(got) == 11 and [got[n][-1] for n in COMMAND_NAMES] == list(dataclasses.astuple(cmd))
+    for name, value, needle in (("v", 0.0, "input v = 0 m/s at t = 0 s: the controller needs v > limits.v_min = 1"),
+                                ("omega", float("nan"), "input omega = nan at t = 0 s is not finite")):
+        slave = FmuSlave(controller, "c", unzip_dir=tmp_path / name)
+        try:
+            slave.set(name, value)
+            with pytest.raises(FMICallException):
+                slave.do_step(0.0, cfg.mpc.T)
+            assert any(needle in m for m in slave.messages), slave.messages
+        finally:
+            slave.close()
+
+
+def test_every_real_variable_has_a_defined_unit(fmus):
+    """Issue 21 row 3: every Real of both FMUs carries a unit of <UnitDefinitions>, with the SI exponents of its
+    symbol (N m = kg m^2 s^-2; deg = pi/180 rad; '-' is FMI's 1)."""
+    import math
+
+    import fmpy
+
+    _, controller, plant = fmus
+    for fmu in (controller, plant):
+        md = fmpy.read_model_description(str(fmu), validate=True)
+        units = {u.name: u for u in md.unitDefinitions}
+        reals = {v.name: v.unit for v in md.modelVariables if v.type == "Real"}
+        assert reals and all(u in units for u in reals.values()), reals
+    md_p = fmpy.read_model_description(str(plant))
+    by = {v.name: v.unit for v in md_p.modelVariables}
+    units = {u.name: u.baseUnit for u in md_p.unitDefinitions}
+    assert by["torque_f"] == "N m" and (units["N m"].kg, units["N m"].m, units["N m"].s) == (1, 2, -2)
+    assert by["vehicle.Iz"] == "kg m^2" and by["util_f"] == "1" and by["omega"] == "rad/s"
+    md_c = fmpy.read_model_description(str(controller))
+    deg = [u.baseUnit for u in md_c.unitDefinitions if u.name.startswith("deg")]
+    assert deg and all(math.isclose(b.factor, math.pi / 180) and b.rad == 1 for b in deg)
+
+
+def test_example_refuses_an_fmu_in_the_way_with_one_line(tmp_path):
+    """Issue 21 row 3: examples/fmu_cosim.py with an FMU already in --out: exit 2 and one line (was exit 1)."""
+    import subprocess
+
+    (tmp_path / "fmus").mkdir()
+    (tmp_path / "fmus" / "DriftlabController.fmu").write_bytes(b"")
+    example = Path(__file__).resolve().parents[1] / "examples" / "fmu_cosim.py"
+    p = subprocess.run([sys.executable, str(example), "--out", str(tmp_path / "fmus")], capture_output=True,
+                       text=True, cwd=tmp_path, timeout=300)
+    lines = [ln for ln in p.stderr.splitlines() if "compiling kernels" not in ln]
+    assert p.returncode == 2 and len(lines) == 1 and "pass --overwrite" in lines[0], p.stderr

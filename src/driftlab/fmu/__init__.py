@@ -99,8 +99,79 @@ def export_fmu(which: str, cfg, out_dir: str | Path, overwrite: bool = False) ->
     return dest
 
 
+FINALIZER = "finalizePythonInterpreter"
+"""The exported function of pythonfmu's binary that its ELF destructor calls (see :func:`patch_exit_crash`)."""
+_PROLOGUES = (b"\xf3\x0f\x1e\xfa", b"\x55", b"\x41", b"\x48")  # endbr64, push rbp / r12..r15, sub rsp
+
+
+def _elf_symbol_offset(blob: bytes, name: str) -> int | None:
+    """File offset of the code of the exported (``.dynsym``) function ``name`` of an x86-64 ELF shared object."""
+    import struct
+
+    if blob[:6] != b"\x7fELF\x02\x01":  # 64-bit little-endian only
+        return None
+    phoff, shoff = struct.unpack_from("<QQ", blob, 0x20)
+    phentsize, phnum, shentsize, shnum = struct.unpack_from("<HHHH", blob, 0x36)
+    sections = [struct.unpack_from("<IIQQQQIIQQ", blob, shoff + i * shentsize) for i in range(shnum)]
+    dynsym = next((sec for sec in sections if sec[1] == 11), None)  # SHT_DYNSYM
+    if dynsym is None:
+        return None
+    names = sections[dynsym[6]][4]
+    for off in range(dynsym[4], dynsym[4] + dynsym[5], dynsym[9]):
+        st_name, _, _, _, value, _ = struct.unpack_from("<IBBHQQ", blob, off)
+        if value and blob[names + st_name:blob.index(b"\0", names + st_name)] == name.encode():
+            for i in range(phnum):  # the PT_LOAD segment holding it maps its address to the file
+                kind, _, offset, vaddr, _, filesz = struct.unpack_from("<IIQQQQ", blob, phoff + i * phentsize)
+                if kind == 1 and vaddr <= value < vaddr + filesz:
+                    return value - vaddr + offset
+    return None
+
+
+def patch_exit_crash(blob: bytes) -> bytes:
+    """pythonfmu's Linux binary with its exit-time heap corruption removed (not in the paper; issue 21 row 1).
+
+    The binary keeps its interpreter state in a global ``std::shared_ptr<PyState> pyState`` and
+    also resets it from an ELF destructor, ``finalizePythonInterpreter()`` (``pyState = nullptr``).
+    At process exit the C++ runtime destroys the global first (an ``atexit`` handler, freeing the
+    128-byte block of the PyState and its reference counts), then ``_dl_fini`` runs the destructor,
+    which releases the dead shared_ptr again: a ``lock xadd -1`` into the freed block (valgrind:
+    "Invalid read ... 8 bytes inside a block of size 128 free'd" in finalizePythonInterpreter).
+    When glibc holds that block in a bin, the word decremented is its ``bk`` pointer, and the next
+    free consolidating the heap (libgfortran's at exit) aborts: "corrupted double-linked list",
+    exit 134, in a fresh interpreter as often as not, depending on the heap's history. Returning at
+    once from that function leaves the work to the global's own destructor, which resets the same
+    pointer (and ends an interpreter the FMU started, in a C host); nothing else calls it.
+    """
+    at = _elf_symbol_offset(blob, FINALIZER)
+    if at is None or blob[at] == 0xC3:  # not this binary, or patched already
+        return blob
+    if not blob[at:at + 4].startswith(_PROLOGUES):
+        raise DriftlabInputError(f"pythonfmu's binary: {FINALIZER} does not start as expected; cannot patch it")
+    return blob[:at] + b"\xc3" + blob[at + 1:]  # ret
+
+
+def _add_units(root: ET.Element) -> None:
+    """A unit on every Real variable, the one its description opens with (``[m/s] ...``), and their definitions."""
+    import re
+
+    from driftlab.fmu.units import fmi_name, unit_definitions
+
+    names = []
+    for sv in root.find("ModelVariables"):
+        real = sv.find("Real")
+        if real is not None:
+            found = re.match(r"\[([^\]]*)\]", sv.get("description") or "")
+            if found is None:
+                raise RuntimeError(f"FMU variable {sv.get('name')} has no [unit] in its description")
+            real.set("unit", fmi_name(found.group(1)))
+            names.append(real.get("unit"))
+    after = next(i for i, child in enumerate(root) if child.tag in ("CoSimulation", "ModelExchange")) + 1
+    root.insert(after, unit_definitions(names))
+
+
 def _finish_model_description(fmu: Path, which: str, resources: Path) -> None:
-    """What pythonfmu leaves out of modelDescription.xml: InitialUnknowns, and Real start values to full precision.
+    """What pythonfmu leaves out of modelDescription.xml: InitialUnknowns, and Real start values to full precision;
+    and its Linux binary's exit crash (:func:`patch_exit_crash`).
 
     FMI 2.0 requires every output with initial="calculated" under ModelStructure/InitialUnknowns
     (fmpy's validation checks it); pythonfmu writes Real starts with 16 digits, which does not
@@ -122,6 +193,7 @@ def _finish_model_description(fmu: Path, which: str, resources: Path) -> None:
             real.set("start", repr(float(slave.get_real([var.value_reference])[0])))
         if sv.get("causality") == "output" and sv.get("initial", "calculated") in ("calculated", "approx"):
             unknowns.append(index)
+    _add_units(root)
     structure = root.find("ModelStructure")
     if unknowns and structure.find("InitialUnknowns") is None:
         node = ET.SubElement(structure, "InitialUnknowns")
@@ -129,6 +201,9 @@ def _finish_model_description(fmu: Path, which: str, resources: Path) -> None:
             ET.SubElement(node, "Unknown", index=str(i))
     ET.indent(root)
     members[xml_info] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    for info in members:
+        if info.filename.startswith("binaries/linux64/") and info.filename.endswith(".so"):
+            members[info] = patch_exit_crash(members[info])
     tmp = fmu.with_suffix(".fmu.tmp")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
         for info, blob in members.items():

@@ -25,8 +25,9 @@ CONFIG_RESOURCE = "driftlab_config.toml"
 TIR_RESOURCE = "driftlab_tire.tir"
 """A user .tir file (plant.tir_file) copied into the plant FMU's resources."""
 KIND_KEYS = ("path.kind", "plant.kind", "controller.kind")
-CONTROLLER_SECTIONS = ("controller", "mpc", "allocation", "path", "scenario.v_ref")
-"""What the controller FMU exposes: its kind and belief, [mpc], [allocation], the path, the reference speed."""
+CONTROLLER_SECTIONS = ("controller", "mpc", "allocation", "path", "scenario.v_ref", "limits.v_min")
+"""What the controller FMU exposes: its kind and belief, [mpc], [allocation], the path, the reference speed, the
+speed below which it refuses to step (the loop's "stalled")."""
 PLANT_SECTIONS = ("vehicle", "plant")
 """What the plant FMU exposes: the true vehicle and the plant kind's table (and [tire] for the nominal plant)."""
 INITIAL_NAMES = ("x", "y", "psi", "beta", "omega", "v")
@@ -167,8 +168,9 @@ class _ConfigSlave(Fmi2Slave):
         self.register_variable(cls(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                                    description=desc, getter=get, setter=put))
 
-    def _register_io(self, name: str, causality: Fmi2Causality, description: str, initial=None) -> None:
-        setattr(self, name, 0.0)
+    def _register_io(self, name: str, causality: Fmi2Causality, description: str, initial=None,
+                     start: float = 0.0) -> None:
+        setattr(self, name, float(start))
         self.register_variable(Real(name, causality=causality, description=description, initial=initial,
                                     variability=Fmi2Variability.continuous), nested=False)
 
@@ -238,8 +240,10 @@ class ControllerSlave(_ConfigSlave):
         super().__init__(**kwargs)
         from driftlab.signals import COMMAND_NAMES, STATE_NAMES
 
-        for n, unit in zip(STATE_NAMES, INITIAL_UNITS):
-            self._register_io(n, Fmi2Causality.input, f"[{unit}] measured {n}")
+        start = self._path.point(0.0)  # the inputs start where the loop starts: the path's start at v_ref
+        initial = (start.x, start.y, start.psi_r, 0.0, 0.0, self._base_cfg.scenario.v_ref)
+        for n, unit, value in zip(STATE_NAMES, INITIAL_UNITS, initial):
+            self._register_io(n, Fmi2Causality.input, f"[{unit}] measured {n} (start: the path's start)", start=value)
         for n, unit in zip(COMMAND_NAMES, ("rad", "rad", "N m", "N m")):
             self._register_io(n, Fmi2Causality.output, f"[{unit}] command held over the next step",
                               initial=Fmi2Initial.exact)
@@ -252,13 +256,22 @@ class ControllerSlave(_ConfigSlave):
         self._ctrl = build_controller(cfg, build_path(cfg.path))
         self._ctrl.reset()
         self.T = float(self._ctrl.T)
+        self._v_min = cfg.limits.v_min
 
     def _step(self, current_time: float, step_size: float) -> bool:
         from driftlab.signals import Measurement
 
         if abs(step_size - self.T) > 1e-9 * self.T:
             return self._fail(f"driftlab: communication step {step_size} s; the controller samples at mpc.T = {self.T} s only")
-        cmd, _ = self._ctrl.step(Measurement(self.x, self.y, self.psi, self.beta, self.omega, self.v))
+        meas = Measurement(self.x, self.y, self.psi, self.beta, self.omega, self.v)
+        bad = next((n for n, v in dataclasses.asdict(meas).items() if not math.isfinite(v)), None)
+        if bad is not None:
+            return self._fail(f"driftlab: input {bad} = {getattr(meas, bad)} at t = {current_time:.6g} s is not finite")
+        if not meas.v > max(self._v_min, 0.0):  # the model divides by v (eq. 1): undefined at rest
+            return self._fail(f"driftlab: input v = {meas.v:g} m/s at t = {current_time:.6g} s: the controller needs "
+                              f"v > limits.v_min = {self._v_min:g} m/s (a car at rest is not drifting; the loop stops "
+                              "there as stalled)")
+        cmd, _ = self._ctrl.step(meas)
         self.delta_f, self.delta_r, self.torque_f, self.torque_r = cmd.delta_f, cmd.delta_r, cmd.torque_f, cmd.torque_r
         return True
 
