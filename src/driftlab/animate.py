@@ -13,7 +13,8 @@ are written on the frame.
 Frame times: ``t0 + i * speedup / fps`` for ``i = 0 .. n-1`` with
 ``n = floor((t_end - t0) * fps / speedup) + 1`` where t0, t_end are the first
 and last rows of the timeseries; each frame shows the last row at or before its
-time. Each frame is blitted: the figure is drawn once and only what moves is drawn
+time; --fps is at most MAX_FPS and the frames at most MAX_FRAMES (more is refused with the --speedup that
+fits: --fps 100000 drew for more than 300 s). Each frame is blitted: the figure is drawn once and only what moves is drawn
 again (the close-up keeps fixed axes in metres from the car and moves the world under
 it). GIF through Pillow with one palette for all frames; MP4 (H.264) through ``ffmpeg``
 when the output ends in ``.mp4`` and ``ffmpeg`` is on PATH (or shipped by the imageio-ffmpeg
