@@ -101,7 +101,7 @@ def test_fmpy_simulates_each_fmu_alone(fmus):
     got = fmpy.simulate_fmu(str(controller), stop_time=0.5, start_values=meas, output=list(COMMAND_NAMES))
     ctrl = build_controller(cfg, build_path(cfg.path))
     for _ in range(10):
-        cmd, _ = ctrl.step(Measurement(**meas))
+        cmd = ctrl.step(Measurement(**meas)).command
     assert [got[n][-1] for n in COMMAND_NAMES] == list(dataclasses.astuple(cmd))
 
 
@@ -357,7 +357,7 @@ def test_controller_starts_at_the_paths_start_and_refuses_rest(fmus, tmp_path):
     meas = Measurement(start.x, start.y, start.psi_r, 0.0, 0.0, cfg.scenario.v_ref)
     ctrl = build_controller(cfg, build_path(cfg.path))
     for _ in range(10):
-        cmd, _ = ctrl.step(meas)
+        cmd = ctrl.step(meas).command
     assert len(got) == 11 and [got[n][-1] for n in COMMAND_NAMES] == list(dataclasses.astuple(cmd))
     for name, value, needle in (("v", 0.0, "input v = 0 m/s at t = 0 s: the controller needs v > limits.v_min = 1"),
                                 ("omega", float("nan"), "input omega = nan at t = 0 s is not finite")):

@@ -181,7 +181,7 @@ def spawn_busy_sweep(tmp_path, executor, jobs: int = 2) -> tuple[subprocess.Pope
     ready.mkdir()
     argv = ["sweep", "circle30", "--samples", "60", "--seed", "1", "--jobs", str(jobs), "--out", str(tmp_path / "s"),
             *executor]
-    script = ("import sys, slow_task\nimport driftlab.sweep as sw\nsw.run_one = slow_task.run_one\n"
+    script = ("import sys, slow_task\nimport driftlab.sweep.run as swr\nswr.run_one = slow_task.run_one\n"
               f"from driftlab.cli import main\nsys.exit(main({argv!r}))\n")
     env = {**os.environ, "DRIFTLAB_TEST_READY": str(ready),
            "PYTHONPATH": os.pathsep.join([str(tmp_path), *(p for p in sys.path if p)])}
@@ -263,7 +263,7 @@ def _killed_at_run_1(task: dict) -> dict:
 def test_killed_worker_loses_only_its_run(tmp_path, capsys, monkeypatch, executor):
     if executor:
         pytest.importorskip("distributed")
-    monkeypatch.setattr(sw, "run_one", _killed_at_run_1)
+    monkeypatch.setattr(sw.run, "run_one", _killed_at_run_1)  # the name sweep() maps
     out = tmp_path / "s"
     rc, stdout, err = cli(capsys, ["sweep", "circle30", "--vary", "vehicle.mu=0.6:0.9:4", "--duration", "1",
                                    "--jobs", "2", "--out", out, *executor])

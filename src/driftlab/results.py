@@ -28,16 +28,22 @@ from driftlab.paths import path_table
 MARKER_FILES = ("metrics.json", "timeseries.csv", "config.toml")
 
 
-def json_safe(value):
-    """``value`` with NaN/inf as None and numpy scalars as Python ones, for JSON."""
+def json_safe(value, nonfinite: str = "null"):
+    """``value`` as plain JSON data: numpy scalars and arrays as Python numbers and lists, tuples as lists.
+
+    NaN and inf become None (``nonfinite="null"``: strict JSON) or stay (``"keep"``: JSON's NaN/Infinity
+    extension, which ``json`` reads back exactly: the sweep journal's rows). The one sanitizer of the JSON
+    driftlab writes."""
     if isinstance(value, float) and not math.isfinite(value):
-        return None
+        return None if nonfinite == "null" else value
     if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
+        return {k: json_safe(v, nonfinite) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
+        return [json_safe(v, nonfinite) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist(), nonfinite)
     if isinstance(value, np.generic):
-        return json_safe(value.item())
+        return json_safe(value.item(), nonfinite)
     return value
 
 
@@ -262,8 +268,11 @@ def travelled_distance(c: dict[str, np.ndarray]) -> float:
     return float(np.sum(np.hypot(np.diff(x), np.diff(y)))) if len(x) > 1 else 0.0
 
 
-def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool = False) -> Path:
+def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool = False,
+             figure_workers=None) -> Path:
     """Write a :class:`driftlab.sim.SimResult` into ``out`` atomically; returns the folder.
+
+    ``figure_workers``: a started :class:`driftlab.figure_workers.FigureWorkers` draws the figures in parallel.
 
     The same folder rules as the CLI: a folder holding another run is replaced only with
     ``overwrite``, and a folder with files driftlab did not write is never replaced.
@@ -273,6 +282,12 @@ def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool
     s_max = float(np.nanmax(s_true)) if s_true is not None and len(s_true) else travelled_distance(result.columns)
     geometry = path_table(result.path, s_max)
     with atomic_dir(out) as tmp:
+        drawing = plots and len(result.columns.get("t", ())) > 1
+        if drawing:  # first: a figure worker draws while the files below are written
+            from driftlab.plots import plot_run
+
+            plot_run(result.columns, geometry, run_title(result.metrics, result.config), tmp, result.metrics,
+                     result.config, workers=figure_workers)
         write_timeseries(tmp / "timeseries.csv", result.columns)
         write_json(tmp / "metrics.json", result.metrics)
         write_timeseries(tmp / PATH_FILE, geometry)
@@ -287,11 +302,8 @@ def save_run(out: str | os.PathLike, result, plots: bool = True, overwrite: bool
                                                    "T": float(result.columns["t"][1] - result.columns["t"][0])
                                                    if len(result.columns["t"]) > 1 else None,
                                                    "by_time": preds})
-        if plots and len(result.columns.get("t", ())) > 1:
-            from driftlab.plots import plot_run
-
-            plot_run(result.columns, geometry, run_title(result.metrics, result.config), tmp, result.metrics,
-                     result.config)
+        if drawing and figure_workers is not None and figure_workers.submitted:
+            figure_workers.wait()
     return Path(out)
 
 

@@ -34,11 +34,55 @@ def _note_drift_profile(path, metrics: dict, kind: str) -> None:
         print("driftlab: note: the path's drift profile (path.beta or a beta column) replaced controller.beta_ref",
               file=sys.stderr)
     else:
+        from driftlab.control import CONTROLLERS
+
+        readers = " and ".join(CONTROLLERS.with_capability("drift-profile")) or "no controller kind"
         print(f"driftlab: note: controller {kind} does not read the path's drift profile (path.beta or a beta column); "
-              "sideslip-mpc does", file=sys.stderr)
+              f"{readers} does", file=sys.stderr)
+
+
+def _state_summary(m: dict, window_s: float) -> str:
+    """The steady state where the path has one (circle), else the per-section figures (figure-8, track)."""
+    if not m.get("steady_state_exists", True):
+        parts = []
+        for kind, plural in (("curve", "curves"), ("straight", "straights")):
+            if m.get(f"{kind}_rms_lateral_error") is not None:
+                beta = m.get(f"{kind}_mean_abs_beta_deg")
+                parts.append(f"{plural} RMS {m[f'{kind}_rms_lateral_error']:.3f} m"
+                             + (f" mean|beta| {beta:.1f} deg" if beta is not None else ""))
+        if "mean_abs_beta_error_deg" in m:
+            parts.append(f"mean|beta - beta_ref| {m['mean_abs_beta_error_deg']:.1f} deg")
+        return "no steady state on this path; " + ", ".join(parts)
+    window = m.get("steady_window_s", window_s)
+    steady = "steady" if window >= window_s else f"steady (the whole {window:g} s run, start included)"
+    beta = f"beta {m['steady_sideslip_deg']:.1f} deg"
+    if "steady_beta_ref_deg" in m:
+        beta += f" (beta_ref {m['steady_beta_ref_deg']:.1f}, error {m['steady_beta_error_deg']:+.1f} deg)"
+    return (f"{steady} {m['steady_state_lateral_error']:.3f} m, {beta}, omega {m['steady_yaw_rate']:.3f} rad/s, "
+            f"v {m['steady_speed']:.2f} m/s")
+
+
+def default_out(name: str, cfg) -> str:
+    """``runs/PATH-PLANT-CONTROLLER-HASH``: HASH is the first 8 hex digits of the SHA-1 of the resolved config
+    (config.toml's text), so two requests that differ anywhere (--set, --compensation, --estimator, --profile,
+    --duration) never share a default folder, and the same request finds its own."""
+    import hashlib
+
+    from driftlab.config import config_to_toml
+
+    digest = hashlib.sha1(config_to_toml(cfg).encode()).hexdigest()[:8]
+    return f"runs/{name}-{cfg.plant.kind}-{cfg.controller.kind}-{digest}"
 
 
 def cmd_run(args) -> int:
+    from driftlab.figure_workers import FigureWorkers
+
+    # started first, so that matplotlib's import in the workers overlaps the config, the kernels and the run
+    with FigureWorkers(enabled=not args.no_plots) as workers:
+        return _run(args, workers)
+
+
+def _run(args, workers) -> int:
     from driftlab.paths import build_path
     from driftlab.results import check_out_dir, save_run
     from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
@@ -49,10 +93,12 @@ def cmd_run(args) -> int:
     path = build_path(cfg.path)
     cfg = resolve_duration(cfg, args.duration, path)
     name = path.name
-    out = args.out if args.out is not None else f"runs/{name}-{cfg.plant.kind}-{cfg.controller.kind}"
+    out = args.out if args.out is not None else default_out(name, cfg)
     check_out_dir(out, args.overwrite)
+    if args.out is None:
+        print(f"driftlab: writing to {out}", file=sys.stderr)
     result = simulate(cfg, progress=None, path=path)
-    save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite)
+    save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite, figure_workers=workers)
     m = result.metrics
     _note_drift_profile(path, m, cfg.controller.kind)
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
@@ -62,12 +108,14 @@ def cmd_run(args) -> int:
                 f"RMS {m['rms_lateral_error']:.3f} m" if "max_abs_lateral_error" in m else "")
         print(f"{what}: status {m['status']} at t = {m['stopped_at']:.2f} s ({_stop_reason(m, cfg)}){done} -> {out}")
         return EXIT_NOT_HELD
-    window = m.get("steady_window_s", STEADY_WINDOW)
-    steady = "steady" if window >= STEADY_WINDOW else f"steady (the whole {window:g} s run, start included)"
-    print(f"{what}: max|e_d| {m['max_abs_lateral_error']:.3f} m, "
-          f"RMS {m['rms_lateral_error']:.3f} m, {steady} {m['steady_state_lateral_error']:.3f} m, "
-          f"beta {m['steady_sideslip_deg']:.1f} deg, omega {m['steady_yaw_rate']:.3f} rad/s, "
-          f"v {m['steady_speed']:.2f} m/s, status ok -> {out}")
+    print(f"{what}: max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m, "
+          f"{_state_summary(m, STEADY_WINDOW)}, status ok -> {out}")
+    if m.get("beta_ref_held") is False:
+        err = m["steady_beta_error_deg"] if m.get("steady_state_exists", True) else \
+            m["mean_abs_beta_error_outside_reversals_deg"]
+        print(f"driftlab: warning: beta_ref not held: beta - beta_ref {err:+.1f} deg, beyond "
+              f"{m['beta_ref_hold_tolerance_deg']:g} deg (metrics.json: beta_ref_held false); the car holds "
+              "another drift than asked", file=sys.stderr)
     if m.get("past_path_end_m", 0.0) > 0.0:
         print(f"driftlab: note: the run went {m['past_path_end_m']:.1f} m past the end of the open path {name} "
               "(on its final heading); a shorter --duration ends it there", file=sys.stderr)
@@ -93,15 +141,35 @@ def cmd_paths(args) -> int:
         for f in dataclasses.fields(kind.params):
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
             print(f"    {f.name} = {default!r}  [{f.metadata['unit']}] {f.metadata['doc']}")
-    print("presets (driftlab run NAME): " + ", ".join(f"{n} = {t}" for n, t in PRESETS.items()))
+    print("presets (driftlab run NAME):")
+    width = max(map(len, PRESETS))
+    for n, table in PRESETS.items():
+        print(f"    {n:<{width}}  {_preset_text(table)}")
     return 0
+
+
+def _preset_text(table: dict) -> str:
+    """A preset's [path] table in words: its kind and the values it sets, a package data file by its name."""
+    from pathlib import Path
+
+    import driftlab
+
+    package = Path(driftlab.__file__).resolve().parent
+    parts = []
+    for key, value in table.items():
+        if key == "kind":
+            continue
+        if key == "file" and Path(value).resolve().is_relative_to(package):
+            value = f"{Path(value).resolve().relative_to(package.parent).as_posix()} (package data)"
+        parts.append(f"{key} = {value:g}" if isinstance(value, float) else f"{key} = {value}")
+    return table["kind"] + (f": {', '.join(parts)}" if parts else " (its defaults)")
 
 
 def register(sub) -> None:
     p = sub.add_parser("run", help="run a controller in closed loop on a path and a plant")
     add_part_args(p)
     p.add_argument("--duration", type=float, help="simulated seconds (default: the config's, else the path's: circle 80, spiral 60)")
-    p.add_argument("--out", help="result folder (default runs/PATH-PLANT-CONTROLLER)")
+    p.add_argument("--out", help="result folder (default runs/PATH-PLANT-CONTROLLER-HASH, HASH: of the resolved config; printed)")
     p.add_argument("--overwrite", action="store_true", help="replace a run already in --out")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     add_config_args(p)

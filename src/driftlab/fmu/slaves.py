@@ -29,7 +29,8 @@ CONTROLLER_SECTIONS = ("controller", "mpc", "allocation", "path", "scenario.v_re
 """What the controller FMU exposes: its kind and belief, [mpc], [allocation], the path, the reference speed, the
 speed below which it refuses to step (the loop's "stalled")."""
 PLANT_SECTIONS = ("vehicle", "plant")
-"""What the plant FMU exposes: the true vehicle and the plant kind's table (and [tire] for the nominal plant)."""
+"""What the plant FMU exposes: the true vehicle and the plant kind's table (and the sections the kind declares it
+reads, e.g. the nominal plant's [tire])."""
 INITIAL_NAMES = ("x", "y", "psi", "beta", "omega", "v")
 INITIAL_UNITS = ("m", "m", "rad", "rad", "rad/s", "m/s")
 
@@ -271,7 +272,7 @@ class ControllerSlave(_ConfigSlave):
             return self._fail(f"driftlab: input v = {meas.v:g} m/s at t = {current_time:.6g} s: the controller needs "
                               f"v > limits.v_min = {self._v_min:g} m/s (a car at rest is not drifting; the loop stops "
                               "there as stalled)")
-        cmd, _ = self._ctrl.step(meas)
+        cmd = self._ctrl.step(meas).command
         self.delta_f, self.delta_r, self.torque_f, self.torque_r = cmd.delta_f, cmd.delta_r, cmd.torque_f, cmd.torque_r
         return True
 
@@ -289,7 +290,10 @@ class PlantSlave(_ConfigSlave):
     """
 
     def sections(self, cfg) -> tuple[str, ...]:
-        return PLANT_SECTIONS + (("tire",) if cfg.plant.kind == "nominal" else ())
+        from driftlab.plants import PLANTS
+
+        # and the config sections the plant kind declares it reads (the nominal plant: [tire])
+        return PLANT_SECTIONS + tuple(s for s in PLANTS[cfg.plant.kind].sections if s not in PLANT_SECTIONS)
     description = "driftlab plant (4WD-4WS vehicle): actuator commands in, state and axle forces out"
 
     def __init__(self, **kwargs):
