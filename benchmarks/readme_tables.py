@@ -307,6 +307,31 @@ def block_speed() -> str:
     return "\n".join(out)
 
 
+def block_run_figures() -> str:
+    """Issue 21 row 11: a whole run with its figures, this source beside the baseline, with the machine's load
+    (benchmarks/bench_run.py --figures, benchmarks/results/run_figures.json)."""
+    d = _load("run_figures.json")
+    runs = d["runs"]
+    out = [f"Measured {d['date_utc']} UTC: `{d['case']}`, {len(runs['new']['samples'])} runs of each source, "
+           "alternating. Target: ≤ "
+           f"{d['target_s']:g} s on the quiet machine.", "",
+           "| source | wall median (min) | CPU median, process and children | figures | load (1 min) during |",
+           "|---|---|---|---|---|"]
+    names = {"new": "this branch", "baseline": f"baseline {d.get('baseline_src', '')}".strip()}
+    for key in ("baseline", "new"):
+        if key not in runs:
+            continue
+        r = runs[key]
+        loads = [s["load_1min_before"] for s in r["samples"]]
+        out.append(f"| {names[key]} | {r['wall_s_median']:.2f} s ({r['wall_s_min']:.2f} s) | {r['cpu_s_median']:.2f} s "
+                   f"| {r['figures']} | {min(loads):.1f}-{max(loads):.1f} |")
+    quiet = min(s["load_1min_before"] for r in runs.values() for s in r["samples"]) < 1.0
+    verdict = ("meets" if runs["new"]["wall_s_median"] <= d["target_s"] else "misses") if quiet else \
+        "cannot be judged from these walls (the machine was loaded; compare the CPU seconds)"
+    out += ["", f"The target {verdict}."]
+    return "\n".join(out)
+
+
 def block_speed_compiled() -> str:
     """benchmarks/bench_compiled.py: compile cost, the pre-kernel code beside the kernels, the 1000-run Monte Carlo."""
     d = _load("compiled.json")
@@ -750,6 +775,7 @@ BLOCKS = {
     "paths": block_paths,
     "speed": block_speed,
     "speed-compiled": block_speed_compiled,
+    "run-figures": block_run_figures,
     "bench-breakdown": block_bench_breakdown,
     "bench-qp": block_bench_qp,
     "bench-scaling": block_bench_scaling,

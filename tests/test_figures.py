@@ -91,3 +91,28 @@ def test_window_labels_are_rounded_and_abut():
     assert all(round(a, 1) == a and round(b, 1) == b for a, b in w)
     assert all(w[i][1] == w[i + 1][0] for i in range(3))
     assert w[0][0] == 0.0 and abs(w[-1][1] - 15.2) < 1e-9
+
+
+def test_the_cold_compile_reports_its_progress(monkeypatch, capsys):
+    # fed numba's compile events by hand (a real cold compile takes minutes): the first announces, later ones count
+    from types import SimpleNamespace
+
+    from driftlab import kernels
+
+    notice = kernels._CompileNotice()
+    monkeypatch.setattr(kernels, "PROGRESS_EVERY_S", 0.0)
+
+    def event(name):
+        fn = SimpleNamespace(__module__="driftlab.kernels.qp", __name__=name)
+        return SimpleNamespace(data={"dispatcher": SimpleNamespace(py_func=fn)})
+
+    for name in ("a", "b", "a"):  # a kernel compiled twice counts once
+        notice.on_start(event(name))
+        notice.on_end(event(name))
+    notice.on_start(SimpleNamespace(data={"dispatcher": SimpleNamespace(py_func=SimpleNamespace(
+        __module__="numpy.x", __name__="c"))}))  # not ours: silent
+    lines = capsys.readouterr().err.splitlines()
+    total = len(kernels.KERNELS)
+    assert lines[0] == kernels.NOTICE_TEXT
+    assert [ln.split("... ")[1].split(",")[0] for ln in lines[1:]] == [f"1/{total}", f"2/{total}", f"2/{total}"]
+    assert all(ln.startswith(kernels.NOTICE_TEXT) for ln in lines)  # so that one filter drops them all

@@ -120,9 +120,10 @@ def car_geometry(x: float, y: float, psi: float, delta_f: float, delta_r: float,
     return body, wheels
 
 
-FIGSIZE, DPI = (9.0, 4.5), 64
-"""Canvas: 576 x 288 pixels (even, as H.264 wants). With the defaults (10 fps, 8x) an 80 s run is 101
-frames; measured on circle30: about 10 s and 1.5 MB, where 800 x 400 at 20 fps, 4x took 70-115 s and 9 MB."""
+FIGSIZE, DPI = (9.0, 4.5), 96
+"""Canvas: 864 x 432 pixels (even, as H.264 wants; 576 x 288 at 64 dpi was too small to read). With the defaults
+(10 fps, 8x) an 80 s run is 101 frames; measured on circle30 (double-track), loaded machine: 3.6 s CPU and 1.7 MB
+GIF, against 3.3 s and 1.0 MB at 64 dpi."""
 CLOSEUP_TRACE = 8.0
 """Seconds of trace drawn in the close-up."""
 

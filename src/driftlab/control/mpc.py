@@ -50,7 +50,7 @@ from driftlab.kernels.condense import one_step, predict
 from driftlab.kernels.qp import (F_A_IEQ, F_A_SEQ, F_BD, F_BLOWER, F_BUPPER, F_C_SEQ, F_DU_MAX, F_F, F_FREE, F_GAMMA_POW,
                                  F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_ROW_END, F_U,
                                  F_X_NEXT, F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
-                                 P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, mpc_step, workspace_layout, workspace_shapes)
+                                 P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, step_kernel, workspace_layout, workspace_shapes)
 from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, kappa_sq_sign_of, state_matrix
 
 NX = NX_PAPER
@@ -166,6 +166,7 @@ class LTVMPC:
         self._build_constraints()
         m = self.A_ieq.shape[0]
         self._lay = workspace_layout(Np, Nc, nx, NU, m)
+        self._step = step_kernel(nx)
         self._ws = np.zeros(int(self._lay[-1]))
         views = [self._ws[self._lay[L_OFFSETS + k]:self._lay[L_OFFSETS + k + 1]].reshape(sh)
                  for k, sh in enumerate(workspace_shapes(Np, Nc, nx, NU, m))]
@@ -290,9 +291,9 @@ class LTVMPC:
             d = self._no_d
         elif type(d) is not np.ndarray or d.dtype is not _FLOAT:
             d = np.asarray(d, dtype=float)
-        ok = mpc_step(self._ws, self._lay, x, u_prev, d, use_d,
-                      beta, v, v_r, kappa_r, 0.0 if omega_r is None else omega_r, kappa, omega_seq, beta_seq,
-                      horizon is not None, u_tail)
+        ok = self._step(self._ws, self._lay, x, u_prev, d, use_d,
+                        beta, v, v_r, kappa_r, 0.0 if omega_r is None else omega_r, kappa, omega_seq, beta_seq,
+                        horizon is not None, u_tail)
         if ok:  # the shortcut, inside the kernel: z, u, x_next are adjacent there, copied at once (the solution keeps them)
             self.qp_routes["unconstrained"] += 1
             out = self._ws[self._solution_span].copy()

@@ -162,33 +162,66 @@ def table(rows: list[dict]) -> str:
     return "\n".join([head, *(format_row(r) for r in rows)])
 
 
+WORK_AXIS_CAP = 3.0
+"""The work axis ends at this multiple of the largest work of a run that ended ok; a spun-out run beyond it is
+drawn to the edge with its value written (a spinning wheel does 100x a drift's work)."""
+
+
 def figure(rows: list[dict], out) -> None:
-    """One figure: rear utilization (axle and wheels, mean and max) and frictional work per axle, by row."""
+    """One figure, a row per run (refused ones named, not dropped): rear utilization (axle and wheels, max bars,
+    mean ticks) against the paper's 80 % claim, and the frictional work per axle per lap."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    done = [r for r in rows if r["status"] != "refused"]
-    labels = [f"{r['drivetrain']}\n{r['controller']}\n{r['path']} mu {r['road_mu']:g}"
-              + ("" if r["status"] == "ok" else f"\n{r['status']}") for r in done]
-    x = np.arange(len(done))
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(max(8, 0.45 * len(done)), 9), sharex=True)
-    width = 0.2
-    for i, (name, get) in enumerate((("rear axle", lambda r, k: r["axles"]["rear"][k]),
-                                     ("rl wheel", lambda r, k: r["wheels"]["rl"][k]),
-                                     ("rr wheel", lambda r, k: r["wheels"]["rr"][k]))):
-        ax1.bar(x + (i - 1) * width, [get(r, "util_max") for r in done], width, label=f"{name} max", alpha=0.45)
-        ax1.plot(x + (i - 1) * width, [get(r, "util_mean") for r in done], "k_", markersize=10)
-    ax1.axhline(0.8, color="r", lw=1, ls="--", label="80 % (the paper's claim)")
-    ax1.set_ylabel("rear utilization |F| / (mu Fz)\nbars max, dashes mean")
-    ax1.legend(fontsize=7, ncol=4)
-    for i, axle in enumerate(("front", "rear")):
-        ax2.bar(x + (i - 0.5) * width, [r["axles"][axle]["work_kJ_per_lap"] for r in done], width, label=axle)
-    ax2.set_yscale("log")  # a wheel spinning away does 100 x the work of a drift
-    ax2.set_ylabel("frictional work, kJ per lap (log)")
-    ax2.legend(fontsize=7)
-    ax2.set_xticks(x, labels, fontsize=6, rotation=90)
+    n = len(rows)
+    y = np.arange(n)[::-1]
+    labels = [f"{r['path']} mu {r['road_mu']:g} | {r['drivetrain']} | {r['controller']}"
+              + ("" if r["status"] in ("ok", "refused") else f" ({r['status'].replace('_', ' ')})") for r in rows]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(15, 1.6 + 0.27 * n), sharey=True, width_ratios=(1.3, 1))
+    h = 0.26
+    ok_work = [r["axles"][a]["work_kJ_per_lap"] for r in rows if r["status"] == "ok" for a in ("front", "rear")]
+    cap = WORK_AXIS_CAP * max(ok_work) if ok_work else None
+    for yi, r in zip(y, rows):
+        if r["status"] == "refused" or "axles" not in r:
+            for ax in (ax1, ax2):
+                ax.text(0.01, yi, "refused: no drift equilibrium in the controller's model", va="center", fontsize=7,
+                        color="0.4", style="italic", transform=ax.get_yaxis_transform())
+            continue
+        for i, (name, get) in enumerate((("rear axle", lambda k: r["axles"]["rear"][k]),
+                                         ("wheel rl", lambda k: r["wheels"]["rl"][k]),
+                                         ("wheel rr", lambda k: r["wheels"]["rr"][k]))):
+            ax1.barh(yi + (1 - i) * h, get("util_max"), h, color=f"C{i}", alpha=0.5,
+                     label=f"{name}: max" if yi == y[0] or r is rows[0] else None)
+            ax1.plot([get("util_mean")] * 2, [yi + (1 - i) * h - h / 2, yi + (1 - i) * h + h / 2], "k-", lw=1.5)
+        for i, axle in enumerate(("front", "rear")):
+            w = r["axles"][axle]["work_kJ_per_lap"]
+            shown = min(w, cap) if cap else w
+            ax2.barh(yi + (0.5 - i) * h * 1.4, shown, h * 1.4, color=f"C{i + 3}")
+            if cap and w > cap:
+                ax2.text(cap, yi + (0.5 - i) * h * 1.4, f" {w:.0f} kJ ->", va="center", ha="right", fontsize=7,
+                         color="w", weight="bold")
+    ax1.axvline(0.8, color="r", lw=1, ls="--", label="80 % (the paper's claim for its 4WD-4WS car)")
+    ax1.axvline(1.0, color="k", lw=0.8, ls=":", label="1: the road's mu Fz")
+    ax1.plot([], [], "k-", lw=1.5, label="mean (steady window)")
+    ax1.set_xlabel("rear tire utilization |F| / (mu Fz), steady window\n"
+                   "(above 1: the MF 5.2 tire grips more than mu Fz at a light load, and plant.tire_scale_mu_y 1.05)",
+                   fontsize=8)
+    ax1.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, frameon=False)
+    from matplotlib.patches import Patch
+
+    ax2.legend(handles=[Patch(color=f"C{i + 3}", label=f"{axle} axle") for i, axle in enumerate(("front", "rear"))],
+               fontsize=7, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False)
+    ax2.set_xlabel("frictional work, kJ per lap of the final circle (the tire-wear proxy)", fontsize=8)
+    if cap:
+        ax2.set_xlim(0, cap)
+    ax1.set_yticks(y, labels, fontsize=7.5)
+    ax1.set_ylim(-0.7, n - 0.3)
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3, axis="x")
+    fig.suptitle("The same drift on four drivetrains (double-track plant): rear tire use and wear, "
+                 "circle30 and the spiral at road mu 1.0 and 0.8", fontsize=11)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)

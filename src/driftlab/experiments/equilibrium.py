@@ -186,22 +186,30 @@ def equilibrium_map(cfg: Config, radii, speeds, betas_deg=None) -> dict:
 
 
 def plot_equilibrium_map(emap: dict, out_path=None):
-    """Figure: the band of sideslip held against radius, its two ends per speed (no point: none held). Returns the figure."""
+    """Figure: one panel per speed, the band of sideslip the controller's model holds against radius (shaded
+    between its two ends; a radius with none held is marked). Returns the figure."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for j, v in enumerate(emap["speeds"]):
-        line, = ax.plot(emap["radii"], emap["beta_min_deg"][:, j], "o-", ms=3, label=f"v = {v:g} m/s: most negative beta")
-        ax.plot(emap["radii"], emap["beta_max_deg"][:, j], "s--", ms=3, color=line.get_color(), lw=0.8,
-                label=f"v = {v:g} m/s: least negative beta")
-    ax.set_xlabel("radius R [m]")
-    ax.set_ylabel("sideslip held [deg]")
-    ax.set_title("Drift equilibria of the controller's model (left turns)")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(alpha=0.3)
+    speeds, radii = emap["speeds"], emap["radii"]
+    fig, axes = plt.subplots(1, len(speeds), figsize=(2.6 * len(speeds) + 0.8, 4.2), sharey=True, squeeze=False)
+    for j, (ax, v) in enumerate(zip(axes[0], speeds)):
+        lo, hi = emap["beta_min_deg"][:, j], emap["beta_max_deg"][:, j]
+        ax.fill_between(radii, lo, hi, color=f"C{j}", alpha=0.3, lw=0, label="held")
+        ax.plot(radii, lo, "o-", ms=3, color=f"C{j}", label="most negative beta held")
+        ax.plot(radii, hi, "s--", ms=3, color=f"C{j}", lw=0.8, label="least negative beta held")
+        none = np.isnan(lo)
+        if none.any():
+            ax.plot(radii[none], np.zeros(none.sum()), "kx", ms=7, label="none held")
+        ax.set_title(f"v = {v:g} m/s", fontsize=10)
+        ax.set_xlabel("radius R [m]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("sideslip beta held [deg]")
+    axes[0, 0].legend(fontsize=7, loc="center right")
+    fig.suptitle("Steady drifts of the controller's model (left turns; right turns mirror): "
+                 "every beta in the shaded band has an equilibrium", fontsize=10)
     fig.tight_layout()
     if out_path is not None:
         fig.savefig(out_path, dpi=120)

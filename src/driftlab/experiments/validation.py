@@ -157,27 +157,37 @@ def validate_model(cfg: Config, out_dir: str | Path | None = None, profile: Doub
 
             (tmp / "config.toml").write_text(config_to_toml(cfg), encoding="utf-8")
             if plots:
-                _plot(ref, mod, rep, metrics, tmp / "model_validation.png")
+                _plot(ref, mod, rep, metrics, tmp / "model_validation.png", profile)
     return metrics
 
 
-def _plot(ref: dict, mod: dict, rep: dict, metrics: dict, path: Path) -> None:
+def _plot(ref: dict, mod: dict, rep: dict, metrics: dict, path: Path,
+          profile: DoubleStepProfile = DoubleStepProfile()) -> None:
+    """The inputs both models get (steering steps, constant torques) over the three states they answer with."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
-    for ax, key, scale, label in zip(axes, ("beta", "omega", "v"), (180.0 / math.pi, 1.0, 1.0),
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9.5), sharex=True, height_ratios=(0.7, 1, 1, 1))
+    cmds = [profile.command(float(t)) for t in ref["t"]]
+    axes[0].step(ref["t"], [math.degrees(c.delta_f) for c in cmds], where="post", label="delta_f")
+    axes[0].step(ref["t"], [math.degrees(c.delta_r) for c in cmds], where="post", label="delta_r")
+    axes[0].set_ylabel("steering [deg]")
+    axes[0].set_title(f"inputs, open loop: steering steps; axle torques constant, front {profile.torque_f:g} N m, "
+                      f"rear {profile.torque_r:g} N m; from {profile.v0:g} m/s", fontsize=9)
+    axes[0].legend(fontsize=8, loc="lower left")
+    axes[0].grid(alpha=0.3)
+    for ax, key, scale, label in zip(axes[1:], ("beta", "omega", "v"), (180.0 / math.pi, 1.0, 1.0),
                                      ("beta [deg]", "omega [rad/s]", "v [m/s]")):
         ax.plot(ref["t"], ref[key] * scale, label="double-track plant")
         ax.plot(mod["t"], mod[key] * scale, "--", label="3-DoF model, same steering and torque (eq. 1-3)")
         ax.plot(rep["t"], rep[key] * scale, ":", label="eq. 1 driven by the plant's axle forces")
         mk = "beta_deg" if key == "beta" else key
-        ax.set_title(f"{label}: RMSE {metrics[mk]['rmse']:.3g}, max {metrics[mk]['max_error']:.3g}", fontsize=9)
+        ax.set_title(f"{label}: 3-DoF model vs the plant, RMSE {metrics[mk]['rmse']:.3g}, max {metrics[mk]['max_error']:.3g}", fontsize=9)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[1].legend(fontsize=8)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

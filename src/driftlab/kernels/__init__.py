@@ -15,7 +15,8 @@ machine and source version.
   timestamp of the file a kernel is defined in, not of the kernels it calls; the hash makes
   an edit anywhere recompile everything.
 - When a kernel has to be compiled (cold cache), one line goes to stderr first:
-  ``driftlab: compiling kernels (cached for the next runs) ...``.
+  ``driftlab: compiling kernels (cached for the next runs) ...``, then the progress, ``... 12/59, 23 s``
+  (kernels compiled of those defined so far; not every run needs all), a line every PROGRESS_EVERY_S seconds.
 """
 
 from __future__ import annotations
@@ -60,8 +61,15 @@ from numba.core import event as _event  # noqa: E402
 numba.config.CACHE_DIR = str(cache_dir())
 
 
+KERNELS: list = []
+"""Every function :func:`jit` has compiled or will (the ones of the modules imported so far)."""
+NOTICE_TEXT = "driftlab: compiling kernels (cached for the next runs) ..."
+PROGRESS_EVERY_S = 5.0
+"""Away from a terminal, a progress line at most this often, s."""
+
+
 class _CompileNotice(_event.Listener):
-    """Prints one line before the first compilation in this process; counts compile seconds."""
+    """Prints one line before the first compilation in this process, then the progress; counts compile seconds."""
 
     def __init__(self) -> None:
         self.announced = False
@@ -69,6 +77,16 @@ class _CompileNotice(_event.Listener):
         self.t0 = 0.0
         self.seconds = 0.0
         self.compiled: list[str] = []
+        self._started = 0.0
+        self._shown = 0.0
+
+    def _progress(self) -> None:
+        now = time.perf_counter()
+        if now - self._shown < PROGRESS_EVERY_S:
+            return
+        self._shown = now
+        print(f"{NOTICE_TEXT} {len(set(self.compiled))}/{len(KERNELS)}, {now - self._started:.0f} s", file=sys.stderr,
+              flush=True)
 
     def on_start(self, event) -> None:
         disp = event.data.get("dispatcher") if isinstance(event.data, dict) else None
@@ -77,11 +95,13 @@ class _CompileNotice(_event.Listener):
             return
         if not self.announced:
             self.announced = True
-            print("driftlab: compiling kernels (cached for the next runs) ...", file=sys.stderr, flush=True)
+            self._started = self._shown = time.perf_counter()
+            print(NOTICE_TEXT, file=sys.stderr, flush=True)
         if self.depth == 0:
             self.t0 = time.perf_counter()
         self.depth += 1
         self.compiled.append(f"{mod}.{disp.py_func.__name__}")
+        self._progress()
 
     def on_end(self, event) -> None:
         disp = event.data.get("dispatcher") if isinstance(event.data, dict) else None
@@ -103,10 +123,12 @@ def jit(fn):
 
     The decorated object is called like ``fn``; ``.py_func`` is ``fn`` itself (uncompiled).
     """
+    KERNELS.append(fn)
     return numba.njit(cache=True)(fn)
 
 
 def jit_inline(fn):
     """:func:`jit`, and inlined into the kernels that call it: for small helpers called with constant
     arguments (a field index), which numba would otherwise compile once for every constant."""
+    KERNELS.append(fn)
     return numba.njit(cache=True, inline="always")(fn)

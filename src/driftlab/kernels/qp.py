@@ -157,12 +157,26 @@ def mpc_step(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray,
 
     Returns whether z is feasible. ``d``: the disturbance (eq. 17), used when ``use_d``.
     """
-    # the sizes as constants, so that numba compiles the step for each model and unrolls its short loops
-    if lay[L_NX] == NX_PAPER:
-        return mpc_step_sized(ws, lay, x, u_prev, d, use_d, beta, v, v_r, kappa_r, omega_r, kappa, omega_seq, beta_seq,
-                              varying, u_tail, NX_PAPER, NU_AXLES)
+    # the sizes as constants, so that numba compiles the step for the paper's model and unrolls its short loops;
+    # the other sizes have their own entry (mpc_step_other), so a run compiles only the one it uses
+    return mpc_step_sized(ws, lay, x, u_prev, d, use_d, beta, v, v_r, kappa_r, omega_r, kappa, omega_seq, beta_seq,
+                          varying, u_tail, NX_PAPER, NU_AXLES)
+
+
+@jit
+def mpc_step_other(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray, d: np.ndarray, use_d: bool,
+                   beta: float, v: float, v_r: float, kappa_r: float, omega_r: float, kappa: np.ndarray,
+                   omega_seq: np.ndarray, beta_seq: np.ndarray, varying: bool, u_tail: np.ndarray) -> bool:
+    """:func:`mpc_step` for the models with the sideslip error as a fifth state (sideslip-mpc)."""
     return mpc_step_sized(ws, lay, x, u_prev, d, use_d, beta, v, v_r, kappa_r, omega_r, kappa, omega_seq, beta_seq,
                           varying, u_tail, NX_PAPER + 1, NU_AXLES)
+
+
+def step_kernel(nx: int):
+    """The compiled MPC step for ``nx`` error states: :func:`mpc_step` (the paper's 4) or :func:`mpc_step_other`.
+    Two entries, not one that branches on the size: numba compiles every branch of a kernel, so a run of the
+    paper's controller would compile the sideslip model's step too (about a fifth of a cold start)."""
+    return mpc_step if nx == NX_PAPER else mpc_step_other
 
 
 @jit
