@@ -12,7 +12,7 @@ A generated block sits between ``<!-- BEGIN generated: NAME -->`` and
   benchmark scripts under benchmarks/ wrote into benchmarks/results/ (timings are not
   re-measured by a check; the scripts that measure them are named in each block).
 
-``tests/test_readme.py`` runs the check, so a README number cannot go stale.
+``make check`` runs the check (tests/test_readme.py, marked slow), so a README number cannot go stale.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
+FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
          ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
@@ -554,8 +554,7 @@ def block_robustness_failures() -> str:
     doc = _load("robustness.json")
     lines = []
     for study in doc["table_markdown"]:
-        bad = [(c["plant"], c["noise"], r) for c in doc["cells"] if c["study"] == study for r in c["rows"]
-               if r["status"] != "ok"]
+        bad = [(c["plant"], c["noise"], r) for c in doc["cells"] if c["study"] == study for r in c["failed"]]
         if not bad:
             lines.append(f"- {study}: every run held.")
             continue
@@ -590,9 +589,8 @@ def block_robustness_estimator(path: str) -> str:
             s = c["summary"]
             mx, rms = s["e_d_ok_runs"]["max_abs_lateral_error"], s["e_d_ok_runs"]["rms_lateral_error"]
             by: dict[str, list[float]] = {}
-            for r in c["rows"]:
-                if r["status"] != "ok":
-                    by.setdefault(r["status"], []).append(r["vehicle.mu"])
+            for r in c["failed"]:
+                by.setdefault(r["status"], []).append(r["vehicle.mu"])
             failed = "; ".join(f"{len(v)} {st} ({min(v):.2f}-{max(v):.2f})" for st, v in sorted(by.items())) or "none"
             runs = f"{s['runs']}" + (f" (seed {d['seed']})" if d.get("seed", 1) != 1 else "")
             lines.append(f"| {ctrl} | {est} | {c['noise']} | {runs} | {_success(ok, s)} | "
@@ -609,7 +607,7 @@ def _robustness_cells(name: str):
     est = d.get("estimator", "none")
     est += f", profile `{d['estimator_profile']}`" if d.get("estimator_profile") else ""
     for c in doc["cells"]:
-        yield ctrl, est, d, c, sum(r["status"] == "ok" for r in c["rows"])
+        yield ctrl, est, d, c, c["held"]
 
 
 def _success(ok: int, summary: dict) -> str:
@@ -754,12 +752,59 @@ def block_mutation_rest() -> str:
             f" With the retargeted ones: **{caught} of {judged} mutants caught, {100 * caught / judged:.1f} %**.")
 
 
+def _batch_counts(d: dict) -> str:
+    return ", ".join(f"{b} {v['caught']}/{v['judged']}" for b, v in sorted(d["by_batch"].items()))
+
+
+def block_mutation_round3() -> str:
+    """Issue 21 row 17: the round-3 mutants on the existing tests of their modules (before) and on the suite with
+    the new tests (mutation_round3_before.json, mutation_round3.json; docs/testing.md)."""
+    before, after = _load("mutation_round3_before.json"), _load("mutation_round3.json")
+    late = [m["id"] for m in after["mutants"] if m.get("status") != "caught"]
+    return (f"**Before** (each mutant on the existing tests of its module, {len(before['test_files'])} files, compiled): "
+            f"**{before['caught']} of {before['judged']} caught** ({_batch_counts(before)}). "
+            f"**After** (the {len(after['test_files'])} test files of the final run, "
+            f"{'on the reference route, NUMBA_DISABLE_JIT=1' if after.get('reference_route') else 'compiled'}): "
+            f"**{after['caught']} of {after['judged']} caught, {100 * after['score']:.1f} %** ({_batch_counts(after)}; "
+            f"survived: {', '.join(late) or 'none'}), measured {after['date_utc'][:10]} at commit {after.get('commit')} "
+            f"(`benchmarks/results/mutation_round3_before.json`, `mutation_round3.json`)." + _heldout_sentence())
+
+
+def _heldout_sentence() -> str:
+    """The held-out round-3 mutants (written after the tests, none written for them), first measured."""
+    if not (RESULTS / "mutation_round3_heldout.json").is_file():
+        return ""
+    d = _load("mutation_round3_heldout.json")
+    late = [m["id"] for m in d["mutants"] if m.get("status") != "caught"]
+    return (f" **Held out** (batch round3-heldout, written after the tests, none written for them; first measurement, "
+            f"on the {len(d['test_files'])} new test files): **{d['caught']} of {d['judged']} caught, "
+            f"{100 * d['score']:.1f} %** (survived: {', '.join(late) or 'none'}; "
+            f"`benchmarks/results/mutation_round3_heldout.json`).")
+
+
+def _first_failing(detail: str) -> str:
+    """``file::test`` of a FAILED/ERROR line of pytest's summary, shortened."""
+    m = re.match(r"(?:FAILED|ERROR) tests/(\S+?)(?: - .*)?$", detail or "")
+    return f"`{m.group(1)}`" if m else (detail or "-")
+
+
+def block_mutation_round3_table() -> str:
+    """Per round-3 mutant: the bug, whether the module's existing tests caught it, the first new test failing."""
+    before = {m["id"]: m for m in _load("mutation_round3_before.json")["mutants"]}
+    lines = ["| id | file | planted bug | existing tests | first failing test now |", "|---|---|---|---|---|"]
+    for m in _load("mutation_round3.json")["mutants"]:
+        b = before.get(m["id"], {}).get("status", "-")
+        now = _first_failing(m.get("detail", "")) if m.get("status") == "caught" else f"**{m.get('status')}**"
+        lines.append(f"| `{m['id']}` | `{m.get('file', '')}` | {m.get('why', '')} | {b} | {now} |")
+    return "\n".join(lines)
+
+
 def block_columns() -> str:
-    """driftlab.columns.COLUMN_DOCS as a table (docs/columns.md)."""
-    from driftlab.columns import COLUMN_DOCS
+    """The loop's columns and every registered kind's declared ones (driftlab.columns.column_rows; docs/columns.md)."""
+    from driftlab.columns import column_rows
 
     lines = ["| column | unit | written by | meaning |", "|---|---|---|---|"]
-    lines += [f"| `{name}` | {unit} | {writer} | {meaning} |" for name, (unit, writer, meaning) in COLUMN_DOCS.items()]
+    lines += [f"| `{name}` | {unit} | {writer} | {meaning} |" for name, unit, writer, meaning in column_rows()]
     return "\n".join(lines)
 
 
@@ -801,6 +846,8 @@ BLOCKS = {
     "columns": block_columns,
     "mutation-retargeted": block_mutation_retargeted,
     "mutation-rest": block_mutation_rest,
+    "mutation-round3": block_mutation_round3,
+    "mutation-round3-table": block_mutation_round3_table,
     "sideslip-acceptance": block_sideslip_acceptance,
 }
 

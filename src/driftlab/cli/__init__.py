@@ -1,7 +1,7 @@
 """Command line: ``driftlab run | config | paths | sweep | reproduce | validate-model | fit-tire | animate | bench | export-fmu | equilibrium | compare-configurations``.
 
 All argparse code lives in this package, one module per group of sub-commands, each
-with ``register(subparsers)``. Exit codes: 0 done; 2 bad input (one line on stderr
+with ``register(subparsers)``. Exit codes: 0 done; 1 failed (a sweep whose every run ended in error); 2 bad input (one line on stderr
 naming the problem); 3 the run was stopped because the vehicle could not be held
 (see metrics.json), or a sweep lost a run (its worker died); 130 interrupted (SIGINT), 143
 terminated (SIGTERM).
@@ -21,7 +21,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 # argparse and the rest load inside main(), after its signal handlers are in place: a Ctrl-C before them is
 # Python's own traceback, so the module that defines them imports as little as it can
 
-MODULES = ("run", "sweep", "reproduce", "validation", "animate", "bench", "export_fmu", "equilibrium", "compare")
+MODULES = ("run", "sweep", "reproduce", "validation", "animate", "bench", "export_fmu", "equilibrium", "compare",
+           "vehicles")
 """driftlab.cli.<module>: each registers its sub-commands."""
 
 
