@@ -29,7 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
-         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md")
+         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md",
+         ROOT / "docs" / "vehicles.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
 
 
@@ -740,6 +741,34 @@ def _fmt(x, spec: str = ".3f") -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
 
+def block_vehicles_runs() -> str:
+    """Issue 22's closed-loop acceptance for other cars (benchmarks/vehicles_runs.py -> vehicles.json)."""
+    d = _load("vehicles.json")
+    lines = ["| case | status | RMS e_d [m] | max abs e_d [m] | steady beta - beta_ref [deg] | issue 22's bound | met |",
+             "|---|---|---:|---:|---:|---|---|"]
+    for r in d["runs"]:
+        b = r["bounds"]
+        lines.append(f"| {r['case']} | {r['status']} ({r['duration']:g} s) | {_fmt(r['rms_lateral_error'], '.4f')} | "
+                     f"{_fmt(r['max_abs_lateral_error'], '.3f')} | {_fmt(r['steady_beta_error_deg'], '.3f')} | "
+                     f"RMS <= {b['rms']:g} m, abs <= {b['beta']:g} deg | {'yes' if r['meets'] else 'no'} |")
+    return "\n".join(lines) + "\n\nMeasured by `python benchmarks/vehicles_runs.py`.\n"
+
+
+def block_vehicles_equilibria() -> str:
+    """The P1 car's drift equilibria (benchmarks/vehicles_runs.py -> vehicles.json)."""
+    d = _load("vehicles.json")
+    R, v, beta = d["request"]
+    lines = [f"Requested: R {R:g} m, v {v:g} m/s, beta {beta:g} deg.", "",
+             "| car | where | beta held [deg] | delta_f [deg] | T_r [N m] | rear on its circle | balance error | "
+             "within 1 deg of the request |", "|---|---|---:|---:|---:|---|---:|---|"]
+    for e in d["equilibria"]:
+        circle = _fmt(e.get("util_r"), ".4f") if "util_r" in e else "-"
+        err = f"{e['balance_error']:.1e}" if "balance_error" in e else "-"
+        lines.append(f"| {e['case']} | {e['where']} | {_fmt(e['beta_deg'], '.2f')} | {_fmt(e['delta_f_deg'], '.2f')} | "
+                     f"{_fmt(e['torque_r'], '.0f')} | {circle} | {err} | {'yes' if e['exists'] else 'no: ' + e['reason']} |")
+    return "\n".join(lines) + "\n\nMeasured by `python benchmarks/vehicles_runs.py`.\n"
+
+
 BLOCKS = {
     "circle30": block_circle30,
     "spiral": block_spiral,
@@ -774,6 +803,8 @@ BLOCKS = {
     "mutation-retargeted": block_mutation_retargeted,
     "mutation-rest": block_mutation_rest,
     "sideslip-acceptance": block_sideslip_acceptance,
+    "vehicles-runs": block_vehicles_runs,
+    "vehicles-equilibria": block_vehicles_equilibria,
 }
 
 

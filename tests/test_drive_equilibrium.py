@@ -65,3 +65,43 @@ def test_the_sideslip_refusal_honours_the_drivetrain():
         refuse_without_equilibrium(rwd, rwd.controller.params, build_path(rwd.path))
     assert "\n" not in str(exc.value) and "no drift equilibrium" in str(exc.value)
     assert isinstance(cfg.controller.params, SideslipParams)
+
+
+def hold_on_plant(cfg, eq, seconds: float = 1.0):
+    """The double-track plant put in ``eq``'s steady state (wheel spins from its slip ratios, actuators settled)
+    and run ``seconds`` under its command: the (beta rad, omega rad/s, v m/s) it ends at."""
+    from driftlab.plants.double_track import IAX, IAY, IDF, IDR, IT, IW, build_double_track
+    from driftlab.signals import ActuatorCommand, Measurement
+
+    plant = build_double_track(cfg, cfg.plant.params)
+    R, v = eq["radius"], eq["speed"]
+    b, om = math.radians(eq["beta_deg"]), v / R
+    plant.reset(Measurement(0.0, 0.0, 0.0, b, om, v))
+    s = plant.state
+    df, dr = math.radians(eq["delta_f_deg"]), math.radians(eq["delta_r_deg"])
+    s[IDF], s[IDR] = df, dr
+    vx, vy = v * math.cos(b), v * math.sin(b)
+    s[IAX], s[IAY] = -om * vy, om * vx
+    for i, (xi, yi, axle) in enumerate(plant.wheel_geometry):
+        d = df if axle == 0 else dr
+        u = math.cos(d) * (vx - om * yi) + math.sin(d) * (vy + om * xi)
+        s[IW + i] = u * (1.0 + eq["kappa"][i]) / cfg.vehicle.r
+        s[IT + i] = 0.5 * (eq["torque_f"] if axle == 0 else eq["torque_r"])
+    plant.advance(ActuatorCommand(df, dr, eq["torque_f"], eq["torque_r"]), seconds)
+    m = plant.measure()
+    return m.beta, m.omega, m.v
+
+
+def test_plant_equilibrium_of_the_rwd_sedan_is_held_by_the_plant():
+    """The double-track plant's own RWD drift (its section tyre, load transfer, rolling resistance): put in it, the
+    plant stays there; delta_r 0, no front torque, the sideslip solved for within 1 deg of the request."""
+    from driftlab.experiments.equilibrium import plant_equilibrium
+
+    R, v = 14.23, 8.54
+    cfg = load_config(None, ['vehicle.preset="rwd-sedan"', 'plant.kind="double-track"'])
+    eq = plant_equilibrium(cfg, R, v, -31.0)
+    assert eq["exists"], eq["reason"]
+    assert eq["residual"] < 1e-7 and eq["delta_r_deg"] == 0.0 and eq["torque_f"] == 0.0
+    b, om, speed = hold_on_plant(cfg, eq)
+    assert math.degrees(abs(b - math.radians(eq["beta_deg"]))) < 0.05 and abs(om - v / R) < 1e-3
+    assert abs(speed - v) < 5e-3

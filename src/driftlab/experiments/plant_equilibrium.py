@@ -101,9 +101,11 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
             z0 = [math.radians(guess["delta_f_deg"]), math.radians(guess["delta_r_deg"]), 0.0, 0.0, 0.0, 0.0,
                   share * T_tot, (1 - share) * T_tot]
         else:  # a drift's driven wheels spin: started at slip ratios kappa0
-            kf, kr = (kappa0 if dt.driven[FRONT] else 0.0), (kappa0 if dt.driven[REAR] else 0.0)
+            kf, kr = (math.copysign(kappa0, guess.get("torque_f", 0.0)) if dt.driven[FRONT] else 0.0,
+                      math.copysign(kappa0, guess.get("torque_r", 0.0)) if dt.driven[REAR] else 0.0)
+            # the unsteered rear's torque from the force it delivers (eq. 2's axle may be asked beyond its circle)
             z0 = [math.radians(guess.get("delta_f_deg", 0.0)), 0.0, kf, kf, kr, kr,
-                  guess.get("torque_f", 0.0), guess.get("torque_r", 0.0)]
+                  guess.get("torque_f", 0.0), guess.get("FXr", 0.0) * r]
         x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
         sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
         z, (st, _, _, Fz) = unpack(sol.x)
