@@ -41,6 +41,16 @@ def test_rwd_fws_sideslip_is_set_by_radius_and_speed():
     assert far["beta_deg"] == pytest.approx(held["beta_deg"], abs=1e-6)
 
 
+@pytest.mark.parametrize("tire", [[], FIALA], ids=["mf", "fiala"])
+def test_rwd_grip_of_the_paper_car_balances_inside_the_rear_friction_circle(tire):
+    """The grip branch (derivations 14.3): a small positive sideslip, the rear well inside its circle, little drive."""
+    cfg = load_config(None, ['vehicle.drivetrain="rwd-fws"'] + tire)
+    eq = equilibrium(cfg, 30.0, 10.0, 2.5)
+    assert eq["exists"], eq["reason"]
+    assert 1.5 < eq["beta_deg"] < 3.5 and eq["util_r"] < 0.5 and 0 < eq["torque_r"] < 100.0
+    assert steady_balance_error(cfg, eq) < 1e-3
+
+
 @pytest.mark.parametrize("drivetrain,beta", [("4wd-fws", -20.0), ("4wd-fws", -5.0), ("fwd-fws", 2.0)])
 def test_front_steered_drivetrains_balance_with_the_rear_unsteered(drivetrain, beta):
     cfg = load_config(None, [f'vehicle.drivetrain="{drivetrain}"'])

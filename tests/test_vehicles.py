@@ -114,3 +114,12 @@ def test_rc10_holds_a_2_m_drift_circle(plant):
                              "controller.beta_ref=-25", "path.radius=2", "scenario.v_ref=2", "scenario.duration=20"])
     m = simulate(cfg, progress=False, prediction_times=()).metrics
     assert m["status"] == "ok" and m["rms_lateral_error"] <= 0.03 and abs(m["steady_beta_error_deg"]) <= 1.0
+
+
+def test_equilibrium_cli_reports_the_sideslip_a_two_input_car_holds():
+    out = cli("equilibrium", "--vehicle", "rwd-sedan", "--radius", "14.23", "--speed", "8.54", "--beta", "-20")
+    assert out.returncode == 0, out.stderr
+    line = next(ln for ln in out.stdout.splitlines() if "the sideslip rwd-fws holds" in ln)
+    assert -21.0 < float(line.split()[1]) < -19.0
+    far = cli("equilibrium", "--vehicle", "rwd-sedan", "--radius", "14.23", "--speed", "8.54", "--beta", "-35")
+    assert far.returncode == 3 and "holds beta" in far.stdout

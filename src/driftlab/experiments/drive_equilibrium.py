@@ -17,7 +17,8 @@ circle, or the Fiala tyre with the drive force derating the lateral capacity):
 (delta_f, F_xf) have two: at a given R and v only isolated sideslips are steady. There the residual of the last
 balance (14.2 for RWD-FWS: what the front tyre gives less what it must; for FWD-FWS the rear's F_y(theta_r, 0) less
 a / L FY) is a function of beta, whose roots are found on a grid and refined; the root nearest the requested beta is
-reported, and it is "held" when it lies within :data:`BETA_MATCH_DEG` of the request.
+reported, and it is "held" when it lies within :data:`BETA_MATCH_DEG` of the request. eq. 2's RWD axle has a grip
+branch besides (:func:`grip_balance`, 14.3).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from driftlab.control.allocation import solve_axle_steering
 from driftlab.control.mpc import OCTAGON_ANGLES
 from driftlab.drivetrain import FRONT, REAR, Drivetrain
 from driftlab.models.bicycle import axle_velocity_angles
-from driftlab.tires.axle import axle_force, peak_slip
+from driftlab.tires.axle import MF, axle_force, peak_slip
 
 BETA_MATCH_DEG = 1.0
 """An under-actuated drivetrain holds the requested sideslip when a steady root lies within this (deg): the
@@ -115,15 +116,66 @@ def balance(ctx, radius, speed, beta, sign):
     return residual, out
 
 
-def _roots(ctx, radius, speed, sign):
-    """Sideslips (rad) where the two-input residual changes sign on :data:`BETA_GRID_DEG`, refined."""
-    def res(beta):
-        return balance(ctx, radius, speed, beta, sign)[0]
+def grip_balance(ctx, radius, speed, beta):
+    """eq. 2's RWD-FWS grip branch (14.3): the driven rear inside its circle keeps F_y(theta_r, 0) whatever F_x, so
+    the residual is F_y(theta_r, 0) - a / L FY; the front's steering gives b / L FY across its wheel, F_xr closes
+    the FX balance. (residual N, result dict)."""
+    veh, tires, dt, alloc, delta_max, fac = ctx
+    m, a, b, L, mu, r = veh.m, veh.a, veh.b, veh.L, veh.mu, veh.r
+    Fn = m * speed * speed / radius
+    FX, FY = -Fn * math.sin(beta), Fn * math.cos(beta)
+    theta = axle_velocity_angles(beta, speed / radius, speed, a, b)  # eq. 3
+    (kf, pf1, pf2), (kr, pr1, pr2) = tires
+    FYr = axle_force(kr, 0.0, 0.0, theta[REAR], veh.Fz_r, mu, pr1, pr2, r)[1]
+    residual = FYr - a / L * FY
+    peak = peak_slip(kf, veh.Fz_f, mu, pf1, pf2)
 
+    def across(delta):  # the front wheel's lateral force's body-y share less b / L FY
+        return axle_force(kf, 0.0, 0.0, theta[FRONT] - delta, veh.Fz_f, mu, pf1, pf2, r)[1] * math.cos(delta) - b / L * FY
+
+    lo, hi = theta[FRONT] - peak, theta[FRONT] + peak
+    if across(lo) * across(hi) > 0.0:
+        return residual, {"reason": "front tyre cannot give the lateral force below its peak"}
+    delta_f = brentq(across, lo, hi, xtol=1e-14)
+    Fyf = axle_force(kf, 0.0, 0.0, theta[FRONT] - delta_f, veh.Fz_f, mu, pf1, pf2, r)[1]
+    FXf, FYf = -Fyf * math.sin(delta_f), Fyf * math.cos(delta_f)
+    Fxr = FX - FXf
+    util_r = math.hypot(Fxr, FYr) / (mu * veh.Fz_r)
+    problems = [(abs(delta_f) >= delta_max, "front steering beyond the limit"),
+                (util_r > 1.0, "rear outside its friction circle (the drift branch)")]
+    out = {"FXf": FXf, "FXr": Fxr, "FYf": FYf, "FYr": FYr, "torque_r": Fxr * r, "delta_r_deg": 0.0, "torque_f": 0.0,
+           "alpha_r_deg": math.degrees(theta[REAR]), "delta_f_deg": math.degrees(delta_f),
+           "alpha_f_deg": math.degrees(theta[FRONT] - delta_f), "util_f": abs(Fyf) / (mu * veh.Fz_f), "util_r": util_r,
+           "octagon_util_f": _octagon_util(FXf, FYf, mu * veh.Fz_f, fac),
+           "octagon_util_r": _octagon_util(Fxr, FYr, mu * veh.Fz_r, fac),
+           "reason": next((why for bad, why in problems if bad), "")}
+    return residual, out
+
+
+def _to_edge(res, b0, b1, r0, r1):
+    """(b0, b1, r0, r1) with the undefined end moved by bisection to the last sideslip where ``res`` is defined (a
+    root of the Fiala RWD grip branch lies within ~0.01 deg of where the rear's lateral force runs out)."""
+    good, bad = (b0, b1) if r0 is not None else (b1, b0)
+    r_good = r0 if r0 is not None else r1
+    for _ in range(60):
+        mid = 0.5 * (good + bad)
+        if res(mid) is None:
+            bad = mid
+        else:
+            good = mid
+    r_edge = res(good)
+    return (b0, good, r0, r_edge) if r0 is not None else (good, b1, r_edge, r1)
+
+
+def _roots(res):
+    """Sideslips (rad) where the residual ``res(beta)`` (None where undefined) changes sign on :data:`BETA_GRID_DEG`,
+    refined."""
     grid = np.radians(BETA_GRID_DEG)
     vals = [res(bt) for bt in grid]
     roots = []
     for b0, b1, r0, r1 in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+        if (r0 is None) != (r1 is None):  # the residual's domain ends inside: bracket up to its edge
+            b0, b1, r0, r1 = _to_edge(res, b0, b1, r0, r1)
         if r0 is not None and r1 is not None and r0 * r1 <= 0.0 and abs(r0 - r1) < 1e6:
             try:
                 roots.append(brentq(res, b0, b1, xtol=1e-13))
@@ -142,10 +194,13 @@ def drivetrain_equilibrium(cfg, dt: Drivetrain, radius: float, speed: float, bet
     beta_req = math.radians(beta_deg)
     signs = (1.0, -1.0) if dt.driven[REAR] else (1.0,)
     cands = []  # (not held, distance to the request, octagon use, result)
-    for sign in signs:
-        betas = [beta_req] if all(dt.driven) else _roots(ctx, radius, speed, sign)
+    branches = [(lambda bt, sg=sign: balance(ctx, radius, speed, bt, sg)) for sign in signs]
+    if dt.driven[REAR] and not dt.driven[FRONT] and tire.axle_tire(True)[0] == MF:
+        branches.append(lambda bt: grip_balance(ctx, radius, speed, bt))
+    for branch in branches:
+        betas = [beta_req] if all(dt.driven) else _roots(lambda bt: branch(bt)[0])
         for beta in betas:
-            residual, out = balance(ctx, radius, speed, beta, sign)
+            residual, out = branch(beta)
             if residual is None:
                 cands.append((True, math.inf, math.inf, beta, out))
                 continue
