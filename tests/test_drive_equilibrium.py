@@ -78,26 +78,16 @@ def test_the_sideslip_refusal_honours_the_drivetrain():
 
 
 def hold_on_plant(cfg, eq, seconds: float = 1.0):
-    """The double-track plant put in ``eq``'s steady state (wheel spins from its slip ratios, actuators settled)
-    and run ``seconds`` under its command: the (beta rad, omega rad/s, v m/s) it ends at."""
-    from driftlab.plants.double_track import IAX, IAY, IDF, IDR, IT, IW, build_double_track
-    from driftlab.signals import ActuatorCommand, Measurement
+    """The double-track plant settled in ``eq``'s steady state and run ``seconds`` under its command: the
+    (beta rad, omega rad/s, v m/s) it ends at."""
+    from driftlab.experiments.plant_equilibrium import settle
+    from driftlab.plants.double_track import build_double_track
+    from driftlab.signals import ActuatorCommand
 
     plant = build_double_track(cfg, cfg.plant.params)
-    R, v = eq["radius"], eq["speed"]
-    b, om = math.radians(eq["beta_deg"]), v / R
-    plant.reset(Measurement(0.0, 0.0, 0.0, b, om, v))
-    s = plant.state
-    df, dr = math.radians(eq["delta_f_deg"]), math.radians(eq["delta_r_deg"])
-    s[IDF], s[IDR] = df, dr
-    vx, vy = v * math.cos(b), v * math.sin(b)
-    s[IAX], s[IAY] = -om * vy, om * vx
-    for i, (xi, yi, axle) in enumerate(plant.wheel_geometry):
-        d = df if axle == 0 else dr
-        u = math.cos(d) * (vx - om * yi) + math.sin(d) * (vy + om * xi)
-        s[IW + i] = u * (1.0 + eq["kappa"][i]) / cfg.vehicle.r
-        s[IT + i] = 0.5 * (eq["torque_f"] if axle == 0 else eq["torque_r"])
-    plant.advance(ActuatorCommand(df, dr, eq["torque_f"], eq["torque_r"]), seconds)
+    settle(plant, eq)
+    plant.advance(ActuatorCommand(math.radians(eq["delta_f_deg"]), math.radians(eq["delta_r_deg"]), eq["torque_f"],
+                                  eq["torque_r"]), seconds)
     m = plant.measure()
     return m.beta, m.omega, m.v
 

@@ -130,3 +130,24 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
         out.update({"exists": False, "reason": f"{dt.name} holds beta {out['beta_deg']:.1f} deg at this R and v, "
                                                f"not {beta_deg:g}"})
     return out
+
+
+def settle(plant, eq: dict) -> None:
+    """Put a double-track ``plant`` in the steady state ``eq`` of :func:`plant_equilibrium` (state, actuators
+    settled at its command, wheel spins from its slip ratios, the loads' accelerations of the circle)."""
+    from driftlab.plants.double_track import IAX, IAY, IDF, IDR, IT, IW
+    from driftlab.signals import Measurement
+
+    v, om = eq["speed"], eq["speed"] / eq["radius"]
+    b = math.radians(eq["beta_deg"])
+    plant.reset(Measurement(0.0, 0.0, 0.0, b, om, v))
+    s = plant.state
+    df, dr = math.radians(eq["delta_f_deg"]), math.radians(eq["delta_r_deg"])
+    s[IDF], s[IDR] = df, dr
+    vx, vy = v * math.cos(b), v * math.sin(b)
+    s[IAX], s[IAY] = -om * vy, om * vx
+    for i, (xi, yi, axle) in enumerate(plant.wheel_geometry):
+        d = df if axle == 0 else dr
+        u = math.cos(d) * (vx - om * yi) + math.sin(d) * (vy + om * xi)
+        s[IW + i] = u * (1.0 + eq["kappa"][i]) / plant.vehicle.r
+        s[IT + i] = 0.5 * (eq["torque_f"] if axle == 0 else eq["torque_r"])
