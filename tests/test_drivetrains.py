@@ -57,7 +57,9 @@ def test_an_undriven_unsteered_plant_moves_exactly_as_under_zero_command():
 def test_paper_controller_commands_only_the_actuators_it_believes_in(kind):
     from driftlab.sim import build_loop
 
-    cfg = load_config(None, ['vehicle.drivetrain="rwd-fws"', f'controller.kind="{kind}"'])
+    # the paper's car as rwd-fws holds no drift at circle30 (sideslip-mpc refuses it: issue 22 item 1); asked anyway
+    refusal = ["controller.check_equilibrium=false"] if kind == "sideslip-mpc" else []
+    cfg = load_config(None, ['vehicle.drivetrain="rwd-fws"', f'controller.kind="{kind}"', *refusal])
     loop = build_loop(cfg)
     loop.reset()
     for _ in range(5):
