@@ -135,6 +135,7 @@ class ClosedLoop:
         self.plant, self.controller, self.path = plant, controller, path
         self.sensor = sensor if sensor is not None else GaussianSensor()
         self.estimator = estimator if estimator is not None else PassThrough()
+        self._estimator_reads_command = getattr(self.estimator, "uses_command", False)  # optional (kind friction)
         self.delay_steps = int(delay_steps)
         self.limits = limits
         self.v0 = v0
@@ -151,6 +152,7 @@ class ClosedLoop:
         self.estimator.reset()
         self._queue = deque([(ZERO_COMMAND, ZERO_FORCES)] * self.delay_steps)
         self._forces = None
+        self._applied: ActuatorCommand | None = None
         self.k = 0
         self.s_true = 0.0
         self.status = "ok"
@@ -176,7 +178,9 @@ class ClosedLoop:
             self.status = status
             self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
             return None
-        meas = self.estimator.update(self.sensor.read(truth), self._forces)
+        sensed = self.sensor.read(truth)
+        meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
+                else self.estimator.update(sensed, self._forces))
         t0 = time.perf_counter()
         out = self.controller.step(meas)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
@@ -184,6 +188,7 @@ class ClosedLoop:
         self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))
         applied: ActuatorCommand
         applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
+        self._applied = applied
         try:
             self.plant.advance(applied, self.T)
         except (FloatingPointError, OverflowError, ZeroDivisionError, ValueError):
@@ -286,7 +291,7 @@ def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     """Every part of ``cfg`` built through its registry (``path``: already built from ``cfg.path``), composed
     into a :class:`ClosedLoop`."""
     path = path or build_path(cfg.path)
-    plant = build_plant(cfg)
+    plant = build_plant(cfg, path)
     controller = build_controller(cfg, path)
     return ClosedLoop(plant, controller, path, GaussianSensor(cfg.measurement),
                       cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,

@@ -28,6 +28,7 @@ The integrator, the loads and the per-wheel evaluation are compiled kernels
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import types
 from pathlib import Path
@@ -40,6 +41,7 @@ from driftlab.config import Params, VehicleParams, param
 from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit
 from driftlab.plants import PLANTS
+from driftlab.road import ROAD_COLUMN
 from driftlab.registry import Column
 from driftlab.signals import WHEEL_NAMES, ActuatorCommand, AxleForces, Measurement
 from driftlab.tires.combined import SectionTire, section_constants, tir_constants, wheel_forces
@@ -168,6 +170,8 @@ class DoubleTrackPlant:
             self.tire = MF52(coeffs, mu=vehicle.mu, shifts=plant.tire_shifts)
             _check_tire(self.tire, coeffs, (vehicle.Fz_f / 2, vehicle.Fz_r / 2))
             self._tire_k = tir_constants(self.tire.k)
+        self._section = section
+        self._tires = {float(vehicle.mu): (self.tire, self._tire_k)}  # a tire per road mu (set_road_mu), formed once
         self.dt = float(plant.dt)
         v, p = vehicle, plant
         L = v.L
@@ -240,11 +244,27 @@ class DoubleTrackPlant:
             omega=s[IOM], v=math.hypot(s[IVX], s[IVY]),
         )
 
+    def set_road_mu(self, mu: float) -> None:
+        """The road's mu under the car from now on (a road whose mu varies, :mod:`driftlab.road`; not in the
+        paper): the tyre as ``vehicle.mu`` makes it at that mu (MF 5.2: LMUX, LMUY scaled; the [tire] section's
+        tyre: its mu); the relaxation lengths stay those at the start's mu."""
+        mu = float(mu)
+        if mu not in self._tires:
+            if isinstance(self.tire, SectionTire):
+                tire = SectionTire(self._section, dataclasses.replace(self.vehicle, mu=mu), self.plant.slip_stiffness_ratio)
+                self._tires[mu] = (tire, tire.k)
+            else:
+                tire = MF52(self.tire.c, mu=mu, shifts=self.plant.tire_shifts)
+                self._tires[mu] = (tire, tir_constants(tire.k))
+        self.tire, self._tire_k = self._tires[mu]
+        self._params[P_MU] = mu
+        self._cache = None
+
     def axle_forces(self) -> AxleForces:
         w = self.wheel_values()
         FXf, FYf = w["Fxb"][0] + w["Fxb"][1], w["Fyb"][0] + w["Fyb"][1]
         FXr, FYr = w["Fxb"][2] + w["Fxb"][3], w["Fyb"][2] + w["Fyb"][3]
-        mu = self.vehicle.mu
+        mu = float(self._params[P_MU])
         Fzf, Fzr = w["Fz"][0] + w["Fz"][1], w["Fz"][2] + w["Fz"][3]
         util_f = math.hypot(FXf, FYf) / (mu * Fzf) if Fzf > 0 else 0.0
         util_r = math.hypot(FXr, FYr) / (mu * Fzr) if Fzr > 0 else 0.0
@@ -505,7 +525,7 @@ WHEEL_COLUMNS = (
 """The plant's extra columns, one per wheel ({w}: fl, fr, rl, rr)."""
 
 
-@PLANTS.register("double-track", DoubleTrackParams, columns=WHEEL_COLUMNS, sections=("vehicle",),
+@PLANTS.register("double-track", DoubleTrackParams, columns=(*WHEEL_COLUMNS, ROAD_COLUMN), sections=("vehicle",),
                  capabilities=("wheels",),
                  doc="four wheels, each steered and driven, MF 5.2 combined-slip tire from a .tir file, load transfer, actuator lags")
 def build_double_track(cfg, params: DoubleTrackParams) -> DoubleTrackPlant:
