@@ -13,7 +13,8 @@ are written on the frame.
 Frame times: ``t0 + i * speedup / fps`` for ``i = 0 .. n-1`` with
 ``n = floor((t_end - t0) * fps / speedup) + 1`` where t0, t_end are the first
 and last rows of the timeseries; each frame shows the last row at or before its
-time. Each frame is blitted: the figure is drawn once and only what moves is drawn
+time; --fps is at most MAX_FPS and the frames at most MAX_FRAMES (more is refused with the --speedup that
+fits: --fps 100000 drew for more than 300 s). Each frame is blitted: the figure is drawn once and only what moves is drawn
 again (the close-up keeps fixed axes in metres from the car and moves the world under
 it). GIF through Pillow with one palette for all frames; MP4 (H.264) through ``ffmpeg``
 when the output ends in ``.mp4`` and ``ffmpeg`` is on PATH (or shipped by the imageio-ffmpeg
@@ -120,11 +121,17 @@ def car_geometry(x: float, y: float, psi: float, delta_f: float, delta_r: float,
     return body, wheels
 
 
-FIGSIZE, DPI = (9.0, 4.5), 64
-"""Canvas: 576 x 288 pixels (even, as H.264 wants). With the defaults (10 fps, 8x) an 80 s run is 101
-frames; measured on circle30: about 10 s and 1.5 MB, where 800 x 400 at 20 fps, 4x took 70-115 s and 9 MB."""
+FIGSIZE, DPI = (9.0, 4.5), 96
+"""Canvas: 864 x 432 pixels (even, as H.264 wants; 576 x 288 at 64 dpi was too small to read). With the defaults
+(10 fps, 8x) an 80 s run is 101 frames; measured on circle30 (double-track), loaded machine: 3.6 s CPU and 1.7 MB
+GIF, against 3.3 s and 1.0 MB at 64 dpi."""
 CLOSEUP_TRACE = 8.0
 """Seconds of trace drawn in the close-up."""
+MAX_FPS = 60.0
+"""Highest --fps: players show no more (a GIF frame lasts at least 20 ms, so a GIF plays at 50 fps at most)."""
+MAX_FRAMES = 3000
+"""Most frames an animation may have (at about 0.1 s a frame, five minutes of drawing): more is refused, naming
+the --speedup that fits, rather than drawn for hours."""
 
 
 def find_ffmpeg() -> str | None:
@@ -147,8 +154,8 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None, fp
     An existing file is replaced only with ``overwrite``. ``progress``: a bar on stderr (None: when
     it is a terminal).
     """
-    if not (fps > 0 and math.isfinite(fps)):
-        raise DriftlabInputError(f"--fps must be > 0, got {fps}")
+    if not (0 < fps <= MAX_FPS):
+        raise DriftlabInputError(f"--fps must be in (0, {MAX_FPS:g}], got {fps:g}")
     if not (speedup > 0 and math.isfinite(speedup)):
         raise DriftlabInputError(f"--speedup must be > 0, got {speedup}")
     c, cfg, geometry, title = load_run_for_animation(run_dir)
@@ -164,6 +171,11 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None, fp
     from driftlab.parallel import ProgressBar
 
     t = c["t"]
+    span = float(t[-1]) - float(t[0])
+    if not span * fps / speedup < MAX_FRAMES - 1:  # also an overflow to inf
+        raise DriftlabInputError(f"--fps {fps:g} --speedup {speedup:g}: {span * fps / speedup:.4g} frames for {span:g} s "
+                                 f"of run, more than {MAX_FRAMES}; raise --speedup to {span * fps / (MAX_FRAMES - 1):.3g} "
+                                 "or more, or lower --fps")
     n_frames = frame_count(float(t[0]), float(t[-1]), fps, speedup)
     frame_t = t[0] + np.arange(n_frames) * speedup / fps
     rows = np.clip(np.searchsorted(t, frame_t + 1e-9, side="right") - 1, 0, len(t) - 1)

@@ -106,10 +106,10 @@ class DoubleTrackParams(Params):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        from driftlab.errors import ConfigError
+        from driftlab.errors import ConfigError, file_problem
 
-        if self.tir_file and not Path(self.tir_file).is_file():
-            raise ConfigError(f"plant.tir_file = {self.tir_file!r}: no such file")
+        if self.tir_file and (why := file_problem(self.tir_file)) is not None:
+            raise ConfigError(f"plant.tir_file = {self.tir_file!r}: {why}")
         if self.tire == "section" and self.tire_relaxation:
             raise ConfigError("plant.tire_relaxation needs plant.tire = \"tir\" (the .tir file's relaxation lengths)")
 
