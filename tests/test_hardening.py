@@ -554,7 +554,7 @@ def test_every_run_figure_is_titled_and_shows_the_references(tmp_path, monkeypat
     assert title == "circle30 on double-track, controller paper, compensation filtered"
     plots.plot_run(r.columns, path_table(r.path, float(r["s_true"][-1])), title, tmp_path, r.metrics,
                    r.config)
-    assert set(saved) == set(plots.FIGURES)
+    assert set(saved) == set(plots.figures_for(r.columns))  # friction.png only where a friction estimate ran
     assert all(t == title for t, _, _ in saved.values())
     states = saved["states.png"][1]
     assert "omega_r (controller)" in states[1] and "v_ref" in states[2]
@@ -595,7 +595,7 @@ def test_animate_defaults_progress_and_title(tmp_path, capsys):
     assert "animate [" in err and f"{frame_count(0.0, 3.95, 10, 8)}/{frame_count(0.0, 3.95, 10, 8)}" in err
     with Image.open(gif) as im:
         assert im.n_frames == frame_count(0.0, 3.95, 10, 8) == 5
-        assert im.size == (576, 288)
+        assert im.size == (864, 432)  # animate.py: the canvas, raised from 576 x 288 (issue 21 row 16)
     title = load_run_for_animation(out)[3]
     assert "run" not in title.split(",")[0].split() and title.startswith("circle30 on nominal")
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
