@@ -327,6 +327,37 @@ def block_friction() -> str:
     return "\n".join(out)
 
 
+def block_excite_recovery() -> str:
+    """Issue 23's Recovery acceptance: excite, then identify (benchmarks/excite_runs.py, docs/identification.md)."""
+    cases = _load("excite.json")["cases"]
+    names = ("mu", "B_f", "C_f", "B_r", "C_r")
+    out = ["| case | T [s] | excite | " + " | ".join(names) + " | RMS residual [% m g] |",
+           "|---|---|---|" + "---|" * len(names) + "---|"]
+    for case, r in cases.items():
+        cells = []
+        for k in names:
+            cell = f"{r['values'][k]:.4f} ± {r['sd'][k]:.4f}"
+            if "relative_error" in r:
+                err = f"{100 * r['relative_error'][k]:+.2f} %"
+                cell += f" ({err if r['within'][k] else '**' + err + '**'})"
+            cells.append(cell)
+        out.append(f"| {case} | {r['T']:g} | {r['status']}, {r['duration_s']:g} s | " + " | ".join(cells)
+                   + f" | {100 * r['rms_residual_share_mg']:.2f} |")
+    truth = cases.get("nominal", {}).get("truth")
+    if truth:
+        out += ["", "Truth of the nominal cases: " + ", ".join(f"{k} {v:g}" for k, v in truth.items())
+                + "; bounds: B and C within 3 %, mu within 2 % (bold: outside). double-track: its shipped .tir, "
+                  f"road mu {cases['double-track']['road_mu']:g}; no eq. 2 truth exists."]
+    d = _load("excite.json").get("drift")
+    if d:
+        out += ["", f"Drift on what was learned (circle30, double-track, sideslip-mpc β_ref −30°, the double-track "
+                f"case's identified belief alone): status {d['status']} over {d['duration']:g} s, RMS e_d "
+                f"{f3(d['rms_lateral_error'])} m, max {f3(d['max_abs_lateral_error'])} m, steady e_d "
+                f"{d['steady_state_lateral_error']:+.3f} m, steady β − β_ref {d['steady_beta_error_deg']:+.2f}°: "
+                f"issue 23's bounds {'met' if d['held'] else '**not met**'}."]
+    return "\n".join(out)
+
+
 def block_speed() -> str:
     """Whole CLI runs (benchmarks/bench_run.py) and `driftlab bench --reference` (benchmarks/results/*.json)."""
     runs, bench = _load("runs.json")["runs"], _load("bench.json")
@@ -929,6 +960,7 @@ BLOCKS = {
     "vehicles-runs": block_vehicles_runs,
     "vehicles-equilibria": block_vehicles_equilibria,
     "friction": block_friction,
+    "excite-recovery": block_excite_recovery,
 }
 
 
