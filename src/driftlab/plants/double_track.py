@@ -275,10 +275,12 @@ class DoubleTrackPlant:
         kernel's Python code, uncompiled, with that tire in place of :func:`mf52_combined`."""
         if isinstance(self.tire, MF52):
             return kernel, self.tire.k
-        code = getattr(kernel, "py_func", kernel)
         tire = self.tire
-        scope = {**code.__globals__, "mf52_combined": lambda kappa, tan_alpha, Fz, K: tire.combined(kappa, tan_alpha, Fz)}
-        return types.FunctionType(code.__code__, scope, code.__name__, code.__defaults__, code.__closure__), None
+        scope = {**_run.py_func.__globals__, "mf52_combined": lambda kappa, tan_alpha, Fz, K: tire.combined(kappa, tan_alpha, Fz)}
+        for name in _KERNEL_CHAIN:  # the kernels call each other by name: each runs uncompiled in this scope
+            code = scope[name].py_func
+            scope[name] = types.FunctionType(code.__code__, scope, code.__name__, code.__defaults__, code.__closure__)
+        return scope[kernel.__name__], None
 
     @property
     def model_params(self) -> np.ndarray:
@@ -289,6 +291,32 @@ class DoubleTrackPlant:
     def wheel_geometry(self) -> tuple[tuple[float, float, int], ...]:
         """Per wheel (fl, fr, rl, rr): body position x, y (m) and axle (0 front, 1 rear)."""
         return self._geom
+
+    # ------------------------------------------------------------------ batches (driftlab.plants.batch)
+    def batch_row(self) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """This car as one row of a batch: (state, (geometry, relaxation lengths, parameters, tire constants))."""
+        if not isinstance(self.tire, MF52):
+            raise DriftlabInputError("a batch of double-track plants needs the compiled MF 5.2 tire")
+        return np.array(self.state, dtype=float), (self._geom_arr, self._sig_k, self._sig_a, self._params, self.tire.k)
+
+    def advance_batch(self, states: np.ndarray, params: tuple[np.ndarray, ...], commands: np.ndarray,
+                      active: np.ndarray, duration: float) -> np.ndarray:
+        """:meth:`advance` of every active row of ``states`` (rows of :meth:`batch_row`, stacked; this plant's ``dt``)
+        with ``commands`` (delta_f, delta_r rad, torque_f, torque_r N m per row), in place; returns which rows left
+        the reals (where :meth:`advance` raises)."""
+        n = int(duration / self.dt + 1e-9)
+        bad = np.zeros(len(states), dtype=bool)
+        run_batch(states, commands, active, n, self.dt, duration - n * self.dt, *params, bad)
+        return bad
+
+    @staticmethod
+    def measure_batch(states: np.ndarray) -> np.ndarray:
+        """:meth:`measure` of every row of ``states``: (x, y, psi, beta, omega, v) per row."""
+        out = np.empty((len(states), 6))
+        _measure_rows(states, out)
+        # CPython's math.hypot is not libm's (numba's differs in the last bit now and then): v as measure() has it
+        out[:, 5] = [math.hypot(vx, vy) for vx, vy in states[:, IVX:IVY + 1].tolist()]
+        return out
 
     def static_loads(self) -> list[float]:
         """The four wheel loads at zero acceleration, N."""
@@ -349,6 +377,98 @@ def _evaluate(s: np.ndarray, geom: np.ndarray, P: np.ndarray, K: np.ndarray) -> 
 
 
 @jit
+def _wheels_step(W: np.ndarray, TQ: np.ndarray, KR: np.ndarray, AR: np.ndarray, vx: float, vy: float, om: float,
+                 df: float, dr: float, axp: float, ayp: float, omd: float, h: float, geom: np.ndarray,
+                 sig_k: np.ndarray, sig_a: np.ndarray, P: np.ndarray, K: np.ndarray) -> tuple[float, float, float]:
+    """One step of the four wheels at body state (vx, vy m/s, om rad/s), steering df, dr (rad) and the previous
+    step's accelerations (axp, ayp m/s^2, omd rad/s^2): tire forces at the current slips, then the wheel spin
+    ``W`` (rad/s) and relaxed slips ``KR``, ``AR`` updated in place. Returns the body-frame force sum (N) and yaw
+    moment (N m) of the tire forces."""
+    exp, sqrt = math.exp, math.sqrt
+    r, Iw, fr, veps, relax = P[P_R], P[P_IW], P[P_FR], P[P_VEPS], P[P_RELAX] != 0.0
+    x1, y1 = geom[0, 0], geom[0, 1]
+    x3, y3 = geom[2, 0], geom[2, 1]
+    r_Iw = r / Iw
+    rr_w = 0.1  # m/s: width of the smooth sign of the rolling-resistance torque
+    Fz = _loads(axp, ayp, P)  # quasi-static, from the previous step's accelerations
+    cf, sf = math.cos(df), math.sin(df)
+    cr, sr = math.cos(dr), math.sin(dr)
+    sFx = sFy = Mz = 0.0
+    for i in range(4):
+        fz = Fz[i]
+        if i < 2:
+            xi = x1
+            yi = y1 if i == 0 else -y1
+            cd, sd = cf, sf
+        else:
+            xi = x3
+            yi = y3 if i == 2 else -y3
+            cd, sd = cr, sr
+        ub = vx - om * yi
+        wb = vy + om * xi
+        u = cd * ub + sd * wb
+        w = cd * wb - sd * ub
+        den = u if u > veps else (-u if -u > veps else veps)
+        wi = W[i]
+        slipv = wi * r - u
+        if relax:
+            # sigma dk'/dt = (Omega r - u) - |u| k', exact over the step
+            e = exp(-den * h / sig_k[i])
+            KR[i] = slipv / den + (KR[i] - slipv / den) * e
+            e = exp(-den * h / sig_a[i])
+            AR[i] = w / den + (AR[i] - w / den) * e
+            out = mf52_combined(KR[i], AR[i], fz, K)
+            fx, fy, dfx = out[0], out[1], 0.0  # the relaxed slip, not Omega, carries the stiffness: explicit step
+        else:
+            out = mf52_combined(slipv / den, w / den, fz, K)
+            fx, fy, dfx = out[0], out[1], out[2]
+        # wheel spin: Iw dOmega/dt = T - r Fx - Mrr, linearly implicit Euler in the
+        # slip velocity s = Omega r - u (the stiff variable), with du/dt predicted
+        # from the previous step's body accelerations (no lag error in steady ramps)
+        vr = wi * r
+        Mrr = fr * fz * r * vr / sqrt(vr * vr + rr_w * rr_w)
+        acc = (TQ[i] - r * fx - Mrr) / Iw
+        if dfx > 0.0:
+            udot = cd * (axp + om * vy - omd * yi) + sd * (ayp - om * vx + omd * xi)
+            snew = slipv + h * (r * acc - udot) / (1.0 + h * r_Iw * dfx * r / den)
+            W[i] = (snew + u + h * udot) / r
+        else:
+            W[i] = wi + h * acc
+        # body-frame force of this wheel
+        fxb = cd * fx - sd * fy
+        fyb = sd * fx + cd * fy
+        sFx += fxb
+        sFy += fyb
+        Mz += xi * fyb - yi * fxb
+    return sFx, sFy, Mz
+
+
+@jit
+def _body_step(X: float, Y: float, psi: float, vx: float, vy: float, om: float, sFx: float, sFy: float, Mz: float,
+               h: float, P: np.ndarray) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The body over one step under tire forces (sFx, sFy N, Mz N m) and drag: explicit Euler on the inertial
+    accelerations, exact rotation of the body axes. Returns (X, Y, psi, vx, vy, om) after, then the step's
+    accelerations (ax, ay m/s^2, omega_dot rad/s^2) for the next step's load transfer."""
+    inv_m, inv_Iz, kd = 1.0 / P[P_M], 1.0 / P[P_IZ], P[P_KD]
+    v = math.sqrt(vx * vx + vy * vy)
+    axp = (sFx - kd * v * vx) * inv_m
+    ayp = (sFy - kd * v * vy) * inv_m
+    vx1 = vx + h * axp
+    vy1 = vy + h * ayp
+    dpsi = om * h
+    c, sn = math.cos(dpsi), math.sin(dpsi)
+    vx = c * vx1 + sn * vy1
+    vy = c * vy1 - sn * vx1
+    omd = Mz * inv_Iz
+    om += h * omd
+    psi += h * om
+    cp, sp = math.cos(psi), math.sin(psi)
+    X += h * (cp * vx - sp * vy)
+    Y += h * (sp * vx + cp * vy)
+    return X, Y, psi, vx, vy, om, axp, ayp, omd
+
+
+@jit
 def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque_f: float, torque_r: float,
          geom: np.ndarray, sig_k: np.ndarray, sig_a: np.ndarray, P: np.ndarray, K: np.ndarray) -> None:
     """Integrate ``n`` steps of ``h`` seconds in place with the command (rad, N m per axle) held.
@@ -356,9 +476,7 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
     ``geom``: (x_i, y_i, axle) per wheel, m; ``sig_k``, ``sig_a``: relaxation lengths per wheel, m;
     ``P``: the ``P_*`` parameters; ``K``: the tire's :attr:`MF52.k`.
     """
-    cos, sin, exp, sqrt = math.cos, math.sin, math.exp, math.sqrt
-    m, Iz, r = P[P_M], P[P_IZ], P[P_R]
-    Iw, kd, fr, veps, relax = P[P_IW], P[P_KD], P[P_FR], P[P_VEPS], P[P_RELAX] != 0.0
+    exp = math.exp
     # Actuator targets and their exact per-step update factors.
     Tmax = P[P_TMAX]
     tq = (
@@ -369,10 +487,6 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
     gm = 1.0 - exp(-h / P[P_TAU_M]) if P[P_TAU_M] > 0 else 1.0
     dmax = P[P_RATE] * h
     dcf, dcr = delta_f, delta_r
-    x1, y1 = geom[0, 0], geom[0, 1]
-    x3, y3 = geom[2, 0], geom[2, 1]
-    inv_m, inv_Iz, r_Iw = 1.0 / m, 1.0 / Iz, r / Iw
-    rr_w = 0.1  # m/s: width of the smooth sign of the rolling-resistance torque
     X, Y, psi, vx, vy, om = s[IX], s[IY], s[IPSI], s[IVX], s[IVY], s[IOM]
     W = s[IW:IW + 4].copy()
     TQ = s[IT:IT + 4].copy()
@@ -381,72 +495,8 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
     df, dr = s[IDF], s[IDR]
     axp, ayp, omd = s[IAX], s[IAY], s[IOMD]
     for _ in range(n):
-        Fz = _loads(axp, ayp, P)  # quasi-static, from the previous step's accelerations
-        cf, sf = cos(df), sin(df)
-        cr, sr = cos(dr), sin(dr)
-        sFx = sFy = Mz = 0.0
-        for i in range(4):
-            fz = Fz[i]
-            if i < 2:
-                xi = x1
-                yi = y1 if i == 0 else -y1
-                cd, sd = cf, sf
-            else:
-                xi = x3
-                yi = y3 if i == 2 else -y3
-                cd, sd = cr, sr
-            ub = vx - om * yi
-            wb = vy + om * xi
-            u = cd * ub + sd * wb
-            w = cd * wb - sd * ub
-            den = u if u > veps else (-u if -u > veps else veps)
-            wi = W[i]
-            slipv = wi * r - u
-            if relax:
-                # sigma dk'/dt = (Omega r - u) - |u| k', exact over the step
-                e = exp(-den * h / sig_k[i])
-                KR[i] = slipv / den + (KR[i] - slipv / den) * e
-                e = exp(-den * h / sig_a[i])
-                AR[i] = w / den + (AR[i] - w / den) * e
-                out = mf52_combined(KR[i], AR[i], fz, K)
-                fx, fy, dfx = out[0], out[1], 0.0  # the relaxed slip, not Omega, carries the stiffness: explicit step
-            else:
-                out = mf52_combined(slipv / den, w / den, fz, K)
-                fx, fy, dfx = out[0], out[1], out[2]
-            # wheel spin: Iw dOmega/dt = T - r Fx - Mrr, linearly implicit Euler in the
-            # slip velocity s = Omega r - u (the stiff variable), with du/dt predicted
-            # from the previous step's body accelerations (no lag error in steady ramps)
-            vr = wi * r
-            Mrr = fr * fz * r * vr / sqrt(vr * vr + rr_w * rr_w)
-            acc = (TQ[i] - r * fx - Mrr) / Iw
-            if dfx > 0.0:
-                udot = cd * (axp + om * vy - omd * yi) + sd * (ayp - om * vx + omd * xi)
-                snew = slipv + h * (r * acc - udot) / (1.0 + h * r_Iw * dfx * r / den)
-                W[i] = (snew + u + h * udot) / r
-            else:
-                W[i] = wi + h * acc
-            # body-frame force of this wheel
-            fxb = cd * fx - sd * fy
-            fyb = sd * fx + cd * fy
-            sFx += fxb
-            sFy += fyb
-            Mz += xi * fyb - yi * fxb
-        # --- body: explicit Euler on the inertial accelerations, exact rotation of the axes
-        v = sqrt(vx * vx + vy * vy)
-        axp = (sFx - kd * v * vx) * inv_m
-        ayp = (sFy - kd * v * vy) * inv_m
-        vx1 = vx + h * axp
-        vy1 = vy + h * ayp
-        dpsi = om * h
-        c, sn = cos(dpsi), sin(dpsi)
-        vx = c * vx1 + sn * vy1
-        vy = c * vy1 - sn * vx1
-        omd = Mz * inv_Iz
-        om += h * omd
-        psi += h * om
-        cp, sp = cos(psi), sin(psi)
-        X += h * (cp * vx - sp * vy)
-        Y += h * (sp * vx + cp * vy)
+        sFx, sFy, Mz = _wheels_step(W, TQ, KR, AR, vx, vy, om, df, dr, axp, ayp, omd, h, geom, sig_k, sig_a, P, K)
+        X, Y, psi, vx, vy, om, axp, ayp, omd = _body_step(X, Y, psi, vx, vy, om, sFx, sFy, Mz, h, P)
         # --- actuators: exact first-order lag, then the steering rate limit
         dd = (dcf - df) * gs
         df += dmax if dd > dmax else (-dmax if dd < -dmax else dd)
@@ -463,6 +513,39 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
     s[IA:IA + 4] = AR
     s[IDF], s[IDR] = df, dr
     s[IAX], s[IAY], s[IOMD] = axp, ayp, omd
+
+
+@jit
+def run_batch(S: np.ndarray, U: np.ndarray, active: np.ndarray, n: int, h: float, rest: float, geom: np.ndarray,
+              sig_k: np.ndarray, sig_a: np.ndarray, P: np.ndarray, K: np.ndarray, bad: np.ndarray) -> None:
+    """:meth:`DoubleTrackPlant.advance` for many cars at once: car c (row c of every array; ``U``: delta_f, delta_r
+    rad, torque_f, torque_r N m) advances ``n`` steps of ``h`` s, then one of ``rest`` s, if ``active[c]``, by
+    :func:`_run` itself; ``bad[c]``: its state left the reals (the single plant raises there)."""
+    for c in range(S.shape[0]):
+        if not active[c]:
+            continue
+        s = S[c]
+        if n:
+            _run(s, n, h, U[c, 0], U[c, 1], U[c, 2], U[c, 3], geom[c], sig_k[c], sig_a[c], P[c], K[c])
+        if rest > 1e-12:
+            _run(s, 1, rest, U[c, 0], U[c, 1], U[c, 2], U[c, 3], geom[c], sig_k[c], sig_a[c], P[c], K[c])
+        ok = True
+        for j in range(IAY + 1):
+            ok = ok and math.isfinite(s[j])
+        bad[c] = not ok
+
+
+@jit
+def _measure_rows(S: np.ndarray, out: np.ndarray) -> None:
+    """(x, y, psi, beta = atan2(v_y, v_x), omega) of each row of ``S`` into ``out[:, :5]``, as :meth:`DoubleTrackPlant.measure`."""
+    for c in range(S.shape[0]):
+        out[c, 0], out[c, 1], out[c, 2] = S[c, IX], S[c, IY], S[c, IPSI]
+        out[c, 3] = math.atan2(S[c, IVY], S[c, IVX])
+        out[c, 4] = S[c, IOM]
+
+
+_KERNEL_CHAIN = ("_loads", "_evaluate", "_wheels_step", "_body_step", "_run")
+"""The kernels :meth:`DoubleTrackPlant._kernel` runs uncompiled with another tire."""
 
 
 @PLANTS.register("double-track", DoubleTrackParams,

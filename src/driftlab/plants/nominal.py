@@ -87,6 +87,25 @@ class NominalPlant:
     def extra_columns(self) -> dict[str, float]:
         return {}
 
+    # ------------------------------------------------------------------ batches (driftlab.plants.batch)
+    def batch_row(self) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """This car as one row of a batch: (state (x, y, psi, beta, omega, v), (parameters P_*,))."""
+        return np.array(self.state, dtype=float), (self._P,)
+
+    def advance_batch(self, states: np.ndarray, params: tuple[np.ndarray, ...], commands: np.ndarray,
+                      active: np.ndarray, duration: float) -> np.ndarray:
+        """:meth:`advance` of every active row of ``states`` (rows of :meth:`batch_row`, stacked; this plant's ``dt``)
+        with ``commands`` (delta_f, delta_r rad, torque_f, torque_r N m per row), in place; returns which rows left
+        the reals (none is flagged: the state itself shows it, as :meth:`measure` does)."""
+        n = max(1, int(round(duration / self.dt)))
+        nominal_rk4_batch(states, commands, active, params[0], n, duration / n)
+        return np.zeros(len(states), dtype=bool)
+
+    @staticmethod
+    def measure_batch(states: np.ndarray) -> np.ndarray:
+        """:meth:`measure` of every row of ``states``: the state itself."""
+        return states.copy()
+
 
 @jit
 def nominal_forces(beta: float, omega: float, v: float, delta_f: float, delta_r: float, torque_f: float,
@@ -130,6 +149,18 @@ def nominal_rk4(x: float, y: float, psi: float, beta: float, omega: float, v: fl
         omega += h6 * (a1[4] + 2.0 * a2[4] + 2.0 * a3[4] + a4[4])
         v += h6 * (a1[5] + 2.0 * a2[5] + 2.0 * a3[5] + a4[5])
     return x, y, psi, beta, omega, v
+
+
+@jit
+def nominal_rk4_batch(X: np.ndarray, U: np.ndarray, active: np.ndarray, P: np.ndarray, n: int, h: float) -> None:
+    """:func:`nominal_rk4` on every active row of ``X`` (state x, y, psi, beta, omega, v) in place, row c with
+    command ``U[c]`` (delta_f, delta_r rad, torque_f, torque_r N m) and parameters ``P[c]``."""
+    for c in range(X.shape[0]):
+        if active[c]:
+            out = nominal_rk4(X[c, 0], X[c, 1], X[c, 2], X[c, 3], X[c, 4], X[c, 5], U[c, 0], U[c, 1], U[c, 2], U[c, 3],
+                              P[c], n, h)
+            for j in range(6):
+                X[c, j] = out[j]
 
 
 @PLANTS.register("nominal", NominalPlantParams, check=_check_nominal,
