@@ -38,6 +38,7 @@ from driftlab.config import Config, load_config, with_parts
 from driftlab.control import build_controller
 from driftlab.control.allocation import allocate_axles
 from driftlab.control.sideslip import SideslipParams
+from driftlab.envcore import finish_observation, reward_params, sideslip_target, step_reward
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.models.tracking import wrap_angle
 from driftlab.paths import PRESETS, build_path, table_for
@@ -239,6 +240,8 @@ class DriftEnv(gymnasium.Env):
         self.reward_weights = _merge("reward_weights", DEFAULT_REWARD_WEIGHTS, reward_weights)
         self.reward_scales = _merge("reward_scales", DEFAULT_REWARD_SCALES, reward_scales, positive=True)
         self.termination_penalty = float(termination_penalty)
+        self.reward_vector = reward_params(self.reward_weights, self.reward_scales)
+        """The reward's parameters as :func:`driftlab.envcore.step_reward` takes them."""
         belief = self.cfg.controller.vehicle
         if action_mode == "forces":
             self.action_names = FORCE_ACTION_NAMES
@@ -316,25 +319,14 @@ class DriftEnv(gymnasium.Env):
     # ------------------------------------------------------------------ pieces
     def reward(self, err: dict[str, float], action: np.ndarray, prev_action: np.ndarray) -> float:
         """The per-step reward (see the class doc) from the true errors ``err`` (e_d, beta, e_v, kappa_r, beta_target)."""
-        w, s = self.reward_weights, self.reward_scales
-        if not all(math.isfinite(v) for v in err.values()):
-            return 0.0
-        r = (w["e_d"] * math.exp(-(err["e_d"] / s["e_d"]) ** 2)
-             + w["beta"] * math.exp(-((err["beta"] - err["beta_target"]) / s["beta"]) ** 2)
-             + w["e_v"] * math.exp(-(err["e_v"] / s["e_v"]) ** 2))
-        if w["action_rate"]:
-            r -= w["action_rate"] * float(np.sum((action - prev_action) ** 2)) / 4.0
-        return float(r)
+        return float(step_reward(err["e_d"], err["beta"], err["e_v"], err["kappa_r"], err["beta_target"], action,
+                                 prev_action, self.reward_vector))
 
     def beta_target(self, s: float, kappa: float) -> float:
         """The reward's sideslip target at arc length ``s`` (m) and curvature ``kappa`` (1/m), rad: 0 on a straight
         (|kappa| below sideslip-mpc's default ``kappa_straight``, as that controller asks)."""
-        if abs(kappa) < STRAIGHT_KAPPA:
-            return 0.0
-        star = self.path.beta_star(s)
-        if star is None:
-            return -math.copysign(self.beta_ref, kappa)
-        return star if kappa > 0.0 else -star
+        star = self.path.beta_star(s) if abs(kappa) >= STRAIGHT_KAPPA else None
+        return sideslip_target(kappa, 0.0 if star is None else star, star is not None, self.beta_ref, STRAIGHT_KAPPA)
 
     def _v_ref(self, s: float) -> float:
         v = self.path.v_ref(s)
@@ -365,8 +357,7 @@ class DriftEnv(gymnasium.Env):
         m = self._meas
         kappa = [self.path.point(s + d).kappa_r for d in self.preview]
         obs = np.array([e_d, e_phi, e_v, m.beta, m.omega, m.v, *kappa, *self._last_action], dtype=np.float64)
-        obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return finish_observation(obs, self.observation_space.low, self.observation_space.high)
 
     def _check_action(self, action) -> np.ndarray:
         try:
@@ -474,7 +465,8 @@ def _register() -> None:
             continue
         preset = env_id.removeprefix("driftlab/Drift-").removesuffix("-v0")
         kwargs: dict[str, Any] = {} if env_id == "driftlab/Drift-v0" else {"path": preset}
-        gymnasium.register(env_id, entry_point="driftlab.gym:DriftEnv", kwargs=kwargs, disable_env_checker=False)
+        gymnasium.register(env_id, entry_point="driftlab.gym:DriftEnv", kwargs=kwargs, disable_env_checker=False,
+                           vector_entry_point="driftlab.gym_vector:DriftVectorEnv")
 
 
 _register()

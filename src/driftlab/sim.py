@@ -24,6 +24,7 @@ from driftlab.config import Config, LimitsParams, MeasurementParams
 from driftlab.control import Controller, build_controller
 from driftlab.control.hierarchical import COMMAND_COLUMNS
 from driftlab.errors import DriftlabInputError
+from driftlab.kernels import jit
 from driftlab.estimators import FORCE_NAMES, PassThrough, build_estimator
 from driftlab.paths import ReferencePath, build_path, path_metrics
 from driftlab.plants import Plant, build_plant
@@ -140,9 +141,7 @@ class ClosedLoop:
 
     def reset(self, seed: int | None = None) -> Measurement:
         """Back to t = 0 (``seed`` reseeds the sensor); returns the initial true state."""
-        start = self.path.point(0.0)
-        v_start = self.path.v_ref(0.0)  # a path's speed profile wins over v0
-        self.plant.reset(Measurement(start.x, start.y, start.psi_r, 0.0, 0.0, self.v0 if v_start is None else v_start))
+        self.plant.reset(start_state(self.path, self.v0))
         self.controller.reset()
         self.sensor.reset(seed)
         self.estimator.reset()
@@ -259,6 +258,14 @@ class ClosedLoop:
         return SimResult(columns, metrics, config, self.path, predictions, names)
 
 
+def start_state(path: ReferencePath, v0: float) -> Measurement:
+    """Where a run starts: the path's start point, on its heading, no sideslip or yaw rate, at speed ``v0`` (m/s;
+    the path's v_ref(0) where it has a speed profile)."""
+    start = path.point(0.0)
+    v_start = path.v_ref(0.0)  # a path's speed profile wins over v0
+    return Measurement(start.x, start.y, start.psi_r, 0.0, 0.0, v0 if v_start is None else v_start)
+
+
 def steps_for(duration: float, T: float) -> int:
     """Controller steps in ``duration`` seconds; a one-line input error if it is not a usable run length."""
     if not (duration > 0 and math.isfinite(duration)):
@@ -306,23 +313,37 @@ def simulate(cfg: Config, duration: float | None = None, progress: bool | None =
     return loop.run(cfg.scenario.duration, progress, prediction_times, config=cfg)
 
 
+HELD_STATUS = ("ok", "diverged", "spun_out", "off_path", "stalled")
+"""The statuses of :func:`check_held`, indexed by :func:`held_code`'s codes."""
+HELD_OK, HELD_DIVERGED, HELD_SPUN_OUT, HELD_OFF_PATH, HELD_STALLED = range(len(HELD_STATUS))
+
+
 def check_held(m: Measurement, e_d: float, lim: LimitsParams) -> str:
     """``ok``, or why the run must stop: ``diverged``, ``spun_out``, ``off_path``, ``stalled``.
 
     ``m`` is the true state and ``e_d`` its true lateral error (not the measured one).
     """
-    vals = (m.x, m.y, m.psi, m.beta, m.omega, m.v)
-    if not all(math.isfinite(v) for v in vals):
-        return "diverged"
-    if abs(m.beta) > math.radians(lim.beta_max) or abs(m.omega) > lim.omega_max:
-        return "spun_out"
+    return HELD_STATUS[held_code(m.x, m.y, m.psi, m.beta, m.omega, m.v, e_d, math.radians(lim.beta_max),
+                                 lim.omega_max, lim.e_d_max, lim.v_min)]
+
+
+@jit
+def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: float, e_d: float, beta_max: float,
+              omega_max: float, e_d_max: float, v_min: float) -> int:
+    """:func:`check_held`'s status as a ``HELD_*`` code, compiled (limits: beta_max rad, omega_max rad/s, e_d_max m,
+    v_min m/s), for one vehicle or, called in a loop, a batch."""
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(psi) and math.isfinite(beta)
+            and math.isfinite(omega) and math.isfinite(v)):
+        return HELD_DIVERGED
+    if abs(beta) > beta_max or abs(omega) > omega_max:
+        return HELD_SPUN_OUT
     if not math.isfinite(e_d):
-        return "diverged"
-    if abs(e_d) > lim.e_d_max:
-        return "off_path"
-    if m.v < lim.v_min:
-        return "stalled"
-    return "ok"
+        return HELD_DIVERGED
+    if abs(e_d) > e_d_max:
+        return HELD_OFF_PATH
+    if v < v_min:
+        return HELD_STALLED
+    return HELD_OK
 
 
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:

@@ -31,7 +31,7 @@ KERNEL_SOURCES = (
     "kernels/__init__.py", "kernels/condense.py", "kernels/qp.py",
     "models/bicycle.py", "tires/simple_mf.py", "control/allocation.py", "plants/nominal.py",
     "tires/mf52.py", "plants/double_track.py", "models/tracking.py", "control/mpc.py",
-    "control/sideslip.py", "estimators.py", "paths/base.py", "control/hierarchical.py",
+    "control/sideslip.py", "estimators.py", "paths/base.py", "control/hierarchical.py", "sim.py", "envcore.py",
 )
 """Files (relative to the driftlab package) that define or call kernels; their hash names the cache."""
 

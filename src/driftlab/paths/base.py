@@ -186,6 +186,41 @@ def curve_kappa_ahead(s: float, ds: np.ndarray, tab: np.ndarray, geo: np.ndarray
     return out
 
 
+@jit
+def circle_project(x: float, y: float, s_guess: float, R: float, dist: float) -> tuple[float, float, float, float]:
+    """:meth:`CirclePath.project` in closed form (s m, e_d m, psi_r rad, kappa_r 1/m) for the circle of radius ``R``
+    (m) through the origin tangent to +x; ``dist``: |(x, y - R)|, m, the caller's hypot (CPython's math.hypot and
+    numba's differ in the last bit)."""
+    th = math.atan2(y - R, x) + 0.5 * math.pi  # angle from the start point
+    th_guess = s_guess / R
+    th += 2.0 * math.pi * round((th_guess - th) / (2.0 * math.pi))
+    return R * th, R - dist, th, 1.0 / R
+
+
+@jit
+def circle_project_many(X: np.ndarray, Y: np.ndarray, S: np.ndarray, rows: np.ndarray, R: float, out: np.ndarray) -> None:
+    """:func:`circle_project` of each point (X[c], Y[c]) near S[c] for c in ``rows``, into ``out[c]``."""
+    for c in rows:
+        out[c, 0], out[c, 1], out[c, 2], out[c, 3] = circle_project(X[c], Y[c], S[c], R, math.hypot(X[c], Y[c] - R))
+
+
+@jit
+def curve_project_many(X: np.ndarray, Y: np.ndarray, S: np.ndarray, rows: np.ndarray, tab: np.ndarray, geo: np.ndarray,
+                       out: np.ndarray) -> None:
+    """:func:`curve_project` of each point (X[c], Y[c]) near S[c] for c in ``rows``, into ``out[c]``."""
+    for c in rows:
+        out[c, 0], out[c, 1], out[c, 2], out[c, 3] = curve_project(X[c], Y[c], S[c], tab, geo)
+
+
+@jit
+def curve_kappa_many(S: np.ndarray, ds: np.ndarray, rows: np.ndarray, tab: np.ndarray, geo: np.ndarray,
+                     out: np.ndarray) -> None:
+    """The curvature of :func:`curve_point` at S[c] + ds[j] into ``out[c, j]`` for c in ``rows``."""
+    for c in rows:
+        for j in range(ds.shape[0]):
+            out[c, j] = curve_point(S[c] + ds[j], tab, geo)[3]
+
+
 class DriftProfile:
     """Not in the paper: the drift angle beta* asked for along a path, in the convention of the sideslip-reference
     controller's ``beta_ref`` (the sideslip held in a left turn, mirrored in a right one; 0 asks for grip; on a
@@ -291,6 +326,22 @@ class ReferencePath:
                 break
         p = self.point(s)
         return Projection(s, lateral_error(x, y, p.x, p.y, p.psi_r), p.psi_r, p.kappa_r)
+
+    def project_many(self, X: np.ndarray, Y: np.ndarray, S: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """:meth:`project` of the points (X[c], Y[c]) near S[c] for the indices c in ``rows`` (others: NaN), one call for
+        a batch of vehicles: rows (s, e_d, psi_r, kappa_r). Paths of a compiled kind run it compiled."""
+        out = np.full((len(X), 4), np.nan)
+        for c in rows:
+            p = self.project(float(X[c]), float(Y[c]), float(S[c]))
+            out[c] = p.s, p.e_d, p.psi_r, p.kappa_r
+        return out
+
+    def kappa_preview_many(self, S: np.ndarray, ds: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """``point(S[c] + ds[j]).kappa_r`` (1/m) into row c, column j, for c in ``rows`` (others: NaN)."""
+        out = np.full((len(S), len(ds)), np.nan)
+        for c in rows:
+            out[c] = [self.point(float(S[c]) + d).kappa_r for d in ds]
+        return out
 
     def extent(self, travelled: float = 0.0) -> float:
         """Arc length worth drawing for a run that covered ``travelled`` m: one lap of a closed path,
@@ -418,6 +469,20 @@ class CurvaturePath(LappedPath):
             return super().project(x, y, s_guess)
         return Projection(*curve_project(x, y, s_guess, self._table, self._geo))
 
+    def project_many(self, X, Y, S, rows) -> np.ndarray:
+        if not self._linear:
+            return super().project_many(X, Y, S, rows)
+        out = np.full((len(X), 4), np.nan)
+        curve_project_many(X, Y, S, rows, self._table, self._geo, out)
+        return out
+
+    def kappa_preview_many(self, S, ds, rows) -> np.ndarray:
+        if not self._linear:
+            return super().kappa_preview_many(S, ds, rows)
+        out = np.full((len(S), len(ds)), np.nan)
+        curve_kappa_many(S, ds, rows, self._table, self._geo, out)
+        return out
+
 
 class CirclePath(ReferencePath):
     """Counter-clockwise circle through the origin tangent to +x; closed form, laps of 2 pi R."""
@@ -445,12 +510,17 @@ class CirclePath(ReferencePath):
 
     def project(self, x: float, y: float, s_guess: float) -> Projection:
         R = self.radius
-        dx, dy = x, y - R
-        th = math.atan2(dy, dx) + 0.5 * math.pi  # angle from the start point
-        th_guess = s_guess / R
-        th += 2.0 * math.pi * round((th_guess - th) / (2.0 * math.pi))
-        e_d = R - math.hypot(dx, dy)
-        return Projection(R * th, e_d, th, 1.0 / R)
+        return Projection(*circle_project(x, y, s_guess, R, math.hypot(x, y - R)))
+
+    def project_many(self, X, Y, S, rows) -> np.ndarray:
+        out = np.full((len(X), 4), np.nan)
+        circle_project_many(X, Y, S, rows, self.radius, out)
+        return out
+
+    def kappa_preview_many(self, S, ds, rows) -> np.ndarray:
+        out = np.full((len(S), len(ds)), np.nan)
+        out[rows] = 1.0 / self.radius
+        return out
 
 
 class ClothoidThenCirclePath(CurvaturePath):
@@ -509,6 +579,14 @@ class MirroredPath(ReferencePath):
     def project(self, x: float, y: float, s_guess: float) -> Projection:
         p = self.inner.project(x, -y, s_guess)
         return Projection(p.s, -p.e_d, -p.psi_r, -p.kappa_r)
+
+    def project_many(self, X, Y, S, rows) -> np.ndarray:
+        out = self.inner.project_many(X, -np.asarray(Y), S, rows)
+        out[:, 1:] = -out[:, 1:]
+        return out
+
+    def kappa_preview_many(self, S, ds, rows) -> np.ndarray:
+        return -self.inner.kappa_preview_many(S, ds, rows)
 
     def extent(self, travelled: float = 0.0) -> float:
         return self.inner.extent(travelled)
