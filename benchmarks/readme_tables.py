@@ -326,6 +326,24 @@ def block_speed_compiled() -> str:
     return "\n".join(out)
 
 
+def block_bench_vec() -> str:
+    """benchmarks/bench_vec.py: the vector env's env steps/s per plant and thread count, memory per env, the load."""
+    d = _load("bench_vec.json")
+    threads = sorted({th for v in d["plants"].values() for th in v["env_steps_per_s"]}, key=int)
+    out = ["| plant | target (issue 24) | " + " | ".join(f"{th} numba thread{'s' if th != '1' else ''}" for th in threads)
+           + " | single env | plants alone (best) | memory per env |",
+           "|---|---|" + "---|" * len(threads) + "---|---|---|"]
+    for plant, v in d["plants"].items():
+        rates = " | ".join(f"{v['env_steps_per_s'][th]:,.0f}" for th in threads)
+        out.append(f"| {plant} | ≥ {d['targets'][plant]:,.0f} | {rates} | {v['single_env_steps_per_s']:,.0f} | "
+                   f"{max(v['plant_steps_per_s'].values()):,.0f} | {v['memory_per_env_bytes'] / 1024:.1f} kB |")
+    quiet = "quiet" if d.get("quiet") else "NOT quiet: shared with other jobs, to be measured again on a quiet machine"
+    out.append(f"\n{d['num_envs']} envs, circle30, env steps per second (best of the repeats). Machine: "
+               f"{d['machine']['cpu']}, {d['machine']['cores']} cores; `uptime` before: {d['uptime_before']}; "
+               f"after: {d['uptime_after']} ({quiet}).")
+    return "\n".join(out)
+
+
 def block_bench_breakdown() -> str:
     b = _load("bench.json")["controller_step_us"]
     names = {"tracking": "tracking errors (projection, eq. 4, 9, disturbance estimate)",
@@ -751,6 +769,7 @@ BLOCKS = {
     "speed": block_speed,
     "speed-compiled": block_speed_compiled,
     "bench-breakdown": block_bench_breakdown,
+    "bench-vec": block_bench_vec,
     "bench-qp": block_bench_qp,
     "bench-scaling": block_bench_scaling,
     "bench-realtime": block_bench_realtime,

@@ -32,6 +32,9 @@ routes
     subprocess. The reference route is the same source run by the interpreter
     (:mod:`driftlab.kernels`), not a second implementation; it is slower than the numpy code
     it replaced, which ``benchmarks/bench_compiled.py --baseline`` times from a checkout.
+vector_env
+    Env steps per second of the vector env with 256 envs on each plant, the single env beside it, and the
+    memory per env (:mod:`driftlab.bench_vec`; needs the ``[gym]`` extra, else skipped).
 """
 
 from __future__ import annotations
@@ -412,8 +415,21 @@ def run_bench(cfg, quick: bool = False, echo=print, reference: bool = False) -> 
     if reference:
         echo("bench: reference route (NUMBA_DISABLE_JIT=1, a subprocess) ...")
         result["routes"]["reference"] = reference_bench(cfg, p["route_s"])
+    echo("bench: vector env (256 envs, each plant) ...")
+    result["vector_env"] = _vector_env(quick)
     result["wall_s"] = time.perf_counter() - t_start
     return result
+
+
+def _vector_env(quick: bool) -> dict:
+    """:func:`driftlab.bench_vec.vector_env_speed`, or why it was skipped (the ``[gym]`` extra is optional)."""
+    from driftlab.errors import MissingExtraError
+
+    try:
+        from driftlab.bench_vec import vector_env_speed
+        return vector_env_speed(quick)
+    except MissingExtraError as exc:
+        return {"skipped": str(exc)}
 
 
 def format_table(r: dict) -> str:
@@ -443,6 +459,9 @@ def format_table(r: dict) -> str:
         lines.append(f"  {plant:<14}" + (f"skipped: {v['skipped']}" if "skipped" in v else
                                           f"{v['realtime_factor']:.1f}  ({v['sim_s']:.0f} s in {v['wall_s']:.2f} s, {v['status']})"))
     lines += format_routes(r.get("routes", {}))
+    from driftlab.bench_vec import format_vector
+
+    lines += format_vector(r.get("vector_env", {}))
     return "\n".join(lines)
 
 

@@ -12,10 +12,11 @@ import math
 
 import numpy as np
 
-from driftlab.control.allocation import A_LF, A_LR, axle_pair
-from driftlab.kernels import jit
+from driftlab.control.allocation import A_LF, A_LR, allocate_axles, axle_pair
+from driftlab.kernels import jit, jit_parallel, prange
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.models.tracking import wrap_angle
+from driftlab.signals import ActuatorCommand
 from driftlab.sim import HELD_DIVERGED, HELD_OK, held_code
 
 R_W_ED, R_W_BETA, R_W_EV, R_W_RATE, R_S_ED, R_S_BETA, R_S_EV, R_POWER = range(8)
@@ -77,7 +78,18 @@ def finish_observation(obs: np.ndarray, low: np.ndarray, high: np.ndarray) -> np
 
 
 @jit
-def _fill_observation(out: np.ndarray, err: np.ndarray, meas: np.ndarray, kappa: np.ndarray, action: np.ndarray,
+def held_errors(meas: np.ndarray, proj: np.ndarray, v_ref: float, out: np.ndarray) -> None:
+    """The measured errors (``E_*``) into ``out``: e_d and s of the measured position's projection ``proj``
+    (s, e_d, psi_r, kappa_r), e_phi = psi + beta - psi_r wrapped (eq. 4), e_v = v - ``v_ref`` (m/s); ``meas``:
+    (x, y, psi, beta, omega, v)."""
+    out[E_ED] = proj[1]
+    out[E_EPHI] = wrap_angle(meas[2] + meas[3] - proj[2])  # eq. 4
+    out[E_EV] = meas[5] - v_ref
+    out[E_S] = proj[0]
+
+
+@jit
+def fill_observation(out: np.ndarray, err: np.ndarray, meas: np.ndarray, kappa: np.ndarray, action: np.ndarray,
                       low: np.ndarray, high: np.ndarray) -> None:
     """The observation (DriftEnv's layout) from the held errors ``err`` (``E_*``), the measurement (x, y, psi, beta,
     omega, v), the curvature preview and the last action."""
@@ -116,7 +128,7 @@ def observe_batch(rows: np.ndarray, codes: np.ndarray, tproj: np.ndarray, truth:
     for c in rows:
         code = codes[c]
         if code == HELD_DIVERGED:  # nothing finite to observe: the last observation again
-            _fill_observation(obs[c], held_err[c], held_meas[c], held_kappa[c], actions[c], low, high)
+            fill_observation(obs[c], held_err[c], held_meas[c], held_kappa[c], actions[c], low, high)
             reward[c] = penalty
             continue
         s_t, e_d_t, kappa_t = tproj[c, 0], tproj[c, 1], tproj[c, 3]
@@ -126,21 +138,66 @@ def observe_batch(rows: np.ndarray, codes: np.ndarray, tproj: np.ndarray, truth:
         reward[c] = r + (penalty if code != HELD_OK else 0.0)
         m = meas[c]
         held_meas[c] = m
-        held_err[c, E_ED] = mproj[c, 1]
-        held_err[c, E_EPHI] = wrap_angle(m[2] + m[3] - mproj[c, 2])  # eq. 4
-        held_err[c, E_EV] = m[5] - v_ref_m[c]
-        held_err[c, E_S] = mproj[c, 0]
+        held_errors(m, mproj[c], v_ref_m[c], held_err[c])
         held_kappa[c] = mkappa[c]
-        _fill_observation(obs[c], held_err[c], m, mkappa[c], actions[c], low, high)
+        fill_observation(obs[c], held_err[c], m, mkappa[c], actions[c], low, high)
 
 
-@jit
+def lower_layer(u, meas, vehicle, tire, alloc, delta_max: float):
+    """The paper's lower layer for body forces ``u`` = (FXf, FXr, FYf, FYr), N, at measurement ``meas``.
+
+    Returns (ActuatorCommand, front AxleSteering, rear AxleSteering); the same calls, in the
+    same order, as :meth:`HierarchicalController.step_detail` makes after its MPC.
+    """
+    theta = axle_velocity_angles(meas.beta, meas.omega, meas.v, vehicle.a, vehicle.b)  # eq. 3
+    front, rear = allocate_axles(u, theta, vehicle, tire, alloc, delta_max)
+    return ActuatorCommand(front.delta, rear.delta, front.torque, rear.torque), front, rear
+
+
+def action_scale(cfg, action_mode: str, torque_limit: tuple[float, float] | None = None) -> np.ndarray:
+    """Physical value at action 1 per action entry: ``forces``: mu Fz of each axle (N; belief, static load);
+    ``actuators``: mpc.delta_max (rad) and ``torque_limit`` (N m; None: mu Fz r of each axle, belief)."""
+    b = cfg.controller.vehicle
+    if action_mode == "forces":
+        return np.array((b.mu * b.Fz_f, b.mu * b.Fz_r, b.mu * b.Fz_f, b.mu * b.Fz_r))
+    tl = torque_limit or (b.mu * b.Fz_f * b.r, b.mu * b.Fz_r * b.r)
+    dm = math.radians(cfg.mpc.delta_max)
+    return np.array((dm, dm, float(tl[0]), float(tl[1])))
+
+
+def measured_errors(path, meas, s_guess: float, v_ref: float) -> np.ndarray:
+    """The held errors (``E_*``) of measurement ``meas`` projected on ``path`` near ``s_guess`` (m); ``v_ref``:
+    the speed asked for where the path has no speed profile, m/s."""
+    p = path.project(meas.x, meas.y, s_guess)
+    v = path.v_ref(p.s)
+    out = np.empty(4)
+    held_errors(measurement_row(meas), np.array((p.s, p.e_d, p.psi_r, p.kappa_r)), v_ref if v is None else v, out)
+    return out
+
+
+def observation(path, err: np.ndarray, meas, preview, action: np.ndarray, low: np.ndarray,
+                high: np.ndarray) -> np.ndarray:
+    """DriftEnv's observation from held errors ``err``, measurement ``meas``, the preview distances (m) and the
+    last action."""
+    kappa = np.array([path.point(float(err[E_S]) + d).kappa_r for d in preview])
+    out = np.empty(len(low))
+    fill_observation(out, err, measurement_row(meas), kappa, np.asarray(action, dtype=np.float64), low, high)
+    return out
+
+
+def measurement_row(m) -> np.ndarray:
+    """(x, y, psi, beta, omega, v) of a :class:`driftlab.signals.Measurement` as an array."""
+    return np.array((m.x, m.y, m.psi, m.beta, m.omega, m.v))
+
+
+@jit_parallel
 def lower_layer_batch(rows: np.ndarray, actions: np.ndarray, scale: np.ndarray, meas: np.ndarray, par: np.ndarray,
                       forces: bool, out: np.ndarray) -> None:
     """The command (delta_f, delta_r rad, torque_f, torque_r N m) of each row's action into ``out``: ``forces``:
     the paper's lower layer (eq. 3, Algorithm 1, eq. 20; ``par``: :func:`driftlab.control.allocation.allocation_params`
     of the belief) on the body forces action * scale at the held measurement; else action * scale itself."""
-    for c in rows:
+    for k in prange(rows.shape[0]):
+        c = rows[k]
         u = actions[c] * scale
         if not forces:
             out[c] = u

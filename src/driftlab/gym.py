@@ -36,11 +36,9 @@ except ModuleNotFoundError as exc:
 
 from driftlab.config import Config, load_config, with_parts
 from driftlab.control import build_controller
-from driftlab.control.allocation import allocate_axles
 from driftlab.control.sideslip import SideslipParams
-from driftlab.envcore import finish_observation, reward_params, sideslip_target, step_reward
-from driftlab.models.bicycle import axle_velocity_angles
-from driftlab.models.tracking import wrap_angle
+from driftlab.envcore import (action_scale, lower_layer, measured_errors, observation, reward_params,
+                              sideslip_target, step_reward)
 from driftlab.paths import PRESETS, build_path, table_for
 from driftlab.plants import build_plant
 from driftlab.signals import ActuatorCommand, Measurement
@@ -122,17 +120,6 @@ class _ActionController:
 
     def summary(self) -> dict:
         return {}
-
-
-def lower_layer(u, meas: Measurement, vehicle, tire, alloc, delta_max: float):
-    """The paper's lower layer for body forces ``u`` = (FXf, FXr, FYf, FYr), N, at measurement ``meas``.
-
-    Returns (ActuatorCommand, front AxleSteering, rear AxleSteering); the same calls, in the
-    same order, as :meth:`HierarchicalController.step_detail` makes after its MPC.
-    """
-    theta = axle_velocity_angles(meas.beta, meas.omega, meas.v, vehicle.a, vehicle.b)  # eq. 3
-    front, rear = allocate_axles(u, theta, vehicle, tire, alloc, delta_max)
-    return ActuatorCommand(front.delta, rear.delta, front.torque, rear.torque), front, rear
 
 
 class InvalidDriftAction(DriftlabInputError, gymnasium.error.InvalidAction):
@@ -242,16 +229,8 @@ class DriftEnv(gymnasium.Env):
         self.termination_penalty = float(termination_penalty)
         self.reward_vector = reward_params(self.reward_weights, self.reward_scales)
         """The reward's parameters as :func:`driftlab.envcore.step_reward` takes them."""
-        belief = self.cfg.controller.vehicle
-        if action_mode == "forces":
-            self.action_names = FORCE_ACTION_NAMES
-            scale = (belief.mu * belief.Fz_f, belief.mu * belief.Fz_r, belief.mu * belief.Fz_f, belief.mu * belief.Fz_r)
-        else:
-            self.action_names = ACTUATOR_ACTION_NAMES
-            tl = torque_limit or (belief.mu * belief.Fz_f * belief.r, belief.mu * belief.Fz_r * belief.r)
-            dm = math.radians(self.cfg.mpc.delta_max)
-            scale = (dm, dm, float(tl[0]), float(tl[1]))
-        self.action_scale = np.array(scale)
+        self.action_names = FORCE_ACTION_NAMES if action_mode == "forces" else ACTUATOR_ACTION_NAMES
+        self.action_scale = action_scale(self.cfg, action_mode, torque_limit)
         """Physical value at action 1, per action entry: N (forces), rad and N m (actuators)."""
         self.obs_names = ("e_d", "e_phi", "e_v", "beta", "omega", "v",
                           *(f"kappa_{d:g}m" for d in self.preview), *(f"last_{n}" for n in self.action_names))
@@ -288,7 +267,7 @@ class DriftEnv(gymnasium.Env):
         truth = self.loop.reset(sensor_seed)
         self._s_meas = 0.0
         self._last_action = np.zeros(4)
-        self._meas, self._meas_errors = truth, (0.0, 0.0, 0.0, 0.0)
+        self._meas, self._meas_errors = truth, np.zeros(4)
         self._done = False
         obs, status, _ = self._observe(truth)
         return obs, {"status": status, "measurement": self._meas, **{f"drawn_{k}": v for k, v in self.drawn.items()}}
@@ -345,19 +324,14 @@ class DriftEnv(gymnasium.Env):
         if status == "diverged":  # nothing finite to observe: the last observation again
             return self._obs_vector(self._meas_errors), status, truth_err
         meas = self._sensor.take(truth)
-        proj = self.path.project(meas.x, meas.y, self._s_meas)
-        self._s_meas = proj.s
-        e_phi = wrap_angle(meas.psi + meas.beta - proj.psi_r)  # eq. 4
         self._meas = meas
-        self._meas_errors = (proj.e_d, e_phi, meas.v - self._v_ref(proj.s), proj.s)
+        self._meas_errors = measured_errors(self.path, meas, self._s_meas, self.cfg.scenario.v_ref)
+        self._s_meas = float(self._meas_errors[3])
         return self._obs_vector(self._meas_errors), status, truth_err
 
-    def _obs_vector(self, errors: tuple[float, float, float, float]) -> np.ndarray:
-        e_d, e_phi, e_v, s = errors
-        m = self._meas
-        kappa = [self.path.point(s + d).kappa_r for d in self.preview]
-        obs = np.array([e_d, e_phi, e_v, m.beta, m.omega, m.v, *kappa, *self._last_action], dtype=np.float64)
-        return finish_observation(obs, self.observation_space.low, self.observation_space.high)
+    def _obs_vector(self, errors: np.ndarray) -> np.ndarray:
+        return observation(self.path, errors, self._meas, self.preview, self._last_action, self.observation_space.low,
+                           self.observation_space.high)
 
     def _check_action(self, action) -> np.ndarray:
         try:

@@ -20,14 +20,15 @@ import math
 
 import numpy as np
 
-import gymnasium
-from gymnasium.utils import seeding
-from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space
+from driftlab.gym import STRAIGHT_KAPPA, DriftEnv, InvalidDriftAction  # first: a missing gymnasium is one clear error
 
-from driftlab.control.allocation import allocation_params
-from driftlab.envcore import held_codes, lower_layer_batch, observe_batch
-from driftlab.gym import STRAIGHT_KAPPA, DriftEnv, InvalidDriftAction
+import gymnasium  # noqa: E402
+from gymnasium.utils import seeding  # noqa: E402
+from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
+from gymnasium.vector.utils import batch_space  # noqa: E402
+
+from driftlab.control.allocation import allocation_params  # noqa: E402
+from driftlab.envcore import held_codes, lower_layer_batch, observe_batch  # noqa: E402
 from driftlab.plants import build_plant
 from driftlab.plants.batch import BatchPlant, drivetrain_mask
 from driftlab.sim import HELD_DIVERGED, HELD_STATUS, GaussianSensor, start_state

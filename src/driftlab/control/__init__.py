@@ -27,4 +27,6 @@ def build_controller(cfg, path) -> Controller:
     return CONTROLLERS[cfg.controller.kind].build(cfg, cfg.controller.params, path)
 
 
+from driftlab.control import policy  # noqa: E402,F401 - registers "policy" (after build_controller: it imports the loop)
+
 __all__ = ["CONTROLLERS", "Controller", "HorizonPredictor", "build_controller", "profile_sets"]

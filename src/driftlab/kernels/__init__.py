@@ -110,3 +110,13 @@ def jit_inline(fn):
     """:func:`jit`, and inlined into the kernels that call it: for small helpers called with constant
     arguments (a field index), which numba would otherwise compile once for every constant."""
     return numba.njit(cache=True, inline="always")(fn)
+
+
+def jit_parallel(fn):
+    """:func:`jit` with its ``numba.prange`` loops spread over the cores: for batches of independent cars, each
+    row the same arithmetic as alone (bit for bit), whatever thread runs it."""
+    return numba.njit(cache=True, parallel=True)(fn)
+
+
+prange = numba.prange
+"""``range`` that :func:`jit_parallel` spreads over the cores (plain ``range`` on the reference route)."""

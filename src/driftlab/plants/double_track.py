@@ -38,7 +38,7 @@ import numpy as np
 
 from driftlab.config import Params, VehicleParams, param
 from driftlab.errors import DriftlabInputError
-from driftlab.kernels import jit
+from driftlab.kernels import jit, jit_parallel, prange
 from driftlab.plants import PLANTS
 from driftlab.signals import WHEEL_NAMES, ActuatorCommand, AxleForces, Measurement
 from driftlab.tires.mf52 import MF52, mf52_combined
@@ -515,13 +515,13 @@ def _run(s: np.ndarray, n: int, h: float, delta_f: float, delta_r: float, torque
     s[IAX], s[IAY], s[IOMD] = axp, ayp, omd
 
 
-@jit
+@jit_parallel
 def run_batch(S: np.ndarray, U: np.ndarray, active: np.ndarray, n: int, h: float, rest: float, geom: np.ndarray,
               sig_k: np.ndarray, sig_a: np.ndarray, P: np.ndarray, K: np.ndarray, bad: np.ndarray) -> None:
     """:meth:`DoubleTrackPlant.advance` for many cars at once: car c (row c of every array; ``U``: delta_f, delta_r
     rad, torque_f, torque_r N m) advances ``n`` steps of ``h`` s, then one of ``rest`` s, if ``active[c]``, by
     :func:`_run` itself; ``bad[c]``: its state left the reals (the single plant raises there)."""
-    for c in range(S.shape[0]):
+    for c in prange(S.shape[0]):
         if not active[c]:
             continue
         s = S[c]

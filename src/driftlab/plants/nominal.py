@@ -18,7 +18,7 @@ import numpy as np
 
 from driftlab.config import Params, TireParams, VehicleParams, param
 from driftlab.errors import ConfigError
-from driftlab.kernels import jit
+from driftlab.kernels import jit, jit_parallel, prange
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.plants import PLANTS
 from driftlab.signals import ActuatorCommand, AxleForces, Measurement
@@ -151,11 +151,11 @@ def nominal_rk4(x: float, y: float, psi: float, beta: float, omega: float, v: fl
     return x, y, psi, beta, omega, v
 
 
-@jit
+@jit_parallel
 def nominal_rk4_batch(X: np.ndarray, U: np.ndarray, active: np.ndarray, P: np.ndarray, n: int, h: float) -> None:
     """:func:`nominal_rk4` on every active row of ``X`` (state x, y, psi, beta, omega, v) in place, row c with
     command ``U[c]`` (delta_f, delta_r rad, torque_f, torque_r N m) and parameters ``P[c]``."""
-    for c in range(X.shape[0]):
+    for c in prange(X.shape[0]):
         if active[c]:
             out = nominal_rk4(X[c, 0], X[c, 1], X[c, 2], X[c, 3], X[c, 4], X[c, 5], U[c, 0], U[c, 1], U[c, 2], U[c, 3],
                               P[c], n, h)

@@ -1,0 +1,147 @@
+"""A learned policy as a controller (kind ``policy``; not in the paper): an MLP saved as .npz, run with numpy alone.
+
+The controller forms :class:`driftlab.gym.DriftEnv`'s observation from its measurement (the same
+functions, :mod:`driftlab.envcore`), runs the saved multilayer perceptron, clips its output to
+[-1, 1] and turns it into a command as DriftEnv turns an action: ``forces``: body forces through
+the paper's lower layer (eq. 3, Algorithm 1, eq. 20); ``actuators``: steering angles and torques.
+So a policy trained on the env drives ``driftlab run circle30 --controller policy --set
+controller.file=policy.npz`` as it drove the env (noise, delay and limits are the run's).
+
+The file (:func:`save_policy` writes it; ``examples/train_policy.py`` from a Stable-Baselines3
+PPO policy): ``W0, b0, W1, b1, ...`` (layer i: ``x <- W_i x + b_i``, W_i of shape (out, in)), the
+hidden activation ``activation`` (``tanh`` | ``relu``), the output squashing ``output``
+(``tanh`` | ``none``), optional ``obs_mean``/``obs_std`` (the observation normalized by them
+first), and the env it was trained on: ``action_mode``, ``preview`` (m), ``obs_low``, ``obs_high``
+(the observation space's bounds), ``beta_ref`` (rad, for the record).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import math
+
+import numpy as np
+
+from driftlab.config import Config, Params, param
+from driftlab.control import CONTROLLERS
+from driftlab.errors import ConfigError
+from driftlab.paths import ReferencePath
+from driftlab.signals import ActuatorCommand, Measurement
+
+ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0), "none": lambda x: x}
+ACTION_COLUMNS = ("policy_a0", "policy_a1", "policy_a2", "policy_a3")
+"""The diagnostics columns: the policy's action (clipped to [-1, 1]) in the env's action order."""
+
+
+@dataclass(frozen=True)
+class PolicyParams(Params):
+    """The policy controller's parameters ([controller] with kind = "policy")."""
+
+    SECTION = "controller"
+
+    file: str = param("", "-", "the policy's .npz file (MLP weights and the env it was trained on; driftlab.control.policy)")
+
+
+class MLP:
+    """The saved multilayer perceptron: ``__call__(obs) -> action`` in [-1, 1]^4, numpy only."""
+
+    def __init__(self, file: str | Path):
+        try:
+            with np.load(file, allow_pickle=False) as z:
+                d = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"controller.file = {str(file)!r}: not a readable .npz policy ({exc})") from None
+        n = sum(1 for k in d if k.startswith("W"))
+        missing = [k for k in ("action_mode", "preview", "obs_low", "obs_high", "activation", "output",
+                               *(f"{p}{i}" for i in range(n) for p in "Wb")) if k not in d]
+        if n == 0 or missing:
+            raise ConfigError(f"controller.file = {str(file)!r}: a policy needs W0, b0, ... and "
+                              f"{', '.join(missing) or 'its layers'}")
+        self.layers = [(np.asarray(d[f"W{i}"], float), np.asarray(d[f"b{i}"], float)) for i in range(n)]
+        self.activation, self.output = str(d["activation"]), str(d["output"])
+        for name in (self.activation, self.output):
+            if name not in ACTIVATIONS:
+                raise ConfigError(f"controller.file = {str(file)!r}: unknown activation {name!r}; known: "
+                                  f"{', '.join(ACTIVATIONS)}")
+        self.action_mode = str(d["action_mode"])
+        self.preview = tuple(float(x) for x in d["preview"])
+        self.obs_low, self.obs_high = np.asarray(d["obs_low"], float), np.asarray(d["obs_high"], float)
+        self.obs_mean = np.asarray(d.get("obs_mean", np.zeros(len(self.obs_low))), float)
+        self.obs_std = np.asarray(d.get("obs_std", np.ones(len(self.obs_low))), float)
+        if self.layers[0][0].shape[1] != len(self.obs_low) or self.layers[-1][0].shape[0] != 4:
+            raise ConfigError(f"controller.file = {str(file)!r}: the layers take {self.layers[0][0].shape[1]} inputs "
+                              f"and give {self.layers[-1][0].shape[0]}; the observation has {len(self.obs_low)}, the action 4")
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        x = (obs - self.obs_mean) / self.obs_std
+        hidden = ACTIVATIONS[self.activation]
+        for W, b in self.layers[:-1]:
+            x = hidden(W @ x + b)
+        W, b = self.layers[-1]
+        return np.clip(ACTIVATIONS[self.output](W @ x + b), -1.0, 1.0)
+
+
+class PolicyController:
+    """Runs :class:`MLP` on DriftEnv's observation of each measurement (see the module doc)."""
+
+    name = "policy"
+
+    def __init__(self, cfg: Config, path: ReferencePath, params: PolicyParams):
+        if not params.file:
+            raise ConfigError("controller.file must name the policy's .npz (e.g. --set controller.file=policy.npz)")
+        from driftlab import envcore  # here: envcore imports the loop, which imports this package
+
+        self.core = envcore
+        self.policy = MLP(params.file)
+        self.cfg, self.path, self.T = cfg, path, cfg.mpc.T
+        self.scale = envcore.action_scale(cfg, self.policy.action_mode)
+        self.delta_max = math.radians(cfg.mpc.delta_max)
+        self.reset()
+
+    def reset(self) -> None:
+        self.s = 0.0
+        self.last_action = np.zeros(4)
+
+    def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
+        p, core = self.policy, self.core
+        err = core.measured_errors(self.path, meas, self.s, self.cfg.scenario.v_ref)
+        self.s = float(err[core.E_S])
+        a = p(core.observation(self.path, err, meas, p.preview, self.last_action, p.obs_low, p.obs_high))
+        self.last_action = a
+        phys = a * self.scale
+        if p.action_mode == "forces":
+            c = self.cfg.controller
+            cmd = core.lower_layer(phys, meas, c.vehicle, c.tire, self.cfg.allocation, self.delta_max)[0]
+        else:
+            cmd = ActuatorCommand(*(float(x) for x in phys))
+        diag = {"e_d": float(err[core.E_ED]), "e_phi": float(err[core.E_EPHI]), "e_v": float(err[core.E_EV]), "s_path": self.s,
+                **{k: float(v) for k, v in zip(ACTION_COLUMNS, a)}}
+        return cmd, diag
+
+    def summary(self) -> dict:
+        return {}
+
+
+def save_policy(file: str | Path, layers: list[tuple[np.ndarray, np.ndarray]], env, activation: str = "tanh",
+                output: str = "none", obs_mean=None, obs_std=None) -> Path:
+    """Write the .npz of a policy: ``layers`` [(W, b), ...] and the DriftEnv ``env`` it acts in (its action mode,
+    preview, observation bounds, beta_ref). Returns the file's path."""
+    env = env.unwrapped
+    d = {f"{p}{i}": np.asarray(x, float) for i, (W, b) in enumerate(layers) for p, x in (("W", W), ("b", b))}
+    d.update(activation=np.array(activation), output=np.array(output), action_mode=np.array(env.action_mode),
+             preview=np.array(env.preview), obs_low=env.observation_space.low, obs_high=env.observation_space.high,
+             beta_ref=np.array(env.beta_ref))
+    if obs_mean is not None:
+        d["obs_mean"], d["obs_std"] = np.asarray(obs_mean, float), np.asarray(obs_std, float)
+    file = Path(file)
+    np.savez(file, **d)
+    return file if file.suffix == ".npz" else file.with_name(file.name + ".npz")
+
+
+@CONTROLLERS.register("policy", PolicyParams,
+                      doc="not in the paper: a learned MLP policy of the gym env (.npz, numpy only), its action "
+                          "through the paper's lower layer")
+def build_policy_controller(cfg: Config, params: PolicyParams, path: ReferencePath) -> PolicyController:
+    return PolicyController(cfg, path, params)

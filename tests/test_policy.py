@@ -1,0 +1,95 @@
+"""The ``policy`` controller kind: a saved MLP drives the closed loop exactly as it drives the gym env."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("gymnasium")
+
+import driftlab.gym as dgym  # noqa: E402
+from driftlab.cli.common import EXIT_NOT_HELD  # noqa: E402
+from driftlab.config import load_config  # noqa: E402
+from driftlab.control.policy import MLP, save_policy  # noqa: E402
+from driftlab.errors import ConfigError  # noqa: E402
+from driftlab.sim import build_loop  # noqa: E402
+
+
+def tiny_policy(env, tmp_path, seed=0, bias=(0.0, 0.35, 0.0, -0.35)):
+    """A 2-layer tanh MLP with small random weights: it steers and drives, it does not stay on the path."""
+    rng = np.random.default_rng(seed)
+    n = env.observation_space.shape[0]
+    layers = [(rng.normal(0.0, 0.1, (8, n)), rng.normal(0.0, 0.1, 8)), (rng.normal(0.0, 0.1, (4, 8)), np.array(bias))]
+    return save_policy(tmp_path / "tiny.npz", layers, env)
+
+
+@pytest.mark.parametrize("mode,plant", [("forces", "nominal"), ("actuators", "double-track")])
+def test_the_policy_drives_the_loop_as_it_drives_the_env(tmp_path, mode, plant):
+    env = dgym.DriftEnv(action_mode=mode, plant=plant)
+    file = tiny_policy(env, tmp_path)
+    mlp = MLP(file)
+    obs, _ = env.reset(seed=0)
+    env_rows = []
+    for _ in range(40):
+        obs, _, term, trunc, info = env.step(mlp(obs))
+        env_rows.append([info[k] for k in ("x", "y", "beta", "omega", "v", "delta_f", "torque_r")])
+        if term or trunc:
+            break
+    cfg = load_config(None, [f'controller.kind="policy"', f'controller.file="{file}"', f'plant.kind="{plant}"'])
+    loop = build_loop(cfg)
+    loop.reset()
+    loop_rows = []
+    for _ in range(len(env_rows)):
+        row = loop.step()
+        loop_rows.append([row[k] for k in ("x", "y", "beta", "omega", "v", "delta_f", "torque_r")])
+    assert np.array_equal(np.array(env_rows), np.array(loop_rows))
+
+
+def test_a_constant_policy_commands_its_action_times_the_scale(tmp_path):
+    env = dgym.DriftEnv(action_mode="actuators")
+    c = np.array((0.5, -0.25, 0.75, -1.0))
+    n = env.observation_space.shape[0]
+    file = save_policy(tmp_path / "const.npz", [(np.zeros((4, n)), c)], env, output="none")
+    cfg = load_config(None, ['controller.kind="policy"', f'controller.file="{file}"'])
+    loop = build_loop(cfg)
+    loop.reset()
+    cmd, diag = loop.controller.step(loop.plant.measure())
+    b = cfg.controller.vehicle
+    dm = math.radians(cfg.mpc.delta_max)
+    assert (cmd.delta_f, cmd.delta_r) == (0.5 * dm, -0.25 * dm)
+    assert cmd.torque_f == pytest.approx(0.75 * b.mu * b.Fz_f * b.r, rel=1e-15)
+    assert cmd.torque_r == pytest.approx(-1.0 * b.mu * b.Fz_r * b.r, rel=1e-15)
+    assert [diag[f"policy_a{i}"] for i in range(4)] == c.tolist()
+    big = save_policy(tmp_path / "big.npz", [(np.zeros((4, n)), 3.0 * c)], env)  # clipped to the action space
+    assert np.array_equal(MLP(big)(np.zeros(n)), np.clip(3.0 * c, -1.0, 1.0))
+
+
+def test_bad_policy_files_are_one_clear_error(tmp_path):
+    with pytest.raises(ConfigError, match="controller.file must name"):
+        build_loop(load_config(None, ['controller.kind="policy"']))
+    (tmp_path / "junk.npz").write_text("no")
+    with pytest.raises(ConfigError, match="not a readable .npz"):
+        MLP(tmp_path / "junk.npz")
+    np.savez(tmp_path / "half.npz", W0=np.zeros((4, 3)))
+    with pytest.raises(ConfigError, match="a policy needs"):
+        MLP(tmp_path / "half.npz")
+
+
+def test_driftlab_run_with_a_policy_writes_a_run_folder(tmp_path):
+    file = tiny_policy(dgym.DriftEnv(), tmp_path)
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "driftlab", "run", "circle30", "--controller", "policy", "--set",
+                        f"controller.file={file}", "--duration", "2", "--no-plots", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode in (0, EXIT_NOT_HELD), r.stderr  # a random tiny policy may lose the car: still a run folder
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["controller"] == "policy" and (out / "timeseries.csv").is_file()
+    bad = subprocess.run([sys.executable, "-m", "driftlab", "run", "circle30", "--controller", "policy", "--set",
+                          f"controller.file={tmp_path / 'none.npz'}", "--duration", "1", "--out", str(tmp_path / "r2")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "controller.file" in bad.stderr
