@@ -12,7 +12,7 @@ A generated block sits between ``<!-- BEGIN generated: NAME -->`` and
   benchmark scripts under benchmarks/ wrote into benchmarks/results/ (timings are not
   re-measured by a check; the scripts that measure them are named in each block).
 
-``tests/test_readme.py`` runs the check, so a README number cannot go stale.
+``make check`` runs the check (tests/test_readme.py, marked slow), so a README number cannot go stale.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-FILES = (ROOT / "README.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
+FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
          ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
@@ -547,8 +547,7 @@ def block_robustness_failures() -> str:
     doc = _load("robustness.json")
     lines = []
     for study in doc["table_markdown"]:
-        bad = [(c["plant"], c["noise"], r) for c in doc["cells"] if c["study"] == study for r in c["rows"]
-               if r["status"] != "ok"]
+        bad = [(c["plant"], c["noise"], r) for c in doc["cells"] if c["study"] == study for r in c["failed"]]
         if not bad:
             lines.append(f"- {study}: every run held.")
             continue
@@ -583,9 +582,8 @@ def block_robustness_estimator(path: str) -> str:
             s = c["summary"]
             mx, rms = s["e_d_ok_runs"]["max_abs_lateral_error"], s["e_d_ok_runs"]["rms_lateral_error"]
             by: dict[str, list[float]] = {}
-            for r in c["rows"]:
-                if r["status"] != "ok":
-                    by.setdefault(r["status"], []).append(r["vehicle.mu"])
+            for r in c["failed"]:
+                by.setdefault(r["status"], []).append(r["vehicle.mu"])
             failed = "; ".join(f"{len(v)} {st} ({min(v):.2f}-{max(v):.2f})" for st, v in sorted(by.items())) or "none"
             runs = f"{s['runs']}" + (f" (seed {d['seed']})" if d.get("seed", 1) != 1 else "")
             lines.append(f"| {ctrl} | {est} | {c['noise']} | {runs} | {_success(ok, s)} | "
@@ -602,7 +600,7 @@ def _robustness_cells(name: str):
     est = d.get("estimator", "none")
     est += f", profile `{d['estimator_profile']}`" if d.get("estimator_profile") else ""
     for c in doc["cells"]:
-        yield ctrl, est, d, c, sum(r["status"] == "ok" for r in c["rows"])
+        yield ctrl, est, d, c, c["held"]
 
 
 def _success(ok: int, summary: dict) -> str:
@@ -748,11 +746,11 @@ def block_mutation_rest() -> str:
 
 
 def block_columns() -> str:
-    """driftlab.columns.COLUMN_DOCS as a table (docs/columns.md)."""
-    from driftlab.columns import COLUMN_DOCS
+    """The loop's columns and every registered kind's declared ones (driftlab.columns.column_rows; docs/columns.md)."""
+    from driftlab.columns import column_rows
 
     lines = ["| column | unit | written by | meaning |", "|---|---|---|---|"]
-    lines += [f"| `{name}` | {unit} | {writer} | {meaning} |" for name, (unit, writer, meaning) in COLUMN_DOCS.items()]
+    lines += [f"| `{name}` | {unit} | {writer} | {meaning} |" for name, unit, writer, meaning in column_rows()]
     return "\n".join(lines)
 
 

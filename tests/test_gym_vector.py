@@ -42,7 +42,8 @@ def test_env0_of_256_is_the_single_env_over_100_steps(plant):
 
 
 @pytest.mark.parametrize("kwargs", [{}, NOISY, {"path": "figure8", "action_mode": "actuators", "plant": "double-track"},
-                                    {"path": "track-sections"}])
+                                    {"path": "track-sections"}, {"path": "spiral"},
+                                    {"path": {"kind": "circle", "radius": 25.0, "direction": "cw"}}])
 def test_matches_sync_vector_env_of_the_single_env_across_episode_ends(kwargs):
     kw = {**kwargs, "episode_seconds": 0.4}  # 8 steps: truncations, autoresets, new draws
     n = 3

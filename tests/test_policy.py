@@ -58,7 +58,9 @@ def test_a_constant_policy_commands_its_action_times_the_scale(tmp_path):
     cfg = load_config(None, ['controller.kind="policy"', f'controller.file="{file}"'])
     loop = build_loop(cfg)
     loop.reset()
-    cmd, diag = loop.controller.step(loop.plant.measure())
+    out = loop.controller.step(loop.plant.measure())
+    cmd, diag = out.command, out.diagnostics
+    assert out.forces is None  # actuator actions ask for no body forces
     b = cfg.controller.vehicle
     dm = math.radians(cfg.mpc.delta_max)
     assert (cmd.delta_f, cmd.delta_r) == (0.5 * dm, -0.25 * dm)

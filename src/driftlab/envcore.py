@@ -12,11 +12,10 @@ import math
 
 import numpy as np
 
-from driftlab.control.allocation import A_LF, A_LR, allocate_axles, axle_pair
+from driftlab.control.allocation import A_LF, A_LR, allocation_params, axle_pair
 from driftlab.kernels import jit, jit_parallel, prange
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.models.tracking import wrap_angle
-from driftlab.signals import ActuatorCommand
 from driftlab.sim import HELD_DIVERGED, HELD_OK, held_code
 
 R_W_ED, R_W_BETA, R_W_EV, R_W_RATE, R_S_ED, R_S_BETA, R_S_EV, R_POWER = range(8)
@@ -143,15 +142,11 @@ def observe_batch(rows: np.ndarray, codes: np.ndarray, tproj: np.ndarray, truth:
         fill_observation(obs[c], held_err[c], m, mkappa[c], actions[c], low, high)
 
 
-def lower_layer(u, meas, vehicle, tire, alloc, delta_max: float):
-    """The paper's lower layer for body forces ``u`` = (FXf, FXr, FYf, FYr), N, at measurement ``meas``.
-
-    Returns (ActuatorCommand, front AxleSteering, rear AxleSteering); the same calls, in the
-    same order, as :meth:`HierarchicalController.step_detail` makes after its MPC.
-    """
-    theta = axle_velocity_angles(meas.beta, meas.omega, meas.v, vehicle.a, vehicle.b)  # eq. 3
-    front, rear = allocate_axles(u, theta, vehicle, tire, alloc, delta_max)
-    return ActuatorCommand(front.delta, rear.delta, front.torque, rear.torque), front, rear
+def belief_allocation(cfg) -> np.ndarray:
+    """The lower layer's constants (:func:`driftlab.control.allocation.allocation_params`) of the belief of ``cfg``,
+    as :func:`lower_layer_batch` takes them."""
+    c = cfg.controller
+    return allocation_params(c.vehicle, c.tire, cfg.allocation, math.radians(cfg.mpc.delta_max))
 
 
 def action_scale(cfg, action_mode: str, torque_limit: tuple[float, float] | None = None) -> np.ndarray:

@@ -27,10 +27,8 @@ from gymnasium.utils import seeding  # noqa: E402
 from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
 from gymnasium.vector.utils import batch_space  # noqa: E402
 
-from driftlab.control.allocation import allocation_params  # noqa: E402
-from driftlab.envcore import held_codes, lower_layer_batch, observe_batch  # noqa: E402
-from driftlab.plants import build_plant
-from driftlab.plants.batch import BatchPlant, drivetrain_mask
+from driftlab.envcore import belief_allocation, held_codes, lower_layer_batch, observe_batch  # noqa: E402
+from driftlab.plants import BatchPlant, build_plant, drivetrain_mask
 from driftlab.sim import HELD_DIVERGED, HELD_STATUS, GaussianSensor, start_state
 
 
@@ -60,8 +58,7 @@ class DriftVectorEnv(VectorEnv):
         lim = cfg.limits
         self._limits = (math.radians(lim.beta_max), lim.omega_max, lim.e_d_max, lim.v_min)
         self._forces = env.action_mode == "forces"
-        belief = cfg.controller
-        self._alloc = allocation_params(belief.vehicle, belief.tire, cfg.allocation, math.radians(cfg.mpc.delta_max))
+        self._alloc = belief_allocation(cfg)
         self._preview = np.array(env.preview)
         self._compiled_profiles = self.path.v_ref(0.0) is None and self.path.drift is None
         self._delay = cfg.measurement.actuator_delay_steps

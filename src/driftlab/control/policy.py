@@ -28,11 +28,22 @@ from driftlab.config import Config, Params, param
 from driftlab.control import CONTROLLERS
 from driftlab.errors import ConfigError
 from driftlab.paths import ReferencePath
-from driftlab.signals import ActuatorCommand, Measurement
+from driftlab.control.allocation import lower_layer
+from driftlab.registry import Column
+from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
 
 ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0), "none": lambda x: x}
 ACTION_COLUMNS = ("policy_a0", "policy_a1", "policy_a2", "policy_a3")
-"""The diagnostics columns: the policy's action (clipped to [-1, 1]) in the env's action order."""
+"""The policy's action (clipped to [-1, 1]) in the env's action order, logged as columns."""
+COLUMNS = (
+    Column("e_d", "m", "lateral error as the policy observed it (eq. 4)"),
+    Column("e_phi", "rad", "course error psi + beta - psi_r (eq. 4)"),
+    Column("e_v", "m/s", "speed error v - v_r (eq. 5)"),
+    Column("s_path", "m", "arc length of the policy's projection point"),
+    *(Column(name, "-", f"the learned policy's action, entry {i} (FXf, FXr, FYf, FYr or delta_f, delta_r, torque_f, "
+                        f"torque_r, over its scale; in [-1, 1])") for i, name in enumerate(ACTION_COLUMNS)),
+)
+"""The policy controller's diagnostics columns."""
 
 
 @dataclass(frozen=True)
@@ -104,21 +115,23 @@ class PolicyController:
         self.s = 0.0
         self.last_action = np.zeros(4)
 
-    def step(self, meas: Measurement) -> tuple[ActuatorCommand, dict[str, float]]:
+    def step(self, meas: Measurement) -> ControlOutput:
         p, core = self.policy, self.core
         err = core.measured_errors(self.path, meas, self.s, self.cfg.scenario.v_ref)
         self.s = float(err[core.E_S])
         a = p(core.observation(self.path, err, meas, p.preview, self.last_action, p.obs_low, p.obs_high))
         self.last_action = a
         phys = a * self.scale
+        forces = None
         if p.action_mode == "forces":
             c = self.cfg.controller
-            cmd = core.lower_layer(phys, meas, c.vehicle, c.tire, self.cfg.allocation, self.delta_max)[0]
+            cmd = lower_layer(phys, meas, c.vehicle, c.tire, self.cfg.allocation, self.delta_max)[0]
+            forces = BodyForces(*(float(x) for x in phys))
         else:
             cmd = ActuatorCommand(*(float(x) for x in phys))
         diag = {"e_d": float(err[core.E_ED]), "e_phi": float(err[core.E_EPHI]), "e_v": float(err[core.E_EV]), "s_path": self.s,
                 **{k: float(v) for k, v in zip(ACTION_COLUMNS, a)}}
-        return cmd, diag
+        return ControlOutput(cmd, forces, diag)
 
     def summary(self) -> dict:
         return {}
@@ -140,7 +153,7 @@ def save_policy(file: str | Path, layers: list[tuple[np.ndarray, np.ndarray]], e
     return file if file.suffix == ".npz" else file.with_name(file.name + ".npz")
 
 
-@CONTROLLERS.register("policy", PolicyParams,
+@CONTROLLERS.register("policy", PolicyParams, columns=COLUMNS, sections=("mpc", "scenario", "allocation"),
                       doc="not in the paper: a learned MLP policy of the gym env (.npz, numpy only), its action "
                           "through the paper's lower layer")
 def build_policy_controller(cfg: Config, params: PolicyParams, path: ReferencePath) -> PolicyController:
