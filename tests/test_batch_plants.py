@@ -26,7 +26,8 @@ def commands(rng, n):
 
 
 @pytest.mark.parametrize("kind,plant", [("nominal", {}), ("double-track", {}),
-                                        ("double-track", {"tire_relaxation": "true"})])
+                                        ("double-track", {"tire_relaxation": "true"}),
+                                        ("double-track", {"tire": '"section"'})])
 def test_each_car_of_a_batch_is_its_single_plant_bit_for_bit(kind, plant):
     cfgs = configs(kind, **plant)
     singles = [build_plant(c) for c in cfgs]
