@@ -13,6 +13,7 @@ CASES = [
     ['plant.kind="nominal"'],
     ['plant.kind="double-track"', 'controller.kind="sideslip-mpc"', 'estimator.kind="kalman"'],
     ['plant.kind="double-track"', 'vehicle.drivetrain="rwd-fws"', 'controller.kind="rwd-drift"', "vehicle.mu=0.4"],
+    ['estimator.kind="friction"', "road.mu=[1.0, 0.6]", "road.mu_from=[0, 1]"],
 ]
 
 
@@ -28,7 +29,8 @@ def declared(cfg) -> set[str]:
     return {c.name.replace(WHEEL, w) for c in cols for w in (WHEEL_NAMES if WHEEL in c.name else ("",))}
 
 
-@pytest.mark.parametrize("sets", CASES, ids=["paper-nominal", "sideslip-double-track-kalman", "rwd-drift"])
+@pytest.mark.parametrize("sets", CASES, ids=["paper-nominal", "sideslip-double-track-kalman", "rwd-drift",
+                                             "friction-road"])
 def test_every_column_is_documented(sets):
     cfg = load_config(None, sets)
     r = simulate(cfg, 0.2, progress=False, prediction_times=())

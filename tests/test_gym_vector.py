@@ -110,3 +110,8 @@ def test_make_vec_takes_the_vector_entry_point_of_every_id(env_id):
     obs, _ = venv.reset(seed=0)
     assert obs.shape == (2, venv.single_observation_space.shape[0])
     venv.close()
+
+
+def test_a_road_whose_mu_varies_is_refused_by_name():
+    with pytest.raises(dgym.DriftlabInputError, match=r"\[road\] whose mu varies"):
+        DriftVectorEnv(num_envs=2, overrides=["road.mu=[1.0, 0.6]", "road.mu_from=[0.0, 50.0]"])

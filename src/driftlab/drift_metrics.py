@@ -75,8 +75,10 @@ def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
     """The metrics above for a run with columns ``c`` (t, beta, s_true, beta_ref where commanded) on ``path``,
     controller step ``T`` (s); ``metrics``: the run's others (steady_window_s, sections,
     steady_beta_error_deg, mean_abs_beta_error_outside_reversals_deg)."""
+    from driftlab.sim import steady_mask  # here: sim imports this module
+
     t = c["t"]
-    steady = t >= t[-1] + T - metrics["steady_window_s"] - 1e-9  # the rows compute_metrics averages over
+    steady = steady_mask(t, T, metrics["steady_window_s"])  # the rows compute_metrics averages over
     kappa_steady = path.kappa_ahead(0.0, c["s_true"][steady])
     has_ref = "beta_ref" in c and len(c["beta_ref"]) == len(c["t"])
     out: dict = {"steady_state_exists": steady_state_exists(kappa_steady, c["beta_ref"][steady] if has_ref else None),

@@ -28,7 +28,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
 from gymnasium.vector.utils import batch_space  # noqa: E402
 
 from driftlab.envcore import belief_allocation, held_codes, lower_layer_batch, observe_batch  # noqa: E402
-from driftlab.plants import BatchPlant, build_plant, drivetrain_mask
+from driftlab.errors import DriftlabInputError  # noqa: E402
+from driftlab.plants import BatchPlant, build_plant, drivetrain_mask  # noqa: E402
+from driftlab.road import build_road  # noqa: E402
 from driftlab.sim import HELD_DIVERGED, HELD_STATUS, GaussianSensor, start_state
 
 
@@ -62,6 +64,9 @@ class DriftVectorEnv(VectorEnv):
         self._preview = np.array(env.preview)
         self._compiled_profiles = self.path.v_ref(0.0) is None and self.path.drift is None
         self._delay = cfg.measurement.actuator_delay_steps
+        if build_road(cfg, self.path) is not None:  # the batch kernels hold each car's mu: no road under them yet
+            raise DriftlabInputError("DriftVectorEnv: a [road] whose mu varies along the path is not batched yet; "
+                                     "use gymnasium.make_vec(..., vectorization_mode='sync')")
         self._nominal_plant = build_plant(cfg)
         self.plants = BatchPlant([self._nominal_plant] * n, [drivetrain_mask(cfg.vehicle)] * n)
         self._sensors = [GaussianSensor(cfg.measurement) for _ in range(n)]

@@ -154,3 +154,14 @@ class ControlOutput:
     (a controller acting on the actuators directly)."""
     diagnostics: Mapping[str, float] = NO_DIAGNOSTICS
     """Per-step values logged as the run's columns (the same keys every step)."""
+
+
+@record
+class FrictionEstimate(Measurement):
+    """A state estimate with the road's mu estimated online (estimator kind ``friction``, not in the paper): what
+    a controller that reads it uses as its belief's mu on this step (docs/identification.md)."""
+
+    mu: float
+    """Estimated road adhesion coefficient, -."""
+    mu_sd: float
+    """Its standard deviation, -."""
