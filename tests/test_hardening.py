@@ -717,8 +717,8 @@ def test_a_sigint_the_caller_ignores_stays_ignored(tmp_path):
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); from driftlab.cli import main; "
             f"sys.exit(main(['run', 'circle30', '--duration', '3', '--no-plots', '--out', {str(tmp_path / 'o')!r}]))")
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    with reaped(p):
-        time.sleep(1.0)
+    with reaped(p):  # ready: driftlab's main() has installed its handlers (SIGTERM caught), SIGINT left ignored
+        wait_for(lambda: _catches(p.pid, signal.SIGTERM) or p.poll() is not None, 60, "driftlab's signal handlers")
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=120)
     assert p.returncode == 0, err
