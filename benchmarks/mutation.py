@@ -82,7 +82,8 @@ MUTANTS = (
       "e_phi = wrap_angle(meas.psi - meas.beta - proj.psi_r)", "eq. 4: course angle with -beta"),
     M("ctrl-ev", "control/hierarchical.py", "x = np.array((proj.e_d, e_phi, meas.v - v_r, meas.omega - omega_r))",
       "x = np.array((proj.e_d, e_phi, v_r - meas.v, meas.omega - omega_r))", "speed error sign"),
-    M("ctrl-rear-tire", "control/allocation.py", "= tire.axle(False), tire.axle(True)\n", "= tire.axle(False), tire.axle(False)\n",
+    M("ctrl-rear-tire", "control/allocation.py", "= tire.axle_tire(False), tire.axle_tire(True)\n",
+      "= tire.axle_tire(False), tire.axle_tire(False)\n",
       "rear axle allocated with the front tire"),
     # --- MPC
     M("mpc-octagon", "control/mpc.py", "fac = math.cos(math.pi / 8.0) if", "fac = math.cos(math.pi / 4.0) if",
