@@ -15,7 +15,7 @@ import numpy as np
 
 from driftlab.config import Config, MPCParams, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.allocation import A_IZ, A_LF, A_LR, A_MASS, AxleSteering, allocate_at, allocation_params, \
+from driftlab.control.allocation import A_IZ, A_LF, A_LR, A_MASS, A_MU, AxleSteering, allocate_at, allocation_params, \
     allocation_state
 from driftlab.control.base import FORCE_COMMAND_COLUMNS
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
@@ -25,7 +25,7 @@ from driftlab.kernels import jit
 from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR
 from driftlab.paths import ReferencePath
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
+from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, FrictionEstimate, Measurement
 from driftlab.tires.axle import axle_force, lateral
 
 AXLES = (("front", U_FXF, U_FYF), ("rear", U_FXR, U_FYR))
@@ -91,13 +91,18 @@ class PaperControllerParams(Params):
 class HierarchicalController:
     """The paper's controller (eq. 4-20). Build once per run; call :meth:`step` every ``T`` seconds.
 
-    ``profile=True`` adds the wall time of each stage to the diagnostics (``driftlab bench``).
+    ``profile=True`` adds the wall time of each stage to the diagnostics (``driftlab bench``). ``preview`` and
+    ``saturation`` not given take :class:`PaperControllerParams`' defaults (the registered kind's); ``mpc``: [mpc]
+    as the kind reads it (None: ``cfg.mpc``); ``q``: the output weights (None: ``mpc.Q``).
     """
 
     name = "paper"
 
-    def __init__(self, cfg: Config, path: ReferencePath, profile: bool = False, preview: bool = False,
-                 mpc: MPCParams | None = None, q=None, saturation: str = "command"):
+    def __init__(self, cfg: Config, path: ReferencePath, profile: bool = False, preview: bool | None = None,
+                 mpc: MPCParams | None = None, q=None, saturation: str | None = None):
+        defaults = PaperControllerParams()  # the defaults live there only
+        preview = defaults.preview if preview is None else preview
+        saturation = defaults.saturation if saturation is None else saturation
         self.cfg = cfg
         self.path = path
         self.reference = Reference.of(cfg, path)  # speed, curvature, drift and yaw rate ahead: shared by every kind
@@ -115,6 +120,9 @@ class HierarchicalController:
         self._at_limit = self.delta_max - AT_LIMIT_TOL  # |delta| at or above this: the axle is at its steering limit
         self.drivetrain = drivetrain_of(self.vehicle)  # belief: the actuators the controller thinks there are
         self._alloc_par = allocation_params(self.vehicle, self.tire, cfg.allocation, self.delta_max)
+        self.mu = self.vehicle.mu
+        """The road mu the controller uses on this step: the belief's, or an online estimate it was handed (kind
+        ``friction``, not in the paper: the estimate's owner is the estimator; see :meth:`set_road_mu`)."""
         self._half_step = 0.0  # the lower layer on the measurement (Algorithm 1); see _allocation_state
         self._axle_tires = (self.tire.axle_tire(False), self.tire.axle_tire(True))  # (kind, p1, p2) per axle
         self._loads = (self.vehicle.Fz_f, self.vehicle.Fz_r)
@@ -125,12 +133,22 @@ class HierarchicalController:
         self.reset()
 
     def reset(self) -> None:
+        if self.mu != self.vehicle.mu:  # back to the belief's mu where an estimate had moved it
+            self.set_road_mu(self.vehicle.mu)
         self.u_prev = np.zeros(NU)
         self.s = 0.0
         self.estimator.reset()
         self.mpc.reset()
         self.nr_failures = 0
         self._iterations: list[int] = []
+
+    def set_road_mu(self, mu: float) -> None:
+        """Not in the paper: use road mu ``mu`` from this step on, in the friction octagon (eq. 12), the lower layer
+        (Algorithm 1's clamp and inverse tire, eq. 15-16) and the saturated-axle and anti-windup forces (eq. 2).
+        A :class:`FrictionEstimate` handed to :meth:`step` calls it with its ``mu``."""
+        self.mu = float(mu)
+        self._alloc_par[A_MU] = self.mu
+        self.mpc.set_mu(self.mu)
 
     def step(self, meas: Measurement) -> ControlOutput:
         cmd, u, x, omega_r, s, kappa_r, sol, front, rear, stage_s = self._advance(meas)
@@ -177,6 +195,8 @@ class HierarchicalController:
         :class:`AxleSteering` (built only where an option changes it: the step stays cheap)."""
         clock = time.perf_counter if self.profile else _no_clock
         t0 = clock()
+        if isinstance(meas, FrictionEstimate) and meas.mu != self.mu:  # an online mu (not in the paper)
+            self.set_road_mu(meas.mu)
         veh, mp = self.vehicle, self.mp
         ref = self.reference.at(meas, self.s)  # a path's speed profile (waypoint files) wins over [scenario] v_ref
         self.s = ref.s
@@ -227,7 +247,7 @@ class HierarchicalController:
                         delta, torque = steer[rear][0], steer[rear][1]
                         kind, B, C = self._axle_tires[rear]
                         delivered[ix], delivered[iy], _ = axle_force(kind, delta, torque, theta[rear] - delta,
-                                                                     loads[rear], veh.mu, B, C, veh.r)
+                                                                     loads[rear], self.mu, B, C, veh.r)
                 self.u_prev = delivered
                 # d_k must compare with what the model was told was applied (eq. 17)
                 self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
@@ -252,7 +272,7 @@ class HierarchicalController:
         the limit (:func:`projected_wheel_fx`). Off the steering limit, or with ``command``, ``torque`` (eq. 20's)."""
         veh = self.vehicle
         kind, B, C = self._axle_tires[rear]
-        return saturated_axle_torque(self._saturation_code, delta, torque, FX, FY, theta, Fz, veh.mu, B, C,
+        return saturated_axle_torque(self._saturation_code, delta, torque, FX, FY, theta, Fz, self.mu, B, C,
                                      veh.r, self.delta_max, kind)
 
     def _tracking(self, meas: Measurement, ref: ReferencePoint) -> tuple[np.ndarray, float, HorizonReference | None]:

@@ -50,7 +50,7 @@ from driftlab.kernels.condense import one_step, predict
 from driftlab.kernels.qp import (F_A_IEQ, F_A_SEQ, F_BD, F_BLOWER, F_BUPPER, F_C_SEQ, F_DU_MAX, F_F, F_FREE, F_GAMMA_POW,
                                  F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_ROW_END, F_U,
                                  F_X_NEXT, F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
-                                 P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, mpc_step, workspace_layout, workspace_shapes)
+                                 P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, step_kernel, workspace_layout, workspace_shapes)
 from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, kappa_sq_sign_of, state_matrix
 
 NX = NX_PAPER
@@ -166,6 +166,7 @@ class LTVMPC:
         self._build_constraints()
         m = self.A_ieq.shape[0]
         self._lay = workspace_layout(Np, Nc, nx, NU, m)
+        self._step = step_kernel(nx)
         self._ws = np.zeros(int(self._lay[-1]))
         views = [self._ws[self._lay[L_OFFSETS + k]:self._lay[L_OFFSETS + k + 1]].reshape(sh)
                  for k, sh in enumerate(workspace_shapes(Np, Nc, nx, NU, m))]
@@ -212,7 +213,7 @@ class LTVMPC:
         Nc = self.Nc
         fac = math.cos(math.pi / 8.0) if self.p.octagon == "inscribed" else 1.0
         radii = (self.veh.mu * self.veh.Fz_f * fac, self.veh.mu * self.veh.Fz_r * fac)
-        rows, dirs, radius = [], [], []
+        rows, dirs, radius, loads = [], [], [], []
         for j in range(Nc):
             for axle, (ix, iy) in enumerate(AXLE_INPUTS):
                 for th in OCTAGON_ANGLES:
@@ -222,9 +223,22 @@ class LTVMPC:
                     rows.append(np.concatenate((np.tile(n_u, j + 1), np.zeros(NU * (Nc - j - 1)))))
                     dirs.append(n_u)
                     radius.append(radii[axle])
+                    loads.append((self.veh.Fz_f, self.veh.Fz_r)[axle])
         self.A_ieq = np.array(rows)
         self._oct_radius = np.array(radius)
+        self._oct_load = np.array(loads)  # each row's axle load, N: the octagon of another mu (set_mu)
+        self._oct_fac = fac
         self._oct_n = np.array(dirs)  # maps u_prev to n . u_prev per row
+
+    @property
+    def octagon_radius(self) -> np.ndarray:
+        """A copy of the friction octagon's face distances (eq. 12), one per constraint row, N."""
+        return self._view[F_OCT_RADIUS].copy()
+
+    def set_mu(self, mu: float) -> None:
+        """The friction octagon (eq. 12) of road mu ``mu`` from the next solve on (an online estimate; not in the
+        paper, whose octagon is fixed by the belief's mu)."""
+        self._view[F_OCT_RADIUS][:] = mu * self._oct_load * self._oct_fac
 
     def _zoh_model(self, kappa_r: float, v_r: float) -> None:
         """Under ZOH: A_d = e^{A T} repeated over the horizon and Gamma = int_0^T e^{As} ds into the workspace,
@@ -258,28 +272,7 @@ class LTVMPC:
         omega_r : yaw-rate reference, rad/s (needed by the five-state model's affine term).
         horizon : the references ahead (preview, not in the paper); None freezes them (the paper).
         """
-        u_tail = self._no_tail
-        if horizon is None:
-            if self._zoh:
-                self._zoh_model(kappa_r, v_r)
-            kappa = omega_seq = beta_seq = self._no_seq
-        elif horizon is self._horizon_seen:  # the caller's arrays, filled in place since the last step
-            kappa, omega_seq, beta_seq, u_tail = self._horizon_arrays
-        else:
-            if self._zoh:
-                raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
-            kappa = np.asarray(horizon.kappa, dtype=float)
-            omega_seq = np.asarray(horizon.omega_r, dtype=float)
-            beta_seq = self._no_seq if horizon.beta_ref is None else np.asarray(horizon.beta_ref, dtype=float)
-            if horizon.u_tail is not None:
-                u_tail = np.ascontiguousarray(horizon.u_tail, dtype=float)
-            # the same horizon passed again (a controller that refills its arrays) is taken as is, when these are
-            # its own arrays (not copies of lists, say, whose later changes a copy would miss)
-            own = (kappa is horizon.kappa and omega_seq is horizon.omega_r
-                   and (horizon.beta_ref is None or beta_seq is horizon.beta_ref)
-                   and (horizon.u_tail is None or u_tail is horizon.u_tail))
-            self._horizon_seen = horizon if own else None
-            self._horizon_arrays = (kappa, omega_seq, beta_seq, u_tail)
+        kappa, omega_seq, beta_seq, u_tail = self._horizon_inputs(horizon, kappa_r, v_r)
         use_d = d is not None and self._compensate
         # float arrays as they come (the controller's own), anything else converted
         if type(x) is not np.ndarray or x.dtype is not _FLOAT:
@@ -290,9 +283,9 @@ class LTVMPC:
             d = self._no_d
         elif type(d) is not np.ndarray or d.dtype is not _FLOAT:
             d = np.asarray(d, dtype=float)
-        ok = mpc_step(self._ws, self._lay, x, u_prev, d, use_d,
-                      beta, v, v_r, kappa_r, 0.0 if omega_r is None else omega_r, kappa, omega_seq, beta_seq,
-                      horizon is not None, u_tail)
+        ok = self._step(self._ws, self._lay, x, u_prev, d, use_d,
+                        beta, v, v_r, kappa_r, 0.0 if omega_r is None else omega_r, kappa, omega_seq, beta_seq,
+                        horizon is not None, u_tail)
         if ok:  # the shortcut, inside the kernel: z, u, x_next are adjacent there, copied at once (the solution keeps them)
             self.qp_routes["unconstrained"] += 1
             out = self._ws[self._solution_span].copy()
@@ -300,6 +293,36 @@ class LTVMPC:
             dU = out[:n]
             self._last_dU = dU
             return MPCSolution(dU[:NU], out[n:n + NU], 1, True, 0, out[n + NU:])  # du, u, status, ok, iterations, x_next
+        return self._solve_qp(x, u_prev)
+
+    def _horizon_inputs(self, horizon: HorizonReference | None, kappa_r: float, v_r: float) -> tuple:
+        """(kappa, omega_r, beta_ref, u_tail) over the horizon for the kernel: frozen (the paper; the ZOH model
+        updated for kappa_r, v_r) without ``horizon``, else its arrays (taken as they are when they are its own)."""
+        u_tail = self._no_tail
+        if horizon is None:
+            if self._zoh:
+                self._zoh_model(kappa_r, v_r)
+            return self._no_seq, self._no_seq, self._no_seq, u_tail
+        if horizon is self._horizon_seen:  # the caller's arrays, filled in place since the last step
+            return self._horizon_arrays
+        if self._zoh:
+            raise ConfigError("mpc.preview needs mpc.discretization = \"euler\"")
+        kappa = np.asarray(horizon.kappa, dtype=float)
+        omega_seq = np.asarray(horizon.omega_r, dtype=float)
+        beta_seq = self._no_seq if horizon.beta_ref is None else np.asarray(horizon.beta_ref, dtype=float)
+        if horizon.u_tail is not None:
+            u_tail = np.ascontiguousarray(horizon.u_tail, dtype=float)
+        # the same horizon passed again (a controller that refills its arrays) is taken as is, when these are
+        # its own arrays (not copies of lists, say, whose later changes a copy would miss)
+        own = (kappa is horizon.kappa and omega_seq is horizon.omega_r
+               and (horizon.beta_ref is None or beta_seq is horizon.beta_ref)
+               and (horizon.u_tail is None or u_tail is horizon.u_tail))
+        self._horizon_seen = horizon if own else None
+        self._horizon_arrays = (kappa, omega_seq, beta_seq, u_tail)
+        return self._horizon_arrays
+
+    def _solve_qp(self, x: np.ndarray, u_prev: np.ndarray) -> MPCSolution:
+        """The QP the kernel loaded, by DAQP (soft octagon rows when infeasible; the last forces held when it fails)."""
         view = self._view
         H, f, blower, bupper = view[F_H], view[F_F], view[F_BLOWER], view[F_BUPPER]
         t_qp = time.perf_counter()  # DAQP's time

@@ -122,12 +122,17 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
         key = (not ok, abs(cand.get("beta_deg", beta_deg) - beta_deg), max(util))
         if best is None or key < best[0]:
             best = (key, cand)
-    out = best[1]
+    return _verdict(best[1], radius, speed, om, dt.name, beta_deg)
+
+
+def _verdict(out: dict, radius: float, speed: float, om: float, drivetrain: str, beta_deg: float) -> dict:
+    """The best solve ``out`` with the case (R m, v m/s, omega rad/s) and why it is no equilibrium, if it is not
+    (no solve within the limits, or a drivetrain whose sideslip is not the one asked for)."""
     out.setdefault("beta_deg", beta_deg)
-    out.update({"radius": radius, "speed": speed, "omega": om, "drivetrain": dt.name,
+    out.update({"radius": radius, "speed": speed, "omega": om, "drivetrain": drivetrain,
                 "reason": "" if out["exists"] else "no torque split solves within the steering and motor limits"})
     if out["exists"] and abs(out["beta_deg"] - beta_deg) > BETA_MATCH_DEG:
-        out.update({"exists": False, "reason": f"{dt.name} holds beta {out['beta_deg']:.1f} deg at this R and v, "
+        out.update({"exists": False, "reason": f"{drivetrain} holds beta {out['beta_deg']:.1f} deg at this R and v, "
                                                f"not {beta_deg:g}"})
     return out
 
