@@ -41,6 +41,19 @@ def _wheels(z, state, geom, tire, Fz, r, fr, veps):
     return out
 
 
+def _first_iterate(dt, guess: dict, share, kappa0: float, T_tot: float, r: float) -> list[float]:
+    """The full unknown vector to start from: the controller's model's steady state ``guess``; for 4WD-4WS the torque
+    ``T_tot`` split by ``share``, otherwise the driven wheels spinning at slip ratios ``kappa0`` (a drift's do)."""
+    if dt.full:
+        return [math.radians(guess["delta_f_deg"]), math.radians(guess["delta_r_deg"]), 0.0, 0.0, 0.0, 0.0,
+                share * T_tot, (1 - share) * T_tot]
+    kf = math.copysign(kappa0, guess.get("torque_f", 0.0)) if dt.driven[FRONT] else 0.0
+    kr = math.copysign(kappa0, guess.get("torque_r", 0.0)) if dt.driven[REAR] else 0.0
+    # the unsteered rear's torque from the force it delivers (eq. 2's axle may be asked beyond its circle)
+    return [math.radians(guess.get("delta_f_deg", 0.0)), 0.0, kf, kf, kr, kr, guess.get("torque_f", 0.0),
+            guess.get("FXr", 0.0) * r]
+
+
 def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
                       splits=(-1.0, -0.5, 0.0, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5, 2.0)) -> dict:
     """The steady state of the module doc. Exists if a solve converges with the steering within +-delta_max and
@@ -97,15 +110,7 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
     T_tot = guess.get("torque_f", 0.0) + guess.get("torque_r", 0.0)
     starts = [(share, 0.0) for share in splits] if dt.full else [(None, k) for k in KAPPA_STARTS]
     for share, kappa0 in starts:
-        if dt.full:
-            z0 = [math.radians(guess["delta_f_deg"]), math.radians(guess["delta_r_deg"]), 0.0, 0.0, 0.0, 0.0,
-                  share * T_tot, (1 - share) * T_tot]
-        else:  # a drift's driven wheels spin: started at slip ratios kappa0
-            kf, kr = (math.copysign(kappa0, guess.get("torque_f", 0.0)) if dt.driven[FRONT] else 0.0,
-                      math.copysign(kappa0, guess.get("torque_r", 0.0)) if dt.driven[REAR] else 0.0)
-            # the unsteered rear's torque from the force it delivers (eq. 2's axle may be asked beyond its circle)
-            z0 = [math.radians(guess.get("delta_f_deg", 0.0)), 0.0, kf, kf, kr, kr,
-                  guess.get("torque_f", 0.0), guess.get("FXr", 0.0) * r]
+        z0 = _first_iterate(dt, guess, share, kappa0, T_tot, r)
         x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
         sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
         z, (st, _, _, Fz) = unpack(sol.x)
