@@ -135,3 +135,15 @@ def test_a_saved_sideslip_config_loads_back(tmp_path):
     assert load_config(p) == cfg
     m = Measurement(0.0, 0.0, 0.0, 0.0, 0.0, 10.0)
     assert np.isfinite(build_controller(cfg, build_path(cfg.path)).step(m).command.delta_f)
+
+
+def test_a_preset_sets_only_what_the_config_reads():
+    """A vehicle preset's scaled MPC rate bounds go to a controller that reads them; under rwd-drift, which does not,
+    they are left out instead of being refused as a key nobody reads."""
+    from driftlab.config import MPCParams
+
+    rwd = load_config(None, ['vehicle.preset="rwd-sedan"', 'controller.kind="rwd-drift"'])
+    ss = load_config(None, ['vehicle.preset="rwd-sedan"', 'controller.kind="sideslip-mpc"'])
+    assert rwd.mpc.dFY_max == MPCParams.dFY_max and ss.mpc.dFY_max != MPCParams.dFY_max
+    with pytest.raises(ConfigError, match="mpc.dFY_max"):  # given by the user, it is refused
+        load_config(None, ['vehicle.preset="rwd-sedan"', 'controller.kind="rwd-drift"', "mpc.dFY_max=9000"])

@@ -336,6 +336,17 @@ def check_unread(cfg: Config) -> None:
             raise ConfigError(f"{dotted} = {value!r} does not apply: {why}")
 
 
+def _drop_unread(data: dict, given: dict[str, set[str]]) -> None:
+    """Remove from ``data`` the keys of the shared tables that a preset put in (not in ``given``, the file's own) and
+    that none of the config's kinds reads: the car's value of a key this config ignores (e.g. the MPC's rate bounds
+    under rwd-drift), which :func:`check_unread` would otherwise refuse."""
+    kinds = [_kind_of(part, data.get(part, {}) if isinstance(data.get(part, {}), dict) else {}) for part in PARTS]
+    for section in SHARED_TABLES:
+        for key in set(data.get(section, {})) - given[section]:
+            if not any(k.reads(f"{section}.{key}") for k in kinds):
+                del data[section][key]
+
+
 def _value_of(cfg: Config, dotted: str) -> Any:
     obj, name = _owner(cfg, dotted)
     return getattr(obj, name)
@@ -441,7 +452,9 @@ def config_from_dict(data: dict) -> Config:
         from driftlab.vehicles import apply_preset
 
         data = {k: dict(v) for k, v in data.items()}
+        given = {section: set(data.get(section, {})) for section in SHARED_TABLES}
         apply_preset(data, data.get("plant", {}).get("kind", DEFAULT_KINDS["plant"]))
+        _drop_unread(data, given)
     built: dict[str, Any] = {}
     for section, cls in PLAIN_SECTIONS.items():
         built[section] = _build_params(section, cls, data.get(section, {}))
@@ -626,7 +639,9 @@ def explain(cfg: Config | None = None) -> str:
         if isinstance(obj, (PartConfig, ControllerConfig)):
             reg = regs[section]
             kind = reg[obj.kind]
-            lead = {"kind": (obj.kind, f"one of {', '.join(reg.names())}: {kind.doc}")}
+            reads = f"; it also reads {', '.join(kind.sections)}" if kind.sections else ""
+            own = "".join(f"; {own} replaces {shared}" for shared, own in (kind.replaces or {}).items())
+            lead = {"kind": (obj.kind, f"one of {', '.join(reg.names())}: {kind.doc}{reads}{own}")}
             lines += table(section, f"the {section}, chosen by kind ({reg.factory_doc})", obj.params, lead)
             if isinstance(obj, ControllerConfig):
                 for t in BELIEF_TABLES:

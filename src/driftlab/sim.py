@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from driftlab.config import Config, LimitsParams, MeasurementParams
+from driftlab.config import Config, LimitsParams, MeasurementParams, ScenarioParams
 from driftlab.control import Controller, build_controller
 from driftlab.errors import DriftlabInputError
 from driftlab.drift_metrics import drift_metrics
@@ -125,7 +125,7 @@ class ClosedLoop:
     """
 
     def __init__(self, plant: Plant, controller: Controller, path: ReferencePath, sensor=None, delay_steps: int = 0,
-                 limits: LimitsParams = LimitsParams(), v0: float = 10.0, estimator=None):
+                 limits: LimitsParams = LimitsParams(), v0: float = ScenarioParams.v_ref, estimator=None):
         self.plant, self.controller, self.path = plant, controller, path
         self.sensor = sensor if sensor is not None else GaussianSensor()
         self.estimator = estimator if estimator is not None else PassThrough()

@@ -505,7 +505,8 @@ WHEEL_COLUMNS = (
 """The plant's extra columns, one per wheel ({w}: fl, fr, rl, rr)."""
 
 
-@PLANTS.register("double-track", DoubleTrackParams, columns=WHEEL_COLUMNS, sections=("vehicle",),
+# [tire]: the wheels' tyre with plant.tire = "section"
+@PLANTS.register("double-track", DoubleTrackParams, columns=WHEEL_COLUMNS, sections=("vehicle", "tire"),
                  capabilities=("wheels",),
                  doc="four wheels, each steered and driven, MF 5.2 combined-slip tire from a .tir file, load transfer, actuator lags")
 def build_double_track(cfg, params: DoubleTrackParams) -> DoubleTrackPlant:
