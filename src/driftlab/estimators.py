@@ -58,7 +58,9 @@ class Estimator(Protocol):
     def update(self, meas: Measurement, forces: BodyForces | None) -> Measurement:
         """One sample: the estimate at the time of ``meas``. ``forces``: the body forces the controller asked for
         (:attr:`driftlab.signals.ControlOutput.forces`) with the command of the step that just ended (None on the
-        first step, or from a controller that asks for none)."""
+        first step, or from a controller that asks for none). An estimator whose ``uses_command`` is True
+        (optional, kind ``friction``) is called ``update(meas, forces, command)`` with the
+        :class:`ActuatorCommand` applied over that step (None on the first)."""
 
     def columns(self) -> dict[str, float]:
         """What the last update adds to the run's row (same keys every step; none for the pass-through)."""
@@ -352,5 +354,7 @@ def build_estimator(cfg) -> Estimator:
     """The estimator of ``cfg.estimator``."""
     return ESTIMATORS[cfg.estimator.kind].build(cfg, cfg.estimator.params)
 
+
+from driftlab import friction  # noqa: E402,F401 - registers kind friction (not in the paper)
 
 __all__ = ["ESTIMATORS", "Estimator", "KalmanFilter", "KalmanParams", "PassThrough", "build_estimator", "ekf_step", "jerk_bounds", "kalman_update", "rate_bounds"]
