@@ -545,7 +545,7 @@ def test_animate_defaults_progress_and_title(tmp_path, capsys):
     assert "animate [" in err and f"{frame_count(0.0, 3.95, 10, 8)}/{frame_count(0.0, 3.95, 10, 8)}" in err
     with Image.open(gif) as im:
         assert im.n_frames == frame_count(0.0, 3.95, 10, 8) == 5
-        assert im.size == (576, 288)
+        assert im.size == (864, 432)  # animate.FIGSIZE at animate.DPI (issue 21 row 16: 576 x 288 was too small)
     title = load_run_for_animation(out)[3]
     assert "run" not in title.split(",")[0].split() and title.startswith("circle30 on nominal")
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

@@ -117,10 +117,10 @@ def plot_sweep(rows: list[dict], definition: dict, summary: dict, path: Path) ->
                     for j, y in enumerate(ys):
                         g = grid[j, i]
                         ax.text(x, y, f"{g:.2f}" if np.isfinite(g) else "x", ha="center", va="center",
-                                fontsize=7, color="w" if np.isfinite(g) else "r")
-                ax.set_xlabel(names[0])
-                ax.set_ylabel(names[1])
-                ax.set_title(label + " (grey x: not held)", fontsize=9)
+                                fontsize=7, color=_text_on(im, g) if np.isfinite(g) else "r")
+                ax.set_xlabel(_key_label(names[0], definition))
+                ax.set_ylabel(_key_label(names[1], definition))
+                ax.set_title(label + " (red x on grey: not held)", fontsize=9)
                 fig.colorbar(im, ax=ax)
         else:
             fig, axes = plt.subplots(1, len(names), figsize=(5 * len(names), 4), squeeze=False)
@@ -134,13 +134,32 @@ def plot_sweep(rows: list[dict], definition: dict, summary: dict, path: Path) ->
                 bad = np.array([r["status"] != "ok" for r in rows])
                 if np.any(bad):
                     ax.plot(x[bad], np.zeros(int(bad.sum())), "rx", label="not held")
-                ax.set_xlabel(name)
+                ax.set_xlabel(_key_label(name, definition))
                 ax.set_ylabel("m")
                 ax.legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _text_on(im, value: float) -> str:
+    """Black or white, whichever reads on the colour the map gives ``value`` (viridis: white on its purples,
+    black on its yellows)."""
+    r, g, b, _ = im.cmap(im.norm(value))
+    return "k" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "w"
+
+
+def _key_label(key: str, definition: dict) -> str:
+    """A varied key with its unit, ``mpc.k1 [1/(m s)]`` (the key alone where the unit is not known)."""
+    try:
+        from driftlab.config import field_of, load_config
+
+        parts = {"controller": {"kind": definition["controller"]}} if definition.get("controller") else None
+        unit = field_of(load_config(None, parts=parts), key).metadata["unit"]
+    except Exception:  # noqa: BLE001  (a label: the key alone is still right)
+        return key
+    return f"{key} [{unit}]"
 
 
 def _extent(v: list) -> list[float]:
