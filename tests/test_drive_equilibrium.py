@@ -41,6 +41,16 @@ def test_rwd_fws_sideslip_is_set_by_radius_and_speed():
     assert far["beta_deg"] == pytest.approx(held["beta_deg"], abs=1e-6)
 
 
+@pytest.mark.parametrize("tire", [[], FIALA], ids=["mf", "fiala"])
+def test_rwd_grip_of_the_paper_car_balances_inside_the_rear_friction_circle(tire):
+    """The grip branch (derivations 14.3): a small positive sideslip, the rear well inside its circle, little drive."""
+    cfg = load_config(None, ['vehicle.drivetrain="rwd-fws"'] + tire)
+    eq = equilibrium(cfg, 30.0, 10.0, 2.5)
+    assert eq["exists"], eq["reason"]
+    assert 1.5 < eq["beta_deg"] < 3.5 and eq["util_r"] < 0.5 and 0 < eq["torque_r"] < 100.0
+    assert steady_balance_error(cfg, eq) < 1e-3
+
+
 @pytest.mark.parametrize("drivetrain,beta", [("4wd-fws", -20.0), ("4wd-fws", -5.0), ("fwd-fws", 2.0)])
 def test_front_steered_drivetrains_balance_with_the_rear_unsteered(drivetrain, beta):
     cfg = load_config(None, [f'vehicle.drivetrain="{drivetrain}"'])
@@ -65,3 +75,33 @@ def test_the_sideslip_refusal_honours_the_drivetrain():
         refuse_without_equilibrium(rwd, rwd.controller.params, build_path(rwd.path))
     assert "\n" not in str(exc.value) and "no drift equilibrium" in str(exc.value)
     assert isinstance(cfg.controller.params, SideslipParams)
+
+
+def hold_on_plant(cfg, eq, seconds: float = 1.0):
+    """The double-track plant settled in ``eq``'s steady state and run ``seconds`` under its command: the
+    (beta rad, omega rad/s, v m/s) it ends at."""
+    from driftlab.experiments.plant_equilibrium import settle
+    from driftlab.plants.double_track import build_double_track
+    from driftlab.signals import ActuatorCommand
+
+    plant = build_double_track(cfg, cfg.plant.params)
+    settle(plant, eq)
+    plant.advance(ActuatorCommand(math.radians(eq["delta_f_deg"]), math.radians(eq["delta_r_deg"]), eq["torque_f"],
+                                  eq["torque_r"]), seconds)
+    m = plant.measure()
+    return m.beta, m.omega, m.v
+
+
+def test_plant_equilibrium_of_the_rwd_sedan_is_held_by_the_plant():
+    """The double-track plant's own RWD drift (its section tyre, load transfer, rolling resistance): put in it, the
+    plant stays there; delta_r 0, no front torque, the sideslip solved for within 1 deg of the request."""
+    from driftlab.experiments.equilibrium import plant_equilibrium
+
+    R, v = 14.23, 8.54
+    cfg = load_config(None, ['vehicle.preset="rwd-sedan"', 'plant.kind="double-track"'])
+    eq = plant_equilibrium(cfg, R, v, -31.0)
+    assert eq["exists"], eq["reason"]
+    assert eq["residual"] < 1e-7 and eq["delta_r_deg"] == 0.0 and eq["torque_f"] == 0.0
+    b, om, speed = hold_on_plant(cfg, eq)
+    assert math.degrees(abs(b - math.radians(eq["beta_deg"]))) < 0.05 and abs(om - v / R) < 1e-3
+    assert abs(speed - v) < 5e-3

@@ -51,6 +51,12 @@ STEADY_WINDOW = 20.0
 """Seconds at the end of a run over which the steady-state metrics are averaged."""
 
 
+def steady_mask(t: np.ndarray, T: float, seconds: float = STEADY_WINDOW) -> np.ndarray:
+    """The samples of the last ``seconds`` of a run sampled at ``t`` (one per controller step ``T``, s): the
+    steady window of every steady-state metric (the one mask; a run shorter than it is all of it)."""
+    return t >= t[-1] + T - seconds - 1e-9
+
+
 @dataclass
 class SimResult:
     """A closed-loop run: columns keyed by name, metrics, and the config that produced them."""
@@ -129,6 +135,7 @@ class ClosedLoop:
         self.plant, self.controller, self.path = plant, controller, path
         self.sensor = sensor if sensor is not None else GaussianSensor()
         self.estimator = estimator if estimator is not None else PassThrough()
+        self._estimator_reads_command = getattr(self.estimator, "uses_command", False)  # optional (kind friction)
         self.delay_steps = int(delay_steps)
         self.limits = limits
         self.v0 = v0
@@ -145,6 +152,7 @@ class ClosedLoop:
         self.estimator.reset()
         self._queue = deque([(ZERO_COMMAND, ZERO_FORCES)] * self.delay_steps)
         self._forces = None
+        self._applied: ActuatorCommand | None = None
         self.k = 0
         self.s_true = 0.0
         self.status = "ok"
@@ -170,7 +178,9 @@ class ClosedLoop:
             self.status = status
             self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
             return None
-        meas = self.estimator.update(self.sensor.read(truth), self._forces)
+        sensed = self.sensor.read(truth)
+        meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
+                else self.estimator.update(sensed, self._forces))
         t0 = time.perf_counter()
         out = self.controller.step(meas)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
@@ -178,6 +188,7 @@ class ClosedLoop:
         self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))
         applied: ActuatorCommand
         applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
+        self._applied = applied
         try:
             self.plant.advance(applied, self.T)
         except (FloatingPointError, OverflowError, ZeroDivisionError, ValueError):
@@ -280,7 +291,7 @@ def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     """Every part of ``cfg`` built through its registry (``path``: already built from ``cfg.path``), composed
     into a :class:`ClosedLoop`."""
     path = path or build_path(cfg.path)
-    plant = build_plant(cfg)
+    plant = build_plant(cfg, path)
     controller = build_controller(cfg, path)
     return ClosedLoop(plant, controller, path, GaussianSensor(cfg.measurement),
                       cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,
@@ -324,7 +335,7 @@ def check_held(m: Measurement, e_d: float, lim: LimitsParams) -> str:
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     """Tracking and drift metrics of a run (names as in metrics.json); e_d is the true position's error."""
     t, e_d, beta, omega = c["t"], c["e_d_true"], c["beta"], c["omega"]
-    steady = t >= t[-1] + T - STEADY_WINDOW - 1e-9
+    steady = steady_mask(t, T)
     opposite = beta * omega < 0.0
     # Drift onset: from this time on the sideslip stays opposite in sign to the yaw rate.
     onset = None
@@ -364,7 +375,7 @@ def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     if "beta_ref" not in c or len(c["t"]) == 0:
         return {}
     t, err = c["t"], np.degrees(c["beta"] - c["beta_ref"])
-    steady = t >= t[-1] + T - STEADY_WINDOW - 1e-9
+    steady = steady_mask(t, T)
     sign = np.sign(c["beta_ref"])
     nonzero = np.nonzero(sign)[0]
     flips = [nonzero[i + 1] for i in range(len(nonzero) - 1) if sign[nonzero[i + 1]] != sign[nonzero[i]]]

@@ -101,9 +101,11 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
             z0 = [math.radians(guess["delta_f_deg"]), math.radians(guess["delta_r_deg"]), 0.0, 0.0, 0.0, 0.0,
                   share * T_tot, (1 - share) * T_tot]
         else:  # a drift's driven wheels spin: started at slip ratios kappa0
-            kf, kr = (kappa0 if dt.driven[FRONT] else 0.0), (kappa0 if dt.driven[REAR] else 0.0)
+            kf, kr = (math.copysign(kappa0, guess.get("torque_f", 0.0)) if dt.driven[FRONT] else 0.0,
+                      math.copysign(kappa0, guess.get("torque_r", 0.0)) if dt.driven[REAR] else 0.0)
+            # the unsteered rear's torque from the force it delivers (eq. 2's axle may be asked beyond its circle)
             z0 = [math.radians(guess.get("delta_f_deg", 0.0)), 0.0, kf, kf, kr, kr,
-                  guess.get("torque_f", 0.0), guess.get("torque_r", 0.0)]
+                  guess.get("torque_f", 0.0), guess.get("FXr", 0.0) * r]
         x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
         sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
         z, (st, _, _, Fz) = unpack(sol.x)
@@ -120,11 +122,37 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
         key = (not ok, abs(cand.get("beta_deg", beta_deg) - beta_deg), max(util))
         if best is None or key < best[0]:
             best = (key, cand)
-    out = best[1]
+    return _verdict(best[1], radius, speed, om, dt.name, beta_deg)
+
+
+def _verdict(out: dict, radius: float, speed: float, om: float, drivetrain: str, beta_deg: float) -> dict:
+    """The best solve ``out`` with the case (R m, v m/s, omega rad/s) and why it is no equilibrium, if it is not
+    (no solve within the limits, or a drivetrain whose sideslip is not the one asked for)."""
     out.setdefault("beta_deg", beta_deg)
-    out.update({"radius": radius, "speed": speed, "omega": om, "drivetrain": dt.name,
+    out.update({"radius": radius, "speed": speed, "omega": om, "drivetrain": drivetrain,
                 "reason": "" if out["exists"] else "no torque split solves within the steering and motor limits"})
     if out["exists"] and abs(out["beta_deg"] - beta_deg) > BETA_MATCH_DEG:
-        out.update({"exists": False, "reason": f"{dt.name} holds beta {out['beta_deg']:.1f} deg at this R and v, "
+        out.update({"exists": False, "reason": f"{drivetrain} holds beta {out['beta_deg']:.1f} deg at this R and v, "
                                                f"not {beta_deg:g}"})
     return out
+
+
+def settle(plant, eq: dict) -> None:
+    """Put a double-track ``plant`` in the steady state ``eq`` of :func:`plant_equilibrium` (state, actuators
+    settled at its command, wheel spins from its slip ratios, the loads' accelerations of the circle)."""
+    from driftlab.plants.double_track import IAX, IAY, IDF, IDR, IT, IW
+    from driftlab.signals import Measurement
+
+    v, om = eq["speed"], eq["speed"] / eq["radius"]
+    b = math.radians(eq["beta_deg"])
+    plant.reset(Measurement(0.0, 0.0, 0.0, b, om, v))
+    s = plant.state
+    df, dr = math.radians(eq["delta_f_deg"]), math.radians(eq["delta_r_deg"])
+    s[IDF], s[IDR] = df, dr
+    vx, vy = v * math.cos(b), v * math.sin(b)
+    s[IAX], s[IAY] = -om * vy, om * vx
+    for i, (xi, yi, axle) in enumerate(plant.wheel_geometry):
+        d = df if axle == 0 else dr
+        u = math.cos(d) * (vx - om * yi) + math.sin(d) * (vy + om * xi)
+        s[IW + i] = u * (1.0 + eq["kappa"][i]) / plant.vehicle.r
+        s[IT + i] = 0.5 * (eq["torque_f"] if axle == 0 else eq["torque_r"])
