@@ -42,7 +42,8 @@ def test_the_worker_draws_the_same_figures_as_in_process(tmp_path, dt_run):
         w.wait()
         assert not w.started  # done: ended
     names = sorted(p.name for p in serial.iterdir())
-    assert names == sorted(plots.FIGURES) == sorted(p.name for p in forked.iterdir())
+    assert names == sorted(plots.figures_for(c)) == sorted(p.name for p in forked.iterdir())
+    assert {"path.png", "states.png", "wheels.png", "forces.png"} <= set(names)
     for n in names:
         assert (serial / n).read_bytes() == (forked / n).read_bytes(), n
 
