@@ -83,9 +83,11 @@ def main_figures(args) -> int:
     for src in trees.values():  # warm the kernel cache (and the OS file cache) of each tree
         time_source(src, plots=False)
     samples: dict[str, list] = {k: [] for k in trees}
+    samples["new_no_figures"] = []  # what the figures add, under the same load
     for _ in range(args.repeat):
         for key, src in trees.items():
             samples[key].append(time_source(src))
+        samples["new_no_figures"].append(time_source(here, plots=False))
     results = {"machine": {"cpu": _cpu(), "cores": os.cpu_count(), "python": platform.python_version()},
                "date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "target_s": FIGURES_TARGET_S,
                "case": "driftlab run circle30 --plant double-track (80 s, 7 figures), warm kernel cache",

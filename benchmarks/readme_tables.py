@@ -365,8 +365,9 @@ def block_run_figures() -> str:
            f"{d['target_s']:g} s on the quiet machine.", "",
            "| source | wall median (min) | CPU median, process and children | figures | load (1 min) during |",
            "|---|---|---|---|---|"]
-    names = {"new": "this branch", "baseline": f"baseline {d.get('baseline_src', '')}".strip()}
-    for key in ("baseline", "new"):
+    names = {"new": "this branch", "baseline": f"baseline {d.get('baseline_src', '')}".strip(),
+             "new_no_figures": "this branch, --no-plots"}
+    for key in ("baseline", "new", "new_no_figures"):
         if key not in runs:
             continue
         r = runs[key]
@@ -377,6 +378,10 @@ def block_run_figures() -> str:
     verdict = ("meets" if runs["new"]["wall_s_median"] <= d["target_s"] else "misses") if quiet else \
         "cannot be judged from these walls (the machine was loaded; compare the CPU seconds)"
     out += ["", f"The target {verdict}."]
+    if "new_no_figures" in runs:
+        extra = runs["new"]["cpu_s_median"] - runs["new_no_figures"]["cpu_s_median"]
+        out[-1] += (f" The figures add {extra:.2f} s of CPU to the run (matplotlib's import once, the drawing, the "
+                    "hand-over), shared by two processes after the simulation.")
     return "\n".join(out)
 
 
