@@ -396,8 +396,9 @@ def block_run_figures() -> str:
            f"{d['target_s']:g} s on the quiet machine.", "",
            "| source | wall median (min) | CPU median, process and children | figures | load (1 min) during |",
            "|---|---|---|---|---|"]
-    names = {"new": "this branch", "baseline": f"baseline {d.get('baseline_src', '')}".strip()}
-    for key in ("baseline", "new"):
+    names = {"new": "this branch", "baseline": f"baseline {d.get('baseline_src', '')}".strip(),
+             "new_no_figures": "this branch, --no-plots"}
+    for key in ("baseline", "new", "new_no_figures"):
         if key not in runs:
             continue
         r = runs[key]
@@ -408,6 +409,10 @@ def block_run_figures() -> str:
     verdict = ("meets" if runs["new"]["wall_s_median"] <= d["target_s"] else "misses") if quiet else \
         "cannot be judged from these walls (the machine was loaded; compare the CPU seconds)"
     out += ["", f"The target {verdict}."]
+    if "new_no_figures" in runs:
+        extra = runs["new"]["cpu_s_median"] - runs["new_no_figures"]["cpu_s_median"]
+        out[-1] += (f" The figures add {extra:.2f} s of CPU to the run (matplotlib's import once, the drawing, the "
+                    "hand-over), shared by two processes after the simulation.")
     return "\n".join(out)
 
 
@@ -427,6 +432,24 @@ def block_speed_compiled() -> str:
         out.append(f"| controller step, {key.replace('/', ' on ')}: before the kernels → compiled | — | "
                    f"{b['median_us']:.0f} µs → {v['median_us']:.1f} µs |")
     out.append(f"| machine load (1 min) before / after | — | {d['load_before'][0]:.2f} / {d['load_after'][0]:.2f} |")
+    return "\n".join(out)
+
+
+def block_bench_vec() -> str:
+    """benchmarks/bench_vec.py: the vector env's env steps/s per plant and thread count, memory per env, the load."""
+    d = _load("bench_vec.json")
+    threads = sorted({th for v in d["plants"].values() for th in v["env_steps_per_s"]}, key=int)
+    out = ["| plant | target (issue 24) | " + " | ".join(f"{th} numba thread{'s' if th != '1' else ''}" for th in threads)
+           + " | single env | plants alone (best) | memory per env |",
+           "|---|---|" + "---|" * len(threads) + "---|---|---|"]
+    for plant, v in d["plants"].items():
+        rates = " | ".join(f"{v['env_steps_per_s'][th]:,.0f}" for th in threads)
+        out.append(f"| {plant} | ≥ {d['targets'][plant]:,.0f} | {rates} | {v['single_env_steps_per_s']:,.0f} | "
+                   f"{max(v['plant_steps_per_s'].values()):,.0f} | {v['memory_per_env_bytes'] / 1024:.1f} kB |")
+    quiet = "quiet" if d.get("quiet") else "NOT quiet: shared with other jobs, to be measured again on a quiet machine"
+    out.append(f"\n{d['num_envs']} envs, circle30, env steps per second (best of the repeats). Machine: "
+               f"{d['machine']['cpu']}, {d['machine']['cores']} cores; `uptime` before: {d['uptime_before']}; "
+               f"after: {d['uptime_after']} ({quiet}).")
     return "\n".join(out)
 
 
@@ -930,6 +953,7 @@ BLOCKS = {
     "speed-compiled": block_speed_compiled,
     "run-figures": block_run_figures,
     "bench-breakdown": block_bench_breakdown,
+    "bench-vec": block_bench_vec,
     "bench-qp": block_bench_qp,
     "bench-scaling": block_bench_scaling,
     "bench-realtime": block_bench_realtime,
