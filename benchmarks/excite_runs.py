@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 
 from driftlab.config import load_config
@@ -49,18 +48,16 @@ CASES = {
 
 def measure(name: str, sets: list[str]) -> dict:
     cfg = load_config(None, ['controller.kind="excite"', *sets])
-    t0 = time.perf_counter()
     result = run_excite(cfg)
     folder = save_run(ROWS / f"excite_{name}", result, plots=False, overwrite=True)
     log, run_config = read_log(folder)
-    fit = fit_tyre(log, load_config(run_config).controller.vehicle)
+    fit = fit_tyre(log, run_config.controller.vehicle)
     import tomli_w
 
     (folder / "belief.toml").write_text(tomli_w.dumps(belief_table(fit)), encoding="utf-8")
     m = result.metrics
     row = {"case": name, "plant": cfg.plant.kind, "status": m["status"], "duration_s": m["duration"],
-           "samples": fit.samples, "rms_residual_share_mg": fit.rms_residual, "values": fit.values, "sd": fit.sd,
-           "seconds": time.perf_counter() - t0}
+           "samples": fit.samples, "rms_residual_share_mg": fit.rms_residual, "values": fit.values, "sd": fit.sd}
     row["T"] = cfg.mpc.T
     if name.startswith("nominal"):
         err = {k: fit.values[k] / TRUTH[k] - 1.0 for k in TRUTH}

@@ -108,11 +108,15 @@ def fit_tyre(log: dict[str, np.ndarray], vehicle, start=None) -> TyreFit:
     return TyreFit(dict(zip(NAMES, map(float, th))), dict(zip(NAMES, map(float, sd))), len(y), math.sqrt(s2))
 
 
-def read_log(path) -> tuple[dict[str, np.ndarray], "Path | None"]:
-    """A log's columns: a run folder (its timeseries.csv; and its config.toml, returned, whose belief body the fit
-    takes) or a CSV with a header row naming LOG_COLUMNS (SI units, rad). One-line errors."""
+def read_log(path):
+    """A log's columns and the run's Config (whose belief body the fit takes; None where the log has none): a run
+    folder (its timeseries.csv and config.toml), an MCAP file (``.mcap``, :mod:`driftlab.export_log`'s topics and
+    config record; the optional extra [ros]) or a CSV with a header row naming LOG_COLUMNS (SI units, rad).
+    One-line errors."""
+    import tomllib
     from pathlib import Path
 
+    from driftlab.config import config_from_dict, load_config
     from driftlab.results import read_timeseries
 
     p = Path(path)
@@ -120,9 +124,17 @@ def read_log(path) -> tuple[dict[str, np.ndarray], "Path | None"]:
         if not (p / "timeseries.csv").is_file():
             raise DriftlabInputError(f"{p} is a folder without timeseries.csv: not a run folder")
         cfg = p / "config.toml"
-        return read_timeseries(p / "timeseries.csv"), (cfg if cfg.is_file() else None)
+        return read_timeseries(p / "timeseries.csv"), (load_config(cfg) if cfg.is_file() else None)
     if not p.is_file():
         raise DriftlabInputError(f"log {p}: no such file or folder")
+    if p.suffix == ".mcap":
+        from driftlab.export_log import read_mcap
+
+        log, text = read_mcap(p)
+        try:
+            return log, (config_from_dict(tomllib.loads(text)) if text is not None else None)
+        except tomllib.TOMLDecodeError as exc:
+            raise DriftlabInputError(f"log {p}: its config record is not TOML ({exc})") from None
     try:
         return read_timeseries(p), None
     except (ValueError, UnicodeDecodeError, IndexError) as exc:

@@ -22,7 +22,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 # Python's own traceback, so the module that defines them imports as little as it can
 
 MODULES = ("run", "sweep", "reproduce", "validation", "animate", "bench", "export_fmu", "equilibrium", "compare",
-           "vehicles", "identify", "excite")
+           "vehicles", "identify", "excite", "export_log")
 """driftlab.cli.<module>: each registers its sub-commands."""
 
 

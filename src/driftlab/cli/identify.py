@@ -9,14 +9,13 @@ from driftlab.cli.common import add_config_args, load_from_args
 def cmd_identify(args) -> int:
     import tomli_w
 
-    from driftlab.config import load_config
     from driftlab.identify import belief_table, fit_tyre, read_log
     from driftlab.results import atomic_file, check_out_file
 
     dest = check_out_file(args.out, args.overwrite, (".toml",))
     log, run_config = read_log(args.log)
     given = args.config or args.set or args.vehicle
-    cfg = load_from_args(args) if given or run_config is None else load_config(run_config)
+    cfg = load_from_args(args) if given or run_config is None else run_config
     fit = fit_tyre(log, cfg.controller.vehicle)
     units = {"mu": "-", "B_f": "1/rad", "C_f": "-", "B_r": "1/rad", "C_r": "-"}
     print(f"identified from {fit.samples} steps of {args.log} (RMS residual {100 * fit.rms_residual:.2f} % of m g):")
@@ -30,8 +29,10 @@ def cmd_identify(args) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("identify", help="fit the controller's belief (mu, B and C per axle of eq. 2) to a log: a run "
-                                        "folder or a CSV of t, beta, omega, v, delta_f, delta_r, torque_f, torque_r")
-    p.add_argument("log", metavar="LOG", help="a run folder or a CSV with those columns (SI units, rad)")
+                                        "folder, an MCAP file (export-log) or a CSV of t, beta, omega, v, delta_f, "
+                                        "delta_r, torque_f, torque_r")
+    p.add_argument("log", metavar="LOG", help="a run folder, an MCAP file (.mcap, extra [ros]) or a CSV with those "
+                                              "columns (SI units, rad)")
     p.add_argument("--out", required=True, metavar="FILE.toml", help="the belief's TOML ([controller.vehicle] mu, "
                                                                       "[controller.tire])")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
