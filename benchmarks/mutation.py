@@ -370,7 +370,39 @@ ROUND3_HELDOUT = (
     M("h3-dt-vsx-sign", "plants/double_track.py", "out.append((u - s[IW + i] * r, w))", "out.append((s[IW + i] * r - u, w))",
       "slip velocity's longitudinal sign", H),
 )
-MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT
+H2 = "round3-heldout2"
+ROUND3_HELDOUT2 = (
+    # written after the tests for the held-out survivors, none written for them: a second measure
+    M("h4-accel-step", "control/sideslip.py", "self.accel_step = accel * cfg.mpc.T  # largest", "self.accel_step = accel  # largest",
+      "beta_accel applied per step instead of per second", H2),
+    M("h4-ramp-ahead-lag", "control/sideslip.py", "ramp_target(kappa[j], beta_star[j], kappa_straight)",
+      "ramp_target(kappa[j - 1], beta_star[j - 1], kappa_straight)", "beta_ref ahead aims at the previous step's target", H2),
+    M("h4-tail-course", "control/sideslip.py", "course[j] = omega_h[j] + (beta_h[j + 1] - beta_h[j]) / T",
+      "course[j] = omega_h[j] - (beta_h[j + 1] - beta_h[j]) / T", "tail feed-forward's course rate: sign of beta_ref's rate", H2),
+    M("h4-oct-upper", "kernels/qp.py", "bupper[n + r] = oct_radius[r] - s", "bupper[n + r] = oct_radius[r] + s",
+      "octagon row's upper bound: sign of n . u_prev", H2),
+    M("h4-omega-move", "kernels/qp.py", "c_seq[j, E_OMEGA] -= omega_seq[j + 1] - omega_seq[j]",
+      "c_seq[j, E_OMEGA] += omega_seq[j + 1] - omega_seq[j]", "preview: omega_r's move on e_omega with the wrong sign", H2),
+    M("h4-ekf-dpsi", "estimators.py", "    F[2, 4] += T\n", "    F[2, 4] += 0.5 * T\n", "EKF Jacobian dpsi/domega halved", H2),
+    M("h4-ekf-q-state", "estimators.py", "P[st, st] += q * T ** 4 / 4.0", "P[st, st] += q * T ** 4 / 2.0",
+      "white-jerk process noise: state term T^4/2", H2),
+    M("h4-eq-oct", "experiments/equilibrium.py", "for t in OCTAGON_ANGLES) / (cap * fac)", "for t in OCTAGON_ANGLES) / cap",
+      "equilibrium's octagon utilization without the inscribed factor", H2),
+    M("h4-profile-open", "paths/base.py", "return np.interp(at, self.s, self.beta)", "return np.interp(at, self.s, self.beta[::-1])",
+      "open path's linear profile reversed", H2),
+    M("h4-wp-v-open", "paths/waypoints.py", "return float(np.interp(s, self.waypoint_s, self._v))",
+      "return float(np.interp(s, self.waypoint_s, self._v, period=self.length))", "open path's speed wrapped like a lap", H2),
+    M("h4-steady-window", "sim.py", "float(min(STEADY_WINDOW, t[-1] + T - t[0]))", "float(min(STEADY_WINDOW, t[-1] - t[0]))",
+      "steady window reported one sample short", H2),
+    M("h4-section-tend", "paths/metrics.py", '"t_end": float(t[rows][-1]) + dt, **_errors(e[rows])',
+      '"t_end": float(t[rows][-1]), **_errors(e[rows])', "a section's end time at its last row, not after it", H2),
+    M("h4-gym-low", "gym.py", "low[5] = 0.0", "low[4] = 0.0", "observation's lower bound 0 on omega instead of v", H2),
+    M("h4-journal-overwrite", "sweep.py", "if overwrite and not resume and cls.is_journal(path):",
+      "if overwrite and cls.is_journal(path):", "--resume --overwrite drops the journal", H2),
+    M("h4-pfric-swap", "plants/double_track.py", 'frictional_power(w["Fx"][i], w["Fy"][i], vsx, vsy)',
+      'frictional_power(w["Fx"][i], w["Fy"][i], vsy, vsx)', "frictional power column with the slip velocities swapped", H2),
+)
+MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT + ROUND3_HELDOUT2
 
 
 def _commit() -> str | None:
