@@ -255,6 +255,18 @@ def test_beta_ref_limiter_is_as_fast_as_its_bounds_allow(accel_deg, distance_deg
     assert t_min - 4 * T <= n * T <= t_min + 1e-9
 
 
+def test_beta_ref_ahead_starts_moving_at_the_step_whose_curvature_asks_for_drift():
+    """The horizon's beta_ref: each step moves toward the target at that step's curvature; from rest on a straight
+    whose turn begins at step 6, beta_ref ahead is 0 up to step 5 and -rate T at step 6."""
+    cfg = load_config(None, [SIDESLIP, "controller.check_equilibrium=false"])
+    ctrl = build_controller(cfg, make_path("circle30"))
+    kappa = np.where(np.arange(20) >= 6, 1 / 30, 0.0)
+    ahead = ctrl.beta_ref_ahead(kappa)
+    rate_step = math.radians(ctrl.params.beta_rate) * cfg.mpc.T
+    assert np.all(ahead[:6] == 0.0) and ahead[6] == pytest.approx(-rate_step, abs=1e-12)
+    assert ahead[7] == pytest.approx(-2 * rate_step, abs=1e-12)
+
+
 def test_beta_accel_auto_is_the_yaw_acceleration_the_axle_rate_bounds_give_in_one_step():
     """Not in the paper (docs/derivations.md eq. 10.1): the limiter's largest change of beta_ref's rate in a step,
     times I_z, is the yaw moment (a + b) dFY_max T the two axles add in one step at their rate bounds, per step."""

@@ -102,6 +102,20 @@ def test_a_closed_splines_preview_is_its_curvature_across_the_lap(tmp_path):
     assert np.ptp(k) > 0.02
 
 
+def test_an_open_waypoint_file_keeps_each_rows_values_and_holds_the_last_past_it(tmp_path):
+    """An open file: v and beta linear between waypoints, each row's own at its waypoint; past the last waypoint its
+    values hold (nothing wraps round to the first)."""
+    t = np.linspace(0.0, 0.6 * math.pi, 20)
+    xy = np.column_stack((30 * np.sin(t), 30 - 30 * np.cos(t)))
+    v, beta = 8.0 + 0.3 * np.arange(20), -35.0 + 1.5 * np.arange(20)
+    path = make_path(_write(tmp_path, "open.csv", "x,y,v,beta", [(*p, vi, bi) for p, vi, bi in zip(xy, v, beta)]))
+    assert not path.closed
+    for i in range(20):
+        assert path.v_ref(path.waypoint_s[i]) == pytest.approx(v[i], abs=1e-9)
+        assert math.degrees(path.beta_star(path.waypoint_s[i])) == pytest.approx(beta[i], abs=1e-9)
+    assert path.v_ref(path.length + 20.0) == pytest.approx(v[-1]) and math.degrees(path.beta_star(path.length + 20.0)) == pytest.approx(beta[-1])
+
+
 def test_an_open_splines_preview_is_its_curvature_also_past_the_end(tmp_path):
     """kappa_ahead(s, ds) is kappa(s + ds) (its doc), also on the straight an open path continues on (0)."""
     t = np.linspace(0.0, 0.5 * math.pi, 12)
@@ -164,6 +178,11 @@ def test_equilibrium_forces_and_steering_are_a_steady_circle_of_eq1_to_eq3():
     assert math.hypot(FX, FY) == pytest.approx(veh.m * v * v / R, rel=1e-9)
     assert FX * math.cos(beta) + FY * math.sin(beta) == pytest.approx(0.0, abs=1e-6)
     assert veh.a * eq["FYf"] - veh.b * eq["FYr"] == pytest.approx(0.0, abs=1e-6)
+    fac = math.cos(math.pi / 8)  # the MPC's inscribed octagon (eq. 13)
+    for name, (fx, fy), Fz in (("f", (eq["FXf"], eq["FYf"]), veh.Fz_f), ("r", (eq["FXr"], eq["FYr"]), veh.Fz_r)):
+        face = max(abs(math.cos(k * math.pi / 4) * fx + math.sin(k * math.pi / 4) * fy) for k in range(4))
+        assert eq[f"octagon_util_{name}"] == pytest.approx(face / (veh.mu * Fz * fac), rel=1e-9)
+        assert eq[f"util_{name}"] == pytest.approx(math.hypot(fx, fy) / (veh.mu * Fz), rel=1e-9)
     for rear, (fx, fy, d_deg, arm) in enumerate(((eq["FXf"], eq["FYf"], eq["delta_f_deg"], veh.a),
                                                   (eq["FXr"], eq["FYr"], eq["delta_r_deg"], -veh.b))):
         theta = math.atan2(v * math.sin(beta) + arm * omega, v * math.cos(beta))  # eq. 3
@@ -209,6 +228,23 @@ def test_a_pass_through_grip_is_a_reversal_only_when_the_drift_changes_sign(seco
     assert m["beta_reversals"] == reversals and m["mean_abs_beta_error_deg"] == 0.0
 
 
+def test_section_times_tile_the_run():
+    """path_metrics on a figure-8 driven at 10 m/s along the path (e_d 0): the sections' time spans follow one
+    another without gap or overlap, [t_start, t_end) each, the last ending one sample after the last row."""
+    from driftlab.paths import path_metrics
+
+    path = make_path({"kind": "figure8", "radius": 20.0})
+    T = 0.05
+    t = np.arange(0.0, 30.0, T)
+    m = path_metrics({"t": t, "e_d_true": np.zeros(len(t)), "s_true": 10.0 * t}, path)
+    secs = m["sections"]
+    assert len(secs) >= 3 and secs[0]["t_start"] == 0.0
+    for a, b in zip(secs[:-1], secs[1:]):
+        assert b["t_start"] == pytest.approx(a["t_end"], abs=1e-9)
+    assert secs[-1]["t_end"] == pytest.approx(t[-1] + T)
+    assert sum(sc["t_end"] - sc["t_start"] for sc in secs) == pytest.approx(len(t) * T)
+
+
 def test_figure8_sections_are_its_two_lobes_split_at_the_crossing():
     """The figure-8's curvature passes through 0 over a short stretch at the crossing: two curves (left, right)
     meeting at the lobe length, each with max |kappa| = 1/R."""
@@ -225,6 +261,18 @@ def test_figure8_sections_are_its_two_lobes_split_at_the_crossing():
 
 
 # --------------------------------------------------------------------------- gym
+
+def test_gym_observation_bounds_are_the_run_limits():
+    """The documented bounds: e_d, beta, omega within +- the run limits, v in [0, 100] m/s, e_phi within +-pi."""
+    import driftlab.gym as dgym
+
+    env = dgym.DriftEnv("circle30", plant="nominal")
+    lim, low, high, names = env.cfg.limits, env.observation_space.low, env.observation_space.high, env.obs_names
+    for name, bound in (("e_d", lim.e_d_max), ("omega", lim.omega_max), ("beta", math.radians(lim.beta_max)),
+                        ("e_phi", math.pi)):
+        assert (low[names.index(name)], high[names.index(name)]) == pytest.approx((-bound, bound)), name
+    assert (low[names.index("v")], high[names.index("v")]) == (0.0, 100.0)
+
 
 def test_gym_observes_speed_error_and_curvature_preview_at_the_measured_projection():
     """obs e_v = v - v_ref and kappa_<d>m = kappa(s + d) at the projection s of the measured position (the spiral's
@@ -302,6 +350,18 @@ def test_a_journal_holding_a_run_the_sweep_does_not_have_is_refused(tmp_path):
     journal_path(out).write_bytes(b"\n".join([json.dumps(header).encode(), *rest]))
     with pytest.raises(DriftlabInputError, match="holds run 3, but the sweep has 3 runs"):
         Journal.open(out, {"d": 1}, 3, resume=True, overwrite=False)
+
+
+def test_resume_with_overwrite_keeps_the_journal(tmp_path):
+    """--overwrite replaces a journal only when the sweep does not resume it."""
+    from driftlab.sweep import Journal
+
+    out = tmp_path / "sw"
+    j = Journal.open(out, {"d": 1}, 3, resume=False, overwrite=False)
+    j.add(_row(0))
+    j.close()
+    assert sorted(Journal.open(out, {"d": 1}, 3, resume=True, overwrite=True).done) == [0]
+    assert Journal.open(out, {"d": 1}, 3, resume=False, overwrite=True).done == {}
 
 
 def test_a_resumed_sweep_does_not_run_the_journalled_runs(tmp_path, monkeypatch):
