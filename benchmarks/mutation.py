@@ -512,7 +512,7 @@ def merge(paths: list[str], out: str) -> int:
     results.sort(key=lambda r: order.get(r["id"], len(order)))
     merged = {**summarize(results), "mutants": results, "test_files": sorted(files), "runs": runs,
               "python": sys.version.split()[0], "date_utc": max(r["date_utc"] for r in runs),
-              "commit": runs[-1]["commit"]}
+              "commit": runs[-1]["commit"], "reference_route": all(r.get("reference_route") for r in runs)}
     Path(out).write_text(json.dumps(merged, indent=1) + "\n")
     print(f"score {merged['caught']}/{merged['judged']} merged from {len(paths)} runs -> {out}")
     return 0

@@ -729,50 +729,66 @@ def block_mutation_rest() -> str:
             f" With the retargeted ones: **{caught} of {judged} mutants caught, {100 * caught / judged:.1f} %**.")
 
 
-def _batch_counts(d: dict) -> str:
-    return ", ".join(f"{b} {v['caught']}/{v['judged']}" for b, v in sorted(d["by_batch"].items()))
+def _statuses(name: str) -> dict[str, str]:
+    return {m["id"]: m.get("status", "-") for m in _load(name)["mutants"]}
+
+
+def _union_count(ids: list[str], *runs: dict[str, str]) -> int:
+    """Mutants among ``ids`` caught by at least one of the runs (the suite fails when any of its files fails)."""
+    return sum(any(r.get(i) == "caught" for r in runs) for i in ids)
 
 
 def block_mutation_round3() -> str:
-    """Issue 21 row 17: the round-3 mutants on the existing tests of their modules (before) and on the suite with
-    the new tests (mutation_round3_before.json, mutation_round3.json; docs/testing.md)."""
-    before, after = _load("mutation_round3_before.json"), _load("mutation_round3.json")
-    late = [m["id"] for m in after["mutants"] if m.get("status") != "caught"]
-    return (f"**Before** (each mutant on the existing tests of its module, {len(before['test_files'])} files, compiled): "
-            f"**{before['caught']} of {before['judged']} caught** ({_batch_counts(before)}). "
-            f"**After** (the {len(after['test_files'])} test files of the final run, "
-            f"{'on the reference route, NUMBA_DISABLE_JIT=1' if after.get('reference_route') else 'compiled'}): "
-            f"**{after['caught']} of {after['judged']} caught, {100 * after['score']:.1f} %** ({_batch_counts(after)}; "
-            f"survived: {', '.join(late) or 'none'}), measured {after['date_utc'][:10]} at commit {after.get('commit')} "
-            f"(`benchmarks/results/mutation_round3_before.json`, `mutation_round3.json`)." + _heldout_sentence())
-
-
-def _heldout_sentence() -> str:
-    """The held-out round-3 mutants (written after the tests, none written for them), first measured."""
-    if not (RESULTS / "mutation_round3_heldout.json").is_file():
-        return ""
-    d = _load("mutation_round3_heldout.json")
-    late = [m["id"] for m in d["mutants"] if m.get("status") != "caught"]
-    return (f" **Held out** (batch round3-heldout, written after the tests, none written for them; first measurement, "
-            f"on the {len(d['test_files'])} new test files): **{d['caught']} of {d['judged']} caught, "
-            f"{100 * d['score']:.1f} %** (survived: {', '.join(late) or 'none'}; "
-            f"`benchmarks/results/mutation_round3_heldout.json`).")
+    """Issue 21 row 17 (docs/testing.md): the round-3 mutants on the existing tests of their modules before the new
+    tests, on the new test files, and the held-out batches first measured (mutation_round3*.json)."""
+    after = _load("mutation_round3.json")
+    b, a = _statuses("mutation_round3_before.json"), _statuses("mutation_round3.json")
+    hb = _statuses("mutation_round3_heldout_existing.json")
+    planted = [m["id"] for m in after["mutants"] if m["batch"] in ("round3", "round3-issue")]
+    issue = [m["id"] for m in after["mutants"] if m["batch"] == "round3-issue"]
+    judged_b = sum(b.get(i) in ("caught", "survived") for i in planted)
+    n_u = _union_count(planted, a, b)
+    route = "on the reference route, NUMBA_DISABLE_JIT=1" if after.get("reference_route") else "compiled"
+    out = [f"- **Before**: the existing tests of each mutant's module (compiled) caught **{_union_count(planted, b)} of "
+           f"{judged_b}** measured (the issue's five: {_union_count(issue, b)} of {len(issue)}"
+           f"{f'; {len(planted) - judged_b} not measured in time' if judged_b < len(planted) else ''}).",
+           f"- **After**: the two new files alone ({route}) catch **{_union_count(planted, a)} of {len(planted)}**; with "
+           f"the existing module files **{n_u} of {len(planted)}, {100 * n_u / len(planted):.1f} %**."]
+    for name, label in (("mutation_round3_heldout.json", "first held-out batch"),
+                        ("mutation_round3_heldout2.json", "second held-out batch")):
+        h = _statuses(name)
+        ids = list(h)
+        first = _union_count(ids, h)
+        suite = _union_count(ids, h, hb)
+        judged_old = sum(hb.get(i) in ("caught", "survived") for i in ids)
+        with_old = (f"; with the existing module files (run on the new files' survivors, {judged_old} measured) "
+                    f"**{suite} of {len(ids)}, {100 * suite / len(ids):.1f} %**" if judged_old else "")
+        out.append(f"- **{label[0].upper() + label[1:]}** ({len(ids)} mutants written after the tests, first measured "
+                   f"before any test was written for them): the new files caught **{first} of {len(ids)}, "
+                   f"{100 * first / len(ids):.1f} %**{with_old}. With the tests then written for their survivors the "
+                   f"new files catch {_union_count(ids, a)} of {len(ids)}.")
+    late = [i for i in a if not any(r.get(i) == "caught" for r in (a, b, hb))]
+    out.append(f"- Not caught now by any of the files run: {', '.join(late) or 'none'}.")
+    out.append(f"- Measured {after['date_utc'][:10]} ({', '.join(sorted({str(r.get('commit')) for r in after.get('runs', [after])}))}; "
+               "`benchmarks/results/mutation_round3.json`, `mutation_round3_before.json`, `mutation_round3_heldout.json`, "
+               "`mutation_round3_heldout2.json`, `mutation_round3_heldout_existing.json`).")
+    return "\n".join(out)
 
 
 def _first_failing(detail: str) -> str:
     """``file::test`` of a FAILED/ERROR line of pytest's summary, shortened."""
-    m = re.match(r"(?:FAILED|ERROR) tests/(\S+?)(?: - .*)?$", detail or "")
+    m = re.match(r"(?:FAILED|ERROR) tests/(\S+?)(?:\[[^\]]*\])?(?: - .*)?$", detail or "")
     return f"`{m.group(1)}`" if m else (detail or "-")
 
 
 def block_mutation_round3_table() -> str:
-    """Per round-3 mutant: the bug, whether the module's existing tests caught it, the first new test failing."""
-    before = {m["id"]: m for m in _load("mutation_round3_before.json")["mutants"]}
-    lines = ["| id | file | planted bug | existing tests | first failing test now |", "|---|---|---|---|---|"]
+    """Per round-3 mutant: the bug, the module's existing tests (before), the first new test failing now."""
+    before = {**_statuses("mutation_round3_heldout_existing.json"), **_statuses("mutation_round3_before.json")}
+    lines = ["| id | batch | planted bug | existing tests | new tests: first failing |", "|---|---|---|---|---|"]
     for m in _load("mutation_round3.json")["mutants"]:
-        b = before.get(m["id"], {}).get("status", "-")
+        b = before.get(m["id"], "not run")
         now = _first_failing(m.get("detail", "")) if m.get("status") == "caught" else f"**{m.get('status')}**"
-        lines.append(f"| `{m['id']}` | `{m.get('file', '')}` | {m.get('why', '')} | {b} | {now} |")
+        lines.append(f"| `{m['id']}` | {m['batch']} | {m.get('why', '')} (`{m.get('file', '')}`) | {b} | {now} |")
     return "\n".join(lines)
 
 
