@@ -57,16 +57,30 @@ class VehicleParams(Params):
 
     SECTION = "vehicle"
 
-    m: float = param(1600.0, "kg", "vehicle mass", ge=1, le=1e5)
-    Iz: float = param(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis", ge=0.1, le=1e6)
+    m: float = param(1600.0, "kg", "vehicle mass (down to a 1/28-scale model car)", ge=0.05, le=1e5)
+    Iz: float = param(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis; its radius of gyration "
+                      "sqrt(Iz / m) must lie within RADIUS_OF_GYRATION of the wheelbase", gt=0, le=1e6)
     a: float = param(1.015, "m", "distance from the centre of gravity to the front axle", gt=0, le=20)
     b: float = param(1.895, "m", "distance from the centre of gravity to the rear axle", gt=0, le=20)
-    r: float = param(0.325, "m", "wheel (rolling) radius", ge=0.05, le=3)
+    r: float = param(0.325, "m", "wheel (rolling) radius", ge=0.005, le=3)
     mu: float = param(1.0, "-", "road adhesion coefficient (not in the paper's table)", gt=0, le=3)
     g: float = param(9.81, "m/s^2", "gravitational acceleration", gt=0)
     drivetrain: str = param("4wd-4ws", "-", "not in the paper (whose car is 4wd-4ws): which axles steer and which are "
                             "driven, 4wd-4ws | 4wd-fws | rwd-fws | fwd-fws (docs/drivetrains.md)",
                             choices=("4wd-4ws", "4wd-fws", "rwd-fws", "fwd-fws"))
+
+    RADIUS_OF_GYRATION = (0.1, 1.0)
+    """Not in the paper: the radius of gyration sqrt(Iz / m) over the wheelbase a + b that a car can have (cars of
+    every scale lie near 0.35: the paper's 0.34, Hindiyeh & Gerdes' P1 0.35, F1TENTH 0.34); outside it the mass
+    would lie at the centre of gravity or beyond a wheelbase from it."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        lo, hi = self.RADIUS_OF_GYRATION
+        k = math.sqrt(self.Iz / self.m) / self.L
+        if not lo <= k <= hi:
+            raise ConfigError(f"vehicle.Iz = {self.Iz:g} is not physical with vehicle.m = {self.m:g}: its radius of "
+                              f"gyration sqrt(Iz / m) is {k:.2f} wheelbases (a + b), allowed {lo:g} to {hi:g}")
 
     @property
     def L(self) -> float:
@@ -86,21 +100,38 @@ class VehicleParams(Params):
 
 @dataclass(frozen=True)
 class TireParams(Params):
-    """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2), one pair per axle.
+    """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2), one pair per axle, or the Fiala tyre.
 
     The paper gives one pair (B, C) for both axles; the per-axle split is not in the paper
     (``driftlab fit-tire`` fits each axle of a .tir tire)."""
 
     SECTION = "tire"
 
-    B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force", ne=0)
+    B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force", lt=0)
     C_f: float = param(1.62, "-", "front shape factor; the inverse tire (eq. 15) needs a peak at mu Fz: 1 < C < 2", gt=1, lt=2)
-    B_r: float = param(-11.52, "1/rad", "rear stiffness factor", ne=0)
+    B_r: float = param(-11.52, "1/rad", "rear stiffness factor; negative (ISO sign, as B_f)", lt=0)
     C_r: float = param(1.62, "-", "rear shape factor, 1 < C < 2", gt=1, lt=2)
 
+    kind: str = param("mf", "-", "the tyre model: mf (eq. 2, the paper's) | fiala (not in the paper: the Fiala brush tyre "
+                      "with C_alpha_f, C_alpha_r and mu from [vehicle], the drive force derating the lateral capacity; "
+                      "docs/derivations.md section 13)", choices=("mf", "fiala"))
+    C_alpha_f: float = param(190750.0, "N/rad", "front axle cornering stiffness of the fiala kind (default: the slope of "
+                             "eq. 2, mu Fz C |B|, of the paper's tyre at its static front load, mu 1)", gt=0, le=1e7)
+    C_alpha_r: float = param(102170.0, "N/rad", "rear axle cornering stiffness of the fiala kind (default: the paper's "
+                             "slope at its static rear load)", gt=0, le=1e7)
+
     def axle(self, rear: bool) -> tuple[float, float]:
-        """(B, C) of the front (``rear=False``) or rear axle."""
+        """(B, C) of eq. 2 of the front (``rear=False``) or rear axle."""
         return (self.B_r, self.C_r) if rear else (self.B_f, self.C_f)
+
+    def axle_tire(self, rear: bool) -> tuple[int, float, float]:
+        """The axle's tyre as the kernels of :mod:`driftlab.tires.axle` take it: (kind code, p1, p2), (B, C) of
+        eq. 2 for ``mf``, (C_alpha, 0) for ``fiala``."""
+        from driftlab.tires.axle import TIRE_KIND_CODES
+
+        if self.kind == "fiala":
+            return TIRE_KIND_CODES["fiala"], (self.C_alpha_r if rear else self.C_alpha_f), 0.0
+        return (TIRE_KIND_CODES["mf"], *self.axle(rear))
 
 
 @dataclass(frozen=True)
@@ -186,6 +217,27 @@ class MeasurementParams(Params):
 
 
 @dataclass(frozen=True)
+class RoadParams(Params):
+    """Not in the paper: a road whose adhesion varies along the path (empty: vehicle.mu everywhere, the paper's road).
+
+    Who owns the road's mu: with ``mu`` empty, ``vehicle.mu`` (one mu everywhere, as before); with ``mu`` given,
+    ``[road] mu`` does, and ``vehicle.mu`` is the road's mu at the start (``mu[0]``): the loader sets it so where a
+    file leaves it out, and a config setting both otherwise is refused (docs/identification.md)."""
+
+    SECTION = "road"
+
+    mu: list[float] = param([], "-", "road adhesion coefficient of each section, from its start (like [path] beta)",
+                            gt=0, le=3)
+    mu_from: list[float] = param([], "m", "arc lengths where each mu section starts, from 0, increasing (per lap "
+                                 "on a closed path); with mu", ge=0)
+
+    @property
+    def varies(self) -> bool:
+        """True where the road is given by sections (otherwise vehicle.mu holds everywhere)."""
+        return bool(self.mu)
+
+
+@dataclass(frozen=True)
 class PartConfig:
     """A part chosen by kind from its registry, with the kind's parameters."""
 
@@ -249,8 +301,11 @@ class Config:
     measurement: MeasurementParams = field(default_factory=MeasurementParams)
     estimator: PartConfig = field(default_factory=lambda: _default_part("estimator"))
     """Not in the paper: what sits between the sensor and the controller (default none, a pass-through)."""
+    road: RoadParams = field(default_factory=RoadParams)
+    """Not in the paper: the road's mu along the path (default: vehicle.mu everywhere)."""
 
     def __post_init__(self) -> None:
+        check_road(self.road, self.vehicle)
         if self.mpc.Nc > self.mpc.Np:
             raise ConfigError(f"mpc.Nc = {self.mpc.Nc} must not exceed mpc.Np = {self.mpc.Np}")
         regs = _part_registries()
@@ -260,6 +315,7 @@ class Config:
                 raise ConfigError(f"[{part}] params of kind {kind.name!r} must be a {kind.params.__name__}")
             if kind.check is not None:
                 kind.check(self)
+        check_unread(self)
 
     def replace(self, **sections: Any) -> "Config":
         """A copy with whole sections replaced (each a dataclass of its kind)."""
@@ -277,13 +333,59 @@ class Config:
             c, vehicle=dataclasses.replace(c.vehicle, **veh), tire=dataclasses.replace(c.tire, **tire)))
 
 
+SHARED_TABLES = ("mpc", "allocation")
+"""Tables that several kinds read a part of (the MPC's, the lower layer's): each kind declares what it reads
+(its registration's ``sections``), and a key none of a config's kinds reads may not be set."""
+
+
+def _default(f: dataclasses.Field) -> Any:
+    return f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+
+
+def check_unread(cfg: Config) -> None:
+    """ConfigError (one line) when a key of a :data:`SHARED_TABLES` table differs from its default while none of
+    the config's kinds reads it: it would be ignored, or (a kind holding its own value) silently overridden."""
+    regs = _part_registries()
+    kinds = {part: regs[part][getattr(cfg, part).kind] for part in PARTS}
+    for section in SHARED_TABLES:
+        obj = getattr(cfg, section)
+        for f in fields(obj):
+            dotted, value = f"{section}.{f.name}", getattr(obj, f.name)
+            if value == _default(f) or any(k.reads(dotted) for k in kinds.values()):
+                continue
+            ctrl = kinds["controller"]
+            own = (ctrl.replaces or {}).get(dotted)
+            why = (f"controller kind {ctrl.name!r} reads its own {own} (now {_value_of(cfg, own)!r}): set that instead"
+                   if own else f"controller kind {ctrl.name!r} does not read it")
+            raise ConfigError(f"{dotted} = {value!r} does not apply: {why}")
+
+
+def _value_of(cfg: Config, dotted: str) -> Any:
+    obj, name = _owner(cfg, dotted)
+    return getattr(obj, name)
+
+
+def check_road(road: RoadParams, vehicle: VehicleParams) -> None:
+    """ConfigError unless ``road`` is physical and agrees with ``vehicle.mu`` (its owner rule, :class:`RoadParams`)."""
+    if not road.mu and not road.mu_from:
+        return
+    if len(road.mu) != len(road.mu_from):
+        raise ConfigError(f"road.mu has {len(road.mu)} value(s) and road.mu_from {len(road.mu_from)}: "
+                          f"give one section start (m) for each mu")
+    if road.mu_from[0] != 0.0 or any(b <= a for a, b in zip(road.mu_from, road.mu_from[1:])):
+        raise ConfigError(f"road.mu_from = {road.mu_from}: the sections must start at 0 m and increase")
+    if vehicle.mu != road.mu[0]:
+        raise ConfigError(f"vehicle.mu = {vehicle.mu:g} and road.mu = {road.mu} both set the road's mu: with [road] mu, "
+                          f"vehicle.mu is the mu at the start, road.mu[0] = {road.mu[0]:g} (leave vehicle.mu out)")
+
+
 def _names(cls: type) -> set[str]:
     return {f.name for f in fields(cls)}
 
 
 PLAIN_SECTIONS: dict[str, type] = {
     "vehicle": VehicleParams, "tire": TireParams, "mpc": MPCParams, "allocation": AllocationParams,
-    "scenario": ScenarioParams, "limits": LimitsParams, "measurement": MeasurementParams,
+    "scenario": ScenarioParams, "limits": LimitsParams, "measurement": MeasurementParams, "road": RoadParams,
 }
 """Sections that are one parameter dataclass each (the others are chosen by kind)."""
 SECTION_ORDER = tuple(f.name for f in fields(Config))
@@ -342,8 +444,9 @@ def _check_range(name: str, value: Any, meta: dict) -> None:
         raise ConfigError(f"{name} = {value!r} is not allowed: must be one of {', '.join(meta['choices'])}")
 
 
-def _build_params(section: str, cls: type, values: dict) -> Any:
-    """``cls(**values)`` with every value type-checked and range-checked, errors naming ``section.key``."""
+def _build_params(section: str, cls: type, values: dict, kind: str | None = None) -> Any:
+    """``cls(**values)`` with every value type-checked and range-checked, errors naming ``section.key`` (and, for
+    a part's ``kind``, the other kinds that have a key it lacks)."""
     if not isinstance(values, dict):
         raise ConfigError(f"[{section}] must be a table of keys, got {values!r}")
     hints = get_type_hints(cls)
@@ -352,6 +455,12 @@ def _build_params(section: str, cls: type, values: dict) -> Any:
     for key, value in values.items():
         if key not in known:
             listed = ", ".join(known) or "none"
+            owners = [] if kind is None else [
+                k for k in _part_registries()[section].names()
+                if k != kind and key in {f.name for f in fields(_part_registries()[section][k].params)}]
+            if owners:
+                raise ConfigError(f"{section}.{key} is a key of the {' and '.join(owners)} {section}, not of the "
+                                  f"{kind} {section} (set {section}.kind = \"{owners[0]}\"); the {kind} {section}'s keys: {listed}")
             raise ConfigError(f"unknown key {section}.{key}; known keys: {listed}")
         kwargs[key] = _coerce(f"{section}.{key}", value, hints[key], dict(known[key].metadata))
     return cls(**kwargs)  # the ranges are checked above under the names the user wrote; again in __post_init__
@@ -373,14 +482,19 @@ def config_from_dict(data: dict) -> Config:
             raise ConfigError(f"unknown section [{section}]; known sections: {', '.join(SECTION_ORDER)}")
         if not isinstance(values, dict):
             raise ConfigError(f"[{section}] must be a table of keys, got {values!r}")
+    if "preset" in data.get("vehicle", {}):  # not in the paper: a published car's tables under the file's own
+        from driftlab.vehicles import apply_preset
+
+        data = {k: dict(v) for k, v in data.items()}
+        apply_preset(data, data.get("plant", {}).get("kind", DEFAULT_KINDS["plant"]))
     built: dict[str, Any] = {}
     for section, cls in PLAIN_SECTIONS.items():
-        built[section] = _build_params(section, cls, data.get(section, {}))
+        built[section] = _build_params(section, cls, _road_start(data, section))
     for part in ("path", "plant", "estimator"):
         values = dict(data.get(part, {}))
         kind = _kind_of(part, values)
         values.pop("kind", None)
-        built[part] = PartConfig(kind.name, _build_params(part, kind.params, values))
+        built[part] = PartConfig(kind.name, _build_params(part, kind.params, values, kind.name))
     values = dict(data.get("controller", {}))
     kind = _kind_of("controller", values)
     values.pop("kind", None)
@@ -391,8 +505,18 @@ def config_from_dict(data: dict) -> Config:
             raise ConfigError(f"[controller.{table}] must be a table of keys, got {given!r}")
         truth = dataclasses.asdict(built[table])
         belief[table] = _build_params(f"controller.{table}", cls, {**truth, **given})
-    built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values), **belief)
+    built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values, kind.name),
+                                           **belief)
     return Config(**{s: built[s] for s in SECTION_ORDER})
+
+
+def _road_start(data: dict, section: str) -> dict:
+    """The table of ``section``; [vehicle] with ``mu`` taken from ``[road] mu[0]`` where only the road gives it."""
+    table = data.get(section, {})
+    road_mu = data.get("road", {}).get("mu") if isinstance(data.get("road"), dict) else None
+    if section != "vehicle" or "mu" in table or not isinstance(road_mu, list) or not road_mu:
+        return table
+    return {**table, "mu": road_mu[0]}
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
@@ -538,7 +662,9 @@ def explain(cfg: Config | None = None) -> str:
     cfg = cfg if cfg is not None else Config()
 
     def value(v: Any) -> str:
-        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip().replace("\n", " ")
+        if isinstance(v, (list, tuple)):  # one line, as written by hand: Q = [2900.0, 2000.0, 1000.0, 7500.0]
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
 
     def table(header: str, doc: str, obj: Any, lead: dict[str, tuple[Any, str]] | None = None) -> list[str]:
         lines = [f"[{header}]  # {doc}"]

@@ -22,12 +22,13 @@ import numpy as np
 
 from driftlab.config import Config, LimitsParams, MeasurementParams
 from driftlab.control import Controller, build_controller
-from driftlab.control.hierarchical import COMMAND_COLUMNS
 from driftlab.errors import DriftlabInputError
-from driftlab.estimators import FORCE_NAMES, PassThrough, build_estimator
+from driftlab.drift_metrics import drift_metrics
+from driftlab.estimators import PassThrough, build_estimator
 from driftlab.paths import ReferencePath, build_path, path_metrics
 from driftlab.plants import Plant, build_plant
-from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES, WHEEL_NAMES, ZERO_COMMAND, ActuatorCommand, Measurement
+from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES, WHEEL_NAMES, ZERO_COMMAND, ZERO_FORCES, \
+    ActuatorCommand, Measurement
 
 COLUMNS = ("t", *STATE_NAMES, *COMMAND_NAMES, *AXLE_FORCE_NAMES, "e_d_true", "s_true")
 """The loop's own timeseries.csv columns, one row per controller step, SI units and radians.
@@ -42,16 +43,18 @@ extra columns (the double-track plant: per-wheel slip, utilization, load), then 
 (kind ``kalman``, not in the paper: x_est ... v_est, the estimate the controller saw, and its rate states).
 Each column's unit and meaning: :mod:`driftlab.columns` (docs/columns.md).
 """
-FORCE_COLUMNS = COMMAND_COLUMNS
-"""The controller diagnostics a model-driven estimator reads: the commanded axle forces."""
-ZERO_FORCES = (0.0,) * len(FORCE_NAMES)
-"""The axle forces of ZERO_COMMAND, which fills the actuator delay at the start."""
 
 MAX_STEPS = 2_000_000
 """Longest run in controller steps (the log is held in memory)."""
 
 STEADY_WINDOW = 20.0
 """Seconds at the end of a run over which the steady-state metrics are averaged."""
+
+
+def steady_mask(t: np.ndarray, T: float, seconds: float = STEADY_WINDOW) -> np.ndarray:
+    """The samples of the last ``seconds`` of a run sampled at ``t`` (one per controller step ``T``, s): the
+    steady window of every steady-state metric (the one mask; a run shorter than it is all of it)."""
+    return t >= t[-1] + T - seconds - 1e-9
 
 
 @dataclass
@@ -132,6 +135,7 @@ class ClosedLoop:
         self.plant, self.controller, self.path = plant, controller, path
         self.sensor = sensor if sensor is not None else GaussianSensor()
         self.estimator = estimator if estimator is not None else PassThrough()
+        self._estimator_reads_command = getattr(self.estimator, "uses_command", False)  # optional (kind friction)
         self.delay_steps = int(delay_steps)
         self.limits = limits
         self.v0 = v0
@@ -148,6 +152,7 @@ class ClosedLoop:
         self.estimator.reset()
         self._queue = deque([(ZERO_COMMAND, ZERO_FORCES)] * self.delay_steps)
         self._forces = None
+        self._applied: ActuatorCommand | None = None
         self.k = 0
         self.s_true = 0.0
         self.status = "ok"
@@ -173,16 +178,17 @@ class ClosedLoop:
             self.status = status
             self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
             return None
-        meas = self.estimator.update(self.sensor.read(truth), self._forces)
+        sensed = self.sensor.read(truth)
+        meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
+                else self.estimator.update(sensed, self._forces))
         t0 = time.perf_counter()
-        command, diag = self.controller.step(meas)
+        out = self.controller.step(meas)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
-        forces = None
-        if self.estimator.uses_forces and FORCE_COLUMNS[-1] in diag:
-            forces = tuple(diag[c] for c in FORCE_COLUMNS)
-        self._queue.append((command, forces))
+        # the body forces asked for go to a model-driven estimator with the command they belong to
+        self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))
         applied: ActuatorCommand
         applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
+        self._applied = applied
         try:
             self.plant.advance(applied, self.T)
         except (FloatingPointError, OverflowError, ZeroDivisionError, ValueError):
@@ -191,7 +197,7 @@ class ClosedLoop:
         f = self.plant.axle_forces()
         # the signals are flat frozen dataclasses of floats: their __dict__ is asdict() without its deep copy
         row = {"t": self.k * self.T, **truth.__dict__, **applied.__dict__, **f.__dict__,
-               "e_d_true": e_d_true, "s_true": self.s_true, **diag, **self.plant.extra_columns(),
+               "e_d_true": e_d_true, "s_true": self.s_true, **out.diagnostics, **self.plant.extra_columns(),
                **self.estimator.columns()}
         self.k += 1
         return row
@@ -236,6 +242,7 @@ class ClosedLoop:
             by_part = path_metrics(columns, self.path)  # not in the paper: per lap and per section
             metrics.update(by_part["summary"])
             metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
+            metrics.update(drift_metrics(columns, self.T, self.path, metrics))  # not in the paper (issue 21)
             if not self.path.closed and math.isfinite(self.path.length):
                 # not in the paper: an open path continues straight past its end; how far the run went there, m
                 metrics["past_path_end_m"] = max(0.0, float(np.nanmax(columns["s_true"])) - self.path.length)
@@ -284,7 +291,7 @@ def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     """Every part of ``cfg`` built through its registry (``path``: already built from ``cfg.path``), composed
     into a :class:`ClosedLoop`."""
     path = path or build_path(cfg.path)
-    plant = build_plant(cfg)
+    plant = build_plant(cfg, path)
     controller = build_controller(cfg, path)
     return ClosedLoop(plant, controller, path, GaussianSensor(cfg.measurement),
                       cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,
@@ -328,7 +335,7 @@ def check_held(m: Measurement, e_d: float, lim: LimitsParams) -> str:
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     """Tracking and drift metrics of a run (names as in metrics.json); e_d is the true position's error."""
     t, e_d, beta, omega = c["t"], c["e_d_true"], c["beta"], c["omega"]
-    steady = t >= t[-1] + T - STEADY_WINDOW - 1e-9
+    steady = steady_mask(t, T)
     opposite = beta * omega < 0.0
     # Drift onset: from this time on the sideslip stays opposite in sign to the yaw rate.
     onset = None
@@ -368,7 +375,7 @@ def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     if "beta_ref" not in c or len(c["t"]) == 0:
         return {}
     t, err = c["t"], np.degrees(c["beta"] - c["beta_ref"])
-    steady = t >= t[-1] + T - STEADY_WINDOW - 1e-9
+    steady = steady_mask(t, T)
     sign = np.sign(c["beta_ref"])
     nonzero = np.nonzero(sign)[0]
     flips = [nonzero[i + 1] for i in range(len(nonzero) - 1) if sign[nonzero[i + 1]] != sign[nonzero[i]]]

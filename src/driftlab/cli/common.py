@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import json
 
 from driftlab.errors import DriftlabInputError
 
 EXIT_BAD_INPUT = 2
 EXIT_NOT_HELD = 3
+EXIT_FAILED = 1
+"""Every run of a sweep failed (status error): the command did nothing useful, though it wrote its rows."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -18,6 +21,8 @@ class Parser(argparse.ArgumentParser):
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE.toml", help="TOML config; keys not given take the paper's defaults")
+    p.add_argument("--vehicle", metavar="NAME", help="a vehicle preset (driftlab vehicles lists them): its [vehicle], "
+                                                    "[tire], [plant] and limits under the config's and --set's values")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override one config value, e.g. --set vehicle.mu=0.8 (the road), "
                         "--set controller.vehicle.mu=1.0 (the controller's belief) (repeatable)")
@@ -43,7 +48,8 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True,
                         "config's [estimator], none; kalman: docs/estimator.md)")
     p.add_argument("--compensation", choices=("none", "direct", "filtered"),
                    help="error compensation: mpc.compensation (default filtered), or the controller's own "
-                        "controller.compensation for a kind that has one (sideslip-mpc: default direct)")
+                        "controller.compensation for a kind that holds its own (sideslip-mpc: default direct); "
+                        "refused for a kind without one")
     p.add_argument("--profile", metavar="NAME",
                    help="a named parameter set of the controller kind (e.g. sideslip-mpc's 'reversal' for a "
                         "figure-8); applied before --set; recorded in config.toml as the values it sets")
@@ -67,9 +73,9 @@ def load_from_args(args):
         parts["controller"] = {"kind": args.controller}
     if getattr(args, "estimator", None):
         parts["estimator"] = {"kind": args.estimator}
-    sets = []
+    sets = [f"vehicle.preset={json.dumps(args.vehicle)}"] if getattr(args, "vehicle", None) else []
     if getattr(args, "compensation", None) or getattr(args, "profile", None) or getattr(args, "estimator_profile", None):
-        base = load_config(args.config, list(args.set), parts=parts)  # the kinds, --set included
+        base = load_config(args.config, [*sets, *args.set], parts=parts)  # the kinds, --set included
         controller = base.controller
         if getattr(args, "profile", None):
             sets += profile_sets(controller.kind, args.profile)
@@ -77,7 +83,11 @@ def load_from_args(args):
             from driftlab.estimators import ESTIMATORS
 
             sets += ESTIMATORS.profile_sets(base.estimator.kind, args.estimator_profile, flag="--estimator-profile")
-        if getattr(args, "compensation", None):  # after the profiles: the flag wins; a kind with its own key takes it
-            section = "controller" if hasattr(controller.params, "compensation") else "mpc"
-            sets.append(f'{section}.compensation="{args.compensation}"')
+        if getattr(args, "compensation", None):  # after the profiles: the flag wins; the key that owns it for the kind
+            from driftlab.control import CONTROLLERS
+
+            key = CONTROLLERS[controller.kind].owner_of("mpc.compensation")
+            if key is None:
+                raise DriftlabInputError(f"--compensation: controller kind {controller.kind!r} has no error compensation")
+            sets.append(f'{key}="{args.compensation}"')
     return load_config(args.config, [*sets, *args.set], parts=parts)

@@ -11,29 +11,42 @@ machine and source version.
   route* ``driftlab bench --reference`` times and ``tests/test_compiled.py`` compares
   trajectories with; it is not a second implementation.
 - The cache lives under ``NUMBA_CACHE_DIR`` (default: ``~/.cache/driftlab``), in a folder
-  named after a hash of every source file that holds kernels. numba checks only the
+  named after a hash of every source file that holds kernels (:func:`kernel_sources` finds them). numba checks only the
   timestamp of the file a kernel is defined in, not of the kernels it calls; the hash makes
   an edit anywhere recompile everything.
 - When a kernel has to be compiled (cold cache), one line goes to stderr first:
-  ``driftlab: compiling kernels (cached for the next runs) ...``.
+  ``driftlab: compiling kernels (cached for the next runs) ...``, then the progress, ``... 12/59, 23 s``
+  (kernels compiled of those defined so far; not every run needs all), a line every PROGRESS_EVERY_S seconds.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 import sys
 import time
 from pathlib import Path
 
 _PKG = Path(__file__).resolve().parents[1]
-KERNEL_SOURCES = (
-    "kernels/__init__.py", "kernels/condense.py", "kernels/qp.py",
-    "models/bicycle.py", "tires/simple_mf.py", "control/allocation.py", "plants/nominal.py",
-    "tires/mf52.py", "plants/double_track.py", "models/tracking.py", "control/mpc.py",
-    "control/sideslip.py", "estimators.py", "paths/base.py", "control/hierarchical.py",
-)
-"""Files (relative to the driftlab package) that define or call kernels; their hash names the cache."""
+_KERNEL_MARK = re.compile(rb"^\s*@jit(_inline)?\b|\bnumba\.njit\(", re.M)
+"""A line that compiles a kernel: ``@jit``, ``@jit_inline`` (or numba itself, as in this module)."""
+
+
+def kernel_sources(root: Path = _PKG) -> tuple[str, ...]:
+    """Files of the driftlab package (relative to it, sorted) that define kernels: their hash names the cache.
+
+    Derived from the package's files, not kept by hand: a module with a ``@jit`` is in it from its first kernel
+    on. (A kernel's callees are kernels too, so they are defined in files of this list.)"""
+    found = []
+    for p in sorted(root.rglob("*.py")):
+        if _KERNEL_MARK.search(p.read_bytes()):
+            found.append(p.relative_to(root).as_posix())
+    return tuple(found)
+
+
+KERNEL_SOURCES = kernel_sources()
+"""Files (relative to the driftlab package) that define kernels; their hash names the cache."""
 
 DISABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
 """True on the reference route: every kernel runs as the plain Python it is written in."""
@@ -60,8 +73,15 @@ from numba.core import event as _event  # noqa: E402
 numba.config.CACHE_DIR = str(cache_dir())
 
 
+KERNELS: list = []
+"""Every function :func:`jit` has compiled or will (the ones of the modules imported so far)."""
+NOTICE_TEXT = "driftlab: compiling kernels (cached for the next runs) ..."
+PROGRESS_EVERY_S = 5.0
+"""Away from a terminal, a progress line at most this often, s."""
+
+
 class _CompileNotice(_event.Listener):
-    """Prints one line before the first compilation in this process; counts compile seconds."""
+    """Prints one line before the first compilation in this process, then the progress; counts compile seconds."""
 
     def __init__(self) -> None:
         self.announced = False
@@ -69,6 +89,16 @@ class _CompileNotice(_event.Listener):
         self.t0 = 0.0
         self.seconds = 0.0
         self.compiled: list[str] = []
+        self._started = 0.0
+        self._shown = 0.0
+
+    def _progress(self) -> None:
+        now = time.perf_counter()
+        if now - self._shown < PROGRESS_EVERY_S:
+            return
+        self._shown = now
+        print(f"{NOTICE_TEXT} {len(set(self.compiled))}/{len(KERNELS)}, {now - self._started:.0f} s", file=sys.stderr,
+              flush=True)
 
     def on_start(self, event) -> None:
         disp = event.data.get("dispatcher") if isinstance(event.data, dict) else None
@@ -77,11 +107,13 @@ class _CompileNotice(_event.Listener):
             return
         if not self.announced:
             self.announced = True
-            print("driftlab: compiling kernels (cached for the next runs) ...", file=sys.stderr, flush=True)
+            self._started = self._shown = time.perf_counter()
+            print(NOTICE_TEXT, file=sys.stderr, flush=True)
         if self.depth == 0:
             self.t0 = time.perf_counter()
         self.depth += 1
         self.compiled.append(f"{mod}.{disp.py_func.__name__}")
+        self._progress()
 
     def on_end(self, event) -> None:
         disp = event.data.get("dispatcher") if isinstance(event.data, dict) else None
@@ -103,10 +135,12 @@ def jit(fn):
 
     The decorated object is called like ``fn``; ``.py_func`` is ``fn`` itself (uncompiled).
     """
+    KERNELS.append(fn)
     return numba.njit(cache=True)(fn)
 
 
 def jit_inline(fn):
     """:func:`jit`, and inlined into the kernels that call it: for small helpers called with constant
     arguments (a field index), which numba would otherwise compile once for every constant."""
+    KERNELS.append(fn)
     return numba.njit(cache=True, inline="always")(fn)
