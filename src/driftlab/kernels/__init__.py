@@ -29,8 +29,8 @@ import time
 from pathlib import Path
 
 _PKG = Path(__file__).resolve().parents[1]
-_KERNEL_MARK = re.compile(rb"^\s*@jit(_inline)?\b|\bnumba\.njit\(", re.M)
-"""A line that compiles a kernel: ``@jit``, ``@jit_inline`` (or numba itself, as in this module)."""
+_KERNEL_MARK = re.compile(rb"^\s*@jit(_inline|_parallel)?\b|\bnumba\.njit\(", re.M)
+"""A line that compiles a kernel: ``@jit``, ``@jit_inline``, ``@jit_parallel`` (or numba itself, as in this module)."""
 
 
 def kernel_sources(root: Path = _PKG) -> tuple[str, ...]:
@@ -144,3 +144,13 @@ def jit_inline(fn):
     arguments (a field index), which numba would otherwise compile once for every constant."""
     KERNELS.append(fn)
     return numba.njit(cache=True, inline="always")(fn)
+
+
+def jit_parallel(fn):
+    """:func:`jit` with its ``numba.prange`` loops spread over the cores: for batches of independent cars, each
+    row the same arithmetic as alone (bit for bit), whatever thread runs it."""
+    return numba.njit(cache=True, parallel=True)(fn)
+
+
+prange = numba.prange
+"""``range`` that :func:`jit_parallel` spreads over the cores (plain ``range`` on the reference route)."""
