@@ -27,19 +27,33 @@ def default_config(kind: str):
     return load_config(None, [f'controller.kind="{kind}"', *DRIVETRAIN.get(kind, [])])
 
 
+def buildable_params(kind: str, tmp_path):
+    """The registered defaults of ``kind``, with the one thing a kind cannot default filled in: a policy's saved
+    network (``file``; a constant one, saved for the default env)."""
+    params = CONTROLLERS[kind].params()
+    if "file" in {f.name for f in dataclasses.fields(params)} and not params.file:
+        dgym = pytest.importorskip("driftlab.gym")
+        from driftlab.control.policy import save_policy
+
+        env = dgym.DriftEnv()
+        n = env.observation_space.shape[0]
+        params = dataclasses.replace(params, file=str(save_policy(tmp_path / "p.npz", [(np.zeros((4, n)), np.zeros(4))], env)))
+    return params
+
+
 def constructor_defaults(cls) -> dict:
     return {n: p.default for n, p in inspect.signature(cls.__init__).parameters.items()
             if p.default is not inspect.Parameter.empty}
 
 
 @pytest.mark.parametrize("kind", CONTROLLERS.names())
-def test_every_controller_constructor_defaults_to_the_registered_values(kind):
+def test_every_controller_constructor_defaults_to_the_registered_values(kind, tmp_path):
     """A constructor default that names a field of the kind's Params is that field's default (None: "the
     Params' default"), and the class built without it behaves as the registered factory's."""
     cfg = default_config(kind)
     k = CONTROLLERS[kind]
     path = build_path(cfg.path)
-    ctrl = k.build(cfg, k.params(), path)
+    ctrl = k.build(cfg, buildable_params(kind, tmp_path), path)
     registered = {f.name: getattr(k.params(), f.name) for f in dataclasses.fields(k.params)}
     for name, default in constructor_defaults(type(ctrl)).items():
         if name in registered and default is not None:
