@@ -8,9 +8,9 @@ from pathlib import Path
 SRC = Path(__file__).resolve().parents[1] / "src" / "driftlab"
 MAX_FILE_LINES = 600
 MAX_FUNCTION_LINES = 80
-NOT_YET = {("plants/double_track.py", "_run")}
+NOT_YET: set[tuple[str, str]] = set()
 """(file, function) pairs another change is splitting (issue 20 item 8); the entry goes when it lands."""
-NOT_YET_FILES = {"config.py"}
+NOT_YET_FILES: set[str] = set()
 """Files another change is splitting (config.py: Params to params.py, issue 20's layout); the entry goes then."""
 
 

@@ -1,0 +1,234 @@
+"""The parameter sections of a config: typed, frozen, range-checked dataclasses, each field with its unit and meaning.
+
+The bottom of the import graph (it imports nothing of driftlab but its errors), so the config loader and the
+registries of kinds import it without importing each other. :mod:`driftlab.config` re-exports every name here.
+The defaults are the paper's Table 2 (Xiao et al.); constants the paper leaves unstated are marked "not in the
+paper" and discussed in docs/paper-gaps.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from driftlab.errors import ConfigError
+
+
+def param(default: Any, unit: str, doc: str, **check: Any) -> Any:
+    """A dataclass field with its unit, doc and range check (gt, ge, lt, le, ne, len, choices) in metadata."""
+    kw = {"default_factory": (lambda d=default: d)} if isinstance(default, (list, tuple)) else {"default": default}
+    return field(metadata={"unit": unit, "doc": doc, **check}, **kw)
+
+
+@dataclass(frozen=True)
+class Params:
+    """Base of every parameter dataclass: the ranges in the fields' metadata are checked on construction."""
+
+    def __post_init__(self) -> None:
+        section = getattr(type(self), "SECTION", type(self).__name__)
+        for f in fields(self):
+            check_range(f"{section}.{f.name}", getattr(self, f.name), dict(f.metadata))
+
+
+@dataclass(frozen=True)
+class VehicleParams(Params):
+    """Body parameters of the 3-DoF bicycle model (the paper's Table 2, 'Vehicle and control parameters')."""
+
+    SECTION = "vehicle"
+
+    m: float = param(1600.0, "kg", "vehicle mass (down to a 1/28-scale model car)", ge=0.05, le=1e5)
+    Iz: float = param(1536.7, "kg m^2", "yaw moment of inertia about the vertical axis; its radius of gyration "
+                      "sqrt(Iz / m) must lie within RADIUS_OF_GYRATION of the wheelbase", gt=0, le=1e6)
+    a: float = param(1.015, "m", "distance from the centre of gravity to the front axle", gt=0, le=20)
+    b: float = param(1.895, "m", "distance from the centre of gravity to the rear axle", gt=0, le=20)
+    r: float = param(0.325, "m", "wheel (rolling) radius", ge=0.005, le=3)
+    mu: float = param(1.0, "-", "road adhesion coefficient (not in the paper's table)", gt=0, le=3)
+    g: float = param(9.81, "m/s^2", "gravitational acceleration", gt=0)
+    drivetrain: str = param("4wd-4ws", "-", "not in the paper (whose car is 4wd-4ws): which axles steer and which are "
+                            "driven, 4wd-4ws | 4wd-fws | rwd-fws | fwd-fws (docs/drivetrains.md)",
+                            choices=("4wd-4ws", "4wd-fws", "rwd-fws", "fwd-fws"))
+
+    RADIUS_OF_GYRATION = (0.1, 1.0)
+    """Not in the paper: the radius of gyration sqrt(Iz / m) over the wheelbase a + b that a car can have (cars of
+    every scale lie near 0.35: the paper's 0.34, Hindiyeh & Gerdes' P1 0.35, F1TENTH 0.34); outside it the mass
+    would lie at the centre of gravity or beyond a wheelbase from it."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        lo, hi = self.RADIUS_OF_GYRATION
+        k = math.sqrt(self.Iz / self.m) / self.L
+        if not lo <= k <= hi:
+            raise ConfigError(f"vehicle.Iz = {self.Iz:g} is not physical with vehicle.m = {self.m:g}: its radius of "
+                              f"gyration sqrt(Iz / m) is {k:.2f} wheelbases (a + b), allowed {lo:g} to {hi:g}")
+
+    @property
+    def L(self) -> float:
+        """Wheelbase a + b, m."""
+        return self.a + self.b
+
+    @property
+    def Fz_f(self) -> float:
+        """Static front axle load m g b / L, N."""
+        return self.m * self.g * self.b / self.L
+
+    @property
+    def Fz_r(self) -> float:
+        """Static rear axle load m g a / L, N."""
+        return self.m * self.g * self.a / self.L
+
+
+@dataclass(frozen=True)
+class TireParams(Params):
+    """Simplified lateral Magic Formula F = mu Fz sin(C arctan(B alpha)) (eq. 2), one pair per axle, or the Fiala tyre.
+
+    The paper gives one pair (B, C) for both axles; the per-axle split is not in the paper
+    (``driftlab fit-tire`` fits each axle of a .tir tire)."""
+
+    SECTION = "tire"
+
+    B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force", lt=0)
+    C_f: float = param(1.62, "-", "front shape factor; the inverse tire (eq. 15) needs a peak at mu Fz: 1 < C < 2", gt=1, lt=2)
+    B_r: float = param(-11.52, "1/rad", "rear stiffness factor; negative (ISO sign, as B_f)", lt=0)
+    C_r: float = param(1.62, "-", "rear shape factor, 1 < C < 2", gt=1, lt=2)
+
+    kind: str = param("mf", "-", "the tyre model: mf (eq. 2, the paper's) | fiala (not in the paper: the Fiala brush tyre "
+                      "with C_alpha_f, C_alpha_r and mu from [vehicle], the drive force derating the lateral capacity; "
+                      "docs/derivations.md section 13)", choices=("mf", "fiala"))
+    C_alpha_f: float = param(190750.0, "N/rad", "front axle cornering stiffness of the fiala kind (default: the slope of "
+                             "eq. 2, mu Fz C |B|, of the paper's tyre at its static front load, mu 1)", gt=0, le=1e7)
+    C_alpha_r: float = param(102170.0, "N/rad", "rear axle cornering stiffness of the fiala kind (default: the paper's "
+                             "slope at its static rear load)", gt=0, le=1e7)
+
+    def axle(self, rear: bool) -> tuple[float, float]:
+        """(B, C) of eq. 2 of the front (``rear=False``) or rear axle."""
+        return (self.B_r, self.C_r) if rear else (self.B_f, self.C_f)
+
+    def axle_tire(self, rear: bool) -> tuple[int, float, float]:
+        """The axle's tyre as the kernels of :mod:`driftlab.tires.axle` take it: (kind code, p1, p2), (B, C) of
+        eq. 2 for ``mf``, (C_alpha, 0) for ``fiala``."""
+        from driftlab.tires.axle import TIRE_KIND_CODES
+
+        if self.kind == "fiala":
+            return TIRE_KIND_CODES["fiala"], (self.C_alpha_r if rear else self.C_alpha_f), 0.0
+        return (TIRE_KIND_CODES["mf"], *self.axle(rear))
+
+
+@dataclass(frozen=True)
+class MPCParams(Params):
+    """Upper layer: incremental LTV-MPC (eq. 10-14) and its error compensation (eq. 17-18)."""
+
+    SECTION = "mpc"
+
+    T: float = param(0.05, "s", "controller sample time", ge=1e-3, le=1)
+    Np: int = param(30, "-", "prediction horizon, steps", ge=1, le=400)
+    Nc: int = param(8, "-", "control horizon, steps (<= Np)", ge=1, le=200)
+    Q: list = param([2900.0, 2000.0, 1000.0, 7500.0], "-", "output weights on e_d, e_phi, e_v, e_omega", len=4, ge=0, le=1e12)
+    R: list = param([1.0, 1.0, 0.01, 0.01], "-", "increment weights on dFXf, dFXr, dFYf, dFYr", len=4, gt=0, le=1e12)
+    dFX_max: float = param(1500.0, "N/s", "rate bound on each axle's longitudinal body force", gt=0)
+    dFY_max: float = param(14000.0, "N/s", "rate bound on each axle's lateral body force", gt=0)
+    delta_max: float = param(35.0, "deg", "steering angle limit, front and rear", gt=0, lt=90)
+    k1: float = param(0.15, "1/(m s)", "yaw-rate reference feedback gain on e_d (eq. 9)")
+    k2: float = param(0.1, "1/s", "yaw-rate reference feedback gain on e_phi (eq. 9)")
+    gamma: float = param(0.98, "-", "attenuation of the disturbance over the horizon (D_corr, eq. 18)", gt=0, le=1)
+    compensation: str = param("filtered", "-", "error compensation: none | direct | filtered", choices=("none", "direct", "filtered"))
+    lp_tau: float = param(0.45, "s", "time constant of the first-order low-pass on d_k (not in the paper)", ge=0)
+    octagon: str = param("inscribed", "-", "friction octagon: inscribed (conservative) | circumscribed (not in the paper)", choices=("inscribed", "circumscribed"))
+    affine_term: bool = param(False, "-", "add the linearization's constant term (the paper has none; option, off by default)")
+    discretization: str = param("euler", "-", "sampling of eq. 7-8: euler (A_d = I + T A) | zoh (exact, held input)", choices=("euler", "zoh"))
+    anti_windup: bool = param(False, "-", "not in the paper: on a saturated steering axle, feed the MPC the force the tire model says it delivers instead of the command")
+    kappa_sq_sign: str = param("paper", "-", "sign of the kappa_r^2 v_r entry of A (eq. 7): paper (+) | jacobian (-)", choices=("paper", "jacobian"))
+
+
+@dataclass(frozen=True)
+class AllocationParams(Params):
+    """Lower layer: inverse tire by Newton-Raphson (Algorithm 1, eq. 15-20). Not in the paper's table."""
+
+    SECTION = "allocation"
+
+    tol: float = param(1e-6, "rad", "Newton-Raphson step tolerance", gt=0)
+    max_iter: int = param(20, "-", "Newton-Raphson iteration limit", ge=1, le=1000)
+    epsilon: float = param(1e-3, "-", "friction clamp margin: |F_y| is held below (1 - epsilon) mu Fz (eq. 16)", gt=0, lt=0.5)
+
+
+@dataclass(frozen=True)
+class ScenarioParams(Params):
+    """The reference and the start."""
+
+    SECTION = "scenario"
+
+    v_ref: float = param(10.0, "m/s", "reference speed; also the initial speed", gt=0, le=60)
+    duration: float = param(0.0, "s", "simulated time; 0 means the path's default (circle 80 s, spiral 60 s); a run's config.toml holds the value used", ge=0)
+
+
+@dataclass(frozen=True)
+class LimitsParams(Params):
+    """When a run is stopped because the vehicle cannot be held (status in metrics.json, CLI exit 3)."""
+
+    SECTION = "limits"
+
+    beta_max: float = param(80.0, "deg", "spun_out when |beta| exceeds this", gt=0)
+    omega_max: float = param(3.0, "rad/s", "spun_out when |omega| exceeds this", gt=0)
+    e_d_max: float = param(10.0, "m", "off_path when |e_d| exceeds this", gt=0)
+    v_min: float = param(1.0, "m/s", "stalled when the speed falls below this", ge=0)
+    qp_failure_fraction: float = param(0.1, "-", "qp_failed when more than this share of the QPs failed (forces held)", ge=0, le=1)
+
+
+@dataclass(frozen=True)
+class MeasurementParams(Params):
+    """Measurement realism for robustness studies: Gaussian noise on what the controller sees, and delay."""
+
+    SECTION = "measurement"
+
+    noise_position: float = param(0.0, "m", "standard deviation on x and y", ge=0)
+    noise_psi: float = param(0.0, "rad", "standard deviation on the yaw angle", ge=0)
+    noise_beta: float = param(0.0, "rad", "standard deviation on the sideslip angle", ge=0)
+    noise_omega: float = param(0.0, "rad/s", "standard deviation on the yaw rate", ge=0)
+    noise_v: float = param(0.0, "m/s", "standard deviation on the speed", ge=0)
+    seed: int = param(0, "-", "seed of the noise generator", ge=0)
+    actuator_delay_steps: int = param(0, "-", "controller steps between a command and its application", ge=0, le=100)
+
+    @property
+    def state_sd(self) -> tuple[float, float, float, float, float, float]:
+        """The standard deviations in the order of the state (x, y, psi, beta, omega, v)."""
+        return (self.noise_position, self.noise_position, self.noise_psi, self.noise_beta, self.noise_omega,
+                self.noise_v)
+
+
+
+@dataclass(frozen=True)
+class RoadParams(Params):
+    """Not in the paper: a road whose adhesion varies along the path (empty: vehicle.mu everywhere, the paper's road).
+
+    Who owns the road's mu: with ``mu`` empty, ``vehicle.mu`` (one mu everywhere, as before); with ``mu`` given,
+    ``[road] mu`` does, and ``vehicle.mu`` is the road's mu at the start (``mu[0]``): the loader sets it so where a
+    file leaves it out, and a config setting both otherwise is refused (docs/identification.md)."""
+
+    SECTION = "road"
+
+    mu: list[float] = param([], "-", "road adhesion coefficient of each section, from its start (like [path] beta)",
+                            gt=0, le=3)
+    mu_from: list[float] = param([], "m", "arc lengths where each mu section starts, from 0, increasing (per lap "
+                                 "on a closed path); with mu", ge=0)
+
+    @property
+    def varies(self) -> bool:
+        """True where the road is given by sections (otherwise vehicle.mu holds everywhere)."""
+        return bool(self.mu)
+
+
+def check_range(name: str, value: Any, meta: dict) -> None:
+    items = value if isinstance(value, list) else [value]
+    for v in items:
+        if "gt" in meta and not v > meta["gt"]:
+            raise ConfigError(f"{name} = {value!r} is not allowed: must be > {meta['gt']}")
+        if "ge" in meta and not v >= meta["ge"]:
+            raise ConfigError(f"{name} = {value!r} is not allowed: must be >= {meta['ge']}")
+        if "lt" in meta and not v < meta["lt"]:
+            raise ConfigError(f"{name} = {value!r} is not allowed: must be < {meta['lt']}")
+        if "le" in meta and not v <= meta["le"]:
+            raise ConfigError(f"{name} = {value!r} is not allowed: must be <= {meta['le']}")
+        if "ne" in meta and v == meta["ne"]:
+            raise ConfigError(f"{name} = {value!r} is not allowed: must be != {meta['ne']}")
+    if "choices" in meta and value not in meta["choices"]:
+        raise ConfigError(f"{name} = {value!r} is not allowed: must be one of {', '.join(meta['choices'])}")
