@@ -58,7 +58,8 @@ class ExciteParams(Params):
     steps: int = param(4, "-", "crab-steer steps per segment (sign alternating)", ge=0, le=50)
     steer_rate: float = param(180.0, "deg/s", "steering rate limit of the commands", gt=0)
     torque_share: float = param(0.5, "-", "each axle's torque within this share of the belief's mu F_z r", gt=0, le=1)
-    pulse_share: float = param(0.3, "-", "torque pulse during each step, share of the belief's mu F_z r", ge=0, le=1)
+    pulse_share: float = param(0.3, "-", "torque pulse after each step (once straight; drive and brake in turn), "
+                               "share of the belief's mu F_z r", ge=0, le=1)
     k_v: float = param(0.5, "1/s", "speed loop gain: axle force (k_v m (v_seg - v)) / 2", ge=0, le=100)
 
     def segment_s(self) -> float:
