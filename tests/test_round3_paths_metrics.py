@@ -318,7 +318,7 @@ def test_a_resumed_sweep_does_not_run_the_journalled_runs(tmp_path, monkeypatch)
     for i in range(3):
         j.add(_row(i))
     j.close()
-    monkeypatch.setattr(sw, "run_one", no_run)
+    monkeypatch.setattr(sw.run, "run_one", no_run)  # the name sweep() maps (driftlab.sweep is a package)
     j = sw.Journal.open(out, {"d": 1}, 3, resume=True, overwrite=False)
     rows, timing = sw.sweep({}, [{}, {}, {}], jobs=1, journal=j)
     assert ran == [] and timing["runs_from_journal"] == 3
