@@ -29,7 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
-         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md")
+         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md",
+         ROOT / "docs" / "vehicles.md", ROOT / "docs" / "identification.md")
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
 
 
@@ -232,6 +233,22 @@ def _signed(x, spec: str = ".3f") -> str:
     return text.lstrip("-") if float(text) == 0.0 else text.replace("-", "−")
 
 
+def block_speed_auto() -> str:
+    """Issue 22's friction-limited speed profile case (benchmarks/speed_profile_runs.py, docs/paths.md)."""
+    d = _load("speed_profile.json")
+    out = ["| controller | plant | result | max\\|e_d\\| [m] | RMS e_d [m] | top speed driven [m/s] | sqrt(mu g R) [m/s] |",
+           "|---|---|---|---|---|---|---|"]
+    for r in d["rows"]:
+        if r["status"] == "refused":
+            out.append(f"| {r['controller']} | {r['plant']} | refused: {r['reason'].split(': ', 1)[1]} | — | — | — | — |")
+            continue
+        res = "ok" if r["status"] == "ok" else stopped(r)
+        out.append(f"| {r['controller']} | {r['plant']} | {res} | {f3(r['max_abs_lateral_error'])} | "
+                   f"{f3(r['rms_lateral_error'])} | {r['v_max_driven']:.2f} | {r['v_limit']:.2f} |")
+    return "\n".join(out) + (f"\n\nThe plan's top speed: {d['v_plan_max']:.3f} m/s on the R {d['radius']:g} m circle "
+                             f"whose file asks {d['v_file']:g} m/s.")
+
+
 def block_sideslip_circle_spiral() -> str:
     """Issue 10's circle30 and spiral cases (benchmarks/sideslip_runs.py --only circle, docs/sideslip-mpc.md)."""
     out = ["| case | controller | status | max abs e_d [m] | RMS e_d [m] | steady e_d [m] | steady β − β_ref [°] | "
@@ -279,6 +296,37 @@ def block_sideslip_exit() -> str:
     return "\n".join(out)
 
 
+def _friction_rows(label: str, part: dict | None) -> list[str]:
+    """Table rows of one case of identification.json (its runs without and with the estimate)."""
+    out = []
+    for name, r in (part or {}).get("runs", {}).items():
+        status = "ok" if r["status"] == "ok" else f"**{r['status']} at {r['stopped_at']:.2f} s**"
+        exc = "—" if "mu_excited_share" not in r else f"{100 * r['mu_excited_share']:.1f} %"
+        err = ("—" if "mu_error_when_excited_mean" not in r else
+               f"{r['mu_error_when_excited_mean']:+.3f} / {r['mu_error_when_excited_max_abs']:.3f}")
+        out.append(f"| {label}: {part['case']} | {name} | {status} over {r['duration']:g} s | "
+                   f"{f3(r['max_abs_lateral_error'])} | {f3(r['rms_lateral_error'])} | {exc} | {err} | {r['seconds']:.0f} |")
+    return out
+
+
+def block_friction() -> str:
+    """Issue 23's road-mu acceptance (benchmarks/identification_runs.py, docs/identification.md)."""
+    data = _load("identification.json")
+    out = ["| case | estimator | status | max abs e_d [m] | RMS e_d [m] | excited share | estimate − truth when excited, "
+           "mean / max abs | wall [s] |", "|---|---|---|---|---|---|---|---|"]
+    for label, part in (("wet patch", "wet"), ("one road", "track")):
+        out += _friction_rows(label, data.get(part))
+    u = data.get("unknown")
+    if u:
+        lost = ", ".join(f"μ {mu:g}: {st}" + ("" if t is None else f" at {t:.1f} s")
+                         for mu, st, t in u["not_completed"]) or "none"
+        out += ["", f"Friction unknown: {u['case']}: **{u['completed']}/{u['draws']} completed "
+                f"({100 * u['completed_share']:.1f} %)**; not completed: {lost}; max abs e_d of the completed runs: "
+                f"median {f3(u['max_abs_lateral_error_median'])} m, largest {f3(u['max_abs_lateral_error_max'])} m. "
+                f"Sweep wall time {u['wall_s']:.0f} s on {u['jobs']} workers ({u['machine']})."]
+    return "\n".join(out)
+
+
 def block_speed() -> str:
     """Whole CLI runs (benchmarks/bench_run.py) and `driftlab bench --reference` (benchmarks/results/*.json)."""
     runs, bench = _load("runs.json")["runs"], _load("bench.json")
@@ -304,6 +352,31 @@ def block_speed() -> str:
     solvers = ", ".join(f"{name} {q[name]['median_us']:.0f} µs" for name in ("daqp", "quadprog", "osqp", "cvxpy")
                         if name in q and "median_us" in q[name])
     out.append(f"| one recorded QP of the paper's controller, by solver | — | {solvers} |")
+    return "\n".join(out)
+
+
+def block_run_figures() -> str:
+    """Issue 21 row 11: a whole run with its figures, this source beside the baseline, with the machine's load
+    (benchmarks/bench_run.py --figures, benchmarks/results/run_figures.json)."""
+    d = _load("run_figures.json")
+    runs = d["runs"]
+    out = [f"Measured {d['date_utc']} UTC: `{d['case']}`, {len(runs['new']['samples'])} runs of each source, "
+           "alternating. Target: ≤ "
+           f"{d['target_s']:g} s on the quiet machine.", "",
+           "| source | wall median (min) | CPU median, process and children | figures | load (1 min) during |",
+           "|---|---|---|---|---|"]
+    names = {"new": "this branch", "baseline": f"baseline {d.get('baseline_src', '')}".strip()}
+    for key in ("baseline", "new"):
+        if key not in runs:
+            continue
+        r = runs[key]
+        loads = [s["load_1min_before"] for s in r["samples"]]
+        out.append(f"| {names[key]} | {r['wall_s_median']:.2f} s ({r['wall_s_min']:.2f} s) | {r['cpu_s_median']:.2f} s "
+                   f"| {r['figures']} | {min(loads):.1f}-{max(loads):.1f} |")
+    quiet = min(s["load_1min_before"] for r in runs.values() for s in r["samples"]) < 1.0
+    verdict = ("meets" if runs["new"]["wall_s_median"] <= d["target_s"] else "misses") if quiet else \
+        "cannot be judged from these walls (the machine was loaded; compare the CPU seconds)"
+    out += ["", f"The target {verdict}."]
     return "\n".join(out)
 
 
@@ -787,14 +860,44 @@ def _fmt(x, spec: str = ".3f") -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
 
 
+def block_vehicles_runs() -> str:
+    """Issue 22's closed-loop acceptance for other cars (benchmarks/vehicles_runs.py -> vehicles.json)."""
+    d = _load("vehicles.json")
+    lines = ["| case | status | RMS e_d [m] | max abs e_d [m] | steady beta - beta_ref [deg] | issue 22's bound | met |",
+             "|---|---|---:|---:|---:|---|---|"]
+    for r in d["runs"]:
+        b = r["bounds"]
+        lines.append(f"| {r['case']} | {r['status']} ({r['duration']:g} s) | {_fmt(r['rms_lateral_error'], '.4f')} | "
+                     f"{_fmt(r['max_abs_lateral_error'], '.3f')} | {_fmt(r['steady_beta_error_deg'], '.3f')} | "
+                     f"RMS <= {b['rms']:g} m, abs <= {b['beta']:g} deg | {'yes' if r['meets'] else 'no'} |")
+    return "\n".join(lines) + "\n\nMeasured by `python benchmarks/vehicles_runs.py`.\n"
+
+
+def block_vehicles_equilibria() -> str:
+    """The P1 car's drift equilibria (benchmarks/vehicles_runs.py -> vehicles.json)."""
+    d = _load("vehicles.json")
+    R, v, beta = d["request"]
+    lines = [f"Requested: R {R:g} m, v {v:g} m/s, beta {beta:g} deg.", "",
+             "| car | where | beta held [deg] | delta_f [deg] | T_r [N m] | rear on its circle | balance error | "
+             "within 1 deg of the request |", "|---|---|---:|---:|---:|---|---:|---|"]
+    for e in d["equilibria"]:
+        circle = _fmt(e.get("util_r"), ".4f") if "util_r" in e else "-"
+        err = f"{e['balance_error']:.1e}" if "balance_error" in e else "-"
+        lines.append(f"| {e['case']} | {e['where']} | {_fmt(e['beta_deg'], '.2f')} | {_fmt(e['delta_f_deg'], '.2f')} | "
+                     f"{_fmt(e['torque_r'], '.0f')} | {circle} | {err} | {'yes' if e['exists'] else 'no: ' + e['reason']} |")
+    return "\n".join(lines) + "\n\nMeasured by `python benchmarks/vehicles_runs.py`.\n"
+
+
 BLOCKS = {
     "circle30": block_circle30,
     "spiral": block_spiral,
     "ablation": block_ablation,
     "validation": block_validation,
     "paths": block_paths,
+    "speed-auto": block_speed_auto,
     "speed": block_speed,
     "speed-compiled": block_speed_compiled,
+    "run-figures": block_run_figures,
     "bench-breakdown": block_bench_breakdown,
     "bench-qp": block_bench_qp,
     "bench-scaling": block_bench_scaling,
@@ -823,6 +926,9 @@ BLOCKS = {
     "mutation-round3": block_mutation_round3,
     "mutation-round3-table": block_mutation_round3_table,
     "sideslip-acceptance": block_sideslip_acceptance,
+    "vehicles-runs": block_vehicles_runs,
+    "vehicles-equilibria": block_vehicles_equilibria,
+    "friction": block_friction,
 }
 
 

@@ -107,9 +107,9 @@ class TireParams(Params):
 
     SECTION = "tire"
 
-    B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force", ne=0)
+    B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force", lt=0)
     C_f: float = param(1.62, "-", "front shape factor; the inverse tire (eq. 15) needs a peak at mu Fz: 1 < C < 2", gt=1, lt=2)
-    B_r: float = param(-11.52, "1/rad", "rear stiffness factor", ne=0)
+    B_r: float = param(-11.52, "1/rad", "rear stiffness factor; negative (ISO sign, as B_f)", lt=0)
     C_r: float = param(1.62, "-", "rear shape factor, 1 < C < 2", gt=1, lt=2)
 
     kind: str = param("mf", "-", "the tyre model: mf (eq. 2, the paper's) | fiala (not in the paper: the Fiala brush tyre "
@@ -217,6 +217,27 @@ class MeasurementParams(Params):
 
 
 @dataclass(frozen=True)
+class RoadParams(Params):
+    """Not in the paper: a road whose adhesion varies along the path (empty: vehicle.mu everywhere, the paper's road).
+
+    Who owns the road's mu: with ``mu`` empty, ``vehicle.mu`` (one mu everywhere, as before); with ``mu`` given,
+    ``[road] mu`` does, and ``vehicle.mu`` is the road's mu at the start (``mu[0]``): the loader sets it so where a
+    file leaves it out, and a config setting both otherwise is refused (docs/identification.md)."""
+
+    SECTION = "road"
+
+    mu: list[float] = param([], "-", "road adhesion coefficient of each section, from its start (like [path] beta)",
+                            gt=0, le=3)
+    mu_from: list[float] = param([], "m", "arc lengths where each mu section starts, from 0, increasing (per lap "
+                                 "on a closed path); with mu", ge=0)
+
+    @property
+    def varies(self) -> bool:
+        """True where the road is given by sections (otherwise vehicle.mu holds everywhere)."""
+        return bool(self.mu)
+
+
+@dataclass(frozen=True)
 class PartConfig:
     """A part chosen by kind from its registry, with the kind's parameters."""
 
@@ -280,8 +301,11 @@ class Config:
     measurement: MeasurementParams = field(default_factory=MeasurementParams)
     estimator: PartConfig = field(default_factory=lambda: _default_part("estimator"))
     """Not in the paper: what sits between the sensor and the controller (default none, a pass-through)."""
+    road: RoadParams = field(default_factory=RoadParams)
+    """Not in the paper: the road's mu along the path (default: vehicle.mu everywhere)."""
 
     def __post_init__(self) -> None:
+        check_road(self.road, self.vehicle)
         if self.mpc.Nc > self.mpc.Np:
             raise ConfigError(f"mpc.Nc = {self.mpc.Nc} must not exceed mpc.Np = {self.mpc.Np}")
         regs = _part_registries()
@@ -291,6 +315,7 @@ class Config:
                 raise ConfigError(f"[{part}] params of kind {kind.name!r} must be a {kind.params.__name__}")
             if kind.check is not None:
                 kind.check(self)
+        check_unread(self)
 
     def replace(self, **sections: Any) -> "Config":
         """A copy with whole sections replaced (each a dataclass of its kind)."""
@@ -308,13 +333,59 @@ class Config:
             c, vehicle=dataclasses.replace(c.vehicle, **veh), tire=dataclasses.replace(c.tire, **tire)))
 
 
+SHARED_TABLES = ("mpc", "allocation")
+"""Tables that several kinds read a part of (the MPC's, the lower layer's): each kind declares what it reads
+(its registration's ``sections``), and a key none of a config's kinds reads may not be set."""
+
+
+def _default(f: dataclasses.Field) -> Any:
+    return f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+
+
+def check_unread(cfg: Config) -> None:
+    """ConfigError (one line) when a key of a :data:`SHARED_TABLES` table differs from its default while none of
+    the config's kinds reads it: it would be ignored, or (a kind holding its own value) silently overridden."""
+    regs = _part_registries()
+    kinds = {part: regs[part][getattr(cfg, part).kind] for part in PARTS}
+    for section in SHARED_TABLES:
+        obj = getattr(cfg, section)
+        for f in fields(obj):
+            dotted, value = f"{section}.{f.name}", getattr(obj, f.name)
+            if value == _default(f) or any(k.reads(dotted) for k in kinds.values()):
+                continue
+            ctrl = kinds["controller"]
+            own = (ctrl.replaces or {}).get(dotted)
+            why = (f"controller kind {ctrl.name!r} reads its own {own} (now {_value_of(cfg, own)!r}): set that instead"
+                   if own else f"controller kind {ctrl.name!r} does not read it")
+            raise ConfigError(f"{dotted} = {value!r} does not apply: {why}")
+
+
+def _value_of(cfg: Config, dotted: str) -> Any:
+    obj, name = _owner(cfg, dotted)
+    return getattr(obj, name)
+
+
+def check_road(road: RoadParams, vehicle: VehicleParams) -> None:
+    """ConfigError unless ``road`` is physical and agrees with ``vehicle.mu`` (its owner rule, :class:`RoadParams`)."""
+    if not road.mu and not road.mu_from:
+        return
+    if len(road.mu) != len(road.mu_from):
+        raise ConfigError(f"road.mu has {len(road.mu)} value(s) and road.mu_from {len(road.mu_from)}: "
+                          f"give one section start (m) for each mu")
+    if road.mu_from[0] != 0.0 or any(b <= a for a, b in zip(road.mu_from, road.mu_from[1:])):
+        raise ConfigError(f"road.mu_from = {road.mu_from}: the sections must start at 0 m and increase")
+    if vehicle.mu != road.mu[0]:
+        raise ConfigError(f"vehicle.mu = {vehicle.mu:g} and road.mu = {road.mu} both set the road's mu: with [road] mu, "
+                          f"vehicle.mu is the mu at the start, road.mu[0] = {road.mu[0]:g} (leave vehicle.mu out)")
+
+
 def _names(cls: type) -> set[str]:
     return {f.name for f in fields(cls)}
 
 
 PLAIN_SECTIONS: dict[str, type] = {
     "vehicle": VehicleParams, "tire": TireParams, "mpc": MPCParams, "allocation": AllocationParams,
-    "scenario": ScenarioParams, "limits": LimitsParams, "measurement": MeasurementParams,
+    "scenario": ScenarioParams, "limits": LimitsParams, "measurement": MeasurementParams, "road": RoadParams,
 }
 """Sections that are one parameter dataclass each (the others are chosen by kind)."""
 SECTION_ORDER = tuple(f.name for f in fields(Config))
@@ -373,8 +444,9 @@ def _check_range(name: str, value: Any, meta: dict) -> None:
         raise ConfigError(f"{name} = {value!r} is not allowed: must be one of {', '.join(meta['choices'])}")
 
 
-def _build_params(section: str, cls: type, values: dict) -> Any:
-    """``cls(**values)`` with every value type-checked and range-checked, errors naming ``section.key``."""
+def _build_params(section: str, cls: type, values: dict, kind: str | None = None) -> Any:
+    """``cls(**values)`` with every value type-checked and range-checked, errors naming ``section.key`` (and, for
+    a part's ``kind``, the other kinds that have a key it lacks)."""
     if not isinstance(values, dict):
         raise ConfigError(f"[{section}] must be a table of keys, got {values!r}")
     hints = get_type_hints(cls)
@@ -383,6 +455,12 @@ def _build_params(section: str, cls: type, values: dict) -> Any:
     for key, value in values.items():
         if key not in known:
             listed = ", ".join(known) or "none"
+            owners = [] if kind is None else [
+                k for k in _part_registries()[section].names()
+                if k != kind and key in {f.name for f in fields(_part_registries()[section][k].params)}]
+            if owners:
+                raise ConfigError(f"{section}.{key} is a key of the {' and '.join(owners)} {section}, not of the "
+                                  f"{kind} {section} (set {section}.kind = \"{owners[0]}\"); the {kind} {section}'s keys: {listed}")
             raise ConfigError(f"unknown key {section}.{key}; known keys: {listed}")
         kwargs[key] = _coerce(f"{section}.{key}", value, hints[key], dict(known[key].metadata))
     return cls(**kwargs)  # the ranges are checked above under the names the user wrote; again in __post_init__
@@ -411,12 +489,12 @@ def config_from_dict(data: dict) -> Config:
         apply_preset(data, data.get("plant", {}).get("kind", DEFAULT_KINDS["plant"]))
     built: dict[str, Any] = {}
     for section, cls in PLAIN_SECTIONS.items():
-        built[section] = _build_params(section, cls, data.get(section, {}))
+        built[section] = _build_params(section, cls, _road_start(data, section))
     for part in ("path", "plant", "estimator"):
         values = dict(data.get(part, {}))
         kind = _kind_of(part, values)
         values.pop("kind", None)
-        built[part] = PartConfig(kind.name, _build_params(part, kind.params, values))
+        built[part] = PartConfig(kind.name, _build_params(part, kind.params, values, kind.name))
     values = dict(data.get("controller", {}))
     kind = _kind_of("controller", values)
     values.pop("kind", None)
@@ -427,8 +505,18 @@ def config_from_dict(data: dict) -> Config:
             raise ConfigError(f"[controller.{table}] must be a table of keys, got {given!r}")
         truth = dataclasses.asdict(built[table])
         belief[table] = _build_params(f"controller.{table}", cls, {**truth, **given})
-    built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values), **belief)
+    built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values, kind.name),
+                                           **belief)
     return Config(**{s: built[s] for s in SECTION_ORDER})
+
+
+def _road_start(data: dict, section: str) -> dict:
+    """The table of ``section``; [vehicle] with ``mu`` taken from ``[road] mu[0]`` where only the road gives it."""
+    table = data.get(section, {})
+    road_mu = data.get("road", {}).get("mu") if isinstance(data.get("road"), dict) else None
+    if section != "vehicle" or "mu" in table or not isinstance(road_mu, list) or not road_mu:
+        return table
+    return {**table, "mu": road_mu[0]}
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:

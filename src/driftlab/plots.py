@@ -252,20 +252,53 @@ def _plot_states(c, geometry, out, title, metrics, cfg):
     plot_states(c, out, title, metrics, cfg)
 
 
+def plot_friction(c: dict, path: Path, title: str = "", mu_road: float | None = None) -> None:
+    """Not in the paper: the online road-mu estimate (estimator kind friction) and its +-2 sd band against the
+    truth (the ``mu_road`` column where the road varies, else ``mu_road``, the config's vehicle.mu), and when
+    an axle was past the excitation gate."""
+    t = c["t"]
+    fig, axes = _figure(2, 1, (8, 5.0), sharex=True)
+    ax, bx = axes[0, 0], axes[1, 0]
+    fig.suptitle(title, fontsize=9)
+    lo, hi = c["mu_est"] - 2.0 * c["mu_sd"], c["mu_est"] + 2.0 * c["mu_sd"]
+    ax.fill_between(t, lo, hi, color="C0", alpha=0.2, lw=0, label="estimate +-2 sd")
+    ax.plot(t, c["mu_est"], "C0", lw=1.2, label="estimate")
+    truth = c.get("mu_road", None if mu_road is None else np.full(len(t), mu_road))
+    if truth is not None:
+        ax.plot(t, truth, "k--", lw=1, label="road (truth)")
+    ax.set_ylabel("mu [-]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    exc = c["mu_excited"]
+    bx.step(t, np.bitwise_and(exc.astype(int), 1), "C1", where="post", lw=1, label="front past the gate")
+    bx.step(t, np.bitwise_and(exc.astype(int), 2) / 2 + 0.02, "C2", where="post", lw=1, label="rear past the gate")
+    bx.set_ylim(-0.1, 1.15)
+    bx.set_yticks((0, 1), ("no", "yes"))
+    bx.set_ylabel("excited")
+    bx.set_xlabel("t [s]")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=7, loc="best")
+    _save(fig, path)
+
+
+def _plot_friction(c, geometry, out, title, metrics, cfg):
+    plot_friction(c, Path(out) / "friction.png", title, None if cfg is None else cfg.vehicle.mu)
+
+
 def _drawer(fn):
     return lambda c, geometry, out, title, metrics, cfg: fn(c, out, title, metrics, cfg)
 
 
 DRAW = {"path.png": _plot_path, "wheels.png": _drawer(plot_wheels), "errors.png": _drawer(plot_errors),
         "forces.png": _drawer(plot_forces), "states.png": _plot_states, "commands.png": _drawer(plot_commands),
-        "utilization.png": _drawer(plot_utilization)}
+        "utilization.png": _drawer(plot_utilization), "friction.png": _plot_friction}
 """Each figure's drawing function f(columns, geometry, out, title, metrics, cfg)."""
 FIGURES = tuple(DRAW)
 """Every figure a run may have (forces: a controller that logs F*_cmd; wheels: a plant with wheels)."""
 COST = {"path.png": 0.40, "wheels.png": 0.25, "errors.png": 0.22, "forces.png": 0.22, "states.png": 0.21,
-        "commands.png": 0.14, "utilization.png": 0.11}
+        "commands.png": 0.14, "utilization.png": 0.11, "friction.png": 0.12}
 """Relative drawing time of each figure (measured, s): how the figure worker splits them in two."""
-NEEDS = {"forces.png": "FXf_cmd", "wheels.png": "kappa_fl"}
+NEEDS = {"forces.png": "FXf_cmd", "wheels.png": "kappa_fl", "friction.png": "mu_est"}
 """The column a figure needs, where not every run has it."""
 
 

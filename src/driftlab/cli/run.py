@@ -85,12 +85,14 @@ def cmd_run(args) -> int:
 def _run(args, workers) -> int:
     from driftlab.paths import build_path
     from driftlab.results import check_out_dir, save_run
+    from driftlab.road import build_road
     from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
 
     if args.duration is not None and not 0 < args.duration < float("inf"):
         raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     cfg = load_from_args(args)
     path = build_path(cfg.path)
+    build_road(cfg, path)  # [road] mu along this path: refused before anything is written where it does not fit
     cfg = resolve_duration(cfg, args.duration, path)
     name = path.name
     out = args.out if args.out is not None else default_out(name, cfg)

@@ -7,11 +7,13 @@ so the drift angle is commanded instead of emerging from the model bias. What di
 from kind ``paper`` (docs/sideslip-mpc.md):
 
 - the error model has the e_beta row and the exact affine term of the linearization
-  (``mpc.affine_term`` forced on), so no model bias is left for the drift to come from;
+  (its own ``affine_term``, on), so no model bias is left for the drift to come from;
 - disturbance compensation with integral action: the raw one-step estimate d_k
-  (``compensation = "direct"``, eq. 17 with gamma = 1), which also integrates the
+  (its own ``compensation = "direct"``, eq. 17 with its own ``gamma = 1``), which also integrates the
   mismatch of the lower layer's per-axle tire belief against the road;
-- anti-windup for saturated steering (``mpc.anti_windup`` forced on by default);
+- anti-windup for saturated steering (its own ``anti_windup``, on);
+- these four keys are its own table's (with its own defaults): [mpc]'s ``compensation``, ``gamma``,
+  ``affine_term`` and ``anti_windup`` are refused for this kind when set, never silently overridden;
 - beta_ref along the path: ``beta_ref`` degrees in a left turn, mirrored in a right one,
   0 where |kappa| < ``kappa_straight``, moved at most ``beta_rate`` deg/s, so
   grip -> drift -> grip and a reversal are commanded as ramps; a path's drift profile (a
@@ -34,8 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from driftlab.config import Config, MPCParams, Params, param
-from driftlab.errors import ConfigError
+from driftlab.config import Config, Params, param
 from driftlab.control import CONTROLLERS
 from driftlab.control.hierarchical import MPC_COLUMNS, HierarchicalController
 from driftlab.control.mpc import HorizonReference
@@ -68,10 +69,19 @@ class SideslipParams(Params):
     beta_lead: float = param(0.0, "s", "beta_ref's target is read at the curvature v_r beta_lead ahead (0: where the "
                              "vehicle is; |beta_ref| / beta_rate centres a reversal's ramp on the curvature switch)", ge=0, le=10)
     preview: bool = param(True, "-", "the horizon sees kappa, beta_ref and omega_r ahead (false: frozen, as the paper)")
-    compensation: str = param("direct", "-", "error compensation (eq. 17-18) with gamma = 1 (integral action): direct, "
-                              "the raw d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
+    compensation: str = param("direct", "-", "error compensation (eq. 17-18; replaces mpc.compensation): direct, the raw "
+                              "d_k; filtered, d_k through the low-pass of mpc.lp_tau (profile 'noisy')",
                               choices=("none", "direct", "filtered"))
-    anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers")
+    gamma: float = param(1.0, "-", "attenuation of the disturbance over the horizon (eq. 18; replaces mpc.gamma): 1, "
+                         "the disturbance accumulates over the whole horizon, or the action is not integral", gt=0, le=1)
+    affine_term: bool = param(True, "-", "the linearization's exact constant term (replaces mpc.affine_term): on, so no "
+                              "model bias is left for the drift to come from")
+    anti_windup: bool = param(True, "-", "on a saturated steering axle feed the MPC the force the tire delivers "
+                              "(replaces mpc.anti_windup)")
+    saturation: str = param("command", "-", "torque of an axle at its steering limit, as the paper controller's "
+                            "controller.saturation: command (eq. 20 as written; what every result of "
+                            "docs/sideslip-mpc.md was measured with) | delivered-lateral | projected",
+                            choices=("command", "delivered-lateral", "projected"))
     tail_feedforward: bool = param(False, "-", "not in the paper: past the control horizon the predicted forces follow "
                                    "the centripetal force of the curvature ahead (rate-bounded as eq. 13) instead of "
                                    "being held at the last free step's (docs/derivations.md eq. 10.3)")
@@ -112,12 +122,8 @@ class SideslipController(HierarchicalController):
 
     def __init__(self, cfg: Config, path: ReferencePath, params: SideslipParams, profile: bool = False):
         self.params = params
-        if cfg.mpc.compensation != MPCParams.compensation and cfg.mpc.compensation != params.compensation:
-            raise ConfigError(f"mpc.compensation = {cfg.mpc.compensation!r} does not apply to sideslip-mpc, which takes "
-                              f"its own controller.compensation (now {params.compensation!r}): set that instead")
-        # gamma = 1: the disturbance accumulates over the whole horizon, or the action is not integral
-        mp = dataclasses.replace(cfg.mpc, affine_term=True, compensation=params.compensation,
-                                 anti_windup=params.anti_windup, gamma=1.0)
+        # its own table holds these (REPLACES): [mpc]'s are refused when set (driftlab.config.check_unread)
+        mp = dataclasses.replace(cfg.mpc, **{key.split(".")[1]: getattr(params, key.split(".")[1]) for key in REPLACES})
         q = (*cfg.mpc.Q, params.beta_weight)
         self.beta_star = math.radians(params.beta_ref)
         self.rate_step = math.radians(params.beta_rate) * cfg.mpc.T  # largest move of beta_ref per step
@@ -125,7 +131,7 @@ class SideslipController(HierarchicalController):
         accel = (yaw_feasible_accel(veh.a, veh.b, veh.Iz, cfg.mpc.dFY_max, cfg.mpc.T) if params.beta_accel_auto
                  else math.radians(params.beta_accel))
         self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
-        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q)
+        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q, saturation=params.saturation)
         if params.allocation_midstep:  # the command is held over [t, t + T]: eq. 3 aimed at its middle
             self._half_step = 0.5 * self.T
         Np = self.mp.Np
@@ -149,8 +155,30 @@ class SideslipController(HierarchicalController):
         # for at each step was measured worse on the figure-8 (docs/sideslip-mpc.md)
         self._horizon = HorizonReference(kappa_h, self._ref_omega, beta_h[:-1], u_tail) if self.preview else None
 
+    MU_GRID = 0.05
+    """Not in the paper: the online mu is rounded down to this grid for the drift check (:meth:`drift_cap`)."""
+
+    def drift_cap(self, kappa: float, v_r: float, beta_star: float) -> float:
+        """Not in the paper: the largest |beta*| (rad) up to |``beta_star``| whose drift has an equilibrium in the
+        controller's model at its online mu (rounded down to MU_GRID), on the curvature ``kappa`` (1/m) at ``v_r``
+        (m/s); inf where no check is asked for (``check_equilibrium`` off, a mu not below the belief's, that the
+        check before the run passed, a straight, grip). Results are kept per (mu, R, v, beta*)."""
+        if (not self.params.check_equilibrium or self.mu >= self.vehicle.mu or beta_star == 0.0
+                or abs(kappa) < self.params.kappa_straight):
+            return math.inf
+        mu = max(math.floor(self.mu / self.MU_GRID + 1e-9) * self.MU_GRID, self.MU_GRID)
+        target = self.target(kappa, beta_star)
+        key = (round(mu, 4), round(1.0 / kappa, 1), round(v_r, 1), round(target, 4))
+        if key not in self._caps:
+            from driftlab.experiments.equilibrium import largest_drift
+
+            cfg = self.cfg.with_belief(mu=key[0])
+            self._caps[key] = abs(math.radians(largest_drift(cfg, key[1], key[2], math.degrees(target))))
+        return self._caps[key]
+
     def reset(self) -> None:
         super().reset()
+        self._caps: dict[tuple, float] = {}
         self.beta_ref = 0.0  # the run starts in grip: beta_ref ramps in from 0
         self.beta_ref_rate = 0.0
         self._started = False
@@ -179,10 +207,14 @@ class SideslipController(HierarchicalController):
         kappa_target = kappa if lead == 0.0 else reference.kappa_ahead(ref.s + v_r * lead, v_r, n)
         if self._profiled:  # the drift profile at the targets' arc lengths (those kappa_target was read at)
             self._beta_star_h = reference.drift_ahead(ref.s + v_r * lead, v_r, n)
+        star = self._beta_star_h
+        cap = self.drift_cap(k_now, v_r, float(star[0]))
+        if cap < abs(float(star[0])):  # an online mu under which the drift asked for has no equilibrium
+            star = np.clip(star, -cap, cap)
         x = np.empty(len(self.error_names))
         # e_phi (eq. 4) and eq. 9 are computed again inside the kernel, with beta_ref's rate taken out
         self.beta_ref, self.beta_ref_rate = sideslip_references(
-            self._ref_ws, x, kappa, kappa_target, self._beta_star_h, self.beta_ref, self.beta_ref_rate, self._started,
+            self._ref_ws, x, kappa, kappa_target, star, self.beta_ref, self.beta_ref_rate, self._started,
             k_now, ref.psi_r, ref.kappa_r, v_r, ref.e_d, meas.psi, meas.v, meas.omega, meas.beta)
         self._started = True
         return x, float(self._ref_omega[0]), self._horizon
@@ -364,7 +396,12 @@ SIDESLIP_COLUMNS = (
 """The columns sideslip-mpc writes beyond (or, omega_r, other than) the paper controller's."""
 
 
+REPLACES = {f"mpc.{k}": f"controller.{k}" for k in ("compensation", "gamma", "affine_term", "anti_windup")}
+"""The keys of [mpc] whose value sideslip-mpc holds in its own table, with its own defaults."""
+
+
 @CONTROLLERS.register("sideslip-mpc", SideslipParams, profiles=PROFILES, capabilities=("drift-profile",),
+                      replaces=REPLACES,
                       columns=(*(c for c in (*REFERENCE_COLUMNS, *MPC_COLUMNS) if c.name != "omega_r"),
                                *SIDESLIP_COLUMNS),
                       sections=("mpc", "allocation", "scenario"),

@@ -166,6 +166,22 @@ def refuse_without_equilibrium(cfg: Config, params, path) -> None:
                               f"in the controller's model ({eq['reason']}); controller.check_equilibrium=false runs anyway")
 
 
+BETA_STEP_DEG = 2.5
+"""Step (deg) by which :func:`largest_drift` lowers a sideslip that has no equilibrium."""
+
+
+def largest_drift(cfg: Config, radius: float, speed: float, beta_deg: float) -> float:
+    """Not in the paper: the sideslip (deg, the sign of ``beta_deg``) nearest ``beta_deg`` in steps of BETA_STEP_DEG
+    toward 0 whose drift on ``radius`` (m, > 0 left) at ``speed`` (m/s) has an equilibrium in the controller's model
+    (:func:`equilibrium`); 0 (grip) where none has."""
+    b = abs(beta_deg)
+    while b > 0.0:
+        if equilibrium(cfg, radius, speed, math.copysign(b, beta_deg))["exists"]:
+            return math.copysign(b, beta_deg)
+        b -= BETA_STEP_DEG
+    return 0.0
+
+
 def equilibrium_map(cfg: Config, radii, speeds, betas_deg=None) -> dict:
     """Which sideslips the controller's model can hold, over a grid of radius and speed.
 
@@ -192,22 +208,30 @@ def equilibrium_map(cfg: Config, radii, speeds, betas_deg=None) -> dict:
 
 
 def plot_equilibrium_map(emap: dict, out_path=None):
-    """Figure: the band of sideslip held against radius, its two ends per speed (no point: none held). Returns the figure."""
+    """Figure: one panel per speed, the band of sideslip the controller's model holds against radius (shaded
+    between its two ends; a radius with none held is marked). Returns the figure."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
-    for j, v in enumerate(emap["speeds"]):
-        line, = ax.plot(emap["radii"], emap["beta_min_deg"][:, j], "o-", ms=3, label=f"v = {v:g} m/s: most negative beta")
-        ax.plot(emap["radii"], emap["beta_max_deg"][:, j], "s--", ms=3, color=line.get_color(), lw=0.8,
-                label=f"v = {v:g} m/s: least negative beta")
-    ax.set_xlabel("radius R [m]")
-    ax.set_ylabel("sideslip held [deg]")
-    ax.set_title("Drift equilibria of the controller's model (left turns)")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(alpha=0.3)
+    speeds, radii = emap["speeds"], emap["radii"]
+    fig, axes = plt.subplots(1, len(speeds), figsize=(2.6 * len(speeds) + 0.8, 4.2), sharey=True, squeeze=False)
+    for j, (ax, v) in enumerate(zip(axes[0], speeds)):
+        lo, hi = emap["beta_min_deg"][:, j], emap["beta_max_deg"][:, j]
+        ax.fill_between(radii, lo, hi, color=f"C{j}", alpha=0.3, lw=0, label="held")
+        ax.plot(radii, lo, "o-", ms=3, color=f"C{j}", label="most negative beta held")
+        ax.plot(radii, hi, "s--", ms=3, color=f"C{j}", lw=0.8, label="least negative beta held")
+        none = np.isnan(lo)
+        if none.any():
+            ax.plot(radii[none], np.zeros(none.sum()), "kx", ms=7, label="none held")
+        ax.set_title(f"v = {v:g} m/s", fontsize=10)
+        ax.set_xlabel("radius R [m]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("sideslip beta held [deg]")
+    axes[0, 0].legend(fontsize=7, loc="center right")
+    fig.suptitle("Steady drifts of the controller's model (left turns; right turns mirror): "
+                 "every beta in the shaded band has an equilibrium", fontsize=10)
     fig.tight_layout()
     if out_path is not None:
         fig.savefig(out_path, dpi=120)

@@ -21,6 +21,7 @@ from driftlab.errors import ConfigError
 from driftlab.kernels import jit
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.plants import PLANTS
+from driftlab.road import ROAD_COLUMN
 from driftlab.signals import ActuatorCommand, AxleForces, Measurement
 from driftlab.tires.axle import axle_force
 
@@ -78,6 +79,10 @@ class NominalPlant:
 
     def measure(self) -> Measurement:
         return Measurement(*self.state)
+
+    def set_road_mu(self, mu: float) -> None:
+        """The road's mu under the car from now on (a road whose mu varies, :mod:`driftlab.road`; not in the paper)."""
+        self._P[P_MU] = mu
 
     def axle_forces(self) -> AxleForces:
         _, _, _, beta, omega, v = self.state
@@ -139,7 +144,7 @@ def nominal_rk4(x: float, y: float, psi: float, beta: float, omega: float, v: fl
     return x, y, psi, beta, omega, v
 
 
-@PLANTS.register("nominal", NominalPlantParams, check=_check_nominal, sections=("vehicle", "tire"),
+@PLANTS.register("nominal", NominalPlantParams, check=_check_nominal, sections=("vehicle", "tire"), columns=(ROAD_COLUMN,),
                  doc="the controller's own 3-DoF model (eq. 1-3) with the true [vehicle] and [tire], integrated by RK4")
 def build_nominal(cfg, params: NominalPlantParams) -> NominalPlant:
     return NominalPlant(cfg.vehicle, cfg.tire, params)
