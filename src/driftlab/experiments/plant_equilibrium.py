@@ -49,12 +49,9 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
     (``beta_deg`` is then the sideslip solved for)."""
     from scipy.optimize import least_squares
 
-    from driftlab.plants.double_track import (P_FR, P_KD, P_M, P_MU, P_R, P_TMAX, P_VEPS, DoubleTrackParams,
-                                              DoubleTrackPlant, _loads)
+    from driftlab.plants.double_track import P_FR, P_KD, P_M, P_MU, P_R, P_TMAX, P_VEPS, _loads
 
-    params = cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams) else DoubleTrackParams()
-    plant = DoubleTrackPlant(cfg.vehicle, params, section=cfg.tire)  # the truth, not the belief
-    P, geom, tire = plant.model_params, plant.wheel_geometry, plant.wheel_tire
+    P, geom, tire = _truth_model(cfg)
     m, r, kd, fr, veps, Tmax = P[P_M], P[P_R], P[P_KD], P[P_FR], P[P_VEPS], P[P_TMAX]
     dt = drivetrain_of(cfg.vehicle)
     om = speed / radius
@@ -123,6 +120,15 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
         if best is None or key < best[0]:
             best = (key, cand)
     return _verdict(best[1], radius, speed, om, dt.name, beta_deg)
+
+
+def _truth_model(cfg: Config) -> tuple:
+    """(model parameters, wheel geometry, wheel tyre) of the double-track plant of ``cfg``: the truth, not the belief."""
+    from driftlab.plants.double_track import DoubleTrackParams, DoubleTrackPlant
+
+    params = cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams) else DoubleTrackParams()
+    plant = DoubleTrackPlant(cfg.vehicle, params, section=cfg.tire)
+    return plant.model_params, plant.wheel_geometry, plant.wheel_tire
 
 
 def _verdict(out: dict, radius: float, speed: float, om: float, drivetrain: str, beta_deg: float) -> dict:
