@@ -35,7 +35,7 @@ def modules_of(*names: str) -> tuple[str, ...]:
     return tuple(out)
 
 
-GENERIC = modules_of("sim", "sweep", "parallel", "results", "gym", "fmu")
+GENERIC = modules_of("sim", "sweep", "parallel", "results", "gym", "gym_vector", "plants/batch", "fmu")
 """The generic layers (issue 20's acceptance list), as modules or packages: a module split into a package stays checked."""
 NAMING_NO_KIND = (*GENERIC, *modules_of("cli/run", "cli/export_fmu", "cli/common", "experiments/reproduce"))
 """Modules that must not compare with a kind's name (the generic layers, and the places issue 20 found doing it)."""

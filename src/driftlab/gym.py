@@ -37,8 +37,8 @@ except ModuleNotFoundError as exc:
 from driftlab.config import Config, load_config, with_parts
 from driftlab.control import build_controller, lower_layer
 from driftlab.control.reference import KAPPA_STRAIGHT, Reference
+from driftlab.envcore import action_scale, measured_errors, observation, reward_params, sideslip_target, step_reward
 from driftlab.estimators import ESTIMATORS
-from driftlab.models.tracking import wrap_angle
 from driftlab.paths import PRESETS, build_path, table_for
 from driftlab.plants import build_plant
 from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
@@ -229,16 +229,10 @@ class DriftEnv(gymnasium.Env):
         self.reward_weights = _merge("reward_weights", DEFAULT_REWARD_WEIGHTS, reward_weights)
         self.reward_scales = _merge("reward_scales", DEFAULT_REWARD_SCALES, reward_scales, positive=True)
         self.termination_penalty = float(termination_penalty)
-        belief = self.cfg.controller.vehicle
-        if action_mode == "forces":
-            self.action_names = FORCE_ACTION_NAMES
-            scale = (belief.mu * belief.Fz_f, belief.mu * belief.Fz_r, belief.mu * belief.Fz_f, belief.mu * belief.Fz_r)
-        else:
-            self.action_names = ACTUATOR_ACTION_NAMES
-            tl = torque_limit or (belief.mu * belief.Fz_f * belief.r, belief.mu * belief.Fz_r * belief.r)
-            dm = math.radians(self.cfg.mpc.delta_max)
-            scale = (dm, dm, float(tl[0]), float(tl[1]))
-        self.action_scale = np.array(scale)
+        self.reward_vector = reward_params(self.reward_weights, self.reward_scales)
+        """The reward's parameters as :func:`driftlab.envcore.step_reward` takes them."""
+        self.action_names = FORCE_ACTION_NAMES if action_mode == "forces" else ACTUATOR_ACTION_NAMES
+        self.action_scale = action_scale(self.cfg, action_mode, torque_limit)
         """Physical value at action 1, per action entry: N (forces), rad and N m (actuators)."""
         self.obs_names = ("e_d", "e_phi", "e_v", "beta", "omega", "v",
                           *(f"kappa_{d:g}m" for d in self.preview), *(f"last_{n}" for n in self.action_names))
@@ -275,7 +269,7 @@ class DriftEnv(gymnasium.Env):
         truth = self.loop.reset(sensor_seed)
         self._s_meas = 0.0
         self._last_action = np.zeros(4)
-        self._meas, self._meas_errors = truth, (0.0, 0.0, 0.0, 0.0)
+        self._meas, self._meas_errors = truth, np.zeros(4)
         self._done = False
         obs, status, _ = self._observe(truth)
         return obs, {"status": status, "measurement": self._meas, **{f"drawn_{k}": v for k, v in self.drawn.items()}}
@@ -306,25 +300,14 @@ class DriftEnv(gymnasium.Env):
     # ------------------------------------------------------------------ pieces
     def reward(self, err: dict[str, float], action: np.ndarray, prev_action: np.ndarray) -> float:
         """The per-step reward (see the class doc) from the true errors ``err`` (e_d, beta, e_v, kappa_r, beta_target)."""
-        w, s = self.reward_weights, self.reward_scales
-        if not all(math.isfinite(v) for v in err.values()):
-            return 0.0
-        r = (w["e_d"] * math.exp(-(err["e_d"] / s["e_d"]) ** 2)
-             + w["beta"] * math.exp(-((err["beta"] - err["beta_target"]) / s["beta"]) ** 2)
-             + w["e_v"] * math.exp(-(err["e_v"] / s["e_v"]) ** 2))
-        if w["action_rate"]:
-            r -= w["action_rate"] * float(np.sum((action - prev_action) ** 2)) / 4.0
-        return float(r)
+        return float(step_reward(err["e_d"], err["beta"], err["e_v"], err["kappa_r"], err["beta_target"], action,
+                                 prev_action, self.reward_vector))
 
     def beta_target(self, s: float, kappa: float) -> float:
         """The reward's sideslip target at arc length ``s`` (m) and curvature ``kappa`` (1/m), rad: 0 on a straight
         (|kappa| below sideslip-mpc's default ``kappa_straight``, as that controller asks)."""
-        if abs(kappa) < STRAIGHT_KAPPA:
-            return 0.0
-        star = self.path.beta_star(s)
-        if star is None:
-            return -math.copysign(self.beta_ref, kappa)
-        return star if kappa > 0.0 else -star
+        star = self.path.beta_star(s) if abs(kappa) >= STRAIGHT_KAPPA else None
+        return sideslip_target(kappa, 0.0 if star is None else star, star is not None, self.beta_ref, STRAIGHT_KAPPA)
 
     def _v_ref(self, s: float) -> float:
         return self._reference.speed(s)  # the reference every controller reads: a speed profile wins over v_ref
@@ -342,20 +325,14 @@ class DriftEnv(gymnasium.Env):
         if status == "diverged":  # nothing finite to observe: the last observation again
             return self._obs_vector(self._meas_errors), status, truth_err
         meas = self._sensor.take(truth)
-        proj = self.path.project(meas.x, meas.y, self._s_meas)
-        self._s_meas = proj.s
-        e_phi = wrap_angle(meas.psi + meas.beta - proj.psi_r)  # eq. 4
         self._meas = meas
-        self._meas_errors = (proj.e_d, e_phi, meas.v - self._v_ref(proj.s), proj.s)
+        self._meas_errors = measured_errors(self.path, meas, self._s_meas, self.cfg.scenario.v_ref)
+        self._s_meas = float(self._meas_errors[3])
         return self._obs_vector(self._meas_errors), status, truth_err
 
-    def _obs_vector(self, errors: tuple[float, float, float, float]) -> np.ndarray:
-        e_d, e_phi, e_v, s = errors
-        m = self._meas
-        kappa = [self.path.point(s + d).kappa_r for d in self.preview]
-        obs = np.array([e_d, e_phi, e_v, m.beta, m.omega, m.v, *kappa, *self._last_action], dtype=np.float64)
-        obs = np.nan_to_num(obs, nan=0.0, posinf=0.0, neginf=0.0)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+    def _obs_vector(self, errors: np.ndarray) -> np.ndarray:
+        return observation(self.path, errors, self._meas, self.preview, self._last_action, self.observation_space.low,
+                           self.observation_space.high)
 
     def _check_action(self, action) -> np.ndarray:
         try:
@@ -474,7 +451,8 @@ def _register() -> None:
             continue
         preset = env_id.removeprefix("driftlab/Drift-").removesuffix("-v0")
         kwargs: dict[str, Any] = {} if env_id == "driftlab/Drift-v0" else {"path": preset}
-        gymnasium.register(env_id, entry_point="driftlab.gym:DriftEnv", kwargs=kwargs, disable_env_checker=False)
+        gymnasium.register(env_id, entry_point="driftlab.gym:DriftEnv", kwargs=kwargs, disable_env_checker=False,
+                           vector_entry_point="driftlab.gym_vector:DriftVectorEnv")
 
 
 _register()

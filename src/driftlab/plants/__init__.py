@@ -29,4 +29,6 @@ def build_plant(cfg, path=None) -> Plant:
     return plant if drivetrain.full else DrivetrainPlant(plant, drivetrain)
 
 
-__all__ = ["PLANTS", "Plant", "build_plant"]
+from driftlab.plants.batch import BatchPlant, drivetrain_mask  # noqa: E402 - N cars of any kind with a batch kernel
+
+__all__ = ["PLANTS", "BatchPlant", "Plant", "build_plant", "drivetrain_mask"]
