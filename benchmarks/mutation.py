@@ -82,8 +82,8 @@ MUTANTS = (
       "e_phi = wrap_angle(meas.psi - meas.beta - proj.psi_r)", "eq. 4: course angle with -beta"),
     M("ctrl-ev", "control/hierarchical.py", "x = np.array((ref.e_d, ref.e_phi, meas.v - v_r, meas.omega - omega_r))",
       "x = np.array((ref.e_d, ref.e_phi, v_r - meas.v, meas.omega - omega_r))", "speed error sign"),
-    M("ctrl-rear-tire", "control/allocation.py", "= tire.axle_tire(False), tire.axle_tire(True)\n", "= tire.axle_tire(False), tire.axle_tire(False)\n",
-      "rear axle allocated with the front tire"),
+    M("ctrl-rear-tire", "control/allocation.py", "= tire.axle_tire(False), tire.axle_tire(True)\n",
+      "= tire.axle_tire(False), tire.axle_tire(False)\n", "rear axle allocated with the front tire"),
     # --- MPC
     M("mpc-octagon", "control/mpc.py", "fac = math.cos(math.pi / 8.0) if", "fac = math.cos(math.pi / 4.0) if",
       "inscribed octagon factor cos(pi/8) -> cos(pi/4)"),
@@ -139,9 +139,9 @@ MUTANTS = (
     M("tir-default-scale", "tires/tir.py", "values[f.name] = tir.number(f.name, f.default)", "values[f.name] = tir.number(f.name, 0.0)",
       "missing coefficients default to 0 (scaling factors too)"),
     # --- double-track plant
-    M("dt-slip", "plants/double_track.py", "            slipv = wi * r - u\n", "            slipv = u - wi * r\n",
+    M("dt-slip", "plants/double_track.py", "        slipv = wi * r - u\n", "        slipv = u - wi * r\n",
       "slip velocity sign in the integrator"),
-    M("dt-body", "plants/double_track.py", "fyb = sd * fx + cd * fy\n            sFx", "fyb = -sd * fx + cd * fy\n            sFx",
+    M("dt-body", "plants/double_track.py", "fyb = sd * fx + cd * fy\n        sFx", "fyb = -sd * fx + cd * fy\n        sFx",
       "wheel-to-body rotation sign in the integrator"),
     M("dt-moment", "plants/double_track.py", "Mz += xi * fyb - yi * fxb", "Mz += xi * fyb + yi * fxb", "yaw moment of F_x sign"),
     M("dt-drag", "plants/double_track.py", "axp = (sFx - kd * v * vx) * inv_m", "axp = (sFx - kd * vx) * inv_m",
@@ -163,7 +163,7 @@ MUTANTS = (
     M("sim-rms", "sim.py", "float(np.sqrt(np.mean(e_d ** 2)))", "float(np.mean(np.abs(e_d)))", "RMS replaced by the mean |e_d|"),
     M("sim-onset", "sim.py", "onset = float(t[not_opp[-1] + 1]) if", "onset = float(t[not_opp[-1]]) if",
       "drift onset one sample early"),
-    M("sim-held", "sim.py", "if abs(e_d) > lim.e_d_max:", "if abs(e_d) > 10 * lim.e_d_max:", "off-path limit ignored"),
+    M("sim-held", "sim.py", "if abs(e_d) > e_d_max:", "if abs(e_d) > 10 * e_d_max:", "off-path limit ignored"),
     # --- batch B: written after the tests above, to measure them on bugs they were not written for
     M("b-nr-step", "control/allocation.py", "delta_new = delta - L / dL", "delta_new = delta + L / dL",
       "Newton step with the wrong sign", "B"),
@@ -225,8 +225,8 @@ ROUND3 = (
       "e_beta against the next step's beta_ref (off by one in the horizon)", RI),
     M("r3-demand-loosest", "experiments/equilibrium.py", "if key not in worst or k > worst[key][0]:",
       "if key not in worst or k < worst[key][0]:", "drift demand checked at the loosest curvature", RI),
-    M("r3-gym-ephi", "gym.py", "e_phi = wrap_angle(meas.psi + meas.beta - proj.psi_r)  # eq. 4",
-      "e_phi = wrap_angle(meas.psi - proj.psi_r)  # eq. 4", "gym observation's e_phi without the sideslip of eq. 4", RI),
+    M("r3-gym-ephi", "envcore.py", "out[E_EPHI] = wrap_angle(meas[2] + meas[3] - proj[2])  # eq. 4",
+      "out[E_EPHI] = wrap_angle(meas[2] - proj[2])  # eq. 4", "gym observation's e_phi without the sideslip of eq. 4", RI),
     M("r3-cache-vr", "kernels/qp.py", "hit = key[K_VALID] != 0.0 and key[K_V_R] == v_r", "hit = key[K_VALID] != 0.0",
       "MPC kernel's model cache ignores a change of v_r", RI),
     M("r3-ekf-dvdbeta", "estimators.py", "D[2, 3] = (-FX * sb + FY * cb) / m", "D[2, 3] = (FX * sb + FY * cb) / m",
@@ -316,10 +316,10 @@ ROUND3 = (
     M("r3-sec-mid", "paths/metrics.py", "mid = 0.5 * (a + b) if i < len(runs) - 1 else b", "mid = a if i < len(runs) - 1 else b",
       "a short straight given to the next section instead of split at its middle", R),
     # --- gym
-    M("r3-gym-ev", "gym.py", "meas.v - self._v_ref(proj.s), proj.s)", "self._v_ref(proj.s) - meas.v, proj.s)",
+    M("r3-gym-ev", "envcore.py", "out[E_EV] = meas[5] - v_ref", "out[E_EV] = v_ref - meas[5]",
       "observed speed error's sign", R),
-    M("r3-gym-preview", "gym.py", "kappa = [self.path.point(s + d).kappa_r for d in self.preview]",
-      "kappa = [self.path.point(d).kappa_r for d in self.preview]", "observed curvature preview from the path's start", R),
+    M("r3-gym-preview", "envcore.py", "kappa = np.array([path.point(float(err[E_S]) + d).kappa_r for d in preview])",
+      "kappa = np.array([path.point(d).kappa_r for d in preview])", "observed curvature preview from the path's start", R),
     # --- sweep journal
     M("r3-journal-lost", "sweep/journal.py", 'if row.get("status") == "lost" or self.failed is not None:', "if self.failed is not None:",
       "lost rows journalled (a resumed sweep would not run them again)", R),
@@ -361,7 +361,7 @@ ROUND3_HELDOUT = (
       "return self.kappa_table(np.minimum(at, self.length))", "closed spline's preview clamped at the lap's end", H),
     M("h3-beta-grip-flip", "sim.py", "nonzero = np.nonzero(sign)[0]", "nonzero = np.arange(len(sign))",
       "a reversal counted at every pass through grip", H),
-    M("h3-gym-s-guess", "gym.py", "        self._s_meas = proj.s\n", "        self._s_meas = self._s_meas\n",
+    M("h3-gym-s-guess", "gym.py", "self._s_meas = float(self._meas_errors[3])", "self._s_meas = 0.0",
       "gym projects from the start every step (s guess not kept)", H),
     M("h3-journal-range", "sweep/journal.py", "if any(not 0 <= i < runs for i in done):", "if any(not 0 <= i <= runs for i in done):",
       "a journal holding run N of an N-run sweep accepted", H),
@@ -370,7 +370,39 @@ ROUND3_HELDOUT = (
     M("h3-dt-vsx-sign", "plants/double_track.py", "out.append((u - s[IW + i] * r, w))", "out.append((s[IW + i] * r - u, w))",
       "slip velocity's longitudinal sign", H),
 )
-MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT
+H2 = "round3-heldout2"
+ROUND3_HELDOUT2 = (
+    # written after the tests for the held-out survivors, none written for them: a second measure
+    M("h4-accel-step", "control/sideslip.py", "self.accel_step = accel * cfg.mpc.T  # largest", "self.accel_step = accel  # largest",
+      "beta_accel applied per step instead of per second", H2),
+    M("h4-ramp-ahead-lag", "control/sideslip.py", "ramp_target(kappa[j], beta_star[j], kappa_straight)",
+      "ramp_target(kappa[j - 1], beta_star[j - 1], kappa_straight)", "beta_ref ahead aims at the previous step's target", H2),
+    M("h4-tail-course", "control/sideslip.py", "course[j] = omega_h[j] + (beta_h[j + 1] - beta_h[j]) / T",
+      "course[j] = omega_h[j] - (beta_h[j + 1] - beta_h[j]) / T", "tail feed-forward's course rate: sign of beta_ref's rate", H2),
+    M("h4-oct-upper", "kernels/qp.py", "bupper[n + r] = oct_radius[r] - s", "bupper[n + r] = oct_radius[r] + s",
+      "octagon row's upper bound: sign of n . u_prev", H2),
+    M("h4-omega-move", "kernels/qp.py", "c_seq[j, E_OMEGA] -= omega_seq[j + 1] - omega_seq[j]",
+      "c_seq[j, E_OMEGA] += omega_seq[j + 1] - omega_seq[j]", "preview: omega_r's move on e_omega with the wrong sign", H2),
+    M("h4-ekf-dpsi", "estimators.py", "    F[2, 4] += T\n", "    F[2, 4] += 0.5 * T\n", "EKF Jacobian dpsi/domega halved", H2),
+    M("h4-ekf-q-state", "estimators.py", "P[st, st] += q * T ** 4 / 4.0", "P[st, st] += q * T ** 4 / 2.0",
+      "white-jerk process noise: state term T^4/2", H2),
+    M("h4-eq-oct", "experiments/equilibrium.py", "for t in OCTAGON_ANGLES) / (cap * fac)", "for t in OCTAGON_ANGLES) / cap",
+      "equilibrium's octagon utilization without the inscribed factor", H2),
+    M("h4-profile-open", "paths/base.py", "return np.interp(at, self.s, self.values)", "return np.interp(at, self.s, self.values[::-1])",
+      "open path's linear profile reversed", H2),
+    M("h4-wp-v-open", "paths/waypoints.py", "return float(np.interp(s, self.waypoint_s, self._v))",
+      "return float(np.interp(s, self.waypoint_s, self._v, period=self.length))", "open path's speed wrapped like a lap", H2),
+    M("h4-steady-window", "sim.py", "float(min(STEADY_WINDOW, t[-1] + T - t[0]))", "float(min(STEADY_WINDOW, t[-1] - t[0]))",
+      "steady window reported one sample short", H2),
+    M("h4-section-tend", "paths/metrics.py", '"t_end": float(t[rows][-1]) + dt, **_errors(e[rows])',
+      '"t_end": float(t[rows][-1]), **_errors(e[rows])', "a section's end time at its last row, not after it", H2),
+    M("h4-gym-low", "gym.py", "low[5] = 0.0", "low[4] = 0.0", "observation's lower bound 0 on omega instead of v", H2),
+    M("h4-journal-overwrite", "sweep/journal.py", "if overwrite and not resume and cls.is_journal(path):",
+      "if overwrite and cls.is_journal(path):", "--resume --overwrite drops the journal", H2),
+    M("h4-pfric-swap", "plants/double_track.py", 'frictional_power(w["Fx"][i], w["Fy"][i], vsx, vsy)',
+      'frictional_power(w["Fx"][i], w["Fy"][i], vsy, vsx)', "frictional power column with the slip velocities swapped", H2),
+)
+MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT + ROUND3_HELDOUT2
 
 
 def _commit() -> str | None:
@@ -480,7 +512,7 @@ def merge(paths: list[str], out: str) -> int:
     results.sort(key=lambda r: order.get(r["id"], len(order)))
     merged = {**summarize(results), "mutants": results, "test_files": sorted(files), "runs": runs,
               "python": sys.version.split()[0], "date_utc": max(r["date_utc"] for r in runs),
-              "commit": runs[-1]["commit"]}
+              "commit": runs[-1]["commit"], "reference_route": all(r.get("reference_route") for r in runs)}
     Path(out).write_text(json.dumps(merged, indent=1) + "\n")
     print(f"score {merged['caught']}/{merged['judged']} merged from {len(paths)} runs -> {out}")
     return 0
