@@ -18,7 +18,7 @@ $(BASE): $(BIN)/python pyproject.toml
 	touch $(BASE)
 
 $(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/pip install -q -e '.[test,compare,dask,anim,gym,fmu]'
+	$(BIN)/pip install -q -e '.[test,compare,dask,anim,gym,fmu,ros]'
 	touch $(STAMP) $(BASE)
 
 venv: $(STAMP)
