@@ -19,6 +19,7 @@ def run_dir(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_gif_has_expected_frames(run_dir, tmp_path):
     from PIL import Image
 

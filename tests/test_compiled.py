@@ -140,6 +140,7 @@ def test_compiled_and_reference_routes_drive_the_same_circle30(trajectories, pla
 NOTICE = "from driftlab.models.bicycle import body_rates; body_rates(0.1, 0.2, 10.0, 1.0, 2.0, 3.0, 4.0, 1500.0, 2500.0, 1.2, 1.4)"
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_a_cold_cache_prints_the_compile_notice_once_then_the_cache_is_used(tmp_path):
     env = {"NUMBA_CACHE_DIR": str(tmp_path)}
     first = _run_in_subprocess(NOTICE, env)

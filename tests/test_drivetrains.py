@@ -231,6 +231,7 @@ def test_compare_configurations_bad_mu_is_one_line():
         args.func(args)
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_compare_configurations_writes_table_json_and_figure(tmp_path):
     import json
 
@@ -245,6 +246,7 @@ def test_compare_configurations_writes_table_json_and_figure(tmp_path):
     assert (tmp_path / "drivetrains.png").stat().st_size > 0
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_compare_configurations_keeps_the_folder_rules(tmp_path):
     """A comparison is replaced only with --overwrite, and never over a folder of other files."""
     from driftlab.errors import DriftlabInputError

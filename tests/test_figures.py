@@ -30,6 +30,7 @@ def _args(r):
     return (r.columns, path_table(r.path, float(r["s_true"][-1])), run_title(r.metrics, r.config))
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 @needs_fork
 def test_the_worker_draws_the_same_figures_as_in_process(tmp_path, dt_run):
     c, geometry, title = _args(dt_run)

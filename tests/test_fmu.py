@@ -300,6 +300,7 @@ print(len(rows))
 """
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_fmus_exit_clean_in_fresh_interpreters(fmus, tmp_path):
     """Issue 21 row 1: a plain fmpy host, one fresh interpreter per run, ended with exit status 0 and all its rows.
 
@@ -394,6 +395,7 @@ def test_every_real_variable_has_a_defined_unit(fmus):
     assert deg and all(math.isclose(b.factor, math.pi / 180) and b.rad == 1 for b in deg)
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_example_refuses_an_fmu_in_the_way_with_one_line(tmp_path):
     """Issue 21 row 3: examples/fmu_cosim.py with an FMU already in --out: exit 2 and one line (was exit 1)."""
     import subprocess

@@ -137,6 +137,7 @@ def fake_server(reply: bytes | None):
     (b"HTTP/1.0 400 Bad request\r\n\r\n", "not Dask's protocol"),
     (b"", "closed the connection"),
 ], ids=["silent", "garbage", "http", "hangs-up"])
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_dask_address_of_something_else_is_one_line(tmp_path, reply, needle):
     pytest.importorskip("distributed")
     with fake_server(reply) as address:
@@ -200,6 +201,7 @@ def wait_busy(p: subprocess.Popen, ready: Path, jobs: int = 2) -> set[int]:
     return tree
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 @pytest.mark.parametrize("executor", [[], ["--dask", "local"]], ids=["pool", "dask-local"])
 def test_sigterm_ends_the_sweep_and_its_workers(tmp_path, executor):
     if executor:
@@ -220,6 +222,7 @@ def test_sigterm_ends_the_sweep_and_its_workers(tmp_path, executor):
         assert json.loads(lines[0])["format"] == "driftlab sweep journal" and len(lines) == 1
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 @pytest.mark.parametrize("executor", [[], ["--dask", "local"]], ids=["pool", "dask-local"])
 def test_sigkill_of_a_sweep_ends_its_workers(tmp_path, executor):
     """Issue 21 row 4: SIGKILL runs no handler of the parent; its workers (mid-run, each one sleeping in its task) and
@@ -259,6 +262,7 @@ def _killed_at_run_1(task: dict) -> dict:
     return _real_run_one(task)
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 @pytest.mark.parametrize("executor", [[], ["--dask", "local"]], ids=["pool", "dask-local"])
 def test_killed_worker_loses_only_its_run(tmp_path, capsys, monkeypatch, executor):
     if executor:
@@ -288,6 +292,7 @@ def _dead_pid() -> int:
     return p.pid
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_killed_while_saving_leaves_a_temp_that_the_next_run_removes(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli(capsys, ["run", "circle30", "--out", out, "--duration", "0.5"])[0] == 0
@@ -311,6 +316,7 @@ def test_killed_while_saving_leaves_a_temp_that_the_next_run_removes(tmp_path, c
     assert sorted(q.name for q in tmp_path.iterdir()) == sorted([".notes", live.name, "run"])
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_sigterm_while_saving_leaves_nothing(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli(capsys, ["run", "circle30", "--out", out, "--duration", "0.5"])[0] == 0
@@ -495,6 +501,7 @@ def test_absurd_gravity_names_the_config_key(tmp_path, capsys):
     assert "with these coefficients" not in line  # the .tir file is fine: the loads are not
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_version_and_python_m_driftlab():
     from driftlab import __version__
 
@@ -534,6 +541,7 @@ def double_track_run():
     return simulate(load_config(None, ['plant.kind="double-track"']), 4.0, progress=False)
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_every_run_figure_is_titled_and_shows_the_references(tmp_path, monkeypatch, double_track_run):
     import driftlab.plots as plots
     from driftlab.paths import path_table
@@ -694,6 +702,7 @@ def test_a_run_without_a_config_is_saved_with_a_warning_and_animates(tmp_path, c
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_an_import_that_hangs_is_interrupted_after_all(tmp_path):
     """The deferral inside an import is bounded: a module that takes 20 s to import is interrupted within seconds."""
     (tmp_path / "hung_module.py").write_text("import os, signal, time\nos.kill(os.getpid(), signal.SIGINT)\n"
@@ -712,6 +721,7 @@ def test_an_import_that_hangs_is_interrupted_after_all(tmp_path):
     assert p.returncode == 130 and 1 <= int(p.stdout) <= 5, (p.stdout, p.stderr)
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_a_sigint_the_caller_ignores_stays_ignored(tmp_path):
     """driftlab started with SIGINT ignored (a background job of a script, trap '' INT) is not ended by SIGINT."""
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.SIG_IGN); from driftlab.cli import main; "

@@ -82,6 +82,7 @@ def test_bad_policy_files_are_one_clear_error(tmp_path):
         MLP(tmp_path / "half.npz")
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_driftlab_run_with_a_policy_writes_a_run_folder(tmp_path):
     file = tiny_policy(dgym.DriftEnv(), tmp_path)
     out = tmp_path / "run"

@@ -118,6 +118,7 @@ def test_monte_carlo_pool_and_dask_identical(tmp_path, capsys):
     assert db["summary"]["timing"]["executor"] == "dask local"
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_invalid_draw_is_a_row_not_a_lost_sweep(tmp_path, capsys):
     """Each spread's ends are valid (checked before the first run), but a draw of mpc.Nc above its draw of
     mpc.Np is not (the check across keys, config.py): that run is a row with status error, the rest run."""
@@ -160,6 +161,7 @@ def _die(task):  # a worker process that dies outright (module level: the spawne
     os._exit(1)
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_dead_worker_is_a_lost_row():
     from driftlab.parallel import map_tasks
 

@@ -55,6 +55,7 @@ def test_jobs_beyond_the_machine_is_refused_with_one_line(tmp_path, capsys):
     assert not (tmp_path / "s").exists()
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_the_workers_actually_used_are_reported(tmp_path, capsys):
     out = tmp_path / "s"
     rc, stdout, err = cli(capsys, ["sweep", "circle30", "--vary", "vehicle.mu=1:1:1", "--duration", "0.2",
@@ -74,6 +75,7 @@ def _lock_holder(path) -> int | None:
     return int(text) if text.isdigit() else None
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_a_second_sweep_into_the_same_out_is_refused_and_a_killed_one_leaves_no_lock(tmp_path, capsys):
     out = tmp_path / "s"
     lock = sw.lock_path(out)

@@ -81,6 +81,7 @@ def test_preset_from_the_cli_and_a_toml_file(tmp_path):
     assert load_from_args(Args()).tire.kind == "fiala"
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_unknown_preset_is_one_line():
     out = cli("equilibrium", "--vehicle", "nope", "--radius", "10", "--speed", "5", "--beta", "-10")
     assert out.returncode == 2 and out.stderr.count("\n") == 1
@@ -116,6 +117,7 @@ def test_rc10_holds_a_2_m_drift_circle(plant):
     assert m["status"] == "ok" and m["rms_lateral_error"] <= 0.03 and abs(m["steady_beta_error_deg"]) <= 1.0
 
 
+@pytest.mark.slow  # a system test of processes, clusters or the CLI end to end: make check
 def test_equilibrium_cli_reports_the_sideslip_a_two_input_car_holds():
     out = cli("equilibrium", "--vehicle", "rwd-sedan", "--radius", "14.23", "--speed", "8.54", "--beta", "-20")
     assert out.returncode == 0, out.stderr
