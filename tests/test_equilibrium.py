@@ -71,8 +71,9 @@ def test_bad_request_is_one_line():
 def test_plant_equilibrium_is_held_by_the_plant_itself(beta):
     """Put the double-track plant in the solved steady state and integrate it 1 s: beta, omega, v stay."""
     from driftlab.experiments.equilibrium import plant_equilibrium
-    from driftlab.plants.double_track import IAX, IAY, IDF, IDR, IT, IW, DoubleTrackParams, DoubleTrackPlant
-    from driftlab.signals import ActuatorCommand, Measurement
+    from driftlab.experiments.plant_equilibrium import settle
+    from driftlab.plants.double_track import DoubleTrackParams, DoubleTrackPlant
+    from driftlab.signals import ActuatorCommand
 
     cfg = load_config(None, ['plant.kind="double-track"'])
     R, v = 30.0, 10.0
@@ -81,17 +82,8 @@ def test_plant_equilibrium_is_held_by_the_plant_itself(beta):
     plant = DoubleTrackPlant(cfg.vehicle, cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams)
                              else DoubleTrackParams())
     b, om = math.radians(beta), v / R
-    plant.reset(Measurement(0.0, 0.0, 0.0, b, om, v))
-    s = plant.state
     df, dr = math.radians(eq["delta_f_deg"]), math.radians(eq["delta_r_deg"])
-    s[IDF], s[IDR] = df, dr
-    vx, vy = v * math.cos(b), v * math.sin(b)
-    s[IAX], s[IAY] = -om * vy, om * vx
-    for i, (xi, yi, axle) in enumerate(plant.wheel_geometry):
-        d = df if axle == 0 else dr
-        u = math.cos(d) * (vx - om * yi) + math.sin(d) * (vy + om * xi)
-        s[IW + i] = u * (1.0 + eq["kappa"][i]) / cfg.vehicle.r
-        s[IT + i] = 0.5 * (eq["torque_f"] if axle == 0 else eq["torque_r"])
+    settle(plant, eq)  # state, actuators, wheel spins and the loads' accelerations of the solved circle
     plant.advance(ActuatorCommand(df, dr, eq["torque_f"], eq["torque_r"]), 1.0)
     m = plant.measure()
     assert math.degrees(abs(m.beta - b)) < 0.05 and abs(m.omega - om) < 1e-3 and abs(m.v - v) < 5e-3

@@ -75,12 +75,12 @@ def with_speed_plan(path: ReferencePath, p: PathParams) -> ReferencePath:
         return path
     from driftlab.paths.speed import plan
 
-    given = path.v_ref(0.0) is not None
+    given = path.given_v_ref(0.0) is not None
     if not given and p.speed_max <= 0:
         raise ConfigError("path.speed = \"auto\" needs a cap: a waypoint file's v column or path.speed_max (m/s)")
-    cap = path.v_ref if given else (lambda s: p.speed_max)
-    cap_max = p.speed_max if not given else max(cap(x) for x in np.linspace(0.0, min(path.extent(), 1e4), 200))
-    length = path.length if math.isfinite(path.length) else cap_max * path.default_duration + 100.0
+    cap = path.given_v_ref if given else (lambda s: p.speed_max)
+    # an endless path (the spiral's final circle) is planned as far as its default run can go at the cap
+    length = path.length if math.isfinite(path.length) else (p.speed_max or cap(0.0)) * path.default_duration + 100.0
     path.speed = plan(path, cap, p.speed_mu, p.speed_share, p.speed_a_drive, p.speed_a_brake, length)
     return path
 
