@@ -26,6 +26,9 @@ TICKS = 6
 """At most this many intervals between the major ticks of an axis."""
 TICK_STEPS = (1, 2, 2.5, 5, 10)
 """Tick spacings allowed (times a power of ten): 0, 20, 40 s rather than 0, 15, 30."""
+PREBUILT_TICKS = TICKS + 2
+"""Ticks :func:`prebuild` makes on each axis: as many as the locator gives (TICKS + 1 in view, one beyond an
+edge), so that no tick is made after the data arrives (about 35 of a run's figures were, 1-2 ms of CPU each)."""
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,9 @@ def prebuild(names=PREBUILD, stop=lambda: False) -> int:
             break
         fig, axes = _new_figure(**LAYOUTS[name])
         FigureCanvasAgg(fig).draw()
+        for ax in axes.ravel():  # made as the draw would make them (a copy of the first tick's properties)
+            ax.xaxis.get_major_ticks(PREBUILT_TICKS)
+            ax.yaxis.get_major_ticks(PREBUILT_TICKS)
         _POOL.setdefault(_layout_key(LAYOUTS[name]), []).append((fig, axes))
         built += 1
     return built

@@ -116,6 +116,7 @@ def cmd_run(args) -> int:
 
 
 def _run(args, workers) -> int:
+    from driftlab.kernels import without_cffi
     from driftlab.paths import build_path
     from driftlab.results import check_out_dir, save_run
     from driftlab.road import build_road
@@ -132,7 +133,8 @@ def _run(args, workers) -> int:
     check_out_dir(out, args.overwrite)
     if args.out is None:
         print(f"driftlab: writing to {out}", file=sys.stderr)
-    result = simulate(cfg, progress=None, path=path)
+    with without_cffi():  # numba's set-up happens in the run's first kernel call: ~0.1 s less without cffi
+        result = simulate(cfg, progress=None, path=path)
     save_run(out, result, plots=not args.no_plots, overwrite=args.overwrite, figure_workers=workers)
     m = result.metrics
     _note_drift_profile(path, m, cfg.controller.kind)
