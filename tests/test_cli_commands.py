@@ -35,8 +35,9 @@ def test_a_run_does_not_import_the_sweep_or_fmu_code():
 
 
 def test_the_console_command_is_main_then_frozen_out_of_the_last_collections():
-    """`driftlab` and `python -m driftlab` run cli.console: main's exit code, and the objects frozen so that the
-    interpreter's exit does not walk them (the console script's entry point names it)."""
+    """`driftlab` and `python -m driftlab` run cli.console: main's exit code, with the collector's larger young
+    generation, and the objects frozen so that the interpreter's exit does not walk them (the console script's entry
+    point names it)."""
     import gc
     import tomllib
     from pathlib import Path
@@ -46,8 +47,11 @@ def test_the_console_command_is_main_then_frozen_out_of_the_last_collections():
     root = Path(__file__).resolve().parents[1]
     assert tomllib.loads((root / "pyproject.toml").read_text())["project"]["scripts"]["driftlab"] == "driftlab.cli:console"
     assert "console()" in (root / "src" / "driftlab" / "__main__.py").read_text()
+    before = gc.get_threshold()
     try:
         assert cli.console(["vehicles"]) == 0
         assert gc.get_freeze_count() > 0
+        assert gc.get_threshold() == (cli.GC_YOUNG, *before[1:]) and cli.GC_YOUNG > before[0]
     finally:
         gc.unfreeze()
+        gc.set_threshold(*before)

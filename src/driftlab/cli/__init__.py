@@ -114,9 +114,18 @@ def _resend_swallowed_interrupt(previous_hook):
     return hook
 
 
+GC_YOUNG = 100_000
+"""Allocations between two collections of the youngest generation in a driftlab command (Python's default: 700).
+
+The imports of numba and matplotlib make hundreds of thousands of objects that live as long as the process; at the
+default the collector ran about 240 times in a run's parent and 200 times in its figure worker, walking them again
+(0.1 s of CPU in the parent, 0.3 s over the run's three processes, measured by gc.callbacks and by whole runs,
+issue 21 row 11). Cycles are still collected, only in larger batches."""
+
+
 def console(argv: list[str] | None = None) -> int:
-    """The ``driftlab`` command and ``python -m driftlab``: :func:`main`, then an exit without the interpreter's
-    last garbage collections.
+    """The ``driftlab`` command and ``python -m driftlab``: :func:`main` with a larger young generation of the
+    garbage collector (:data:`GC_YOUNG`), then an exit without the interpreter's last garbage collections.
 
     Those walk every object numba and matplotlib made: 0.2-0.4 s of a run's wall time, measured (issue 21 row 11).
     The process ends right after, so its objects are frozen out of them (``gc.freeze``); the rest of an ordinary
@@ -124,6 +133,7 @@ def console(argv: list[str] | None = None) -> int:
     that calls :func:`main`."""
     import gc
 
+    gc.set_threshold(GC_YOUNG, *gc.get_threshold()[1:])
     code = main(argv)
     gc.freeze()
     return code
