@@ -192,13 +192,26 @@ def test_the_worker_splits_the_figures_into_the_two_sets_of_closest_cost(monkeyp
     names = [f"f{i}.png" for i in range(7)]
     for _ in range(20):
         cost = dict(zip(names, rng.uniform(0.05, 0.4, len(names))))
-        fake = SimpleNamespace(COST=cost, figures_for=lambda c: list(names))
+        fake = SimpleNamespace(draw_cost=cost.get, figures_for=lambda c: list(names))
         mine, theirs = figure_workers._halves(fake, {})
         assert sorted(mine + theirs) == sorted(names)
         total = sum(cost.values())
         best = min(abs(total - 2 * sum(cost[n] for n in sub))
                    for k in range(len(names) + 1) for sub in itertools.combinations(names, k))
         assert abs(total - 2 * sum(cost[n] for n in mine)) == pytest.approx(best, abs=1e-12)
+
+
+def test_a_figure_the_prebuild_did_not_make_counts_as_costlier(monkeypatch):
+    """The split weighs each figure by what it costs now: a prebuilt one its COST, one the run arrived before
+    UNBUILT times that; drawn (its prebuilt figure used), it is unbuilt again."""
+    monkeypatch.setattr(plots, "_POOL", {})
+    assert plots.UNBUILT > 1
+    assert plots.draw_cost("path.png") == pytest.approx(plots.COST["path.png"] * plots.UNBUILT)
+    assert plots.prebuild(["path.png"]) == 1
+    assert plots.draw_cost("path.png") == pytest.approx(plots.COST["path.png"])
+    assert plots.draw_cost("wheels.png") == pytest.approx(plots.COST["wheels.png"] * plots.UNBUILT)
+    plots._figure(**plots.LAYOUTS["path.png"])
+    assert plots.draw_cost("path.png") == pytest.approx(plots.COST["path.png"] * plots.UNBUILT)
 
 
 def test_the_figures_references_are_the_configs_numbers():

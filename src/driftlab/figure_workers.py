@@ -102,12 +102,13 @@ def _draw_all(plots, names, job) -> str | None:
 
 
 def _halves(plots, c: dict) -> tuple[list[str], list[str]]:
-    """The run's figures in the two sets whose costs (plots.COST) are the closest: every split is tried (a run has
-    at most eight figures: 128 splits)."""
+    """The run's figures in the two sets whose costs (plots.draw_cost: more for a figure the prebuild did not make
+    before the run arrived) are the closest: every split is tried (a run has at most eight figures: 128 splits)."""
     names = plots.figures_for(c)
-    total = sum(plots.COST[n] for n in names)
+    cost = {n: plots.draw_cost(n) for n in names}
+    total = sum(cost.values())
     best = min(range(1 << max(len(names) - 1, 0)),  # the last figure always in the second set: each split once
-               key=lambda bits: abs(total - 2 * sum(plots.COST[n] for i, n in enumerate(names) if bits >> i & 1)))
+               key=lambda bits: abs(total - 2 * sum(cost[n] for i, n in enumerate(names) if bits >> i & 1)))
     mine = [n for i, n in enumerate(names) if best >> i & 1]
     return mine, [n for n in names if n not in mine]
 

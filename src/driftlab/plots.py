@@ -398,6 +398,16 @@ COST = {"path.png": 0.155, "wheels.png": 0.132, "errors.png": 0.120, "forces.png
 """Drawing time of each figure once :func:`prebuild` made it (CPU s, median of 5, circle30 on the double-track
 plant, this project's 2-core AMD EPYC machine, load 0.6-0.8; friction.png: estimated): how the figure worker
 splits them in two."""
+UNBUILT = 1.8
+"""How many times its COST a figure costs where :func:`prebuild` did not make it (the run arrived first): 1.4-2.0,
+median 1.8, by figure (in-process, three runs each, the same machine and load as COST)."""
+
+
+def draw_cost(name: str) -> float:
+    """What drawing the figure ``name`` costs now (CPU s): its COST, times UNBUILT where no prebuilt figure waits."""
+    return COST[name] * (1.0 if _POOL.get(_layout_key(LAYOUTS[name])) else UNBUILT)
+
+
 NEEDS = {"forces.png": "FXf_cmd", "wheels.png": "kappa_fl", "friction.png": "mu_est"}
 """The column a figure needs, where not every run has it."""
 
