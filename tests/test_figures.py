@@ -222,3 +222,46 @@ def test_the_figures_references_are_the_configs_numbers():
     refs = plots.FigureRefs.of(cfg)
     assert (refs.v_ref, refs.delta_max, refs.mu_road) == (9.5, 31.0, 0.7)
     assert plots.FigureRefs.of(refs) is refs and plots.FigureRefs.of(None) == plots.FigureRefs()
+
+
+def test_a_figure_png_holds_the_canvas_pixels_and_matplotlibs_metadata(tmp_path):
+    """plots.png_bytes (the figures' own PNG writer): decoded by Pillow, the very pixels Agg drew, the DPI, the
+    Software text savefig writes; and the same pixels as savefig's PNG of the same figure."""
+    from PIL import Image
+
+    plots.preload()
+    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig, axes = plots._new_figure(**plots.LAYOUTS["commands.png"])
+    t = np.linspace(0.0, 80.0, 1600)
+    axes[0, 0].plot(t, np.sin(t), label="front")
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    axes[1, 0].set_xlabel("t [s]")
+    plots._save(fig, tmp_path / "own.png")
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    drawn = np.asarray(canvas.buffer_rgba())
+    with Image.open(tmp_path / "own.png") as img:
+        img.verify()  # chunk CRCs and structure
+    with Image.open(tmp_path / "own.png") as img:
+        assert img.mode == "RGBA" and img.size == (800, 550)
+        assert np.array_equal(np.asarray(img), drawn)
+        assert img.info["dpi"] == pytest.approx((plots.DPI, plots.DPI), abs=0.01)
+        assert img.info["Software"] == f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"
+    fig.savefig(tmp_path / "savefig.png", dpi=plots.DPI)
+    with Image.open(tmp_path / "savefig.png") as ref:
+        assert np.array_equal(np.asarray(ref), drawn)
+        assert ref.info["Software"] == img.info["Software"]
+
+
+def test_png_bytes_of_a_small_image_decode_exactly():
+    """A random RGBA image of odd size, every byte value: decoded back bit for bit."""
+    import io
+
+    from PIL import Image
+
+    rgba = np.random.default_rng(5).integers(0, 256, size=(7, 13, 4), dtype=np.uint8)
+    with Image.open(io.BytesIO(plots.png_bytes(rgba, 72.0))) as img:
+        assert np.array_equal(np.asarray(img), rgba)
+        assert img.info["dpi"] == pytest.approx((72.0, 72.0), abs=0.01)

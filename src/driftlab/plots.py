@@ -21,7 +21,8 @@ WINDOWS = ((0, 20), (20, 40), (40, 60), (60, 80))
 DPI = 100
 """Pixels per inch of every run figure (an 8-inch figure is 800 px wide)."""
 PNG_COMPRESSION = 1
-"""zlib level of the PNGs: 1 writes a figure 4x faster than the default 6, for files ~1.3x larger."""
+"""zlib level of the PNGs (:func:`png_bytes`): 1 writes a figure 4x faster than the default 6, for files ~1.3x
+larger."""
 TICKS = 6
 """At most this many intervals between the major ticks of an axis."""
 TICK_STEPS = (1, 2, 2.5, 5, 10)
@@ -135,7 +136,7 @@ def _new_figure(rows: int, cols: int, size: tuple[float, float], sharex: bool = 
     from matplotlib.ticker import MaxNLocator
 
     w, h = size
-    fig = Figure(figsize=size)
+    fig = Figure(figsize=size, dpi=DPI)
     axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False,
                         gridspec_kw={"left": left / w, "right": 1 - right / w, "top": 1 - top / h,
                                      "bottom": bottom / h, "hspace": hspace, "wspace": wspace})
@@ -151,7 +152,43 @@ def _new_figure(rows: int, cols: int, size: tuple[float, float], sharex: bool = 
 
 
 def _save(fig, path: Path) -> None:
-    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
+    """Draw ``fig`` (Agg, at its DPI) and write it to ``path`` as a PNG (:func:`png_bytes`)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    Path(path).write_bytes(png_bytes(np.asarray(canvas.buffer_rgba()), fig.dpi))
+
+
+def _png_chunk(tag: bytes, data: bytes) -> bytes:
+    import struct
+    import zlib
+
+    return struct.pack("!I", len(data)) + tag + data + struct.pack("!I", zlib.crc32(tag + data))
+
+
+def png_bytes(rgba: np.ndarray, dpi: float) -> bytes:
+    """An RGBA image (uint8, rows from the top) as a PNG file's bytes, with the Software text and the pixel density
+    matplotlib writes, rows unfiltered and zlib at PNG_COMPRESSION.
+
+    Not in the paper (issue 21 row 11): Pillow, which ``savefig`` writes with, filters the rows first; unfiltered,
+    the mostly flat pixels of a plot compress nearly as well, and the seven figures of a run are written in 0.06 s
+    of CPU instead of 0.15-0.17 s (measured; files 9 % larger). The pixels are the same."""
+    import struct
+    import zlib
+
+    import matplotlib
+
+    h, w, _ = rgba.shape
+    rows = np.empty((h, 4 * w + 1), np.uint8)
+    rows[:, 0] = 0  # filter type 0 (None) on every row
+    rows[:, 1:] = rgba.reshape(h, 4 * w)
+    per_m = round(dpi / 0.0254)
+    software = f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"
+    return b"".join((b"\x89PNG\r\n\x1a\n", _png_chunk(b"IHDR", struct.pack("!IIBBBBB", w, h, 8, 6, 0, 0, 0)),
+                     _png_chunk(b"tEXt", b"Software\0" + software.encode("latin-1")),
+                     _png_chunk(b"pHYs", struct.pack("!IIB", per_m, per_m, 1)),
+                     _png_chunk(b"IDAT", zlib.compress(rows, PNG_COMPRESSION)), _png_chunk(b"IEND", b"")))
 
 
 def _round_edges(a: float, b: float) -> tuple[float, float]:
