@@ -49,7 +49,7 @@ from doc_blocks.robustness import (  # noqa: E402
 )
 from doc_blocks.sideslip import (  # noqa: E402
     block_excite_recovery, block_friction, block_sideslip_acceptance, block_sideslip_circle_spiral,
-    block_sideslip_exit, block_sideslip_figure8, block_speed_auto,
+    block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
 )
 
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
@@ -110,6 +110,7 @@ BLOCKS = {
     "vehicles-equilibria": block_vehicles_equilibria,
     "rwd-sideslip": block_rwd_sideslip,
     "friction": block_friction,
+    "windup": block_windup,
     "excite-recovery": block_excite_recovery,
     "excite-cars": block_excite_cars,
     "policy-training": block_policy_training,

@@ -448,3 +448,53 @@ def test_zoh_affine_term_is_sampled_exactly():
     Ad, Bd, Gamma = zoh_model(mp, BIG_VEH, beta, v, kappa, v_r)
     c = Gamma @ np.array([0.0, -kappa * v_r, 0.0, 0.0])
     np.testing.assert_allclose(sol.x_next_nominal, Ad @ x + Bd @ sol.u + c, rtol=1e-9, atol=1e-12)
+
+
+def speed_loop(mpc: LTVMPC, x: np.ndarray, u_prev: np.ndarray, steps: int):
+    """The MPC in closed loop with its model on a straight at beta = 0 (eq. 7-8 stepped by this file's own
+    Euler model, eq. 17's d_k of the direct estimator fed back): (states, commands, increments) per step."""
+    mp = mpc.p
+    est = DisturbanceEstimator("direct", mp.T, mp.lp_tau)
+    Ad, Bd = model(mp, VEH, 0.0, 10.0, 0.0, 10.0)
+    xs, us, dus = [], [], []
+    for _ in range(steps):
+        d = est.update(x)
+        sol = mpc.solve(x, u_prev, 0.0, 10.0, 0.0, 10.0, d)
+        est.remember_prediction(sol.x_next_nominal)
+        dus.append(sol.du)
+        u_prev = sol.u
+        x = Ad @ x + Bd @ u_prev
+        xs.append(x)
+        us.append(u_prev)
+    return np.array(xs), np.array(us), np.array(dus)
+
+
+def test_speed_loop_at_the_rate_bound_is_the_closed_form_and_keeps_no_state():
+    """docs/identification.md eq. I.34-I.36: the incremental MPC's only integrator is its command u_prev, held by the
+    QP within eq. 13's rate bound, so nothing winds up past it. On a straight at beta = 0 the speed row is a pure
+    integrator, e_v' = e_v + T (FXf + FXr) / m. From e_v = -10 m/s the unconstrained optimum asks for more than
+    dFX_max T: while the bound holds each axle's force rises by exactly dFX_max T a step, and the speed follows the
+    closed form e_v,n = e_v,0 + (T / m) 2 dFX_max T n (n + 1) / 2. Once it releases, the rest of the run is that of a
+    fresh controller started at the state (x, u_prev) reached: no integral of the speed error is kept apart from the
+    force (a wound-up one would make the two differ). From -1 and -3 m/s, where no bound is met, the loop is linear
+    (the responses scale); its overshoot, a share of the initial error, is the weights' (Q, R), and the bound's
+    run overshoots by no larger a share."""
+    mp = MPCParams()
+    step = mp.dFX_max * mp.T
+    x0 = np.array([0.0, 0.0, -10.0, 0.0])
+    xs, us, dus = speed_loop(LTVMPC(mp, VEH), x0, np.zeros(4), 160)
+    at_bound = np.isclose(dus[:, 0], step, rtol=0, atol=1e-9) & np.isclose(dus[:, 1], step, rtol=0, atol=1e-9)
+    n = int(np.argmin(at_bound))  # the first step off the bound
+    assert n >= 10 and not at_bound[n:].any() and np.all(np.abs(dus[:, :2]) <= step + 1e-9)
+    k = np.arange(1, n + 1)
+    np.testing.assert_allclose(us[:n, 0] + us[:n, 1], 2 * step * k, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(xs[:n, 2], x0[2] + mp.T / VEH.m * 2 * step * k * (k + 1) / 2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(xs[:, [0, 1, 3]], 0.0, atol=1e-9)  # the lateral rows stay at rest: a speed loop alone
+    fresh_x, fresh_u, _ = speed_loop(LTVMPC(mp, VEH), xs[n - 1], us[n - 1], 160 - n)
+    np.testing.assert_allclose(fresh_x, xs[n:], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fresh_u, us[n:], rtol=0, atol=1e-6)
+    small = [speed_loop(LTVMPC(mp, VEH), np.array([0.0, 0.0, e0, 0.0]), np.zeros(4), 160) for e0 in (-1.0, -3.0)]
+    assert np.all(np.abs(small[1][2][:, :2]) < step)  # no bound met
+    np.testing.assert_allclose(small[1][0], 3.0 * small[0][0], rtol=0, atol=1e-9)
+    share = small[0][0][:, 2].max() / 1.0
+    assert 0.0 < xs[:, 2].max() / abs(x0[2]) <= share

@@ -132,6 +132,26 @@ def block_friction() -> str:
     return "\n".join(out)
 
 
+def block_windup() -> str:
+    """The speed about track-sections' first corner and what held the longitudinal command there (benchmarks/
+    identification_runs.py --only windup; docs/identification.md eq. I.34-I.36)."""
+    w = _load("identification.json").get("windup")
+    if not w:
+        return "(not measured: benchmarks/identification_runs.py --only windup)"
+    out = [f"{w['case']}:", "", "| road μ | sideslip-mpc | run (16 s) | min e_v in the corner [m/s] | max e_v after it [m/s] | "
+           "F_X command at the exit [N] | steps | largest \\|ΔF_X\\| / (dFX_max T) | steps at the F_X rate bound | "
+           "largest octagon share | steps on DAQP (F_Y rate bound) | steps at δ_max |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in w["rows"]:
+        run = "ok" if r["status"] == "ok" else f"{r['status']} at {r['stopped_at']:.2f} s"
+        out.append(f"| {r['mu']:.3f} | {r['controller']} | {run} | {r['e_v_min_corner']:+.2f} | {r['e_v_max_after']:+.2f} | "
+                   f"{r['fx_cmd_at_exit']:.0f} | {r['steps']} | {r['rate_share_max']:.2f} | {r['rate_steps']} | "
+                   f"{r['octagon_share_max']:.2f} | {r['daqp_steps']} ({r['lateral_rate_steps']}) | {r['steering_limit_steps']} |")
+    loops = "; ".join(f"from e_v {s['e_v0']:+g} m/s: overshoot {100 * s['overshoot_share']:.1f} % of it, "
+                      f"{s['rate_bound_steps']} steps at the rate bound" for s in w["speed_loop"])
+    return "\n".join(out + ["", f"The upper layer alone on a straight (the defaults' MPC on its own model, zero force at the "
+                                 f"start, {w['speed_loop'][0]['seconds']:g} s): {loops}."])
+
+
 def block_excite_recovery() -> str:
     """Issue 23's Recovery acceptance: excite, then identify (benchmarks/excite_runs.py, docs/identification.md)."""
     cases = _load("excite.json")["cases"]
