@@ -119,13 +119,15 @@ def test_a_stiffness_off_for_its_load_is_one_line_exit_2(capsys, tmp_path, sets,
 
 SHIPPED = ROOT / "examples" / "policies" / "ppo_circle30.npz"
 WEIGHTS_SHA256 = "6ab31a4a1c1396cce9f5a4f5eef5a9dd315baa1e9c0e60331368ede496feb9fc"
-"""Every array of the file as committed at 54119db (before trained_on was written in), hashed as below."""
+"""Every array of the file as committed at 54119db (before trained_on and trained_ranges were written in), hashed as
+below."""
 
 
 def test_the_shipped_policy_names_its_training_car_and_kept_its_weights():
     with np.load(SHIPPED, allow_pickle=False) as z:
         d = {k: z[k] for k in z.files}
     car = json.loads(str(d.pop("trained_on")))
+    assert json.loads(str(d.pop("trained_ranges"))) == {"vehicle": {}, "tire": {}}  # stamped: trained unrandomized
     import dataclasses
 
     assert car == {"vehicle": dataclasses.asdict(VehicleParams()), "tire": dataclasses.asdict(TireParams())}

@@ -317,6 +317,16 @@ def config_from_dict(data: dict) -> Config:
     return Config(**{s: built[s] for s in SECTION_ORDER})
 
 
+def resource_keys(data: dict) -> dict[str, str]:
+    """``{dotted key: resource name}`` of the file keys of ``data``'s sections and part kinds (a field whose
+    metadata holds ``resource``: plant.tir_file, path.file, controller.file of the policy kind): the files an
+    exported FMU carries in its resources folder under that name (driftlab.fmu)."""
+    classes = {**PLAIN_SECTIONS, **{part: _kind_of(part, dict(data.get(part, {}))).params
+                                    for part in ("path", "plant", "estimator", "controller")}}
+    return {f"{section}.{f.name}": f.metadata["resource"] for section, cls in classes.items()
+            for f in fields(cls) if "resource" in f.metadata}
+
+
 def _check_tyre_keys(table: dict, section: str, kind: Any) -> None:
     """ConfigError (one line) for a key of ``table`` that only the other tyre kind reads, given with a value other than
     its default: it would be ignored without a word (``C_alpha_f`` with ``kind = "mf"``). A table that holds every

@@ -27,7 +27,8 @@ UNITS_NOTE = ("units: every angle in deg, steering rates in deg/s; the yaw rate 
 
 
 def param(default: Any, unit: str, doc: str, **check: Any) -> Any:
-    """A dataclass field with its unit, doc and range check (gt, ge, lt, le, ne, len, choices) in metadata."""
+    """A dataclass field with its unit, doc and range check (gt, ge, lt, le, ne, len, choices) in metadata; a key
+    naming a file an exported FMU must carry gives ``resource``, the file's name in the FMU's resources folder."""
     kw = {"default_factory": (lambda d=default: d)} if isinstance(default, (list, tuple)) else {"default": default}
     return field(metadata={"unit": unit, "doc": doc, **check}, **kw)
 

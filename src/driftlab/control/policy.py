@@ -60,7 +60,8 @@ class PolicyParams(Params):
 
     SECTION = "controller"
 
-    file: str = param("", "-", "the policy's .npz file (MLP weights and the env it was trained on; driftlab.control.policy)")
+    file: str = param("", "-", "the policy's .npz file (MLP weights and the env it was trained on; driftlab.control.policy)",
+                      resource="driftlab_policy.npz")
     other_car: bool = param(False, "-", "run the policy on a car (truth or belief) that differs from the one it was "
                             "trained on beyond CAR_TOLERANCE: a one-line warning instead of the refusal")
 
@@ -77,23 +78,39 @@ def car_of(cfg_vehicle, cfg_tire) -> dict:
     return {"vehicle": dataclasses.asdict(cfg_vehicle), "tire": dataclasses.asdict(cfg_tire)}
 
 
-def car_difference(trained: dict, vehicle, tire, section: str = "") -> str | None:
-    """One line naming the first key where the car (``vehicle``, ``tire``, the tables of ``section``, "" for the
-    truth or "controller." for the belief) differs from ``trained`` (a ``trained_on`` record) beyond
-    :data:`CAR_TOLERANCE`; None where it is the training car."""
-    car = car_of(vehicle, tire)
+def ranges_of(randomize: dict) -> dict:
+    """The ``trained_ranges`` record of a DriftEnv's ``randomize`` (``{key: (low, high)}`` over [vehicle] keys):
+    ``{"vehicle": {key: [low, high]}, "tire": {}}``."""
+    return {"vehicle": {k: [float(lo), float(hi)] for k, (lo, hi) in randomize.items()}, "tire": {}}
+
+
+def car_difference(trained: dict, vehicle, tire, belief: bool = False, ranges: dict | None = None) -> str | None:
+    """One line naming the first key where the car (``vehicle``, ``tire``: the truth, or with ``belief`` the
+    controller's belief) differs from ``trained`` (a ``trained_on`` record) beyond :data:`CAR_TOLERANCE`, or where the
+    truth's value of a key of ``ranges`` (a ``trained_ranges`` record: the keys its training randomized) lies outside
+    its [low, high]; None where it is a training car. Ranges are of the truth: the belief keeps the nominal value."""
+    car, section = car_of(vehicle, tire), "controller." if belief else ""
+    ranges = ranges or {"vehicle": {}, "tire": {}}
     keys = [("vehicle", k) for k in car["vehicle"]] + [("tire", "kind")]
     if trained["tire"].get("kind") == tire.kind:
         keys += [("tire", k) for k in TYRE_KEYS.get(tire.kind, ())]
     for table, key in keys:
-        ours, theirs = car[table][key], trained[table].get(key)
+        ours, theirs, span = car[table][key], trained[table].get(key), ranges[table].get(key)
+        if span is not None and not belief:
+            if not span[0] <= ours <= span[1]:
+                return (f"{table}.{key} = {ours!r} is outside the range the policy was trained on, "
+                        f"[{span[0]!r}, {span[1]!r}] (its randomized truth): another car than its training cars")
+            continue
         if isinstance(ours, str) or isinstance(theirs, str) or theirs is None:
             differs = ours != theirs
         else:
             differs = abs(ours - theirs) > CAR_TOLERANCE * max(abs(theirs), 1e-12)
         if differs:
+            kept = "" if span is None else (f"; its training drew the truth's {key} from [{span[0]!r}, {span[1]!r}] "
+                                            f"with this belief at {theirs!r} (a key not given in [controller.{table}] "
+                                            f"takes [{table}]'s value)")
             return (f"{section}{table}.{key} = {ours!r} but the policy was trained on {theirs!r} (tolerance "
-                    f"{CAR_TOLERANCE:.0%}): another car than its training car")
+                    f"{CAR_TOLERANCE:.0%}): another car than its training car{kept}")
     return None
 
 
@@ -131,6 +148,9 @@ class MLP:
         self.obs_low, self.obs_high = np.asarray(d["obs_low"], float), np.asarray(d["obs_high"], float)
         self.trained_on = _trained_on(d, file)
         """The training car (``{"vehicle": {...}, "tire": {...}}``), None in a file written before it was kept."""
+        self.trained_ranges = _trained_ranges(d, file, self.trained_on)
+        """The truth's randomized keys (``{"vehicle": {key: [low, high]}, "tire": {}}``, empty tables: none), None in
+        a file written before they were kept."""
         self.obs_mean = np.asarray(d.get("obs_mean", np.zeros(len(self.obs_low))), float)
         self.obs_std = np.asarray(d.get("obs_std", np.ones(len(self.obs_low))), float)
         if self.layers[0][0].shape[1] != len(self.obs_low) or self.layers[-1][0].shape[0] != 4:
@@ -159,6 +179,32 @@ def _trained_on(d: dict, file) -> dict | None:
                       f"({{\"vehicle\": {{...}}, \"tire\": {{...}}}})")
 
 
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _trained_ranges(d: dict, file, car: dict | None) -> dict | None:
+    if "trained_ranges" not in d:
+        return None
+    bad = f"controller.file = {str(file)!r}: trained_ranges is not the JSON of ranges ({{\"vehicle\": {{key: [low, high]}}}}"
+    try:
+        ranges = json.loads(str(d["trained_ranges"]))
+    except ValueError:
+        raise ConfigError(f"{bad})") from None
+    if not isinstance(ranges, dict):
+        raise ConfigError(f"{bad})")
+    for table, keys in ranges.items():
+        if table not in ("vehicle", "tire") or not isinstance(keys, dict):
+            raise ConfigError(f"{bad}; got table {table!r})")
+        for key, span in keys.items():
+            nominal = None if car is None else car[table].get(key)
+            ok = (isinstance(span, list) and len(span) == 2 and all(_number(x) and math.isfinite(x) for x in span)
+                  and span[0] <= span[1] and (car is None or _number(nominal)))
+            if not ok:
+                raise ConfigError(f"{bad}; got {table}.{key} = {span!r})")
+    return {"vehicle": {}, "tire": {}, **ranges}
+
+
 def check_car(policy: "MLP", cfg: Config, params: PolicyParams) -> None:
     """Refuse (ConfigError, one line) a run whose truth or belief is another car than ``policy``'s training car,
     or warn with that line where ``params.other_car`` accepts it; warn where the file does not name its car."""
@@ -168,9 +214,11 @@ def check_car(policy: "MLP", cfg: Config, params: PolicyParams) -> None:
         warn(f"controller.file = {params.file!r} does not say which car it was trained on (no trained_on, written "
              f"before it was kept): the car is not checked")
         return
-    c = cfg.controller
-    why = (car_difference(policy.trained_on, cfg.vehicle, cfg.tire)
-           or car_difference(policy.trained_on, c.vehicle, c.tire, "controller."))
+    c, ranges = cfg.controller, policy.trained_ranges
+    why = car_difference(policy.trained_on, cfg.vehicle, cfg.tire, ranges=ranges)
+    if why is not None and ranges is None:
+        why += " (the file does not say whether its training randomized the car: written before driftlab kept that)"
+    why = why or car_difference(policy.trained_on, c.vehicle, c.tire, belief=True, ranges=ranges)
     if why is None:
         return
     if not params.other_car:
@@ -225,12 +273,14 @@ class PolicyController:
 def save_policy(file: str | Path, layers: list[tuple[np.ndarray, np.ndarray]], env, activation: str = "tanh",
                 output: str = "none", obs_mean=None, obs_std=None) -> Path:
     """Write the .npz of a policy: ``layers`` [(W, b), ...] and the DriftEnv ``env`` it acts in (its action mode,
-    preview, observation bounds, beta_ref, and its car as ``trained_on``). Returns the file's path."""
+    preview, observation bounds, beta_ref, its car as ``trained_on``, its ``randomize`` as ``trained_ranges``).
+    Returns the file's path."""
     env = env.unwrapped
     d = {f"{p}{i}": np.asarray(x, float) for i, (W, b) in enumerate(layers) for p, x in (("W", W), ("b", b))}
     d.update(activation=np.array(activation), output=np.array(output), action_mode=np.array(env.action_mode),
              preview=np.array(env.preview), obs_low=env.observation_space.low, obs_high=env.observation_space.high,
-             beta_ref=np.array(env.beta_ref), trained_on=np.array(json.dumps(car_of(env.cfg.vehicle, env.cfg.tire))))
+             beta_ref=np.array(env.beta_ref), trained_on=np.array(json.dumps(car_of(env.cfg.vehicle, env.cfg.tire))),
+             trained_ranges=np.array(json.dumps(ranges_of(env.randomize))))
     if obs_mean is not None:
         d["obs_mean"], d["obs_std"] = np.asarray(obs_mean, float), np.asarray(obs_std, float)
     file = Path(file)

@@ -76,7 +76,9 @@ def export_fmu(which: str, cfg, out_dir: str | Path, overwrite: bool = False) ->
     pythonfmu = _require_pythonfmu()
     from driftlab.results import atomic_file
     from driftlab.config import config_to_dict
-    from driftlab.fmu.slaves import CONFIG_RESOURCE, TIR_RESOURCE
+    from driftlab.fmu.slaves import unflatten_into
+    from driftlab.fmu import slaves
+    from driftlab.fmu.slaves import CONFIG_RESOURCE, carried_files
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -89,11 +91,10 @@ def export_fmu(which: str, cfg, out_dir: str | Path, overwrite: bool = False) ->
     with tempfile.TemporaryDirectory(prefix="driftlab_fmu_") as tmp:
         tmp = Path(tmp)
         files = []
-        tir = data.get("plant", {}).get("tir_file")
-        if tir:  # ship the user's tire inside the FMU; the slave resolves the name in its resources
-            shutil.copyfile(tir, tmp / TIR_RESOURCE)
-            data["plant"]["tir_file"] = TIR_RESOURCE
-            files.append(tmp / TIR_RESOURCE)
+        for key, (given, resource) in carried_files(data, getattr(slaves, _BASE_CLASS[which]).reads(cfg)).items():  # the slave finds them in its resources
+            shutil.copyfile(given, tmp / resource)
+            data = unflatten_into(data, {key: resource})
+            files.append(tmp / resource)
         import tomli_w
 
         (tmp / CONFIG_RESOURCE).write_text(

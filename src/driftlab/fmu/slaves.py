@@ -22,8 +22,6 @@ from pythonfmu.enums import Fmi2Status
 
 CONFIG_RESOURCE = "driftlab_config.toml"
 """The resolved config inside each FMU's resources folder."""
-TIR_RESOURCE = "driftlab_tire.tir"
-"""A user .tir file (plant.tir_file) copied into the plant FMU's resources."""
 KIND_KEYS = ("path.kind", "plant.kind", "controller.kind")
 CONTROLLER_SECTIONS = ("controller", "mpc", "allocation", "path", "scenario.v_ref", "limits.v_min")
 """What the controller FMU exposes: its kind and belief, [mpc], [allocation], the path, the reference speed, the
@@ -74,6 +72,26 @@ def unflatten_into(data: dict, flat: dict[str, object]) -> dict:
         else:
             node[last] = value
     return out
+
+
+def _value(data: dict, dotted: str):
+    """The value of a dotted key of a config dict, None where it has none."""
+    node = data
+    for k in dotted.split("."):
+        if not isinstance(node, dict) or k not in node:
+            return None
+        node = node[k]
+    return node
+
+
+def carried_files(data: dict, tables: tuple[str, ...]) -> dict[str, tuple[str, str]]:
+    """``{dotted key: (the file it names, its resource name)}``: the file keys (:func:`driftlab.config.resource_keys`)
+    of ``data``'s ``tables`` that name a file, which the FMU carries in its resources folder (the policy's .npz, a user
+    .tir, a waypoint CSV): the FMU then runs where they are not."""
+    from driftlab.config import resource_keys
+
+    return {key: (given, resource) for key, resource in resource_keys(data).items()
+            if key.split(".")[0] in tables and (given := _value(data, key))}
 
 
 def _describe(cfg, name: str) -> str:
@@ -128,14 +146,15 @@ class _ConfigSlave(Fmi2Slave):
         if self._resources is None or not (self._resources / CONFIG_RESOURCE).is_file():
             raise RuntimeError(f"{CONFIG_RESOURCE} missing from the FMU's resources; export the FMU again")
         data = read_toml(self._resources / CONFIG_RESOURCE)
-        self._tir_path = str(self._resources / TIR_RESOURCE)
-        if data.get("plant", {}).get("tir_file") == TIR_RESOURCE:  # the user's .tir, shipped in the FMU
-            data["plant"]["tir_file"] = self._tir_path
-        self._base_cfg = config_from_dict(data)
+        from driftlab.config import resource_keys
+
+        self._carried = {k: str(self._resources / r) for k, r in resource_keys(data).items() if _value(data, k) == r}
+        """The keys naming a file the FMU carries (their value its resource name), and where it lies here."""
+        self._base_cfg = config_from_dict(unflatten_into(data, self._carried))
         self._base = config_to_dict(self._base_cfg)
         self._params = flatten(self._base, self.sections(self._base_cfg))
-        if self._params.get("plant.tir_file") == self._tir_path:
-            self._params["plant.tir_file"] = TIR_RESOURCE  # the parameter names it; where it lies differs per host
+        for key in self._carried.keys() & self._params.keys():
+            self._params[key] = _value(data, key)  # the parameter names it; where it lies differs per host
         try:
             from importlib.metadata import version
 
@@ -149,9 +168,15 @@ class _ConfigSlave(Fmi2Slave):
         for name, value in self._params.items():
             self._register_param(name, value)
 
-    def sections(self, cfg) -> tuple[str, ...]:
+    @classmethod
+    def sections(cls, cfg) -> tuple[str, ...]:
         """The config tables (or single keys) this FMU exposes as parameters."""
         raise NotImplementedError
+
+    @classmethod
+    def reads(cls, cfg) -> tuple[str, ...]:
+        """The config tables this FMU builds from: its parameters' and the path's (both FMUs start on it)."""
+        return tuple(dict.fromkeys((*(s.split(".")[0] for s in cls.sections(cfg)), "path")))
 
     def _register_param(self, name: str, value, desc: str | None = None) -> None:
         get = lambda n=name: self._params[n]  # noqa: E731
@@ -176,10 +201,10 @@ class _ConfigSlave(Fmi2Slave):
                                     variability=Fmi2Variability.continuous), nested=False)
 
     def _located(self, flat: dict) -> dict:
-        """``flat`` with plant.tir_file pointing into the resources when it names the shipped .tir."""
-        if flat.get("plant.tir_file") == TIR_RESOURCE:
-            return {**flat, "plant.tir_file": self._tir_path}
-        return flat
+        """``flat`` with each key that names a file the FMU carries pointing into the resources."""
+        from pathlib import PurePath
+
+        return {**flat, **{k: path for k, path in self._carried.items() if flat.get(k) == PurePath(path).name}}
 
     def _config(self):
         """The Config of the parameters as the master set them (ConfigError names a bad one)."""
@@ -233,7 +258,8 @@ class ControllerSlave(_ConfigSlave):
     that steps both at once (Jacobi) adds one sample of actuator delay.
     """
 
-    def sections(self, cfg) -> tuple[str, ...]:
+    @classmethod
+    def sections(cls, cfg) -> tuple[str, ...]:
         return CONTROLLER_SECTIONS
     description = "driftlab controller (Xiao et al. hierarchical drift MPC): measured state in, actuator commands out"
 
@@ -290,7 +316,8 @@ class PlantSlave(_ConfigSlave):
     takes a shorter last step for a remainder).
     """
 
-    def sections(self, cfg) -> tuple[str, ...]:
+    @classmethod
+    def sections(cls, cfg) -> tuple[str, ...]:
         from driftlab.plants import PLANTS
 
         # and the config sections the plant kind declares it reads (the nominal plant: [tire])

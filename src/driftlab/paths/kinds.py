@@ -237,7 +237,8 @@ class WaypointsParams(PathParams):
 
     SECTION = "path"
 
-    file: str = param("", "-", "CSV file of waypoints: header x,y[,v][,beta]; relative paths from the working directory")
+    file: str = param("", "-", "CSV file of waypoints: header x,y[,v][,beta]; relative paths from the working directory",
+                      resource="driftlab_waypoints.csv")
     smoothing: float = param(0.0, "m", "RMS distance the spline may stray from the waypoints (0: through every point)", ge=0)
     closed: str = param("auto", "-", "auto: closed when the last point is within 1.5 spacings of the first | closed | open",
                         choices=("auto", "closed", "open"))

@@ -20,7 +20,7 @@ class DoubleTrackParams(Params):
     track_r: float = param(1.55, "m", "rear track width", gt=0)
     roll_stiffness_front: float = param(0.55, "-", "front share of total roll stiffness", gt=0, lt=1)
     wheel_inertia: float = param(1.2, "kg m^2", "spin inertia of one wheel with its motor", gt=0)
-    tir_file: str = param("", "-", "path of a .tir file; empty means the shipped one")
+    tir_file: str = param("", "-", "path of a .tir file; empty means the shipped one", resource="driftlab_tire.tir")
     tire_scale_ky: float = param(1.75, "-", "multiplies the .tir file's LKY (cornering stiffness); 1.75 with tire_scale_mu_y 1.05 makes the paper's B, C the best single fit to both axles (docs/double-track.md)", gt=0)
     tire_scale_mu_y: float = param(1.05, "-", "multiplies the .tir file's LMUY (lateral peak friction)", gt=0)
     tire_relaxation: bool = param(False, "-", "first-order slip lag with the .tir relaxation lengths")
