@@ -21,6 +21,10 @@ Learning choices of this trainer (the env's reward, observation and action stay 
   (training only; the curve is in the env's reward). ``none`` feeds the raw observation.
 - ``--log-std-init`` (default -0.5: std 0.61 of an action in [-1, 1]; SB3's default 0 gives std 1,
   whose clipped random forces lose the car within ~3 s).
+- ``--randomize KEY=LOW:HIGH`` (repeatable; default none): domain randomization, the true [vehicle] KEY (mu, m,
+  Iz, a, b, r) drawn uniformly in [LOW, HIGH] at each episode (DriftEnv's ``randomize``; the belief stays
+  nominal). ``policy.npz`` records the ranges as ``trained_ranges``, and the ``policy`` kind accepts a car whose
+  truth lies inside them.
 - ``--torch-threads`` / ``--numba-threads`` (default 1 each): the env and the network run one after
   the other, never together; on the shared 2-core machine 2 numba threads gave 2.8k env steps/s
   against 24.7k with 1 (64 envs, load 4.6), and torch's 64-env forward pass took 12x longer on 2
@@ -32,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -40,6 +45,7 @@ import numpy as np
 
 import driftlab.gym  # noqa: F401 - registers the ids
 from driftlab.control.policy import save_policy
+from driftlab.errors import DriftlabInputError
 from driftlab.gym_vector import DriftVectorEnv
 
 try:
@@ -161,10 +167,18 @@ def parse(argv=None) -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--normalize", choices=("none", "obs", "obs+reward"), default="obs+reward")
     ap.add_argument("--log-std-init", type=float, default=-0.5, help="initial log std of the Gaussian policy")
+    ap.add_argument("--randomize", action="append", default=[], metavar="KEY=LOW:HIGH",
+                    help="draw the true [vehicle] KEY uniformly in [LOW, HIGH] per episode (repeatable)")
     ap.add_argument("--torch-threads", type=int, default=1)
     ap.add_argument("--numba-threads", type=int, default=1)
     ap.add_argument("--out", default="runs/ppo", help="folder for policy.npz and the learning curve")
-    return ap.parse_args(argv)
+    args = ap.parse_args(argv)
+    try:
+        args.randomize = {k: tuple(float(x) for x in span.split(":", 1))
+                          for k, span in (item.split("=", 1) for item in args.randomize)}
+    except ValueError:
+        ap.exit(2, f"train_policy.py: --randomize {' '.join(args.randomize)!r}: expected KEY=LOW:HIGH, e.g. mu=0.6:1.0\n")
+    return args
 
 
 def main(argv=None) -> int:
@@ -175,7 +189,12 @@ def main(argv=None) -> int:
     numba.set_num_threads(args.numba_threads)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    venv = DriftVectorEnv(num_envs=args.envs, path="circle30", num_threads=args.numba_threads)
+    try:
+        venv = DriftVectorEnv(num_envs=args.envs, path="circle30", num_threads=args.numba_threads,
+                              randomize=args.randomize)
+    except DriftlabInputError as exc:  # a --randomize key or range the env refuses: its one line
+        print(f"train_policy.py: {exc}", file=sys.stderr)
+        return 2
     adapter = SB3VecEnv(venv, args.seed)
     env = adapter
     if args.normalize != "none":
@@ -193,7 +212,7 @@ def main(argv=None) -> int:
     policy = save_policy(out / "policy.npz", export_layers(model), venv.template, activation="tanh", output="none",
                          obs_mean=mean, obs_std=std)
     summary = {"env_steps": steps, "envs": args.envs, "wall_s": wall, "env_steps_per_s": steps / wall,
-               "minutes": args.minutes, "normalize": args.normalize, "log_std_init": args.log_std_init,
+               "minutes": args.minutes, "randomize": args.randomize, "normalize": args.normalize, "log_std_init": args.log_std_init,
                "torch_threads": args.torch_threads, "numba_threads": args.numba_threads, "seed": args.seed,
                "loadavg_start": load0, "loadavg_end": os.getloadavg(), "cpus": os.cpu_count(), "rows": curve.rows}
     (out / "learning_curve.json").write_text(json.dumps(summary, indent=1) + "\n")

@@ -121,3 +121,106 @@ def test_the_trained_policy_in_the_repo_fits_the_env_it_was_trained_on():
     assert mlp.action_mode == env.action_mode and mlp.preview == tuple(env.preview)
     assert np.array_equal(mlp.obs_low, env.observation_space.low) and np.array_equal(mlp.obs_high, env.observation_space.high)
     assert np.all(mlp.obs_std > 0) and np.all(np.isfinite(mlp.obs_mean))
+
+
+# ---------------------------------------------------------------- a policy trained on randomized cars
+
+RANGES = {"mu": (0.6, 1.0), "m": (1500.0, 1700.0)}
+
+
+@pytest.fixture(scope="module")
+def randomized(tmp_path_factory):
+    env = dgym.DriftEnv(randomize=RANGES)
+    n = env.observation_space.shape[0]
+    return env, save_policy(tmp_path_factory.mktemp("r") / "randomized.npz", [(np.zeros((4, n)), np.zeros(4))], env)
+
+
+def _policy_loop(file, *sets):
+    return build_loop(load_config(None, ['controller.kind="policy"', f'controller.file="{file}"', *sets]))
+
+
+NOMINAL_BELIEF = ("controller.vehicle.mu=1.0", "controller.vehicle.m=1600.0")
+"""The belief the randomized training kept (randomize draws the truth only): a key not given follows the truth."""
+
+
+def test_the_file_records_the_ranges_the_env_draws_its_cars_from(randomized):
+    env, file = randomized
+    recorded = MLP(file).trained_ranges
+    assert recorded == {"vehicle": {k: list(v) for k, v in RANGES.items()}, "tire": {}}
+    for seed in range(20):  # what training saw: every drawn truth inside the recorded ranges
+        _, info = env.reset(seed=seed)
+        for key, (lo, hi) in recorded["vehicle"].items():
+            assert lo <= info[f"drawn_{key}"] <= hi
+
+
+@pytest.mark.parametrize("key", sorted(RANGES))
+@pytest.mark.parametrize("end", [0, 1])
+def test_a_truth_at_a_range_edge_runs_and_just_outside_is_refused(randomized, capsys, key, end):
+    _, file = randomized
+    edge = RANGES[key][end]
+    _policy_loop(file, f"vehicle.{key}={edge!r}", *NOMINAL_BELIEF)
+    assert capsys.readouterr().err == ""  # accepted without a warning
+    outside = float(np.nextafter(edge, -np.inf if end == 0 else np.inf))
+    with pytest.raises(ConfigError) as e:
+        _policy_loop(file, f"vehicle.{key}={outside!r}", *NOMINAL_BELIEF)
+    line = str(e.value)
+    assert "\n" not in line
+    assert f"vehicle.{key} = {outside!r} is outside the range the policy was trained on, " \
+           f"[{RANGES[key][0]!r}, {RANGES[key][1]!r}]" in line and "controller.other_car = true" in line
+
+
+def test_keys_not_randomized_still_count_to_the_tolerance(randomized):
+    _, file = randomized
+    _policy_loop(file, "vehicle.Iz=1567.0", *NOMINAL_BELIEF)  # +1.97 %
+    with pytest.raises(ConfigError, match=r"vehicle.Iz = 1575.0 but the policy was trained on 1536.7 \(tolerance 2%\)"):
+        _policy_loop(file, "vehicle.Iz=1575.0", *NOMINAL_BELIEF)  # +2.49 %
+
+
+def test_the_belief_is_checked_against_the_nominal_car_the_training_kept(randomized):
+    _, file = randomized
+    with pytest.raises(ConfigError) as e:  # the belief follows the truth's 0.8: the training's belief was 1.0
+        _policy_loop(file, "vehicle.mu=0.8")
+    assert str(e.value).startswith("controller.vehicle.mu = 0.8 but the policy was trained on 1.0")
+    assert "drew the truth's mu from [0.6, 1.0]" in str(e.value)
+    _policy_loop(file, "vehicle.mu=0.8", "controller.vehicle.mu=1.0")
+
+
+def test_other_car_runs_a_truth_outside_the_ranges_with_a_warning(randomized, capsys):
+    _, file = randomized
+    _policy_loop(file, "vehicle.mu=0.5", "controller.other_car=true", *NOMINAL_BELIEF)
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "vehicle.mu = 0.5 is outside" in err and "accepted" in err
+
+
+def test_a_file_without_ranges_checks_the_nominal_car_and_says_why(randomized, tmp_path):
+    _, file = randomized
+    with np.load(file) as z:
+        old = {k: z[k] for k in z.files if k != "trained_ranges"}
+    np.savez(tmp_path / "old.npz", **old)
+    assert MLP(tmp_path / "old.npz").trained_ranges is None
+    with pytest.raises(ConfigError, match="does not say whether its training randomized the car"):
+        _policy_loop(tmp_path / "old.npz", "vehicle.mu=0.8", *NOMINAL_BELIEF)
+
+
+@pytest.mark.parametrize("text", ["not json", '{"vehicle": {"mu": [1.0, 0.6]}}', '{"vehicle": {"drivetrain": [0, 1]}}',
+                                  '{"wheels": {}}', '{"vehicle": {"mu": [0.6, NaN]}}'])
+def test_bad_ranges_are_one_line(randomized, tmp_path, text):
+    _, file = randomized
+    with np.load(file) as z:
+        d = {k: z[k] for k in z.files}
+    d["trained_ranges"] = np.array(text)
+    np.savez(tmp_path / "bad.npz", **d)
+    with pytest.raises(ConfigError, match="trained_ranges is not the JSON of ranges") as e:
+        MLP(tmp_path / "bad.npz")
+    assert "\n" not in str(e.value)
+
+
+def test_the_cli_refuses_a_truth_outside_the_ranges_with_one_line(randomized, tmp_path, capsys):
+    from driftlab.cli import main
+
+    _, file = randomized
+    rc = main(["run", "circle30", "--controller", "policy", "--set", f"controller.file={file}", "--set", "vehicle.m=1750",
+               "--set", "controller.vehicle.m=1600", "--duration", "1", "--no-plots", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "Traceback" not in err and not (tmp_path / "r").exists()
+    assert "vehicle.m = 1750.0 is outside the range the policy was trained on, [1500.0, 1700.0]" in err

@@ -162,3 +162,23 @@ def test_a_fresh_interpreter_runs_the_moved_fmu_as_the_in_process_policy(tmp_pat
         scale = dgym.DriftEnv(action_mode="actuators").action_scale
         np.testing.assert_allclose(got / scale, actions, rtol=0, atol=1e-9)
         assert np.abs(actions).max() > 0.1
+
+
+def test_a_controller_fmu_carries_its_waypoint_file(tmp_path):
+    """The same mechanism for path.file: a waypoint CSV, deleted after the export, is read from the FMU."""
+    import fmpy
+
+    from driftlab.paths import SAMPLE_TRACK
+
+    csv = tmp_path / "track.csv"
+    shutil.copyfile(SAMPLE_TRACK, csv)
+    cfg = load_config(None, ['path.kind="waypoints"', f'path.file="{csv}"', "scenario.v_ref=8.0"])
+    fmu = export_fmu("controller", cfg, tmp_path / "out")
+    ctrl = build_controller(cfg, build_path(cfg.path))
+    start = build_path(cfg.path).point(0.0)
+    meas = {"x": start.x, "y": start.y, "psi": start.psi_r, "beta": 0.0, "omega": 0.0, "v": 8.0}
+    for _ in range(3):
+        cmd = ctrl.step(Measurement(**meas)).command
+    csv.unlink()
+    got = fmpy.simulate_fmu(str(fmu), stop_time=0.15, start_values=meas, output=list(COMMAND_NAMES))
+    assert [got[n][-1] for n in COMMAND_NAMES] == list(dataclasses.astuple(cmd))

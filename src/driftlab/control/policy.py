@@ -12,14 +12,19 @@ PPO policy): ``W0, b0, W1, b1, ...`` (layer i: ``x <- W_i x + b_i``, W_i of shap
 hidden activation ``activation`` (``tanh`` | ``relu``), the output squashing ``output``
 (``tanh`` | ``none``), optional ``obs_mean``/``obs_std`` (the observation normalized by them
 first), and the env it was trained on: ``action_mode``, ``preview`` (m), ``obs_low``, ``obs_high``
-(the observation space's bounds), ``beta_ref`` (rad, for the record), and ``trained_on``: the car the env
-simulated (JSON text, ``{"vehicle": {...}, "tire": {...}}``, the truth's [vehicle] and [tire]).
+(the observation space's bounds), ``beta_ref`` (rad, for the record), ``trained_on``: the car the env
+simulated (JSON text, ``{"vehicle": {...}, "tire": {...}}``, the truth's [vehicle] and [tire]), and
+``trained_ranges``: the keys the env randomized (its ``randomize``; JSON text, ``{"vehicle": {key: [low, high]},
+"tire": {}}``, empty tables where nothing was).
 
 Not in the paper: a policy knows only the car it was trained on. The controller refuses (one line naming the
 key, both values and the tolerance) a run whose car, truth or belief, differs from ``trained_on`` by more than
 :data:`CAR_TOLERANCE` in any [vehicle] key or any key of the tyre kind in use (a name such as the drivetrain or
-the tyre kind must be equal); ``controller.other_car = true`` accepts it and warns with that line instead. A
-file without ``trained_on`` (written before it existed) runs with a one-line warning that the car is unchecked.
+the tyre kind must be equal), or whose truth lies outside ``trained_ranges`` in a randomized key (the range replaces
+the tolerance there; the belief is checked against the nominal car, which randomized training kept);
+``controller.other_car = true`` accepts it and warns with that line instead. A file without ``trained_on``
+(written before it existed) runs with a one-line warning that the car is unchecked; one without ``trained_ranges``
+is checked against its nominal car.
 """
 
 from __future__ import annotations
