@@ -2,8 +2,9 @@
 
 :func:`export_fmu` writes ``DriftlabController.fmu`` or ``DriftlabPlant.fmu``: a pythonfmu
 wrapper (its prebuilt binaries, no compiler needed) around :mod:`driftlab.fmu.slaves`, with
-the resolved config embedded as a resource and exposed as FMI parameters. The FMU runs
-driftlab in the host's Python: the host needs Python with driftlab installed (docs/fmu.md).
+the resolved config embedded as a resource and exposed as FMI parameters, and every file the config names (a
+policy's .npz, a .tir, a waypoint CSV) copied into its resources. The FMU runs driftlab in the host's Python: the
+host needs Python with driftlab installed (docs/fmu.md).
 """
 
 from __future__ import annotations
@@ -76,9 +77,8 @@ def export_fmu(which: str, cfg, out_dir: str | Path, overwrite: bool = False) ->
     pythonfmu = _require_pythonfmu()
     from driftlab.results import atomic_file
     from driftlab.config import config_to_dict
-    from driftlab.fmu.slaves import unflatten_into
     from driftlab.fmu import slaves
-    from driftlab.fmu.slaves import CONFIG_RESOURCE, carried_files
+    from driftlab.fmu.slaves import CONFIG_RESOURCE, carried_files, unflatten_into
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -91,7 +91,8 @@ def export_fmu(which: str, cfg, out_dir: str | Path, overwrite: bool = False) ->
     with tempfile.TemporaryDirectory(prefix="driftlab_fmu_") as tmp:
         tmp = Path(tmp)
         files = []
-        for key, (given, resource) in carried_files(data, getattr(slaves, _BASE_CLASS[which]).reads(cfg)).items():  # the slave finds them in its resources
+        carried = carried_files(data, getattr(slaves, _BASE_CLASS[which]).reads(cfg))
+        for key, (given, resource) in carried.items():  # the policy, a .tir, a CSV: found in the FMU's resources
             shutil.copyfile(given, tmp / resource)
             data = unflatten_into(data, {key: resource})
             files.append(tmp / resource)
