@@ -377,3 +377,23 @@ def test_a_rwd_fws_car_under_a_controller_that_does_not_drift_it_gets_a_note(tmp
     main(["run", "--vehicle", "rwd-sedan", "--controller", "rwd-sideslip", "--set", "path.radius=14.23",
           "--set", "scenario.v_ref=8.54", "--duration", "0.5", "--no-plots", "--out", str(tmp_path / "b")])
     assert "does not drift a rwd-fws car" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.62, 1.0, 1.4])
+def test_an_mf_coefficient_is_judged_under_either_reading_of_eq2s_mu(mu):
+    """Eq. 2's slope is mu F_z |B| C: the paper's reading (|B| C the tyre's own) or a real tyre's (mu |B| C), each
+    within the published range; a belief fitted to a log at road mu (|B| C = k / mu) loads, 10x off it does not."""
+    v = VehicleParams(mu=mu)
+    for k in (LO * (1 + 1e-9), HI * (1 - 1e-9)):  # a coefficient just inside either end
+        TireParams(B_f=-k / mu / 1.3, C_f=1.3, B_r=-k / mu / 1.3, C_r=1.3).check_stiffness(v)  # a real tyre's
+        TireParams(B_f=-k / 1.3, C_f=1.3, B_r=-k / 1.3, C_r=1.3).check_stiffness(v)  # the paper's reading
+    lo, hi = TireParams().stiffness_range(v)
+    assert lo == pytest.approx(min(LO, LO / mu)) and hi == pytest.approx(max(HI, HI / mu))
+    for k in (lo / 1.01, hi * 1.01):
+        with pytest.raises(ConfigError, match="B_f = .* is not physical"):
+            TireParams(B_f=-k / 1.3, C_f=1.3).check_stiffness(v)
+
+
+def test_a_fiala_coefficient_does_not_depend_on_mu():
+    cfg = load_config(None, ['vehicle.preset="rc-10"'])
+    assert cfg.tire.stiffness_range(VehicleParams(mu=0.3)) == TireParams.CORNERING_COEFFICIENT

@@ -99,9 +99,10 @@ class TireParams(Params):
     SECTION = "tire"
 
     B_f: float = param(-11.52, "1/rad", "front stiffness factor; negative: ISO sign, positive slip gives negative force; |B_f| C_f "
-                   "within 2 to 40 (CORNERING_COEFFICIENT)", lt=0)
+                   "within 2 to 40, widened below mu 1 (stiffness_range)", lt=0)
     C_f: float = param(1.62, "-", "front shape factor; the inverse tire (eq. 15) needs a peak at mu Fz: 1 < C < 2", gt=1, lt=2)
-    B_r: float = param(-11.52, "1/rad", "rear stiffness factor; negative (ISO sign, as B_f); |B_r| C_r within 2 to 40", lt=0)
+    B_r: float = param(-11.52, "1/rad", "rear stiffness factor; negative (ISO sign, as B_f); |B_r| C_r within 2 to 40, "
+                       "widened below mu 1 as B_f's", lt=0)
     C_r: float = param(1.62, "-", "rear shape factor, 1 < C < 2", gt=1, lt=2)
 
     kind: str = param("mf", "-", "the tyre model: mf (eq. 2, the paper's) | fiala (not in the paper: the Fiala brush tyre "
@@ -127,10 +128,21 @@ class TireParams(Params):
         B, C = self.axle(rear)
         return abs(B) * C
 
+    def stiffness_range(self, vehicle: "VehicleParams") -> tuple[float, float]:
+        """The range, 1/rad, :meth:`cornering_coefficient` must lie in. ``fiala``: CORNERING_COEFFICIENT. ``mf``:
+        eq. 2's |B| C is the slope over the load under either reading of its mu, the paper's (the slope scales
+        with the road's mu: |B| C is the tyre's own, within the range) or a real tyre's (the slope does not:
+        |B| C = (C_alpha / F_z) / mu, as a fit to a log on a road of that mu finds it), so the range is the union,
+        (lo min(1, 1/mu), hi max(1, 1/mu)) (not in the paper; docs/vehicles.md)."""
+        lo, hi = self.CORNERING_COEFFICIENT
+        if self.kind == "fiala":
+            return lo, hi
+        return lo * min(1.0, 1.0 / vehicle.mu), hi * max(1.0, 1.0 / vehicle.mu)
+
     def check_stiffness(self, vehicle: "VehicleParams", section: str = "tire") -> None:
         """ConfigError (one line naming the key, its value, the coefficient and the range) where an axle's
-        :meth:`cornering_coefficient` lies outside :attr:`CORNERING_COEFFICIENT` (e.g. a typo B_f = -216)."""
-        lo, hi = self.CORNERING_COEFFICIENT
+        :meth:`cornering_coefficient` lies outside :meth:`stiffness_range` (e.g. a typo B_f = -216)."""
+        lo, hi = self.stiffness_range(vehicle)
         for rear, axle in ((False, "f"), (True, "r")):
             k = self.cornering_coefficient(rear, vehicle)
             if lo <= k <= hi:
@@ -142,8 +154,9 @@ class TireParams(Params):
             else:
                 key = f"B_{axle}"
                 why = f"the {name} tyre's cornering stiffness coefficient |B| C = C_alpha / (mu F_z) (eq. 2) is {k:.3g} /rad"
+            at = "" if (lo, hi) == self.CORNERING_COEFFICIENT else f" (at mu {vehicle.mu:g}, either reading of eq. 2)"
             raise ConfigError(f"{section}.{key} = {getattr(self, key):g} is not physical: {why}; published tyres "
-                              f"lie within {lo:g} to {hi:g} /rad (docs/vehicles.md)")
+                              f"lie within {lo:.3g} to {hi:.3g} /rad{at} (docs/vehicles.md)")
 
     KIND_KEYS = {"mf": ("B_f", "C_f", "B_r", "C_r"), "fiala": ("C_alpha_f", "C_alpha_r")}
     """The keys each tyre kind reads (the other kind's are not used)."""
