@@ -201,7 +201,10 @@ def drift_row(belief: Path, sets: list[str], bounds: dict) -> dict:
     """The drift on the identified belief alone (the TOML identify writes) against ``bounds``."""
     from driftlab.sim import simulate
 
-    cfg = load_config(belief, sets)
+    try:
+        cfg = load_config(belief, sets)
+    except DriftlabInputError as exc:  # a belief the config refuses is a result, not a crash
+        return {"status": "refused", "reason": str(exc), "bounds": bounds, "held": False}
     m = simulate(cfg, prediction_times=()).metrics
     keys = ("status", "stopped_at", "duration", "rms_lateral_error", "max_abs_lateral_error",
             "steady_state_lateral_error", "steady_beta_error_deg")
