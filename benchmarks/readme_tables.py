@@ -29,7 +29,7 @@ from doc_blocks.bench import (  # noqa: E402
     block_bench_targets, block_bench_vec, block_run_figures, block_speed, block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
-    block_excite_cars, block_headline_beyond, block_policy_randomized, block_policy_runs, block_policy_training,
+    block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized, block_policy_runs, block_policy_training,
     block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
 )
 from doc_blocks.common import (  # noqa: E402
@@ -112,6 +112,7 @@ BLOCKS = {
     "friction": block_friction,
     "excite-recovery": block_excite_recovery,
     "excite-cars": block_excite_cars,
+    "excite-draws": block_excite_draws,
     "policy-training": block_policy_training,
     "policy-runs": block_policy_runs,
     "policy-randomized": block_policy_randomized,

@@ -233,3 +233,28 @@ def block_excite_cars() -> str:
               "eq. 2 per axle at static loads that the fit finds, not of a recovery. Issue 22's rows: "
               "results/vehicles.json and results/rwd_sideslip.json, the same drift with the preset's (true) belief."]
     return "\n".join(lines) + "\n\nMeasured by `python benchmarks/excite_runs.py --only cars`.\n"
+
+
+def block_excite_draws() -> str:
+    """Issue 23's drift on what was learned over drawn cars on the .tir double-track plant
+    (benchmarks/excite_draws.py -> excite_draws.json)."""
+    d = _load("excite_draws.json")
+    names = {"plant.tire_scale_ky": "LKY scale", "plant.tire_scale_mu_y": "LMUY scale", "vehicle.mu": "road μ",
+             "vehicle.m": "m [kg]", "vehicle.Iz": "I_z [kg m²]"}
+    keys = list(names)
+    lines = ["| draw | " + " | ".join(names[k] for k in keys) + " | identified μ, B_f, C_f, B_r, C_r | drift on it "
+             "(circle30, sideslip-mpc, β_ref −30°) | met |", "|---|" + "---:|" * len(keys) + "---|---|---|"]
+    for r in d["rows"]:
+        fit = r["fits"]["rates"]
+        got = (", ".join(f"{fit['values'][k]:.3f}" for k in ("mu", "B_f", "C_f", "B_r", "C_r"))
+               if fit["status"] == "identified" else f"refused: {fit['reason']}")
+        drift = r.get("drift")
+        cell = "—" if drift is None else (f"refused: {drift['reason']}" if drift["status"] == "refused"
+                                          else _drift_cell(drift))
+        met = "—" if drift is None else ("yes" if drift["held"] else "**no**")
+        lines.append(f"| {r['case']} | " + " | ".join(_fmt(r["truth"][k], ".3f" if k.startswith("plant")
+                                                               or k == "vehicle.mu" else ".0f") for k in keys)
+                     + f" | {got} | {cell} | {met} |")
+    held = sum(bool(r.get("drift") and r["drift"]["held"]) for r in d["rows"])
+    lines += ["", f"Held within issue 23's bounds: **{held} of {len(d['rows'])}** draws (seed {d['seed']})."]
+    return "\n".join(lines) + "\n\nMeasured by `python benchmarks/excite_draws.py`.\n"
