@@ -12,28 +12,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import cli, one_line
 
-from driftlab.cli import main
 from driftlab.config import Config, TireParams, VehicleParams, load_config
 from driftlab.errors import ConfigError
 from driftlab.vehicles import F1TENTH, VEHICLES
 
 ROOT = Path(__file__).resolve().parents[1]
 LO, HI = TireParams.CORNERING_COEFFICIENT
-
-
-def cli(capsys, argv):
-    rc = main([str(a) for a in argv])
-    cap = capsys.readouterr()
-    return rc, cap.out, cap.err
-
-
-def one_line(err: str, *needles: str) -> str:
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err, err
-    for n in needles:
-        assert n in lines[0], lines[0]
-    return lines[0]
 
 
 # ---------------------------------------------------------------- 1. tyre stiffness against load

@@ -11,7 +11,7 @@ import signal
 import pytest
 
 from driftlab import sweep as sw
-from test_hardening import children, cli, one_line, reaped, read_rows, spawn, wait_for
+from cli_helpers import children, cli, one_line, reaped, read_rows, spawn, wait_for
 
 QUICK = ["--duration", "0.2", "--jobs", "1"]
 

@@ -13,7 +13,7 @@ import pytest
 
 from driftlab import sweep as sw
 from driftlab.cli import main
-from test_hardening import cli, one_line  # its one_line allows the cold kernel cache's notice line
+from cli_helpers import cli, one_line  # its one_line allows the cold kernel cache's notice line
 
 GRID = ["sweep", "circle30", "--vary", "vehicle.mu=0.7:1.0:4", "--duration", "0.5", "--jobs", "1"]
 MC = ["sweep", "circle30", "--samples", "4", "--seed", "3", "--duration", "0.5",
