@@ -205,7 +205,7 @@ def test_the_figures_references_are_the_configs_numbers():
     """The worker is handed FigureRefs instead of the Config: each field is the config's own number."""
     from driftlab.config import load_config
 
-    cfg = load_config(None, ["scenario.v_ref=9.5", "mpc.delta_max=31", "vehicle.mu=0.7"])
+    cfg = load_config(None, ["mpc.delta_max=31", "vehicle.mu=0.7"])
     refs = plots.FigureRefs.of(cfg)
-    assert (refs.v_ref, refs.delta_max, refs.mu_road) == (9.5, 31.0, 0.7)
+    assert (refs.delta_max, refs.mu_road) == (31.0, 0.7)
     assert plots.FigureRefs.of(refs) is refs and plots.FigureRefs.of(None) == plots.FigureRefs()

@@ -34,8 +34,6 @@ class FigureRefs:
     figure worker imports nothing there (unpickling a Config imports the paths and with them numba: 0.3-0.6 s of
     the figures' wall time, measured)."""
 
-    v_ref: float | None = None
-    """The config's [scenario] v_ref, m/s (states.png)."""
     delta_max: float | None = None
     """The steering limit mpc.delta_max, deg (commands.png)."""
     mu_road: float | None = None
@@ -46,7 +44,7 @@ class FigureRefs:
         """The references of ``cfg`` (a :class:`driftlab.config.Config`; None: none; FigureRefs: itself)."""
         if cfg is None or isinstance(cfg, cls):
             return cfg or cls()
-        return cls(cfg.scenario.v_ref, cfg.mpc.delta_max, cfg.vehicle.mu)
+        return cls(cfg.mpc.delta_max, cfg.vehicle.mu)
 
 
 def preload() -> None:
@@ -222,9 +220,10 @@ def _stacked(t: np.ndarray, series: list, path: Path, height: float, title: str 
 
 def plot_states(c: dict, out: Path, title: str = "", metrics: dict | None = None,
                 refs: FigureRefs = FigureRefs()) -> None:
-    """Sideslip, yaw rate and speed over time, with their references where known: v_ref (the
-    config's), the reference yaw rate (the controller's omega_r column, else v kappa_r), beta_ref
-    where a column holds one; and the drift onset (metrics' drift_onset_time)."""
+    """Sideslip, yaw rate and speed over time, with their references where known: the speed the controller
+    tracked (its v_ref column: a path's speed profile, a plan, excite's segments), the reference yaw rate (the
+    controller's omega_r column, else v kappa_r), beta_ref where a column holds one; and the drift onset (metrics'
+    drift_onset_time)."""
     beta_refs = [(np.degrees(c["beta_ref"]), "beta_ref")] if "beta_ref" in c else []
     if "omega_r" in c:
         omega_refs = [(c["omega_r"], "omega_r (controller)")]
@@ -232,7 +231,7 @@ def plot_states(c: dict, out: Path, title: str = "", metrics: dict | None = None
         omega_refs = [(c["v"] * c["kappa_r"], "v kappa_r")]
     else:
         omega_refs = []
-    v_refs = [(refs.v_ref, "v_ref")] if refs.v_ref is not None else []
+    v_refs = [(c["v_ref"], "v_ref (controller)")] if "v_ref" in c else []
     onset = (metrics or {}).get("drift_onset_time")
     _stacked(c["t"], [(np.degrees(c["beta"]), "beta [deg]", beta_refs), (c["omega"], "omega [rad/s]", omega_refs),
                       (c["v"], "v [m/s]", v_refs)], out / "states.png", STATES_HEIGHT, title, onset)

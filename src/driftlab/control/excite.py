@@ -195,8 +195,10 @@ class ExciteController:
         phase, df, dr, v_seg, pulse = schedule(p, self.delta_max, self.k * self.T, self.grip, self.drift is not None)
         self.k += 1
         if phase == PHASE_DRIFT:
-            return ControlOutput(self.drivetrain.enforce(self._drift_step(meas)), None,
-                                 {"excite_phase": float(phase), "v_seg": v_seg})
+            inner = self._drift_step(meas)
+            return ControlOutput(self.drivetrain.enforce(inner.command), None,
+                                 {"excite_phase": float(phase), "v_seg": v_seg,
+                                  "v_ref": inner.diagnostics.get("v_ref", v_seg)})
         dmax = math.radians(p.steer_rate) * self.T
         for i, target in enumerate((df, dr)):
             move = min(max(target - self.delta[i], -dmax), dmax)
@@ -208,10 +210,10 @@ class ExciteController:
             lim = max(p.torque_share, p.pulse_share) * cap
             torques.append(min(max(force * self.veh.r + pulse * cap, -lim), lim) if has else 0.0)
         cmd = self.drivetrain.enforce(ActuatorCommand(self.delta[0], self.delta[1], torques[0], torques[1]))
-        return ControlOutput(cmd, None, {"excite_phase": float(phase), "v_seg": v_seg})
+        return ControlOutput(cmd, None, {"excite_phase": float(phase), "v_seg": v_seg, "v_ref": v_seg})
 
-    def _drift_step(self, meas: Measurement) -> ActuatorCommand:
-        """The drift controller's command, the measurement handed to it in the frame of its circle: origin at the
+    def _drift_step(self, meas: Measurement) -> ControlOutput:
+        """The drift controller's output, the measurement handed to it in the frame of its circle: origin at the
         car's position at the drift's start, x along its velocity then (the circle's start tangent)."""
         if self.origin is None:
             self.origin = (meas.x, meas.y, meas.psi + meas.beta)
@@ -220,7 +222,7 @@ class ExciteController:
         c, s = math.cos(chi), math.sin(chi)
         dx, dy = meas.x - x0, meas.y - y0
         local = Measurement(c * dx + s * dy, -s * dx + c * dy, meas.psi - chi, meas.beta, meas.omega, meas.v)
-        return self.drift.step(local).command
+        return self.drift.step(local)
 
     def summary(self) -> dict:
         return {}
@@ -256,6 +258,7 @@ longitudinal slip (eq. I.33)."""
 EXCITE_COLUMNS = (
     Column("excite_phase", "-", "excite's phase: 0 settle, 1 front ramp steer, 2 crab-steer steps, 3 held drift"),
     Column("v_seg", "m/s", "excite's segment speed (the speed loop's target)"),
+    Column("v_ref", "m/s", "the speed excite tracked: v_seg, in the held drift the drift controller's v_ref"),
 )
 
 

@@ -62,6 +62,8 @@ class ControlStep:
     """Arc length of the projection point, m."""
     kappa_r: float
     """Reference curvature there, 1/m."""
+    v_r: float
+    """Reference speed tracked (e_v = v - v_r), m/s."""
     mpc: MPCSolution
     front: AxleSteering
     rear: AxleSteering
@@ -129,7 +131,7 @@ class HierarchicalController:
         self._loads = (self.vehicle.Fz_f, self.vehicle.Fz_r)
         self._full = self.drivetrain.full
         self._complete = (self.drivetrain.complete(0), self.drivetrain.complete(1))
-        self._diag_keys = (*self.error_names, *COMMAND_COLUMNS, "omega_r", "kappa_r", "s_path", "qp_status",
+        self._diag_keys = (*self.error_names, *COMMAND_COLUMNS, "omega_r", "kappa_r", "s_path", "v_ref", "qp_status",
                            "qp_iterations", "nr_converged_f", "nr_converged_r", *self.REFERENCE_NAMES)
         self.reset()
 
@@ -165,9 +167,9 @@ class HierarchicalController:
         self.mpc.set_mu(self.mu)
 
     def step(self, meas: Measurement) -> ControlOutput:
-        cmd, u, x, omega_r, s, kappa_r, sol, front, rear, stage_s = self._advance(meas)
+        cmd, u, x, omega_r, s, kappa_r, v_r, sol, front, rear, stage_s = self._advance(meas)
         forces = u.tolist()
-        diag = dict(zip(self._diag_keys, (*x.tolist(), *forces, omega_r, kappa_r, s, float(sol.status),
+        diag = dict(zip(self._diag_keys, (*x.tolist(), *forces, omega_r, kappa_r, s, v_r, float(sol.status),
                                           float(sol.iterations), float(front[3]), float(rear[3]),
                                           *self._references_logged())))
         if self.profile:
@@ -200,12 +202,12 @@ class HierarchicalController:
 
     def step_detail(self, meas: Measurement) -> ControlStep:
         """One step with everything it computed (:meth:`step` returns the command and a flat digest)."""
-        cmd, u, x, omega_r, s, kappa_r, sol, front, rear, stage_s = self._advance(meas)
-        return ControlStep(cmd, u, x, omega_r, s, kappa_r, sol, AxleSteering(*front), AxleSteering(*rear), stage_s)
+        cmd, u, x, omega_r, s, kappa_r, v_r, sol, front, rear, stage_s = self._advance(meas)
+        return ControlStep(cmd, u, x, omega_r, s, kappa_r, v_r, sol, AxleSteering(*front), AxleSteering(*rear), stage_s)
 
     def _advance(self, meas: Measurement) -> tuple:
-        """One step: (command, u_cmd, errors, omega_r, s, kappa_r, MPC solution, front, rear, stage times), the fields
-        of :class:`ControlStep` with each axle's result as the tuple (delta, torque, iterations, converged) of
+        """One step: (command, u_cmd, errors, omega_r, s, kappa_r, v_r, MPC solution, front, rear, stage times), the
+        fields of :class:`ControlStep` with each axle's result as the tuple (delta, torque, iterations, converged) of
         :class:`AxleSteering` (built only where an option changes it: the step stays cheap)."""
         clock = time.perf_counter if self.profile else _no_clock
         t0 = clock()
@@ -273,7 +275,7 @@ class HierarchicalController:
                 self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
         cmd = ActuatorCommand(front[0], rear_s[0], front[1], rear_s[1])
         qp = sol.qp_seconds if self.profile else 0.0
-        return cmd, sol.u, x, omega_r, ref.s, ref.kappa_r, sol, front, rear_s, (t1 - t0, t2 - t1 - qp, qp, t3 - t2)
+        return cmd, sol.u, x, omega_r, ref.s, ref.kappa_r, v_r, sol, front, rear_s, (t1 - t0, t2 - t1 - qp, qp, t3 - t2)
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
         """(beta, omega, v) at which the lower layer evaluates eq. 3 under the command ``u``: the measurement

@@ -42,6 +42,7 @@ from driftlab.control import CONTROLLERS
 from driftlab.errors import ConfigError
 from driftlab.paths import ReferencePath
 from driftlab.control.allocation import lower_layer
+from driftlab.control.reference import REFERENCE_COLUMNS
 from driftlab.registry import Column
 from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
 
@@ -53,6 +54,7 @@ COLUMNS = (
     Column("e_phi", "rad", "course error psi + beta - psi_r (eq. 4)"),
     Column("e_v", "m/s", "speed error v - v_r (eq. 5)"),
     Column("s_path", "m", "arc length of the policy's projection point"),
+    *(c for c in REFERENCE_COLUMNS if c.name == "v_ref"),
     *(Column(name, "-", f"the learned policy's action, entry {i} (FXf, FXr, FYf, FYr or delta_f, delta_r, torque_f, "
                         f"torque_r, over its scale; in [-1, 1])") for i, name in enumerate(ACTION_COLUMNS)),
 )
@@ -257,6 +259,7 @@ class PolicyController:
         p, core = self.policy, self.core
         err = core.measured_errors(self.path, meas, self.s, self.cfg.scenario.v_ref)
         self.s = float(err[core.E_S])
+        v_ref = self.path.speed_at(self.s, self.cfg.scenario.v_ref)  # the speed e_v was formed against
         a = p(core.observation(self.path, err, meas, p.preview, self.last_action, p.obs_low, p.obs_high))
         self.last_action = a
         phys = a * self.scale
@@ -268,6 +271,7 @@ class PolicyController:
         else:
             cmd = ActuatorCommand(*(float(x) for x in phys))
         diag = {"e_d": float(err[core.E_ED]), "e_phi": float(err[core.E_EPHI]), "e_v": float(err[core.E_EV]), "s_path": self.s,
+                "v_ref": v_ref,
                 **{k: float(v) for k, v in zip(ACTION_COLUMNS, a)}}
         return ControlOutput(cmd, forces, diag)
 

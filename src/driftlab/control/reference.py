@@ -33,6 +33,8 @@ REFERENCE_COLUMNS = (
     Column("omega_r", "rad/s", "yaw-rate reference (eq. 9)"),
     Column("kappa_r", "1/m", "path curvature at the controller's projection point (not a slip ratio)"),
     Column("s_path", "m", "arc length of the controller's projection point"),
+    Column("v_ref", "m/s", "reference speed v_r the controller tracked (e_v = v - v_ref): the path's speed profile at "
+                           "s_path, else [scenario] v_ref; lowered where the kind caps it (sideslip-mpc's online mu)"),
 )
 """The columns of a controller that logs its tracking errors against this reference (every kind of driftlab's)."""
 
@@ -55,7 +57,6 @@ class ReferencePoint:
     """Course error psi + beta - psi_r (eq. 4), rad, wrapped."""
     omega_r: float
     """Yaw-rate reference of eq. 9, rad/s."""
-
 
 @jit
 def offsets_ahead(v_r: float, T: float, n: int) -> np.ndarray:

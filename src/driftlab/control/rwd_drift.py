@@ -360,7 +360,7 @@ class RwdDriftController:
             self.integral += self.T * err[[S_OMEGA, S_V]]
         cmd = ActuatorCommand(delta, 0.0, 0.0, fxr * self.veh.r)
         diag = {"e_d": proj.e_d, "e_phi": e_phi, "e_v": meas.v - v_r, "e_omega": meas.omega - omega_r,
-                "omega_r": omega_r, "kappa_r": proj.kappa_r, "s_path": proj.s,
+                "omega_r": omega_r, "kappa_r": proj.kappa_r, "s_path": proj.s, "v_ref": v_r,
                 "beta_eq": float(eq[0]), "delta_eq": float(eq[1]), "FXr_eq": float(eq[2]), "FXr_cmd": fxr}
         return ControlOutput(cmd, None, diag)  # no body forces asked for: it commands the actuators
 

@@ -243,7 +243,7 @@ class RwdSideslipController:
         self.integral += step * integrates(self.K[:, Z_ID:], step, du, lo, hi)
         cmd = ActuatorCommand(delta, 0.0, 0.0, fxr * self.veh.r)
         diag = {"e_d": proj.e_d, "e_phi": proj.e_phi, "e_v": meas.v - v_r, "e_omega": meas.omega - omega_eq,
-                "omega_r": omega_eq, "kappa_r": kappa, "s_path": proj.s, "e_beta": meas.beta - self.beta_ref,
+                "omega_r": omega_eq, "kappa_r": kappa, "s_path": proj.s, "v_ref": v_r, "e_beta": meas.beta - self.beta_ref,
                 "beta_ref": self.beta_ref, "beta_eq": float(beta_eq), "v_eq": float(v_eq), "delta_eq": float(delta_eq),
                 "FXr_eq": float(fx_eq), "FXr_cmd": fxr}
         return ControlOutput(cmd, None, diag)  # no body forces asked for: it commands the actuators
