@@ -58,6 +58,12 @@ def commanded_drift_onset(t: np.ndarray, beta: np.ndarray, beta_ref: np.ndarray)
     return float(t[k[0]]) if len(k) else None
 
 
+def steady_mean_deg(beta_ref: np.ndarray) -> float | None:
+    """Mean of ``beta_ref`` (rad) in deg where it is commanded (not NaN); None where it is nowhere."""
+    on = np.isfinite(beta_ref)
+    return float(np.degrees(np.mean(beta_ref[on]))) if on.any() else None
+
+
 def section_beta(c: dict, sections: list[dict]) -> dict:
     """Mean |beta| (deg) over the rows on curve and on straight sections (``sections``: path_metrics')."""
     t, beta = c["t"], np.abs(np.degrees(c["beta"]))
@@ -90,7 +96,7 @@ def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
     out.update({
         "drift_onset_time": commanded_drift_onset(c["t"], c["beta"], c["beta_ref"]),
         "drift_onset_rule": "commanded",
-        "steady_beta_ref_deg": float(np.degrees(np.mean(c["beta_ref"][steady]))),
+        "steady_beta_ref_deg": steady_mean_deg(c["beta_ref"][steady]),
         "beta_ref_held": bool(error is not None and abs(error) <= BETA_HELD_DEG),
         "beta_ref_hold_tolerance_deg": BETA_HELD_DEG,
     })

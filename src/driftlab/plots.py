@@ -17,7 +17,7 @@ import numpy as np
 from driftlab.signals import WHEEL_NAMES as WHEELS
 
 WINDOWS = ((0, 20), (20, 40), (40, 60), (60, 80))
-"""The paper's four path windows (Fig. 17), s; for circle30 only (other paths: four equal windows of the run)."""
+"""The paper's four path windows (Fig. 17), s; for a circle30 run within them only (others: four equal windows)."""
 DPI = 100
 """Pixels per inch of every run figure (an 8-inch figure is 800 px wide)."""
 PNG_COMPRESSION = 1
@@ -151,8 +151,9 @@ def _round_edges(a: float, b: float) -> tuple[float, float]:
 
 
 def windows(t: np.ndarray, paper: bool) -> tuple[tuple[float, float], ...]:
-    """The paper's four 20 s windows, or four equal windows of the run, their edges rounded to 0.1 s."""
-    if paper:
+    """The paper's four 20 s windows where ``paper`` and the run ends within them, else four equal windows of the
+    run, their edges rounded to 0.1 s: every row is in a window."""
+    if paper and len(t) and float(t[0]) >= WINDOWS[0][0] and float(t[-1]) < WINDOWS[-1][1]:
         return WINDOWS
     edges = np.linspace(float(t[0]), float(t[-1]) + (t[1] - t[0] if len(t) > 1 else 0.0), 5)
     return tuple(_round_edges(a, b) for a, b in zip(edges[:-1], edges[1:]))
@@ -170,21 +171,33 @@ def _mark_start(ax, x: np.ndarray, y: np.ndarray, label: str | None = None) -> N
                     arrowprops={"arrowstyle": "-|>", "color": "C2", "lw": 1.6})
 
 
-def plot_path(c: dict, geometry: dict, out: Path, title: str = "") -> None:
+def controller_reference(c: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Where the controller's reference point was at each row, m: the car's position less e_d along the path's left
+    normal at psi_r = psi + beta - e_phi (eq. 4); NaN where the controller followed none (excite before its drift)."""
+    psi_r = c["psi"] + c["beta"] - c["e_phi"]
+    return c["x"] + c["e_d"] * np.sin(psi_r), c["y"] - c["e_d"] * np.cos(psi_r)
+
+
+def plot_path(c: dict, geometry: dict, out: Path, title: str = "", metrics: dict | None = None) -> None:
     """Path vs reference (drawn from the run's path.csv geometry), whole run and in four windows; a green dot
-    and arrow where (and which way) the vehicle starts, on the whole run and at each window's start."""
+    and arrow where (and which way) the vehicle starts, on the whole run and at each window's start. A run whose
+    controller drives its own course (metrics' follows_path false: excite) is drawn against the reference the
+    controller logged (:func:`controller_reference`), where it logged one, not against the path."""
     t = c["t"]
     fig, axes = _figure(**LAYOUTS["path.png"])
     axes = axes[0]
     rx, ry = geometry["x"], geometry["y"]
+    own = not (metrics or {}).get("follows_path", True)  # the reference is per row: each window draws its own
+    if own:
+        rx, ry = controller_reference(c) if "e_d" in c and "e_phi" in c else (np.full(len(t), np.nan), np.full(len(t), np.nan))
     axes[0].plot(rx, ry, "k--", lw=1, label="reference")
     axes[0].plot(c["x"], c["y"], "C0", lw=1.2, label="vehicle")
     _mark_start(axes[0], c["x"], c["y"], "start, direction")
     axes[0].set_title("whole run", y=1.0)
     axes[0].legend(loc="best", fontsize=8)
-    for ax, (t0, t1) in zip(axes[1:], windows(t, title.startswith("circle30 "))):
+    for ax, (t0, t1) in zip(axes[1:], windows(t, (metrics or {}).get("path", title.split(" on ")[0]) == "circle30")):
         sel = (t >= t0) & (t < t1)
-        ax.plot(rx, ry, "k--", lw=1)
+        ax.plot(*((rx[sel], ry[sel]) if own else (rx, ry)), "k--", lw=1)
         if np.any(sel):
             ax.plot(c["x"][sel], c["y"][sel], "C0", lw=1.2)
             _mark_start(ax, c["x"][sel], c["y"][sel])
@@ -240,13 +253,16 @@ def plot_states(c: dict, out: Path, title: str = "", metrics: dict | None = None
 def plot_errors(c: dict, out: Path, title: str = "", metrics: dict | None = None,
                 refs: FigureRefs = FigureRefs()) -> None:
     """The tracking errors: e_d of the true position, and those the controller computed where it logs
-    them (e_d from its measurement on the same panel; e_phi, e_v, e_omega)."""
+    them (e_d from its measurement on the same panel; e_phi, e_v, e_omega); a run whose controller drives its own
+    course (metrics' follows_path false) only the controller's e_d, against the reference it logged."""
     measured = [(c["e_d"], "e_d (controller)")] if "e_d" in c else []
     series = [(c["e_d_true"], "e_d true [m]", measured)]
+    if not (metrics or {}).get("follows_path", True):
+        series = [(c["e_d"], "e_d (controller) [m]")] if "e_d" in c else []
     for key, label, scale in (("e_phi", "e_phi [deg]", 180 / math.pi), ("e_v", "e_v [m/s]", 1.0), ("e_omega", "e_omega [rad/s]", 1.0)):
         if key in c:
             series.append((c[key] * scale, label))
-    if len(series) == 1:
+    if len(series) <= 1:
         series.append((np.degrees(c["beta"]), "beta [deg]"))
     _stacked(c["t"], series, out / "errors.png", _errors_height(len(series)), title)
 
@@ -334,7 +350,7 @@ def plot_wheels(c: dict, out: Path, title: str = "", metrics: dict | None = None
 
 
 def _plot_path(c, geometry, out, title, metrics, refs):
-    plot_path(c, geometry, out, title)
+    plot_path(c, geometry, out, title, metrics)
 
 
 def _plot_states(c, geometry, out, title, metrics, refs):

@@ -254,7 +254,9 @@ class ClosedLoop:
             "status": status,
             "stopped_at": float(k_end * self.T) if status != "ok" else None,
             "stop_state": self.stop_state,
-            "path": self.path.name,
+            # a controller that drives its own course (excite's manoeuvre) names it: the run's path is not its reference
+            "path": getattr(self.controller, "course", None) or self.path.name,
+            "follows_path": getattr(self.controller, "course", None) is None,
             "plant": getattr(self.plant, "name", type(self.plant).__name__),
             "controller": getattr(self.controller, "name", type(self.controller).__name__),
             "duration": duration,
@@ -395,19 +397,21 @@ def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     Not in the paper (its controller has no sideslip reference). ``steady_beta_error_deg``: mean of
     beta - beta_ref over the steady window; ``mean_abs_beta_error_deg``: mean |beta - beta_ref| over the
     run; ``mean_abs_beta_error_outside_reversals_deg``: the same without the REVERSAL_SETTLE s after
-    each sign change of beta_ref (a drift reversal), and ``beta_reversals`` their count.
+    each sign change of beta_ref (a drift reversal), and ``beta_reversals`` their count. Rows whose beta_ref is NaN
+    (no sideslip commanded there: excite before its held drift) are left out of each.
     """
-    if "beta_ref" not in c or len(c["t"]) == 0:
+    if "beta_ref" not in c or len(c["t"]) == 0 or not np.isfinite(c["beta_ref"]).any():
         return {}
+    on = np.isfinite(c["beta_ref"])
     t, err = c["t"], np.degrees(c["beta"] - c["beta_ref"])
-    steady = steady_mask(t, T)
-    sign = np.sign(c["beta_ref"])
+    steady = steady_mask(t, T) & on
+    sign = np.where(on, np.sign(c["beta_ref"]), 0.0)
     nonzero = np.nonzero(sign)[0]
     flips = [nonzero[i + 1] for i in range(len(nonzero) - 1) if sign[nonzero[i + 1]] != sign[nonzero[i]]]
-    calm = np.ones(len(t), dtype=bool)
+    calm = on.copy()
     for k in flips:
         calm &= ~((t >= t[k]) & (t < t[k] + REVERSAL_SETTLE))
-    return {"steady_beta_error_deg": float(np.mean(err[steady])),
-            "mean_abs_beta_error_deg": float(np.mean(np.abs(err))),
+    return {"steady_beta_error_deg": float(np.mean(err[steady])) if steady.any() else None,
+            "mean_abs_beta_error_deg": float(np.mean(np.abs(err[on]))),
             "mean_abs_beta_error_outside_reversals_deg": float(np.mean(np.abs(err[calm]))) if calm.any() else None,
             "beta_reversals": len(flips)}

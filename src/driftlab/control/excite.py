@@ -57,6 +57,9 @@ DRIFT_KINDS = {"4wd-4ws": "sideslip-mpc", "rwd-fws": "rwd-sideslip"}
 """``drift_kind = "auto"``: the drift controller of each drivetrain (none for the others: no drift segment)."""
 TIMES = ("settle_s", "ramp_s", "hold_s", "return_s", "pulse_s", "drift_s")
 """The parameters that are durations (scaled by the time factor)."""
+DRIFT_COLUMNS = ("beta_ref", "e_d", "e_phi")
+"""The drift controller's columns excite passes on in its held drift (NaN before it)."""
+NO_DRIFT = dict.fromkeys(DRIFT_COLUMNS, math.nan)
 
 
 @dataclass(frozen=True)
@@ -172,6 +175,9 @@ class ExciteController:
     drift by a controller of the registry."""
 
     name = "excite"
+    course = "excite manoeuvre"
+    """What it drives instead of the run's path (the loop's metrics name it as the run's path; figures draw no path
+    reference and no e_d against it, only the held drift's circle where it applies)."""
 
     def __init__(self, cfg: Config, params: ExciteParams):
         veh = cfg.controller.vehicle  # the belief: the capacities the torques stay within
@@ -198,7 +204,8 @@ class ExciteController:
             inner = self._drift_step(meas)
             return ControlOutput(self.drivetrain.enforce(inner.command), None,
                                  {"excite_phase": float(phase), "v_seg": v_seg,
-                                  "v_ref": inner.diagnostics.get("v_ref", v_seg)})
+                                  "v_ref": inner.diagnostics.get("v_ref", v_seg),
+                                  **{k: inner.diagnostics.get(k, math.nan) for k in DRIFT_COLUMNS}})
         dmax = math.radians(p.steer_rate) * self.T
         for i, target in enumerate((df, dr)):
             move = min(max(target - self.delta[i], -dmax), dmax)
@@ -210,7 +217,7 @@ class ExciteController:
             lim = max(p.torque_share, p.pulse_share) * cap
             torques.append(min(max(force * self.veh.r + pulse * cap, -lim), lim) if has else 0.0)
         cmd = self.drivetrain.enforce(ActuatorCommand(self.delta[0], self.delta[1], torques[0], torques[1]))
-        return ControlOutput(cmd, None, {"excite_phase": float(phase), "v_seg": v_seg, "v_ref": v_seg})
+        return ControlOutput(cmd, None, {"excite_phase": float(phase), "v_seg": v_seg, "v_ref": v_seg, **NO_DRIFT})
 
     def _drift_step(self, meas: Measurement) -> ControlOutput:
         """The drift controller's output, the measurement handed to it in the frame of its circle: origin at the
@@ -259,6 +266,9 @@ EXCITE_COLUMNS = (
     Column("excite_phase", "-", "excite's phase: 0 settle, 1 front ramp steer, 2 crab-steer steps, 3 held drift"),
     Column("v_seg", "m/s", "excite's segment speed (the speed loop's target)"),
     Column("v_ref", "m/s", "the speed excite tracked: v_seg, in the held drift the drift controller's v_ref"),
+    Column("beta_ref", "rad", "the held drift's sideslip reference (its controller's); NaN before: none commanded"),
+    Column("e_d", "m", "the held drift's lateral error to its circle (eq. 4, its controller's); NaN before: no path"),
+    Column("e_phi", "rad", "the held drift's course error to its circle (eq. 4); NaN before"),
 )
 
 
