@@ -99,7 +99,7 @@ def test_the_summary_line_shows_steady_values_only_where_they_exist():
          "steady_sideslip_deg": -22.0, "steady_beta_ref_deg": -30.0, "steady_beta_error_deg": 8.0,
          "steady_yaw_rate": 0.33, "steady_speed": 10.0}
     line = _state_summary(m, 20.0)
-    assert "beta -22.0 deg (beta_ref -30.0, error +8.0 deg)" in line
+    assert "beta -22.0 deg (beta_ref -30.0, steady beta - beta_ref +8.0 deg)" in line
     m2 = {**m, "steady_state_exists": False, "curve_rms_lateral_error": 0.2, "curve_mean_abs_beta_deg": 15.0,
           "straight_rms_lateral_error": 0.1, "straight_mean_abs_beta_deg": 1.0}
     line2 = _state_summary(m2, 20.0)

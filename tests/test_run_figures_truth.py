@@ -137,3 +137,85 @@ def test_a_short_excite_run_is_titled_drawn_and_timed_as_what_it_drove(tmp_path)
     cx, cy, k0 = np.linalg.lstsq(A, xd ** 2 + yd ** 2, rcond=None)[0]
     np.testing.assert_allclose(np.hypot(xd - cx, yd - cy), 30.0, atol=1e-6)
     assert not np.isfinite(x[~drift]).any()
+
+
+# --- item 15: the summary says what is true; sections at the path's own scale ----------------------------------
+
+def stadium(tmp_path, scale=1.0, name="stadium.csv"):
+    """A closed stadium: two straights of 4 m and two half circles of radius 1.2 m (the new user's rcoval), every
+    length times ``scale``; waypoints 0.2 m apart (times ``scale``)."""
+    r, ls, step = 1.2 * scale, 4.0 * scale, 0.2 * scale
+    pts = [(x, 0.0) for x in np.arange(0.0, ls, step)]
+    pts += [(ls + r * np.sin(a), r - r * np.cos(a)) for a in np.arange(0.0, np.pi, step / r)]
+    pts += [(x, 2 * r) for x in np.arange(ls, 0.0, -step)]
+    pts += [(-r * np.sin(a), r + r * np.cos(a)) for a in np.arange(0.0, np.pi, step / r)]
+    f = tmp_path / name
+    f.write_text("x,y\n" + "".join(f"{x:.6f},{y:.6f}\n" for x, y in pts))
+    return str(f)
+
+
+def test_a_small_tracks_straights_are_straights_and_its_sections_are_the_large_ones_scaled(tmp_path):
+    """The 1/25-scale stadium (4 m straights, R 1.2 m) has the sections of the same stadium at 25 times the size
+    (100 m straights, R 30 m: the paper's scale, thresholds unscaled): two straights of about 4 m and two left
+    curves, each boundary the large one's over 25."""
+    from driftlab.paths import make_path
+    from driftlab.paths.metrics import sections
+
+    small = sections(make_path({"kind": "waypoints", "file": stadium(tmp_path), "min_radius": 0.5}))
+    large = sections(make_path({"kind": "waypoints", "file": stadium(tmp_path, 25.0, "large.csv")}))
+    kinds = [(s["kind"], s["turn"]) for s in small]
+    assert kinds == [(s["kind"], s["turn"]) for s in large]
+    straights = [s for s in small if s["kind"] == "straight"]
+    assert len(straights) == 2 and {s["turn"] for s in small if s["kind"] == "curve"} == {"left"}
+    for s in straights:
+        assert 3.0 < s["s_end"] - s["s_start"] <= 4.0 + 0.2  # the spline eases into the corners
+    for a, b in zip(small, large):
+        assert a["s_end"] == pytest.approx(b["s_end"] / 25.0, abs=0.05)
+
+
+@pytest.mark.parametrize("value, tol", [(2.04, 2.0), (1.96, 2.0), (2.0004, 2.0), (2.6, 2.0), (-2.04, 2.0), (0.3, 2.0)])
+def test_a_printed_error_is_on_the_side_of_the_tolerance_it_is_on(value, tol):
+    """The value printed against a tolerance reads right: as printed, its magnitude is beyond the tolerance
+    exactly when it is."""
+    from driftlab.cli.run import _deg_against
+
+    shown = _deg_against(value, tol, signed=value < 0)
+    assert (abs(float(shown)) > tol) == (abs(value) > tol)
+    assert abs(float(shown) - value) <= 0.05 + 1e-12
+
+
+def held_metrics(**kw) -> dict:
+    m = {"steady_window_s": 20.0, "duration": 40.0, "steady_state_exists": False,
+         "steady_state_missing": "the path's curvature varies over it", "steady_sideslip_deg": -25.0,
+         "steady_yaw_rate": 0.37, "steady_speed": 9.5, "steady_state_lateral_error": 0.01,
+         "mean_abs_beta_error_deg": 2.6, "mean_abs_beta_error_outside_reversals_deg": 2.04,
+         "steady_beta_error_deg": 0.5, "beta_ref_hold_measure": "mean_abs_beta_error_outside_reversals_deg",
+         "beta_ref_held": False, "beta_ref_hold_tolerance_deg": 2.0, "steady_beta_ref_deg": -30.0}
+    return {**m, **kw}
+
+
+def test_the_summary_and_the_warning_name_one_quantity_with_one_value():
+    """rcoval's case: the summary and the warning print the same named quantity (the one beta_ref_held was judged
+    on), unsigned as a mean |error|, with the digits that put 2.04 beyond 2; the warning defines it."""
+    from driftlab.cli.run import _hold_warning, _state_summary
+
+    m = held_metrics()
+    line, warning = _state_summary(m, 20.0), _hold_warning(m)
+    quantity = "mean|beta - beta_ref| outside reversals 2.04 deg"
+    assert quantity in line and quantity in warning and "2.6" not in line and "+2" not in warning
+    assert "the mean of |beta - beta_ref| over the run" in warning and "2 deg tolerance" in warning
+    assert _hold_warning(held_metrics(beta_ref_held=True)) is None
+
+
+def test_a_run_not_longer_than_the_steady_window_says_so_and_gives_its_averages():
+    """A 10 s run on a constant circle whose beta_ref ramps at the start: the message says the window is the
+    whole run, start included, names what varies and gives metrics.json's steady values, not 'the last 20 s'."""
+    from driftlab.cli.run import _state_summary
+
+    m = held_metrics(steady_window_s=10.0, duration=10.0, steady_state_missing="beta_ref varies over it")
+    line = _state_summary(m, 20.0)
+    assert "last" not in line and "whole 10 s run, start included" in line and "beta_ref varies" in line
+    assert "beta -25.0 deg" in line and "v 9.50 m/s" in line
+    steady = _state_summary(held_metrics(steady_window_s=10.0, duration=10.0, steady_state_exists=True,
+                                         beta_ref_hold_measure="steady_beta_error_deg"), 20.0)
+    assert steady.startswith("steady (the whole 10 s run, start included)") and "beta - beta_ref +0.5 deg" in steady

@@ -14,7 +14,8 @@ in one place:
   which a sideslip that crosses zero at every curve reversal pushes to the last reversal;
   ``steady_beta_ref_deg`` (mean commanded sideslip over the steady window) and ``beta_ref_held``: whether the
   error stays within BETA_HELD_DEG (steady error where a steady state exists, else the mean |error| outside
-  the reversals).
+  the reversals: ``beta_ref_hold_measure`` names it, :func:`hold_measure` defines it); ``steady_state_missing``
+  says why there is no steady state.
 """
 
 from __future__ import annotations
@@ -38,14 +39,34 @@ BETA_HELD_DEG = 2.0
 0.2 deg acceptance on the circle: beyond it the car holds another drift than asked)."""
 
 
-def steady_state_exists(kappa: np.ndarray, beta_ref: np.ndarray | None = None) -> bool:
-    """Whether curvature ``kappa`` (1/m) and commanded sideslip ``beta_ref`` (rad), sampled over the steady
-    window, are constant (see the constants above)."""
+def steady_state_missing(kappa: np.ndarray, beta_ref: np.ndarray | None = None) -> str | None:
+    """Why curvature ``kappa`` (1/m) and commanded sideslip ``beta_ref`` (rad), sampled over the steady window,
+    hold no steady state (see the constants above), in words; None where they are constant."""
     if len(kappa) == 0 or not np.all(np.isfinite(kappa)):
-        return False
+        return "the path is not followed over it"
     if np.ptp(kappa) > KAPPA_STEADY_REL * float(np.max(np.abs(kappa))) + KAPPA_STEADY_ABS:
-        return False
-    return beta_ref is None or float(np.degrees(np.ptp(beta_ref))) <= BETA_REF_STEADY_DEG
+        return "the path's curvature varies over it"
+    if beta_ref is not None and not float(np.degrees(np.ptp(beta_ref))) <= BETA_REF_STEADY_DEG:
+        return "beta_ref varies over it"
+    return None
+
+
+def steady_state_exists(kappa: np.ndarray, beta_ref: np.ndarray | None = None) -> bool:
+    """Whether :func:`steady_state_missing` finds no reason: ``kappa`` and ``beta_ref`` are constant."""
+    return steady_state_missing(kappa, beta_ref) is None
+
+
+def hold_measure(exists: bool) -> tuple[str, str, str]:
+    """The quantity ``beta_ref_held`` is judged on: (metrics key, short name, definition). With a steady state the
+    steady error (signed), else the mean |error| outside the reversals."""
+    from driftlab.sim import REVERSAL_SETTLE, STEADY_WINDOW  # here: sim imports this module
+
+    if exists:
+        return ("steady_beta_error_deg", "steady beta - beta_ref",
+                f"the mean of beta - beta_ref over the steady window (the run's last {STEADY_WINDOW:g} s)")
+    return ("mean_abs_beta_error_outside_reversals_deg", "mean|beta - beta_ref| outside reversals",
+            f"the mean of |beta - beta_ref| over the run, the {REVERSAL_SETTLE:g} s after each reversal of beta_ref "
+            "left out")
 
 
 def commanded_drift_onset(t: np.ndarray, beta: np.ndarray, beta_ref: np.ndarray) -> float | None:
@@ -87,13 +108,15 @@ def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
     steady = steady_mask(t, T, metrics["steady_window_s"])  # the rows compute_metrics averages over
     kappa_steady = path.kappa_ahead(0.0, c["s_true"][steady])
     has_ref = "beta_ref" in c and len(c["beta_ref"]) == len(c["t"])
-    out: dict = {"steady_state_exists": steady_state_exists(kappa_steady, c["beta_ref"][steady] if has_ref else None),
+    missing = steady_state_missing(kappa_steady, c["beta_ref"][steady] if has_ref else None)
+    out: dict = {"steady_state_exists": missing is None, "steady_state_missing": missing,
                  **section_beta(c, metrics.get("sections") or [])}
     if not has_ref:
         return out
-    exists = out["steady_state_exists"]
-    error = metrics.get("steady_beta_error_deg") if exists else metrics.get("mean_abs_beta_error_outside_reversals_deg")
+    key = hold_measure(missing is None)[0]
+    error = metrics.get(key)
     out.update({
+        "beta_ref_hold_measure": key,
         "drift_onset_time": commanded_drift_onset(c["t"], c["beta"], c["beta_ref"]),
         "drift_onset_rule": "commanded",
         "steady_beta_ref_deg": steady_mean_deg(c["beta_ref"][steady]),

@@ -67,8 +67,45 @@ def _note_rwd_fws(cfg) -> None:
               f"docs/drivetrains.md); {_kinds_that(CONTROLLERS.with_capability('rwd-fws-drift'))}", file=sys.stderr)
 
 
+def _deg_against(value: float, tol: float, signed: bool = False) -> str:
+    """``value`` (deg) with the digits that put it, as printed, on the side of ``tol`` its magnitude is on (2.04
+    beyond 2 prints 2.04, not 2.0)."""
+    for digits in range(1, 7):
+        shown = float(f"{abs(value):.{digits}f}")
+        if (shown > tol) == (abs(value) > tol):
+            break
+    return f"{value:+.{digits}f}" if signed else f"{value:.{digits}f}"
+
+
+def _hold_quantity(m: dict) -> tuple[str, str, str] | None:
+    """(name, value as printed, definition) of the quantity beta_ref_held was judged on; None without one."""
+    from driftlab.drift_metrics import BETA_HELD_DEG, hold_measure
+
+    key = m.get("beta_ref_hold_measure") or hold_measure(m.get("steady_state_exists", True))[0]  # older metrics
+    if m.get(key) is None:
+        return None
+    name, definition = hold_measure(key == "steady_beta_error_deg")[1:]
+    signed = key == "steady_beta_error_deg"  # a mean error has a sign; a mean |error| has none
+    return name, _deg_against(m[key], m.get("beta_ref_hold_tolerance_deg", BETA_HELD_DEG), signed), definition
+
+
+def _hold_warning(m: dict) -> str | None:
+    """The warning line where beta_ref was not held: the summary's quantity, its value as printed there, its
+    definition and the tolerance; None where it was held (or nothing was commanded)."""
+    held = _hold_quantity(m)
+    if m.get("beta_ref_held") is not False or held is None:
+        return None
+    name, shown, definition = held
+    return (f"driftlab: warning: beta_ref not held: {name} {shown} deg, beyond the {m['beta_ref_hold_tolerance_deg']:g}"
+            f" deg tolerance ({definition}; metrics.json {m['beta_ref_hold_measure']}); the car holds another drift "
+            "than asked")
+
+
 def _state_summary(m: dict, window_s: float) -> str:
-    """The steady state where the path has one (circle), else the per-section figures (figure-8, track)."""
+    """The steady state where the path has one (circle), else the per-section figures (figure-8, track); a run not
+    longer than the steady window is averaged whole, its start included (and said so)."""
+    window = m.get("steady_window_s", window_s)
+    whole = m.get("duration") is not None and window >= m["duration"] - 1e-6
     if not m.get("steady_state_exists", True):
         parts = []
         for kind, plural in (("curve", "curves"), ("straight", "straights")):
@@ -76,16 +113,23 @@ def _state_summary(m: dict, window_s: float) -> str:
                 beta = m.get(f"{kind}_mean_abs_beta_deg")
                 parts.append(f"{plural} RMS {m[f'{kind}_rms_lateral_error']:.3f} m"
                              + (f" mean|beta| {beta:.1f} deg" if beta is not None else ""))
-        if "mean_abs_beta_error_deg" in m:
-            parts.append(f"mean|beta - beta_ref| {m['mean_abs_beta_error_deg']:.1f} deg")
-        window = m.get("steady_window_s", window_s)
-        return (f"no steady state in the run's last {window:g} s (the path's curvature or beta_ref varies there); "
-                + ", ".join(parts))
-    window = m.get("steady_window_s", window_s)
-    steady = "steady" if window >= window_s else f"steady (the whole {window:g} s run, start included)"
+        held = _hold_quantity(m)
+        if held is not None:
+            parts.append(f"{held[0]} {held[1]} deg")
+        why = m.get("steady_state_missing") or "the path's curvature or beta_ref varies over it"
+        if whole:  # the steady window is the whole run: its start (beta_ref's ramp from 0, say) is in it
+            head = (f"no steady state: the run is not longer than the {window_s:g} s steady window, which is the "
+                    f"whole {window:g} s run, start included, and {why} (its averages: beta "
+                    f"{m['steady_sideslip_deg']:.1f} deg, omega {m['steady_yaw_rate']:.3f} rad/s, v "
+                    f"{m['steady_speed']:.2f} m/s)")
+        else:
+            head = f"no steady state in the run's last {window:g} s ({why})"
+        return "; ".join((head, ", ".join(parts))) if parts else head
+    steady = f"steady (the whole {window:g} s run, start included)" if whole else "steady"
     beta = f"beta {m['steady_sideslip_deg']:.1f} deg"
-    if "steady_beta_ref_deg" in m:
-        beta += f" (beta_ref {m['steady_beta_ref_deg']:.1f}, error {m['steady_beta_error_deg']:+.1f} deg)"
+    held = _hold_quantity(m)
+    if "steady_beta_ref_deg" in m and m["steady_beta_ref_deg"] is not None and held is not None:
+        beta += f" (beta_ref {m['steady_beta_ref_deg']:.1f}, {held[0]} {held[1]} deg)"
     return (f"{steady} {m['steady_state_lateral_error']:.3f} m, {beta}, omega {m['steady_yaw_rate']:.3f} rad/s, "
             f"v {m['steady_speed']:.2f} m/s")
 
@@ -147,12 +191,9 @@ def _run(args, workers) -> int:
         return EXIT_NOT_HELD
     print(f"{what}: max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m, "
           f"{_state_summary(m, STEADY_WINDOW)}, status ok -> {out}")
-    if m.get("beta_ref_held") is False:
-        err = m["steady_beta_error_deg"] if m.get("steady_state_exists", True) else \
-            m["mean_abs_beta_error_outside_reversals_deg"]
-        print(f"driftlab: warning: beta_ref not held: beta - beta_ref {err:+.1f} deg, beyond "
-              f"{m['beta_ref_hold_tolerance_deg']:g} deg (metrics.json: beta_ref_held false); the car holds "
-              "another drift than asked", file=sys.stderr)
+    warning = _hold_warning(m)
+    if warning:
+        print(warning, file=sys.stderr)
     if m.get("past_path_end_m", 0.0) > 0.0:
         print(f"driftlab: note: the run went {m['past_path_end_m']:.1f} m past the end of the open path {name} "
               "(on its final heading); a shorter --duration ends it there", file=sys.stderr)
