@@ -11,13 +11,15 @@ against h there (exact to O(T^2)); or ``prediction``, each step's one-step predi
 logged state (beta, omega, v) at t_k carried to t_k+1 by eq. 1 under the command held (RK4, ``SUBSTEPS``),
 minus the logged state at t_k+1, in force units, exact for a log of eq. 1 whatever its step. I_z divides
 only the moment in omega' (I.21): it is seen where the log has yaw accelerations (steps, reversals), not in
-a steady drift. Uncertainty: the covariance s^2 (J' J)^-1 of the scaled residuals at the optimum (s^2
-their mean square over n - p degrees of freedom).
+a steady drift. Uncertainty: the Newey-West covariance of the estimate (eq. I.43, :mod:`driftlab.covariance`):
+a closed-loop log's residuals are serially correlated, and s^2 (J' J)^-1, which assumes them white, was too
+small by up to 15 times against the truth (docs/identification.md).
 
 What a log cannot give: below its peak a tyre shows only its slope (eq. 2: mu C B Fz; Fiala: C_alpha) and,
 for eq. 2, its curvature, so mu (and eq. 2's C) of an axle whose slip never passes its peak is not
-identifiable (refused, naming the axle); an I_z whose standard error exceeds ``IZ_SD_MAX`` of it is refused
-as not carried by the log; the rest of the body (m, a, b, r) is taken as known.
+identifiable (refused, naming the axle); an I_z whose standard error exceeds 5 % of it is refused, saying
+whether the log lacks yaw accelerations or the axle model's yaw moment misfits it; torques in another unit
+than N m are refused by name (:mod:`driftlab.identify_checks`); the rest of the body (m, a, b, r) is known.
 """
 
 from __future__ import annotations
@@ -27,7 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from driftlab.covariance import hac_covariance, iid_covariance, standard_errors
 from driftlab.errors import DriftlabInputError
+from driftlab.identify_checks import check_inertia, check_torque_units
 from driftlab.friction import F_IZ, F_M, F_P1F, F_P1R, F_P2F, F_P2R, generalized_forces
 from driftlab.kernels import jit
 from driftlab.models.bicycle import axle_velocity_angles
@@ -39,8 +43,6 @@ LOG_COLUMNS = ("t", "beta", "omega", "v", "delta_f", "delta_r", "torque_f", "tor
 TYRE_CONSTANTS = {"mf": (("B_f", F_P1F, "1/rad"), ("C_f", F_P2F, "-"), ("B_r", F_P1R, "1/rad"), ("C_r", F_P2R, "-")),
                   "fiala": (("C_alpha_f", F_P1F, "N/rad"), ("C_alpha_r", F_P1R, "N/rad"))}
 """Each tyre kind's identified constants: (name in [tire], its slot in the belief vector, unit)."""
-IZ_SD_MAX = 0.05
-"""A fitted I_z whose standard error is above this share of it is refused: the log does not carry it."""
 
 
 def parameter_names(kind: str = "mf", fit_Iz: bool = False) -> tuple[str, ...]:
@@ -54,7 +56,8 @@ NAMES = parameter_names()
 
 @dataclass(frozen=True)
 class TyreFit:
-    """The identified belief and its standard errors."""
+    """The identified belief and its standard errors (Newey-West, eq. I.43: the log's residuals are serially
+    correlated)."""
 
     values: dict[str, float]
     sd: dict[str, float]
@@ -67,6 +70,10 @@ class TyreFit:
     """Each value's unit."""
     method: str = "rates"
     """The residuals minimised (:data:`METHODS`)."""
+    sd_iid: dict[str, float] | None = None
+    """The standard errors white residuals would have, s^2 (J'J)^-1 (eq. I.40): too small on a closed-loop log."""
+    lags: int = 0
+    """The Newey-West bandwidth of ``sd`` (eq. I.44), steps."""
 
 
 SUBSTEPS = 10
@@ -199,6 +206,8 @@ def fit_tyre(log: dict[str, np.ndarray], vehicle, start=None, kind: str = "mf", 
     if len(dt) < 2 * len(names):
         raise DriftlabInputError(f"the log has {len(dt)} usable steps (speed >= {v_min:.2f} m/s); too few to fit "
                                  f"{len(names)} parameters")
+    act = _actuated(vehicle)
+    check_torque_units(x0s, x1s, dt, cmd, vehicle, tuple(c for c, on in zip(LOG_COLUMNS[6:], act[2:]) if on))
     P = belief_vector(vehicle, default)
     w = vehicle.m * vehicle.g
     weight = np.array((vehicle.m, vehicle.Iz, vehicle.m)) / np.array((w, 0.5 * (vehicle.a + vehicle.b) * w, w))
@@ -207,16 +216,31 @@ def fit_tyre(log: dict[str, np.ndarray], vehicle, start=None, kind: str = "mf", 
                         method="trf", x_scale=np.abs(x0), bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
     th = sol.x
     _check_peaks(th, kind, 0.5 * (x0s + x1s), cmd, vehicle)
-    dof = max(len(sol.fun) - len(th), 1)
-    s2 = float(sol.fun @ sol.fun) / dof
-    sd = _standard_errors(sol.jac, s2)
-    if fit_Iz and sd[-1] > IZ_SD_MAX * th[-1]:
-        raise DriftlabInputError(f"the log does not carry the yaw inertia: I_z {th[-1]:.0f} +- {sd[-1]:.0f} kg m^2 "
-                                 f"(more than {100 * IZ_SD_MAX:.0f} %); it needs yaw accelerations (steps, reversals)")
+    s2 = float(sol.fun @ sol.fun) / max(len(sol.fun) - len(th), 1)
+    cov, lags = hac_covariance(sol.jac, sol.fun, 3, stretch_starts(x0s, x1s))
+    sd, sd_iid = standard_errors(cov), standard_errors(iid_covariance(sol.jac, sol.fun))
+    if fit_Iz:
+        check_inertia(th[-1], sd[-1], *_yaw_moments(sol.fun, th[-1], x0s, x1s, dt, vehicle))
     _check_explained(th, names, lo, hi, math.sqrt(s2))
     units = {"mu": "-", **{c[0]: c[2] for c in consts}, "Iz": "kg m^2"}
     return TyreFit(dict(zip(names, map(float, th))), dict(zip(names, map(float, sd))), len(dt), math.sqrt(s2), kind,
-                   {n: units[n] for n in names}, method)
+                   {n: units[n] for n in names}, method, dict(zip(names, map(float, sd_iid))), lags)
+
+
+def _yaw_moments(r: np.ndarray, Iz: float, x0: np.ndarray, x1: np.ndarray, dt: np.ndarray, vehicle):
+    """(RMS of the yaw moment the fit leaves unexplained, RMS of the inertial moment I_z omega'), N m: the yaw rows
+    of the scaled residuals (both methods: a moment over (a + b)/2 m g) times that scale."""
+    scale = 0.5 * (vehicle.a + vehicle.b) * vehicle.m * vehicle.g
+    return (float(np.sqrt(np.mean((r[1::3] * scale) ** 2))),
+            float(np.sqrt(np.mean((Iz * (x1[:, 1] - x0[:, 1]) / dt) ** 2))))
+
+
+def stretch_starts(x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
+    """True at each step that does not continue the one before it (its start state is not that step's end
+    state: the log's first step, and each step after rows a reader left out): where a contiguous stretch starts."""
+    new = np.ones(len(x0), dtype=bool)
+    new[1:] = ~np.all(x0[1:] == x1[:-1], axis=1)
+    return new
 
 
 def vehicle_samples(log: dict[str, np.ndarray], vehicle):
@@ -244,17 +268,6 @@ def _check_explained(th: np.ndarray, names: tuple[str, ...], lo: list[float], hi
         if min(abs(x - a), abs(x - b)) <= 1e-6 * max(abs(x), 1.0):
             raise DriftlabInputError(f"the fit puts {name} on its bound ({x:.6g}): the model does not explain the log; "
                                      f"check its units (SI, rad), the body and the tyre kind")
-
-
-def _standard_errors(J: np.ndarray, s2: float) -> np.ndarray:
-    """sqrt of the diagonal of s^2 (J' J)^-1; a parameter the residuals do not depend on (a zero column of J)
-    has an infinite one (pinv would report 0: known exactly, the opposite of the truth)."""
-    norms = np.linalg.norm(J, axis=0)
-    seen = norms > 1e-12 * max(float(norms.max()), 1e-300)
-    sd = np.full(J.shape[1], np.inf)
-    Js = J[:, seen] / norms[seen]
-    sd[seen] = np.sqrt(np.maximum(np.diag(s2 * np.linalg.pinv(Js.T @ Js)), 0.0)) / norms[seen]
-    return sd
 
 
 def _bounds(kind: str, fit_Iz: bool) -> tuple[list[float], list[float]]:

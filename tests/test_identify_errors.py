@@ -1,0 +1,170 @@
+"""identify's error bars and its refusals of what a log cannot say (not in the paper; docs/identification.md eq.
+I.40-I.47): the Newey-West standard error against a Monte Carlo of a regression with AR(1) noise of known rho (the
+white-noise one too small by the closed form), torques in the wrong unit refused by name on every shipped car,
+and a yaw inertia the axle model cannot carry on the double-track plant refused."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from driftlab.covariance import hac_covariance, iid_covariance, standard_errors
+from driftlab.errors import DriftlabInputError
+
+
+def _ar1(rng, n: int, rho: float) -> np.ndarray:
+    """A stationary AR(1) series of unit innovations: e_k = rho e_(k-1) + w_k, e_0 of the stationary variance."""
+    w = rng.normal(size=n)
+    w[0] /= math.sqrt(1.0 - rho * rho)
+    return lfilter([1.0], [1.0, -rho], w)
+
+
+RHO, PHI, N, DRAWS = 0.8, 0.5, 2000, 300
+"""The noise's and the regressor's AR(1) coefficients (the excite logs' residuals: 0.76-0.89 at lag 1), steps,
+Monte Carlo draws (the spread's own relative error 1 / sqrt(2 DRAWS) = 4 %)."""
+
+
+def test_the_newey_west_error_matches_the_spread_over_draws_and_the_white_one_is_short_by_the_closed_form():
+    """y = 1 + 2 x + e, e AR(1) rho, x AR(1) phi. Var of the estimate of a regressor with AR(1) coefficient phi is
+    the white one times (1 + rho phi) / (1 - rho phi) (eq. I.42): the intercept (phi = 1) by sqrt((1 + rho) /
+    (1 - rho)) = 3, the slope by sqrt(1.4 / 0.6). The Bartlett weights bias the sandwich low by about
+    2 rho / ((1 - rho^2)(L + 1)) of the variance (6 % of the standard error at L ~ 38; the fitted intercept takes a
+    further (L + 1) / n, 1 %) and the spread of 300 draws is itself known to 4 %: the reported error within 15 %
+    (measured 0.87-0.94 of the spread for the intercept over six seeds, 0.95-1.05 for the slope)."""
+    rng = np.random.default_rng(23)
+    est, hac, iid, lags = [], [], [], []
+    new = np.zeros(N, dtype=bool)
+    new[0] = True
+    for _ in range(DRAWS):
+        x = _ar1(rng, N, PHI)
+        X = np.column_stack((np.ones(N), x))
+        y = X @ (1.0, 2.0) + _ar1(rng, N, RHO)
+        b = np.linalg.lstsq(X, y, rcond=None)[0]
+        r = X @ b - y  # identify's sign: model minus measurement
+        cov, L = hac_covariance(X, r, 1, new)
+        est.append(b), hac.append(standard_errors(cov)), iid.append(standard_errors(iid_covariance(X, r))), lags.append(L)
+    spread = np.std(est, axis=0, ddof=1)
+    reported = np.sqrt(np.mean(np.square(hac), axis=0))
+    white = np.sqrt(np.mean(np.square(iid), axis=0))
+    np.testing.assert_allclose(reported / spread, 1.0, atol=0.15)
+    closed = np.sqrt([(1 - RHO) / (1 + RHO), (1 - RHO * PHI) / (1 + RHO * PHI)])
+    np.testing.assert_allclose(white / spread, closed, rtol=0.08)
+    assert 20 < np.mean(lags) < 80  # Andrews' rule (I.44): 1.1447 (alpha n)^(1/3) = 38 at rho 0.8, n 2000
+
+
+def test_white_noise_gets_the_textbook_error_and_lags_never_cross_a_gap():
+    """With white residuals the sandwich is s^2 (J'J)^-1 to its sampling error; a log of separate pairs (every
+    step its own stretch) gets no lag at all, so a gap between two stretches is never read as correlation."""
+    rng = np.random.default_rng(5)
+    n = 4000
+    X = np.column_stack((np.ones(n), rng.normal(size=n)))
+    r = rng.normal(size=n)
+    one = np.zeros(n, dtype=bool)
+    one[0] = True
+    cov, _ = hac_covariance(X, r, 1, one)
+    np.testing.assert_allclose(standard_errors(cov), standard_errors(iid_covariance(X, r)), rtol=0.1)
+    cov, L = hac_covariance(X, np.repeat(r[::2], 2), 1, np.ones(n, dtype=bool))
+    assert L == 0
+    cov_lagged, _ = hac_covariance(X, np.repeat(r[::2], 2), 1, np.ones(n, dtype=bool), lags=10)
+    np.testing.assert_allclose(cov_lagged, cov)
+
+
+def test_a_parameter_the_residuals_do_not_see_has_an_infinite_error():
+    X = np.column_stack((np.ones(50), np.zeros(50)))
+    sd = standard_errors(hac_covariance(X, np.linspace(-1, 1, 50), 1, np.eye(1, 50, dtype=bool)[0])[0])
+    assert np.isfinite(sd[0]) and sd[1] == np.inf
+
+
+def test_the_inertia_refusal_says_why():
+    from driftlab.identify_checks import check_inertia
+
+    check_inertia(1500.0, 70.0, 300.0, 300.0)  # 4.7 %: accepted
+    with pytest.raises(DriftlabInputError, match="yaw moment leaves 300 N m.*four-wheel car"):
+        check_inertia(1500.0, 700.0, 300.0, 250.0)
+    with pytest.raises(DriftlabInputError, match="does not carry the yaw inertia; it needs yaw accelerations"):
+        check_inertia(1500.0, 700.0, 300.0, 0.0)
+
+
+CARS = [("paper", "nominal", ()), ("paper", "double-track", ()), ("rwd-sedan", "nominal", ()),
+        ("rwd-sedan", "double-track", ()), ("rc-10", "nominal", ("limit-pulse",)), ("rc-10", "double-track", ("limit-pulse",))]
+"""Every shipped preset on both plants (the rc-10 with the profile its identification needs)."""
+
+
+def _excite_log(preset: str, plant: str, profile=(), duration=None, extra=()):
+    from driftlab.config import load_config
+    from driftlab.control import profile_sets
+    from driftlab.excite import run_excite
+
+    sets = ['controller.kind="excite"', f'vehicle.preset="{preset}"', f'plant.kind="{plant}"', *extra,
+            *(s for p in profile for s in profile_sets("excite", p))]
+    cfg = load_config(None, sets)
+    return run_excite(cfg, duration).columns, cfg
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset, plant, profile", CARS)
+def test_right_torque_units_pass_on_every_car_and_a_factor_of_1000_is_refused_by_name(preset, plant, profile):
+    """The manoeuvre's first speed segment (its straights: settle and the drive and brake pulses) is enough: the
+    force the torques imply explains m times the measured acceleration there (eq. I.45) in N m, within a factor of
+    2 (measured 0.67-1.0), and is 1000 times off in kN m or N mm."""
+    from driftlab.identify import vehicle_samples
+    from driftlab.identify_checks import check_torque_units, torque_scale
+
+    log, cfg = _excite_log(preset, plant, profile, cfg_segment(preset, plant, profile))
+    body = cfg.controller.vehicle
+    _, samples = vehicle_samples(log, body)
+    driven = ("torque_r",) if preset == "rwd-sedan" else ("torque_f", "torque_r")
+    slope, corr, n = torque_scale(*samples, body)
+    assert 0.5 < slope < 1.1 and corr > 0.9 and n >= 20
+    check_torque_units(*samples, body, driven)
+    for factor, unit in ((1e-3, "kN m"), (1e3, "N mm")):
+        x0, x1, dt, cmd = samples
+        wrong = cmd * np.array((1.0, 1.0, factor, factor))
+        with pytest.raises(DriftlabInputError, match=f"{' and '.join(driven)} are likely in {unit}, not N m"):
+            check_torque_units(x0, x1, dt, wrong, body, driven)
+
+
+def cfg_segment(preset: str, plant: str, profile=()) -> float:
+    """The duration of the manoeuvre's first speed segment for that car (its scaled ``segment_s``)."""
+    from driftlab.config import load_config
+    from driftlab.control import profile_sets
+
+    sets = ['controller.kind="excite"', f'vehicle.preset="{preset}"', f'plant.kind="{plant}"',
+            *(s for p in profile for s in profile_sets("excite", p))]
+    return load_config(None, sets).controller.params.segment_s()
+
+
+@pytest.mark.slow
+def test_the_cli_refuses_torques_in_kn_m_in_one_line(tmp_path, capsys):
+    from driftlab.cli import main
+
+    log, _ = _excite_log("paper", "nominal", duration=cfg_segment("paper", "nominal"))
+    csv = tmp_path / "kNm.csv"
+    cols = ("t", "beta", "omega", "v", "delta_f", "delta_r", "torque_f", "torque_r")
+    rows = zip(*(np.asarray(log[c]) * (1e-3 if c.startswith("torque") else 1.0) for c in cols))
+    csv.write_text(",".join(cols) + "\n" + "\n".join(",".join(repr(float(x)) for x in row) for row in rows) + "\n")
+    assert main(["identify", str(csv), "--vehicle", "paper", "--out", str(tmp_path / "b.toml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "torque_f and torque_r are likely in kN m" in err[0]
+    assert not (tmp_path / "b.toml").exists()
+
+
+@pytest.mark.slow
+def test_the_double_track_log_does_not_give_the_axle_model_an_inertia_and_an_eq1_log_does():
+    """The paper car's excite log of the double-track plant (four wheels, load transfer): the axle model's yaw
+    moment misfits it, the fit's I_z is far off (measured 10459 against 1536.7 kg m^2, 6.8 times) and its
+    Newey-West error says so (54 %): refused, naming the misfit. The same manoeuvre on the nominal plant (eq. 1) with
+    I_z 1.3 times the body's: recovered from the body's value to 1e-4."""
+    from driftlab.identify import fit_tyre
+
+    log, cfg = _excite_log("paper", "double-track")
+    with pytest.raises(DriftlabInputError, match="not identifiable from this log: the model's yaw moment leaves"):
+        fit_tyre(log, cfg.controller.vehicle, fit_Iz=True, method="prediction")
+    Iz = 1.3 * cfg.vehicle.Iz
+    log, cfg = _excite_log("paper", "nominal", extra=(f"vehicle.Iz={Iz}", f"controller.vehicle.Iz={cfg.vehicle.Iz}"),
+                           duration=2 * cfg_segment("paper", "nominal"))
+    fit = fit_tyre(log, cfg.controller.vehicle, fit_Iz=True, method="prediction")
+    assert fit.values["Iz"] == pytest.approx(Iz, rel=1e-4) and fit.sd["Iz"] < 0.05 * Iz
