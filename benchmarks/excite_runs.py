@@ -27,7 +27,9 @@
 The run folders go to benchmarks/rows/excite_* (untracked); the summary to benchmarks/results/excite.json,
 rendered in docs/identification.md (benchmarks/readme_tables.py, block ``excite-recovery``). ``--only cars``: the
 chain excite -> identify -> drift for issue 22's cars and the paper car on a drawn tyre and mass
-(:func:`measure_cars`, results/excite_cars.json, block ``excite-cars``).
+(:func:`measure_cars`, results/excite_cars.json, block ``excite-cars``). ``--only calibration``: the error bars
+against the truth on seven noise-free nominal logs (:func:`measure_calibration`, results/excite_calibration.json,
+block ``identify-calibration``).
 """
 
 from __future__ import annotations
@@ -127,13 +129,13 @@ DRAW_SEED = 2323
 """The seed of the paper car's kept-back truth, drawn once in :func:`kept_back` (written before any result)."""
 
 
-def kept_back() -> dict:
+def kept_back(seed: int = DRAW_SEED) -> dict:
     """The paper car's truth no one here tuned to: eq. 2's |B| per axle uniform in [8, 16] 1/rad (the paper's 11.52
     +- 40 %), C uniform in [1.3, 1.9] (Pacejka's lateral shape factor about 1.3, the paper's 1.62), the road's mu
     uniform in [0.7, 1.0], the mass uniform in +-20 % of the paper's 1600 kg and I_z 2900 kg m^2 times the same share
     (2900 is not the paper's 1536.7: a slip kept as drawn, the truth's yaw inertia 2.2 times the paper's). Seed
-    DRAW_SEED."""
-    rng = np.random.default_rng(DRAW_SEED)
+    DRAW_SEED (``seed``: another draw of the same law)."""
+    rng = np.random.default_rng(seed)
     B_f, B_r = -rng.uniform(8.0, 16.0, 2)
     C_f, C_r = rng.uniform(1.3, 1.9, 2)
     mu, share = rng.uniform(0.7, 1.0), rng.uniform(0.8, 1.2)
@@ -141,16 +143,20 @@ def kept_back() -> dict:
             "m": 1600.0 * float(share), "Iz": 2900.0 * float(share)}
 
 
-def car_cases() -> dict:
-    """name: (excite sets, profile, tyre kind, drift sets, drift bounds, the issue-22 row it is set against)."""
+def drawn_sets(d: dict) -> tuple[list[str], list[str]]:
+    """The --set of a drawn paper-car truth ``d`` (:func:`kept_back`) and of the belief that knows nothing of it (the
+    paper's tyre and mu 1)."""
     from driftlab.config import TireParams
 
-    d = kept_back()
-    paper_truth = [f"tire.{k}={d[k]}" for k in ("B_f", "C_f", "B_r", "C_r")] + [
-        f"vehicle.{k}={d[k]}" for k in ("mu", "m", "Iz")]
-    default = TireParams()  # the belief knows nothing: the paper's tyre and mu 1
-    paper_belief = ["controller.vehicle.mu=1.0", *(f"controller.tire.{k}={getattr(default, k)}"
-                                                   for k in ("B_f", "C_f", "B_r", "C_r"))]
+    default = TireParams()
+    truth = [f"tire.{k}={d[k]}" for k in ("B_f", "C_f", "B_r", "C_r")] + [f"vehicle.{k}={d[k]}" for k in ("mu", "m", "Iz")]
+    return truth, ["controller.vehicle.mu=1.0", *(f"controller.tire.{k}={getattr(default, k)}"
+                                                  for k in ("B_f", "C_f", "B_r", "C_r"))]
+
+
+def car_cases() -> dict:
+    """name: (excite sets, profile, tyre kind, drift sets, drift bounds, the issue-22 row it is set against)."""
+    paper_truth, paper_belief = drawn_sets(kept_back())
     rc, rwd = ['vehicle.preset="rc-10"'], ['vehicle.preset="rwd-sedan"']
     rc_drift = [*rc, 'controller.kind="sideslip-mpc"', "controller.beta_ref=-25", "path.radius=2", "scenario.v_ref=2"]
     from driftlab.control import profile_sets
@@ -262,11 +268,62 @@ def measure_cars(rows_dir: Path) -> None:
     tmp.replace(CARS_OUT)
 
 
+# --- the error bars against the truth (``--only calibration``): eq. I.40 against I.43 on noise-free nominal logs ---
+CALIBRATION_OUT = ROOT / "benchmarks" / "results" / "excite_calibration.json"
+CALIBRATION_SEEDS = (2324, 2325)
+"""Two more draws of :func:`kept_back`'s law, drawn for the calibration table before it was run."""
+
+
+def calibration_cases() -> dict:
+    """name: (excite sets, its profile, tyre kind): nominal plants whose truth is eq. 2's or Fiala's, so that every
+    fitted value has an error against it."""
+    def paper(d):
+        return ['plant.kind="nominal"', *(s for part in drawn_sets(d) for s in part)]
+    cases = {"paper, issue 23's truth": (TRUTH_SETS, None, "mf"),
+             f"paper, kept-back (seed {DRAW_SEED})": (paper(kept_back()), None, "mf")}
+    cases.update({f"paper, drawn (seed {s})": (paper(kept_back(s)), None, "mf") for s in CALIBRATION_SEEDS})
+    cases["paper, Fiala truth"] = (CASES["nominal-fiala"][0], None, "fiala")
+    cases["rc-10"] = (['vehicle.preset="rc-10"', 'plant.kind="nominal"'], "limit-pulse", "fiala")
+    cases["rwd-sedan"] = (['vehicle.preset="rwd-sedan"', 'plant.kind="nominal"'], None, "fiala")
+    return cases
+
+
+def measure_calibration() -> None:
+    """Each case: excite, the rates fit (the CLI's default), and per parameter its error against the truth over the
+    white-noise standard error (eq. I.40, before) and over the Newey-West one (eq. I.43, the one printed now)."""
+    from driftlab.control import profile_sets
+
+    rows = {}
+    for name, (sets, profile, kind) in calibration_cases().items():
+        cfg = load_config(None, ['controller.kind="excite"', *sets, *(profile_sets("excite", profile) if profile else [])])
+        result = run_excite(cfg)
+        folder = save_run(ROWS / f"excite_calibration_{len(rows)}", result, plots=False, overwrite=True)
+        log, run_config = read_log(folder)
+        fit = fit_tyre(log, run_config.controller.vehicle, start=fit_start(cfg, kind), kind=kind)
+        truth = truth_of(cfg, kind)
+        err = {k: fit.values[k] - truth[k] for k in truth}
+        rows[name] = {"status": result.metrics["status"], "stopped_at": result.metrics.get("stopped_at"), "kind": kind,
+                      "samples": fit.samples, "lags": fit.lags, "truth": truth, "values": fit.values, "error": err,
+                      "sd_iid": fit.sd_iid, "sd": fit.sd, "z_iid": {k: abs(err[k]) / fit.sd_iid[k] for k in truth},
+                      "z": {k: abs(err[k]) / fit.sd[k] for k in truth}}
+        print(name, {k: (round(rows[name]["z_iid"][k], 2), round(rows[name]["z"][k], 2)) for k in truth}, file=sys.stderr)
+    z_iid = np.array([z for r in rows.values() for z in r["z_iid"].values()])
+    z = np.array([z for r in rows.values() for z in r["z"].values()])
+    summary = {"parameters": int(len(z)), "rms_z_iid": float(np.sqrt(np.mean(z_iid ** 2))),
+               "rms_z": float(np.sqrt(np.mean(z ** 2))), "max_z_iid": float(z_iid.max()), "max_z": float(z.max()),
+               "within_2_iid": float(np.mean(z_iid <= 2)), "within_2": float(np.mean(z <= 2))}
+    out = {"cases": rows, "summary": summary, "machine": "shared, loaded (6 sessions on 2 cores)"}
+    tmp = CALIBRATION_OUT.with_suffix(".tmp")
+    tmp.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    tmp.replace(CALIBRATION_OUT)
+
+
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", default="recovery,cars", help="recovery (excite.json), cars (excite_cars.json)")
+    ap.add_argument("--only", default="recovery,cars,calibration",
+                    help="recovery (excite.json), cars (excite_cars.json), calibration (excite_calibration.json)")
     parts = set(ap.parse_args(argv).only.split(","))
     ROWS.mkdir(parents=True, exist_ok=True)
     if "recovery" in parts:
@@ -280,6 +337,8 @@ def main(argv: list[str] | None = None) -> int:
                   r.get("within", r.get("reason")))
     if "cars" in parts:
         measure_cars(ROWS)
+    if "calibration" in parts:
+        measure_calibration()
     return 0
 
 

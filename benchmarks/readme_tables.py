@@ -48,7 +48,7 @@ from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
 )
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_sideslip_acceptance, block_sideslip_circle_spiral,
+    block_excite_recovery, block_friction, block_identify_calibration, block_sideslip_acceptance, block_sideslip_circle_spiral,
     block_sideslip_exit, block_sideslip_figure8, block_speed_auto,
 )
 
@@ -112,6 +112,7 @@ BLOCKS = {
     "friction": block_friction,
     "excite-recovery": block_excite_recovery,
     "excite-cars": block_excite_cars,
+    "identify-calibration": block_identify_calibration,
     "policy-training": block_policy_training,
     "policy-runs": block_policy_runs,
     "policy-randomized": block_policy_randomized,

@@ -45,7 +45,10 @@ def test_the_newey_west_error_matches_the_spread_over_draws_and_the_white_one_is
         b = np.linalg.lstsq(X, y, rcond=None)[0]
         r = X @ b - y  # identify's sign: model minus measurement
         cov, L = hac_covariance(X, r, 1, new)
-        est.append(b), hac.append(standard_errors(cov)), iid.append(standard_errors(iid_covariance(X, r))), lags.append(L)
+        est.append(b)
+        hac.append(standard_errors(cov))
+        iid.append(standard_errors(iid_covariance(X, r)))
+        lags.append(L)
     spread = np.std(est, axis=0, ddof=1)
     reported = np.sqrt(np.mean(np.square(hac), axis=0))
     white = np.sqrt(np.mean(np.square(iid), axis=0))
@@ -153,18 +156,28 @@ def test_the_cli_refuses_torques_in_kn_m_in_one_line(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_the_double_track_log_does_not_give_the_axle_model_an_inertia_and_an_eq1_log_does():
-    """The paper car's excite log of the double-track plant (four wheels, load transfer): the axle model's yaw
-    moment misfits it, the fit's I_z is far off (measured 10459 against 1536.7 kg m^2, 6.8 times) and its
-    Newey-West error says so (54 %): refused, naming the misfit. The same manoeuvre on the nominal plant (eq. 1) with
-    I_z 1.3 times the body's: recovered from the body's value to 1e-4."""
+@pytest.mark.parametrize("preset, kind", [("paper", "mf"), ("rwd-sedan", "fiala")])
+def test_a_double_track_log_does_not_give_the_axle_model_an_inertia(preset, kind):
+    """The excite log of the double-track plant (four wheels, load transfer): the axle model's yaw moment misfits
+    it and the fit's I_z is far off (measured: paper 10459 against 1536.7 kg m^2; rwd-sedan 2104 against 1300, the
+    new-user trial's 62 %, whose white error of 1.3 % had let it through); its Newey-West error (54 %, 6.1 %) says
+    so: refused, naming the misfit."""
     from driftlab.identify import fit_tyre
 
-    log, cfg = _excite_log("paper", "double-track")
+    log, cfg = _excite_log(preset, "double-track")
     with pytest.raises(DriftlabInputError, match="not identifiable from this log: the model's yaw moment leaves"):
-        fit_tyre(log, cfg.controller.vehicle, fit_Iz=True, method="prediction")
-    Iz = 1.3 * cfg.vehicle.Iz
-    log, cfg = _excite_log("paper", "nominal", extra=(f"vehicle.Iz={Iz}", f"controller.vehicle.Iz={cfg.vehicle.Iz}"),
+        fit_tyre(log, cfg.controller.vehicle, kind=kind, fit_Iz=True, method="prediction")
+
+
+@pytest.mark.slow
+def test_an_eq1_log_gives_its_inertia():
+    """The paper car's first two speed segments on the nominal plant (eq. 1) with I_z 1.3 times the body's:
+    recovered from the body's value to 1e-4, its error within the 5 %."""
+    from driftlab.identify import fit_tyre
+
+    body = 1536.7
+    Iz = 1.3 * body
+    log, cfg = _excite_log("paper", "nominal", extra=(f"vehicle.Iz={Iz}", f"controller.vehicle.Iz={body}"),
                            duration=2 * cfg_segment("paper", "nominal"))
     fit = fit_tyre(log, cfg.controller.vehicle, fit_Iz=True, method="prediction")
     assert fit.values["Iz"] == pytest.approx(Iz, rel=1e-4) and fit.sd["Iz"] < 0.05 * Iz

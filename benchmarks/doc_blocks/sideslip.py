@@ -303,3 +303,22 @@ def block_sideslip_acceptance() -> str:
                 extra=not filtered))
     return "\n".join(out)
 
+
+
+def block_identify_calibration() -> str:
+    """identify's error bars against the truth: white-noise (eq. I.40) and Newey-West (eq. I.43) standard errors on
+    noise-free nominal logs (benchmarks/excite_runs.py --only calibration, docs/identification.md)."""
+    doc = _load("excite_calibration.json")
+    out = ["| log (nominal plant, excite, rates fit) | steps, L | abs(error) / standard error per parameter: white "
+           "(eq. I.40) → Newey-West (eq. I.43) |", "|---|---|---|"]
+    for case, r in doc["cases"].items():
+        cells = "; ".join(f"{k} {r['z_iid'][k]:.1f} → {r['z'][k]:.2f}" for k in r["truth"])
+        how = "" if r["status"] == "ok" else f"; excite {r['status']} at {r['stopped_at']:.1f} s, its log to there"
+        out.append(f"| {case} ({r['kind']}{how}) | {r['samples']}, {r['lags']} | {cells} |")
+    s = doc["summary"]
+    out += ["", f"Over the {s['parameters']} parameters: RMS of abs(error) / sd {s['rms_z_iid']:.2f} with the white "
+            f"error, {s['rms_z']:.2f} with Newey-West (1 if the errors were Gaussian with that sd; the ratio "
+            f"{s['rms_z_iid'] / s['rms_z']:.1f}); the largest {s['max_z_iid']:.1f} → {s['max_z']:.2f}; within 2 sd "
+            f"{100 * s['within_2_iid']:.0f} % → {100 * s['within_2']:.0f} % (95 % for a Gaussian). Measured by "
+            "`python benchmarks/excite_runs.py --only calibration`."]
+    return "\n".join(out)

@@ -73,7 +73,8 @@ def check_inertia(Iz: float, sd: float, yaw_misfit: float, inertial: float) -> N
     not the verdict.)"""
     if sd <= IZ_SD_MAX * Iz:
         return
-    head = f"I_z {Iz:.0f} +- {sd:.0f} kg m^2 (more than {100 * IZ_SD_MAX:.0f} %) is not identifiable from this log"
+    head = (f"I_z {Iz:.4g} +- {sd:.3g} kg m^2 ({100 * sd / Iz:.1f} %, more than {100 * IZ_SD_MAX:.0f} %) is not "
+            "identifiable from this log")
     if 0.1 * inertial < yaw_misfit < 10.0 * inertial:
         raise DriftlabInputError(f"{head}: the model's yaw moment leaves {yaw_misfit:.0f} N m (RMS) unexplained against "
                                  f"an inertial moment I_z omega' of {inertial:.0f} N m; the axle model (eq. 1: a F_Yf - "

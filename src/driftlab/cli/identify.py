@@ -30,7 +30,8 @@ def cmd_identify(args) -> int:
     method = args.method or ("prediction" if args.fit_Iz else "rates")
     fit = fit_tyre(log, cfg.controller.vehicle, kind=args.tire, fit_Iz=args.fit_Iz, method=method,
                    tire=cfg.controller.tire)
-    print(f"identified from {fit.samples} steps of {args.log} (RMS residual {100 * fit.rms_residual:.2f} % of m g):")
+    print(f"identified from {fit.samples} steps of {args.log} (RMS residual {100 * fit.rms_residual:.2f} % of m g; "
+          f"+- Newey-West standard errors over {fit.lags} lags: a log's residuals are serially correlated):")
     for name, value in fit.values.items():
         print(f"  {name:9s} {value:12.5f} +- {fit.sd[name]:.5f} {fit.units[name]}")
     with atomic_file(dest) as tmp:
