@@ -48,8 +48,8 @@ from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
 )
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_sideslip_acceptance, block_sideslip_circle_spiral,
-    block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
+    block_excite_recovery, block_friction, block_identify_calibration, block_sideslip_acceptance,
+    block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
 )
 
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
@@ -114,6 +114,7 @@ BLOCKS = {
     "excite-recovery": block_excite_recovery,
     "excite-cars": block_excite_cars,
     "excite-draws": block_excite_draws,
+    "identify-calibration": block_identify_calibration,
     "policy-training": block_policy_training,
     "policy-runs": block_policy_runs,
     "policy-randomized": block_policy_randomized,
