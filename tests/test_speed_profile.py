@@ -280,3 +280,33 @@ def test_on_a_straight_braking_the_led_plan_is_the_braking_envelope_tau_ahead(tm
     # so the led plan reaches the corner's 5 m/s tau seconds (at its own speed there) before the envelope does
     i_e, i_led = int(np.argmax(env <= 5.0 + 1e-9)), int(np.argmax(got <= 5.0 + 1e-9))
     assert (s[i_e] - s[i_led]) / env[i_led] == pytest.approx(tau, abs=ds / env[i_led] + 1e-9)
+
+
+def _jerk(v: np.ndarray, ds: float) -> np.ndarray:
+    """|d a_x / dt| (m/s³) between the segments of a periodic plan ``v`` (m/s, grid step ``ds`` m), over the time
+    ds / v at the point they share (as the LP of P13 bounds it)."""
+    a_x = np.diff(np.append(v, v[0]) ** 2) / (2.0 * ds)
+    return np.abs(np.diff(np.append(a_x, a_x[0]))) * np.roll(v, -1) / ds
+
+
+def test_the_led_plan_keeps_the_jerk_bound_and_stays_under_the_window_lead():
+    """(P18): the least over a window (P16) alone puts a corner into a_x where braking follows driving; planned again
+    under the jerk with it as the cap, the led plan keeps |da_x/dt| <= j and stays at or under both plans."""
+    from driftlab.paths.speed import led
+
+    sets = dict(s.split("=", 1) for s in PATHS.profile_sets("waypoints", "hairpin-grip", section="path"))
+    table = {**_hairpin(), **{k.split(".", 1)[1]: (v.strip('"') if v.startswith('"') else float(v))
+                              for k, v in sets.items()}}
+    jerk, tau = table["speed_jerk"], table["speed_lead"]
+    unled = make_path({**table, "speed_lead": 0.0}).speed
+    ds = unled.s[1] - unled.s[0]
+    window = led(unled.v, ds, tau, True)  # P16 alone
+    assert _jerk(unled.v, ds).max() <= jerk * (1 + 1e-6)
+    assert _jerk(window, ds).max() > 10.0 * jerk  # the corner at each peak of the straights
+    got = make_path(table).speed
+    np.testing.assert_array_equal(got.s, unled.s)
+    assert _jerk(got.v, ds).max() <= jerk * (1 + 1e-6)
+    assert np.all(got.v <= window * (1 + 1e-6)) and np.all(got.v <= unled.v * (1 + 1e-6))  # to the LP's tolerance
+    # where the window's lead has no corner (the hairpins' held speed) the re-plan keeps it
+    flat = np.abs(np.diff(np.append(window, window[0]))) < 1e-12
+    assert np.median(np.abs(got.v - window)[flat]) < 1e-3

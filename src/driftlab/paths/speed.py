@@ -29,7 +29,8 @@ Two limits of the controller that drives the plan can be stated in ``[path]`` (d
 
 A margin for the speed loop's lag (docs/paths.md, eq. P16-P17): ``speed_lead`` tau (s), the plan led by tau,
 v_lead(s) = min of v over [s, s + v(s) tau] (a first-order lag tau follows a ramp of a_x tau a_x behind, i.e. the
-plan delayed by tau; the led plan makes up for it). Not in the paper.
+plan delayed by tau; the led plan makes up for it). With a jerk too, the led plan is planned again under the
+jerk with itself as the cap (P18): the window's least puts a corner into a_x at every peak of v. Not in the paper.
 """
 
 from __future__ import annotations
@@ -216,7 +217,7 @@ def plan(path, v_cap, mu: float, share: float, a_drive: float, a_brake: float, p
          region: str = "circle", jerk: float = 0.0, lead: float = 0.0) -> SpeedProfile:
     """The friction-limited :class:`SpeedProfile` of ``path`` (its ``kappa_ahead``) under ``v_cap(s)`` (m/s, a
     callable) in the force ``region`` (P11), with the jerk bound ``jerk`` (m/s³, 0: none; P12-P14), planned over one
-    lap of a closed path, else over ``plan_length`` m; led by ``lead`` s (P16, 0: not)."""
+    lap of a closed path, else over ``plan_length`` m; led by ``lead`` s (P16, 0: not; with a jerk P18)."""
     a_total = share * mu * G
     if path.closed:
         n = max(int(math.ceil(path.length / DS)), 8)
@@ -224,15 +225,24 @@ def plan(path, v_cap, mu: float, share: float, a_drive: float, a_brake: float, p
         s3 = np.concatenate((s - path.length, s, s + path.length))
         kappa3, cap3 = path.kappa_ahead(0.0, s3), np.array([v_cap(x) for x in s3])
         v = friction_limited(kappa3, cap3, path.length / n, a_total, a_drive, a_brake, region)[n:2 * n]
-        if jerk > 0:
-            v = rate_limited(kappa3[n:2 * n], cap3[n:2 * n], v, path.length / n, a_total, jerk, a_drive, a_brake,
-                             region, closed=True)
-        return SpeedProfile(s, led(v, path.length / n, lead, True), period=path.length)
+        kappa, cap, ds = kappa3[n:2 * n], cap3[n:2 * n], path.length / n
+        return SpeedProfile(s, jerk_led(kappa, cap, v, ds, a_total, a_drive, a_brake, region, jerk, lead, True),
+                            period=path.length)
     n = max(int(math.ceil(plan_length / DS)), 8) + 1
     s = np.linspace(0.0, plan_length, n)
     kappa, cap = path.kappa_ahead(0.0, s), np.array([v_cap(x) for x in s])
     ds = plan_length / (n - 1)
     v = friction_limited(kappa, cap, ds, a_total, a_drive, a_brake, region)
+    return SpeedProfile(s, jerk_led(kappa, cap, v, ds, a_total, a_drive, a_brake, region, jerk, lead, False))
+
+
+def jerk_led(kappa, cap, v, ds, a_total, a_drive, a_brake, region, jerk, lead, closed) -> np.ndarray:
+    """The plan (P1-P4) ``v`` bounded in jerk (P12-P14) and led by ``lead`` s (P16); where both are asked, the led
+    plan is planned again under the jerk with its own values as the cap (P18: the lead's least over a window puts a
+    corner into a_x at every peak of v, where braking follows driving)."""
     if jerk > 0:
-        v = rate_limited(kappa, cap, v, ds, a_total, jerk, a_drive, a_brake, region)
-    return SpeedProfile(s, led(v, ds, lead, False))
+        v = rate_limited(kappa, cap, v, ds, a_total, jerk, a_drive, a_brake, region, closed=closed)
+    v = led(v, ds, lead, closed)
+    if jerk > 0 and lead > 0:  # (P18)
+        v = rate_limited(kappa, np.minimum(cap, v), v, ds, a_total, jerk, a_drive, a_brake, region, closed=closed)
+    return v
