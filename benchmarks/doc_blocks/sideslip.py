@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from doc_blocks.common import _case_label, _controller_label, _load, _signed, f3, stopped
+from doc_blocks.common import _case_label, _controller_label, _fmt, _load, _signed, f3, stopped
 
 
 def block_speed_auto() -> str:
@@ -303,3 +303,25 @@ def block_sideslip_acceptance() -> str:
                 extra=not filtered))
     return "\n".join(out)
 
+
+
+def block_racing_proxy() -> str:
+    """Proxies of issue 22/23's kept-back racing-drift map (benchmarks/racing_proxy.py, docs/paths.md)."""
+    d = _load("racing_proxy.json")
+    maps = "; ".join(f"seed {m['seed']}: {m['length']:.0f} m, {m['hairpins']} hairpins, {m['drift_corners']} drift "
+                     f"corners, v {m['v_min']:.1f}-{m['v_max']:.1f} m/s, file lap {m['lap_time']:.1f} s"
+                     for m in d["maps"])
+    out = ["| seed | speed | run | result | first lap [s] | max \\|e_d\\| [m] | RMS e_d [m] | worst \\|e_d\\| at: section, "
+           "R [m], β_ref [°], β [°], v / v_ref [m/s] |", "|---|---|---|---|---|---|---|---|"]
+    for r in sorted(d["rows"], key=lambda r: (r["seed"], r["variant"], r["run"])):
+        w = r["worst"]
+        where = (f"{w['section']} {w['turn'] or ''}, {w['radius']:.1f}" if w["radius"] else w["section"]) + (
+            f", {_fmt(w['beta_ref_deg'], '.1f')}, {w['beta_deg']:.1f}, {w['v']:.1f} / {w['v_ref']:.1f}")
+        res = "ok" if r["status"] == "ok" else stopped(r)
+        lap = f"{r['lap_time']:.1f}" if r.get("lap_time") else "—"
+        out.append(f"| {r['seed']} | {r['variant']} | {r['run']} | {res} | {lap} | {f3(r['max_abs_lateral_error'])} | "
+                   f"{f3(r['rms_lateral_error'])} | {where} |")
+    return "\n".join(out) + (f"\n\nMaps: {maps}. Double-track plant, one lap; the road's μ 1.0 but where the run says "
+                             "0.8 (belief 1.0, estimator friction). defaults: the file's v as given; hairpin-grip: "
+                             "path.speed = \"auto\" under the named waypoints profile (P11-P18); "
+                             f"{d['before_label']}: the same at commit {d['before_commit']}, before (P18).")
