@@ -310,3 +310,44 @@ def test_the_led_plan_keeps_the_jerk_bound_and_stays_under_the_window_lead():
     # where the window's lead has no corner (the hairpins' held speed) the re-plan keeps it
     flat = np.abs(np.diff(np.append(window, window[0]))) < 1e-12
     assert np.median(np.abs(got.v - window)[flat]) < 1e-3
+
+
+# -- the jerk a given speed profile asks of a controller stepping at T (P19, not in the paper) ------------------------
+@pytest.mark.parametrize("j", [1.0, 4.0])
+def test_step_jerk_of_a_braking_onset_is_its_jerk(tmp_path, j):
+    """A straight whose v column is the closed form of a braking onset at jerk j (v = v0 - j t^2/2 at s = v0 t -
+    j t^3/6), sampled every 0.1 m: the step jerk is j; a constant speed has none."""
+    from driftlab.paths.speed import step_jerk
+
+    v0, t_end = 20.0, 2.0
+    t = np.linspace(0.0, t_end, 4000)
+    s_t, v_t = jerk_onset(v0, j, t)
+    s_w = np.arange(0.0, s_t[-1], 0.1)
+    v_w = np.concatenate((np.full(200, v0), np.interp(s_w, s_t, v_t)))  # 20 m at v0 first
+    f = tmp_path / "onset.csv"
+    f.write_text("x,y,v\n" + "".join(f"{0.1 * i:.1f},0,{vi}\n" for i, vi in enumerate(v_w)))
+    p = make_path({"kind": "waypoints", "file": str(f)})
+    got, where = step_jerk(p, 0.05, 20.0 + 0.8 * s_t[-1])  # short of the last waypoint
+    assert got == pytest.approx(j, rel=0.05)
+    flat = make_path({"kind": "waypoints", "file": straight_csv(tmp_path, [12.0] * 10)})
+    assert step_jerk(flat, 0.05, 40.0)[0] == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("j, noted", [(1.0, False), (4.0, True)])
+def test_run_notes_a_speed_profile_beyond_the_force_rate_bound(tmp_path, capsys, j, noted):
+    """driftlab run's note (P19): the braking onset at j against 2 dFX_max / m = 1.875 m/s^3 of the defaults."""
+    from driftlab.cli.run import _note_speed_jerk
+    from driftlab.config import load_config
+    from driftlab.paths import build_path
+
+    v0 = 20.0
+    t = np.linspace(0.0, 2.0, 4000)
+    s_t, v_t = jerk_onset(v0, j, t)
+    v_w = np.concatenate((np.full(200, v0), np.interp(np.arange(0.0, s_t[-1], 0.1), s_t, v_t)))  # ends braking
+    f = tmp_path / "onset.csv"
+    f.write_text("x,y,v\n" + "".join(f"{0.1 * i:.1f},0,{vi}\n" for i, vi in enumerate(v_w)))
+    cfg = load_config(None, ['controller.kind="sideslip-mpc"', "controller.check_equilibrium=false"],
+                      parts={"path": {"kind": "waypoints", "file": str(f)}})
+    assert 2.0 * cfg.mpc.dFX_max / cfg.controller.vehicle.m == pytest.approx(1.875)
+    _note_speed_jerk(cfg, build_path(cfg.path))
+    assert ("speed profile changes its acceleration" in capsys.readouterr().err) == noted

@@ -67,6 +67,25 @@ def _note_rwd_fws(cfg) -> None:
               f"docs/drivetrains.md); {_kinds_that(CONTROLLERS.with_capability('rwd-fws-drift'))}", file=sys.stderr)
 
 
+def _note_speed_jerk(cfg, path) -> None:
+    """A note on stderr when the path's speed profile changes its acceleration faster than the MPC's force-rate bound
+    lets the car follow (docs/paths.md eq. P19): a plan under that jerk (P12-P14) is not checked, it holds it."""
+    from driftlab.control import CONTROLLERS
+    from driftlab.paths.speed import step_jerk
+
+    p = cfg.path.params
+    if (not CONTROLLERS[cfg.controller.kind].reads("mpc.dFX_max") or not math.isfinite(path.length)
+            or (p.speed == "auto" and p.speed_jerk > 0)):
+        return
+    bound = 2.0 * cfg.mpc.dFX_max / cfg.controller.vehicle.m
+    jerk, s = step_jerk(path, cfg.mpc.T, path.length)
+    if jerk > bound:
+        print(f"driftlab: note: the path's speed profile changes its acceleration at up to {jerk:.3g} m/s^3 (at s = "
+              f"{s:.0f} m), beyond the {bound:.3g} m/s^3 of the force-rate bound (2 mpc.dFX_max / m of the belief, eq. 13): the "
+              f"car cannot follow it there; path.speed = \"auto\" with path.speed_jerk = {bound:.4g} plans one it can "
+              "(docs/paths.md eq. P12, P19)", file=sys.stderr)
+
+
 def _state_summary(m: dict, window_s: float) -> str:
     """The steady state where the path has one (circle), else the per-section figures (figure-8, track)."""
     if not m.get("steady_state_exists", True):
@@ -138,6 +157,7 @@ def _run(args, workers) -> int:
     _note_drift_profile(path, m, cfg.controller.kind)
     _note_online_mu(cfg)
     _note_rwd_fws(cfg)
+    _note_speed_jerk(cfg, path)
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")
     if m["status"] != "ok":

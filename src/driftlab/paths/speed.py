@@ -246,3 +246,26 @@ def jerk_led(kappa, cap, v, ds, a_total, a_drive, a_brake, region, jerk, lead, c
     if jerk > 0 and lead > 0:  # (P18)
         v = rate_limited(kappa, np.minimum(cap, v), v, ds, a_total, jerk, a_drive, a_brake, region, closed=closed)
     return v
+
+
+def step_jerk(path, T: float, length: float) -> tuple[float, float]:
+    """(P19): the largest rate of change of the longitudinal acceleration (m/s³) that following the path's speed
+    profile asks of a controller stepping every ``T`` s, and the arc length (m) where, over the first ``length`` m:
+    the car's arc lengths s_k+1 = s_k + v(s_k) T, each step's mean acceleration a_k = (v_k+1² − v_k²) / (2 (s_k+1 −
+    s_k)) and the rate |a_k+1 − a_k| / T. (0, 0) without a speed profile. Not in the paper."""
+    if path.v_ref(0.0) is None:
+        return 0.0, 0.0
+    s, v = [0.0], [path.v_ref(0.0)]
+    while len(s) < 10 ** 6:
+        nxt = s[-1] + max(v[-1], 0.1) * T  # a profile at rest still moves the walk on
+        if nxt > length:
+            break
+        s.append(nxt)
+        v.append(path.v_ref(nxt))
+    s_a, v_a = np.array(s), np.array(v)
+    a = np.diff(v_a ** 2) / (2.0 * np.diff(s_a))
+    if len(a) < 2:
+        return 0.0, 0.0
+    rate = np.abs(np.diff(a)) / T
+    k = int(np.argmax(rate))
+    return float(rate[k]), float(s_a[k + 1])
