@@ -341,7 +341,9 @@ def block_racing_proxy() -> str:
         lap = f"{r['lap_time']:.1f}" if r.get("lap_time") else "—"
         out.append(f"| {r['seed']} | {r['variant']} | {r['run']} | {res} | {lap} | {f3(r['max_abs_lateral_error'])} | "
                    f"{f3(r['rms_lateral_error'])} | {where} |")
-    return "\n".join(out) + (f"\n\nMaps: {maps}. Double-track plant, one lap; the road's μ 1.0 but where the run says "
-                             "0.8 (belief 1.0, estimator friction). defaults: the file's v as given; hairpin-grip: "
+    return "\n".join(out) + (f"\n\nMaps: {maps}. Double-track plant; the road's μ 1.0 but where the run says 0.8 "
+                             "(belief 1.0, estimator friction). Errors and the worst point over the first lap; the result "
+                             "over the whole run (a little more than a lap: a stop after a first lap time came after the "
+                             "lap). defaults: the file's v as given; hairpin-grip: "
                              "path.speed = \"auto\" under the named waypoints profile (P11-P18); "
                              f"{d['before_label']}: the same at commit {d['before_commit']}, before (P18).")
