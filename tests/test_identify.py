@@ -52,7 +52,7 @@ def synthetic_log(n: int, front_reach: float, rear_reach: float, seed: int = 3, 
                   torque_r_max: float = 1200.0) -> dict[str, np.ndarray]:
     """Pairs of rows T apart: a random state and where eq. 1 carries it in T under the pair's command (TRUTH's
     tyre, or FIALA's; a body of yaw inertia ``Iz``), integrated by scipy's DOP853 to 1e-12; the pairs are
-    joined by steps back in time, which a log's reader drops (dt <= 0). ``*_reach``: the largest |alpha| as a
+    joined by steps back in time, which fit_tyre drops (dt <= 0; a file's reader refuses them: :func:`spaced`). ``*_reach``: the largest |alpha| as a
     multiple of the axle's peak slip; ``torque_r_max``: the rear's largest drive torque, N m. ``flow=False``: the pair T apart about the state along eq. 1's rates there
     (what (I.7)'s differences invert exactly)."""
     rng = np.random.default_rng(seed)
@@ -138,11 +138,18 @@ def test_a_log_missing_a_signal_is_refused():
         fit_tyre(log, VEH)
 
 
+def spaced(log: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The pairs of :func:`synthetic_log` at increasing times, 3 T apart: a file's reader refuses t going back, and
+    the 2 T between pairs are gaps (over 1.5 times the median step T), never fitted (log_checks)."""
+    n = len(log["t"]) // 2
+    return dict(log, t=np.repeat(np.arange(n) * 3 * T, 2) + np.tile((0.0, T), n))
+
+
 def test_the_cli_writes_a_belief_that_run_accepts(tmp_path, capsys):
     from driftlab.cli import main
     from driftlab.config import load_config
 
-    log = synthetic_log(200, 2.0, 2.0)
+    log = spaced(synthetic_log(200, 2.0, 2.0))
     csv = tmp_path / "log.csv"
     csv.write_text(",".join(log) + "\n" + "\n".join(",".join(repr(float(log[c][i])) for c in log)
                                                     for i in range(len(log["t"]))) + "\n", encoding="utf-8")
@@ -160,7 +167,7 @@ def test_the_cli_writes_a_belief_that_run_accepts(tmp_path, capsys):
     assert main(["identify", str(csv), "--out", str(out)]) == 2  # no overwrite
     assert "already exists" in capsys.readouterr().err
     small = tmp_path / "grip.csv"
-    grip = synthetic_log(200, 0.5, 0.5)
+    grip = spaced(synthetic_log(200, 0.5, 0.5))
     small.write_text(",".join(grip) + "\n" + "\n".join(",".join(repr(float(grip[c][i])) for c in grip)
                                                       for i in range(len(grip["t"]))) + "\n", encoding="utf-8")
     assert main(["identify", str(small), "--vehicle", "paper", "--out", str(tmp_path / "b2.toml")]) == 2

@@ -137,7 +137,7 @@ def test_the_gate_of_each_fiala_axle_is_at_its_own_loads_sliding_slip():
 def test_log_samples_are_each_steps_ends_its_duration_and_the_command_held_over_it():
     from driftlab.identify import log_samples
 
-    t = np.array([0.0, 0.05, 0.11, 0.11, 0.2, 0.26])  # one step of dt = 0 (dropped)
+    t = np.array([0.0, 0.05, 0.11, 0.11, 0.18, 0.24])  # one step of dt = 0 (dropped), none over 1.5 x the median (a gap)
     log = {"t": t, "beta": np.array([-0.1, -0.12, -0.15, -0.15, -0.2, -0.22]),
            "omega": np.array([0.3, 0.31, 0.33, 0.33, 0.35, 0.36]), "v": np.array([9.0, 9.1, 2.0, 2.0, 9.4, 9.5]),
            "delta_f": np.arange(6) * 0.01, "delta_r": -np.arange(6) * 0.02, "torque_f": np.arange(6) * 10.0,

@@ -30,6 +30,7 @@ import numpy as np
 from driftlab.errors import DriftlabInputError
 from driftlab.friction import F_IZ, F_M, F_P1F, F_P1R, F_P2F, F_P2R, generalized_forces
 from driftlab.kernels import jit
+from driftlab.log_checks import checked, completed, read_csv, within_segments
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.tires.axle import TIRE_KIND_CODES, peak_slip
 
@@ -147,7 +148,7 @@ def log_samples(log: dict[str, np.ndarray], v_min: float = 3.0):
     cmd = np.column_stack([np.asarray(log[c], dtype=float)[:-1] for c in ("delta_f", "delta_r", "torque_f", "torque_r")])
     dt = np.diff(t)
     keep = (0.5 * (x[1:, 2] + x[:-1, 2]) >= v_min) & np.all(np.isfinite(x[1:]) & np.isfinite(x[:-1]), axis=1) \
-        & np.all(np.isfinite(cmd), axis=1) & (dt > 0)
+        & np.all(np.isfinite(cmd), axis=1) & within_segments(dt)
     return x[:-1][keep], x[1:][keep], dt[keep], cmd[keep]
 
 
@@ -223,7 +224,7 @@ def vehicle_samples(log: dict[str, np.ndarray], vehicle):
     """(v_min m/s, :func:`log_samples` at it) for the body ``vehicle``: V_MIN scaled by sqrt(L / L_PAPER), and the
     logged commands on actuators its drivetrain lacks set to zero (what the plant applied there)."""
     v_min = V_MIN * math.sqrt((vehicle.a + vehicle.b) / L_PAPER)
-    x0, x1, dt, cmd = log_samples(log, v_min)
+    x0, x1, dt, cmd = log_samples(completed(log, vehicle), v_min)
     return v_min, (x0, x1, dt, cmd * _actuated(vehicle))
 
 
@@ -352,11 +353,16 @@ def draw_fit(log: dict[str, np.ndarray], vehicle, fit: TyreFit, path) -> None:
     plt.close(fig)
 
 
-def read_log(path):
+def read_log(path, notes: list[str] | None = None):
     """A log's columns and the run's Config (whose belief body the fit takes; None where the log has none): a run
     folder (its timeseries.csv and config.toml), an MCAP file (``.mcap``, :mod:`driftlab.export_log`'s topics and
-    config record; the optional extra [ros]) or a CSV with a header row naming LOG_COLUMNS (SI units, rad).
-    One-line errors."""
+    config record; the optional extra [ros]) or a CSV with a header row naming LOG_COLUMNS (SI units, rad), each
+    through :func:`driftlab.log_checks.checked` (what it drops or splits appended to ``notes``). One-line errors."""
+    log, cfg = _read_log(path)
+    return checked(log, path, notes if notes is not None else []), cfg
+
+
+def _read_log(path):
     import tomllib
     from pathlib import Path
 
@@ -380,8 +386,8 @@ def read_log(path):
         except tomllib.TOMLDecodeError as exc:
             raise DriftlabInputError(f"log {p}: its config record is not TOML ({exc})") from None
     try:
-        return read_timeseries(p), None
-    except (ValueError, UnicodeDecodeError, IndexError) as exc:
+        return read_csv(p), None
+    except UnicodeDecodeError as exc:
         raise DriftlabInputError(f"log {p} is not a CSV with a header row of {', '.join(LOG_COLUMNS)} ({exc})") from None
 
 

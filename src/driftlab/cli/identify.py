@@ -18,7 +18,10 @@ def cmd_identify(args) -> int:
     dest = check_out_file(args.out, args.overwrite, (".toml",))
     figure = None if args.no_figure else check_out_file(
         args.figure or Path(args.out).with_name(Path(args.out).stem + "_fit.png"), args.overwrite, (".png",), "--figure")
-    log, run_config = read_log(args.log)
+    notes: list[str] = []
+    log, run_config = read_log(args.log, notes)
+    for note in notes:
+        print(f"driftlab: note: {note}")
     given = args.config or args.set or args.vehicle
     if not given and run_config is None:  # the fit's forces are m, I_z, a, b times the motion: a body is needed
         raise DriftlabInputError(f"log {args.log} carries no body (a CSV has no config): give the car's --vehicle NAME "

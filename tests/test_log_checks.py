@@ -1,0 +1,172 @@
+"""A log's checks before identification (not in the paper; docs/identification.md, "What a log may hold"): a gap
+is never fitted across, a time base in ms, rows out of order, repeats, missing cells, units other than SI, and the
+other columns a logger writes (body velocity, per-wheel torques, a rear-driven car without rear steer)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from test_identify import FIALA, T, VEH, eq1, fiala_force
+
+from driftlab.config import VehicleParams
+from driftlab.errors import DriftlabInputError
+from driftlab.identify import LOG_COLUMNS, fit_tyre, log_samples, read_log
+from driftlab.models.bicycle import axle_velocity_angles
+
+
+def continuous_log(n: int, seed: int = 5, reach: float = 1.6, rwd: bool = False) -> dict[str, np.ndarray]:
+    """n rows T apart of one trajectory of eq. 1 (FIALA's truth, DOP853 at 1e-12), the command held over each step:
+    slips random within ``reach`` times each axle's sliding slip about those that pull the drift back to beta -0.2
+    and omega v / 20; the drive holds v near 10 m/s. ``rwd``: no rear steer, no front drive."""
+    rng = np.random.default_rng(seed)
+    mu = FIALA["mu"]
+    peaks = [math.atan(3 * mu * Fz / FIALA[c]) for Fz, c in ((VEH.Fz_f, "C_alpha_f"), (VEH.Fz_r, "C_alpha_r"))]
+    forces = [lambda d, q, a_, Fz=VEH.Fz_f: fiala_force(d, q, a_, Fz, mu, FIALA["C_alpha_f"]),
+              lambda d, q, a_, Fz=VEH.Fz_r: fiala_force(d, q, a_, Fz, mu, FIALA["C_alpha_r"])]
+    x = np.array((-0.2, 0.5, 10.0))
+    rows = []
+    for k in range(n):
+        beta, omega, v = x
+        tf, tr = axle_velocity_angles(beta, omega, v, VEH.a, VEH.b)
+        af = peaks[0] * (rng.uniform(-1, 1) * reach + 2.0 * (omega - v / 20.0))
+        ar = peaks[1] * (rng.uniform(-1, 1) * reach + 2.0 * (beta + 0.2))
+        q = VEH.m * VEH.r * 0.5 * (10.0 - v) + rng.uniform(-300, 300)
+        u = (tf - af, 0.0 if rwd else tr - ar, 0.0 if rwd else q, 2 * q if rwd else q)
+        rows.append((k * T, *x, *u))
+        x = solve_ivp(lambda _t, s: eq1(s, u, forces, VEH.Iz), (0.0, T), x, method="DOP853", rtol=1e-12,
+                      atol=1e-12).y[:, -1]
+    a = np.array(rows)
+    return {c: a[:, i] for i, c in enumerate(LOG_COLUMNS)}
+
+
+@pytest.fixture(scope="module")
+def log():
+    return continuous_log(240)
+
+
+def write_csv(path, cols: dict[str, np.ndarray], header_sep: str = ",") -> str:
+    names = list(cols)
+    lines = [header_sep.join(names)] + [",".join(repr(float(cols[c][i])) for c in names) for i in range(len(cols[names[0]]))]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return str(path)
+
+
+def rel(fit) -> float:
+    return max(abs(fit.values[k] / FIALA[k] - 1.0) for k in FIALA)
+
+
+def take(log, rows) -> dict[str, np.ndarray]:
+    return {c: v[rows] for c, v in log.items()}
+
+
+def test_a_gap_splits_the_log_and_is_never_fitted_as_a_step(log, tmp_path):
+    gap = np.r_[0:110, 130:240]  # 1 s of rows missing
+    gapped = take(log, gap)
+    x0, x1, dt, cmd = log_samples(gapped)
+    assert len(dt) == 218 and dt.max() < 1.01 * T  # 109 steps in each half, none across the gap
+    fit = fit_tyre(gapped, VEH, kind="fiala", method="prediction")
+    # the two halves joined only within each: a row of NaN between them drops the junction by another path
+    halves = {c: np.r_[v[:110], np.nan, v[130:]] for c, v in log.items()}
+    halves["t"] = np.r_[log["t"][:110], log["t"][110], log["t"][130:]]
+    same = fit_tyre(halves, VEH, kind="fiala", method="prediction")
+    for k in fit.values:
+        assert fit.values[k] == pytest.approx(same.values[k], rel=1e-12)
+    assert rel(fit) < 1e-5  # the RK4 of the prediction over the kink at the sliding slip (test_identify: 1e-4)
+    joined = dict(gapped, t=np.arange(len(gap)) * T)  # the gap closed: its one step fitted as eq. 1 over T
+    assert rel(fit_tyre(joined, VEH, kind="fiala", method="prediction")) > 1e-3
+    notes = []
+    read_log(write_csv(tmp_path / "gap.csv", gapped), notes)
+    assert any("1 gap(s)" in n and "2 segments" in n and "row 110" in n for n in notes)
+
+
+def refused(path, match: str) -> None:
+    with pytest.raises(DriftlabInputError, match=match) as exc:
+        read_log(path)
+    assert "\n" not in str(exc.value)
+
+
+def test_a_time_base_in_milliseconds_or_nanoseconds_is_refused(log, tmp_path):
+    refused(write_csv(tmp_path / "ms.csv", dict(log, t=log["t"] * 1e3)), "^t looks like milliseconds")
+    refused(write_csv(tmp_path / "ns.csv", dict(log, t=log["t"] * 1e9 + 1.7e18)), "^t looks like nanoseconds")
+    refused(write_csv(tmp_path / "slow.csv", dict(log, t=log["t"] * 2e11)), "median step .* is 1e.10 s: a vehicle log needs at least 2 Hz")
+    read_log(write_csv(tmp_path / "epoch.csv", dict(log, t=log["t"] + 1.7e9)))  # seconds since 1970: fine
+
+
+def test_rows_out_of_time_order_are_refused_with_the_row(log, tmp_path):
+    refused(write_csv(tmp_path / "rev.csv", take(log, np.arange(239, -1, -1))), r"^t is not increasing at row 2 ")
+    order = np.arange(240)
+    order[[9, 10]] = order[[10, 9]]
+    refused(write_csv(tmp_path / "swap.csv", take(log, order)), r"^t is not increasing at row 11 .*0\.45 s after 0\.5 s")
+
+
+def test_repeats_missing_cells_and_nan_are_dropped_and_said(log, tmp_path):
+    rows = np.r_[0:50, 49, 50:240]  # row 51 repeats row 50
+    notes = []
+    got, _ = read_log(write_csv(tmp_path / "dup.csv", take(log, rows)), notes)
+    assert len(got["t"]) == 240 and notes == ["dropped 1 row(s) repeating the previous row (first: row 51)"]
+    other = take(log, rows)
+    other["omega"] = other["omega"].copy()
+    other["omega"][50] += 0.01
+    refused(write_csv(tmp_path / "dup2.csv", other), r"^t repeats at row 51 .*with other values")
+    path = write_csv(tmp_path / "cells.csv", log)
+    lines = (tmp_path / "cells.csv").read_text().splitlines()
+    cells = lines[31].split(",")
+    cells[2] = ""  # omega of row 31 empty
+    lines[31] = ",".join(cells)
+    lines[61] = lines[61].replace(lines[61].split(",")[0], "nan", 1)  # t of row 61 NaN
+    (tmp_path / "cells.csv").write_text("\n".join(lines) + "\n")
+    notes = []
+    got, _ = read_log(path, notes)
+    assert len(got["t"]) == 238 and "dropped 2 row(s)" in notes[0] and "row 31, column 'omega'" in notes[0]
+    kept = take(log, np.r_[0:30, 31:60, 61:240])
+    for c in LOG_COLUMNS:
+        np.testing.assert_array_equal(got[c], kept[c])
+    a, b = fit_tyre(got, VEH, kind="fiala", method="prediction"), fit_tyre(kept, VEH, kind="fiala", method="prediction")
+    assert a.values == b.values and a.samples == 239 - 2 * 2  # each dropped row takes both its steps (a gap of 2 T)
+
+
+def test_a_header_with_spaces_and_other_separators(log, tmp_path):
+    path = tmp_path / "spaces.csv"
+    write_csv(path, log)
+    text = path.read_text().splitlines()
+    path.write_text("\n".join([", ".join(text[0].split(","))] + [", ".join(r.split(",")) for r in text[1:]]) + "\n")
+    got, _ = read_log(path)
+    np.testing.assert_array_equal(got["omega"], log["omega"])
+    semi = tmp_path / "semi.csv"
+    semi.write_text(";".join(LOG_COLUMNS) + "\n" + "0;0;0;10;0;0;0;0\n")
+    refused(semi, "is one cell; columns must be separated by commas")
+    units = tmp_path / "units.csv"
+    units.write_text(",".join(LOG_COLUMNS) + "\ns,rad,rad/s,m/s,rad,rad,Nm,Nm\n")
+    refused(units, r"row 1, column 't': 's' is not a number")
+
+
+def test_speed_and_angles_in_other_units_are_refused_by_name(log, tmp_path):
+    refused(write_csv(tmp_path / "kmh.csv", dict(log, v=log["v"] * 3.6)), r"^v looks like km/h \(")
+    refused(write_csv(tmp_path / "degps.csv", dict(log, omega=np.degrees(log["omega"]))), r"^omega looks like deg/s")
+    refused(write_csv(tmp_path / "deg.csv", dict(log, beta=np.degrees(log["beta"]))), r"^beta looks like degrees")
+    # with a position: the speed's integral against the distance covered (here along x)
+    x = np.r_[0.0, np.cumsum(0.5 * (log["v"][1:] + log["v"][:-1]) * np.diff(log["t"]))]
+    read_log(write_csv(tmp_path / "xy.csv", dict(log, x=x, y=np.zeros_like(x))))
+    refused(write_csv(tmp_path / "mph.csv", dict(log, x=x, y=np.zeros_like(x), v=log["v"] * 2.23694)),
+            r"^v looks like mph \(.*2\.24 times the distance")
+
+
+def test_body_velocity_per_wheel_torques_and_a_rwd_car_without_its_missing_actuators(log, tmp_path):
+    ref = fit_tyre(log, VEH, kind="fiala", method="prediction")
+    alt = {"t": log["t"], "vx": log["v"] * np.cos(log["beta"]), "vy": log["v"] * np.sin(log["beta"]),
+           "omega": log["omega"], "delta_f": log["delta_f"], "delta_r": log["delta_r"],
+           **{f"torque_{w}": 0.5 * log[f"torque_{w[0]}"] for w in ("fl", "fr", "rl", "rr")}}
+    got, _ = read_log(write_csv(tmp_path / "alt.csv", alt))
+    fit = fit_tyre(got, VEH, kind="fiala", method="prediction")
+    for k in ref.values:
+        assert fit.values[k] == pytest.approx(ref.values[k], rel=1e-9)
+    rwd_body = VehicleParams(drivetrain="rwd-fws")
+    rwd = continuous_log(120, rwd=True)
+    full = fit_tyre(rwd, rwd_body, kind="fiala", method="prediction")
+    short = {c: v for c, v in rwd.items() if c not in ("delta_r", "torque_f")}
+    assert fit_tyre(short, rwd_body, kind="fiala", method="prediction").values == full.values
+    with pytest.raises(DriftlabInputError, match="no column 'delta_r'; a 4wd-4ws car's log needs"):
+        fit_tyre(short, VEH, kind="fiala")
