@@ -127,7 +127,7 @@ def test_the_band_reflects_the_noise_of_the_log():
 
 
 def test_a_log_without_slip_past_the_front_peak_is_refused_naming_it():
-    with pytest.raises(DriftlabInputError, match="front tyre's peak.*mu and C_f are not identifiable"):
+    with pytest.raises(DriftlabInputError, match="front tyre's fitted peak.*mu and C_f are not identifiable"):
         fit_tyre(synthetic_log(300, 0.7, 2.0), VEH)
 
 
@@ -185,7 +185,7 @@ def test_a_fiala_truth_is_recovered_with_its_kind(method, flow, rel):
 
 def test_a_fiala_log_below_full_sliding_names_the_axle():
     """The rear's drive within 300 N m (F_x <= 1000 N, a quarter of mu F_zr): below its friction circle throughout."""
-    with pytest.raises(DriftlabInputError, match="rear tyre's peak.*friction circle.*mu is not identifiable.*C_alpha_r"):
+    with pytest.raises(DriftlabInputError, match="rear tyre's fitted peak.*friction circle.*mu is not identifiable.*C_alpha_r"):
         fit_tyre(synthetic_log(300, 2.0, 0.8, kind="fiala", torque_r_max=300.0), VEH, kind="fiala")
 
 

@@ -170,3 +170,13 @@ def test_body_velocity_per_wheel_torques_and_a_rwd_car_without_its_missing_actua
     assert fit_tyre(short, rwd_body, kind="fiala", method="prediction").values == full.values
     with pytest.raises(DriftlabInputError, match="no column 'delta_r'; a 4wd-4ws car's log needs"):
         fit_tyre(short, VEH, kind="fiala")
+
+
+def test_a_fit_the_model_does_not_explain_is_not_blamed_on_the_manoeuvre(log):
+    """v in km/h handed to the fit directly (past the reader's check): the message is the residual's, not "no slip
+    past the peak" (whose fitted peak and circle mean nothing for a fit that does not explain the log)."""
+    from driftlab.identify import _below_one
+
+    with pytest.raises(DriftlabInputError, match="does not explain the log"):
+        fit_tyre(dict(log, v=log["v"] * 3.6), VEH, kind="fiala")
+    assert _below_one(0.999993) == "0.99999" and _below_one(0.93) == "0.93" and float(_below_one(1 - 1e-10)) < 1

@@ -207,7 +207,7 @@ def fit_tyre(log: dict[str, np.ndarray], vehicle, start=None, kind: str = "mf", 
     sol = least_squares(METHODS[method], x0, args=(np.array([c[1] for c in consts]), fit_Iz, x0s, x1s, dt, cmd, P, weight),
                         method="trf", x_scale=np.abs(x0), bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
     th = sol.x
-    _check_peaks(th, kind, 0.5 * (x0s + x1s), cmd, vehicle)
+    _check_peaks(th, kind, 0.5 * (x0s + x1s), cmd, vehicle, float(np.sqrt(np.mean(sol.fun ** 2))))
     dof = max(len(sol.fun) - len(th), 1)
     s2 = float(sol.fun @ sol.fun) / dof
     sd = _standard_errors(sol.jac, s2)
@@ -269,10 +269,13 @@ LIMIT_UTIL = 1.0 - 1e-9
 (combined slip: the drive force leaves the lateral force less than the peak)."""
 
 
-def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, vehicle) -> None:
+def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, vehicle, rms: float = 0.0) -> None:
     """Refuse, naming the axle, a log in which an axle is never at its friction limit: its |alpha| never past its
     fitted peak (pure slip) and its force never on the friction circle mu F_z under the logged drive torque
-    (combined slip, eq. I.33)."""
+    (combined slip, eq. I.33). A fit whose RMS residual ``rms`` is above RESIDUAL_MAX is left to
+    :func:`_check_explained`: its peaks say nothing of the log."""
+    if rms > RESIDUAL_MAX:
+        return
     from driftlab.tires.axle import axle_force
 
     code = TIRE_KIND_CODES[kind]
@@ -282,7 +285,8 @@ def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, ve
         p2 = p[1] if n > 1 else 0.0
         Fz = vehicle.Fz_r if rear else vehicle.Fz_f
         a0 = np.array([axle_velocity_angles(b, om, v, vehicle.a, vehicle.b)[rear] for b, om, v in mid]) - cmd[:, rear]
-        if np.max(np.abs(a0)) > peak_slip(code, Fz, th[0], p[0], p2):
+        peak = peak_slip(code, Fz, th[0], p[0], p2)
+        if np.max(np.abs(a0)) > peak:
             continue
         util = max(axle_force(code, d, q, al, Fz, th[0], p[0], p2, vehicle.r)[2]
                    for d, q, al in zip(cmd[:, rear], cmd[:, 2 + rear], a0))
@@ -291,11 +295,20 @@ def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, ve
         axle = "rear" if rear else "front"
         what = f"mu and C_{axle[0]} are" if kind == "mf" else "mu is"
         seen = "the cornering stiffness mu C B Fz" if kind == "mf" else f"C_alpha_{axle[0]}"
-        raise DriftlabInputError(f"the log has no slip past the {axle} tyre's peak (largest |alpha| "
-                                 f"{math.degrees(np.max(np.abs(a0))):.1f} deg) nor a step at its friction circle "
-                                 f"(largest |F| / mu F_z {util:.2f}): {what} not identifiable from it (only {seen}); "
+        raise DriftlabInputError(f"the log has no slip past the {axle} tyre's fitted peak (largest |alpha| "
+                                 f"{math.degrees(np.max(np.abs(a0))):.1f} deg, the peak {math.degrees(peak):.1f} deg at "
+                                 f"the fitted mu {th[0]:.3g}) nor a step on its friction circle (largest |F| / mu F_z "
+                                 f"{_below_one(util)}, the circle 1): {what} not identifiable from it (only {seen}); "
                                  "a car whose tyre slides only past its steering reach: driftlab excite --profile "
                                  "limit-pulse drives the axles onto their friction circle")
+
+
+def _below_one(u: float) -> str:
+    """``u`` < 1 with the digits that keep it below 1 when printed (0.99999 is not "1.00")."""
+    digits = 2
+    while digits < 12 and round(u, digits) >= 1.0:
+        digits += 1
+    return f"{u:.{digits}f}"
 
 
 def axle_lateral_forces(log: dict[str, np.ndarray], vehicle, fit: TyreFit) -> dict[str, np.ndarray]:
