@@ -180,3 +180,29 @@ def test_a_fit_the_model_does_not_explain_is_not_blamed_on_the_manoeuvre(log):
     with pytest.raises(DriftlabInputError, match="does not explain the log"):
         fit_tyre(dict(log, v=log["v"] * 3.6), VEH, kind="fiala")
     assert _below_one(0.999993) == "0.99999" and _below_one(0.93) == "0.93" and float(_below_one(1 - 1e-10)) < 1
+
+
+def test_set_on_a_run_folder_overrides_one_key_of_the_run_s_own_config(tmp_path, capsys):
+    """The run's body (a rwd-fws car, whose log has no delta_r, torque_f) is kept under --set; on the defaults the
+    log would be refused for a 4wd-4ws body."""
+    import tomli_w
+
+    from driftlab.cli import main
+    from driftlab.config import as_given, config_to_dict, load_config
+
+    cfg = load_config(None, ['vehicle.drivetrain="rwd-fws"', f"controller.vehicle.Iz={2 * VEH.Iz}"])
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.toml").write_text(tomli_w.dumps(config_to_dict(cfg)), encoding="utf-8")
+    log = {c: v for c, v in continuous_log(120, rwd=True).items() if c not in ("delta_r", "torque_f")}
+    write_csv(run / "timeseries.csv", log)
+    out = tmp_path / "b.toml"
+    args = ["identify", str(run), "--tire", "fiala", "--method", "prediction", "--no-figure", "--out", str(out)]
+    assert main([*args, "--set", f"controller.vehicle.Iz={VEH.Iz}"]) == 0
+    text = capsys.readouterr().out
+    assert f"the log's config with --set): m {VEH.m:g} kg, I_z {VEH.Iz:g}" in text and "rwd-fws" in text
+    assert load_config(out).controller.vehicle.mu == pytest.approx(FIALA["mu"], rel=1e-5)
+    # the tables as given: the belief that followed the truth follows a --set of the truth; one set apart stays
+    assert load_config(as_given(cfg)) == cfg
+    assert load_config(as_given(cfg), ["vehicle.m=1000"]).controller.vehicle.m == 1000
+    assert load_config(as_given(cfg), ["vehicle.Iz=1000"]).controller.vehicle.Iz == 2 * VEH.Iz

@@ -24,6 +24,7 @@ and discussed in docs/paper-gaps.md.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -393,15 +394,16 @@ def read_toml(path: str | os.PathLike) -> dict:
         raise ConfigError(f"config file {p} is not UTF-8 text") from None
 
 
-def load_config(path: str | os.PathLike | None = None, overrides: list[str] | tuple[str, ...] = (),
+def load_config(path: str | os.PathLike | dict | None = None, overrides: list[str] | tuple[str, ...] = (),
                 parts: dict[str, dict] | None = None) -> Config:
-    """Load a TOML config (or the defaults when ``path`` is None) and apply ``--set`` overrides.
+    """Load a TOML config (or the defaults when ``path`` is None; a dict: the tables of one already read, e.g.
+    :func:`as_given`'s) and apply ``--set`` overrides.
 
     ``parts``: whole tables that replace the file's ``[path]``/``[plant]`` where they name
     another kind, or update it where they name the same kind (the CLI's shorthands
     ``run circle30``, ``--plant double-track``); applied before ``overrides``.
     """
-    data: dict = read_toml(path) if path is not None else {}
+    data: dict = copy.deepcopy(path) if isinstance(path, dict) else read_toml(path) if path is not None else {}
     for part, table in (parts or {}).items():
         merge_part(data, part, table)
     for text in overrides:
@@ -433,6 +435,17 @@ def with_parts(cfg: Config, **tables: dict) -> Config:
     for part, table in tables.items():
         merge_part(data, part, table)
     return config_from_dict(data)
+
+
+def as_given(cfg: Config) -> dict:
+    """:func:`config_to_dict` of ``cfg`` with the belief's keys that equal the truth's left out: the tables of a
+    file that, loaded with ``--set``, means what a fresh file does (``vehicle.Iz`` reaches a belief that followed
+    the truth; ``controller.vehicle.Iz`` the belief alone)."""
+    out = config_to_dict(cfg)
+    for t in BELIEF_TABLES:
+        truth = out[t]
+        out["controller"][t] = {k: v for k, v in out["controller"][t].items() if truth.get(k) != v}
+    return out
 
 
 def config_to_dict(cfg: Config) -> dict:

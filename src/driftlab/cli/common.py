@@ -60,13 +60,14 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True,
                         "margins, docs/paths.md); applied before --set")
 
 
-def load_from_args(args):
-    """The resolved Config: --config, then the shorthands (PATH, --plant, --controller; the profiles, then
-    --compensation), then --set."""
+def load_from_args(args, tables: dict | None = None):
+    """The resolved Config: --config (or ``tables``, those of a config already read, where --config is not
+    given), then the shorthands (PATH, --plant, --controller; the profiles, then --compensation), then --set."""
     from driftlab.config import load_config
     from driftlab.control import profile_sets
     from driftlab.paths import table_for
 
+    source = args.config if args.config or tables is None else tables
     parts = {}
     if getattr(args, "path", None):
         parts["path"] = table_for(args.path)
@@ -78,7 +79,7 @@ def load_from_args(args):
         parts["estimator"] = {"kind": args.estimator}
     sets = [f"vehicle.preset={json.dumps(args.vehicle)}"] if getattr(args, "vehicle", None) else []
     if any(getattr(args, name, None) for name in ("compensation", "profile", "estimator_profile", "path_profile")):
-        base = load_config(args.config, [*sets, *args.set], parts=parts)  # the kinds, --set included
+        base = load_config(source, [*sets, *args.set], parts=parts)  # the kinds, --set included
         controller = base.controller
         if getattr(args, "path_profile", None):
             from driftlab.paths import PATHS
@@ -97,4 +98,4 @@ def load_from_args(args):
             if key is None:
                 raise DriftlabInputError(f"--compensation: controller kind {controller.kind!r} has no error compensation")
             sets.append(f'{key}="{args.compensation}"')
-    return load_config(args.config, [*sets, *args.set], parts=parts)
+    return load_config(source, [*sets, *args.set], parts=parts)

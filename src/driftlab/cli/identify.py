@@ -12,6 +12,7 @@ def cmd_identify(args) -> int:
 
     import tomli_w
 
+    from driftlab.config import as_given
     from driftlab.identify import belief_table, draw_fit, fit_tyre, read_log
     from driftlab.results import atomic_file, check_out_file
 
@@ -26,9 +27,11 @@ def cmd_identify(args) -> int:
     if not given and run_config is None:  # the fit's forces are m, I_z, a, b times the motion: a body is needed
         raise DriftlabInputError(f"log {args.log} carries no body (a CSV has no config): give the car's --vehicle NAME "
                                  "(driftlab vehicles) or --config CAR.toml with its [vehicle] m, Iz, a, b, r")
-    cfg = load_from_args(args) if given else run_config
+    on_log = run_config is not None and not args.config and not args.vehicle  # --set on the log's own config
+    cfg = load_from_args(args, as_given(run_config) if on_log else None) if given else run_config
     body = cfg.controller.vehicle
-    print(f"body of the fit ({'given' if given else 'the log config'}): m {body.m:g} kg, I_z {body.Iz:g} kg m^2, "
+    whose = "the log's config" + (" with --set" if args.set else "") if on_log else "given"
+    print(f"body of the fit ({whose}): m {body.m:g} kg, I_z {body.Iz:g} kg m^2, "
           f"a {body.a:g} m, b {body.b:g} m, r {body.r:g} m, drivetrain {body.drivetrain}")
     method = args.method or ("prediction" if args.fit_Iz else "rates")
     fit = fit_tyre(log, cfg.controller.vehicle, kind=args.tire, fit_Iz=args.fit_Iz, method=method,
