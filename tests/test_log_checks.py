@@ -206,3 +206,48 @@ def test_set_on_a_run_folder_overrides_one_key_of_the_run_s_own_config(tmp_path,
     assert load_config(as_given(cfg)) == cfg
     assert load_config(as_given(cfg), ["vehicle.m=1000"]).controller.vehicle.m == 1000
     assert load_config(as_given(cfg), ["vehicle.Iz=1000"]).controller.vehicle.Iz == 2 * VEH.Iz
+
+
+def test_the_run_hint_names_the_car_s_file_and_run_takes_both_files(log, tmp_path, capsys):
+    """identify's hint for a car that is no preset is --config CAR.toml --config belief.toml, and run reads both: the
+    later file's keys over the earlier's, tables merged key by key; a part of another kind replaces the earlier."""
+    from driftlab.cli import main
+    from driftlab.config import load_config, read_tables
+
+    car = tmp_path / "car.toml"
+    car.write_text(f'[vehicle]\nm = {VEH.m}\nIz = 3000.0\na = {VEH.a}\nb = {VEH.b}\nr = {VEH.r}\n'
+                   f'[controller]\nkind = "paper"\n[controller.vehicle]\nIz = {VEH.Iz}\n', encoding="utf-8")
+    out = tmp_path / "belief.toml"
+    assert main(["identify", write_csv(tmp_path / "log.csv", log), "--config", str(car), "--tire", "fiala",
+                 "--method", "prediction", "--no-figure", "--out", str(out)]) == 0
+    assert f"driftlab run --config {car} --config {out}" in capsys.readouterr().out
+    both = load_config([str(car), str(out)])
+    assert both.vehicle.Iz == 3000.0 and both.controller.vehicle.Iz == VEH.Iz  # the car's, under the belief's keys
+    assert both.controller.vehicle.mu == load_config(out).controller.vehicle.mu
+    assert both.controller.tire.kind == "fiala" and both.tire.kind == load_config(None).tire.kind
+    other = tmp_path / "other.toml"
+    other.write_text('[controller]\nkind = "sideslip-mpc"\n', encoding="utf-8")
+    merged = read_tables([str(car), str(other)])["controller"]
+    assert merged == {"kind": "sideslip-mpc", "vehicle": {"Iz": VEH.Iz}}  # the belief tables kept
+
+
+def test_identify_warns_where_the_two_methods_disagree_beyond_their_error_bars(log):
+    """The rates' O(T^2) differences on a log whose command changes every step: C_alpha_f 8 % off with a 0.5 % error
+    bar; the other method's fit (prediction, exact on this log) is named, at the truth."""
+    from dataclasses import replace
+
+    from driftlab.identify import TyreFit
+    from driftlab.log_checks import METHOD_REL, disagreement, method_disagreement
+
+    rates = fit_tyre(log, VEH, kind="fiala", method="rates")
+    text = method_disagreement(log, VEH, rates)
+    assert text.startswith("--method prediction gives C_alpha_f 150000 ") and "where rates gives" in text
+    assert method_disagreement(log, VEH, fit_tyre(log, VEH, kind="fiala", method="prediction")).startswith(
+        "--method rates gives C_alpha_f")
+    a = TyreFit({"mu": 1.0, "C": 100.0}, {"mu": 0.01, "C": 3.0}, 10, 0.0, method="rates")
+    b = replace(a, values={"mu": 1.0, "C": 100.0 + 3.1 * 5.0}, sd={"mu": 0.01, "C": 4.0}, method="prediction")
+    assert "C 115.5" in disagreement(a, b) and "3 standard errors" in disagreement(a, b)  # |d| / hypot(3, 4) = 3.1
+    assert disagreement(a, replace(b, values={"mu": 1.0, "C": 100.0 + 2.9 * 5.0})) is None
+    tiny = replace(b, values={"mu": 1.0, "C": 100.0 * (1 + 0.9 * METHOD_REL)}, sd={"mu": 0.01, "C": 0.0})
+    assert disagreement(replace(a, sd={"mu": 0.01, "C": 0.0}), tiny) is None  # below what a belief is used for
+    assert disagreement(replace(a, sd={"mu": 0.01, "C": math.inf}), b) is None  # a parameter the log does not carry

@@ -394,16 +394,42 @@ def read_toml(path: str | os.PathLike) -> dict:
         raise ConfigError(f"config file {p} is not UTF-8 text") from None
 
 
-def load_config(path: str | os.PathLike | dict | None = None, overrides: list[str] | tuple[str, ...] = (),
+def read_tables(source) -> dict:
+    """The tables of ``source``: none for None, a copy of a dict (a config already read, e.g. :func:`as_given`'s),
+    a TOML file's, or those of a list of these merged in order, a later one's keys over an earlier's (repeated
+    ``--config``: ``--config car.toml --config belief.toml``); a part that names another kind replaces the earlier
+    one's (:func:`merge_part`)."""
+    if isinstance(source, (list, tuple)):
+        data: dict = {}
+        for one in source:
+            for section, table in read_tables(one).items():
+                old = data.get(section, {})
+                if section in DEFAULT_KINDS and isinstance(table, dict) and old.get("kind", table.get("kind")) != \
+                        table.get("kind", old.get("kind")):
+                    merge_part(data, section, table)  # another kind: its parameters would not fit
+                else:
+                    data[section] = _merged(old, table)
+        return data
+    return copy.deepcopy(source) if isinstance(source, dict) else read_toml(source) if source is not None else {}
+
+
+def _merged(old, new):
+    """``new`` over ``old``, tables merged key by key at every depth."""
+    if not (isinstance(old, dict) and isinstance(new, dict)):
+        return new
+    return {**old, **{k: _merged(old.get(k), v) for k, v in new.items()}}
+
+
+def load_config(path: str | os.PathLike | dict | list | None = None, overrides: list[str] | tuple[str, ...] = (),
                 parts: dict[str, dict] | None = None) -> Config:
-    """Load a TOML config (or the defaults when ``path`` is None; a dict: the tables of one already read, e.g.
-    :func:`as_given`'s) and apply ``--set`` overrides.
+    """Load a TOML config (or the defaults when ``path`` is None; :func:`read_tables`: a dict, several files) and
+    apply ``--set`` overrides.
 
     ``parts``: whole tables that replace the file's ``[path]``/``[plant]`` where they name
     another kind, or update it where they name the same kind (the CLI's shorthands
     ``run circle30``, ``--plant double-track``); applied before ``overrides``.
     """
-    data: dict = copy.deepcopy(path) if isinstance(path, dict) else read_toml(path) if path is not None else {}
+    data = read_tables(path)
     for part, table in (parts or {}).items():
         merge_part(data, part, table)
     for text in overrides:

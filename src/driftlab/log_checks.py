@@ -230,3 +230,44 @@ def completed(log: dict[str, np.ndarray], vehicle) -> dict[str, np.ndarray]:
                                  + ", ".join(c + alt.get(c, "") for c in need))
     return out
 
+
+
+METHOD_Z = 3.0
+"""Two methods' estimates of a parameter further apart than this many standard errors of their difference (the two
+fits' errors combined as independent) disagree beyond their uncertainty."""
+METHOD_REL = 1e-3
+"""...and by more than this share of the estimate: a smaller difference is below what a belief is used for."""
+
+
+def method_disagreement(log: dict[str, np.ndarray], vehicle, fit, tire=None) -> str | None:
+    """One line where the other residual of :data:`driftlab.identify.METHODS` fits ``log`` to a parameter beyond
+    both fits' uncertainty (METHOD_Z, METHOD_REL): the largest such, else None (also where the other refuses).
+    The standard errors are the residuals' noise, not a method's own error (rates: O(T^2) differences)."""
+    from driftlab.identify import METHODS, fit_tyre
+
+    other = next(m for m in METHODS if m != fit.method)
+    try:
+        alt = fit_tyre(log, vehicle, start=list(fit.values.values()), kind=fit.kind, fit_Iz="Iz" in fit.values,
+                       method=other, tire=tire)  # from this fit: the same optimum sought, fewer iterations
+    except DriftlabInputError:
+        return None
+    return disagreement(fit, alt)
+
+
+def disagreement(fit, alt) -> str | None:
+    """One line naming the parameter on which two fits of one log (two TyreFit of the same names) are furthest
+    apart in standard errors of their difference, where beyond METHOD_Z and METHOD_REL; else None."""
+    worst = None
+    for name, a in fit.values.items():
+        b = alt.values[name]
+        sd = math.hypot(fit.sd[name], alt.sd[name])
+        z = 0.0 if not math.isfinite(sd) or a == b else abs(a - b) / sd if sd > 0 else math.inf
+        if z > METHOD_Z and abs(a - b) > METHOD_REL * abs(a) and (worst is None or z > worst[0]):
+            worst = (z, name, a, b)
+    if worst is None:
+        return None
+    z, name, a, b = worst
+    return (f"--method {alt.method} gives {name} {b:.6g} +- {alt.sd[name]:.2g} where {fit.method} gives {a:.6g} +- "
+            f"{fit.sd[name]:.2g} ({100 * (b / a - 1):+.1f} %, {z:.0f} standard errors apart): the error bars are the "
+            "residuals' noise, not the method's error (rates: the log's differences, exact to O(T^2), worst in fast "
+            "transients; prediction: exact for a log of eq. 1); see docs/identification.md")

@@ -20,7 +20,9 @@ class Parser(argparse.ArgumentParser):
 
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", metavar="FILE.toml", help="TOML config; keys not given take the paper's defaults")
+    p.add_argument("--config", metavar="FILE.toml", action="append",
+                   help="TOML config; keys not given take the paper's defaults; repeatable, a later file's keys over "
+                        "an earlier's (--config car.toml --config belief.toml)")
     p.add_argument("--vehicle", metavar="NAME", help="a vehicle preset (driftlab vehicles lists them): its [vehicle], "
                                                     "[tire], [plant] and limits under the config's and --set's values")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",

@@ -14,6 +14,7 @@ def cmd_identify(args) -> int:
 
     from driftlab.config import as_given
     from driftlab.identify import belief_table, draw_fit, fit_tyre, read_log
+    from driftlab.log_checks import method_disagreement
     from driftlab.results import atomic_file, check_out_file
 
     dest = check_out_file(args.out, args.overwrite, (".toml",))
@@ -39,15 +40,34 @@ def cmd_identify(args) -> int:
     print(f"identified from {fit.samples} steps of {args.log} (RMS residual {100 * fit.rms_residual:.2f} % of m g):")
     for name, value in fit.values.items():
         print(f"  {name:9s} {value:12.5f} +- {fit.sd[name]:.5f} {fit.units[name]}")
+    disagreement = None if args.no_method_check else method_disagreement(log, cfg.controller.vehicle, fit,
+                                                                            cfg.controller.tire)
+    if disagreement:
+        print(f"driftlab: warning: {disagreement}")
     with atomic_file(dest) as tmp:
         tmp.write_text(tomli_w.dumps(belief_table(fit)), encoding="utf-8")
-    print(f"belief -> {dest}: the controller's belief only; run it on the same car (the log's --vehicle or its "
-          f"tables added to the file), e.g. driftlab run --config {dest}" + ("" if _default_body(body) else " --vehicle NAME"))
+    print(f"belief -> {dest}: the controller's belief only; run it on the same car: {_run_hint(args, body, dest, on_log)}")
     if figure is not None:
         with atomic_file(figure) as tmp:
             draw_fit(log, cfg.controller.vehicle, fit, tmp)
         print(f"fit (force against slip per axle) -> {figure}")
     return 0
+
+
+def _run_hint(args, body, dest, on_log: bool) -> str:
+    """The run command of the belief on the car it was fitted for: the body's own --vehicle / --config (a run
+    folder's config.toml, or CAR.toml where the car is no preset and was given no file), then the belief, then
+    the --set given."""
+    import shlex
+    from pathlib import Path
+
+    cars = [f"--vehicle {shlex.quote(args.vehicle)}"] if args.vehicle else []
+    cars += [f"--config {shlex.quote(str(c))}" for c in args.config or []]
+    if on_log:
+        cars = [f"--config {shlex.quote(str(Path(args.log) / 'config.toml'))}" if Path(args.log).is_dir() else "--config CAR.toml"]
+    elif not cars and not _default_body(body):
+        cars = ["--config CAR.toml"]
+    return " ".join(["driftlab run", *cars, f"--config {shlex.quote(str(dest))}", *(f"--set {shlex.quote(x)}" for x in args.set)])
 
 
 def _default_body(body) -> bool:
@@ -74,6 +94,9 @@ def register(sub) -> None:
                    help="the residual: rates (the online estimate's measurement at the middle of each step, exact to "
                         "O(T^2)) or prediction (each step's one-step prediction by eq. 1, exact whatever the step); "
                         "default rates, prediction with --fit-Iz (the rates' O(T^2) error reaches I_z through omega')")
+    p.add_argument("--no-method-check", action="store_true",
+                   help="do not fit by the other --method too (a warning where the two disagree beyond their error "
+                        "bars; it takes about as long as the fit)")
     p.add_argument("--figure", metavar="FILE.png", help="the fit's figure (default: beside --out, <stem>_fit.png)")
     p.add_argument("--no-figure", action="store_true", help="draw no figure")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file (and the figure)")
