@@ -83,7 +83,8 @@ def register(sub) -> None:
                                         "to a log: a run folder, an MCAP file (export-log) or a CSV of t, beta, "
                                         "omega, v, delta_f, delta_r, torque_f, torque_r")
     p.add_argument("log", metavar="LOG", help="a run folder, an MCAP file (.mcap, extra [ros]) or a CSV with those "
-                                              "columns (SI units, rad)")
+                                              "columns (SI units, rad; or vx, vy for beta, v, per-wheel torque_fl ... "
+                                              "for the axles'; docs/identification.md: what a log may hold)")
     p.add_argument("--out", required=True, metavar="FILE.toml", help="the belief's TOML ([controller.vehicle] mu, "
                                                                       "[controller.tire])")
     p.add_argument("--tire", choices=("mf", "fiala"), default="mf",
