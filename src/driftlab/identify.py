@@ -34,6 +34,7 @@ from driftlab.errors import DriftlabInputError
 from driftlab.identify_checks import check_inertia, check_torque_units
 from driftlab.friction import F_IZ, F_M, F_P1F, F_P1R, F_P2F, F_P2R, generalized_forces
 from driftlab.kernels import jit
+from driftlab.log_checks import checked, completed, read_csv, within_segments
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.tires.axle import TIRE_KIND_CODES, peak_slip
 
@@ -154,7 +155,7 @@ def log_samples(log: dict[str, np.ndarray], v_min: float = 3.0):
     cmd = np.column_stack([np.asarray(log[c], dtype=float)[:-1] for c in ("delta_f", "delta_r", "torque_f", "torque_r")])
     dt = np.diff(t)
     keep = (0.5 * (x[1:, 2] + x[:-1, 2]) >= v_min) & np.all(np.isfinite(x[1:]) & np.isfinite(x[:-1]), axis=1) \
-        & np.all(np.isfinite(cmd), axis=1) & (dt > 0)
+        & np.all(np.isfinite(cmd), axis=1) & within_segments(dt)
     return x[:-1][keep], x[1:][keep], dt[keep], cmd[keep]
 
 
@@ -215,7 +216,7 @@ def fit_tyre(log: dict[str, np.ndarray], vehicle, start=None, kind: str = "mf", 
     sol = least_squares(METHODS[method], x0, args=(np.array([c[1] for c in consts]), fit_Iz, x0s, x1s, dt, cmd, P, weight),
                         method="trf", x_scale=np.abs(x0), bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
     th = sol.x
-    _check_peaks(th, kind, 0.5 * (x0s + x1s), cmd, vehicle)
+    _check_peaks(th, kind, 0.5 * (x0s + x1s), cmd, vehicle, float(np.sqrt(np.mean(sol.fun ** 2))))
     s2 = float(sol.fun @ sol.fun) / max(len(sol.fun) - len(th), 1)
     cov, lags = hac_covariance(sol.jac, sol.fun, 3, stretch_starts(x0s, x1s))
     sd, sd_iid = standard_errors(cov), standard_errors(iid_covariance(sol.jac, sol.fun))
@@ -247,7 +248,7 @@ def vehicle_samples(log: dict[str, np.ndarray], vehicle):
     """(v_min m/s, :func:`log_samples` at it) for the body ``vehicle``: V_MIN scaled by sqrt(L / L_PAPER), and the
     logged commands on actuators its drivetrain lacks set to zero (what the plant applied there)."""
     v_min = V_MIN * math.sqrt((vehicle.a + vehicle.b) / L_PAPER)
-    x0, x1, dt, cmd = log_samples(log, v_min)
+    x0, x1, dt, cmd = log_samples(completed(log, vehicle), v_min)
     return v_min, (x0, x1, dt, cmd * _actuated(vehicle))
 
 
@@ -281,10 +282,13 @@ LIMIT_UTIL = 1.0 - 1e-9
 (combined slip: the drive force leaves the lateral force less than the peak)."""
 
 
-def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, vehicle) -> None:
+def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, vehicle, rms: float = 0.0) -> None:
     """Refuse, naming the axle, a log in which an axle is never at its friction limit: its |alpha| never past its
     fitted peak (pure slip) and its force never on the friction circle mu F_z under the logged drive torque
-    (combined slip, eq. I.33)."""
+    (combined slip, eq. I.33). A fit whose RMS residual ``rms`` is above RESIDUAL_MAX is left to
+    :func:`_check_explained`: its peaks say nothing of the log."""
+    if rms > RESIDUAL_MAX:
+        return
     from driftlab.tires.axle import axle_force
 
     code = TIRE_KIND_CODES[kind]
@@ -294,7 +298,8 @@ def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, ve
         p2 = p[1] if n > 1 else 0.0
         Fz = vehicle.Fz_r if rear else vehicle.Fz_f
         a0 = np.array([axle_velocity_angles(b, om, v, vehicle.a, vehicle.b)[rear] for b, om, v in mid]) - cmd[:, rear]
-        if np.max(np.abs(a0)) > peak_slip(code, Fz, th[0], p[0], p2):
+        peak = peak_slip(code, Fz, th[0], p[0], p2)
+        if np.max(np.abs(a0)) > peak:
             continue
         util = max(axle_force(code, d, q, al, Fz, th[0], p[0], p2, vehicle.r)[2]
                    for d, q, al in zip(cmd[:, rear], cmd[:, 2 + rear], a0))
@@ -303,11 +308,20 @@ def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, ve
         axle = "rear" if rear else "front"
         what = f"mu and C_{axle[0]} are" if kind == "mf" else "mu is"
         seen = "the cornering stiffness mu C B Fz" if kind == "mf" else f"C_alpha_{axle[0]}"
-        raise DriftlabInputError(f"the log has no slip past the {axle} tyre's peak (largest |alpha| "
-                                 f"{math.degrees(np.max(np.abs(a0))):.1f} deg) nor a step at its friction circle "
-                                 f"(largest |F| / mu F_z {util:.2f}): {what} not identifiable from it (only {seen}); "
+        raise DriftlabInputError(f"the log has no slip past the {axle} tyre's fitted peak (largest |alpha| "
+                                 f"{math.degrees(np.max(np.abs(a0))):.1f} deg, the peak {math.degrees(peak):.1f} deg at "
+                                 f"the fitted mu {th[0]:.3g}) nor a step on its friction circle (largest |F| / mu F_z "
+                                 f"{_below_one(util)}, the circle 1): {what} not identifiable from it (only {seen}); "
                                  "a car whose tyre slides only past its steering reach: driftlab excite --profile "
                                  "limit-pulse drives the axles onto their friction circle")
+
+
+def _below_one(u: float) -> str:
+    """``u`` < 1 with the digits that keep it below 1 when printed (0.99999 is not "1.00")."""
+    digits = 2
+    while digits < 12 and round(u, digits) >= 1.0:
+        digits += 1
+    return f"{u:.{digits}f}"
 
 
 def axle_lateral_forces(log: dict[str, np.ndarray], vehicle, fit: TyreFit) -> dict[str, np.ndarray]:
@@ -365,11 +379,16 @@ def draw_fit(log: dict[str, np.ndarray], vehicle, fit: TyreFit, path) -> None:
     plt.close(fig)
 
 
-def read_log(path):
+def read_log(path, notes: list[str] | None = None):
     """A log's columns and the run's Config (whose belief body the fit takes; None where the log has none): a run
     folder (its timeseries.csv and config.toml), an MCAP file (``.mcap``, :mod:`driftlab.export_log`'s topics and
-    config record; the optional extra [ros]) or a CSV with a header row naming LOG_COLUMNS (SI units, rad).
-    One-line errors."""
+    config record; the optional extra [ros]) or a CSV with a header row naming LOG_COLUMNS (SI units, rad), each
+    through :func:`driftlab.log_checks.checked` (what it drops or splits appended to ``notes``). One-line errors."""
+    log, cfg = _read_log(path)
+    return checked(log, path, notes if notes is not None else []), cfg
+
+
+def _read_log(path):
     import tomllib
     from pathlib import Path
 
@@ -393,8 +412,8 @@ def read_log(path):
         except tomllib.TOMLDecodeError as exc:
             raise DriftlabInputError(f"log {p}: its config record is not TOML ({exc})") from None
     try:
-        return read_timeseries(p), None
-    except (ValueError, UnicodeDecodeError, IndexError) as exc:
+        return read_csv(p), None
+    except UnicodeDecodeError as exc:
         raise DriftlabInputError(f"log {p} is not a CSV with a header row of {', '.join(LOG_COLUMNS)} ({exc})") from None
 
 

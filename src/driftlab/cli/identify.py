@@ -12,20 +12,27 @@ def cmd_identify(args) -> int:
 
     import tomli_w
 
+    from driftlab.config import as_given
     from driftlab.identify import belief_table, draw_fit, fit_tyre, read_log
+    from driftlab.log_checks import method_disagreement
     from driftlab.results import atomic_file, check_out_file
 
     dest = check_out_file(args.out, args.overwrite, (".toml",))
     figure = None if args.no_figure else check_out_file(
         args.figure or Path(args.out).with_name(Path(args.out).stem + "_fit.png"), args.overwrite, (".png",), "--figure")
-    log, run_config = read_log(args.log)
+    notes: list[str] = []
+    log, run_config = read_log(args.log, notes)
+    for note in notes:
+        print(f"driftlab: note: {note}")
     given = args.config or args.set or args.vehicle
     if not given and run_config is None:  # the fit's forces are m, I_z, a, b times the motion: a body is needed
         raise DriftlabInputError(f"log {args.log} carries no body (a CSV has no config): give the car's --vehicle NAME "
                                  "(driftlab vehicles) or --config CAR.toml with its [vehicle] m, Iz, a, b, r")
-    cfg = load_from_args(args) if given else run_config
+    on_log = run_config is not None and not args.config and not args.vehicle  # --set on the log's own config
+    cfg = load_from_args(args, as_given(run_config) if on_log else None) if given else run_config
     body = cfg.controller.vehicle
-    print(f"body of the fit ({'given' if given else 'the log config'}): m {body.m:g} kg, I_z {body.Iz:g} kg m^2, "
+    whose = "the log's config" + (" with --set" if args.set else "") if on_log else "given"
+    print(f"body of the fit ({whose}): m {body.m:g} kg, I_z {body.Iz:g} kg m^2, "
           f"a {body.a:g} m, b {body.b:g} m, r {body.r:g} m, drivetrain {body.drivetrain}")
     method = args.method or ("prediction" if args.fit_Iz else "rates")
     fit = fit_tyre(log, cfg.controller.vehicle, kind=args.tire, fit_Iz=args.fit_Iz, method=method,
@@ -34,15 +41,34 @@ def cmd_identify(args) -> int:
           f"+- Newey-West standard errors over {fit.lags} lags: a log's residuals are serially correlated):")
     for name, value in fit.values.items():
         print(f"  {name:9s} {value:12.5f} +- {fit.sd[name]:.5f} {fit.units[name]}")
+    disagreement = None if args.no_method_check else method_disagreement(log, cfg.controller.vehicle, fit,
+                                                                            cfg.controller.tire)
+    if disagreement:
+        print(f"driftlab: warning: {disagreement}")
     with atomic_file(dest) as tmp:
         tmp.write_text(tomli_w.dumps(belief_table(fit)), encoding="utf-8")
-    print(f"belief -> {dest}: the controller's belief only; run it on the same car (the log's --vehicle or its "
-          f"tables added to the file), e.g. driftlab run --config {dest}" + ("" if _default_body(body) else " --vehicle NAME"))
+    print(f"belief -> {dest}: the controller's belief only; run it on the same car: {_run_hint(args, body, dest, on_log)}")
     if figure is not None:
         with atomic_file(figure) as tmp:
             draw_fit(log, cfg.controller.vehicle, fit, tmp)
         print(f"fit (force against slip per axle) -> {figure}")
     return 0
+
+
+def _run_hint(args, body, dest, on_log: bool) -> str:
+    """The run command of the belief on the car it was fitted for: the body's own --vehicle / --config (a run
+    folder's config.toml, or CAR.toml where the car is no preset and was given no file), then the belief, then
+    the --set given."""
+    import shlex
+    from pathlib import Path
+
+    cars = [f"--vehicle {shlex.quote(args.vehicle)}"] if args.vehicle else []
+    cars += [f"--config {shlex.quote(str(c))}" for c in args.config or []]
+    if on_log:
+        cars = [f"--config {shlex.quote(str(Path(args.log) / 'config.toml'))}" if Path(args.log).is_dir() else "--config CAR.toml"]
+    elif not cars and not _default_body(body):
+        cars = ["--config CAR.toml"]
+    return " ".join(["driftlab run", *cars, f"--config {shlex.quote(str(dest))}", *(f"--set {shlex.quote(x)}" for x in args.set)])
 
 
 def _default_body(body) -> bool:
@@ -58,7 +84,8 @@ def register(sub) -> None:
                                         "to a log: a run folder, an MCAP file (export-log) or a CSV of t, beta, "
                                         "omega, v, delta_f, delta_r, torque_f, torque_r")
     p.add_argument("log", metavar="LOG", help="a run folder, an MCAP file (.mcap, extra [ros]) or a CSV with those "
-                                              "columns (SI units, rad)")
+                                              "columns (SI units, rad; or vx, vy for beta, v, per-wheel torque_fl ... "
+                                              "for the axles'; docs/identification.md: what a log may hold)")
     p.add_argument("--out", required=True, metavar="FILE.toml", help="the belief's TOML ([controller.vehicle] mu, "
                                                                       "[controller.tire])")
     p.add_argument("--tire", choices=("mf", "fiala"), default="mf",
@@ -69,6 +96,9 @@ def register(sub) -> None:
                    help="the residual: rates (the online estimate's measurement at the middle of each step, exact to "
                         "O(T^2)) or prediction (each step's one-step prediction by eq. 1, exact whatever the step); "
                         "default rates, prediction with --fit-Iz (the rates' O(T^2) error reaches I_z through omega')")
+    p.add_argument("--no-method-check", action="store_true",
+                   help="do not fit by the other --method too (a warning where the two disagree beyond their error "
+                        "bars; it takes about as long as the fit)")
     p.add_argument("--figure", metavar="FILE.png", help="the fit's figure (default: beside --out, <stem>_fit.png)")
     p.add_argument("--no-figure", action="store_true", help="draw no figure")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file (and the figure)")
