@@ -314,7 +314,20 @@ def config_from_dict(data: dict) -> Config:
         belief[table] = _build_params(f"controller.{table}", cls, {**truth, **given})
     built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values, kind.name),
                                            **belief)
+    built["path"] = resolve_speed_mu(built["path"], belief["vehicle"])
     return Config(**{s: built[s] for s in SECTION_ORDER})
+
+
+def resolve_speed_mu(path: PartConfig, belief: VehicleParams) -> PartConfig:
+    """``path`` with ``[path] speed_mu`` = 0 (its default, ``SPEED_MU_BELIEF``) replaced by the controller's belief of
+    the road, ``belief.mu``: the plan is the controller side's assumption (not in the paper). The one place this
+    default is resolved; a speed_mu > 0 given in the file or by --set is the plan's own and stays."""
+    from driftlab.paths.kinds import SPEED_MU_BELIEF
+
+    speed_mu = getattr(path.params, "speed_mu", None)
+    if speed_mu != SPEED_MU_BELIEF:
+        return path
+    return PartConfig(path.kind, dataclasses.replace(path.params, speed_mu=belief.mu))
 
 
 def resource_keys(data: dict) -> dict[str, str]:

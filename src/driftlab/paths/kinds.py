@@ -20,6 +20,9 @@ from driftlab.paths.base import (CirclePath, ClothoidThenCirclePath, CurvaturePa
                                  ReferencePath)
 
 DIRECTIONS = ("ccw", "cw")
+SPEED_MU_BELIEF = 0.0
+"""``[path] speed_mu``'s default: the plan takes the controller's belief of mu (``controller.vehicle.mu``), resolved in
+one place, :func:`driftlab.config.resolve_speed_mu` (not in the paper)."""
 
 
 @dataclass(frozen=True)
@@ -38,8 +41,9 @@ class PathParams(Params):
                        "column, else [scenario] v_ref) | auto: the fastest profile the road allows under it "
                        "(docs/paths.md, eq. P1-P4; a run then starts in the plan's corner, eq. P5)",
                        choices=("given", "auto"))
-    speed_mu: float = param(1.0, "-", "not in the paper: the road friction the auto speed plan assumes (its own "
-                            "assumption: the paper's dry road; set it to the road you believe)", gt=0, le=2)
+    speed_mu: float = param(SPEED_MU_BELIEF, "-", "not in the paper: the road friction the auto speed plan assumes; 0 "
+                            "(default): the controller's belief of it, controller.vehicle.mu, resolved when the config is "
+                            "loaded (driftlab.config.resolve_speed_mu); > 0: the plan's own assumption", ge=0, le=2)
     speed_share: float = param(1.0, "-", "not in the paper: share of speed_mu g the auto plan uses of the friction "
                                "circle (1: the limit itself)", gt=0, le=1)
     speed_max: float = param(0.0, "m/s", "not in the paper: the auto plan's cap where the path gives no speed "
@@ -83,6 +87,9 @@ def with_speed_plan(path: ReferencePath, p: PathParams) -> ReferencePath:
         return path
     from driftlab.paths.speed import plan
 
+    if p.speed_mu == SPEED_MU_BELIEF:  # a PathParams built apart from a config: nothing resolved its belief's mu
+        raise ConfigError("path.speed_mu = 0 (the controller's belief of mu) is resolved when a config is loaded; "
+                          "give path.speed_mu > 0 to build this path apart from a config")
     given = path.given_v_ref(0.0) is not None
     if not given and p.speed_max <= 0:
         raise ConfigError("path.speed = \"auto\" needs a cap: a waypoint file's v column or path.speed_max (m/s)")
