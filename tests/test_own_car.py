@@ -38,3 +38,29 @@ def test_the_resolved_plan_mu_is_written_out_and_reloads_equal(tmp_path):
     f.write_text(config_to_toml(cfg))
     again = load_config(f)
     assert again == cfg and again.path.params.speed_mu == 0.6
+
+
+# ---------------------------------------------------------------- item 9: path.min_radius follows the car
+def _circle_csv(tmp_path, radius: float, n: int = 48) -> str:
+    f = tmp_path / "small_circle.csv"
+    f.write_text("x,y\n" + "".join(f"{radius * math.sin(2 * math.pi * i / n):.9f},"
+                                    f"{radius * (1 - math.cos(2 * math.pi * i / n)):.9f}\n" for i in range(n)))
+    return str(f)
+
+
+@pytest.mark.parametrize("preset", ["paper", "rwd-sedan", "rc-10"])
+def test_a_preset_carries_min_radius_scaled_as_a_length(preset):
+    from driftlab.config import VehicleParams
+
+    cfg = load_config(None, [f'vehicle.preset="{preset}"'], parts={"path": {"kind": "waypoints", "file": "x.csv"}})
+    assert cfg.path.params.min_radius == pytest.approx(3.0 * cfg.vehicle.L / VehicleParams().L, rel=1e-12)
+
+
+def test_a_small_track_is_driven_by_the_small_car_and_refused_for_the_paper_car_naming_min_radius(tmp_path):
+    from driftlab.errors import DriftlabInputError
+
+    table = {"kind": "waypoints", "file": _circle_csv(tmp_path, 1.0)}
+    path = build_path(load_config(None, ['vehicle.preset="rc-10"'], parts={"path": table}).path)
+    assert path.kappa(1.0) == pytest.approx(1.0, rel=1e-3)  # the unit circle's curvature
+    with pytest.raises(DriftlabInputError, match=r"lower path\.min_radius"):
+        build_path(load_config(None, [], parts={"path": table}).path)

@@ -2,12 +2,14 @@
 paper, whose car is the default (``paper``). ``driftlab vehicles`` lists them with their sources; docs/vehicles.md.
 
 A preset is a registered function returning ``{section: {key: value}}`` for [vehicle], [tire], [mpc] and [limits],
-and ``{"plant": {kind: {key: value}}}`` for the plant kinds it fits (applied when that kind is chosen), and
+and ``{"plant": {kind: {key: value}}}`` for the plant kinds it fits (applied when that kind is chosen; likewise
+``{"path": {"waypoints": {"min_radius": ...}}}``), and
 ``{"controller": {kind: {key: value}}}`` for the controller kinds whose parameters hold a belief about the car
 (applied when that kind is chosen): :func:`controller_beliefs` derives them from the preset's own plant table, so a
 number has one owner (the car's), the belief a copy of it that a user may change apart from the truth. Values given
 in the config file or by ``--set`` win over the preset's. The limits that are absolute numbers in the paper's config
-(rate bounds in N/s, limits in m, rad/s, the double-track plant's wheel inertia, motor and steering limits) follow
+(rate bounds in N/s, limits in m, rad/s, the double-track plant's wheel inertia, motor and steering limits, a
+waypoint path's min_radius) follow
 the car by :func:`froude_scaled`, unless the source gives them.
 """
 
@@ -27,8 +29,11 @@ def froude_scaled(m: float, L: float, r: float) -> dict:
     """The paper's absolute limits carried to a car of mass ``m`` (kg), wheelbase ``L`` (m) and wheel radius ``r`` (m)
     by dynamic similarity (equal Froude number v^2 / (g L), equal g; not in the paper, docs/vehicles.md): lengths
     scale by l = L / L_paper, times by sqrt(l), forces by m / m_paper, so N/s by (m / m_paper) / sqrt(l), torques
-    by force times r / r_paper, wheel inertia by m r^2."""
+    by force times r / r_paper, wheel inertia by m r^2; the tightest turn a waypoint file may ask for
+    (``path.min_radius``, 3 m for the paper's car) is a length."""
     from driftlab.plants.double_track import DoubleTrackParams
+
+    from driftlab.paths.kinds import MIN_RADIUS
 
     paper, mp, lp, pp = VehicleParams(), MPCParams(), LimitsParams(), DoubleTrackParams()
     ell, force = L / paper.L, m / paper.m
@@ -41,10 +46,11 @@ def froude_scaled(m: float, L: float, r: float) -> dict:
             "steer_rate_max": pp.steer_rate_max / time, "steer_tau": pp.steer_tau * time, "motor_tau": pp.motor_tau * time,
             "drag_coefficient_area": pp.drag_coefficient_area * ell * ell, "h_cg": pp.h_cg * ell,
             "track_f": pp.track_f * ell, "track_r": pp.track_r * ell, "tire": "section"}},
+        "path": {"waypoints": {"min_radius": MIN_RADIUS * ell}},
     }
 
 
-KIND_TABLES = ("plant", "controller")
+KIND_TABLES = ("plant", "controller", "path")
 """Sections whose preset tables are per kind, applied when that kind is chosen."""
 WHEEL_LOAD_BELIEF = ("h_cg", "track_f", "track_r", "roll_stiffness_front")
 """The double-track plant's geometry that rwd-sideslip's belief on the wheel loads reads (its eq. 16.8)."""
@@ -128,8 +134,10 @@ def apply_preset(data: dict, plant_kind: str) -> None:
         return
     tables = preset_tables(vehicle.pop("preset"))
     controller = data.get("controller", {})
+    path = data.get("path", {})
     kinds = {"plant": plant_kind,
-             "controller": controller.get("kind", DEFAULT_KINDS["controller"]) if isinstance(controller, dict) else None}
+             "controller": controller.get("kind", DEFAULT_KINDS["controller"]) if isinstance(controller, dict) else None,
+             "path": path.get("kind", DEFAULT_KINDS["path"]) if isinstance(path, dict) else None}
     for section, table in tables.items():
         if section in KIND_TABLES:
             table = table.get(kinds[section], {})

@@ -249,7 +249,8 @@ class WaypointsParams(PathParams):
     smoothing: float = param(0.0, "m", "RMS distance the spline may stray from the waypoints (0: through every point)", ge=0)
     closed: str = param("auto", "-", "auto: closed when the last point is within 1.5 spacings of the first | closed | open",
                         choices=("auto", "closed", "open"))
-    min_radius: float = param(MIN_RADIUS, "m", "the file is refused where the spline turns tighter than this", gt=0)
+    min_radius: float = param(MIN_RADIUS, "m", "the file is refused where the spline turns tighter than this (3 m "
+                        "for the paper's car; a vehicle preset carries it scaled by its wheelbase, docs/vehicles.md)", gt=0)
     duration: float = param(100.0, "s", "default run length on this path", gt=0)
 
 

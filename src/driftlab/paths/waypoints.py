@@ -251,6 +251,7 @@ def load_waypoint_path(file: str | Path, smoothing: float = 0.0, closed: str = "
         i = int(np.argmin(np.abs(path.waypoint_s - s[worst])))
         radius = 1.0 / k[worst] if k[worst] > 0 else math.nan
         raise DriftlabInputError(f"{p} row {i + 1} (line {lines[i]}): the spline turns at radius {radius:.2g} m near this "
-                                 f"waypoint, tighter than path.min_radius = {min_radius:g} m (smooth the waypoints, or "
-                                 f"raise path.smoothing)")
+                                 f"waypoint, tighter than path.min_radius = {min_radius:g} m (smooth the waypoints, "
+                                 f"raise path.smoothing, or for a smaller car lower path.min_radius: a --vehicle "
+                                 f"preset scales it with the car, docs/vehicles.md)")
     return path
