@@ -64,3 +64,42 @@ def test_a_small_track_is_driven_by_the_small_car_and_refused_for_the_paper_car_
     assert path.kappa(1.0) == pytest.approx(1.0, rel=1e-3)  # the unit circle's curvature
     with pytest.raises(DriftlabInputError, match=r"lower path\.min_radius"):
         build_path(load_config(None, [], parts={"path": table}).path)
+
+
+# ---------------------------------------------------------------- item 16: the double-track plant's geometry is physical
+@pytest.mark.parametrize("sets, match", [(["plant.h_cg=5"], r"plant\.h_cg = 5 m .* static stability factor .* 0\.15"),
+                                         (["plant.h_cg=0.8"], r"plant\.h_cg"),
+                                         (["plant.track_f=15.5"], r"plant\.track_f = 15\.5 m .* 5\.33 wheelbases"),
+                                         (["plant.track_r=0.2", "plant.h_cg=0.1"], r"plant\.track_r = 0\.2 m .* 0\.0687 wheelbases"),
+                                         (["plant.rolling_resistance=2"], r"plant\.rolling_resistance")])
+def test_the_plant_geometry_outside_its_range_is_refused_in_one_line(sets, match):
+    from driftlab.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=match):
+        load_config(None, sets, parts={"plant": {"kind": "double-track"}})
+
+
+def test_the_static_stability_bound_is_where_the_inner_wheels_of_a_rigid_car_lift_at_1_g():
+    """The bound h_cg <= t / 2 against the plant's own quasi-static loads: at h_cg = t / 2 a lateral 1 g unloads the
+    inner wheels exactly (sum of both axles' transfer m a_y h / t over the static m g / 2 of one side)."""
+    from driftlab.plants.double_track import DoubleTrackParams
+
+    p = DoubleTrackParams(h_cg=0.775, track_f=1.55, track_r=1.55)  # the bound itself: accepted
+    m, g = 1600.0, 9.81
+    transfer = m * g * p.h_cg / p.track_f  # total lateral transfer of both axles at a_y = g (same tracks)
+    assert transfer == pytest.approx(m * g / 2, rel=1e-12)  # all of the inner side's static load
+
+
+@pytest.mark.parametrize("preset", ["paper", "rwd-sedan", "rc-10"])
+def test_every_preset_loads_with_the_double_track_plant(preset):
+    cfg = load_config(None, [f'vehicle.preset="{preset}"'], parts={"plant": {"kind": "double-track"}})
+    assert cfg.plant.params.h_cg <= 0.5 * min(cfg.plant.params.track_f, cfg.plant.params.track_r)
+
+
+def test_explain_shows_the_plant_keys_ranges():
+    from driftlab.config import explain
+
+    text = explain(load_config(None, [], parts={"plant": {"kind": "double-track"}}))
+    line = next(x for x in text.splitlines() if x.startswith("rolling_resistance ="))
+    assert "range >= 0, <= 0.5" in line
+    assert "static stability" in next(x for x in text.splitlines() if x.startswith("h_cg ="))

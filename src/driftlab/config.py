@@ -108,6 +108,7 @@ class Config:
     """Not in the paper: the road's mu along the path (default: vehicle.mu everywhere)."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "path", resolve_speed_mu(self.path, self.controller.vehicle))  # frozen: set once here
         check_road(self.road, self.vehicle)
         self.tire.check_stiffness(self.vehicle)
         self.controller.tire.check_stiffness(self.controller.vehicle, "controller.tire")
@@ -314,14 +315,14 @@ def config_from_dict(data: dict) -> Config:
         belief[table] = _build_params(f"controller.{table}", cls, {**truth, **given})
     built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values, kind.name),
                                            **belief)
-    built["path"] = resolve_speed_mu(built["path"], belief["vehicle"])
     return Config(**{s: built[s] for s in SECTION_ORDER})
 
 
 def resolve_speed_mu(path: PartConfig, belief: VehicleParams) -> PartConfig:
     """``path`` with ``[path] speed_mu`` = 0 (its default, ``SPEED_MU_BELIEF``) replaced by the controller's belief of
     the road, ``belief.mu``: the plan is the controller side's assumption (not in the paper). The one place this
-    default is resolved; a speed_mu > 0 given in the file or by --set is the plan's own and stays."""
+    default is resolved, when a :class:`Config` is built (a copy keeps the number); a speed_mu > 0 given in the file
+    or by --set is the plan's own and stays."""
     from driftlab.paths.kinds import SPEED_MU_BELIEF
 
     speed_mu = getattr(path.params, "speed_mu", None)
@@ -533,6 +534,15 @@ def key_type(cfg: Config, dotted: str) -> type:
     return get_type_hints(type(obj))[name]
 
 
+RANGE_WORDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="), ("ne", "!="))
+
+
+def range_text(meta: dict) -> str:
+    """``"; range > 0, <= 2"``: the bounds a field's metadata checks (:func:`check_range`), empty where it has none."""
+    bounds = [f"{word} {meta[key]:g}" for key, word in RANGE_WORDS if key in meta]
+    return f"; range {', '.join(bounds)}" if bounds else ""
+
+
 def explain(cfg: Config | None = None) -> str:
     """The resolved config as valid TOML, every key with its unit and meaning as a comment."""
     cfg = cfg if cfg is not None else Config()
@@ -543,7 +553,8 @@ def explain(cfg: Config | None = None) -> str:
         for k, (v, comment) in (lead or {}).items():
             lines.append(f"{k} = {value(v)}  # {comment}")
         for f in fields(obj):
-            lines.append(f"{f.name} = {value(getattr(obj, f.name))}  # [{f.metadata['unit']}] {f.metadata['doc']}")
+            lines.append(f"{f.name} = {value(getattr(obj, f.name))}  # [{f.metadata['unit']}] {f.metadata['doc']}"
+                         + range_text(f.metadata))
         return lines + [""]
 
     regs = _part_registries()

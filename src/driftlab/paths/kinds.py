@@ -88,7 +88,7 @@ def with_speed_plan(path: ReferencePath, p: PathParams) -> ReferencePath:
     from driftlab.paths.speed import plan
 
     if p.speed_mu == SPEED_MU_BELIEF:  # a PathParams built apart from a config: nothing resolved its belief's mu
-        raise ConfigError("path.speed_mu = 0 (the controller's belief of mu) is resolved when a config is loaded; "
+        raise ConfigError("path.speed_mu = 0 (the controller's belief of mu) is resolved when a Config is built; "
                           "give path.speed_mu > 0 to build this path apart from a config")
     given = path.given_v_ref(0.0) is not None
     if not given and p.speed_max <= 0:
