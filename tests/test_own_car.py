@@ -103,3 +103,57 @@ def test_explain_shows_the_plant_keys_ranges():
     line = next(x for x in text.splitlines() if x.startswith("rolling_resistance ="))
     assert "range >= 0, <= 0.5" in line
     assert "static stability" in next(x for x in text.splitlines() if x.startswith("h_cg ="))
+
+
+# ---------------------------------------------------------------- item 1: your own car's absolute limits
+RC = ["vehicle.m=2.6", "vehicle.Iz=0.028", "vehicle.a=0.13", "vehicle.b=0.13", "vehicle.r=0.045"]
+"""The trial's own 1/10-scale car (rc.toml), no preset."""
+
+
+def test_preset_froude_scales_every_absolute_limit_to_the_given_body_and_explicit_keys_win():
+    cfg = load_config(None, [*RC, 'vehicle.preset="froude"', "limits.v_min=0.5"],
+                      parts={"plant": {"kind": "double-track"}})
+    ell, force = 0.26 / 2.91, 2.6 / 1600.0
+    assert cfg.limits.e_d_max == pytest.approx(10.0 * ell, rel=1e-12)  # a length
+    assert cfg.limits.omega_max == pytest.approx(load_config(None).limits.omega_max / math.sqrt(ell), rel=1e-12)
+    assert cfg.mpc.dFX_max == pytest.approx(1500.0 * force / math.sqrt(ell), rel=1e-12)  # N/s: force over time
+    assert cfg.plant.params.torque_max == pytest.approx(1500.0 * force * 0.045 / 0.325, rel=1e-12)
+    assert cfg.plant.params.track_f == pytest.approx(1.55 * ell, rel=1e-12) and cfg.plant.params.tire == "section"
+    assert cfg.limits.v_min == 0.5  # given: wins over the scaled 1 m/s x sqrt(l)
+    assert (cfg.vehicle.m, cfg.vehicle.L) == (2.6, 0.26)  # the body is the user's
+
+
+def test_preset_froude_of_the_paper_body_is_the_paper_car():
+    paper, froude = load_config(None), load_config(None, ['vehicle.preset="froude"'])
+    assert (froude.mpc, froude.limits) == (paper.mpc, paper.limits)
+
+
+@pytest.mark.parametrize("sets, source", [(RC, "the paper car"),
+                                          (["vehicle.m=6000", "vehicle.Iz=9000"], "the paper car"),
+                                          (['vehicle.preset="rc-10"', "vehicle.m=1450", "vehicle.Iz=2300",
+                                            "vehicle.a=1.25", "vehicle.b=1.475", "vehicle.r=0.31", "tire.C_alpha_f=110000",
+                                            "tire.C_alpha_r=130000"], "preset rc-10")])
+def test_a_body_of_another_size_keeping_anothers_absolute_limits_is_warned(sets, source):
+    from driftlab.vehicles import scale_warning
+
+    note = scale_warning(load_config(None, sets))
+    assert note is not None and source in note and "limits.e_d_max" in note and 'preset = "froude"' in note
+
+
+@pytest.mark.parametrize("sets", [[], ["vehicle.m=1450", "vehicle.Iz=2300", "vehicle.a=1.25", "vehicle.b=1.475"],
+                                  ['vehicle.preset="rc-10"'], ['vehicle.preset="rwd-sedan"'],
+                                  [*RC, 'vehicle.preset="froude"']])
+def test_a_body_with_limits_of_its_own_size_is_not_warned(sets):
+    from driftlab.vehicles import scale_warning
+
+    assert scale_warning(load_config(None, sets)) is None
+
+
+def test_the_cli_warns_in_one_line_on_stderr_and_goes_on(tmp_path, capsys):
+    from driftlab.cli import main
+
+    f = tmp_path / "rc.toml"
+    f.write_text("[vehicle]\nm = 2.6\nIz = 0.028\na = 0.13\nb = 0.13\nr = 0.045\n")
+    assert main(["config", "--config", str(f)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("driftlab: warning: the car (m 2.6 kg")

@@ -117,12 +117,29 @@ def rc_10() -> dict:
     return _merge(froude_scaled(v.m, v.L, v.r), own)
 
 
-def preset_tables(name: str) -> dict:
+FROUDE = "froude"
+"""Not a published car: ``[vehicle] preset = "froude"`` keeps the config's own [vehicle] and derives every absolute
+limit from it by :func:`froude_scaled` (docs/vehicles.md, "Your own car's limits"), the file's and --set's keys
+still winning."""
+FROUDE_DOC = ("your own car: the [vehicle] you give, every absolute limit of the paper's car (rate bounds, limits, the "
+              "double-track plant's inertia, motors, CG height, tracks, path.min_radius) scaled to it by froude_scaled")
+
+
+def preset_tables(name: str, vehicle: dict | None = None) -> dict:
     """The tables of preset ``name`` with the controller beliefs they imply (:func:`controller_beliefs`; the preset's
-    own controller tables win); ConfigError naming the known presets if there is none."""
-    if not isinstance(name, str) or name not in VEHICLES:
-        raise ConfigError(f"vehicle.preset = {name!r}: unknown vehicle preset; known: {', '.join(VEHICLES.names())}")
-    tables = VEHICLES[name].build()
+    own controller tables win); for :data:`FROUDE`, the tables :func:`froude_scaled` derives from ``vehicle`` (the
+    config's [vehicle] table, the paper's values for the keys it leaves out). ConfigError naming the known presets
+    if there is none."""
+    if name == FROUDE:
+        # only numbers: a wrong type is refused by name when [vehicle] itself is built
+        v = VehicleParams(**{k: x for k, x in (vehicle or {}).items() if k in ("m", "Iz", "a", "b", "r")
+                             and isinstance(x, (int, float)) and not isinstance(x, bool)})
+        tables = froude_scaled(v.m, v.L, v.r)
+    elif not isinstance(name, str) or name not in VEHICLES:
+        raise ConfigError(f"vehicle.preset = {name!r}: unknown vehicle preset; known: "
+                          f"{', '.join((*VEHICLES.names(), FROUDE))}")
+    else:
+        tables = VEHICLES[name].build()
     return _merge(controller_beliefs(tables), tables)
 
 
@@ -132,7 +149,7 @@ def apply_preset(data: dict, plant_kind: str) -> None:
     vehicle = data.get("vehicle")
     if not isinstance(vehicle, dict) or "preset" not in vehicle:
         return
-    tables = preset_tables(vehicle.pop("preset"))
+    tables = preset_tables(vehicle.pop("preset"), vehicle)
     controller = data.get("controller", {})
     path = data.get("path", {})
     kinds = {"plant": plant_kind,
@@ -146,3 +163,55 @@ def apply_preset(data: dict, plant_kind: str) -> None:
         given = data.get(section, {})
         if isinstance(given, dict):
             data[section] = {**table, **given}
+
+
+SCALE_FACTORS = (2.0, 1.5)
+"""Not in the paper: (mass, wheelbase) ratios beyond which two cars are of another size, so that absolute limits of
+one do not fit the other (:func:`scale_warning`; docs/vehicles.md)."""
+
+
+def _absolute_keys(tables: dict, cfg) -> dict[str, float]:
+    """``{dotted key: value}`` of the numbers of ``tables`` (a :func:`froude_scaled` layout) that apply to ``cfg``:
+    the per-kind tables of its own plant and path kinds."""
+    out = {}
+    for section, table in tables.items():
+        if section in KIND_TABLES:
+            table = table.get(getattr(cfg, section).kind, {})
+        out.update({f"{section}.{k}": v for k, v in table.items() if isinstance(v, float)})
+    return out
+
+
+def _value(cfg, dotted: str):
+    section, key = dotted.split(".")
+    obj = getattr(cfg, section)
+    return getattr(getattr(obj, "params", obj), key)
+
+
+def _sources() -> list[tuple[str, VehicleParams, dict]]:
+    """(name, body, absolute numbers in froude_scaled's layout) of the cars whose limits ship: the paper's, the presets'."""
+    paper = VehicleParams()
+    out = [("the paper car", paper, froude_scaled(paper.m, paper.L, paper.r))]
+    for name in VEHICLES.names():
+        tables = VEHICLES[name].build()
+        if tables:
+            out.append((f"preset {name}", VehicleParams(**tables.get("vehicle", {})), tables))
+    return out
+
+
+def scale_warning(cfg) -> str | None:
+    """One line when ``cfg``'s body differs in size (:data:`SCALE_FACTORS`) from the car whose absolute limits it
+    keeps (the paper car's defaults, or a preset's applied over another [vehicle]): which keys stay that car's, and
+    how to get this car's (``[vehicle] preset = "froude"``, or the nearest preset). None where they fit."""
+    body = cfg.vehicle
+    for name, car, tables in _sources():
+        ratios = (body.m / car.m, body.L / car.L)
+        if all(1.0 / f <= q <= f for q, f in zip(ratios, SCALE_FACTORS)):
+            continue
+        kept = [k for k, v in _absolute_keys(tables, cfg).items() if math.isclose(_value(cfg, k), v, rel_tol=1e-9)]
+        if kept:
+            near = min(_sources()[1:], key=lambda x: abs(math.log(body.m / x[1].m)) + abs(math.log(body.L / x[1].L)))
+            return (f"the car (m {body.m:g} kg, wheelbase {body.L:g} m) is not of the size of {name} ({car.m:g} kg, "
+                    f"{car.L:g} m), yet {', '.join(kept)} keep its absolute values: [vehicle] preset = \"{FROUDE}\" "
+                    f"scales them to this car (froude_scaled; your keys still win), or start from the nearest preset, "
+                    f"{near[0].removeprefix('preset ')} (docs/vehicles.md)")
+    return None

@@ -97,4 +97,11 @@ def load_from_args(args):
             if key is None:
                 raise DriftlabInputError(f"--compensation: controller kind {controller.kind!r} has no error compensation")
             sets.append(f'{key}="{args.compensation}"')
-    return load_config(args.config, [*sets, *args.set], parts=parts)
+    cfg = load_config(args.config, [*sets, *args.set], parts=parts)
+    from driftlab.vehicles import scale_warning
+
+    if (note := scale_warning(cfg)) is not None:
+        from driftlab.results import warn
+
+        warn(note)
+    return cfg

@@ -43,7 +43,7 @@ def _defaults_of(tables: list[dict]) -> dict:
 
 
 def cmd_vehicles(args) -> int:
-    from driftlab.vehicles import VEHICLES, preset_tables
+    from driftlab.vehicles import FROUDE, FROUDE_DOC, VEHICLES, preset_tables
 
     tables = {name: preset_tables(name) for name in VEHICLES.names()}
     for name, own in tables.items():
@@ -55,6 +55,7 @@ def cmd_vehicles(args) -> int:
                   f"defaults of the keys the other presets set:")
             own = _defaults_of([t for t in tables.values() if t])
         print("\n".join(_lines(own)))
+    print(f"{FROUDE}: {FROUDE_DOC}")
     return 0
 
 
