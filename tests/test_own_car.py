@@ -157,3 +157,46 @@ def test_the_cli_warns_in_one_line_on_stderr_and_goes_on(tmp_path, capsys):
     assert main(["config", "--config", str(f)]) == 0
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("driftlab: warning: the car (m 2.6 kg")
+
+
+# ---------------------------------------------------------------- item 13: a waypoint file's units
+def _csv(tmp_path, radius: float, v: float | None = None, beta=None, n: int = 72) -> str:
+    f = tmp_path / "w.csv"
+    head = "x,y" + (",v" if v is not None else "") + (",beta" if beta is not None else "")
+    rows = []
+    for i in range(n):
+        a = 2 * math.pi * i / n
+        row = f"{radius * math.sin(a):.9f},{radius * (1 - math.cos(a)):.9f}"
+        row += f",{v}" if v is not None else ""
+        row += f",{beta(i)}" if beta is not None else ""
+        rows.append(row)
+    f.write_text(head + "\n" + "\n".join(rows) + "\n")
+    return str(f)
+
+
+def _notes(file: str, *sets: str) -> list[str]:
+    from driftlab.paths import unit_notes
+
+    cfg = load_config(None, list(sets), parts={"path": {"kind": "waypoints", "file": file}})
+    return unit_notes(build_path(cfg.path), cfg)
+
+
+def test_a_v_column_past_the_roads_lateral_limit_is_warned_naming_the_row_and_value(tmp_path):
+    radius, g = 9.0, 9.81
+    v_limit = math.sqrt(1.5 * g * radius)  # v^2 / R = 1.5 mu g at mu 1: the bound
+    assert _notes(_csv(tmp_path, radius, v=round(0.98 * v_limit, 3))) == []
+    notes = _notes(_csv(tmp_path, radius, v=43.2))  # 12 m/s written in km/h
+    assert len(notes) == 1 and "v = 43.2 m/s" in notes[0] and "row " in notes[0]
+    import re
+
+    ratio = float(re.search(r"([0-9.]+) times mu g", notes[0]).group(1))
+    assert ratio == pytest.approx(43.2 ** 2 / radius / g, rel=0.01)  # v^2 kappa / (mu g), kappa of the spline ~ 1/R
+    assert _notes(_csv(tmp_path, radius, v=12.0), "vehicle.mu=0.6") != []  # 1.6 g on mu 0.6: 2.7 times
+    assert _notes(_csv(tmp_path, radius, v=43.2), 'path.speed="auto"') == []  # the plan caps it: no warning
+
+
+def test_a_beta_column_in_radians_is_warned_and_one_in_degrees_is_not(tmp_path):
+    rad = _notes(_csv(tmp_path, 20.0, beta=lambda i: -0.4363 if i > 10 else 0.0))
+    assert len(rad) == 1 and "-0.4363" in rad[0] and "-25 deg" in rad[0]
+    assert _notes(_csv(tmp_path, 20.0, beta=lambda i: -25.0 if i > 10 else 0.0)) == []
+    assert _notes(_csv(tmp_path, 20.0, beta=lambda i: 0.0)) == []  # grip everywhere: nothing to judge

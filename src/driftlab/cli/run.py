@@ -116,8 +116,8 @@ def cmd_run(args) -> int:
 
 
 def _run(args, workers) -> int:
-    from driftlab.paths import build_path
-    from driftlab.results import check_out_dir, save_run
+    from driftlab.paths import build_path, unit_notes
+    from driftlab.results import check_out_dir, save_run, warn
     from driftlab.road import build_road
     from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
 
@@ -125,6 +125,8 @@ def _run(args, workers) -> int:
         raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     cfg = load_from_args(args)
     path = build_path(cfg.path)
+    for note in unit_notes(path, cfg):
+        warn(note)
     build_road(cfg, path)  # [road] mu along this path: refused before anything is written where it does not fit
     cfg = resolve_duration(cfg, args.duration, path)
     name = path.name

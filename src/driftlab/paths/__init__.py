@@ -50,6 +50,14 @@ def build_path(part) -> ReferencePath:
     return path
 
 
+def unit_notes(path: ReferencePath, cfg) -> list[str]:
+    """One-line warnings where the data a path was read from looks like another unit (a waypoint file's v in km/h,
+    its beta in radians; :meth:`driftlab.paths.waypoints.SplinePath.unit_notes`), judged on ``cfg``'s road (its
+    largest mu); empty for a path kind that reads no data."""
+    notes = getattr(path, "unit_notes", None)
+    return [] if notes is None else notes(max([cfg.vehicle.mu, *cfg.road.mu]), cfg.vehicle.g)
+
+
 def table_for(name: str) -> dict:
     """The ``[path]`` table a name stands for: a preset (``circle30``), a path kind (``figure8``, its
     defaults) or a waypoint CSV file (its absolute path, so a run's config.toml works from anywhere)."""
@@ -77,6 +85,6 @@ def make_path(table: str | dict) -> ReferencePath:
     return build_path(load_config(None, [], parts={"path": table_for(table) if isinstance(table, str) else dict(table)}).path)
 
 
-__all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "SAMPLE_TRACK_SECTIONS", "HAIRPIN_TRACK", "build_path", "make_path", "table_for", "path_table", "path_metrics", "sections",
+__all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "SAMPLE_TRACK_SECTIONS", "HAIRPIN_TRACK", "build_path", "make_path", "table_for", "unit_notes", "path_table", "path_metrics", "sections",
            "PATH_COLUMNS", "ReferencePath", "DriftProfile", "LappedPath", "CurvaturePath", "CirclePath", "ClothoidThenCirclePath",
            "MirroredPath", "PathPoint", "Projection"]

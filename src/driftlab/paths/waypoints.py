@@ -26,6 +26,11 @@ from scipy.interpolate import CubicHermiteSpline, splev, splprep
 from driftlab.errors import DriftlabInputError
 from driftlab.paths.base import DriftProfile, LappedPath, PathPoint
 
+LATERAL_FACTOR = 1.5
+"""A ``v`` column asking more than this times mu g of lateral acceleration is likely in km/h (a warning)."""
+BETA_RADIANS_BELOW = 1.5
+"""A ``beta`` column whose nonzero values all lie within this (deg) is likely in radians (a warning): a drift of
+under 1.5 deg is no drift, and 1.5 rad is 86 deg, past any drift asked for."""
 MIN_SPACING = 1e-3
 """Consecutive waypoints closer than this (m) are a repeated point."""
 GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
@@ -164,6 +169,9 @@ class SplinePath(LappedPath):
         if closed:
             self.turn_per_lap = 2.0 * math.pi * round(self.turn_per_lap / (2.0 * math.pi))
         self._v = None if v is None else np.asarray(v, dtype=float)
+        self._beta_deg = beta
+        self.file = name
+        """The file it was read from (load_waypoint_path sets it), for its notes."""
         if beta is not None:
             self.drift = DriftProfile(self.waypoint_s, beta, steps=False, period=self.length if closed else None)
 
@@ -205,6 +213,29 @@ class SplinePath(LappedPath):
         k[beyond] = 0.0
         return k
 
+    def unit_notes(self, mu: float, g: float) -> list[str]:
+        """One-line warnings where the file's columns look like another unit (not errors; not in the paper): a ``v``
+        asking a lateral acceleration v^2 |kappa| above :data:`LATERAL_FACTOR` times ``mu g`` at a waypoint (km/h for
+        m/s?; not where an auto plan replaces it), a ``beta`` whose nonzero values all lie within
+        :data:`BETA_RADIANS_BELOW` deg (radians for degrees?). ``mu``: the road's largest."""
+        notes = []
+        if self._v is not None and self.speed is None:
+            a_y = self._v ** 2 * np.abs(self.kappa_table(self.waypoint_s))
+            i = int(np.argmax(a_y))
+            if a_y[i] > LATERAL_FACTOR * mu * g:
+                notes.append(f"{self.file} row {i + 1}: v = {self._v[i]:g} m/s on a {1 / abs(self.kappa(self.waypoint_s[i])):.3g} "
+                             f"m radius asks v^2 kappa = {a_y[i]:.3g} m/s^2, {a_y[i] / (mu * g):.3g} times mu g "
+                             f"({mu * g:.3g} m/s^2), more than the road holds (v is in m/s: in km/h it would be "
+                             f"{self._v[i] / 3.6:.3g} m/s; path.speed = \"auto\" caps it at the road's limit)")
+        if self._beta_deg is not None:
+            nonzero = np.abs(self._beta_deg[self._beta_deg != 0.0])
+            if len(nonzero) and nonzero.max() < BETA_RADIANS_BELOW:
+                i = int(np.argmax(np.abs(self._beta_deg)))
+                notes.append(f"{self.file}: every nonzero beta lies within {BETA_RADIANS_BELOW:g} deg (largest "
+                             f"{self._beta_deg[i]:g} at row {i + 1}): beta is in degrees (in radians that would be "
+                             f"{math.degrees(self._beta_deg[i]):.3g} deg)")
+        return notes
+
     def given_v_ref(self, s: float) -> float | None:
         if self._v is None:
             return None
@@ -244,6 +275,7 @@ def load_waypoint_path(file: str | Path, smoothing: float = 0.0, closed: str = "
     if len(xy) < 4:
         raise DriftlabInputError(f"{p}: {len(xy)} distinct waypoint(s); at least 4 are needed")
     path = SplinePath(p.stem, xy, is_closed, smoothing, extra.get("v"), default_duration, extra.get("beta"))
+    path.file = str(p)
     s = np.linspace(0.0, path.length, max(int(path.length / 0.1), 10) + 1)
     k = np.abs(path.kappa_table(s))
     worst = int(np.argmax(k))
