@@ -200,3 +200,70 @@ def test_a_beta_column_in_radians_is_warned_and_one_in_degrees_is_not(tmp_path):
     assert len(rad) == 1 and "-0.4363" in rad[0] and "-25 deg" in rad[0]
     assert _notes(_csv(tmp_path, 20.0, beta=lambda i: -25.0 if i > 10 else 0.0)) == []
     assert _notes(_csv(tmp_path, 20.0, beta=lambda i: 0.0)) == []  # grip everywhere: nothing to judge
+
+
+# ---------------------------------------------------------------- item 8: a two-input car's equilibrium
+P1_EQ2 = ["vehicle.m=1724", "vehicle.Iz=1300", "vehicle.a=1.35", "vehicle.b=1.15", "vehicle.mu=0.55",
+          'vehicle.drivetrain="rwd-fws"', "tire.B_f=-21.6", "tire.C_f=1.3", "tire.B_r=-26.8", "tire.C_r=1.3"]
+"""Issue 22's P1 with eq. 2's tyre (the trial's p1.toml)."""
+
+
+@pytest.mark.parametrize("sets", [P1_EQ2, ['vehicle.preset="rwd-sedan"']])
+@pytest.mark.parametrize("radius, beta", [(14.23, -20.0), (20.0, -30.0), (-14.23, 20.0)])
+def test_the_speed_free_drift_satisfies_the_steady_force_and_moment_balance(sets, radius, beta):
+    """eq. 16.1 solved for v: the nominal plant's own axles at the reported state and inputs give m v^2 / R normal to
+    the velocity and no yaw moment (closed form), and the fixed-speed solve at that v holds the requested beta."""
+    from driftlab.experiments.drive_equilibrium import speed_free_equilibrium, steady_balance_error
+    from driftlab.experiments.equilibrium import equilibrium
+
+    cfg = load_config(None, sets)
+    e = speed_free_equilibrium(cfg, radius, beta)
+    assert e["exists"] and e["values"] == "steady" and e["beta_deg"] == beta
+    assert 0.5 < e["speed"] / math.sqrt(0.55 * 9.81 * abs(radius)) < 1.5  # near sqrt(mu g R), section 16
+    assert steady_balance_error(cfg, e) < 1e-8
+    again = equilibrium(cfg, radius, e["speed"], beta)
+    assert again["exists"] and again["beta_deg"] == pytest.approx(beta, abs=1e-6)
+    assert "split" not in e and e["drive"] == "rear axle"
+
+
+def test_the_speed_free_drift_agrees_with_the_rwd_controllers_own_eq_16_1_solve():
+    """Another solver of eq. 16.1 (rwd-sideslip's damped Newton on its model, driftlab.control.rwd_drift)."""
+    import numpy as np
+
+    from driftlab.control.rwd_drift import RwdDriftModel
+    from driftlab.experiments.drive_equilibrium import speed_free_equilibrium
+
+    cfg = load_config(None, ['vehicle.preset="rwd-sedan"'])
+    e = speed_free_equilibrium(cfg, 14.23, -20.0)
+    veh = cfg.controller.vehicle
+    z = RwdDriftModel(veh, cfg.controller.tire).steady_at_beta(
+        1 / 14.23, math.radians(-20.0), np.array((8.5, math.radians(-10.0), 2000.0)), math.radians(cfg.mpc.delta_max),
+        0.98 * veh.mu * veh.Fz_r)
+    assert z is not None
+    assert e["speed"] == pytest.approx(z[0], rel=1e-6)
+    assert e["delta_f_deg"] == pytest.approx(math.degrees(z[1]), abs=1e-4)
+    assert e["torque_r"] / veh.r == pytest.approx(z[2], rel=1e-5)
+
+
+def test_the_cli_says_what_the_values_are_and_solves_the_speed(capsys):
+    from driftlab.cli import main
+
+    case = ["equilibrium", "--radius", "14.23", "--beta", "-20", *sum((["--set", s] for s in P1_EQ2), [])]
+    assert main([*case, "--speed", "8.54"]) == 3
+    out = capsys.readouterr().out
+    assert "the steady state rwd-fws holds at this R and v, at beta -21.06 deg" in out
+    assert "request's" not in out and "nan" not in out and "rear axle only" in out
+    assert main([*case, "--speed", "auto"]) == 0
+    out = capsys.readouterr().out
+    assert "(solved for, eq. 16.1)" in out and "exists" in out
+    assert main(case) == 0  # --speed omitted: the same
+
+
+@pytest.mark.parametrize("args, match", [(["--speed", "auto"], "two-input drivetrain"),
+                                         (["--speed", "fast"], "--speed must be a number")])
+def test_the_cli_refuses_bad_speeds_in_one_line(capsys, args, match):
+    from driftlab.cli import main
+
+    assert main(["equilibrium", "--radius", "30", "--beta", "-20", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and match in err[0]

@@ -28,10 +28,43 @@ def _positive_list(text: str, flag: str) -> list[float]:
     return values
 
 
+def _speed(text: str | None) -> float | None:
+    """--speed: a finite number > 0 (m/s), or None for ``auto`` or none given (the speed-free solve)."""
+    if text is None or text.strip().lower() == "auto":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise DriftlabInputError(f"--speed must be a number of m/s or auto, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise DriftlabInputError(f"--speed must be a finite number of m/s > 0 (or auto), got {text}")
+    return v
+
+
+def _note(e: dict, radius: float, hint: bool) -> str | None:
+    """What the printed values are where the request is not held: a steady state at another sideslip (a two-input
+    drivetrain), one outside a limit, or the request's own forces (none steady)."""
+    from driftlab.experiments.drive_equilibrium import BETA_MATCH_DEG
+
+    if e["exists"]:
+        return None
+    req = e.get("beta_requested_deg")
+    if e.get("values") != "steady":
+        return "(no steady state: the values below are the request's; another speed or radius may hold one)"
+    if req is not None and abs(e["beta_deg"] - req) > BETA_MATCH_DEG:
+        auto = (f"; --speed auto solves the speed at which it holds beta {req:g} deg on R {radius:g} m" if hint
+                else "")
+        return (f"(not held: the values below are the steady state {e['drivetrain']} holds at this R and v, at beta "
+                f"{e['beta_deg']:.2f} deg{auto})")
+    return f"(the values below are a steady state outside a limit: {e['reason']})"
+
+
 def cmd_equilibrium(args) -> int:
+    from driftlab.experiments.drive_equilibrium import speed_free_equilibrium
     from driftlab.experiments.equilibrium import equilibrium, equilibrium_map, plant_equilibrium, plot_equilibrium_map
 
-    for name in ("radius", "speed", "beta"):
+    args.speed = _speed(args.speed)
+    for name in ("radius", "beta"):
         v = getattr(args, name)
         if v is not None and not math.isfinite(v):
             raise DriftlabInputError(f"--{name} must be a finite number, got {v}")
@@ -57,18 +90,29 @@ def cmd_equilibrium(args) -> int:
             plot_equilibrium_map(emap, tmp)
         print(f"equilibrium map of the controller's model over R {radii} m, v {speeds} m/s -> {dest}")
         return 0
-    if args.radius is None or args.speed is None or args.beta is None:
+    if args.radius is None or args.beta is None:
         raise DriftlabInputError("equilibrium: give --radius R --speed V --beta B (or --map FILE.png)")
-    models = {"controller's model (eq. 1-3, belief)": equilibrium(cfg, args.radius, args.speed, args.beta)}
-    if args.on_plant:
-        models["double-track plant (truth)"] = plant_equilibrium(cfg, args.radius, args.speed, args.beta)
+    model = "controller's model (eq. 1-3, belief)"
+    if args.speed is None:  # eq. 16.1: the speed at which a two-input car holds beta on this radius
+        models = {model: speed_free_equilibrium(cfg, args.radius, args.beta)}
+        speed = models[model]["speed"]
+        if args.on_plant and math.isfinite(speed):
+            models["double-track plant (truth), at the model's speed"] = plant_equilibrium(cfg, args.radius, speed,
+                                                                                          args.beta)
+    else:
+        models = {model: equilibrium(cfg, args.radius, args.speed, args.beta)}
+        if args.on_plant:
+            models["double-track plant (truth)"] = plant_equilibrium(cfg, args.radius, args.speed, args.beta)
     for name, e in models.items():
-        head = f"{name}: R {args.radius:g} m, v {args.speed:g} m/s, beta {args.beta:g} deg: "
+        solved = " (solved for, eq. 16.1)" if args.speed is None and name == model else ""
+        head = f"{name}: R {args.radius:g} m, v {e['speed']:g} m/s{solved}, beta {args.beta:g} deg: "
         print(head + ("exists" if e["exists"] else f"no equilibrium ({e.get('reason', '')})"))
-        if "beta_requested_deg" in e and e["exists"]:  # a two-input drivetrain: the sideslip is solved for
+        if "beta_requested_deg" in e and e.get("values") == "steady":  # a two-input drivetrain: beta solved for
             print(f"  {'beta_deg':16s} {e['beta_deg']:10.3f} deg (the sideslip {e['drivetrain']} holds)")
-        if not e["exists"]:  # the numbers below are the request's, not a steady state's
-            print("  (no steady state: the values below are the request's; another speed or radius may hold one)")
+        if (note := _note(e, args.radius, hint=name == model)) is not None:
+            print(f"  {note}")
+        if "drive" in e:  # one driven axle: no split
+            print(f"  {'drive':16s} {e['drive']} only ({e['drivetrain']}: no split)")
         for key, unit in SHOWN:
             if key in e:
                 print(f"  {key:16s} {e[key]:10.3f} {unit}")
@@ -81,7 +125,8 @@ def register(sub) -> None:
     p = sub.add_parser("equilibrium", help="the steady drift (steering, torques, forces, utilizations) for a radius, "
                                            "speed and sideslip, or why none exists; --map draws the held beta range")
     p.add_argument("--radius", type=float, help="circle radius, m (> 0 turning left)")
-    p.add_argument("--speed", type=float, help="speed, m/s")
+    p.add_argument("--speed", help="speed, m/s; auto (or none given, for a two-input drivetrain: rwd-fws, fwd-fws): "
+                                   "the speed at which the car holds --beta on --radius (docs/derivations.md eq. 16.1)")
     p.add_argument("--beta", type=float, help="sideslip, deg")
     p.add_argument("--on-plant", action="store_true", help="also solve the double-track plant's own steady state")
     p.add_argument("--json", action="store_true", help="also print the results as JSON")

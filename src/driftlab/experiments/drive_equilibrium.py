@@ -167,10 +167,10 @@ def _to_edge(res, b0, b1, r0, r1):
     return (b0, good, r0, r_edge) if r0 is not None else (good, b1, r_edge, r1)
 
 
-def _roots(res):
-    """Sideslips (rad) where the residual ``res(beta)`` (None where undefined) changes sign on :data:`BETA_GRID_DEG`,
-    refined."""
-    grid = np.radians(BETA_GRID_DEG)
+def _roots(res, grid=None):
+    """Values on ``grid`` (default: sideslips, rad, of :data:`BETA_GRID_DEG`) between which the residual ``res``
+    (None where undefined) changes sign, refined."""
+    grid = np.radians(BETA_GRID_DEG) if grid is None else grid
     vals = [res(bt) for bt in grid]
     roots = []
     for b0, b1, r0, r1 in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
@@ -184,20 +184,39 @@ def _roots(res):
     return roots
 
 
-def drivetrain_equilibrium(cfg, dt: Drivetrain, radius: float, speed: float, beta_deg: float) -> dict:
-    """The controller's steady drift for drivetrain ``dt`` (not 4WD-4WS): keys as
-    :func:`driftlab.experiments.equilibrium.equilibrium`'s, plus ``drivetrain`` and ``beta_requested_deg``;
-    ``beta_deg`` is the sideslip held (a root nearest the request for a two-input drivetrain)."""
+def _branches(cfg, dt: Drivetrain, radius: float) -> list:
+    """The steady balances of drivetrain ``dt`` on a circle of ``radius`` (m), each ``f(speed, beta) -> (residual N
+    or None, result)``: :func:`balance` for each drive sign of a driven rear, and eq. 2's RWD grip branch."""
     veh, tire = cfg.controller.vehicle, cfg.controller.tire
     fac = math.cos(math.pi / 8.0) if cfg.mpc.octagon == "inscribed" else 1.0
     ctx = (veh, (tire.axle_tire(False), tire.axle_tire(True)), dt, cfg.allocation, math.radians(cfg.mpc.delta_max), fac)
-    beta_req = math.radians(beta_deg)
     signs = (1.0, -1.0) if dt.driven[REAR] else (1.0,)
-    cands = []  # (not held, distance to the request, octagon use, result)
-    branches = [(lambda bt, sg=sign: balance(ctx, radius, speed, bt, sg)) for sign in signs]
+    branches = [(lambda v, bt, sg=sign: balance(ctx, radius, v, bt, sg)) for sign in signs]
     if dt.driven[REAR] and not dt.driven[FRONT] and tire.axle_tire(True)[0] == MF:
-        branches.append(lambda bt: grip_balance(ctx, radius, speed, bt))
-    for branch in branches:
+        branches.append(lambda v, bt: grip_balance(ctx, radius, v, bt))
+    return branches
+
+
+def _drive_split(dt: Drivetrain, out: dict) -> dict:
+    """``out`` with ``split`` (the front share of FX, as the 4WD-4WS equilibrium's) where both axles are driven;
+    a drivetrain with one driven axle has no split (``drive``: the axle that drives)."""
+    if all(dt.driven):
+        FX = out["FXf"] + out["FXr"]
+        return {**out, "split": out["FXf"] / FX if FX else 0.0}
+    return {**out, "drive": "rear axle" if dt.driven[REAR] else "front axle"}
+
+
+def drivetrain_equilibrium(cfg, dt: Drivetrain, radius: float, speed: float, beta_deg: float) -> dict:
+    """The controller's steady drift for drivetrain ``dt`` (not 4WD-4WS): keys as
+    :func:`driftlab.experiments.equilibrium.equilibrium`'s, plus ``drivetrain``, ``beta_requested_deg`` and
+    ``values`` (``steady``: the numbers are a steady state's, at ``beta_deg``; ``request``: none was found);
+    ``beta_deg`` is the sideslip held (a root nearest the request for a two-input drivetrain)."""
+    beta_req = math.radians(beta_deg)
+    cands = []  # (not held, distance to the request, octagon use, result)
+    for at_speed in _branches(cfg, dt, radius):
+        def branch(bt, f=at_speed):
+            return f(speed, bt)
+
         betas = [beta_req] if all(dt.driven) else _roots(lambda bt: branch(bt)[0])
         for beta in betas:
             residual, out = branch(beta)
@@ -212,12 +231,48 @@ def drivetrain_equilibrium(cfg, dt: Drivetrain, radius: float, speed: float, bet
     if not cands or all(c[4].get("delta_f_deg") is None for c in cands):
         why = cands[0][4]["reason"] if cands else f"{dt.name} has no steady drift at this R and v"
         return {"exists": False, "reason": why, "radius": radius, "speed": speed, "beta_deg": beta_deg,
-                "beta_requested_deg": beta_deg, "omega": speed / radius, "drivetrain": dt.name}
+                "beta_requested_deg": beta_deg, "omega": speed / radius, "drivetrain": dt.name, "values": "request"}
     bad, _, _, beta, out = min((c for c in cands if c[4].get("delta_f_deg") is not None), key=lambda c: c[:3])
     out.update({"exists": not bad, "radius": radius, "speed": speed, "beta_deg": math.degrees(beta),
-                "beta_requested_deg": beta_deg, "omega": speed / radius, "split": float("nan"),
-                "drivetrain": dt.name})
-    return out
+                "beta_requested_deg": beta_deg, "omega": speed / radius, "drivetrain": dt.name, "values": "steady"})
+    return _drive_split(dt, out)
+
+
+SPEED_GRID = np.geomspace(0.2, 3.0, 81)
+"""Where the speed-free solve looks for the residual's sign changes, times sqrt(mu g |R|) (a RWD drift's speed lies
+near 1: docs/derivations.md section 16)."""
+
+
+def speed_free_equilibrium(cfg, radius: float, beta_deg: float) -> dict:
+    """The controller's steady drift of a two-input drivetrain (rwd-fws, fwd-fws) on a circle of ``radius`` (m) at
+    the sideslip ``beta_deg`` (deg), the speed free: given kappa and beta, solve v, delta_f and the drive force
+    (docs/derivations.md eq. 16.1; not in the paper) by the same balances as :func:`drivetrain_equilibrium`, whose
+    residual is then a function of v, its roots found on :data:`SPEED_GRID`. Of several roots the one within the
+    limits nearest sqrt(mu g R). Keys as :func:`drivetrain_equilibrium`'s, ``speed`` the speed solved for."""
+    from driftlab.drivetrain import drivetrain_of
+    from driftlab.errors import ConfigError
+
+    if not (math.isfinite(radius) and abs(radius) > 0.5 and abs(beta_deg) < 89):
+        raise ConfigError(f"equilibrium: need |radius| > 0.5 m and |beta| < 89 deg, got {radius}, {beta_deg}")
+    veh = cfg.controller.vehicle
+    dt = drivetrain_of(veh)
+    if sum(dt.driven) + sum(dt.steered) >= 3:
+        raise ConfigError(f"equilibrium: --speed auto is for a two-input drivetrain (rwd-fws, fwd-fws); a {dt.name} "
+                          f"car holds a range of sideslips at each speed: give --speed")
+    beta, v0 = math.radians(beta_deg), math.sqrt(veh.mu * veh.g * abs(radius))
+    cands = []
+    for branch in _branches(cfg, dt, radius):
+        for v in _roots(lambda v, f=branch: f(v, beta)[0], v0 * SPEED_GRID):
+            residual, out = branch(v, beta)
+            if residual is not None and out.get("delta_f_deg") is not None:
+                cands.append((bool(out["reason"]), abs(math.log(v / v0)), v, out))
+    case = {"radius": radius, "beta_deg": beta_deg, "beta_requested_deg": beta_deg, "drivetrain": dt.name}
+    if not cands:
+        return {**case, "exists": False, "speed": math.nan, "omega": math.nan, "values": "request",
+                "reason": f"{dt.name} holds beta {beta_deg:g} deg on R {radius:g} m at no speed from "
+                          f"{v0 * SPEED_GRID[0]:.3g} to {v0 * SPEED_GRID[-1]:.3g} m/s"}
+    bad, _, v, out = min(cands, key=lambda c: c[:2])
+    return _drive_split(dt, {**out, **case, "exists": not bad, "speed": v, "omega": v / radius, "values": "steady"})
 
 
 def steady_balance_error(cfg, eq: dict) -> float:

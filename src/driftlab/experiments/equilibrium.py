@@ -55,7 +55,8 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
     Keys: ``exists``, ``reason`` (why not, or ''), ``delta_f_deg``, ``delta_r_deg``, ``torque_f``,
     ``torque_r`` (N m), ``FXf``, ``FXr``, ``FYf``, ``FYr`` (N), ``util_f``, ``util_r`` (|F| / mu Fz),
     ``octagon_util_f``, ``octagon_util_r`` (share of the MPC's octagon), ``alpha_f_deg``,
-    ``alpha_r_deg``, ``split`` (front share of FX), ``omega`` (rad/s).
+    ``alpha_r_deg``, ``split`` (front share of FX), ``omega`` (rad/s), ``values`` (``steady``: the numbers are a
+    steady state's; ``request``: the request's forces, none being steady within the limits).
     """
     if not (math.isfinite(radius) and abs(radius) > 0.5 and speed > 0 and math.isfinite(speed)
             and abs(beta_deg) < 89):
@@ -105,7 +106,8 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
     (sf, uf, of, af, pf), (sr, ur, orr, ar, pr) = axles
     reason = "" if best is not None else (pf or pr or "no split with both axles steerable inside the octagon")
     return {
-        "exists": best is not None, "reason": reason, "radius": radius, "speed": speed, "beta_deg": beta_deg,
+        "exists": best is not None, "values": "steady" if best is not None else "request", "reason": reason,
+        "radius": radius, "speed": speed, "beta_deg": beta_deg,
         "omega": omega, "split": float(lam),
         "FXf": u[0], "FXr": u[1], "FYf": u[2], "FYr": u[3],
         "delta_f_deg": math.degrees(sf.delta), "delta_r_deg": math.degrees(sr.delta),

@@ -115,7 +115,8 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
                   and max(abs(z[Z_TF]), abs(z[Z_TR])) <= 2 * Tmax)
         w = _wheels(z, st, geom, tire, Fz, r, fr, veps)
         util = [math.hypot(q[0], q[1]) / (P[P_MU] * Fz[i]) if Fz[i] > 0 else math.inf for i, q in enumerate(w)]
-        cand = {"exists": ok, "split": share if dt.full else float("nan"), "delta_f_deg": math.degrees(z[Z_DF]),
+        drive = {"split": share} if dt.full else {"drive": "rear axle" if dt.driven[REAR] else "front axle"}
+        cand = {"exists": ok, **drive, "delta_f_deg": math.degrees(z[Z_DF]),
                 "delta_r_deg": math.degrees(z[Z_DR]), "torque_f": float(z[Z_TF]), "torque_r": float(z[Z_TR]),
                 "kappa": [float(k) for k in z[Z_KAPPA:Z_KAPPA + 4]], "wheel_util": util,
                 "residual": float(max(abs(x) for x in sol.fun))}
@@ -141,6 +142,7 @@ def _verdict(out: dict, radius: float, speed: float, om: float, drivetrain: str,
     (no solve within the limits, or a drivetrain whose sideslip is not the one asked for)."""
     out.setdefault("beta_deg", beta_deg)
     out.update({"radius": radius, "speed": speed, "omega": om, "drivetrain": drivetrain,
+                "values": "steady" if out["residual"] < 1e-7 else "request",
                 "reason": "" if out["exists"] else "no torque split solves within the steering and motor limits"})
     if out["exists"] and abs(out["beta_deg"] - beta_deg) > BETA_MATCH_DEG:
         out.update({"exists": False, "reason": f"{drivetrain} holds beta {out['beta_deg']:.1f} deg at this R and v, "
