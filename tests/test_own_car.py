@@ -267,3 +267,12 @@ def test_the_cli_refuses_bad_speeds_in_one_line(capsys, args, match):
     assert main(["equilibrium", "--radius", "30", "--beta", "-20", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and match in err[0]
+
+
+def test_a_preset_under_a_controller_that_reads_none_of_its_rate_bounds_is_not_warned():
+    """rc-10 under the excite controller: the preset's mpc rate bounds are dropped (no kind reads them), so the paper's
+    defaults left there are no limit of this car."""
+    from driftlab.vehicles import scale_warning
+
+    cfg = load_config(None, ['vehicle.preset="rc-10"', 'controller.kind="excite"'])
+    assert cfg.mpc.dFX_max == 1500.0 and scale_warning(cfg) is None

@@ -148,6 +148,15 @@ def _default(f: dataclasses.Field) -> Any:
     return f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
 
 
+def is_read(cfg: Config, dotted: str) -> bool:
+    """Whether ``section.key`` is read by the config: a key of a :data:`SHARED_TABLES` table only where one of its
+    kinds declares it; every other key always."""
+    if dotted.split(".")[0] not in SHARED_TABLES:
+        return True
+    regs = _part_registries()
+    return any(regs[part][getattr(cfg, part).kind].reads(dotted) for part in PARTS)
+
+
 def check_unread(cfg: Config) -> None:
     """ConfigError (one line) when a key of a :data:`SHARED_TABLES` table differs from its default while none of
     the config's kinds reads it: it would be ignored, or (a kind holding its own value) silently overridden."""
@@ -157,7 +166,7 @@ def check_unread(cfg: Config) -> None:
         obj = getattr(cfg, section)
         for f in fields(obj):
             dotted, value = f"{section}.{f.name}", getattr(obj, f.name)
-            if value == _default(f) or any(k.reads(dotted) for k in kinds.values()):
+            if value == _default(f) or is_read(cfg, dotted):
                 continue
             ctrl = kinds["controller"]
             own = (ctrl.replaces or {}).get(dotted)

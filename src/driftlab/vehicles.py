@@ -172,13 +172,15 @@ one do not fit the other (:func:`scale_warning`; docs/vehicles.md)."""
 
 def _absolute_keys(tables: dict, cfg) -> dict[str, float]:
     """``{dotted key: value}`` of the numbers of ``tables`` (a :func:`froude_scaled` layout) that apply to ``cfg``:
-    the per-kind tables of its own plant and path kinds."""
+    the per-kind tables of its own plant and path kinds, the shared tables' keys only where a kind of it reads them."""
+    from driftlab.config import is_read
+
     out = {}
     for section, table in tables.items():
         if section in KIND_TABLES:
             table = table.get(getattr(cfg, section).kind, {})
         out.update({f"{section}.{k}": v for k, v in table.items() if isinstance(v, float)})
-    return out
+    return {k: v for k, v in out.items() if is_read(cfg, k)}
 
 
 def _value(cfg, dotted: str):

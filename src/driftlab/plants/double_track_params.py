@@ -29,7 +29,7 @@ class DoubleTrackParams(Params):
     drag_coefficient_area: float = param(0.7, "m^2", "aerodynamic drag coefficient times frontal area (cd A; a truck's is about 6 m^2)", ge=0, le=20)
     air_density: float = param(1.2, "kg/m^3", "air density (1.2 at sea level, 20 C)", ge=0, le=2)
     rolling_resistance: float = param(0.012, "-", "rolling resistance coefficient (car tyres on asphalt about 0.01, on sand about 0.3)", ge=0, le=0.5)
-    steer_rate_max: float = param(360.0, "deg/s", "steering angle rate limit per axle", gt=0, le=3600)
+    steer_rate_max: float = param(360.0, "deg/s", "steering angle rate limit per axle (a large value: no limit)", gt=0)
     steer_tau: float = param(0.02, "s", "steering first-order lag time constant", ge=0, le=1)
     torque_max: float = param(1500.0, "N m", "motor torque limit per wheel", gt=0)
     motor_tau: float = param(0.01, "s", "motor torque first-order lag time constant", ge=0, le=1)
