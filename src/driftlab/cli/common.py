@@ -100,4 +100,11 @@ def load_from_args(args, tables: dict | None = None):
             if key is None:
                 raise DriftlabInputError(f"--compensation: controller kind {controller.kind!r} has no error compensation")
             sets.append(f'{key}="{args.compensation}"')
-    return load_config(source, [*sets, *args.set], parts=parts)
+    cfg = load_config(source, [*sets, *args.set], parts=parts)
+    from driftlab.vehicles import scale_warning
+
+    if (note := scale_warning(cfg)) is not None:
+        from driftlab.results import warn
+
+        warn(note)
+    return cfg
