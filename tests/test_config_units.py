@@ -8,7 +8,8 @@ from dataclasses import fields
 
 import numpy as np
 
-from driftlab.config import Config, config_to_toml, explain, load_config, one_line_lists, toml_value
+from driftlab.config import Config, config_to_toml, load_config, one_line_lists, toml_value
+from driftlab.config_explain import explain
 from driftlab.control.allocation import A_TOL, allocation_params
 from driftlab.params import MeasurementParams, Params
 from driftlab.sim import GaussianSensor, Measurement

@@ -97,7 +97,7 @@ def test_every_preset_loads_with_the_double_track_plant(preset):
 
 
 def test_explain_shows_the_plant_keys_ranges():
-    from driftlab.config import explain
+    from driftlab.config_explain import explain
 
     text = explain(load_config(None, [], parts={"plant": {"kind": "double-track"}}))
     line = next(x for x in text.splitlines() if x.startswith("rolling_resistance ="))

@@ -62,7 +62,8 @@ class ControllerConfig:
     """What the controller believes of the tire (eq. 2's B, C per axle)."""
 
 
-def _part_registries() -> dict[str, Any]:
+def part_registries() -> dict[str, Any]:
+    """The registry of each part ({"path": PATHS, ...}), the one table of which kinds exist."""
     # imported here: the part modules import this module for param() and the sections
     from driftlab.control import CONTROLLERS
     from driftlab.estimators import ESTIMATORS
@@ -80,12 +81,12 @@ PARTS = tuple(DEFAULT_KINDS)
 
 
 def _default_part(part: str) -> PartConfig:
-    kind = _part_registries()[part][DEFAULT_KINDS[part]]
+    kind = part_registries()[part][DEFAULT_KINDS[part]]
     return PartConfig(kind.name, kind.params())
 
 
 def _default_controller() -> ControllerConfig:
-    kind = _part_registries()["controller"][DEFAULT_KINDS["controller"]]
+    kind = part_registries()["controller"][DEFAULT_KINDS["controller"]]
     return ControllerConfig(kind.name, kind.params(), VehicleParams(), TireParams())
 
 
@@ -115,7 +116,7 @@ class Config:
         self.controller.tire.check_stiffness(self.controller.vehicle, "controller.tire")
         if self.mpc.Nc > self.mpc.Np:
             raise ConfigError(f"mpc.Nc = {self.mpc.Nc} must not exceed mpc.Np = {self.mpc.Np}")
-        regs = _part_registries()
+        regs = part_registries()
         for part in PARTS:
             kind = regs[part][getattr(self, part).kind]
             if not isinstance(getattr(self, part).params, kind.params):
@@ -154,14 +155,14 @@ def is_read(cfg: Config, dotted: str) -> bool:
     kinds declares it; every other key always."""
     if dotted.split(".")[0] not in SHARED_TABLES:
         return True
-    regs = _part_registries()
+    regs = part_registries()
     return any(regs[part][getattr(cfg, part).kind].reads(dotted) for part in PARTS)
 
 
 def check_unread(cfg: Config) -> None:
     """ConfigError (one line) when a key of a :data:`SHARED_TABLES` table differs from its default while none of
     the config's kinds reads it: it would be ignored, or (a kind holding its own value) silently overridden."""
-    regs = _part_registries()
+    regs = part_registries()
     kinds = {part: regs[part][getattr(cfg, part).kind] for part in PARTS}
     for section in SHARED_TABLES:
         obj = getattr(cfg, section)
@@ -268,8 +269,8 @@ def _build_params(section: str, cls: type, values: dict, kind: str | None = None
         if key not in known:
             listed = ", ".join(known) or "none"
             owners = [] if kind is None else [
-                k for k in _part_registries()[section].names()
-                if k != kind and key in {f.name for f in fields(_part_registries()[section][k].params)}]
+                k for k in part_registries()[section].names()
+                if k != kind and key in {f.name for f in fields(part_registries()[section][k].params)}]
             if owners:
                 raise ConfigError(f"{section}.{key} is a key of the {' and '.join(owners)} {section}, not of the "
                                   f"{kind} {section} (set {section}.kind = \"{owners[0]}\"); the {kind} {section}'s keys: {listed}")
@@ -282,7 +283,7 @@ def _kind_of(part: str, values: dict) -> Any:
     kind = values.get("kind", DEFAULT_KINDS[part])
     if not isinstance(kind, str):
         raise ConfigError(f"{part}.kind must be a string, got {kind!r}")
-    return _part_registries()[part][kind]
+    return part_registries()[part][kind]
 
 
 def config_from_dict(data: dict) -> Config:
@@ -580,46 +581,3 @@ def key_type(cfg: Config, dotted: str) -> type:
     """The Python type of the value behind a dotted key of ``cfg`` (``kind`` keys are str)."""
     obj, name = _owner(cfg, dotted)
     return get_type_hints(type(obj))[name]
-
-
-RANGE_WORDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="), ("ne", "!="))
-
-
-def range_text(meta: dict) -> str:
-    """``"; range > 0, <= 2"``: the bounds a field's metadata checks (:func:`check_range`), empty where it has none."""
-    bounds = [f"{word} {meta[key]:g}" for key, word in RANGE_WORDS if key in meta]
-    return f"; range {', '.join(bounds)}" if bounds else ""
-
-
-def explain(cfg: Config | None = None) -> str:
-    """The resolved config as valid TOML, every key with its unit and meaning as a comment."""
-    cfg = cfg if cfg is not None else Config()
-    value = toml_value
-
-    def table(header: str, doc: str, obj: Any, lead: dict[str, tuple[Any, str]] | None = None) -> list[str]:
-        lines = [f"[{header}]  # {doc}"]
-        for k, (v, comment) in (lead or {}).items():
-            lines.append(f"{k} = {value(v)}  # {comment}")
-        for f in fields(obj):
-            lines.append(f"{f.name} = {value(getattr(obj, f.name))}  # [{f.metadata['unit']}] {f.metadata['doc']}"
-                         + range_text(f.metadata))
-        return lines + [""]
-
-    regs = _part_registries()
-    lines: list[str] = [f"# {UNITS_NOTE}", ""]
-    for section in SECTION_ORDER:
-        obj = getattr(cfg, section)
-        if isinstance(obj, (PartConfig, ControllerConfig)):
-            reg = regs[section]
-            kind = reg[obj.kind]
-            reads = f"; it also reads {', '.join(kind.sections)}" if kind.sections else ""
-            own = "".join(f"; {own} replaces {shared}" for shared, own in (kind.replaces or {}).items())
-            lead = {"kind": (obj.kind, f"one of {', '.join(reg.names())}: {kind.doc}{reads}{own}")}
-            lines += table(section, f"the {section}, chosen by kind ({reg.factory_doc})", obj.params, lead)
-            if isinstance(obj, ControllerConfig):
-                for t in BELIEF_TABLES:
-                    lines += table(f"controller.{t}", f"the controller's belief of [{t}]; a key not given takes [{t}]'s value",
-                                   getattr(obj, t))
-        else:
-            lines += table(section, type(obj).__doc__.splitlines()[0], obj)
-    return "\n".join(lines)

@@ -223,7 +223,8 @@ def _run(args, workers) -> int:
 
 
 def cmd_config(args) -> int:
-    from driftlab.config import config_to_toml, explain
+    from driftlab.config import config_to_toml
+    from driftlab.config_explain import explain
 
     cfg = load_from_args(args)
     print(explain(cfg) if args.explain else config_to_toml(cfg), end="" if not args.explain else "\n")
