@@ -496,4 +496,25 @@ ROUND5_LEAD = (
       'h.update(f"{p.relative_to(_PKG).as_posix()}:{st.st_size};".encode())', "source signature without the file times", D6),
     M("d6-console-freeze", "cli/__init__.py", "    gc.freeze()\n", "    gc.collect()\n", "console without the freeze", D6),
 )
-MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT + ROUND3_HELDOUT2 + ROUND4_DEV + ROUND4_DEV2 + ROUND5_LEAD
+D7 = "round6"
+"""The fourth session of round 5: the own car, the log checks, the error bars, the randomized policy."""
+ROUND6 = (
+    M("d7-stiff-union", "params.py", "return lo * min(1.0, 1.0 / vehicle.mu), hi * max(1.0, 1.0 / vehicle.mu)",
+      "return lo, hi * max(1.0, 1.0 / vehicle.mu)", "the stiffness range's low end not widened above mu 1", D7),
+    M("d7-nw-weight", "covariance.py", "S += (1.0 - lag / (L + 1.0)) * (Gl + Gl.T)", "S += (Gl + Gl.T)",
+      "Newey-West without the Bartlett weights", D7),
+    M("d7-gap-strict", "log_checks.py", "return (dt > 0) & (dt <= GAP_FACTOR * float(np.median(pos)))",
+      "return dt > 0", "a gap in a log fitted as one step", D7),
+    M("d7-t-order", "log_checks.py", "    if (dt < 0).any():\n        k = int(np.argmax(dt < 0))",
+      "    if (dt < -1e9).any():\n        k = int(np.argmax(dt < 0))", "rows out of time order accepted", D7),
+    M("d7-speed-mu", "config.py", "    return PartConfig(path.kind, dataclasses.replace(path.params, speed_mu=belief.mu))",
+      "    return PartConfig(path.kind, dataclasses.replace(path.params, speed_mu=1.0))",
+      "the auto plan on a dry road whatever the belief", D7),
+    M("d7-froude-radius", "vehicles.py", '"path": {"waypoints": {"min_radius": MIN_RADIUS * ell}},',
+      '"path": {"waypoints": {"min_radius": MIN_RADIUS}},', "min_radius not scaled with the car", D7),
+    M("d7-policy-span", "control/policy.py", "if not span[0] <= ours <= span[1]:", "if not span[0] < ours < span[1]:",
+      "a randomized range's edges refused", D7),
+    M("d7-torque-scale", "identify_checks.py", "or 1 / TORQUE_SCALE_MAX <= slope <= TORQUE_SCALE_MAX:",
+      "or 1 / TORQUE_SCALE_MAX <= slope:", "torques 1000x too large accepted", D7),
+)
+MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT + ROUND3_HELDOUT2 + ROUND4_DEV + ROUND4_DEV2 + ROUND5_LEAD + ROUND6

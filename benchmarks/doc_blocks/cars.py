@@ -145,6 +145,8 @@ def block_headline_beyond() -> str:
     rwd_default = next(r for r in _load("rwd_sideslip.json")["runs"] if r["case"] == "double-track, the preset's belief, defaults")
     training = _load("policy_runs.json")["training"]
     worst = max(abs(v) for v in pred["relative_error"].values())
+    draws = _load("excite_draws.json")
+    held_draws = sum(bool(r.get("drift") and r["drift"]["held"]) for r in draws["rows"])
     met = lambda ok: "met" if ok else "**not met**"  # noqa: E731
     rows = [
         ("drift on demand: `sideslip-mpc`, β_ref −30°, circle30, double-track",
@@ -161,6 +163,8 @@ def block_headline_beyond() -> str:
         ("drifting on the belief identified on the double-track plant (circle30, β_ref −30°)",
          f"{drift['status']}, RMS e_d {f3(drift['rms_lateral_error'])} m, max {f3(drift['max_abs_lateral_error'])} m: "
          f"issue 23's bounds {met(drift['held'])}"),
+        ("the same chain on cars drawn before any run (the .tir's stiffness and peak, road μ, mass and I_z)",
+         f"{held_draws} of {len(draws['rows'])} draws drift within issue 23's bounds"),
         (f"road μ unknown: {unk['draws']} draws in [0.5, 1] on track-sections, belief 1.0, `--estimator friction`, "
          "sideslip-mpc profile cautious",
          f"{unk['completed']}/{unk['draws']} completed ({100 * unk['completed_share']:.1f} %; target 98 %: "
