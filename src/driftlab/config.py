@@ -24,6 +24,7 @@ and discussed in docs/paper-gaps.md.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -61,7 +62,8 @@ class ControllerConfig:
     """What the controller believes of the tire (eq. 2's B, C per axle)."""
 
 
-def _part_registries() -> dict[str, Any]:
+def part_registries() -> dict[str, Any]:
+    """The registry of each part ({"path": PATHS, ...}), the one table of which kinds exist."""
     # imported here: the part modules import this module for param() and the sections
     from driftlab.control import CONTROLLERS
     from driftlab.estimators import ESTIMATORS
@@ -79,12 +81,12 @@ PARTS = tuple(DEFAULT_KINDS)
 
 
 def _default_part(part: str) -> PartConfig:
-    kind = _part_registries()[part][DEFAULT_KINDS[part]]
+    kind = part_registries()[part][DEFAULT_KINDS[part]]
     return PartConfig(kind.name, kind.params())
 
 
 def _default_controller() -> ControllerConfig:
-    kind = _part_registries()["controller"][DEFAULT_KINDS["controller"]]
+    kind = part_registries()["controller"][DEFAULT_KINDS["controller"]]
     return ControllerConfig(kind.name, kind.params(), VehicleParams(), TireParams())
 
 
@@ -108,12 +110,13 @@ class Config:
     """Not in the paper: the road's mu along the path (default: vehicle.mu everywhere)."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "path", resolve_speed_mu(self.path, self.controller.vehicle))  # frozen: set once here
         check_road(self.road, self.vehicle)
         self.tire.check_stiffness(self.vehicle)
         self.controller.tire.check_stiffness(self.controller.vehicle, "controller.tire")
         if self.mpc.Nc > self.mpc.Np:
             raise ConfigError(f"mpc.Nc = {self.mpc.Nc} must not exceed mpc.Np = {self.mpc.Np}")
-        regs = _part_registries()
+        regs = part_registries()
         for part in PARTS:
             kind = regs[part][getattr(self, part).kind]
             if not isinstance(getattr(self, part).params, kind.params):
@@ -147,16 +150,25 @@ def _default(f: dataclasses.Field) -> Any:
     return f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
 
 
+def is_read(cfg: Config, dotted: str) -> bool:
+    """Whether ``section.key`` is read by the config: a key of a :data:`SHARED_TABLES` table only where one of its
+    kinds declares it; every other key always."""
+    if dotted.split(".")[0] not in SHARED_TABLES:
+        return True
+    regs = part_registries()
+    return any(regs[part][getattr(cfg, part).kind].reads(dotted) for part in PARTS)
+
+
 def check_unread(cfg: Config) -> None:
     """ConfigError (one line) when a key of a :data:`SHARED_TABLES` table differs from its default while none of
     the config's kinds reads it: it would be ignored, or (a kind holding its own value) silently overridden."""
-    regs = _part_registries()
+    regs = part_registries()
     kinds = {part: regs[part][getattr(cfg, part).kind] for part in PARTS}
     for section in SHARED_TABLES:
         obj = getattr(cfg, section)
         for f in fields(obj):
             dotted, value = f"{section}.{f.name}", getattr(obj, f.name)
-            if value == _default(f) or any(k.reads(dotted) for k in kinds.values()):
+            if value == _default(f) or is_read(cfg, dotted):
                 continue
             ctrl = kinds["controller"]
             own = (ctrl.replaces or {}).get(dotted)
@@ -257,8 +269,8 @@ def _build_params(section: str, cls: type, values: dict, kind: str | None = None
         if key not in known:
             listed = ", ".join(known) or "none"
             owners = [] if kind is None else [
-                k for k in _part_registries()[section].names()
-                if k != kind and key in {f.name for f in fields(_part_registries()[section][k].params)}]
+                k for k in part_registries()[section].names()
+                if k != kind and key in {f.name for f in fields(part_registries()[section][k].params)}]
             if owners:
                 raise ConfigError(f"{section}.{key} is a key of the {' and '.join(owners)} {section}, not of the "
                                   f"{kind} {section} (set {section}.kind = \"{owners[0]}\"); the {kind} {section}'s keys: {listed}")
@@ -271,7 +283,7 @@ def _kind_of(part: str, values: dict) -> Any:
     kind = values.get("kind", DEFAULT_KINDS[part])
     if not isinstance(kind, str):
         raise ConfigError(f"{part}.kind must be a string, got {kind!r}")
-    return _part_registries()[part][kind]
+    return part_registries()[part][kind]
 
 
 def config_from_dict(data: dict) -> Config:
@@ -315,6 +327,19 @@ def config_from_dict(data: dict) -> Config:
     built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values, kind.name),
                                            **belief)
     return Config(**{s: built[s] for s in SECTION_ORDER})
+
+
+def resolve_speed_mu(path: PartConfig, belief: VehicleParams) -> PartConfig:
+    """``path`` with ``[path] speed_mu`` = 0 (its default, ``SPEED_MU_BELIEF``) replaced by the controller's belief of
+    the road, ``belief.mu``: the plan is the controller side's assumption (not in the paper). The one place this
+    default is resolved, when a :class:`Config` is built (a copy keeps the number); a speed_mu > 0 given in the file
+    or by --set is the plan's own and stays."""
+    from driftlab.paths.kinds import SPEED_MU_BELIEF
+
+    speed_mu = getattr(path.params, "speed_mu", None)
+    if speed_mu != SPEED_MU_BELIEF:
+        return path
+    return PartConfig(path.kind, dataclasses.replace(path.params, speed_mu=belief.mu))
 
 
 def resource_keys(data: dict) -> dict[str, str]:
@@ -393,15 +418,42 @@ def read_toml(path: str | os.PathLike) -> dict:
         raise ConfigError(f"config file {p} is not UTF-8 text") from None
 
 
-def load_config(path: str | os.PathLike | None = None, overrides: list[str] | tuple[str, ...] = (),
+def read_tables(source) -> dict:
+    """The tables of ``source``: none for None, a copy of a dict (a config already read, e.g. :func:`as_given`'s),
+    a TOML file's, or those of a list of these merged in order, a later one's keys over an earlier's (repeated
+    ``--config``: ``--config car.toml --config belief.toml``); a part that names another kind replaces the earlier
+    one's (:func:`merge_part`)."""
+    if isinstance(source, (list, tuple)):
+        data: dict = {}
+        for one in source:
+            for section, table in read_tables(one).items():
+                old = data.get(section, {})
+                if section in DEFAULT_KINDS and isinstance(table, dict) and old.get("kind", table.get("kind")) != \
+                        table.get("kind", old.get("kind")):
+                    merge_part(data, section, table)  # another kind: its parameters would not fit
+                else:
+                    data[section] = _merged(old, table)
+        return data
+    return copy.deepcopy(source) if isinstance(source, dict) else read_toml(source) if source is not None else {}
+
+
+def _merged(old, new):
+    """``new`` over ``old``, tables merged key by key at every depth."""
+    if not (isinstance(old, dict) and isinstance(new, dict)):
+        return new
+    return {**old, **{k: _merged(old.get(k), v) for k, v in new.items()}}
+
+
+def load_config(path: str | os.PathLike | dict | list | None = None, overrides: list[str] | tuple[str, ...] = (),
                 parts: dict[str, dict] | None = None) -> Config:
-    """Load a TOML config (or the defaults when ``path`` is None) and apply ``--set`` overrides.
+    """Load a TOML config (or the defaults when ``path`` is None; :func:`read_tables`: a dict, several files) and
+    apply ``--set`` overrides.
 
     ``parts``: whole tables that replace the file's ``[path]``/``[plant]`` where they name
     another kind, or update it where they name the same kind (the CLI's shorthands
     ``run circle30``, ``--plant double-track``); applied before ``overrides``.
     """
-    data: dict = read_toml(path) if path is not None else {}
+    data = read_tables(path)
     for part, table in (parts or {}).items():
         merge_part(data, part, table)
     for text in overrides:
@@ -433,6 +485,17 @@ def with_parts(cfg: Config, **tables: dict) -> Config:
     for part, table in tables.items():
         merge_part(data, part, table)
     return config_from_dict(data)
+
+
+def as_given(cfg: Config) -> dict:
+    """:func:`config_to_dict` of ``cfg`` with the belief's keys that equal the truth's left out: the tables of a
+    file that, loaded with ``--set``, means what a fresh file does (``vehicle.Iz`` reaches a belief that followed
+    the truth; ``controller.vehicle.Iz`` the belief alone)."""
+    out = config_to_dict(cfg)
+    for t in BELIEF_TABLES:
+        truth = out[t]
+        out["controller"][t] = {k: v for k, v in out["controller"][t].items() if truth.get(k) != v}
+    return out
 
 
 def config_to_dict(cfg: Config) -> dict:
@@ -518,36 +581,3 @@ def key_type(cfg: Config, dotted: str) -> type:
     """The Python type of the value behind a dotted key of ``cfg`` (``kind`` keys are str)."""
     obj, name = _owner(cfg, dotted)
     return get_type_hints(type(obj))[name]
-
-
-def explain(cfg: Config | None = None) -> str:
-    """The resolved config as valid TOML, every key with its unit and meaning as a comment."""
-    cfg = cfg if cfg is not None else Config()
-    value = toml_value
-
-    def table(header: str, doc: str, obj: Any, lead: dict[str, tuple[Any, str]] | None = None) -> list[str]:
-        lines = [f"[{header}]  # {doc}"]
-        for k, (v, comment) in (lead or {}).items():
-            lines.append(f"{k} = {value(v)}  # {comment}")
-        for f in fields(obj):
-            lines.append(f"{f.name} = {value(getattr(obj, f.name))}  # [{f.metadata['unit']}] {f.metadata['doc']}")
-        return lines + [""]
-
-    regs = _part_registries()
-    lines: list[str] = [f"# {UNITS_NOTE}", ""]
-    for section in SECTION_ORDER:
-        obj = getattr(cfg, section)
-        if isinstance(obj, (PartConfig, ControllerConfig)):
-            reg = regs[section]
-            kind = reg[obj.kind]
-            reads = f"; it also reads {', '.join(kind.sections)}" if kind.sections else ""
-            own = "".join(f"; {own} replaces {shared}" for shared, own in (kind.replaces or {}).items())
-            lead = {"kind": (obj.kind, f"one of {', '.join(reg.names())}: {kind.doc}{reads}{own}")}
-            lines += table(section, f"the {section}, chosen by kind ({reg.factory_doc})", obj.params, lead)
-            if isinstance(obj, ControllerConfig):
-                for t in BELIEF_TABLES:
-                    lines += table(f"controller.{t}", f"the controller's belief of [{t}]; a key not given takes [{t}]'s value",
-                                   getattr(obj, t))
-        else:
-            lines += table(section, type(obj).__doc__.splitlines()[0], obj)
-    return "\n".join(lines)
