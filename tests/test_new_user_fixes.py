@@ -385,3 +385,18 @@ def test_an_mf_coefficient_is_judged_under_either_reading_of_eq2s_mu(mu):
 def test_a_fiala_coefficient_does_not_depend_on_mu():
     cfg = load_config(None, ['vehicle.preset="rc-10"'])
     assert cfg.tire.stiffness_range(VehicleParams(mu=0.3)) == TireParams.CORNERING_COEFFICIENT
+
+
+def test_identify_writes_no_belief_that_run_refuses(tmp_path, capsys):
+    """The identified belief goes through the config's own checks before it is written (a file run --config
+    refuses is not a result): here the tyre's stiffness against load, checked by TireParams itself."""
+    from driftlab.cli.identify import _check_loads
+    from driftlab.errors import DriftlabInputError
+
+    cfg = Config()
+    good = {"controller": {"vehicle": {"mu": 0.7}, "tire": {"kind": "mf", "B_f": -30.0, "C_f": 1.3, "B_r": -30.0,
+                                                             "C_r": 1.3}}}
+    _check_loads(good, cfg.controller.vehicle, cfg.controller.tire)  # 39 /rad, within 40 / 0.7
+    bad = {"controller": {"vehicle": {"mu": 1.0}, "tire": {**good["controller"]["tire"], "B_r": -40.0}}}
+    with pytest.raises(DriftlabInputError, match="not written: controller.tire.B_r = -40 is not physical"):
+        _check_loads(bad, cfg.controller.vehicle, cfg.controller.tire)

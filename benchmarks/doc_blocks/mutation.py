@@ -178,3 +178,16 @@ def block_mutation_round4_heldout() -> str:
         out += ["", "| survivor | file | the bug it stands for |", "|---|---|---|"]
         out += [f"| `{m['id']}` | `{m.get('file', '')}` | {m.get('why', '')} |" for m in survivors]
     return "\n".join(out)
+
+
+def block_mutation_round6() -> str:
+    """Batch round6 (this session's changes), as measured on the test files named (mutation_round6.json)."""
+    d = _load("mutation_round6.json")
+    lines = ["| mutant | file | the bug it stands for | result | the first test that failed |", "|---|---|---|---|---|"]
+    for m in d["mutants"]:
+        test = re.sub(r"^FAILED ", "", m.get("detail") or "").split(" - ")[0] or "—"
+        lines.append(f"| `{m['id']}` | {m['file']} | {m['why']} | {m['status']} | `{test}` |")
+    files = ", ".join(f"`{f.removeprefix('tests/')}`" for f in d["test_files"])
+    return "\n".join(lines) + (f"\n\n**{d['caught']} of {d['judged']} caught**, measured {d['date_utc'][:10]} on {files} "
+                               "(`python benchmarks/mutation.py --batch round6 --tests ...`, "
+                               "`benchmarks/results/mutation_round6.json`).\n")

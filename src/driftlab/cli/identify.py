@@ -45,14 +45,31 @@ def cmd_identify(args) -> int:
                                                                             cfg.controller.tire)
     if disagreement:
         print(f"driftlab: warning: {disagreement}")
+    table = belief_table(fit)
+    _check_loads(table, cfg.controller.vehicle, cfg.controller.tire)
     with atomic_file(dest) as tmp:
-        tmp.write_text(tomli_w.dumps(belief_table(fit)), encoding="utf-8")
+        tmp.write_text(tomli_w.dumps(table), encoding="utf-8")
     print(f"belief -> {dest}: the controller's belief only; run it on the same car: {_run_hint(args, body, dest, on_log)}")
     if figure is not None:
         with atomic_file(figure) as tmp:
             draw_fit(log, cfg.controller.vehicle, fit, tmp)
         print(f"fit (force against slip per axle) -> {figure}")
     return 0
+
+
+def _check_loads(table: dict, body, tire) -> None:
+    """DriftlabInputError (one line; nothing written) where the identified belief is one that ``driftlab run
+    --config`` would refuse (a parameter's range, the tyre's stiffness against load): a file that cannot be used."""
+    import dataclasses
+
+    from driftlab.errors import ConfigError
+
+    belief = table["controller"]
+    try:
+        vehicle = dataclasses.replace(body, **belief["vehicle"])
+        dataclasses.replace(tire, **belief["tire"]).check_stiffness(vehicle, "controller.tire")
+    except ConfigError as exc:
+        raise DriftlabInputError(f"the identified belief would be refused by driftlab run, so it is not written: {exc}")
 
 
 def _run_hint(args, body, dest, on_log: bool) -> str:
