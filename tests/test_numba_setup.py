@@ -27,6 +27,8 @@ def test_numba_gets_its_blas_without_importing_scipy_linalg():
     out = _python("""
         import sys
         import numpy as np
+        from driftlab import startup
+        startup.console_start()  # what driftlab.cli.console does first
         import driftlab.kernels
         import numba
         assert "scipy.linalg" not in sys.modules and "scipy.linalg.cython_blas" in sys.modules
@@ -54,8 +56,8 @@ def test_nothing_is_loaded_where_scipy_linalg_is_there_already():
         import sys
         import scipy.linalg
         real = sys.modules["scipy.linalg.cython_blas"]
-        from driftlab import kernels
-        assert kernels._blas_without_scipy_linalg() is False
+        from driftlab import startup
+        assert startup.blas_without_scipy_linalg() is False
         assert sys.modules["scipy.linalg.cython_blas"] is real is scipy.linalg.cython_blas
         print("ok")
     """)
@@ -65,8 +67,10 @@ def test_nothing_is_loaded_where_scipy_linalg_is_there_already():
 def test_numba_set_up_without_cffi_and_cffi_importable_after():
     out = _python("""
         import sys
-        from driftlab.kernels import without_cffi
+        from driftlab import startup
+        from driftlab.startup import without_cffi
         from driftlab.models.tracking import wrap_angle
+        startup.CONSOLE = True  # as driftlab.cli.console sets it
         with without_cffi():
             assert abs(wrap_angle(7.0) - (7.0 - 2 * 3.141592653589793)) < 1e-12  # the first kernel call: numba's set-up
         from numba.core.typing import cffi_utils
@@ -81,10 +85,30 @@ def test_numba_set_up_without_cffi_and_cffi_importable_after():
 def test_without_cffi_changes_nothing_where_numba_has_cffi_already():
     out = _python("""
         import cffi
-        from driftlab.kernels import without_cffi
+        from driftlab import startup
+        from driftlab.startup import without_cffi
+        startup.CONSOLE = True
         from driftlab.models.tracking import wrap_angle
         with without_cffi():
             wrap_angle(1.0)
+        from numba.core.typing import cffi_utils
+        assert cffi_utils.SUPPORTED
+        print("ok")
+    """)
+    assert out.strip() == "ok"
+
+
+def test_a_program_importing_driftlab_keeps_scipy_linalg_and_cffi_as_they_are():
+    """Outside the console nothing is changed: scipy.linalg.cython_blas is the package's attribute, and numba
+    keeps its cffi support through a run's without_cffi block."""
+    out = _python("""
+        from driftlab import simulate  # imports the kernels
+        from driftlab.startup import without_cffi
+        from driftlab.models.tracking import wrap_angle
+        with without_cffi():
+            wrap_angle(1.0)
+        import scipy.linalg.cython_blas
+        assert "dgemm" in scipy.linalg.cython_blas.__pyx_capi__
         from numba.core.typing import cffi_utils
         assert cffi_utils.SUPPORTED
         print("ok")

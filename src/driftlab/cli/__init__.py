@@ -133,6 +133,9 @@ def console(argv: list[str] | None = None) -> int:
     that calls :func:`main`."""
     import gc
 
+    from driftlab.startup import console_start
+
+    console_start()  # numba's set-up without scipy.linalg and cffi: this process only (driftlab.startup)
     gc.set_threshold(GC_YOUNG, *gc.get_threshold()[1:])
     code = main(argv)
     gc.freeze()

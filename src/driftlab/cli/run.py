@@ -179,11 +179,11 @@ def cmd_run(args) -> int:
 
 
 def _run(args, workers) -> int:
-    from driftlab.kernels import without_cffi
     from driftlab.paths import build_path, unit_notes
     from driftlab.results import check_out_dir, save_run, warn
     from driftlab.road import build_road
     from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
+    from driftlab.startup import without_cffi
 
     if args.duration is not None and not 0 < args.duration < float("inf"):
         raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
