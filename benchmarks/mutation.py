@@ -158,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", default="", help="comma-separated mutant ids (default: all)")
     ap.add_argument("--batch", default="", help="comma-separated batches (A, B, round3-issue, round3; default: all)")
-    ap.add_argument("--tests", nargs="*", default=None, help="test files (default: every tests/test_*.py)")
+    ap.add_argument("--tests", nargs="*", default=None, help="test files (default: every tests/test_*.py but test_mutants_apply.py)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "mutation.json"))
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per test run")
     ap.add_argument("--all-failures", action="store_true", help="run every test on each mutant (no -x) and record all that fail")
@@ -186,7 +186,10 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         print(f"mutation.py: unknown mutant id(s): {', '.join(sorted(unknown))}", file=sys.stderr)
         return 2
-    files = a.tests or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob("test_*.py"))
+    # test_mutants_apply.py checks that each mutant's fragment is in the source: under a mutant it fails on that
+    # mutant's own fragment whatever the bug, so it never judges one (unless named in --tests)
+    files = a.tests or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob("test_*.py")
+                              if p.name != "test_mutants_apply.py")
     with tempfile.TemporaryDirectory(prefix="driftlab-mutation-") as tmp:
         tree = copy_tree(Path(tmp))
         keep, deselect, left_out = baseline(tree, files, a.timeout)

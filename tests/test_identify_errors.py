@@ -181,3 +181,67 @@ def test_an_eq1_log_gives_its_inertia():
                            duration=2 * cfg_segment("paper", "nominal"))
     fit = fit_tyre(log, cfg.controller.vehicle, fit_Iz=True, method="prediction")
     assert fit.values["Iz"] == pytest.approx(Iz, rel=1e-4) and fit.sd["Iz"] < 0.05 * Iz
+
+
+@pytest.mark.parametrize("L", [1, 2, 3, 5, 8])
+def test_the_bartlett_weights_keep_the_variance_of_an_alternating_residual_at_its_closed_form(L):
+    """The mean of a residual alternating +-1 (the most negative autocorrelation): the lag sums are
+    (n - l)(-1)^l, so eq. I.43's meat is n + 2 sum_l (1 - l / (L + 1)) (n - l)(-1)^l, never negative (the Bartlett
+    kernel's Fourier transform, Fejer's, is >= 0: Newey and West 1987); uniform weights would give n - 2 (n - 1) < 0
+    at L = 1."""
+    n = 400
+    r = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    J = np.ones((n, 1))
+    new = np.zeros(n, dtype=bool)
+    new[0] = True
+    meat = n + 2 * sum((1 - lag / (L + 1)) * (n - lag) * (-1) ** lag for lag in range(1, L + 1))
+    assert meat >= 0
+    cov, lags = hac_covariance(J, r, 1, new, lags=L)
+    assert lags == L
+    assert cov[0, 0] == pytest.approx(meat * n / (n - 1) / n ** 2, rel=1e-12, abs=1e-18)
+
+
+def test_the_newey_west_covariance_is_positive_semidefinite_on_any_scores():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        n, p = 60, 3
+        J = rng.normal(size=(n, p))
+        r = rng.normal(size=n) * np.where(np.arange(n) % 2 == 0, 1.0, -1.0)  # negatively correlated scores
+        new = np.zeros(n, dtype=bool)
+        new[0] = True
+        cov, _ = hac_covariance(J, r, 1, new, lags=int(rng.integers(1, 10)))
+        assert np.linalg.eigvalsh(0.5 * (cov + cov.T)).min() >= -1e-12 * np.abs(cov).max()
+
+
+def _straight_log(scale: float):
+    """A straight run of eq. 1 (beta = omega = 0, steering 0): v' = ((torque_f + torque_r) / r - drag) / m with
+    torques swinging between drive and brake, the torques then written ``scale`` times their N m values."""
+    from driftlab.config import VehicleParams
+
+    vehicle = VehicleParams()
+    n, dt, drag = 400, 0.05, 150.0
+    t = np.arange(n) * dt
+    torque = 600.0 * np.sin(0.7 * t) + 200.0 * np.sin(2.3 * t)  # N m per axle
+    v = np.empty(n + 1)
+    v[0] = 12.0
+    for k in range(n):
+        v[k + 1] = v[k] + dt * (2 * torque[k] / vehicle.r - drag) / vehicle.m
+    x = np.column_stack((np.zeros(n + 1), np.zeros(n + 1), v))
+    cmd = np.column_stack((np.zeros(n), np.zeros(n), scale * torque, scale * torque))
+    return x[:-1], x[1:], np.full(n, dt), cmd, vehicle
+
+
+@pytest.mark.parametrize("scale, unit", [(1e-3, "kN m"), (1e3, "N mm"), (1e-2, "hN m")])
+def test_torques_in_another_unit_are_refused_by_the_force_they_imply(scale, unit):
+    """On a straight of eq. 1 the torques' force explains m v' exactly (slope 1 after the drag's intercept): in
+    N m the check passes; written 1000x smaller (kN m) the slope is 1000, and so on, each refused by its unit."""
+    from driftlab.identify_checks import check_torque_units, torque_scale
+
+    x0, x1, dt, cmd, vehicle = _straight_log(1.0)
+    slope, corr, steps = torque_scale(x0, x1, dt, cmd, vehicle)
+    assert slope == pytest.approx(1.0, rel=1e-9) and corr > 0.999 and steps == 400
+    check_torque_units(x0, x1, dt, cmd, vehicle, ("torque_f", "torque_r"))
+    x0, x1, dt, cmd, vehicle = _straight_log(scale)
+    assert torque_scale(x0, x1, dt, cmd, vehicle)[0] == pytest.approx(1 / scale, rel=1e-9)
+    with pytest.raises(DriftlabInputError, match=f"likely in {unit}, not N m"):
+        check_torque_units(x0, x1, dt, cmd, vehicle, ("torque_f", "torque_r"))

@@ -14,11 +14,11 @@ from driftlab.paths import build_path
 from driftlab.paths.speed import G
 
 
-def _circle_plan(*sets: str) -> tuple[float, float]:
-    """(the auto plan's speed on a 20 m circle, the resolved path.speed_mu) of a config with ``sets``."""
+def _circle_plan(*sets: str) -> float:
+    """The auto plan's speed on a 20 m circle of a config with ``sets``, its path built as a run builds it."""
     cfg = load_config(None, list(sets), parts={"path": {"kind": "circle", "radius": 20.0, "speed": "auto",
                                                         "speed_max": 50.0}})
-    return build_path(cfg.path).v_ref(10.0), cfg.path.params.speed_mu
+    return build_path(cfg.path, cfg.controller.vehicle.mu).v_ref(10.0)
 
 
 # ---------------------------------------------------------------- item 2: the plan's mu is the belief's by default
@@ -27,17 +27,28 @@ def _circle_plan(*sets: str) -> tuple[float, float]:
                                       (('vehicle.preset="rwd-sedan"',), 0.55),
                                       (("vehicle.mu=0.6", "path.speed_mu=1.0"), 1.0)])
 def test_the_auto_plan_takes_the_controllers_belief_of_mu_unless_given(sets, mu):
-    v, speed_mu = _circle_plan(*sets)
-    assert speed_mu == mu
+    v = _circle_plan(*sets)
     assert v == pytest.approx(math.sqrt(mu * G * 20.0), rel=1e-9)  # (P1) on a circle: v^2 / R = mu g
 
 
-def test_the_resolved_plan_mu_is_written_out_and_reloads_equal(tmp_path):
+def test_the_plan_follows_a_belief_changed_after_loading(tmp_path):
+    """The config keeps speed_mu = 0 (one owner: the belief), so a belief changed later (a sweep's override of the
+    written config, an FMU parameter) reaches the plan; the written config reloads equal."""
+    from driftlab.config import config_from_dict, config_to_dict
+    from driftlab.errors import ConfigError
+    from driftlab.sweep.spec import apply_overrides
+
     cfg = load_config(None, ["vehicle.mu=0.6"], parts={"path": {"kind": "circle", "speed": "auto", "speed_max": 50.0}})
     f = tmp_path / "config.toml"
     f.write_text(config_to_toml(cfg))
     again = load_config(f)
-    assert again == cfg and again.path.params.speed_mu == 0.6
+    assert again == cfg and again.path.params.speed_mu == 0
+    varied = config_from_dict(apply_overrides(config_to_dict(cfg), {"controller.vehicle.mu": 0.9}))
+    radius = varied.path.params.radius
+    v = build_path(varied.path, varied.controller.vehicle.mu).v_ref(1.0)
+    assert v == pytest.approx(math.sqrt(0.9 * G * radius), rel=1e-9)
+    with pytest.raises(ConfigError, match="built without"):
+        build_path(varied.path)
 
 
 # ---------------------------------------------------------------- item 9: path.min_radius follows the car
@@ -178,7 +189,7 @@ def _notes(file: str, *sets: str) -> list[str]:
     from driftlab.paths import unit_notes
 
     cfg = load_config(None, list(sets), parts={"path": {"kind": "waypoints", "file": file}})
-    return unit_notes(build_path(cfg.path), cfg)
+    return unit_notes(build_path(cfg.path, cfg.controller.vehicle.mu), cfg)
 
 
 def test_a_v_column_past_the_roads_lateral_limit_is_warned_naming_the_row_and_value(tmp_path):

@@ -110,7 +110,6 @@ class Config:
     """Not in the paper: the road's mu along the path (default: vehicle.mu everywhere)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "path", resolve_speed_mu(self.path, self.controller.vehicle))  # frozen: set once here
         check_road(self.road, self.vehicle)
         self.tire.check_stiffness(self.vehicle)
         self.controller.tire.check_stiffness(self.controller.vehicle, "controller.tire")
@@ -327,19 +326,6 @@ def config_from_dict(data: dict) -> Config:
     built["controller"] = ControllerConfig(kind.name, _build_params("controller", kind.params, values, kind.name),
                                            **belief)
     return Config(**{s: built[s] for s in SECTION_ORDER})
-
-
-def resolve_speed_mu(path: PartConfig, belief: VehicleParams) -> PartConfig:
-    """``path`` with ``[path] speed_mu`` = 0 (its default, ``SPEED_MU_BELIEF``) replaced by the controller's belief of
-    the road, ``belief.mu``: the plan is the controller side's assumption (not in the paper). The one place this
-    default is resolved, when a :class:`Config` is built (a copy keeps the number); a speed_mu > 0 given in the file
-    or by --set is the plan's own and stays."""
-    from driftlab.paths.kinds import SPEED_MU_BELIEF
-
-    speed_mu = getattr(path.params, "speed_mu", None)
-    if speed_mu != SPEED_MU_BELIEF:
-        return path
-    return PartConfig(path.kind, dataclasses.replace(path.params, speed_mu=belief.mu))
 
 
 def resource_keys(data: dict) -> dict[str, str]:

@@ -188,7 +188,7 @@ def _run(args, workers) -> int:
     if args.duration is not None and not 0 < args.duration < float("inf"):
         raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     cfg = load_from_args(args)
-    path = build_path(cfg.path)
+    path = build_path(cfg.path, cfg.controller.vehicle.mu)
     for note in unit_notes(path, cfg):
         warn(note)
     build_road(cfg, path)  # [road] mu along this path: refused before anything is written where it does not fit

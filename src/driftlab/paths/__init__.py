@@ -41,12 +41,13 @@ PRESETS: dict[str, dict] = {
 and grip sections, and the hairpin track at the speed the road allows (not in the paper)."""
 
 
-def build_path(part) -> ReferencePath:
-    """The path of a config's ``[path]`` (a :class:`driftlab.config.PartConfig`)."""
+def build_path(part, belief_mu: float | None = None) -> ReferencePath:
+    """The path of a config's ``[path]`` (a :class:`driftlab.config.PartConfig`); ``belief_mu``: the controller's
+    belief of the road's mu (``cfg.controller.vehicle.mu``), which an auto speed plan of ``speed_mu = 0`` assumes."""
     path = PATHS[part.kind].build(part.params)
     if isinstance(part.params, kinds.PathParams):
         path = kinds.with_drift_sections(path, part.params)
-        path = kinds.with_speed_plan(path, part.params)
+        path = kinds.with_speed_plan(path, part.params, belief_mu)
     return path
 
 
@@ -82,7 +83,8 @@ def make_path(table: str | dict) -> ReferencePath:
     "radius": 20.0}``), its values checked as the config loader checks them."""
     from driftlab.config import load_config
 
-    return build_path(load_config(None, [], parts={"path": table_for(table) if isinstance(table, str) else dict(table)}).path)
+    cfg = load_config(None, [], parts={"path": table_for(table) if isinstance(table, str) else dict(table)})
+    return build_path(cfg.path, cfg.controller.vehicle.mu)
 
 
 __all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "SAMPLE_TRACK_SECTIONS", "HAIRPIN_TRACK", "build_path", "make_path", "table_for", "unit_notes", "path_table", "path_metrics", "sections",

@@ -21,8 +21,9 @@ from driftlab.paths.base import (CirclePath, ClothoidThenCirclePath, CurvaturePa
 
 DIRECTIONS = ("ccw", "cw")
 SPEED_MU_BELIEF = 0.0
-"""``[path] speed_mu``'s default: the plan takes the controller's belief of mu (``controller.vehicle.mu``), resolved in
-one place, :func:`driftlab.config.resolve_speed_mu` (not in the paper)."""
+"""``[path] speed_mu``'s default: the plan takes the controller's belief of mu (``controller.vehicle.mu``), read where
+the path is built (:func:`driftlab.paths.build_path`'s ``belief_mu``; the config keeps the 0, so a belief varied
+later, by a sweep or an FMU parameter, still reaches the plan; not in the paper)."""
 
 
 @dataclass(frozen=True)
@@ -42,8 +43,8 @@ class PathParams(Params):
                        "(docs/paths.md, eq. P1-P4; a run then starts in the plan's corner, eq. P5)",
                        choices=("given", "auto"))
     speed_mu: float = param(SPEED_MU_BELIEF, "-", "not in the paper: the road friction the auto speed plan assumes; 0 "
-                            "(default): the controller's belief of it, controller.vehicle.mu, resolved when the config is "
-                            "loaded (driftlab.config.resolve_speed_mu); > 0: the plan's own assumption", ge=0, le=2)
+                            "(default): the controller's belief of it, controller.vehicle.mu, read where the path is built "
+                            "(driftlab.paths.build_path); > 0: the plan's own assumption", ge=0, le=2)
     speed_share: float = param(1.0, "-", "not in the paper: share of speed_mu g the auto plan uses of the friction "
                                "circle (1: the limit itself)", gt=0, le=1)
     speed_max: float = param(0.0, "m/s", "not in the paper: the auto plan's cap where the path gives no speed "
@@ -80,23 +81,25 @@ def with_drift_sections(path: ReferencePath, p: PathParams) -> ReferencePath:
     return path
 
 
-def with_speed_plan(path: ReferencePath, p: PathParams) -> ReferencePath:
+def with_speed_plan(path: ReferencePath, p: PathParams, belief_mu: float | None = None) -> ReferencePath:
     """``path`` with the friction-limited speed profile of :mod:`driftlab.paths.speed` when ``[path] speed`` is
-    ``auto`` (capped by the profile the path was given, else by ``speed_max``), checked."""
+    ``auto`` (capped by the profile the path was given, else by ``speed_max``), checked; planned at ``speed_mu``,
+    or at ``belief_mu`` (the controller's belief of mu, -) where speed_mu is 0 (:data:`SPEED_MU_BELIEF`)."""
     if p.speed != "auto":
         return path
     from driftlab.paths.speed import plan
 
-    if p.speed_mu == SPEED_MU_BELIEF:  # a PathParams built apart from a config: nothing resolved its belief's mu
-        raise ConfigError("path.speed_mu = 0 (the controller's belief of mu) is resolved when a Config is built; "
-                          "give path.speed_mu > 0 to build this path apart from a config")
+    mu = belief_mu if p.speed_mu == SPEED_MU_BELIEF else p.speed_mu
+    if mu is None:  # a path built apart from a config: no belief to take the plan's mu from
+        raise ConfigError("path.speed_mu = 0 plans at the controller's belief of mu, which this path was built "
+                          "without: give path.speed_mu > 0, or build it with its config's belief")
     given = path.given_v_ref(0.0) is not None
     if not given and p.speed_max <= 0:
         raise ConfigError("path.speed = \"auto\" needs a cap: a waypoint file's v column or path.speed_max (m/s)")
     cap = path.given_v_ref if given else (lambda s: p.speed_max)
     # an endless path (the spiral's final circle) is planned as far as its default run can go at the cap
     length = path.length if math.isfinite(path.length) else (p.speed_max or cap(0.0)) * path.default_duration + 100.0
-    path.speed = plan(path, cap, p.speed_mu, p.speed_share, p.speed_a_drive, p.speed_a_brake, length, p.speed_region,
+    path.speed = plan(path, cap, mu, p.speed_share, p.speed_a_drive, p.speed_a_brake, length, p.speed_region,
                       p.speed_jerk, p.speed_lead)
     return path
 
