@@ -255,3 +255,17 @@ def test_identify_warns_where_the_two_methods_disagree_beyond_their_error_bars(l
     tiny = replace(b, values={"mu": 1.0, "C": 100.0 * (1 + 0.9 * METHOD_REL)}, sd={"mu": 0.01, "C": 0.0})
     assert disagreement(replace(a, sd={"mu": 0.01, "C": 0.0}), tiny) is None  # below what a belief is used for
     assert disagreement(replace(a, sd={"mu": 0.01, "C": math.inf}), b) is None  # a parameter the log does not carry
+
+
+def test_a_log_of_one_row_repeated_is_refused_in_one_line(tmp_path, capsys):
+    """Two identical rows leave one after the repeat is dropped: no step, said so (not a median of nothing)."""
+    import warnings
+
+    from driftlab.errors import DriftlabInputError
+    from driftlab.log_checks import checked
+
+    log = {"t": np.array([0.0, 0.0]), "v": np.array([5.0, 5.0]), "beta": np.zeros(2), "omega": np.zeros(2)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning on the way
+        with pytest.raises(DriftlabInputError, match="1 distinct row"):
+            checked(log, "x.csv", [])

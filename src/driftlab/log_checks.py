@@ -120,6 +120,8 @@ def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, n
         notes.append(f"dropped {int(same.sum())} row(s) repeating the previous row (first: row {rows[k]})")
         log, rows = {c: np.asarray(v)[~same] for c, v in log.items()}, rows[~same]
         t, dt = log["t"], np.diff(log["t"])
+        if len(rows) < 2:
+            raise DriftlabInputError(f"log {source} has {len(rows)} distinct row(s): nothing to fit")
     _check_step(float(np.median(dt)), source)
     gaps = np.flatnonzero(~within_segments(dt))
     if len(gaps):
