@@ -68,22 +68,17 @@ def _note_rwd_fws(cfg) -> None:
 
 
 def _note_speed_jerk(cfg, path) -> None:
-    """A note on stderr when the path's speed profile changes its acceleration faster than the MPC's force-rate bound
-    lets the car follow (docs/paths.md eq. P19): a plan under that jerk (P12-P14) is not checked, it holds it."""
+    """The note of :func:`driftlab.paths.speed.jerk_note` on stderr, for a controller bound by the MPC's force rate
+    (eq. 13) on a speed profile not already planned under that jerk (P12-P14)."""
     from driftlab.control import CONTROLLERS
-    from driftlab.paths.speed import step_jerk
+    from driftlab.paths.speed import jerk_note
 
     p = cfg.path.params
-    if (not CONTROLLERS[cfg.controller.kind].reads("mpc.dFX_max") or not math.isfinite(path.length)
-            or (p.speed == "auto" and p.speed_jerk > 0)):
+    if not CONTROLLERS[cfg.controller.kind].reads("mpc.dFX_max") or (p.speed == "auto" and p.speed_jerk > 0):
         return
-    bound = 2.0 * cfg.mpc.dFX_max / cfg.controller.vehicle.m
-    jerk, s = step_jerk(path, cfg.mpc.T, path.length)
-    if jerk > bound:
-        print(f"driftlab: note: the path's speed profile changes its acceleration at up to {jerk:.3g} m/s^3 (at s = "
-              f"{s:.0f} m), beyond the {bound:.3g} m/s^3 of the force-rate bound (2 mpc.dFX_max / m of the belief, eq. 13): the "
-              f"car cannot follow it there; path.speed = \"auto\" with path.speed_jerk = {bound:.4g} plans one it can "
-              "(docs/paths.md eq. P12, P19)", file=sys.stderr)
+    note = jerk_note(path, cfg.mpc.T, 2.0 * cfg.mpc.dFX_max / cfg.controller.vehicle.m, p.speed == "auto")
+    if note is not None:
+        print(f"driftlab: note: {note}", file=sys.stderr)
 
 
 def _deg_against(value: float, tol: float, signed: bool = False) -> str:

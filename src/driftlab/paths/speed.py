@@ -269,3 +269,19 @@ def step_jerk(path, T: float, length: float) -> tuple[float, float]:
     rate = np.abs(np.diff(a)) / T
     k = int(np.argmax(rate))
     return float(rate[k]), float(s_a[k + 1])
+
+
+def jerk_note(path, T: float, bound: float, auto: bool) -> str | None:
+    """(P19): one line where following ``path``'s speed profile at steps of ``T`` s asks a rate of change of the
+    acceleration beyond ``bound`` (m/s³, a controller's force-rate bound over its mass), naming the value, where and
+    the plan that holds it (``auto``: the path's speed is planned already, without a jerk bound); None where it does
+    not, or on an endless path. Not in the paper."""
+    if not math.isfinite(path.length):
+        return None
+    jerk, s = step_jerk(path, T, path.length)
+    if jerk <= bound:
+        return None
+    fix = (f"path.speed_jerk = {bound:.4g}" if auto else f"path.speed = \"auto\" with path.speed_jerk = {bound:.4g}")
+    return (f"the path's speed profile changes its acceleration at up to {jerk:.3g} m/s^3 (at s = {s:.0f} m), beyond "
+            f"the {bound:.3g} m/s^3 of the force-rate bound (2 mpc.dFX_max / m of the belief, eq. 13): the car cannot "
+            f"follow it there; {fix} plans one it can (docs/paths.md eq. P12, P19)")
