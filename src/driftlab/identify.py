@@ -31,7 +31,7 @@ import numpy as np
 
 from driftlab.covariance import hac_covariance, iid_covariance, standard_errors
 from driftlab.errors import DriftlabInputError
-from driftlab.identify_checks import check_inertia, check_torque_units
+from driftlab.identify_checks import check_inertia, check_torque_units, motion_forces
 from driftlab.friction import F_IZ, F_M, F_P1F, F_P1R, F_P2F, F_P2R, generalized_forces
 from driftlab.kernels import jit
 from driftlab.log_checks import checked, completed, read_csv, within_segments
@@ -333,16 +333,11 @@ def axle_lateral_forces(log: dict[str, np.ndarray], vehicle, fit: TyreFit) -> di
     from driftlab.tires.axle import axle_force
 
     _, (x0, x1, dt, cmd) = vehicle_samples(log, vehicle)
-    mid = 0.5 * (x0 + x1)
-    acc = np.column_stack((mid[:, 2] * ((x1[:, 0] - x0[:, 0]) / dt + mid[:, 1]), (x1[:, 1] - x0[:, 1]) / dt,
-                           (x1[:, 2] - x0[:, 2]) / dt))
     v = fit.values
     tire = TireParams(kind=fit.kind, **{c[0]: v[c[0]] for c in TYRE_CONSTANTS[fit.kind]})
-    m, Iz, a, b = vehicle.m, v.get("Iz", vehicle.Iz), vehicle.a, vehicle.b
-    cb, sb = np.cos(mid[:, 0]), np.sin(mid[:, 0])
-    y1, y2, y3 = m * acc[:, 0], Iz * acc[:, 1], m * acc[:, 2]
-    FY = y1 * cb + y3 * sb
-    FYf = (y2 + b * FY) / (a + b)
+    Iz, a, b = v.get("Iz", vehicle.Iz), vehicle.a, vehicle.b
+    mid, _, omega_dot, _, _, FY = motion_forces(x0, x1, dt, vehicle.m)
+    FYf = (Iz * omega_dot + b * FY) / (a + b)
     out = {"FY_f": FYf, "FY_r": FY - FYf}
     for rear, axle in enumerate(("f", "r")):
         theta = np.array([axle_velocity_angles(bb, om, vv, a, b)[rear] for bb, om, vv in mid])

@@ -25,6 +25,20 @@ UNIT_NAMES = {3: "kN m", 2: "hN m", 1: "daN m", -1: "dN m", -2: "N cm", -3: "N m
 likely in (N m expected)."""
 
 
+def motion_forces(x0: np.ndarray, x1: np.ndarray, dt: np.ndarray, m: float) -> tuple[np.ndarray, ...]:
+    """Eq. 1 inverted over each step (I.22), at the step's midpoint ``mid`` of the states (beta, omega, v):
+    y_1 = m v (beta' + omega) (N), omega' (rad/s²) and y_3 = m v' (N), with the body-frame longitudinal and
+    lateral sums F_X = y_3 cos beta - y_1 sin beta, F_Y = y_1 cos beta + y_3 sin beta. Returns (mid, y_1,
+    omega', y_3, F_X, F_Y)."""
+    mid = 0.5 * (x0 + x1)
+    beta, omega, v = mid[:, 0], mid[:, 1], mid[:, 2]
+    y1 = m * v * ((x1[:, 0] - x0[:, 0]) / dt + omega)
+    omega_dot = (x1[:, 1] - x0[:, 1]) / dt
+    y3 = m * (x1[:, 2] - x0[:, 2]) / dt
+    cb, sb = np.cos(beta), np.sin(beta)
+    return mid, y1, omega_dot, y3, y3 * cb - y1 * sb, y1 * cb + y3 * sb
+
+
 def torque_scale(x0: np.ndarray, x1: np.ndarray, dt: np.ndarray, cmd: np.ndarray, vehicle) -> tuple[float, float, int]:
     """(slope, correlation, steps) of eq. I.45 on the straight steps: the body-frame longitudinal force the motion
     implies, F_X = m (v' cos beta - v (beta' + omega) sin beta) (eq. 1 inverted, I.22), against the torques' force
@@ -33,12 +47,7 @@ def torque_scale(x0: np.ndarray, x1: np.ndarray, dt: np.ndarray, cmd: np.ndarray
     straight = (np.abs(cmd[:, 0]) <= STRAIGHT_STEER) & (np.abs(cmd[:, 1]) <= STRAIGHT_STEER)
     if straight.sum() < STRAIGHT_MIN:
         return math.nan, math.nan, int(straight.sum())
-    mid = 0.5 * (x0 + x1)[straight]
-    d = dt[straight]
-    beta, omega, v = mid[:, 0], mid[:, 1], mid[:, 2]
-    y1 = vehicle.m * v * ((x1[straight, 0] - x0[straight, 0]) / d + omega)
-    y3 = vehicle.m * (x1[straight, 2] - x0[straight, 2]) / d
-    FX = y3 * np.cos(beta) - y1 * np.sin(beta)
+    FX = motion_forces(x0[straight], x1[straight], dt[straight], vehicle.m)[4]
     Ft = (cmd[straight, 2] + cmd[straight, 3]) / vehicle.r
     if np.std(Ft) <= 0 or np.std(FX) <= 0:
         return math.nan, 0.0, int(straight.sum())
