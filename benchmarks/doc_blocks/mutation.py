@@ -185,9 +185,17 @@ def block_mutation_round6() -> str:
     d = _load("mutation_round6.json")
     lines = ["| mutant | file | the bug it stands for | result | the first test that failed |", "|---|---|---|---|---|"]
     for m in d["mutants"]:
-        test = re.sub(r"^FAILED ", "", m.get("detail") or "").split(" - ")[0] or "—"
+        test = (re.sub(r"^FAILED ", "", m.get("detail") or "").split(" - ")[0] or "—") if m["status"] == "caught" else "—"
         lines.append(f"| `{m['id']}` | {m['file']} | {m['why']} | {m['status']} | `{test}` |")
     files = ", ".join(f"`{f.removeprefix('tests/')}`" for f in d["test_files"])
-    return "\n".join(lines) + (f"\n\n**{d['caught']} of {d['judged']} caught**, measured {d['date_utc'][:10]} on {files} "
-                               "(`python benchmarks/mutation.py --batch round6 --tests ...`, "
-                               "`benchmarks/results/mutation_round6.json`).\n")
+    out = "\n".join(lines) + (f"\n\n**{d['caught']} of {d['judged']} caught**, measured {d['date_utc'][:10]} on {files} "
+                              "(`python benchmarks/mutation.py --batch round6 --tests ...`, "
+                              "`benchmarks/results/mutation_round6.json`).")
+    if (RESULTS / "mutation_round6_after.json").is_file():
+        after = _load("mutation_round6_after.json")
+        judged = "; ".join(f"`{m['id']}` {m['status']} by `{re.sub(r'^FAILED ', '', m.get('detail') or '').split(' - ')[0]}`"
+                           for m in after["mutants"])
+        out += (f"\n\nJudged again after tests were written for the survivors and after the merges moved lines "
+                f"(`benchmarks/results/mutation_round6_after.json`, each on the test files of its module): "
+                f"**{after['caught']} of {after['judged']} caught**: {judged}.")
+    return out + "\n"
