@@ -155,13 +155,16 @@ def stadium(tmp_path, scale=1.0, name="stadium.csv"):
 
 
 def test_a_small_tracks_straights_are_straights_and_its_sections_are_the_large_ones_scaled(tmp_path):
-    """The 1/25-scale stadium (4 m straights, R 1.2 m) has the sections of the same stadium at 25 times the size
-    (100 m straights, R 30 m: the paper's scale, thresholds unscaled): two straights of about 4 m and two left
-    curves, each boundary the large one's over 25."""
+    """The 1/25-scale stadium (4 m straights, R 1.2 m) cut for a 1/25-scale car has the sections of the same
+    stadium at 25 times the size (100 m straights, R 30 m) cut for the paper's car: two straights of about 4 m
+    and two left curves, each boundary the large one's over 25; the paper car's thresholds on the small one make
+    its straights curves."""
     from driftlab.paths import make_path
     from driftlab.paths.metrics import sections
 
-    small = sections(make_path({"kind": "waypoints", "file": stadium(tmp_path), "min_radius": 0.5}))
+    small_path = make_path({"kind": "waypoints", "file": stadium(tmp_path), "min_radius": 0.5})
+    small = sections(small_path, scale=1 / 25)
+    assert len(sections(small_path)) != len(small)
     large = sections(make_path({"kind": "waypoints", "file": stadium(tmp_path, 25.0, "large.csv")}))
     kinds = [(s["kind"], s["turn"]) for s in small]
     assert kinds == [(s["kind"], s["turn"]) for s in large]

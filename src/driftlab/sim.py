@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from driftlab.config import Config, LimitsParams, MeasurementParams, ScenarioParams
+from driftlab.config import Config, LimitsParams, MeasurementParams, ScenarioParams, VehicleParams
 from driftlab.control import Controller, build_controller
 from driftlab.errors import DriftlabInputError
 from driftlab.drift_metrics import drift_metrics
@@ -130,11 +130,15 @@ class ClosedLoop:
     limits : when the run stops because the vehicle is lost.
     v0 : initial speed, m/s (the path's v_ref(0) where it has a speed profile); the vehicle starts at the
         path's start point, on its heading (:func:`start_state`).
+    length_scale : the car's size against the paper car's, L / L_paper: the path's section thresholds are
+        lengths of the car (:func:`driftlab.paths.metrics.sections`; not in the paper).
     """
 
     def __init__(self, plant: Plant, controller: Controller, path: ReferencePath, sensor=None, delay_steps: int = 0,
-                 limits: LimitsParams = LimitsParams(), v0: float = ScenarioParams.v_ref, estimator=None):
+                 limits: LimitsParams = LimitsParams(), v0: float = ScenarioParams.v_ref, estimator=None,
+                 length_scale: float = 1.0):
         self.plant, self.controller, self.path = plant, controller, path
+        self.length_scale = float(length_scale)
         self.sensor = sensor if sensor is not None else GaussianSensor()
         self.estimator = estimator if estimator is not None else PassThrough()
         self._estimator_reads_command = getattr(self.estimator, "uses_command", False)  # optional (kind friction)
@@ -239,7 +243,7 @@ class ClosedLoop:
             status = "qp_failed"
         metrics = compute_metrics(columns, self.T) if k_end > 0 else {}
         if k_end > 0:
-            by_part = path_metrics(columns, self.path)  # not in the paper: per lap and per section
+            by_part = path_metrics(columns, self.path, scale=self.length_scale)  # not in the paper: per section
             metrics.update(by_part["summary"])
             metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
             metrics.update(drift_metrics(columns, self.T, self.path, metrics))  # not in the paper (issue 21)
@@ -308,7 +312,7 @@ def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     controller = build_controller(cfg, path)
     return ClosedLoop(plant, controller, path, GaussianSensor(cfg.measurement),
                       cfg.measurement.actuator_delay_steps, cfg.limits, v0=cfg.scenario.v_ref,
-                      estimator=build_estimator(cfg))
+                      estimator=build_estimator(cfg), length_scale=cfg.vehicle.L / VehicleParams().L)
 
 
 def simulate(cfg: Config, duration: float | None = None, progress: bool | None = None,

@@ -5,10 +5,11 @@ one way (left or right); a curve is split where its curvature changes sign (the 
 a chicane), and a straight shorter than ``min_straight`` is shared by its neighbours, split at its middle
 (at either end of the path it goes whole to its one neighbour).
 
-Not in the paper: both thresholds are for a path of the paper's scale (tightest radius SCALE_RADIUS or more);
-a smaller path (a 1/10-scale track) has them scaled with its tightest radius r_min = 1 / max|kappa|, by
-f = r_min / SCALE_RADIUS: straight below STRAIGHT_KAPPA / f, shortest straight MIN_STRAIGHT f
-(:func:`scaled_thresholds`), so a path drawn at any scale has the same sections (docs/paths.md).
+Not in the paper: both thresholds are for the paper's car; a run of another car has them scaled as every other
+length of it is (dynamic similarity, :func:`driftlab.vehicles.froude_scaled`), by its ``scale`` l = L / L_paper
+of the wheelbases: straight below STRAIGHT_KAPPA / l, shortest straight MIN_STRAIGHT l (:func:`scaled_thresholds`),
+so a track drawn for a 1/10-scale car is cut as the full-size track is, and a full-size path with a tight hairpin
+keeps the paper car's thresholds (docs/paths.md).
 """
 
 from __future__ import annotations
@@ -21,32 +22,27 @@ STRAIGHT_KAPPA = 1.0 / 200.0
 """Curvature below which the path counts as straight, 1/m (radius above 200 m)."""
 MIN_STRAIGHT = 5.0
 """Shorter straights (m) are not sections of their own (a curvature reversal passes through zero)."""
-SCALE_RADIUS = 30.0
-"""The tightest radius (m) the two thresholds above are given for: the paper's circle (1/200 1/m is 0.15 of its
-curvature, 5 m a sixth of its radius); a path with a tighter one has them scaled (module doc)."""
 DS = 0.1
 """Spacing (m) the curvature is sampled at, at the paper's scale (scaled like MIN_STRAIGHT)."""
 
 
-def scaled_thresholds(path, s_end: float) -> tuple[float, float, float]:
-    """(straight_kappa 1/m, min_straight m, sample spacing m) of ``path`` over [0, ``s_end``]: the module's
-    constants, scaled by f = min(1, r_min / SCALE_RADIUS) with r_min = 1 / max|kappa| (module doc)."""
-    s = np.linspace(0.0, s_end, min(max(int(math.ceil(s_end / (0.1 * DS))), 1), 100_000) + 1)  # 1 cm, or 1e5
-    k_max = float(np.max(np.abs(path.kappa_ahead(0.0, s))))
-    f = min(1.0, 1.0 / (k_max * SCALE_RADIUS)) if k_max > 0 else 1.0
-    return STRAIGHT_KAPPA / f, MIN_STRAIGHT * f, DS * f
+def scaled_thresholds(scale: float = 1.0) -> tuple[float, float, float]:
+    """(straight_kappa 1/m, min_straight m, sample spacing m) for a car of ``scale`` = L / L_paper (its wheelbase
+    over the paper car's): the module's constants as lengths of that car (module doc)."""
+    return STRAIGHT_KAPPA / scale, MIN_STRAIGHT * scale, DS * scale
 
 
 def sections(path, s_end: float | None = None, straight_kappa: float | None = None, min_straight: float | None = None,
-             ds: float | None = None) -> list[dict]:
+             ds: float | None = None, scale: float = 1.0) -> list[dict]:
     """The sections of ``path`` over ``[0, s_end]`` (default: one lap of a closed path, the whole of a finite
     one), in driving order: dicts with ``kind`` ("straight" | "curve"), ``turn`` ("left" | "right" | None),
-    ``s_start`` and ``s_end`` (m), ``max_abs_kappa`` (1/m). Thresholds not given: :func:`scaled_thresholds`."""
+    ``s_start`` and ``s_end`` (m), ``max_abs_kappa`` (1/m). Thresholds not given: :func:`scaled_thresholds` of the
+    car's ``scale`` (L / L_paper)."""
     if s_end is None:
         s_end = path.length
     if not math.isfinite(s_end):
         raise ValueError("sections of an unending path need s_end")
-    scaled = scaled_thresholds(path, s_end)
+    scaled = scaled_thresholds(scale)
     straight_kappa, min_straight, ds = (scaled[i] if v is None else v for i, v in enumerate((straight_kappa,
                                                                                                min_straight, ds)))
     s = np.linspace(0.0, s_end, max(int(math.ceil(s_end / ds)), 1) + 1)
@@ -95,14 +91,15 @@ def arc_length_of_run(columns: dict, path) -> np.ndarray:
     return out
 
 
-def path_metrics(columns: dict, path, straight_kappa: float | None = None, min_straight: float | None = None) -> dict:
+def path_metrics(columns: dict, path, straight_kappa: float | None = None, min_straight: float | None = None,
+                 scale: float = 1.0) -> dict:
     """Lateral error of a run by lap and by section of ``path``.
 
     ``columns``: the run's arrays ``t`` (s) and ``e_d_true`` (m), and either ``s_true`` (m, the arc length of
     the true position's projection, as :class:`driftlab.sim.ClosedLoop` tracks it) or ``x``, ``y`` (m), from
     which it is recomputed by :func:`arc_length_of_run`. Rows whose e_d_true is not finite are ignored.
     Call it as ``metrics.update(path_metrics(result.columns, result.path)["summary"])`` and keep ``laps`` and
-    ``sections`` as lists in metrics.json if wanted.
+    ``sections`` as lists in metrics.json if wanted. ``scale``: the car's L / L_paper (:func:`sections`).
 
     Returns ``{"summary": {...}, "laps": [...], "sections": [...]}``:
 
@@ -132,7 +129,8 @@ def path_metrics(columns: dict, path, straight_kappa: float | None = None, min_s
     lap_of = np.floor(s / lap_len).astype(int) if path.closed else np.zeros(len(s), dtype=int)
     s_in_lap = s - lap_of * lap_len if path.closed else s
     s_reach = path.length if path.closed else (float(np.max(s)) if len(s) else 0.0)
-    secs = sections(path, s_reach if math.isfinite(s_reach) else float(np.max(s)), straight_kappa, min_straight)
+    secs = sections(path, s_reach if math.isfinite(s_reach) else float(np.max(s)), straight_kappa, min_straight,
+                    scale=scale)
     bounds = np.array([sec["s_end"] for sec in secs])
     sec_of = np.minimum(np.searchsorted(bounds, s_in_lap, side="left"), len(secs) - 1) if secs else np.zeros(0, int)
 
