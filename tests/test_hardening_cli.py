@@ -157,7 +157,7 @@ def test_every_run_figure_is_titled_and_shows_the_references(tmp_path, monkeypat
     assert set(saved) == set(plots.figures_for(r.columns))  # friction.png only where a friction estimate ran
     assert all(t == title for t, _, _ in saved.values())
     states = saved["states.png"][1]
-    assert "omega_r (controller)" in states[1] and "v_ref" in states[2]
+    assert "omega_r (controller)" in states[1] and "v_ref (controller)" in states[2]  # the v_ref column tracked
     assert all("drift onset 1.0 s" in labels for labels in states)
     errors = saved["errors.png"]
     assert errors[2] == 4 and "e_d (controller)" in errors[1][0]
