@@ -160,13 +160,9 @@ class FrictionEstimator:
         while self._shown and self._shown[-1][1] <= shown:  # a newer, larger bound decays no faster
             self._shown.pop()
         self._shown.append((t, shown))
-        best = 0.0
-        for t_k, m_k in list(self._shown):
-            held = m_k - k * rate * math.sqrt(t - t_k)
-            if held <= 0.0:
-                self._shown.remove((t_k, m_k))
-            best = max(best, held)
-        return best
+        held = [(m_k - k * rate * math.sqrt(t - t_k), (t_k, m_k)) for t_k, m_k in self._shown]
+        self._shown = deque(bound for h, bound in held if h > 0.0)
+        return max([0.0, *(h for h, _ in held)])
 
     def measurement_variances(self, v: float, model: bool = True) -> np.ndarray:
         """Variances of y (N^2, N^2 m^2, N^2) at speed ``v``: the sensor's noise through the differences over T,

@@ -98,8 +98,8 @@ def _hold_quantity(m: dict) -> tuple[str, str, str] | None:
     key = m.get("beta_ref_hold_measure") or hold_measure(m.get("steady_state_exists", True))[0]  # older metrics
     if m.get(key) is None:
         return None
-    name, definition = hold_measure(key == "steady_beta_error_deg")[1:]
     signed = key == "steady_beta_error_deg"  # a mean error has a sign; a mean |error| has none
+    name, definition = hold_measure(signed)[1:]
     return name, _deg_against(m[key], m.get("beta_ref_hold_tolerance_deg", BETA_HELD_DEG), signed), definition
 
 

@@ -58,6 +58,7 @@ class ReferencePoint:
     omega_r: float
     """Yaw-rate reference of eq. 9, rad/s."""
 
+
 @jit
 def offsets_ahead(v_r: float, T: float, n: int) -> np.ndarray:
     """v_r j T (m), j = 0..n-1: the arc length covered at the reference speed by each step ahead."""

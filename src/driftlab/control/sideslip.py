@@ -44,6 +44,7 @@ from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, Refere
 from driftlab.kernels import jit, jit_inline
 from driftlab.models.tracking import E_BETA, E_D, E_OMEGA, E_PHI, E_V, wrap_angle, yaw_rate_reference
 from driftlab.paths import ReferencePath
+from driftlab.paths.speed import OCTAGON_FACE
 from driftlab.registry import Column
 from driftlab.signals import FrictionEstimate, Measurement
 
@@ -243,7 +244,8 @@ class SideslipController(HierarchicalController):
             path, reference = self.reference.path, self.reference
             # an endless path is planned as far as its default run can go (as [path] speed = "auto" does)
             length = path.length if math.isfinite(path.length) else reference.v_ref * path.default_duration + 100.0
-            self._plans[mu] = plan(path, reference.speed, mu, OCTAGON_SHARE, 0.0, 0.0, length)
+            # eq. I.9: the share of mu g is the octagon's inscribed circle (eq. 12), the plan's OCTAGON_FACE
+            self._plans[mu] = plan(path, reference.speed, mu, OCTAGON_FACE, 0.0, 0.0, length)
         return self._plans[mu]
 
     def _mu_on_grid(self, mu: float) -> float:
@@ -371,10 +373,6 @@ def tail_feedforward_into(out: np.ndarray, beta: float, v: float, course_rate: n
     for j in range(Nc, Np):
         want = m * v * (course_rate[j] - course_rate[Nc - 1]) * dirs
         out[j] = np.minimum(np.maximum(want, out[j - 1] - du_max), out[j - 1] + du_max)
-
-
-OCTAGON_SHARE = math.cos(math.pi / 8)
-"""Not in the paper: the share of mu g the speed plan uses (eq. I.9): the friction octagon's inscribed circle (eq. 12)."""
 
 
 REF_PARAMS = ("kappa_straight", "rate_step", "accel_step", "T", "entry_turn_in", "tail_feedforward", "m",
