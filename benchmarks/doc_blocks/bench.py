@@ -34,6 +34,10 @@ def block_speed() -> str:
     return "\n".join(out)
 
 
+QUIET_SLOWDOWN = 1.25
+"""A machine whose DAQP yardstick is within this factor of the quiet machine's counts as quiet."""
+
+
 def block_run_figures() -> str:
     """Issue 21 row 11: a whole run with its figures, this source beside the baseline, with the machine's load
     (benchmarks/bench_run.py --figures, benchmarks/results/run_figures.json)."""
@@ -53,15 +57,20 @@ def block_run_figures() -> str:
         loads = [s["load_1min_before"] for s in r["samples"]]
         out.append(f"| {names[key]} | {r['wall_s_median']:.2f} s ({r['wall_s_min']:.2f} s) | {r['cpu_s_median']:.2f} s "
                    f"| {r['figures']} | {min(loads):.1f}-{max(loads):.1f} |")
-    quiet = min(s["load_1min_before"] for r in runs.values() for s in r["samples"]) < 1.0
+    # quiet: every sample under load 1 and the yardstick within 25 % of the quiet machine's (a busy host shows in
+    # the yardstick, not in this guest's load average)
+    y = d.get("yardstick")
+    slow = y["daqp_us_median"] / y["quiet_machine"]["daqp_us"] if y else 1.0
+    load_max = max(s["load_1min_before"] for r in runs.values() for s in r["samples"])
+    quiet = load_max < 1.0 and slow <= QUIET_SLOWDOWN
     verdict = ("meets" if runs["new"]["wall_s_median"] <= d["target_s"] else "misses") if quiet else \
-        "cannot be judged from these walls (the machine was loaded; compare the CPU seconds)"
+        (f"cannot be judged from these walls (load up to {load_max:.1f}, yardstick {slow:.1f}x the quiet machine's; "
+         "compare the CPU seconds)")
     out += ["", f"The target {verdict}."]
     if "new_no_figures" in runs:
         extra = runs["new"]["cpu_s_median"] - runs["new_no_figures"]["cpu_s_median"]
         out[-1] += (f" The figures add {extra:.2f} s of CPU to the run (matplotlib's import once, the drawing, the "
                     "hand-over), shared by two processes.")
-    y = d.get("yardstick")
     if y:
         q = y["quiet_machine"]
         ratio = y["daqp_us_median"] / q["daqp_us"]
