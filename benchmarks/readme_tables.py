@@ -47,6 +47,7 @@ from doc_blocks.paper import (  # noqa: E402
 from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
 )
+from doc_blocks.terminal import block_terminal_cost  # noqa: E402
 from doc_blocks.sideslip import (  # noqa: E402
     block_excite_recovery, block_friction, block_identify_calibration, block_racing_proxy, block_sideslip_acceptance,
     block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
@@ -55,7 +56,8 @@ from doc_blocks.sideslip import (  # noqa: E402
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
          ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
          ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md",
-         ROOT / "docs" / "vehicles.md", ROOT / "docs" / "identification.md", ROOT / "docs" / "gym.md")
+         ROOT / "docs" / "vehicles.md", ROOT / "docs" / "identification.md", ROOT / "docs" / "gym.md",
+         ROOT / "docs" / "derivations.md")
 
 
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
@@ -113,6 +115,7 @@ BLOCKS = {
     "rwd-sideslip": block_rwd_sideslip,
     "friction": block_friction,
     "windup": block_windup,
+    "terminal-cost": block_terminal_cost,
     "excite-recovery": block_excite_recovery,
     "excite-cars": block_excite_cars,
     "excite-draws": block_excite_draws,

@@ -33,8 +33,11 @@ def rollout(A_seq, Bd, c_seq, x, u_prev, d, gamma_pow, dU, Nc):
     return np.array(out)
 
 
-@pytest.mark.parametrize("nx, varying", [(4, False), (4, True), (5, True)])
-def test_condensing_equals_the_explicit_theta_of_stepped_rollouts(nx, varying):
+@pytest.mark.parametrize("nx, varying, kt", [(4, False, 0), (4, True, 0), (5, True, 0), (4, False, 30), (5, True, 8),
+                                             (5, True, 13)])
+def test_condensing_equals_the_explicit_theta_of_stepped_rollouts(nx, varying, kt):
+    """The recursion against Theta column by column; with a terminal weight z_kt' P_t z_kt on z_kt = (x_kt, B_d u_kt-1)
+    at step kt (mpc.terminal_cost, docs/derivations.md eq. 17.5) added to the explicit cost the same way."""
     rng = np.random.default_rng(nx + 10 * varying)
     Np, Nc = 30, 8
     A0 = np.eye(nx) + 0.05 * rng.standard_normal((nx, nx))
@@ -52,11 +55,23 @@ def test_condensing_equals_the_explicit_theta_of_stepped_rollouts(nx, varying):
                              for e in np.eye(NU * Nc)])
     H_ref = 2 * (Theta.T * qbar) @ Theta + 2 * np.diag(rbar)
     f_ref = 2 * (Theta.T * qbar) @ y0.ravel()
+    terminal = np.zeros((3, nx, nx))
+    if kt:
+        M = rng.standard_normal((2 * nx, 2 * nx))
+        Pt = M @ M.T
+        terminal[:] = Pt[:nx, :nx], Pt[:nx, nx:], Pt[nx:, nx:]
+        # z_kt = z0 + G dU: x_kt from the rollouts, v_kt = B_d (u_prev + the increments up to step kt - 1)
+        G = np.vstack((Theta.reshape(Np, nx, -1)[kt - 1],
+                       np.hstack([Bd if j < min(kt, Nc) else 0 * Bd for j in range(Nc)])))
+        z0 = np.concatenate((y0[kt - 1], Bd @ u_prev))
+        H_ref = H_ref + 2 * G.T @ Pt @ G
+        f_ref = f_ref + 2 * G.T @ Pt @ z0
     free = free_response(A_seq, Bd, c_seq, x, u_prev, d, gp, True)
     np.testing.assert_allclose(free, y0, rtol=1e-12, atol=1e-12)
-    H = hessian(horizon_weights(A_seq, qbar, Nc), Bd, rbar)
+    H = hessian(horizon_weights(A_seq, qbar, Nc, terminal, kt), Bd, rbar)
     np.testing.assert_allclose(H, H_ref, rtol=1e-9, atol=1e-12 * np.abs(H_ref).max())
-    np.testing.assert_allclose(gradient(A_seq, Bd, free, qbar, Nc), f_ref, rtol=1e-9, atol=1e-12 * np.abs(f_ref).max())
+    np.testing.assert_allclose(gradient(A_seq, Bd, free, qbar, Nc, terminal, kt, Bd @ u_prev), f_ref, rtol=1e-9,
+                               atol=1e-12 * np.abs(f_ref).max())
     dU = rng.standard_normal(NU * Nc)
     np.testing.assert_allclose(predict(A_seq, Bd, free, dU, Nc), y0 + (Theta @ dU).reshape(Np, nx), rtol=1e-12, atol=1e-12)
     assert np.array_equal(H, H.T)

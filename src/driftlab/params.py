@@ -200,6 +200,10 @@ class MPCParams(Params):
     discretization: str = param("euler", "-", "sampling of eq. 7-8: euler (A_d = I + T A) | zoh (exact, held input)", choices=("euler", "zoh"))
     anti_windup: bool = param(False, "-", "not in the paper: on a saturated steering axle, feed the MPC the force the tire model says it delivers instead of the command")
     kappa_sq_sign: str = param("paper", "-", "sign of the kappa_r^2 v_r entry of A (eq. 7): paper (+) | jacobian (-)", choices=("paper", "jacobian"))
+    terminal_cost: str = param("none", "-", "not in the paper: a terminal weight from the DARE of the model at the "
+                               "current linearization (docs/derivations.md section 17): none (the paper) | dare (at step "
+                               "Np, the input held from Nc) | dare-nc (at step Nc, in place of the outputs past it)",
+                               choices=("none", "dare", "dare-nc"))
 
 
 @dataclass(frozen=True)

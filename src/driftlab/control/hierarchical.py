@@ -190,7 +190,9 @@ class HierarchicalController:
                 "qp_iterations_median": float(np.median(its)) if its else None,
                 "nr_nonconverged": int(self.nr_failures), "failed_steps": int(self.mpc.failures),
                 "compensation": self.mp.compensation,
-                **{f"qp_route_{k}": int(v) for k, v in self.mpc.qp_routes.items()}}
+                **{f"qp_route_{k}": int(v) for k, v in self.mpc.qp_routes.items()},
+                **({"terminal_failures": int(self.mpc.terminal_failures),
+                    "terminal_seconds": float(self.mpc.terminal_seconds)} if self.mp.terminal_cost != "none" else {})}
 
     def horizon_prediction(self) -> tuple[tuple[str, ...], np.ndarray] | None:
         pred = self.mpc.last_prediction

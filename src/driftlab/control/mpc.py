@@ -50,8 +50,10 @@ from driftlab.kernels.condense import one_step, predict
 from driftlab.kernels.qp import (F_A_IEQ, F_A_SEQ, F_BD, F_BLOWER, F_BUPPER, F_C_SEQ, F_DU_MAX, F_F, F_FREE, F_GAMMA_POW,
                                  F_GAMMA_ZOH, F_H, F_KEY, F_OCT_N, F_OCT_RADIUS, F_PARAMS, F_QBAR, F_RBAR, F_ROW_END, F_U,
                                  F_X_NEXT, F_Z, K_VALID, L_OFFSETS, N_PARAMS, NU_AXLES, NX_PAPER, P_A, P_AFFINE, P_B, P_IZ,
-                                 P_KAPPA_SIGN, P_MASS, P_T, P_ZOH, step_kernel, workspace_layout, workspace_shapes)
-from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, kappa_sq_sign_of, state_matrix
+                                 F_TERMINAL, P_KAPPA_SIGN, P_MASS, P_T, P_TERMINAL_STEP, P_ZOH, step_kernel, workspace_layout,
+                                 workspace_shapes)
+from driftlab.control.terminal import terminal_step, terminal_weight
+from driftlab.models.tracking import E_PHI, U_FXF, U_FXR, U_FYF, U_FYR, input_matrix, kappa_sq_sign_of, state_matrix
 
 NX = NX_PAPER
 """Error states of the paper's model (the sideslip controller has NX + 1)."""
@@ -181,6 +183,10 @@ class LTVMPC:
                  for k, sh in enumerate(workspace_shapes(Np, Nc, nx, NU, m))]
         self._view = views
         views[F_QBAR][:] = np.tile(q, Np)
+        self.q = q
+        kt = terminal_step(mpc.terminal_cost, Np, Nc)
+        if mpc.terminal_cost == "dare-nc":  # the outputs past Nc are the terminal weight's (eq. 17.6)
+            views[F_QBAR][Nc * nx:] = 0.0
         views[F_RBAR][:] = np.tile(np.asarray(mpc.R, dtype=float), Nc)
         views[F_GAMMA_POW][:] = self.gamma ** np.arange(1, Np + 1)
         views[F_DU_MAX][:] = np.tile([mpc.dFX_max * T, mpc.dFX_max * T, mpc.dFY_max * T, mpc.dFY_max * T], Nc)
@@ -191,6 +197,7 @@ class LTVMPC:
         par[P_T], par[P_MASS], par[P_IZ], par[P_A], par[P_B] = T, vehicle.m, vehicle.Iz, vehicle.a, vehicle.b
         par[P_KAPPA_SIGN] = kappa_sq_sign_of(mpc.kappa_sq_sign)
         par[P_AFFINE], par[P_ZOH] = float(mpc.affine_term), float(self._zoh)
+        par[P_TERMINAL_STEP] = kt
         views[F_PARAMS][:] = par
         self.qbar, self.rbar, self.du_max = views[F_QBAR], views[F_RBAR], views[F_DU_MAX]
         self._compensate = mpc.compensation != "none"
@@ -210,6 +217,10 @@ class LTVMPC:
         self._soft_solver: daqp.Model | None = None
         self.failures = 0
         """QP solves that failed; the last forces were held."""
+        self.terminal_failures = 0
+        """Steps whose DARE had no stabilizing solution: the last terminal weight was kept (mpc.terminal_cost)."""
+        self.terminal_seconds = 0.0
+        """Wall time of the DARE over the run (mpc.terminal_cost), s."""
         self.soft_solves = 0
         """Steps on which the hard QP was infeasible and the softened one was used."""
         self.qp_routes = {"unconstrained": 0, "daqp": 0, "soft": 0}
@@ -282,6 +293,8 @@ class LTVMPC:
         horizon : the references ahead (preview, not in the paper); None freezes them (the paper).
         """
         kappa, omega_seq, beta_seq, u_tail, v_seq = self._horizon_inputs(horizon, kappa_r, v_r)
+        if self.p.terminal_cost != "none":
+            self._terminal(beta, v, kappa[-2] if len(kappa) else kappa_r, v_seq[-2] if len(v_seq) else v_r)
         use_d = d is not None and self._compensate
         # float arrays as they come (the controller's own), anything else converted
         if type(x) is not np.ndarray or x.dtype is not _FLOAT:
@@ -303,6 +316,22 @@ class LTVMPC:
             self._last_dU = dU
             return MPCSolution(dU[:NU], out[n:n + NU], 1, True, 0, out[n + NU:])  # du, u, status, ok, iterations, x_next
         return self._solve_qp(x, u_prev)
+
+    def _terminal(self, beta: float, v: float, kappa_last: float, v_r_last: float) -> None:
+        """The terminal weight of eq. 17.4-17.5 into the workspace: the DARE of the model of the horizon's last step
+        (A_d at its curvature and planned speed; B_d at the measured beta, v, as every step of eq. 8)."""
+        t0 = time.perf_counter()
+        p, veh, nx = self.p, self.veh, self.nx
+        B = input_matrix(beta, v, veh.m, veh.Iz, veh.a, veh.b, nx)
+        if self._zoh:
+            Ad, Bd = self._view[F_A_SEQ][-1], self._view[F_GAMMA_ZOH] @ B
+        else:
+            Ad, Bd = np.eye(nx) + p.T * state_matrix(v_r_last, kappa_last, p.kappa_sq_sign, nx), p.T * B
+        try:
+            self._view[F_TERMINAL][:] = terminal_weight(Ad, Bd, self.q, p.R)
+        except (np.linalg.LinAlgError, ValueError):
+            self.terminal_failures += 1  # the last weight kept (zeros before the first)
+        self.terminal_seconds += time.perf_counter() - t0
 
     def _horizon_inputs(self, horizon: HorizonReference | None, kappa_r: float, v_r: float) -> tuple:
         """(kappa, omega_r, beta_ref, u_tail, v_r) over the horizon for the kernel: frozen (the paper; the ZOH model

@@ -14,7 +14,9 @@ outputs from step k on, seen from z_k (a backward Lyapunov recursion)::
     H[l, m] = 2 Bbar' (Abar_{m} ... Abar_{l+1})' P_{m+1} Bbar  (l <= m),   H += 2 diag(R)
     f[l]    = 2 Bbar' lambda_{l+1},   lambda_k = Qbar_k y_k + Abar_k' lambda_{k+1}
 
-where y_k is the free response (eq. 11's Psi x_bar, plus eq. 18's D_corr). It equals
+where y_k is the free response (eq. 11's Psi x_bar, plus eq. 18's D_corr). Not in the paper: a terminal weight
+z_kt' P_t z_kt at step kt (``mpc.terminal_cost``, docs/derivations.md section 17) enters as P_kt += P_t and
+lambda_kt += P_t (y_kt, v_free) (v_free: B_d u_prev about the steady input), in the coordinates (x, v = B_d u) of the recursion. It equals
 2 (Theta' Qbar Theta + Rbar) and 2 Theta' Qbar (Psi x_bar + D_corr) of the explicit condensing
 (tests/test_compiled.py checks it against Theta formed column by column), in O(Np (nx+nu)^3)
 instead of O(Np^2 Nc^2) and without forming Theta. Not in the paper (an implementation choice).
@@ -70,20 +72,23 @@ def free_response_sized(free: np.ndarray, A_seq: np.ndarray, Bd: np.ndarray, c_s
 
 
 @jit
-def horizon_weights(A_seq: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
+def horizon_weights(A_seq: np.ndarray, qbar: np.ndarray, Nc: int, terminal: np.ndarray, kt: int) -> np.ndarray:
     """The Hessian's blocks before B_d: W[l, m] (nx x nx) with H[l, m] = 2 B_d' W[l, m] B_d + 2 R [l = m].
 
     The module doc's recursion with the input v = B_d u (so Bbar = [I; I], Abar_k = [[A_k, I], [0, I]]):
     W depends on the A_j and Q only, so it is formed once while they stay (the frozen model on a
     circle) and every step when they change. Zeros of A_j are skipped (Euler's A_d is sparse).
+    ``terminal`` (3 or more, nx, nx): the blocks xx, xv, vv of a terminal weight on z_kt = (x_kt, B_d u_kt-1), added at
+    step ``kt`` (1..Np; 0: none).
     """
     W = np.empty((Nc, Nc, A_seq.shape[1], A_seq.shape[1]))
-    horizon_weights_sized(W, A_seq, qbar, Nc, A_seq.shape[1])
+    horizon_weights_sized(W, A_seq, qbar, Nc, A_seq.shape[1], terminal, kt)
     return W
 
 
 @jit
-def horizon_weights_sized(W: np.ndarray, A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int) -> None:
+def horizon_weights_sized(W: np.ndarray, A_seq: np.ndarray, qbar: np.ndarray, Nc: int, nx: int, terminal: np.ndarray,
+                          kt: int) -> None:
     """:func:`horizon_weights` written into ``W`` (Nc, Nc, nx, nx; every entry), with the sizes given (nx): called
     with constants, as
     :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
@@ -123,6 +128,12 @@ def horizon_weights_sized(W: np.ndarray, A_seq: np.ndarray, qbar: np.ndarray, Nc
             Pxu, nxu = nxu, Pxu
         for r in range(nx):  # + Qbar_k: the weight of output x_k (qbar block k - 1)
             Pxx[r, r] += qbar[(k - 1) * nx + r]
+        if k == kt:  # the terminal weight (not in the paper)
+            for r in range(nx):
+                for c in range(nx):
+                    Pxx[r, c] += terminal[0, r, c]
+                    Pxu[r, c] += terminal[1, r, c]
+                    Puu[r, c] += terminal[2, r, c]
         if k <= Nc:
             Pxx_s[k - 1] = Pxx
             Pxu_s[k - 1] = Pxu
@@ -201,17 +212,19 @@ def hessian_sized(H: np.ndarray, W: np.ndarray, Bd: np.ndarray, rbar: np.ndarray
 
 
 @jit
-def gradient(A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int) -> np.ndarray:
+def gradient(A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int, terminal: np.ndarray,
+             kt: int, v_free: np.ndarray) -> np.ndarray:
     """f = 2 Theta' Qbar y (y = ``free``, (Np, nx)) by the adjoint recursion of the module doc, in v = B_d u:
-    lambda_x,k = A_k' lambda_x,k+1 + Q y_k, lambda_v,k = lambda_x,k+1 + lambda_v,k+1; f[l] = 2 B_d' (lambda_x + lambda_v)_{l+1}."""
+    lambda_x,k = A_k' lambda_x,k+1 + Q y_k, lambda_v,k = lambda_x,k+1 + lambda_v,k+1; f[l] = 2 B_d' (lambda_x + lambda_v)_{l+1}.
+    ``terminal``, ``kt`` as :func:`horizon_weights`; ``v_free``: the free response's v at kt (nx; B_d u_prev, about the steady input in the MPC)."""
     f = np.empty(Bd.shape[1] * Nc)
-    gradient_sized(f, A_seq, Bd, free, qbar, Nc, A_seq.shape[1], Bd.shape[1])
+    gradient_sized(f, A_seq, Bd, free, qbar, Nc, A_seq.shape[1], Bd.shape[1], terminal, kt, v_free)
     return f
 
 
 @jit
 def gradient_sized(f: np.ndarray, A_seq: np.ndarray, Bd: np.ndarray, free: np.ndarray, qbar: np.ndarray, Nc: int,
-                   nx: int, nu: int) -> None:
+                   nx: int, nu: int, terminal: np.ndarray, kt: int, v_free: np.ndarray) -> None:
     """:func:`gradient` written into ``f`` (every entry), with the sizes given (nx, nu): called with constants, as
     :func:`driftlab.kernels.qp.mpc_step` does, numba compiles it for those sizes and unrolls its short loops."""
     Np = A_seq.shape[0]
@@ -229,6 +242,11 @@ def gradient_sized(f: np.ndarray, A_seq: np.ndarray, Bd: np.ndarray, free: np.nd
             lx[:] = ln
         for r in range(nx):
             lx[r] += qbar[(k - 1) * nx + r] * free[k - 1, r]
+        if k == kt:  # the terminal weight on the free z_kt = (y_kt, B_d u_prev) (not in the paper)
+            for r in range(nx):
+                for c in range(nx):
+                    lx[r] += terminal[0, r, c] * free[k - 1, c] + terminal[1, r, c] * v_free[c]
+                    lv[r] += terminal[1, c, r] * free[k - 1, c] + terminal[2, r, c] * v_free[c]
         if k <= Nc:
             for i in range(nx):
                 g = lx[i] + lv[i]

@@ -102,17 +102,18 @@ def unconstrained_into(z: np.ndarray, L: np.ndarray, H: np.ndarray, f: np.ndarra
 
 WS_FIELDS = ("qbar", "rbar", "gamma_pow", "A_ieq", "oct_n", "oct_radius", "du_max", "params", "A_seq", "W", "gamma_zoh",
              "key_kappa", "key", "Bd", "c_seq", "free", "H", "f", "blower", "bupper", "z", "u", "x_next", "chol",
-             "row_end", "key_v_r")
+             "row_end", "key_v_r", "terminal")
 """The MPC's workspace, one float64 array (not in the paper): constants set at construction, the model kept while
 the curvatures ahead stay, each step's outputs, and the scratch of the shortcut's Cholesky factor. One array, so the
 kernel's call passes few arguments."""
 (F_QBAR, F_RBAR, F_GAMMA_POW, F_A_IEQ, F_OCT_N, F_OCT_RADIUS, F_DU_MAX, F_PARAMS, F_A_SEQ, F_W, F_GAMMA_ZOH, F_KEY_KAPPA,
  F_KEY, F_BD, F_C_SEQ, F_FREE, F_H, F_F, F_BLOWER, F_BUPPER, F_Z, F_U, F_X_NEXT, F_CHOL, F_ROW_END,
- F_KEY_V_R) = range(len(WS_FIELDS))
-P_T, P_MASS, P_IZ, P_A, P_B, P_KAPPA_SIGN, P_AFFINE, P_ZOH = range(8)
+ F_KEY_V_R, F_TERMINAL) = range(len(WS_FIELDS))
+P_T, P_MASS, P_IZ, P_A, P_B, P_KAPPA_SIGN, P_AFFINE, P_ZOH, P_TERMINAL_STEP = range(9)
 """Entries of the ``params`` field: T (s), m (kg), Iz (kg m^2), a, b (m), eq. 7's kappa^2 sign, affine term on (1/0),
-ZOH (1: A_seq and Gamma are set by the caller; 0: Euler, formed here)."""
-N_PARAMS = 8
+ZOH (1: A_seq and Gamma are set by the caller; 0: Euler, formed here), the step kt of the terminal weight held in
+the ``terminal`` field (0: none, the paper; not in the paper: docs/derivations.md section 17)."""
+N_PARAMS = 9
 K_VALID, K_V_R = range(2)
 """Entries of the ``key`` field: 1.0 while A_seq and W hold for ``key_kappa`` and v_r, and that v_r."""
 NX_PAPER, NU_AXLES = 4, 4
@@ -126,7 +127,7 @@ def workspace_shapes(Np: int, Nc: int, nx: int, nu: int, m: int) -> tuple[tuple[
     n = nu * Nc
     return ((Np * nx,), (n,), (Np,), (m, n), (m, nu), (m,), (n,), (N_PARAMS,), (Np, nx, nx), (Nc, Nc, nx, nx),
             (nx, nx), (Np,), (2,), (nx, nu), (Np, nx), (Np, nx), (n, n), (n,), (n + m,), (n + m,), (n,), (nu,), (nx,), (n, n), (m,),
-            (Np,))
+            (Np,), (4, nx, nx))
 
 
 def workspace_layout(Np: int, Nc: int, nx: int, nu: int, m: int) -> np.ndarray:
@@ -202,7 +203,9 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
     zoh = par[P_ZOH] != 0.0
     key_v = field(ws, lay, F_KEY_V_R)
     planned = varying and v_seq.shape[0] > 0  # a speed plan ahead (not in the paper)
-    hit = key[K_VALID] != 0.0 and key[K_V_R] == v_r
+    kt = int(par[P_TERMINAL_STEP])
+    terminal = field(ws, lay, F_TERMINAL).reshape((4, nx, nx))  # P_t's xx, xv, vv; the projector onto B_d's range
+    hit = key[K_VALID] != 0.0 and key[K_V_R] == v_r and kt == 0  # a terminal weight is the caller's, every step
     for j in range(Np):
         if key_kappa[j] != (kappa[j] if varying else kappa_r) or key_v[j] != (v_seq[j] if planned else v_r):
             hit = False
@@ -218,7 +221,7 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
                 for r in range(nx):
                     for c in range(nx):
                         A_seq[j, r, c] = (1.0 if r == c else 0.0) + T * Ac[r, c]
-        horizon_weights_sized(W, A_seq, field(ws, lay, F_QBAR), Nc, nx)
+        horizon_weights_sized(W, A_seq, field(ws, lay, F_QBAR), Nc, nx, terminal, kt)
         key[K_VALID], key[K_V_R] = 1.0, v_r
     B = input_matrix(beta, v, par[P_MASS], par[P_IZ], par[P_A], par[P_B], nx)  # beta, v frozen (eq. 8)
     Bd = field(ws, lay, F_BD).reshape((nx, nu))
@@ -241,7 +244,19 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
     oct_n, oct_radius = field(ws, lay, F_OCT_N).reshape((m, nu)), field(ws, lay, F_OCT_RADIUS)
     free_response_sized(free, A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d, nx, nu)
     hessian_sized(H, W, Bd, field(ws, lay, F_RBAR), nx, nu)
-    gradient_sized(f, A_seq, Bd, free, qbar, Nc, nx, nu)
+    # the free z_kt's v, about the steady input: B_d u_prev + Pi (c_kt-1 + gamma^kt d) (eq. 17.5; read with a terminal)
+    v_free = np.zeros(nx)
+    if kt > 0:
+        e = c_seq[kt - 1].copy()
+        if use_d:
+            for r in range(nx):
+                e[r] += field(ws, lay, F_GAMMA_POW)[kt - 1] * d[r]
+        for r in range(nx):
+            for k in range(nu):
+                v_free[r] += Bd[r, k] * u_prev[k]
+            for k in range(nx):
+                v_free[r] += terminal[3, r, k] * e[k]
+    gradient_sized(f, A_seq, Bd, free, qbar, Nc, nx, nu, terminal, kt, v_free)
     for i in range(n):
         blower[i] = -du_max[i]
         bupper[i] = du_max[i]
