@@ -53,7 +53,9 @@ def block_terminal_cost() -> str:
     if sw:
         out += ["", f"{sw['case']}:", "", "| terminal_cost | completed | not completed (μ, status, at) | max \\|e_d\\| of the "
                 "completed, median / largest [m] | wall [s] |", "|---|---|---|---|---|"]
-        for kind, r in sw["kinds"].items():
+        base = _load("identification.json").get("unknown_estimate")
+        kinds = ({"none (identification_runs.py --only unknown-estimate)": base} if base else {}) | sw["kinds"]
+        for kind, r in kinds.items():
             lost = "; ".join(f"{mu:.3f} {st} at {at:.2f} s" for mu, st, at in r["not_completed"]) or "—"
             out.append(f"| {kind} | {r['completed']}/{r['draws']} | {lost} | {r['max_abs_lateral_error_median']:.3f} / "
                        f"{r['max_abs_lateral_error_max']:.3f} | {r['wall_s']:g} ({r['jobs']} jobs, {r['machine']}) |")
