@@ -49,8 +49,9 @@ def eq1(x, u, forces, Iz):
 
 def synthetic_log(n: int, front_reach: float, rear_reach: float, seed: int = 3, kind: str = "mf",
                   Iz: float = VEH.Iz, flow: bool = True, rwd: bool = False,
-                  torque_r_max: float = 1200.0) -> dict[str, np.ndarray]:
-    """Pairs of rows T apart: a random state and where eq. 1 carries it in T under the pair's command (TRUTH's
+                  torque_r_max: float = 1200.0, step: float = T) -> dict[str, np.ndarray]:
+    """Pairs of rows ``step`` (default T) apart: a random state and where eq. 1 carries it in that step under the
+    pair's command (TRUTH's
     tyre, or FIALA's; a body of yaw inertia ``Iz``), integrated by scipy's DOP853 to 1e-12; the pairs are
     joined by steps back in time, which fit_tyre drops (dt <= 0; a file's reader refuses them: :func:`spaced`). ``*_reach``: the largest |alpha| as a
     multiple of the axle's peak slip; ``torque_r_max``: the rear's largest drive torque, N m. ``flow=False``: the pair T apart about the state along eq. 1's rates there
@@ -79,12 +80,12 @@ def synthetic_log(n: int, front_reach: float, rear_reach: float, seed: int = 3, 
         u = (df, dr, qf, qr)
         if flow:
             x_start = (beta, omega, v)
-            x_end = solve_ivp(lambda _t, x: eq1(x, u, forces, Iz), (0.0, T), x_start, method="DOP853",
+            x_end = solve_ivp(lambda _t, x: eq1(x, u, forces, Iz), (0.0, step), x_start, method="DOP853",
                               rtol=1e-12, atol=1e-12).y[:, -1]
         else:  # the rates' differences at the middle are eq. 1's rates there exactly
             rates = np.array(eq1((beta, omega, v), u, forces, Iz))
-            x_start, x_end = np.array((beta, omega, v)) - 0.5 * T * rates, np.array((beta, omega, v)) + 0.5 * T * rates
-        for t, state in ((0.0, x_start), (T, x_end)):
+            x_start, x_end = np.array((beta, omega, v)) - 0.5 * step * rates, np.array((beta, omega, v)) + 0.5 * step * rates
+        for t, state in ((0.0, x_start), (step, x_end)):
             cols["t"].append(t)
             for c, x in zip(("beta", "omega", "v"), state):
                 cols[c].append(x)

@@ -13,7 +13,9 @@ minus the logged state at t_k+1, in force units, exact for a log of eq. 1 whatev
 only the moment in omega' (I.21): it is seen where the log has yaw accelerations (steps, reversals), not in
 a steady drift. Uncertainty: the Newey-West covariance of the estimate (eq. I.43, :mod:`driftlab.covariance`):
 a closed-loop log's residuals are serially correlated, and s^2 (J' J)^-1, which assumes them white, was too
-small by up to 15 times against the truth (docs/identification.md).
+small by up to 15 times against the truth (docs/identification.md); for ``rates``, with the bias of its O(T^2)
+differences in quadrature (eq. I.48-I.51, :mod:`driftlab.identify_bias`), a systematic error no covariance of
+the residuals sees.
 
 What a log cannot give: below its peak a tyre shows only its slope (eq. 2: mu C B Fz; Fiala: C_alpha) and,
 for eq. 2, its curvature, so mu (and eq. 2's C) of an axle whose slip never passes its peak is not
@@ -75,6 +77,13 @@ class TyreFit:
     """The standard errors white residuals would have, s^2 (J'J)^-1 (eq. I.40): too small on a closed-loop log."""
     lags: int = 0
     """The Newey-West bandwidth of ``sd`` (eq. I.44), steps."""
+    bias: dict[str, float] | None = None
+    """Method ``rates``: each value's differencing bias, signed (eq. I.48-I.50: the value less the one exact
+    derivatives would give, to first order); None for ``prediction`` (exact for a log of eq. 1)."""
+
+    def uncertainty(self, name: str) -> float:
+        """What is printed after +-: the standard error ``sd`` and the differencing bias in quadrature (I.51)."""
+        return math.hypot(self.sd[name], self.bias[name]) if self.bias else self.sd[name]
 
 
 SUBSTEPS = 10
@@ -101,6 +110,15 @@ def _belief(theta: np.ndarray, slots: np.ndarray, fit_Iz: bool, P: np.ndarray) -
 
 
 @jit
+def step_measurement(x0: np.ndarray, x1: np.ndarray, dt: float, m: float, Iz: float):
+    """The rates' filter over one step (I.1): the mean state (beta, omega, v) of its ends and the measurement
+    y = (m v (beta' + omega), I_z omega', m v') of its differences there; each off the step's middle by O(T^2)
+    (eq. I.48)."""
+    b, w, v = 0.5 * (x0[0] + x1[0]), 0.5 * (x0[1] + x1[1]), 0.5 * (x0[2] + x1[2])
+    return (b, w, v), (m * v * ((x1[0] - x0[0]) / dt + w), Iz * (x1[1] - x0[1]) / dt, m * (x1[2] - x0[2]) / dt)
+
+
+@jit
 def _rate_residuals(theta: np.ndarray, slots: np.ndarray, fit_Iz: bool, x0: np.ndarray, x1: np.ndarray,
                     dt: np.ndarray, cmd: np.ndarray, P: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """Method ``rates``: (y - h(theta)) of (I.1)-(I.2) at the middle of each step over ``1 / weight``'s force
@@ -109,25 +127,22 @@ def _rate_residuals(theta: np.ndarray, slots: np.ndarray, fit_Iz: bool, x0: np.n
     n = x0.shape[0]
     out = np.empty(3 * n)
     for k in range(n):
-        b, w, v = 0.5 * (x0[k, 0] + x1[k, 0]), 0.5 * (x0[k, 1] + x1[k, 1]), 0.5 * (x0[k, 2] + x1[k, 2])
+        (b, w, v), y = step_measurement(x0[k], x1[k], dt[k], Q[F_M], Q[F_IZ])
         h = generalized_forces(b, w, v, cmd[k, 0], cmd[k, 1], cmd[k, 2], cmd[k, 3], theta[0], theta[0], Q)
-        y = (Q[F_M] * v * ((x1[k, 0] - x0[k, 0]) / dt[k] + w), Q[F_IZ] * (x1[k, 1] - x0[k, 1]) / dt[k],
-             Q[F_M] * (x1[k, 2] - x0[k, 2]) / dt[k])
         for i in range(3):
             out[3 * k + i] = (y[i] - h[i]) * weight[i] / (P[F_M] if i != 1 else P[F_IZ])
     return out
 
 
 @jit
-def _prediction_residuals(theta: np.ndarray, slots: np.ndarray, fit_Iz: bool, x0: np.ndarray, x1: np.ndarray,
-                          dt: np.ndarray, cmd: np.ndarray, P: np.ndarray, weight: np.ndarray) -> np.ndarray:
-    """Method ``prediction``: the one-step prediction errors (I.20): each step's start state carried over its dt
-    by eq. 1 (RK4, SUBSTEPS) under its command and theta, minus the logged end state, times ``weight`` / dt (a
-    force scale), flattened (3 a step)."""
+def _model_steps(theta: np.ndarray, slots: np.ndarray, fit_Iz: bool, x0: np.ndarray, dt: np.ndarray,
+                 cmd: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """Phi_theta of (I.20): each step's start state carried over its dt by eq. 1 under its command held and
+    theta (classic RK4, SUBSTEPS), (n, 3)."""
     Q = _belief(theta, slots, fit_Iz, P)
     mu = theta[0]
     n = x0.shape[0]
-    out = np.empty(3 * n)
+    out = np.empty((n, 3))
     for k in range(n):
         h = dt[k] / SUBSTEPS
         u = cmd[k]
@@ -138,9 +153,23 @@ def _prediction_residuals(theta: np.ndarray, slots: np.ndarray, fit_Iz: bool, x0
             k3 = _rates(x + 0.5 * h * k2, u, mu, Q)
             k4 = _rates(x + h * k3, u, mu, Q)
             x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out[k] = x
+    return out
+
+
+@jit
+def _prediction_residuals(theta: np.ndarray, slots: np.ndarray, fit_Iz: bool, x0: np.ndarray, x1: np.ndarray,
+                          dt: np.ndarray, cmd: np.ndarray, P: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """Method ``prediction``: the one-step prediction errors (I.20): each step's start state carried over its dt
+    by eq. 1 (:func:`_model_steps`) under its command and theta, minus the logged end state, times ``weight`` / dt
+    (a force scale), flattened (3 a step)."""
+    x = _model_steps(theta, slots, fit_Iz, x0, dt, cmd, P)
+    n = x0.shape[0]
+    out = np.empty(3 * n)
+    for k in range(n):
         vm = 0.5 * (x0[k, 2] + x1[k, 2])
         for i in range(3):
-            out[3 * k + i] = (x[i] - x1[k, i]) * weight[i] * (vm if i == 0 else 1.0) / dt[k]
+            out[3 * k + i] = (x[k, i] - x1[k, i]) * weight[i] * (vm if i == 0 else 1.0) / dt[k]
     return out
 
 
@@ -213,7 +242,8 @@ def fit_tyre(log: dict[str, np.ndarray], vehicle, start=None, kind: str = "mf", 
     w = vehicle.m * vehicle.g
     weight = np.array((vehicle.m, vehicle.Iz, vehicle.m)) / np.array((w, 0.5 * (vehicle.a + vehicle.b) * w, w))
     lo, hi = _bounds(kind, fit_Iz)
-    sol = least_squares(METHODS[method], x0, args=(np.array([c[1] for c in consts]), fit_Iz, x0s, x1s, dt, cmd, P, weight),
+    slots = np.array([c[1] for c in consts])
+    sol = least_squares(METHODS[method], x0, args=(slots, fit_Iz, x0s, x1s, dt, cmd, P, weight),
                         method="trf", x_scale=np.abs(x0), bounds=(lo, hi), xtol=1e-14, ftol=1e-14, gtol=1e-14)
     th = sol.x
     _check_peaks(th, kind, 0.5 * (x0s + x1s), cmd, vehicle, float(np.sqrt(np.mean(sol.fun ** 2))))
@@ -224,8 +254,13 @@ def fit_tyre(log: dict[str, np.ndarray], vehicle, start=None, kind: str = "mf", 
         check_inertia(th[-1], sd[-1], *_yaw_moments(sol.fun, th[-1], x0s, x1s, dt, vehicle))
     _check_explained(th, names, lo, hi, math.sqrt(s2))
     units = {"mu": "-", **{c[0]: c[2] for c in consts}, "Iz": "kg m^2"}
+    bias = None
+    if method == "rates":  # its differences' O(T^2) error, which no covariance of the residuals sees (I.48-I.50)
+        from driftlab.identify_bias import differencing_bias
+
+        bias = dict(zip(names, map(float, differencing_bias(th, slots, fit_Iz, x0s, dt, cmd, P, weight, sol.jac))))
     return TyreFit(dict(zip(names, map(float, th))), dict(zip(names, map(float, sd))), len(dt), math.sqrt(s2), kind,
-                   {n: units[n] for n in names}, method, dict(zip(names, map(float, sd_iid))), lags)
+                   {n: units[n] for n in names}, method, dict(zip(names, map(float, sd_iid))), lags, bias)
 
 
 def _yaw_moments(r: np.ndarray, Iz: float, x0: np.ndarray, x1: np.ndarray, dt: np.ndarray, vehicle):

@@ -37,10 +37,14 @@ def cmd_identify(args) -> int:
     method = args.method or ("prediction" if args.fit_Iz else "rates")
     fit = fit_tyre(log, cfg.controller.vehicle, kind=args.tire, fit_Iz=args.fit_Iz, method=method,
                    tire=cfg.controller.tire)
+    bars = ("+- Newey-West standard error over {} lags (a log's residuals are serially correlated) and the rates' "
+            "differencing bias in quadrature" if fit.bias else "+- Newey-West standard errors over {} lags: a log's "
+            "residuals are serially correlated").format(fit.lags)
     print(f"identified from {fit.samples} steps of {args.log} (RMS residual {100 * fit.rms_residual:.2f} % of m g; "
-          f"+- Newey-West standard errors over {fit.lags} lags: a log's residuals are serially correlated):")
+          f"{bars}):")
     for name, value in fit.values.items():
-        print(f"  {name:9s} {value:12.5f} +- {fit.sd[name]:.5f} {fit.units[name]}")
+        parts = f" (sd {fit.sd[name]:.5g}, bias {fit.bias[name]:+.5g})" if fit.bias else ""
+        print(f"  {name:9s} {value:12.5f} +- {fit.uncertainty(name):.5f} {fit.units[name]}{parts}")
     disagreement = None if args.no_method_check else method_disagreement(log, cfg.controller.vehicle, fit,
                                                                             cfg.controller.tire)
     if disagreement:
