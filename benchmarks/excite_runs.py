@@ -29,7 +29,7 @@ rendered in docs/identification.md (benchmarks/readme_tables.py, block ``excite-
 chain excite -> identify -> drift for issue 22's cars and the paper car on a drawn tyre and mass
 (:func:`measure_cars`, results/excite_cars.json, block ``excite-cars``). ``--only calibration``: the error bars
 against the truth on seven noise-free nominal logs (:func:`measure_calibration`, results/excite_calibration.json,
-block ``identify-calibration``).
+block ``identify-calibration``; an excite log already in benchmarks/rows of the same config is fitted again, not rerun).
 """
 
 from __future__ import annotations
@@ -271,7 +271,7 @@ def measure_cars(rows_dir: Path) -> None:
     tmp.replace(CARS_OUT)
 
 
-# --- the error bars against the truth (``--only calibration``): eq. I.40 against I.43 on noise-free nominal logs ---
+# --- the error bars against the truth (``--only calibration``): eq. I.40, I.43 and I.51 on noise-free nominal logs ---
 CALIBRATION_OUT = ROOT / "benchmarks" / "results" / "excite_calibration.json"
 CALIBRATION_SEEDS = (2324, 2325)
 """Two more draws of :func:`kept_back`'s law, drawn for the calibration table before it was run."""
@@ -291,31 +291,94 @@ def calibration_cases() -> dict:
     return cases
 
 
-def measure_calibration() -> None:
-    """Each case: excite, the rates fit (the CLI's default), and per parameter its error against the truth over the
-    white-noise standard error (eq. I.40, before) and over the Newey-West one (eq. I.43, the one printed now)."""
+def excite_log(folder: Path, cfg) -> tuple[Path, dict]:
+    """The excite run of ``cfg`` in ``folder`` (its metrics): the one there where its config.toml is ``cfg``'s (the
+    manoeuvre is deterministic), else run and saved."""
+    if (folder / "config.toml").is_file() and (folder / "metrics.json").is_file() and \
+            load_config(folder / "config.toml") == cfg:
+        return folder, json.loads((folder / "metrics.json").read_text())
+    result = run_excite(cfg)
+    return save_run(folder, result, plots=False, overwrite=True), result.metrics
+
+
+def timed_fit(log, vehicle, **kw):
+    """fit_tyre and (its wall time s, the part of it the differencing bias took, s)."""
+    import time
+
+    import driftlab.identify_bias as ib
+
+    spent = [0.0]
+    inner = ib.differencing_bias
+
+    def clocked(*a):
+        t0 = time.perf_counter()
+        out = inner(*a)
+        spent[0] += time.perf_counter() - t0
+        return out
+    ib.differencing_bias = clocked
+    try:
+        t0 = time.perf_counter()
+        fit = fit_tyre(log, vehicle, **kw)
+        return fit, time.perf_counter() - t0, spent[0]
+    finally:
+        ib.differencing_bias = inner
+
+
+def richardson(log, vehicle, fit, start, kind: str) -> dict:
+    """The Richardson estimate tried and not kept: the rates fit of the log decimated to every other row (a step of
+    2 T, the command of the window's first step held over it) and (theta_T - theta_2T) / 3 per parameter, or the
+    one line the decimated log is refused with."""
+    try:
+        coarse = fit_tyre({c: v[::2] for c, v in log.items()}, vehicle, start=start, kind=kind)
+    except DriftlabInputError as exc:
+        return {"refused": str(exc)}
+    return {"bias": {k: (fit.values[k] - coarse.values[k]) / 3.0 for k in fit.values}}
+
+
+def calibration_row(name: str, sets, profile, kind: str, index: int) -> dict:
+    """One case of :func:`measure_calibration`: excite (or its log), the rates fit, and per parameter its error
+    against the truth over the white (I.40), the Newey-West (I.43) and the printed (I.51) uncertainty, the
+    error left by the bias correction theta - b, and Richardson's bias by decimation."""
     from driftlab.control import profile_sets
 
+    cfg = load_config(None, ['controller.kind="excite"', *sets, *(profile_sets("excite", profile) if profile else [])])
+    folder, m = excite_log(ROWS / f"excite_calibration_{index}", cfg)
+    log, run_config = read_log(folder)
+    body = run_config.controller.vehicle
+    fit, wall, spent = timed_fit(log, body, start=fit_start(cfg, kind), kind=kind)
+    truth = truth_of(cfg, kind)
+    err = {k: fit.values[k] - truth[k] for k in truth}
+    left = {k: err[k] - fit.bias[k] for k in truth}
+    return {"status": m["status"], "stopped_at": m.get("stopped_at"), "kind": kind, "samples": fit.samples,
+            "lags": fit.lags, "truth": truth, "values": fit.values, "error": err, "sd_iid": fit.sd_iid, "sd": fit.sd,
+            "bias": fit.bias, "z_iid": {k: abs(err[k]) / fit.sd_iid[k] for k in truth},
+            "z": {k: abs(err[k]) / fit.sd[k] for k in truth},
+            "z_total": {k: abs(err[k]) / fit.uncertainty(k) for k in truth},
+            "corrected_error": left, "z_corrected": {k: abs(left[k]) / fit.sd[k] for k in truth},
+            "richardson": richardson(log, body, fit, fit_start(cfg, kind), kind), "fit_s": wall, "bias_s": spent}
+
+
+def _z_summary(rows: dict, key: str) -> dict:
+    z = np.array([z for r in rows.values() for z in r[key].values()])
+    return {"rms": float(np.sqrt(np.mean(z ** 2))), "max": float(z.max()), "within_2": float(np.mean(z <= 2))}
+
+
+def measure_calibration() -> None:
+    """Each case (:func:`calibration_row`), then over all parameters the RMS, largest and share within 2 of
+    abs(error) / uncertainty for each uncertainty, and issue 23's acceptance case (the first) both ways."""
     rows = {}
     for name, (sets, profile, kind) in calibration_cases().items():
-        cfg = load_config(None, ['controller.kind="excite"', *sets, *(profile_sets("excite", profile) if profile else [])])
-        result = run_excite(cfg)
-        folder = save_run(ROWS / f"excite_calibration_{len(rows)}", result, plots=False, overwrite=True)
-        log, run_config = read_log(folder)
-        fit = fit_tyre(log, run_config.controller.vehicle, start=fit_start(cfg, kind), kind=kind)
-        truth = truth_of(cfg, kind)
-        err = {k: fit.values[k] - truth[k] for k in truth}
-        rows[name] = {"status": result.metrics["status"], "stopped_at": result.metrics.get("stopped_at"), "kind": kind,
-                      "samples": fit.samples, "lags": fit.lags, "truth": truth, "values": fit.values, "error": err,
-                      "sd_iid": fit.sd_iid, "sd": fit.sd, "z_iid": {k: abs(err[k]) / fit.sd_iid[k] for k in truth},
-                      "z": {k: abs(err[k]) / fit.sd[k] for k in truth}}
-        print(name, {k: (round(rows[name]["z_iid"][k], 2), round(rows[name]["z"][k], 2)) for k in truth}, file=sys.stderr)
-    z_iid = np.array([z for r in rows.values() for z in r["z_iid"].values()])
-    z = np.array([z for r in rows.values() for z in r["z"].values()])
-    summary = {"parameters": int(len(z)), "rms_z_iid": float(np.sqrt(np.mean(z_iid ** 2))),
-               "rms_z": float(np.sqrt(np.mean(z ** 2))), "max_z_iid": float(z_iid.max()), "max_z": float(z.max()),
-               "within_2_iid": float(np.mean(z_iid <= 2)), "within_2": float(np.mean(z <= 2))}
-    out = {"cases": rows, "summary": summary, "machine": "shared, loaded (6 sessions on 2 cores)"}
+        rows[name] = calibration_row(name, sets, profile, kind, len(rows))
+        print(name, {k: (round(rows[name]["z"][k], 2), round(rows[name]["z_total"][k], 2)) for k in rows[name]["truth"]},
+              file=sys.stderr)
+    summary = {"parameters": sum(len(r["truth"]) for r in rows.values()),
+               **{key: _z_summary(rows, key) for key in ("z_iid", "z", "z_total", "z_corrected")},
+               "fit_s": sum(r["fit_s"] for r in rows.values()), "bias_s": sum(r["bias_s"] for r in rows.values())}
+    first = next(iter(rows.values()))
+    summary["acceptance"] = {how: {k: e[k] / first["truth"][k] for k in first["truth"]}
+                             for how, e in (("rates", first["error"]), ("corrected", first["corrected_error"]))}
+    summary["bound"] = BOUND
+    out = {"cases": rows, "summary": summary, "machine": "shared, loaded (8 helpers on 2 cores)"}
     tmp = CALIBRATION_OUT.with_suffix(".tmp")
     tmp.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     tmp.replace(CALIBRATION_OUT)

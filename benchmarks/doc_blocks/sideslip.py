@@ -349,20 +349,40 @@ def block_racing_proxy() -> str:
                              f"{d['before_label']}: the same at commit {d['before_commit']}, before (P18).")
 
 
+def _richardson_cell(r: dict) -> str:
+    """Richardson's bias by decimation over the true error per parameter, or the refusal of the decimated log."""
+    rich = r["richardson"]
+    if "refused" in rich:
+        return f"refused: {rich['refused'].split(' (')[0]}"
+    return "; ".join(f"{k} {rich['bias'][k] / r['error'][k]:+.2f}" for k in r["truth"])
+
+
 def block_identify_calibration() -> str:
-    """identify's error bars against the truth: white-noise (eq. I.40) and Newey-West (eq. I.43) standard errors on
-    noise-free nominal logs (benchmarks/excite_runs.py --only calibration, docs/identification.md)."""
+    """identify's error bars against the truth: white-noise (eq. I.40), Newey-West (eq. I.43) and with the rates'
+    differencing bias (eq. I.51) on noise-free nominal logs; the bias-corrected estimate and Richardson's by
+    decimation beside (benchmarks/excite_runs.py --only calibration, docs/identification.md)."""
     doc = _load("excite_calibration.json")
-    out = ["| log (nominal plant, excite, rates fit) | steps, L | abs(error) / standard error per parameter: white "
-           "(eq. I.40) → Newey-West (eq. I.43) |", "|---|---|---|"]
+    out = ["| log (nominal plant, excite, rates fit) | steps, L | abs(error) / uncertainty per parameter: white (I.40) "
+           "→ Newey-West (I.43) → with the differencing bias, printed (I.51) | abs(error) of θ − b over the rates' "
+           "| Richardson by decimation, (θ_T − θ_2T)/3 over the error |", "|---|---|---|---|---|"]
     for case, r in doc["cases"].items():
-        cells = "; ".join(f"{k} {r['z_iid'][k]:.1f} → {r['z'][k]:.2f}" for k in r["truth"])
+        cells = "; ".join(f"{k} {r['z_iid'][k]:.1f} → {r['z'][k]:.2f} → {r['z_total'][k]:.2f}" for k in r["truth"])
+        left = "; ".join(f"{k} {abs(r['corrected_error'][k] / r['error'][k]):.2f}" for k in r["truth"])
         how = "" if r["status"] == "ok" else f"; excite {r['status']} at {r['stopped_at']:.1f} s, its log to there"
-        out.append(f"| {case} ({r['kind']}{how}) | {r['samples']}, {r['lags']} | {cells} |")
+        out.append(f"| {case} ({r['kind']}{how}) | {r['samples']}, {r['lags']} | {cells} | {left} | "
+                   f"{_richardson_cell(r)} |")
     s = doc["summary"]
-    out += ["", f"Over the {s['parameters']} parameters: RMS of abs(error) / sd {s['rms_z_iid']:.2f} with the white "
-            f"error, {s['rms_z']:.2f} with Newey-West (1 if the errors were Gaussian with that sd; the ratio "
-            f"{s['rms_z_iid'] / s['rms_z']:.1f}); the largest {s['max_z_iid']:.1f} → {s['max_z']:.2f}; within 2 sd "
-            f"{100 * s['within_2_iid']:.0f} % → {100 * s['within_2']:.0f} % (95 % for a Gaussian). Measured by "
-            "`python benchmarks/excite_runs.py --only calibration`."]
+    z = [s[k] for k in ("z_iid", "z", "z_total")]
+    rms, top = " → ".join(f"{x['rms']:.2f}" for x in z), " → ".join(f"{x['max']:.2f}" for x in z)
+    within = " → ".join(f"{100 * x['within_2']:.0f} %" for x in z)
+    acc = s["acceptance"]
+    both = "; ".join(f"{k} {100 * acc['rates'][k]:+.2f} % → {100 * acc['corrected'][k]:+.3f} %" for k in acc["rates"])
+    out += ["", f"Over the {s['parameters']} parameters, abs(error) / uncertainty: RMS "
+            f"{rms} (white → Newey-West → with the bias; 1 if the errors were "
+            f"Gaussian with that uncertainty); the largest {top}; within 2 "
+            f"{within} (95 % for a Gaussian). The estimate corrected "
+            f"for its bias, θ − b, against the Newey-West sd alone: RMS {s['z_corrected']['rms']:.2f}, the largest "
+            f"{s['z_corrected']['max']:.2f}. Issue 23's acceptance case (the first row; bounds: B, C 3 %, μ 2 %), "
+            f"error of the rates fit → of θ − b: {both}. The bias took {s['bias_s']:.2f} s of the seven fits' "
+            f"{s['fit_s']:.2f} s ({doc['machine']}). Measured by `python benchmarks/excite_runs.py --only calibration`."]
     return "\n".join(out)

@@ -270,6 +270,6 @@ def disagreement(fit, alt) -> str | None:
         return None
     z, name, a, b = worst
     return (f"--method {alt.method} gives {name} {b:.6g} +- {alt.sd[name]:.2g} where {fit.method} gives {a:.6g} +- "
-            f"{fit.sd[name]:.2g} ({100 * (b / a - 1):+.1f} %, {z:.0f} standard errors apart): the error bars are the "
-            "residuals' noise, not the method's error (rates: the log's differences, exact to O(T^2), worst in fast "
-            "transients; prediction: exact for a log of eq. 1); see docs/identification.md")
+            f"{fit.sd[name]:.2g} ({100 * (b / a - 1):+.1f} %, {z:.0f} standard errors apart): the standard errors "
+            "are the residuals' noise, not the method's error (rates: the log's differences, exact to O(T^2), worst in "
+            "fast transients; prediction: exact for a log of eq. 1); see docs/identification.md")

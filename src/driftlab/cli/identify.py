@@ -43,7 +43,7 @@ def cmd_identify(args) -> int:
     print(f"identified from {fit.samples} steps of {args.log} (RMS residual {100 * fit.rms_residual:.2f} % of m g; "
           f"{bars}):")
     for name, value in fit.values.items():
-        parts = f" (sd {fit.sd[name]:.5g}, bias {fit.bias[name]:+.5g})" if fit.bias else ""
+        parts = f" (sd {fit.sd[name]:.3g}, bias {fit.bias[name]:+.3g})" if fit.bias else ""
         print(f"  {name:9s} {value:12.5f} +- {fit.uncertainty(name):.5f} {fit.units[name]}{parts}")
     disagreement = None if args.no_method_check else method_disagreement(log, cfg.controller.vehicle, fit,
                                                                             cfg.controller.tire)
