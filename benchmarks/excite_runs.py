@@ -363,6 +363,18 @@ def _z_summary(rows: dict, key: str) -> dict:
     return {"rms": float(np.sqrt(np.mean(z ** 2))), "max": float(z.max()), "within_2": float(np.mean(z <= 2))}
 
 
+def double_track_bias() -> dict:
+    """The double-track plant's excite log (no eq. 2 truth; the one sideslip-mpc drifts on): the rates fit's values,
+    standard errors and differencing bias, and the prediction fit's values, to set the bias against the two
+    methods' difference there."""
+    cfg = load_config(None, ['controller.kind="excite"', *CASES["double-track"][0]])
+    folder, _ = excite_log(ROWS / "excite_double-track", cfg)
+    log, run_config = read_log(folder)
+    rates = fit_tyre(log, run_config.controller.vehicle)
+    pred = fit_tyre(log, run_config.controller.vehicle, method="prediction")
+    return {"values": rates.values, "sd": rates.sd, "bias": rates.bias, "prediction": pred.values}
+
+
 def measure_calibration() -> None:
     """Each case (:func:`calibration_row`), then over all parameters the RMS, largest and share within 2 of
     abs(error) / uncertainty for each uncertainty, and issue 23's acceptance case (the first) both ways."""
@@ -378,7 +390,8 @@ def measure_calibration() -> None:
     summary["acceptance"] = {how: {k: e[k] / first["truth"][k] for k in first["truth"]}
                              for how, e in (("rates", first["error"]), ("corrected", first["corrected_error"]))}
     summary["bound"] = BOUND
-    out = {"cases": rows, "summary": summary, "machine": "shared, loaded (8 helpers on 2 cores)"}
+    out = {"cases": rows, "summary": summary, "double_track": double_track_bias(),
+           "machine": "shared, loaded (8 helpers on 2 cores)"}
     tmp = CALIBRATION_OUT.with_suffix(".tmp")
     tmp.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     tmp.replace(CALIBRATION_OUT)

@@ -8,7 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from test_identify import TRUTH, VEH, synthetic_log
+from test_identify import TRUTH, VEH, spaced, synthetic_log
+from test_log_checks import write_csv
 
 from driftlab.config import TireParams
 from driftlab.identify import TYRE_CONSTANTS, belief_vector, fit_tyre, step_measurement
@@ -114,3 +115,20 @@ def test_the_printed_uncertainty_adds_the_bias_to_the_standard_error(fits):
         assert abs(f.values[name] - TRUTH[name]) < 2 * f.uncertainty(name)
     pred = fit_tyre(synthetic_log(20, 2.0, 2.0), VEH, method="prediction")
     assert pred.bias is None and pred.uncertainty("mu") == pred.sd["mu"]
+
+
+def test_the_cli_prints_one_line_an_estimate_with_the_bias_in_quadrature(tmp_path, capsys):
+    import re
+
+    from driftlab.cli import main
+
+    log = spaced(synthetic_log(200, 2.0, 2.0))
+    out = tmp_path / "belief.toml"
+    assert main(["identify", write_csv(tmp_path / "log.csv", log), "--vehicle", "paper", "--out", str(out), "--no-figure",
+                 "--no-method-check"]) == 0
+    lines = {m.group(1): m.groups()[1:] for m in re.finditer(
+        r"^  (\S+) +(\S+) \+- (\S+) \S+ \(sd (\S+), bias (\S+)\)$", capsys.readouterr().out, re.M)}
+    assert set(lines) == set(TRUTH)
+    for name, (value, u, sd, bias) in lines.items():
+        assert float(u) == pytest.approx(math.hypot(float(sd), float(bias)), rel=2e-3)  # as printed, 3 digits
+        assert abs(float(value) - TRUTH[name]) <= 2 * float(u)

@@ -357,6 +357,14 @@ def _richardson_cell(r: dict) -> str:
     return "; ".join(f"{k} {rich['bias'][k] / r['error'][k]:+.2f}" for k in r["truth"])
 
 
+def _double_track_line(d: dict) -> str:
+    """The double-track log's rates fit, its bias, and the prediction fit, per parameter."""
+    cells = "; ".join(f"{k} {v:.4g} ± {d['sd'][k]:.2g}, bias {d['bias'][k]:+.2g} → {v - d['bias'][k]:.4g}, "
+                      f"prediction {d['prediction'][k]:.4g}" for k, v in d["values"].items())
+    return ("The double-track plant's excite log (no eq. 2 truth), rates fit ± Newey-West sd, its bias → θ − b, "
+            f"and the prediction fit: {cells}.")
+
+
 def block_identify_calibration() -> str:
     """identify's error bars against the truth: white-noise (eq. I.40), Newey-West (eq. I.43) and with the rates'
     differencing bias (eq. I.51) on noise-free nominal logs; the bias-corrected estimate and Richardson's by
@@ -384,5 +392,6 @@ def block_identify_calibration() -> str:
             f"for its bias, θ − b, against the Newey-West sd alone: RMS {s['z_corrected']['rms']:.2f}, the largest "
             f"{s['z_corrected']['max']:.2f}. Issue 23's acceptance case (the first row; bounds: B, C 3 %, μ 2 %), "
             f"error of the rates fit → of θ − b: {both}. The bias took {s['bias_s']:.2f} s of the seven fits' "
-            f"{s['fit_s']:.2f} s ({doc['machine']}). Measured by `python benchmarks/excite_runs.py --only calibration`."]
+            f"{s['fit_s']:.2f} s ({doc['machine']}).", "", _double_track_line(doc["double_track"]) + " Measured by "
+            "`python benchmarks/excite_runs.py --only calibration`."]
     return "\n".join(out)
