@@ -93,7 +93,8 @@ def table(cells: list[dict], study: str) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser() -> argparse.ArgumentParser:
+    """The command line of this study."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("samples", nargs="?", type=int, default=40, help="draws per cell (default 40)")
     ap.add_argument("--seed", type=int, default=1, help="Monte Carlo seed, the same for every cell (default 1)")
@@ -112,6 +113,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated seconds; default the full 80 s circle30 (shorter only for a smoke check)")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "robustness.json"))
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = parser()
     args = ap.parse_args(argv)
     if args.samples < 1:
         ap.error("N must be >= 1")

@@ -1,11 +1,14 @@
-"""The project's size rules (docs: files <= 600 lines, functions <= 80), checked over src/ with ast so they stay so."""
+"""The project's size rules (docs: files <= 600 lines, functions <= 80), checked with ast over src/ and over the
+scripts a user reads beside it (benchmarks/, examples/, tests/), so they stay so."""
 
 from __future__ import annotations
 
 import ast
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "driftlab"
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src" / "driftlab"
+TREES = (SRC, ROOT / "benchmarks", ROOT / "examples", ROOT / "tests")
 MAX_FILE_LINES = 600
 MAX_FUNCTION_LINES = 80
 NOT_YET: set[tuple[str, str]] = set()
@@ -17,8 +20,8 @@ NOT_YET_FILES: set[str] = set()
 def sizes() -> tuple[dict[str, int], dict[tuple[str, str, int], int]]:
     """Lines per source file, and per function or method (``def`` to its last line; nested ones apart)."""
     files, functions = {}, {}
-    for path in sorted(SRC.rglob("*.py")):
-        rel = path.relative_to(SRC).as_posix()
+    for path in sorted(p for tree in TREES for p in tree.rglob("*.py")):
+        rel = path.relative_to(SRC if path.is_relative_to(SRC) else ROOT).as_posix()
         text = path.read_text(encoding="utf-8")
         files[rel] = len(text.splitlines())
         for node in ast.walk(ast.parse(text, rel)):
