@@ -53,12 +53,15 @@ def froude_scaled(m: float, L: float, r: float) -> dict:
 KIND_TABLES = ("plant", "controller", "path")
 """Sections whose preset tables are per kind, applied when that kind is chosen."""
 WHEEL_LOAD_BELIEF = ("h_cg", "track_f", "track_r", "roll_stiffness_front")
-"""The double-track plant's geometry that rwd-sideslip's belief on the wheel loads reads (its eq. 16.8)."""
+"""The double-track plant's geometry that rwd-sideslip's belief on the wheel loads reads (its eq. 16.8); sideslip-mpc
+reads ``h_cg`` of it (eq. 17.1)."""
 
 
 def controller_beliefs(tables: dict) -> dict:
     """``{"controller": {kind: {key: value}}}``: the beliefs about the car that controller kinds take from a preset's
-    ``tables``, here rwd-sideslip's wheel loads (docs/derivations.md eq. 16.8) from its double-track plant's table
+    ``tables``, here rwd-sideslip's wheel loads (docs/derivations.md eq. 16.8) and sideslip-mpc's axle loads under
+    longitudinal load transfer (its ``h_cg``, eq. 17.1; the paper kind keeps the paper's static loads) from its
+    double-track plant's table
     (the plant's defaults for the keys the table leaves out): truth and belief from the same parameters. Empty
     without a double-track table (the paper car: the single-track belief, as the paper)."""
     from driftlab.plants.double_track import DoubleTrackParams
@@ -67,7 +70,9 @@ def controller_beliefs(tables: dict) -> dict:
     if not plant:
         return {}
     default = DoubleTrackParams()
-    return {"controller": {"rwd-sideslip": {k: plant.get(k, getattr(default, k)) for k in WHEEL_LOAD_BELIEF}}}
+    # sideslip-mpc's belief holds the axle loads only (docs/derivations.md eq. 17.1): the CG height alone
+    return {"controller": {"rwd-sideslip": {k: plant.get(k, getattr(default, k)) for k in WHEEL_LOAD_BELIEF},
+                           "sideslip-mpc": {"h_cg": plant.get("h_cg", default.h_cg)}}}
 
 
 def _merge(base: dict, top: dict) -> dict:

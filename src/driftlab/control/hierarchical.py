@@ -15,13 +15,14 @@ import numpy as np
 
 from driftlab.config import Config, MPCParams, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.allocation import A_IZ, A_LF, A_LR, A_MASS, A_MU, AxleSteering, allocate_at, allocation_params, \
+from driftlab.control.allocation import A_FZ_F, A_FZ_R, A_IZ, A_LF, A_LR, A_MASS, A_MU, AxleSteering, allocate_at, allocation_params, \
     allocation_state
 from driftlab.control.base import FORCE_COMMAND_COLUMNS
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
 from driftlab.control.reference import REFERENCE_COLUMNS, Reference, ReferencePoint
 from driftlab.drivetrain import drivetrain_of
 from driftlab.kernels import jit
+from driftlab.models.loads import axle_loads
 from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES, U_FXF, U_FXR, U_FYF, U_FYR
 from driftlab.paths import ReferencePath
 from driftlab.paths.speed import start_acceleration, starts_in_corner
@@ -89,6 +90,10 @@ class PaperControllerParams(Params):
                             "commanded force as written, even outside the friction circle) | delivered-lateral (not in "
                             "the paper: the commanded body FX with the lateral force the tire delivers at the limit)",
                             choices=("command", "delivered-lateral", "projected"))
+    h_cg: float = param(0.0, "m", "not in the paper (whose axle loads are static): the belief's CG height for "
+                        "longitudinal load transfer, the axle loads m (g b -+ a_x h) / L at a_x of the last step's "
+                        "command in the friction octagon and the lower layer each step (docs/derivations.md eq. "
+                        "17.1-17.3); 0: the paper's static loads, bit for bit", ge=0, le=10)
 
 
 class HierarchicalController:
@@ -96,16 +101,18 @@ class HierarchicalController:
 
     ``profile=True`` adds the wall time of each stage to the diagnostics (``driftlab bench``). ``preview`` and
     ``saturation`` not given take :class:`PaperControllerParams`' defaults (the registered kind's); ``mpc``: [mpc]
-    as the kind reads it (None: ``cfg.mpc``); ``q``: the output weights (None: ``mpc.Q``).
+    as the kind reads it (None: ``cfg.mpc``); ``q``: the output weights (None: ``mpc.Q``); ``h_cg``: the belief's
+    CG height, m (not in the paper; 0, the default, the paper's static axle loads; :meth:`set_acceleration`).
     """
 
     name = "paper"
 
     def __init__(self, cfg: Config, path: ReferencePath, profile: bool = False, preview: bool | None = None,
-                 mpc: MPCParams | None = None, q=None, saturation: str | None = None):
+                 mpc: MPCParams | None = None, q=None, saturation: str | None = None, h_cg: float | None = None):
         defaults = PaperControllerParams()  # the defaults live there only
         preview = defaults.preview if preview is None else preview
         saturation = defaults.saturation if saturation is None else saturation
+        self.h_cg = defaults.h_cg if h_cg is None else float(h_cg)
         self.cfg = cfg
         self.path = path
         self.reference = Reference.of(cfg, path)  # speed, curvature, drift and yaw rate ahead: shared by every kind
@@ -139,6 +146,8 @@ class HierarchicalController:
         if self.mu != self.vehicle.mu:  # back to the belief's mu where an estimate had moved it
             self.set_road_mu(self.vehicle.mu)
         self.u_prev = self.start_forces()
+        if self.h_cg > 0.0:  # not in the paper: the loads of the start's forces
+            self.set_acceleration(self.command_acceleration(self.u_prev))
         self._settle = starts_in_corner(self.path)  # (P15): d_k of the corner the run starts in, at the first step
         self.s = 0.0
         self.estimator.reset()
@@ -165,6 +174,26 @@ class HierarchicalController:
         self.mu = float(mu)
         self._alloc_par[A_MU] = self.mu
         self.mpc.set_mu(self.mu)
+
+    def command_acceleration(self, u: np.ndarray) -> float:
+        """Not in the paper: the body x acceleration a_x = (FXf + FXr) / m (m/s^2) of eq. 1 under axle forces ``u``
+        (N) in the belief: what the load transfer of eq. 17.2 is taken at."""
+        return float(u[U_FXF] + u[U_FXR]) / self.vehicle.m
+
+    def set_acceleration(self, a_x: float) -> None:
+        """Not in the paper (``h_cg`` > 0): the belief's axle loads at body acceleration ``a_x`` (m/s^2), eq. 17.1,
+        from this step on, in every place the step uses them (eq. 17.3): the friction octagon (eq. 12), the lower
+        layer's inverse tire and clamp (Algorithm 1), the saturated-axle and anti-windup forces (eq. 2)."""
+        veh = self.vehicle
+        Fz_f, Fz_r = axle_loads(veh.m, veh.g, veh.a, veh.b, self.h_cg, a_x)
+        self._loads = (Fz_f, Fz_r)
+        self._alloc_par[A_FZ_F], self._alloc_par[A_FZ_R] = Fz_f, Fz_r
+        self.mpc.set_loads(Fz_f, Fz_r)
+
+    @property
+    def loads(self) -> tuple[float, float]:
+        """The belief's axle loads (F_zf, F_zr) of this step, N: static (the paper) or of eq. 17.2."""
+        return self._loads
 
     def step(self, meas: Measurement) -> ControlOutput:
         cmd, u, x, omega_r, s, kappa_r, v_r, sol, front, rear, stage_s = self._advance(meas)
@@ -213,6 +242,8 @@ class HierarchicalController:
         t0 = clock()
         if isinstance(meas, FrictionEstimate) and meas.mu != self.mu:  # an online mu (not in the paper)
             self.set_road_mu(meas.mu)
+        if self.h_cg > 0.0:  # eq. 17.2 (not in the paper): the loads under the command applied over the last step
+            self.set_acceleration(self.command_acceleration(self.u_prev))
         veh, mp = self.vehicle, self.mp
         ref = self.reference.at(meas, self.s)  # a path's speed profile (waypoint files) wins over [scenario] v_ref
         self.s = ref.s
@@ -364,4 +395,4 @@ def _no_clock() -> float:
                       sections=("mpc", "allocation", "scenario"), capabilities=("online-mu",),
                       doc="the paper's hierarchical LTV-MPC (eq. 10-18) with the inverse-tire lower layer (Algorithm 1, eq. 19-20)")
 def build_paper_controller(cfg: Config, params: PaperControllerParams, path: ReferencePath) -> HierarchicalController:
-    return HierarchicalController(cfg, path, preview=params.preview, saturation=params.saturation)
+    return HierarchicalController(cfg, path, preview=params.preview, saturation=params.saturation, h_cg=params.h_cg)

@@ -236,6 +236,8 @@ class LTVMPC:
         self.A_ieq = np.array(rows)
         self._oct_radius = np.array(radius)
         self._oct_load = np.array(loads)  # each row's axle load, N: the octagon of another mu (set_mu)
+        self._oct_rear = np.array([axle == 1 for _ in range(Nc) for axle in range(2) for _ in OCTAGON_ANGLES])
+        self._oct_mu = self.veh.mu
         self._oct_fac = fac
         self._oct_n = np.array(dirs)  # maps u_prev to n . u_prev per row
 
@@ -247,7 +249,16 @@ class LTVMPC:
     def set_mu(self, mu: float) -> None:
         """The friction octagon (eq. 12) of road mu ``mu`` from the next solve on (an online estimate; not in the
         paper, whose octagon is fixed by the belief's mu)."""
+        self._oct_mu = mu
         self._view[F_OCT_RADIUS][:] = mu * self._oct_load * self._oct_fac
+
+    def set_loads(self, Fz_f: float, Fz_r: float) -> None:
+        """The friction octagon (eq. 12) on axle loads ``Fz_f``, ``Fz_r`` (N) from the next solve on, at the road mu
+        last set (not in the paper, whose loads are static: the belief's load transfer, docs/derivations.md eq.
+        17.1-17.3); the same loads on every step of the horizon."""
+        self._oct_load[self._oct_rear] = Fz_r
+        self._oct_load[~self._oct_rear] = Fz_f
+        self.set_mu(self._oct_mu)
 
     def _zoh_model(self, kappa_r: float, v_r: float) -> None:
         """Under ZOH: A_d = e^{A T} repeated over the horizon and Gamma = int_0^T e^{As} ds into the workspace,

@@ -33,6 +33,7 @@ from driftlab.control import CONTROLLERS
 from driftlab.drivetrain import DRIVETRAINS, drivetrain_of
 from driftlab.errors import ConfigError
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
+from driftlab.models.loads import axle_loads
 from driftlab.control.base import FORCE_COMMAND_COLUMNS
 from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, Reference
 from driftlab.paths import ReferencePath
@@ -89,8 +90,7 @@ class RwdDriftModel:
         on, a_x = -omega v sin beta, a_y = omega v cos beta: the double-track plant's transfer (eq. 16.8)."""
         veh, L = self.v, self.loads
         ax, ay = -omega * v * math.sin(beta), omega * v * math.cos(beta)
-        Fzf = veh.m * (veh.g * veh.b - ax * L.h_cg) / veh.L
-        Fzr = veh.m * (veh.g * veh.a + ax * L.h_cg) / veh.L
+        Fzf, Fzr = axle_loads(veh.m, veh.g, veh.a, veh.b, L.h_cg, ax)  # eq. 17.1
         dF = L.roll_stiffness_front * veh.m * ay * L.h_cg / L.track_f
         dR = (1.0 - L.roll_stiffness_front) * veh.m * ay * L.h_cg / L.track_r
         return ((max(0.5 * Fzf - dF, 0.0), max(0.5 * Fzf + dF, 0.0)),

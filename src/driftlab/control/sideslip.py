@@ -99,6 +99,9 @@ class SideslipParams(Params):
                          "estimate (the estimate's mu) | band (the lower edge of what is known of it: its band's, "
                          "raised to the grip bound the car has shown and to the prior's; docs/identification.md eq. I.8)",
                          choices=("estimate", "band"))
+    h_cg: float = param(0.0, "m", "not in the paper: the belief's CG height for longitudinal load transfer, as the paper "
+                        "controller's controller.h_cg (docs/derivations.md eq. 17.1-17.3; 0: static axle loads, bit for "
+                        "bit); a vehicle preset with a double-track plant table gives its h_cg", ge=0, le=10)
     speed_plan: bool = param(False, "-", "not in the paper: under an online mu below the belief's, the path's speed is "
                              "capped by its friction-limited speed profile (docs/paths.md eq. P1-P4) at the planning mu, "
                              "on the octagon's inscribed circle cos(pi/8) (docs/identification.md eq. I.9)")
@@ -144,7 +147,8 @@ class SideslipController(HierarchicalController):
         accel = (yaw_feasible_accel(veh.a, veh.b, veh.Iz, cfg.mpc.dFY_max, cfg.mpc.T) if params.beta_accel_auto
                  else math.radians(params.beta_accel))
         self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
-        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q, saturation=params.saturation)
+        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q, saturation=params.saturation,
+                         h_cg=params.h_cg)
         if params.allocation_midstep:  # the command is held over [t, t + T]: eq. 3 aimed at its middle
             self._half_step = 0.5 * self.T
         Np = self.mp.Np

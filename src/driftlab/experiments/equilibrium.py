@@ -3,7 +3,8 @@
 beta, and this says whether the controller's own model can hold it).
 
 The controller's model is eq. 1 with the lower layer's tire (eq. 2, the belief's per-axle B, C,
-static loads, longitudinal force torque / r, the pair scaled onto the friction circle) and
+static loads (or, with the belief's ``controller.h_cg``, those of eq. 17.1 at the circle's a_x; not in the
+paper), longitudinal force torque / r, the pair scaled onto the friction circle) and
 steering limits. A steady circle of radius R (R > 0 left) at speed v and sideslip beta has
 omega = v / R, beta_dot = omega_dot = v_dot = 0 (docs/derivations.md, section 9):
 
@@ -29,6 +30,7 @@ from driftlab.control.mpc import OCTAGON_ANGLES
 from driftlab.drivetrain import drivetrain_of
 from driftlab.errors import ConfigError
 from driftlab.models.bicycle import axle_velocity_angles
+from driftlab.models.loads import axle_loads
 from driftlab.tires.axle import peak_slip
 
 SPLITS = np.linspace(-1.0, 2.0, 301)
@@ -73,7 +75,11 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
     beta = math.radians(beta_deg)
     omega = speed / radius
     theta = axle_velocity_angles(beta, omega, speed, veh.a, veh.b)  # eq. 3
-    loads = (veh.Fz_f, veh.Fz_r)
+    # not in the paper: a belief with a CG height (controller.h_cg) has the loads of eq. 17.1 at the circle's a_x,
+    # the same for every split: a_x = FX / m = -(v^2 / R) sin beta (docs/derivations.md eq. 17.4)
+    h_cg = getattr(cfg.controller.params, "h_cg", 0.0)
+    loads = (axle_loads(veh.m, veh.g, veh.a, veh.b, h_cg, -speed * omega * math.sin(beta)) if h_cg > 0.0
+             else (veh.Fz_f, veh.Fz_r))
     best, best_key, fallback, fallback_key = None, math.inf, None, math.inf
     for lam in SPLITS:
         u = axle_forces(veh.m, veh.a, veh.b, radius, speed, beta, float(lam))
