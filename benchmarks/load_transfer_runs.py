@@ -49,15 +49,55 @@ def plant_h_cg(case: str = "") -> float:
     return F1TENTH["h_cg"] if case.startswith("rc-10") else DoubleTrackParams().h_cg
 
 
-def _metrics(r) -> dict:
-    """The row's numbers of one simulated run ``r``."""
+def _metrics(r, cfg) -> dict:
+    """The row's numbers of one simulated run ``r`` of config ``cfg``; on the double-track plant also the truth's
+    largest wheel utilization (|F| / mu F_z per wheel), the steps with a wheel past it, and the least rear axle load
+    of the truth and of the belief (eq. 17.1 at eq. 17.2's a_x of the logged commands)."""
     import numpy as np
 
-    m = r.metrics
-    beta = np.degrees(np.asarray(r["beta"]))
-    return {"status": m["status"], "stopped_at": m.get("stopped_at"), "duration": m["duration"],
-            "max_abs_lateral_error": m["max_abs_lateral_error"], "rms_lateral_error": m["rms_lateral_error"],
-            "steady_beta_error_deg": m.get("steady_beta_error_deg"), "max_abs_beta_deg": float(np.abs(beta).max())}
+    from driftlab.models.loads import axle_loads
+
+    m, c = r.metrics, r.columns
+    beta = np.degrees(np.asarray(c["beta"]))
+    row = {"status": m["status"], "stopped_at": m.get("stopped_at"), "duration": m["duration"],
+           "max_abs_lateral_error": m["max_abs_lateral_error"], "rms_lateral_error": m["rms_lateral_error"],
+           "steady_beta_error_deg": m.get("steady_beta_error_deg"), "max_abs_beta_deg": float(np.abs(beta).max())}
+    if "util_rl" in c:
+        util = np.array([np.asarray(c[f"util_{w}"]) for w in ("fl", "fr", "rl", "rr")])
+        veh, h = cfg.controller.vehicle, cfg.controller.params.h_cg  # the belief's own (0: static)
+        fx = np.asarray(c["FXf_cmd"]) + np.asarray(c["FXr_cmd"])
+        ax = np.concatenate(([fx[0]], fx[:-1])) / veh.m  # eq. 17.2: the command held over the step before
+        row.update(wheel_util_max=float(util.max()), wheel_util_max_at=["fl", "fr", "rl", "rr"][int(util.max(1).argmax())],
+                   steps_past_friction=int((util > 1.0).any(0).sum()), steps=int(util.shape[1]),
+                   rear_load_min_truth=float((np.asarray(c["Fz_rl"]) + np.asarray(c["Fz_rr"])).min()),
+                   rear_load_min_belief=float(min(axle_loads(veh.m, veh.g, veh.a, veh.b, h, a)[1] for a in ax)),
+                   rear_load_static=veh.Fz_r)
+    if cfg.estimator.kind == "none":  # the octagon of the belief's own mu (an online estimate moves it)
+        row["octagon_share_max"] = _octagon_share(c, cfg)
+    return row
+
+
+def _octagon_share(c, cfg) -> list[float]:
+    """The largest share (front, rear) of the friction octagon (eq. 12, on the belief's loads of eq. 17.1-17.2 or
+    static) that the MPC's logged commands used over the run."""
+    import math
+
+    import numpy as np
+
+    from driftlab.control.mpc import OCTAGON_ANGLES
+    from driftlab.models.loads import axle_loads
+
+    veh, h = cfg.controller.vehicle, cfg.controller.params.h_cg
+    fx = np.asarray(c["FXf_cmd"]) + np.asarray(c["FXr_cmd"])
+    ax = np.concatenate(([fx[0]], fx[:-1])) / veh.m
+    loads = np.array([axle_loads(veh.m, veh.g, veh.a, veh.b, h, a) for a in ax])
+    fac = math.cos(math.pi / 8.0) if cfg.mpc.octagon == "inscribed" else 1.0
+    out = []
+    for axle, (kx, ky) in enumerate((("FXf_cmd", "FYf_cmd"), ("FXr_cmd", "FYr_cmd"))):
+        X, Y = np.asarray(c[kx]), np.asarray(c[ky])
+        face = np.max([np.abs(math.cos(t) * X + math.sin(t) * Y) for t in OCTAGON_ANGLES], axis=0)
+        out.append(float(np.max(face / (veh.mu * loads[:, axle] * fac))))
+    return out
 
 
 def run_case(case: str, h: float) -> dict:
@@ -80,7 +120,7 @@ def run_case(case: str, h: float) -> dict:
     elif case.startswith("rc-10"):
         cfg = load_config(None, [*sets, *RC10, f'plant.kind="{case.split()[1]}"'])
         r = simulate(cfg, progress=False, prediction_times=())
-        return {"case": case, "h_cg": h, "set": sets + RC10, **_metrics(r), "wall_s": time.time() - t0}
+        return {"case": case, "h_cg": h, "set": sets + RC10, **_metrics(r, cfg), "wall_s": time.time() - t0}
     elif case == "circle30":
         table = PRESETS["circle30"]
         sets += ["controller.beta_ref=-30"]
@@ -90,17 +130,28 @@ def run_case(case: str, h: float) -> dict:
                  "scenario.duration=100"]
     cfg = load_config(None, sets, parts={"path": table, "plant": {"kind": "double-track"}})
     r = simulate(cfg, progress=False, prediction_times=())
-    return {"case": case, "h_cg": h, "set": sets, **_metrics(r), "wall_s": time.time() - t0}
+    return {"case": case, "h_cg": h, "set": sets, **_metrics(r, cfg), "wall_s": time.time() - t0}
 
 
 def summary() -> int:
     """Gather the rows of :data:`ROWS` into :data:`OUT`."""
     from driftlab.results import write_json_atomic
 
+    import racing_proxy as rp
+
     rows = [json.loads(p.read_text()) for p in sorted(ROWS.glob("*.json"))]
     rows.sort(key=lambda r: (CASES.index(r["case"]), r["h_cg"]))
+    maps = {}
+    for r in rows:  # a proxy's worst |e_d| located on its map as designed (as racing_proxy.py does)
+        if "worst" in r:
+            seed = int(r["case"].split("-")[1])
+            maps.setdefault(seed, rp.write_map(seed, HERE / "rows" / "racing_proxy"))
+            sec = rp.section_at(maps[seed]["sections"], r["worst"]["s"])
+            r["worst"].update(section=sec["kind"], radius=sec["radius"], turn=sec["turn"])
     keep = ("case", "h_cg", "status", "stopped_at", "duration", "lap_time", "max_abs_lateral_error",
-            "rms_lateral_error", "steady_beta_error_deg", "max_abs_beta_deg", "worst", "wall_s")
+            "rms_lateral_error", "steady_beta_error_deg", "max_abs_beta_deg", "worst", "wheel_util_max",
+            "wheel_util_max_at", "steps_past_friction", "steps", "rear_load_min_truth", "rear_load_min_belief",
+            "rear_load_static", "octagon_share_max", "wall_s")
     write_json_atomic(OUT, {"command": "python benchmarks/load_transfer_runs.py", "plant_h_cg": plant_h_cg(),
                             "rc10_h_cg": plant_h_cg("rc-10"),
                             "track_mu": TRACK_MU, "rows": [{k: r[k] for k in keep if k in r} for r in rows]})

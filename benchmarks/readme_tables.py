@@ -48,8 +48,8 @@ from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
 )
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_identify_calibration, block_racing_proxy, block_sideslip_acceptance,
-    block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
+    block_excite_recovery, block_friction, block_identify_calibration, block_load_transfer, block_racing_proxy,
+    block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
 )
 
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
@@ -70,6 +70,7 @@ BLOCKS = {
     "paths": block_paths,
     "speed-auto": block_speed_auto,
     "racing-proxy": block_racing_proxy,
+    "load-transfer": block_load_transfer,
     "speed": block_speed,
     "speed-compiled": block_speed_compiled,
     "run-figures": block_run_figures,

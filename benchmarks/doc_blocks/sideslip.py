@@ -366,3 +366,51 @@ def block_identify_calibration() -> str:
             f"{100 * s['within_2_iid']:.0f} % → {100 * s['within_2']:.0f} % (95 % for a Gaussian). Measured by "
             "`python benchmarks/excite_runs.py --only calibration`."]
     return "\n".join(out)
+
+
+LOAD_TRANSFER_CASES = {
+    "hairpin": "hairpin preset, hairpin-grip, 40 s",
+    "circle30": "circle30, β_ref −30°",
+    "track-mu0.515": "track-sections, road μ 0.515, belief 1.0, estimator friction, 100 s",
+    "proxy-1": "racing proxy seed 1, hairpin-grip, one lap",
+    "proxy-2": "racing proxy seed 2, hairpin-grip, one lap",
+    "proxy-3": "racing proxy seed 3, hairpin-grip, one lap",
+    "rc-10 nominal": "rc-10, R 2 m, 2 m/s, β_ref −25°, nominal plant",
+    "rc-10 double-track": "rc-10, R 2 m, 2 m/s, β_ref −25°",
+}
+"""The cases of benchmarks/load_transfer_runs.py as the block names them."""
+
+
+def block_load_transfer() -> str:
+    """sideslip-mpc with and without the belief's longitudinal load transfer (benchmarks/load_transfer_runs.py,
+    docs/derivations.md eq. 17.1-17.4)."""
+    d = _load("load_transfer.json")
+    out = ["| case | belief h_cg [m] | result | max \\|e_d\\| [m] | RMS e_d [m] | max \\|β\\| [°] | steady β − β_ref [°] "
+           "| truth: largest wheel \\|F\\| / μF_z, steps past 1 | least rear load: truth / belief [kN] "
+           "| command's largest share of its octagon: front / rear "
+           "| worst \\|e_d\\| at: section, β [°], v / v_ref [m/s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in d["rows"]:
+        res = "ok" if r["status"] == "ok" else stopped(r)
+        if r.get("lap_time"):
+            res += f", lap {r['lap_time']:.1f} s"
+        w = r.get("worst")
+        where = f"{w['section']}, {w['beta_deg']:.1f}, {w['v']:.1f} / {w['v_ref']:.1f}" if w else "—"
+        beta = r.get("steady_beta_error_deg")
+        steady = _signed(beta, ".3f") if r["status"] == "ok" and beta is not None else "—"
+        util = (f"{r['wheel_util_max']:.2f} ({r['wheel_util_max_at']}), {r['steps_past_friction']} of {r['steps']}"
+                if "wheel_util_max" in r else "—")
+        loads = (f"{r['rear_load_min_truth'] / 1e3:.3g} / {r['rear_load_min_belief'] / 1e3:.3g}"
+                 if "rear_load_min_truth" in r else "—")
+        share = (f"{r['octagon_share_max'][0]:.2f} / {r['octagon_share_max'][1]:.2f}" if r.get("octagon_share_max")
+                 else "—")
+        out.append(f"| {LOAD_TRANSFER_CASES[r['case']]} | {r['h_cg']:g} | {res} | {f3(r['max_abs_lateral_error'])} | "
+                   f"{f3(r['rms_lateral_error'])} | {_fmt(r.get('max_abs_beta_deg'), '.1f')} | {steady} | {util} | "
+                   f"{loads} | {share} | {where} |")
+    return "\n".join(out) + (
+        f"\n\nDouble-track plant (its h_cg {d['plant_h_cg']:g} m; the rc-10 preset's {d['rc10_h_cg']:g} m), sideslip-mpc "
+        "defaults but for controller.h_cg: 0, the static axle loads (the defaults), or the plant's own (truth and "
+        "belief from the same parameters; eq. 17.1-17.4). Wheel utilization and loads over the run, the belief's at "
+        "eq. 17.2's a_x of the logged commands, as is the octagon (eq. 12, its own mu; not given under an online "
+        "estimate); the proxies' errors and worst point over the first lap (their rows "
+        "from benchmarks/racing_proxy.py's drive). Measured by `python benchmarks/load_transfer_runs.py` (then "
+        "`--only summary`).")
