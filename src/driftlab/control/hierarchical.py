@@ -15,8 +15,8 @@ import numpy as np
 
 from driftlab.config import Config, MPCParams, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.allocation import A_FZ_F, A_FZ_R, A_IZ, A_LF, A_LR, A_MASS, A_MU, AxleSteering, allocate_at, allocation_params, \
-    allocation_state
+from driftlab.control.allocation import A_FZ_F, A_FZ_R, A_IZ, A_LF, A_LR, A_MASS, A_MU, AxleSteering, allocate_at, \
+    allocation_params, allocation_state
 from driftlab.control.base import FORCE_COMMAND_COLUMNS
 from driftlab.control.mpc import NU, DisturbanceEstimator, HorizonReference, LTVMPC, MPCSolution
 from driftlab.control.reference import REFERENCE_COLUMNS, Reference, ReferencePoint
