@@ -51,6 +51,8 @@ ACTUATOR_ACTION_NAMES = ("delta_f", "delta_r", "torque_f", "torque_r")
 """Action order in ``actuators`` mode (:class:`driftlab.signals.ActuatorCommand`)."""
 RANDOMIZABLE = ("mu", "m", "Iz", "a", "b", "r")
 """Keys of the true [vehicle] that ``randomize`` may draw."""
+RESET_OPTIONS: tuple[str, ...] = ()
+"""The keys ``DriftEnv.reset(options=...)`` knows: none (an episode starts at the path's start, truth drawn)."""
 V_CAP = 100.0
 """Bound of the observed speed and speed error, m/s (above the largest [scenario] v_ref, 60)."""
 KAPPA_CAP = 1.0
@@ -255,7 +257,12 @@ class DriftEnv(gymnasium.Env):
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """New episode at the path's start; draws the randomized truth, then the sensor's seed, from the env's RNG."""
+        """New episode at the path's start; draws the randomized truth, then the sensor's seed, from the env's RNG.
+
+        ``options``: none known (:data:`RESET_OPTIONS`); None or ``{}`` (what ``SyncVectorEnv`` passes on)."""
+        if options:
+            raise DriftlabInputError(f"DriftEnv.reset: unknown option {sorted(options, key=str)[0]!r}; known: "
+                                     f"{', '.join(RESET_OPTIONS) or 'none'}")
         super().reset(seed=seed)
         rng = self.np_random
         self.drawn = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in self.randomize.items()}
@@ -406,7 +413,12 @@ class ControllerPolicy:
         self.controller.reset()
         self.clipped = 0
 
-    def __call__(self, obs, info) -> np.ndarray:
+    def __call__(self, obs, info: dict | None = None) -> np.ndarray:
+        """The action for ``obs`` and the ``info`` of the same ``reset`` or ``step`` (its ``measurement`` is read)."""
+        if not isinstance(info, dict) or "measurement" not in info:
+            raise DriftlabInputError("ControllerPolicy is called as policy(obs, info) with the info of the same "
+                                     "reset or step: the controller acts on info['measurement'] (the observation "
+                                     "holds no position)")
         out = self.controller.step(info["measurement"])
         c, f = out.command, out.forces
         if self.mode == "forces":

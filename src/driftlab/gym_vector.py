@@ -37,12 +37,13 @@ from gymnasium.vector.utils import batch_space  # noqa: E402
 
 from driftlab.kernels import check_threads, threads  # noqa: E402
 from driftlab.envcore import belief_allocation, held_codes, lower_layer_batch, observe_batch  # noqa: E402
-from driftlab.errors import DriftlabInputError  # noqa: E402
 from driftlab.plants import BatchPlant, build_plant, drivetrain_mask  # noqa: E402
 from driftlab.road import build_road  # noqa: E402
 from driftlab.sim import HELD_DIVERGED, HELD_STATUS, GaussianSensor, start_state
 
 
+RESET_OPTIONS = ("reset_mask",)
+"""The keys ``DriftVectorEnv.reset(options=...)`` knows (Gymnasium's vector ``reset_mask``)."""
 DEFAULT_THREADS = 1
 """numba threads of the batch kernels unless ``num_threads`` says otherwise (see the module doc)."""
 
@@ -50,8 +51,9 @@ DEFAULT_THREADS = 1
 class DriftVectorEnv(VectorEnv):
     """``num_envs`` :class:`driftlab.gym.DriftEnv` cars in one batch; every other argument is DriftEnv's.
 
-    ``infos``: ``status`` per env (``ok`` or the run limit that ended it), and at a reset the randomized truth
-    (``drawn_<key>``), each with its ``_<key>`` mask as Gymnasium's vector envs give them.
+    ``infos``: ``status`` per env (``ok`` or the run limit that ended it), and at a reset (``reset`` or the
+    next-step autoreset inside ``step``) the randomized truth (``drawn_<key>``), each with its ``_<key>`` mask
+    (True for the envs reset then) as Gymnasium's ``SyncVectorEnv`` gives them.
     """
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -108,10 +110,7 @@ class DriftVectorEnv(VectorEnv):
         seeds = [None] * n if seed is None else ([seed + i for i in range(n)] if isinstance(seed, int) else list(seed))
         if len(seeds) != n:
             raise ValueError(f"{len(seeds)} seeds for {n} envs")
-        mask = np.ones(n, dtype=bool)
-        if options and "reset_mask" in options:
-            mask = np.asarray(options["reset_mask"], dtype=bool)
-        rows = np.flatnonzero(mask)
+        rows = np.flatnonzero(self._reset_mask(options))
         for i in rows:
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
@@ -141,6 +140,8 @@ class DriftVectorEnv(VectorEnv):
                 self._reset_rows(resetting)
         self._autoreset = terminated | truncated
         info = {"status": np.array([HELD_STATUS[c] for c in codes]), "_status": np.ones(self.num_envs, dtype=bool)}
+        if len(resetting):  # the autoreset step is a reset: its drawn truth, as SyncVectorEnv's infos give it
+            info.update(self._drawn_info(resetting))
         return self._obs.copy(), rewards, terminated, truncated, info
 
     # ------------------------------------------------------------------ pieces
@@ -238,15 +239,38 @@ class DriftVectorEnv(VectorEnv):
             r, j = np.argwhere(wrong)[0]
             raise InvalidDriftAction(f"env {rows[r]}: action {names[j]} = {a[r, j]:g} is outside the action space [-1, 1]")
 
-    def _reset_info(self, rows: np.ndarray) -> dict:
+    def _reset_mask(self, options: dict | None) -> np.ndarray:
+        """The envs ``reset`` resets: all, or ``options["reset_mask"]`` (num_envs booleans, at least one True)."""
         n = self.num_envs
-        mask = np.zeros(n, dtype=bool)
+        unknown = sorted(set(options or {}) - set(RESET_OPTIONS), key=str)
+        if unknown:
+            raise DriftlabInputError(f"DriftVectorEnv.reset: unknown option {unknown[0]!r}; known: "
+                                     f"{', '.join(RESET_OPTIONS)}")
+        if not options or "reset_mask" not in options:
+            return np.ones(n, dtype=bool)
+        mask = np.asarray(options["reset_mask"])
+        if mask.shape != (n,) or mask.dtype != np.bool_:
+            raise DriftlabInputError(f"reset_mask must be {n} booleans (shape ({n},), dtype bool), got shape "
+                                     f"{mask.shape}, dtype {mask.dtype}")
+        if not mask.any():
+            raise DriftlabInputError("reset_mask selects no env (all False)")
+        return mask
+
+    def _drawn_info(self, rows: np.ndarray) -> dict:
+        """``drawn_<key>`` of every env's episode, each with its ``_drawn_<key>`` mask: True for the envs of ``rows``
+        (those reset now), as Gymnasium's vector envs mark an info."""
+        mask = np.zeros(self.num_envs, dtype=bool)
         mask[rows] = True
-        info: dict = {"status": np.array(["ok"] * n), "_status": mask}
+        info: dict = {}
         for key in self.template.randomize:
-            info[f"drawn_{key}"] = np.array([self.drawn[i].get(key, np.nan) for i in range(n)])
-            info[f"_drawn_{key}"] = mask
+            info[f"drawn_{key}"] = np.array([self.drawn[i].get(key, np.nan) for i in range(self.num_envs)])
+            info[f"_drawn_{key}"] = mask.copy()
         return info
+
+    def _reset_info(self, rows: np.ndarray) -> dict:
+        mask = np.zeros(self.num_envs, dtype=bool)
+        mask[rows] = True
+        return {"status": np.array(["ok"] * self.num_envs), "_status": mask, **self._drawn_info(rows)}
 
 
 def _measurement(row: np.ndarray):
