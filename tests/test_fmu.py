@@ -372,6 +372,33 @@ def test_controller_starts_at_the_paths_start_and_refuses_rest(fmus, tmp_path):
             slave.close()
 
 
+REFUSED_HOST = """import sys, fmpy
+rows = fmpy.simulate_fmu(sys.argv[1], stop_time=0.5, start_values={"v": 0.0})
+print("rows", len(rows), rows["time"][-1])
+"""
+
+
+def test_a_refused_input_is_said_under_fmpys_defaults(fmus, tmp_path):
+    """Trial 3 item 8: a plain fmpy.simulate_fmu (debug logging off, its default) on v = 0 printed nothing and
+    returned 2 rows. pythonfmu 0.7.0 drops the FMU's log unless logging is on, so the refusal is said on the
+    host's stderr too (a fresh interpreter, as a host). The run still ends at t = 0 (fmi2Discard with
+    fmi2Terminated: pythonfmu's only failure status that does not free the slave, docs/fmu.md)."""
+    import os
+    import subprocess
+
+    import driftlab
+
+    _, controller, _ = fmus
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(driftlab.__file__).parents[1]), *sys.path])}
+    p = subprocess.run([sys.executable, "-c", REFUSED_HOST, str(controller)], capture_output=True, text=True,
+                       env=env, cwd=tmp_path, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split()[-3:] == ["rows", "2", "0.0"]
+    lines = [ln for ln in p.stderr.splitlines() if ln.startswith("driftlab:")]
+    assert lines == ["driftlab: input v = 0 m/s at t = 0 s: the controller needs v > limits.v_min = 1 m/s (a car at "
+                     "rest is not drifting; the loop stops there as stalled)"], p.stderr
+
+
 def test_every_real_variable_has_a_defined_unit(fmus):
     """Issue 21 row 3: every Real of both FMUs carries a unit of <UnitDefinitions>, with the SI exponents of its
     symbol (N m = kg m^2 s^-2; deg = pi/180 rad; '-' is FMI's 1)."""

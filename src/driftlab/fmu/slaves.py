@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from pathlib import Path
 
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability
@@ -213,13 +214,18 @@ class _ConfigSlave(Fmi2Slave):
         return config_from_dict(unflatten_into(self._base, self._located(self._params)))
 
     def _fail(self, msg: str) -> bool:
+        """Refuse the step: log ``msg`` (status error), also on the host's stderr, and return False."""
         self.log(msg, Fmi2Status.error)
+        # FMI 2.0 (2.1.3): an fmi2Error's message is shown to the user, debug mode or not; pythonfmu 0.7.0
+        # forwards log messages only when the host turned logging on (fmpy's default: off), so say it here too
+        print(msg, file=sys.stderr, flush=True)
         return False
 
     # pythonfmu 0.7.0 corrupts the host's memory when a Python exception escapes a slave call
     # (measured: a refused parameter raised from exitInitializationMode crashed the host at a
-    # later garbage collection). So nothing escapes: a failure is logged with status error, and
-    # doStep returns false (fmi2Discard) until the FMU is set up again.
+    # later garbage collection; its handler frees the slave's objects and returns fmi2Fatal). So
+    # nothing escapes: a failure is logged with status error, and doStep returns false, which
+    # pythonfmu turns into fmi2Discard with fmi2Terminated true, until the FMU is set up again.
     def exit_initialization_mode(self):
         self._init_error = None
         try:
