@@ -1,9 +1,10 @@
-"""Measure the env's and the FMUs' speed (median wall time per step; one process, nothing else running).
+"""Measure the env's and the FMUs' speed (median wall time per step, one process; say how loaded the machine was).
 
     pip install -e '.[gym,fmu]'
     OPENBLAS_NUM_THREADS=1 python examples/measure_speed.py [--steps 400]
 
-Env: ``DriftEnv.step`` alone (the policy, the paper's MPC, is timed apart), on circle30.
+Env: ``DriftEnv.step`` alone (the policy, the paper's MPC, is timed apart), on circle30
+(:func:`driftlab.bench_vec.single_env_step_times`; docs/gym.md's table is benchmarks/gym_speed.py's).
 FMUs: one communication step of the Gauss-Seidel coupling (driftlab.fmu.master: get, set,
 doStep of each FMU), beside ``ClosedLoop.step`` of the same config in process.
 """
@@ -22,24 +23,15 @@ from driftlab.sim import build_loop
 
 
 def env_speed(steps: int) -> None:
-    from driftlab.gym import DriftEnv, PaperMPCPolicy
+    from driftlab.bench_vec import single_env_step_times
 
     for plant in ("nominal", "double-track"):
         for mode in ("forces", "actuators"):
-            env = DriftEnv("circle30", mode, plant=plant, episode_seconds=steps * 0.05 + 1)
-            policy = PaperMPCPolicy(env)
-            obs, info = env.reset(seed=0)
-            t_env, t_pol = np.empty(steps), np.empty(steps)
-            for k in range(steps):
-                t0 = time.perf_counter()
-                a = policy(obs, info)
-                t1 = time.perf_counter()
-                obs, _, terminated, truncated, info = env.step(a)
-                t_env[k], t_pol[k] = time.perf_counter() - t1, t1 - t0
-                assert not (terminated or truncated), info["status"]
-            m = float(np.median(t_env))
+            t = single_env_step_times(plant, mode, steps)
+            m = float(np.median(t["env_wall"]))
             print(f"env {plant:12s} {mode:9s}: env.step median {m * 1e6:7.0f} us = {1 / m:6.0f} steps/s "
-                  f"(p90 {np.percentile(t_env, 90) * 1e6:.0f} us); MPC policy median {np.median(t_pol) * 1e6:.0f} us")
+                  f"(p90 {np.percentile(t['env_wall'], 90) * 1e6:.0f} us; CPU median {np.median(t['env_cpu']) * 1e6:.0f} us); "
+                  f"MPC policy median {np.median(t['policy_wall']) * 1e6:.0f} us")
 
 
 def loop_step_times(cfg, steps: int) -> np.ndarray:

@@ -50,3 +50,28 @@ def test_the_acceptance_verdicts_are_computed_from_the_numbers():
     row = rt._acceptance_row("c", [rt._le("max", 0.501, 0.5, " m", ".3f"), rt._le("RMS", None, 0.1, " m", ".3f")])
     assert row.endswith("| 0.501 m / — | **not met**: max, RMS |")
     assert rt._acceptance_row("c", [rt._le("max", 0.6, 0.5, " m", ".3f")], extra=True).endswith("| (**not met**: max) |")
+
+
+def test_gym_md_speed_is_the_generated_gym_speed_block_and_says_the_load(tmp_path, monkeypatch):
+    """Trial 3 item 12: docs/gym.md's Speed table was pasted by hand. It is the gym-speed block now, current with
+    benchmarks/results/gym_speed.json, and it calls a loaded machine's numbers loaded, a quiet one's quiet."""
+    import json
+
+    rt = _tables()
+    text = (ROOT / "docs" / "gym.md").read_text(encoding="utf-8")
+    assert ROOT / "docs" / "gym.md" in rt.FILES and "gym-speed" in rt.BLOCKS
+    section = text[text.index("\n## Speed\n"):text.index("\n## Not done")]
+    body = section.split("<!-- BEGIN generated: gym-speed -->")[1].split("<!-- END generated: gym-speed -->")[0]
+    assert "|" not in section.replace(body, "")  # no table of the section outside the generated block
+    assert rt.render(text, {"gym-speed"})[1] == []  # current
+    import doc_blocks.bench as bench
+    import doc_blocks.common as common
+
+    d = json.loads((common.RESULTS / "gym_speed.json").read_text(encoding="utf-8"))
+    for load, words in ((0.4, "a quiet machine"), (6.0, "loaded numbers, not a quiet machine's")):
+        d["loadavg_before"][0] = d["loadavg_after"][0] = load
+        (tmp_path / "gym_speed.json").write_text(json.dumps(d), encoding="utf-8")
+        monkeypatch.setattr(common, "RESULTS", tmp_path)
+        block = bench.block_gym_speed()
+        assert words in block and f"load average (1 min) {load:.1f} before" in block
+        assert block.count("\n| ") == len(d["rows"])  # one table row per measured case, after the header

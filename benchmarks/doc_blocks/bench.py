@@ -223,3 +223,30 @@ def block_bench_targets() -> str:
     out.append(f"| {mc['samples']}-run Monte Carlo ≤ {mc['target_s'] / 60:.0f} min | {mc['wall_s']:.0f} s | "
                f"{verdict(mc['wall_s'] <= mc['target_s'])} |")
     return "\n".join(out)
+
+
+QUIET_LOAD = 1.5
+"""A 1-minute load average below this, before and after, counts as a quiet machine (as benchmarks/bench_vec.py)."""
+
+
+def block_gym_speed() -> str:
+    """docs/gym.md "Speed": the single env's step per plant and action mode (benchmarks/gym_speed.py,
+    benchmarks/results/gym_speed.json), with the machine's load."""
+    d = _load("gym_speed.json")
+    out = ["| plant | action mode | `env.step` median (p90), wall | CPU time median (p90) | steps/s (wall median) "
+           "| MPC policy median |", "|---|---|---|---|---|---|"]
+    for r in d["rows"]:
+        out.append(f"| {r['plant']} | {r['action_mode']} | {r['env_wall_median_us']:.0f} µs ({r['env_wall_p90_us']:.0f} µs) "
+                   f"| {r['env_cpu_median_us']:.0f} µs ({r['env_cpu_p90_us']:.0f} µs) | {1e6 / r['env_wall_median_us']:,.0f} "
+                   f"| {r['policy_wall_median_us']:.0f} µs |")
+    before, after = d["loadavg_before"][0], d["loadavg_after"][0]
+    m = d["machine"]
+    if before < QUIET_LOAD and after < QUIET_LOAD:
+        machine = "a quiet machine"
+    else:
+        machine = ("a machine loaded by other work, so these are loaded numbers, not a quiet machine's (the wall "
+                   "p90 shows the waits for a core most)")
+    out.append(f"\nMeasured {d['date_utc']} UTC by `python benchmarks/gym_speed.py`: {d['steps']} steps of "
+               f"{d['path']} per row (seed 0), `env.step` alone, the policy timed apart; {m['cpu']}, {m['cores']} "
+               f"cores; load average (1 min) {before:.1f} before, {after:.1f} after; {machine}.")
+    return "\n".join(out)

@@ -8,6 +8,10 @@ in Python, the same actions) and the plants alone (:class:`BatchPlant.advance`).
 the bytes Python and numpy hold for a batch of ``num_envs`` cars less those of a batch of one
 (tracemalloc), per added car. The machine's load average is recorded before and after: the
 targets (>= 100k env steps/s nominal, >= 20k double-track, 256 envs) are for a quiet 2-core machine.
+
+:func:`single_env_step_times`: the single env's ``step`` time, step by step, with the paper's MPC as the
+policy (timed apart), wall and thread CPU time (docs/gym.md "Speed"; benchmarks/gym_speed.py and
+examples/measure_speed.py).
 """
 
 from __future__ import annotations
@@ -40,6 +44,29 @@ def _rate(step, actions: np.ndarray, repeat: int) -> float:
             step(a)
         best = max(best, (len(actions) - 1) / (time.perf_counter() - t))
     return best
+
+
+def single_env_step_times(plant: str, action_mode: str, steps: int) -> dict[str, np.ndarray]:
+    """Seconds per step of :class:`DriftEnv` on circle30 driven by :class:`ControllerPolicy` (the paper's MPC):
+    ``env_wall``/``env_cpu`` of ``env.step`` alone (wall clock; this thread's CPU time, which another job on the
+    machine does not lengthen as much), ``policy_wall`` of the policy call. Seed 0; the car must hold ``steps``."""
+    from driftlab.gym import ControllerPolicy, DriftEnv
+
+    env = DriftEnv("circle30", action_mode, plant=plant, episode_seconds=steps * 0.05 + 1)
+    policy = ControllerPolicy(env)
+    obs, info = env.reset(seed=0)
+    policy.reset()
+    out = {k: np.empty(steps) for k in ("env_wall", "env_cpu", "policy_wall")}
+    for k in range(steps):
+        t0 = time.perf_counter()
+        a = policy(obs, info)
+        t1, c1 = time.perf_counter(), time.thread_time()
+        obs, _, terminated, truncated, info = env.step(a)
+        out["env_wall"][k], out["env_cpu"][k] = time.perf_counter() - t1, time.thread_time() - c1
+        out["policy_wall"][k] = t1 - t0
+        if terminated or truncated:
+            raise RuntimeError(f"{plant}/{action_mode}: the MPC lost the car at step {k} ({info['status']})")
+    return out
 
 
 def memory_per_env(plant: str, num_envs: int) -> float:
