@@ -372,6 +372,18 @@ def test_controller_starts_at_the_paths_start_and_refuses_rest(fmus, tmp_path):
             slave.close()
 
 
+def _fresh_python(code: str, args: list[str], cwd: Path):
+    """``code`` run by a fresh interpreter (a host process) that imports this driftlab."""
+    import os
+    import subprocess
+
+    import driftlab
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(driftlab.__file__).parents[1]), *sys.path])}
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=env, cwd=cwd,
+                          timeout=300)
+
+
 REFUSED_HOST = """import sys, fmpy
 rows = fmpy.simulate_fmu(sys.argv[1], stop_time=0.5, start_values={"v": 0.0})
 print("rows", len(rows), rows["time"][-1])
@@ -383,20 +395,35 @@ def test_a_refused_input_is_said_under_fmpys_defaults(fmus, tmp_path):
     returned 2 rows. pythonfmu 0.7.0 drops the FMU's log unless logging is on, so the refusal is said on the
     host's stderr too (a fresh interpreter, as a host). The run still ends at t = 0 (fmi2Discard with
     fmi2Terminated: pythonfmu's only failure status that does not free the slave, docs/fmu.md)."""
-    import os
-    import subprocess
-
-    import driftlab
-
     _, controller, _ = fmus
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(driftlab.__file__).parents[1]), *sys.path])}
-    p = subprocess.run([sys.executable, "-c", REFUSED_HOST, str(controller)], capture_output=True, text=True,
-                       env=env, cwd=tmp_path, timeout=300)
+    p = _fresh_python(REFUSED_HOST, [str(controller)], tmp_path)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split()[-3:] == ["rows", "2", "0.0"]
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith("driftlab:")]
     assert lines == ["driftlab: input v = 0 m/s at t = 0 s: the controller needs v > limits.v_min = 1 m/s (a car at "
                      "rest is not drifting; the loop stops there as stalled)"], p.stderr
+
+
+EXPORT_AFTER_RUN_HOST = """import sys, zipfile, fmpy
+from driftlab.config import load_config
+from driftlab.fmu import export_fmu
+fmpy.simulate_fmu(sys.argv[1], stop_time=0.1)  # before anything imported pythonfmu: the FMU's copy is imported
+import pythonfmu
+print("copy", "resources" in pythonfmu.__file__)
+fmu = export_fmu("controller", load_config(None), sys.argv[2])
+names = zipfile.ZipFile(fmu).namelist()
+print("binary", "binaries/linux64/DriftlabController.so" in names, "rows", len(fmpy.simulate_fmu(str(fmu), stop_time=0.5)))
+"""
+
+
+def test_export_after_an_fmu_ran_in_the_process(fmus, tmp_path):
+    """Trial 3 item 11: export_fmu in a process that had run an FMU with fmpy said "pythonfmu 0.7.0 ships no FMU
+    binary for this platform": the FMU's resources carry a pythonfmu copy without binaries, which its module's
+    import made the process's pythonfmu. The export builds from the installed package's files now."""
+    _, controller, _ = fmus
+    p = _fresh_python(EXPORT_AFTER_RUN_HOST, [str(controller), str(tmp_path / "out")], tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split()[-6:] == ["copy", "True", "binary", "True", "rows", "11"], p.stdout + p.stderr
 
 
 def test_every_real_variable_has_a_defined_unit(fmus):

@@ -40,8 +40,32 @@ def _require_pythonfmu():
             raise
         raise MissingExtraError("FMU export needs pythonfmu >= 0.7: pip install 'driftlab[fmu]'") from None
     if not pythonfmu.FmuBuilder.has_binary():
+        _build_from_installed(pythonfmu)
+    if not pythonfmu.FmuBuilder.has_binary():
         raise DriftlabInputError(f"pythonfmu {pythonfmu.__version__} ships no FMU binary for this platform")
     return pythonfmu
+
+
+def _build_from_installed(pythonfmu) -> None:
+    """When the imported pythonfmu is the copy an FMU carries (no binaries), build from the installed one's files.
+
+    An FMU run in this process (fmpy) puts its ``resources`` folder first on ``sys.path``; its module imports
+    driftlab.fmu.slaves and with it that folder's pythonfmu (.py files only; fmpy deletes the folder after the
+    run), which then stays the process's ``pythonfmu``: ``has_binary`` looks for binaries beside it and finds none
+    (trial 3 item 11). The builder finds the binaries and the .py files it packs through ``builder.HERE``; pointed
+    at the installed package of the same version, the FMU is built from the same files, while the classes (the
+    slaves' ``Fmi2Slave``) stay the ones already imported, so the builder still recognizes them."""
+    import importlib.metadata as md
+
+    from pythonfmu import builder
+
+    try:
+        dist = md.distribution("pythonfmu")
+    except md.PackageNotFoundError:
+        return
+    home = Path(dist.locate_file("pythonfmu"))
+    if dist.version == pythonfmu.__version__ and (home / "resources" / "binaries").is_dir():
+        builder.HERE = home
 
 
 def _check_builds(which: str, cfg) -> None:
