@@ -55,6 +55,8 @@ def test_reset_mask_must_be_num_envs_booleans():
                        (np.zeros(4, bool), "selects no env")):
         with pytest.raises(DriftlabInputError, match=words):
             venv.reset(options={"reset_mask": bad})
+    with pytest.raises(DriftlabInputError, match="3 seeds for 4 envs"):
+        venv.reset(seed=[0, 1, 2])
     mask = np.array([False, True, False, False])
     obs, info = venv.reset(options={"reset_mask": mask})
     assert np.array_equal(info["_status"], mask)

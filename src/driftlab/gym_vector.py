@@ -109,7 +109,7 @@ class DriftVectorEnv(VectorEnv):
         n = self.num_envs
         seeds = [None] * n if seed is None else ([seed + i for i in range(n)] if isinstance(seed, int) else list(seed))
         if len(seeds) != n:
-            raise ValueError(f"{len(seeds)} seeds for {n} envs")
+            raise DriftlabInputError(f"reset: {len(seeds)} seeds for {n} envs")
         rows = np.flatnonzero(self._reset_mask(options))
         for i in rows:
             if seeds[i] is not None or self._rngs[i] is None:
