@@ -49,9 +49,11 @@ def test_the_worker_draws_the_same_figures_as_in_process(tmp_path, dt_run):
         assert (serial / n).read_bytes() == (forked / n).read_bytes(), n
 
 
-def test_a_prebuilt_figure_draws_the_same_png_as_a_fresh_one(tmp_path, dt_run, monkeypatch):
-    """plots.prebuild draws the figures once, empty, before the data (the worker's head start): what it leaves
-    must not show in the PNG (limits, ticks, labels of the data are set at the real draw), byte for byte."""
+@pytest.mark.parametrize("drawn", [True, False])
+def test_a_prebuilt_figure_draws_the_same_png_as_a_fresh_one(tmp_path, dt_run, monkeypatch, drawn):
+    """plots.prebuild builds the figures and draws them once, empty, before the data (the worker's head start),
+    or is stopped after building them (``drawn`` False): what it leaves must not show in the PNG (limits, ticks,
+    labels of the data are set at the real draw), byte for byte."""
     c, geometry, title = _args(dt_run)
     fresh, early = tmp_path / "fresh", tmp_path / "early"
     fresh.mkdir(), early.mkdir()
@@ -59,7 +61,10 @@ def test_a_prebuilt_figure_draws_the_same_png_as_a_fresh_one(tmp_path, dt_run, m
     names = plots.figures_for(c)
     for n in names:
         plots.draw(n, c, geometry, fresh, title, dt_run.metrics, dt_run.config)
-    assert plots.prebuild(names) == len(names)
+    asked = []
+    assert plots.prebuild(names, stop=lambda: asked.append(1) is None and not drawn and len(asked) > len(names)) \
+        == len(names)
+    assert len(asked) == len(names) + (len(names) if drawn else 1)  # drawn: one ask before each draw as well
     for n in names:
         plots.draw(n, c, geometry, early, title, dt_run.metrics, dt_run.config)
     assert not any(plots._POOL.values())  # each drawn on the figure made for it
@@ -265,3 +270,36 @@ def test_png_bytes_of_a_small_image_decode_exactly():
     with Image.open(io.BytesIO(plots.png_bytes(rgba, 72.0))) as img:
         assert np.array_equal(np.asarray(img), rgba)
         assert img.info["dpi"] == pytest.approx((72.0, 72.0), abs=0.01)
+
+
+def test_the_text_cache_draws_the_pixels_plain_agg_draws(tmp_path):
+    """plot_text.TextCachedCanvas (text sizes and glyphs kept across every figure of the process): two figures of
+    different sizes sharing strings, drawn twice each (the second time from the caches), rotated and mathtext
+    labels among them, are pixel for pixel what matplotlib's own Agg canvas draws of the same figures."""
+    plots.preload()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from driftlab import plot_text
+
+    def figure(size):
+        fig, axes = plots._new_figure(rows=2, cols=1, size=size, sharex=True)
+        t = np.linspace(0.0, 80.0, 400)
+        axes[0, 0].plot(t, np.cos(t / 7), label="front")
+        axes[0, 0].legend(fontsize=8, loc="best")
+        axes[0, 0].set_ylabel("beta [deg]")
+        axes[1, 0].set_ylabel(r"$\beta_{ref}$ [deg]")
+        axes[1, 0].text(10, 0.2, "rotated 30", rotation=30)
+        axes[1, 0].text(40, 0.5, "front", fontsize=12, ha="center", va="center")  # the legend's, larger
+        axes[1, 0].set_xlabel("t [s]")
+        fig.suptitle("circle30 on double-track", fontsize=9)
+        return fig
+
+    def pixels(fig, canvas):
+        canvas(fig).draw()
+        return np.asarray(fig.canvas.buffer_rgba()).copy()
+
+    plot_text._SIZES.clear(), plot_text._GLYPHS.clear(), plot_text._HEIGHTS.clear()
+    for size in ((8, 5.5), (6, 4), (8, 5.5)):
+        plain = pixels(figure(size), FigureCanvasAgg)
+        assert np.array_equal(pixels(figure(size), plot_text.TextCachedCanvas), plain), size
+    assert plot_text._SIZES and plot_text._HEIGHTS and (plot_text._GLYPHS or not plot_text.SHAPES)
