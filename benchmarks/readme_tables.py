@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the doc_blocks packa
 
 from doc_blocks.bench import (  # noqa: E402
     block_bench_breakdown, block_bench_qp, block_bench_realtime, block_bench_routes, block_bench_scaling,
-    block_bench_targets, block_bench_vec, block_run_figures, block_speed, block_speed_compiled,
+    block_bench_targets, block_bench_vec, block_figure_costs, block_run_figures, block_speed, block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
     block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized, block_policy_runs, block_policy_training,
@@ -73,6 +73,7 @@ BLOCKS = {
     "speed": block_speed,
     "speed-compiled": block_speed_compiled,
     "run-figures": block_run_figures,
+    "figure-costs": block_figure_costs,
     "bench-breakdown": block_bench_breakdown,
     "bench-vec": block_bench_vec,
     "bench-qp": block_bench_qp,

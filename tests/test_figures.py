@@ -51,9 +51,9 @@ def test_the_worker_draws_the_same_figures_as_in_process(tmp_path, dt_run):
 
 @pytest.mark.parametrize("drawn", [True, False])
 def test_a_prebuilt_figure_draws_the_same_png_as_a_fresh_one(tmp_path, dt_run, monkeypatch, drawn):
-    """plots.prebuild builds the figures and draws them once, empty, before the data (the worker's head start),
-    or is stopped after building them (``drawn`` False): what it leaves must not show in the PNG (limits, ticks,
-    labels of the data are set at the real draw), byte for byte."""
+    """plots.prebuild builds the figures before the data (the worker's head start), and with ``draw_empty`` draws
+    them once, empty: what it leaves must not show in the PNG (limits, ticks, labels of the data are set at the real
+    draw), byte for byte."""
     c, geometry, title = _args(dt_run)
     fresh, early = tmp_path / "fresh", tmp_path / "early"
     fresh.mkdir(), early.mkdir()
@@ -62,9 +62,8 @@ def test_a_prebuilt_figure_draws_the_same_png_as_a_fresh_one(tmp_path, dt_run, m
     for n in names:
         plots.draw(n, c, geometry, fresh, title, dt_run.metrics, dt_run.config)
     asked = []
-    assert plots.prebuild(names, stop=lambda: asked.append(1) is None and not drawn and len(asked) > len(names)) \
-        == len(names)
-    assert len(asked) == len(names) + (len(names) if drawn else 1)  # drawn: one ask before each draw as well
+    assert plots.prebuild(names, stop=lambda: bool(asked.append(1)), draw_empty=drawn) == len(names)
+    assert len(asked) == len(names) * (2 if drawn else 1)  # drawn: asked again before each empty draw
     for n in names:
         plots.draw(n, c, geometry, early, title, dt_run.metrics, dt_run.config)
     assert not any(plots._POOL.values())  # each drawn on the figure made for it

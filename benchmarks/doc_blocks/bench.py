@@ -91,6 +91,41 @@ def block_run_figures() -> str:
     return "\n".join(out)
 
 
+def block_figure_costs() -> str:
+    """Issue 21 row 11: the figures' CPU by stage and candidate, fresh processes in turns
+    (benchmarks/bench_figures.py, benchmarks/results/figure_costs.json)."""
+    d = _load("figure_costs.json")
+    v = d["variants"]
+    out = [f"Measured {d['date_utc']} UTC on this {d['cpu']} ({d['cores']} cores, shared: 1-min load "
+           f"{min(min(r['load_1min']) for r in v.values()):.1f}-{max(max(r['load_1min']) for r in v.values()):.1f}), "
+           f"the {d['figures']} figures of circle30 on the double-track plant drawn in one fresh process per sample, "
+           f"the variants in turns, {d['pairs']} samples each; CPU seconds, median.", "",
+           "| variant | matplotlib import | prebuild (before the run arrives) | drawing (after it) | PNGs identical |",
+           "|---|---|---|---|---|"]
+    for name, r in v.items():
+        out.append(f"| {name} | {r['import_s_median']:.2f} s | {r['prebuild_s_median']:.2f} s | "
+                   f"{r['draw_s_median']:.2f} s | {'yes' if r['pixels_identical_to_first'] else 'NO'} |")
+    plain, cached = v["plain agg"]["draw_s_median"], v["text cache"]["draw_s_median"]
+    built, full = v["text cache, built"], v["text cache, built and drawn"]
+    out += ["", f"The text caches save {plain - cached:.2f} s of the drawing with nothing prebuilt "
+            f"({v['plain agg, built and drawn']['draw_s_median'] - full['draw_s_median']:.2f} s after the whole "
+            f"prebuild). Building the figures ahead saves {cached - built['draw_s_median']:.2f} s of the drawing for "
+            f"{built['prebuild_s_median']:.2f} s of prebuild (what the figure worker does while the run simulates); "
+            f"drawing them once empty as well changes the drawing by "
+            f"{full['draw_s_median'] - built['draw_s_median']:+.2f} s for "
+            f"{full['prebuild_s_median'] - built['prebuild_s_median']:.2f} s more prebuild."]
+    prof = d.get("profiles", {})
+    if prof:
+        names = list(prof)
+        out += ["", "Where the drawing goes (one sample each under cProfile; cumulative shares of the profiled time, "
+                "so nested rows overlap: the glyphs are a part of the text, the text a part of the legends):", "",
+                "| part of the drawing | " + " | ".join(f"{n} ({prof[n]['profiled_s']:.1f} s profiled)" for n in names)
+                + " |", "|---|" + "---|" * len(names)]
+        for part in prof[names[0]]["shares"]:
+            out.append(f"| {part} | " + " | ".join(f"{100 * prof[n]['shares'][part]:.0f} %" for n in names) + " |")
+    return "\n".join(out)
+
+
 def block_speed_compiled() -> str:
     """benchmarks/bench_compiled.py: compile cost, the pre-kernel code beside the kernels, the 1000-run Monte Carlo."""
     d = _load("compiled.json")

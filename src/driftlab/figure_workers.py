@@ -64,8 +64,9 @@ def _recv(fd: int):
 
 def spare_cpu() -> bool:
     """Whether a CPU is idle beside the run (1-min load average below the CPUs less one, plus a half): only
-    then does :func:`driftlab.plots.prebuild` pay. It costs about 1 s of CPU before the run arrives and saves
-    0.4-0.6 s after it (profiled, loaded machine); with no idle CPU it would slow the run it overlaps."""
+    then does :func:`driftlab.plots.prebuild` pay. It costs about as much CPU before the run arrives as it saves
+    after it (benchmarks/bench_figures.py: 0.65 s for 0.49 s, loaded machine); with no idle CPU it would slow the
+    run it overlaps."""
     try:
         load = os.getloadavg()[0]
     except (OSError, AttributeError):

@@ -102,15 +102,14 @@ PREBUILD = ("path.png", "states.png", "errors.png", "forces.png", "commands.png"
 controllers that log F*_cmd, and wheels.png, of a plant with wheels); friction.png is rare."""
 
 
-def prebuild(names=PREBUILD, stop=lambda: False) -> int:
-    """Build the figures ``names`` ahead of their data, then draw each once, empty, until ``stop()``; returns how
-    many were built.
+def prebuild(names=PREBUILD, stop=lambda: False, draw_empty: bool = False) -> int:
+    """Build the figures ``names`` ahead of their data until ``stop()``; returns how many were built.
 
-    Building a figure (its axes, its renderer, the tick artists the draw will use) is about 40 % of its cost and
-    drawing it once empty another 5 % (CPU, measured: all of a run's figures built 0.52 s, then drawn 0.33 s more,
-    saving 0.53 s and 0.06 s after the run arrives), so every figure is built before any is drawn. Done by the
-    figure worker while the run simulates. The figure drawn later with its data is pixel for pixel the one drawn
-    from scratch (its limits, ticks and labels are set at that draw)."""
+    Building a figure (its axes, its renderer, the tick artists its draw will use) is most of what a figure costs
+    beyond its data: the figure worker does it while the run simulates (benchmarks/bench_figures.py measures what
+    it saves). ``draw_empty``: then also draw each once, empty, until ``stop()`` (measured: no gain beyond the
+    noise, for about half the prebuild's cost again; kept for that benchmark). The figure drawn later with its data
+    is pixel for pixel the one drawn from scratch (its limits, ticks and labels are set at that draw)."""
     from driftlab.plot_text import TextCachedCanvas
 
     built, told = [], False
@@ -125,10 +124,10 @@ def prebuild(names=PREBUILD, stop=lambda: False) -> int:
             ax.yaxis.get_major_ticks(PREBUILT_TICKS)
         _POOL.setdefault(_layout_key(LAYOUTS[name]), []).append((fig, axes))
         built.append(fig)
-    for fig in built:
+    for fig in built if draw_empty else ():
         if told or stop():
             break
-        fig.canvas.draw()  # the first draw's own one-time work (fonts, tick label texts)
+        fig.canvas.draw()
     return len(built)
 
 
@@ -457,9 +456,9 @@ COST = {"path.png": 0.155, "wheels.png": 0.132, "errors.png": 0.120, "forces.png
 """Drawing time of each figure once :func:`prebuild` made it (CPU s, median of 5, circle30 on the double-track
 plant, this project's 2-core AMD EPYC machine, load 0.6-0.8; friction.png: estimated): how the figure worker
 splits them in two."""
-UNBUILT = 1.8
-"""How many times its COST a figure costs where :func:`prebuild` did not make it (the run arrived first): 1.4-2.0,
-median 1.8, by figure (in-process, three runs each, the same machine and load as COST)."""
+UNBUILT = 1.6
+"""How many times its COST a figure costs where :func:`prebuild` did not make it (the run arrived first): all seven
+figures drawn unbuilt 1.34 s, built 0.85 s of CPU (benchmarks/bench_figures.py, text caches on, load 8-12)."""
 
 
 def draw_cost(name: str) -> float:
