@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import statistics
 
 from doc_blocks.common import _load
 
@@ -105,15 +106,19 @@ def block_figure_costs() -> str:
     for name, r in v.items():
         out.append(f"| {name} | {r['import_s_median']:.2f} s | {r['prebuild_s_median']:.2f} s | "
                    f"{r['draw_s_median']:.2f} s | {'yes' if r['pixels_identical_to_first'] else 'NO'} |")
-    plain, cached = v["plain agg"]["draw_s_median"], v["text cache"]["draw_s_median"]
+    def saved(a: str, b: str) -> str:  # the median of the per-round differences of the drawing, a less b
+        return f"{statistics.median(x - y for x, y in zip(v[a]['draw_s'], v[b]['draw_s'])):+.2f} s"
+
     built, full = v["text cache, built"], v["text cache, built and drawn"]
-    out += ["", f"The text caches save {plain - cached:.2f} s of the drawing with nothing prebuilt "
-            f"({v['plain agg, built and drawn']['draw_s_median'] - full['draw_s_median']:.2f} s after the whole "
-            f"prebuild). Building the figures ahead saves {cached - built['draw_s_median']:.2f} s of the drawing for "
+    out += ["", "Saved by each candidate (CPU of the drawing after the run arrives, median of the "
+            f"{d['pairs']} paired differences, one per round): the text caches "
+            f"{saved('plain agg', 'text cache')} with nothing prebuilt, "
+            f"{saved('plain agg, built and drawn', 'text cache, built and drawn')} after the prebuild; "
+            f"building the figures ahead {saved('text cache', 'text cache, built')} for "
             f"{built['prebuild_s_median']:.2f} s of prebuild (what the figure worker does while the run simulates); "
-            f"drawing them once empty as well changes the drawing by "
-            f"{full['draw_s_median'] - built['draw_s_median']:+.2f} s for "
-            f"{full['prebuild_s_median'] - built['prebuild_s_median']:.2f} s more prebuild."]
+            f"drawing them once empty as well {saved('text cache, built', 'text cache, built and drawn')} for "
+            f"{full['prebuild_s_median'] - built['prebuild_s_median']:.2f} s more prebuild (not done: "
+            "`plots.prebuild` only builds)."]
     prof = d.get("profiles", {})
     if prof:
         names = list(prof)

@@ -11,15 +11,18 @@ Imports matplotlib: only :mod:`driftlab.plots` imports this, when it draws.
 
 from __future__ import annotations
 
+import matplotlib as mpl
 from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg, get_hinting_flag
 from matplotlib.font_manager import fontManager, get_font
+from matplotlib.ft2font import FT2Font
 
 MAX_ENTRIES = 4096
 """Entries kept in each cache (a run draws a few hundred distinct strings); beyond it the cache is emptied."""
 _SIZES: dict[tuple, tuple[float, float, float]] = {}
 _GLYPHS: dict[tuple, tuple] = {}
 _HEIGHTS: dict[tuple, tuple] = {}
-SHAPES = hasattr(RendererAgg, "_draw_text_glyphs_and_boxes") and hasattr(RendererAgg, "_prepare_font")
+SHAPES = all(hasattr(RendererAgg, a) for a in ("_draw_text_glyphs_and_boxes", "_prepare_font")) and \
+    hasattr(FT2Font, "_layout")
 """Whether this matplotlib shapes text with ``FT2Font._layout`` (3.11+): then the glyphs are cached too."""
 
 
@@ -36,7 +39,8 @@ class TextCachedRenderer(RendererAgg):
     def get_text_width_height_descent(self, s, prop, ismath):
         if ismath:  # mathtext and TeX: as Agg does (a run's figures have none)
             return super().get_text_width_height_descent(s, prop, ismath)
-        key = (s, prop.copy(), self.dpi, get_hinting_flag())  # a copy: FontProperties is mutable
+        key = (s, prop.copy(), self.dpi, get_hinting_flag(),  # a copy: FontProperties is mutable
+               mpl.rcParams.get("text.hinting_factor"), mpl.rcParams.get("text.kerning_factor"))  # get_font's
         hit = _SIZES.get(key)
         return hit if hit is not None else _remember(_SIZES, key, super().get_text_width_height_descent(s, prop, ismath))
 
