@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import statistics
 
 from doc_blocks.common import _load
 
@@ -88,6 +89,45 @@ def block_run_figures() -> str:
         rows = [f"{names[k]}: {c['wall_s']:.0f} s wall, {c['cpu_s']:.0f} s CPU, {len(c['progress_lines'])} "
                 f"progress lines, load {c['load_1min_before']:.1f}" for k, c in cold.items()]
         out += ["", "Cold compile (an empty kernel cache, --no-plots): " + "; ".join(rows) + "."]
+    return "\n".join(out)
+
+
+def block_figure_costs() -> str:
+    """Issue 21 row 11: the figures' CPU by stage and candidate, fresh processes in turns
+    (benchmarks/bench_figures.py, benchmarks/results/figure_costs.json)."""
+    d = _load("figure_costs.json")
+    v = d["variants"]
+    out = [f"Measured {d['date_utc']} UTC on this {d['cpu']} ({d['cores']} cores, shared: 1-min load "
+           f"{min(min(r['load_1min']) for r in v.values()):.1f}-{max(max(r['load_1min']) for r in v.values()):.1f}), "
+           f"the {d['figures']} figures of circle30 on the double-track plant drawn in one fresh process per sample, "
+           f"the variants in turns, {d['pairs']} samples each; CPU seconds, median.", "",
+           "| variant | matplotlib import | prebuild (before the run arrives) | drawing (after it) | PNGs identical |",
+           "|---|---|---|---|---|"]
+    for name, r in v.items():
+        out.append(f"| {name} | {r['import_s_median']:.2f} s | {r['prebuild_s_median']:.2f} s | "
+                   f"{r['draw_s_median']:.2f} s | {'yes' if r['pixels_identical_to_first'] else 'NO'} |")
+    def saved(a: str, b: str) -> str:  # the median of the per-round differences of the drawing, a less b
+        return f"{statistics.median(x - y for x, y in zip(v[a]['draw_s'], v[b]['draw_s'])):+.2f} s"
+
+    built, full = v["text cache, built"], v["text cache, built and drawn"]
+    out += ["", "Saved by each candidate (CPU of the drawing after the run arrives, median of the "
+            f"{d['pairs']} paired differences, one per round): the text caches "
+            f"{saved('plain agg', 'text cache')} with nothing prebuilt, "
+            f"{saved('plain agg, built and drawn', 'text cache, built and drawn')} after the prebuild; "
+            f"building the figures ahead {saved('text cache', 'text cache, built')} for "
+            f"{built['prebuild_s_median']:.2f} s of prebuild (what the figure worker does while the run simulates); "
+            f"drawing them once empty as well {saved('text cache, built', 'text cache, built and drawn')} for "
+            f"{full['prebuild_s_median'] - built['prebuild_s_median']:.2f} s more prebuild (not done: "
+            "`plots.prebuild` only builds)."]
+    prof = d.get("profiles", {})
+    if prof:
+        names = list(prof)
+        out += ["", "Where the drawing goes (one sample each under cProfile; cumulative shares of the profiled time, "
+                "so nested rows overlap: the glyphs are a part of the text, the text a part of the legends):", "",
+                "| part of the drawing | " + " | ".join(f"{n} ({prof[n]['profiled_s']:.1f} s profiled)" for n in names)
+                + " |", "|---|" + "---|" * len(names)]
+        for part in prof[names[0]]["shares"]:
+            out.append(f"| {part} | " + " | ".join(f"{100 * prof[n]['shares'][part]:.0f} %" for n in names) + " |")
     return "\n".join(out)
 
 
