@@ -57,6 +57,16 @@ FIGURES_TARGET_S = 1.5
 """Issue 21's acceptance: circle30 on the double-track plant with its figures, warm cache, quiet machine."""
 
 
+def busy_cpu_s() -> float | None:
+    """CPU seconds the whole machine has spent busy since boot (every process, /proc/stat), or None off Linux."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    except OSError:
+        return None
+    user, nice, system, _idle, _iowait, irq, softirq, steal = (int(f) for f in fields[:8])
+    return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
+
+
 def time_source(src: str, plant: str = "double-track", scenario: str = "circle30", plots: bool = True,
                 cache_dir: str | None = None) -> dict:
     """One whole run by ``python -m driftlab`` of the source tree ``src``: wall and CPU s, load before it;
@@ -71,15 +81,20 @@ def time_source(src: str, plant: str = "double-track", scenario: str = "circle30
         out = os.path.join(tmp, "run")
         load = os.getloadavg()[0]
         cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        busy0 = busy_cpu_s()
         t0 = time.perf_counter()
         done = subprocess.run([sys.executable, "-m", "driftlab", "run", scenario, "--plant", plant, "--out", out,
                                *(() if plots else ("--no-plots",))], check=True, stdout=subprocess.DEVNULL,
                               stderr=subprocess.PIPE, text=True, env=env)
         wall = time.perf_counter() - t0
         cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        busy1 = busy_cpu_s()
         figures = len(list(Path(out).glob("*.png")))
-    sample = {"wall_s": wall, "cpu_s": (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime),
-              "load_1min_before": load, "figures": figures}
+    own = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+    sample = {"wall_s": wall, "cpu_s": own, "load_1min_before": load, "figures": figures}
+    if busy0 is not None:  # the share of the machine other processes used meanwhile (the load average counts this
+        # benchmark's own runs: back to back, they hold it near 1 on a machine nothing else uses)
+        sample["others_cpu_share"] = max(0.0, (busy1 - busy0 - own) / (wall * (os.cpu_count() or 1)))
     if cache_dir is not None:
         sample["progress_lines"] = [ln for ln in done.stderr.splitlines() if "compiling kernels" in ln]
     return sample

@@ -37,6 +37,9 @@ def block_speed() -> str:
 
 QUIET_SLOWDOWN = 1.25
 """A machine whose DAQP yardstick is within this factor of the quiet machine's counts as quiet."""
+OTHERS_QUIET = 0.10
+"""Other processes using less than this share of the machine (all cores) during every sample count as quiet."""
+
 
 
 def block_run_figures() -> str:
@@ -58,14 +61,24 @@ def block_run_figures() -> str:
         loads = [s["load_1min_before"] for s in r["samples"]]
         out.append(f"| {names[key]} | {r['wall_s_median']:.2f} s ({r['wall_s_min']:.2f} s) | {r['cpu_s_median']:.2f} s "
                    f"| {r['figures']} | {min(loads):.1f}-{max(loads):.1f} |")
-    # quiet: every sample under load 1 and the yardstick within 25 % of the quiet machine's (a busy host shows in
-    # the yardstick, not in this guest's load average)
+    # quiet: the yardstick within 25 % of the quiet machine's (a busy host shows in the yardstick, not in this
+    # guest's load average) and, in this guest, other processes using under OTHERS_QUIET of the machine during
+    # every sample (measured from /proc/stat; older results without it: every sample under load 1, which counts
+    # the benchmark's own back-to-back runs too)
     y = d.get("yardstick")
     slow = y["daqp_us_median"] / y["quiet_machine"]["daqp_us"] if y else 1.0
-    load_max = max(s["load_1min_before"] for r in runs.values() for s in r["samples"])
-    quiet = load_max < 1.0 and slow <= QUIET_SLOWDOWN
-    verdict = ("meets" if runs["new"]["wall_s_median"] <= d["target_s"] else "misses") if quiet else \
-        (f"cannot be judged from these walls (load up to {load_max:.1f}, yardstick {slow:.1f}x the quiet machine's; "
+    samples = [s for r in runs.values() for s in r["samples"]]
+    load_max = max(s["load_1min_before"] for s in samples)
+    if all("others_cpu_share" in s for s in samples):
+        others = max(s["others_cpu_share"] for s in samples)
+        busy = f"other processes up to {100 * others:.0f} % of the machine"
+        quiet = others < OTHERS_QUIET and slow <= QUIET_SLOWDOWN
+    else:
+        busy = f"load up to {load_max:.1f}"
+        quiet = load_max < 1.0 and slow <= QUIET_SLOWDOWN
+    verdict = (("is met" if runs["new"]["wall_s_median"] <= d["target_s"] else "is missed") +
+               f" on this quiet machine ({busy}, yardstick {slow:.2f}x the quiet machine's)") if quiet else \
+        (f"cannot be judged from these walls ({busy}, yardstick {slow:.1f}x the quiet machine's; "
          "compare the CPU seconds)")
     out += ["", f"The target {verdict}."]
     if "new_no_figures" in runs:
