@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -46,9 +47,10 @@ MPC_COLUMNS = (
 """The columns of the paper's hierarchy beyond the reference's: its MPC, its lower layer, its stage times."""
 
 
-@dataclass
-class ControlStep:
-    """Everything one controller step produced."""
+class ControlStep(NamedTuple):
+    """Everything one controller step produced, by name. Inside the step (:meth:`HierarchicalController._advance`)
+    each axle's result is the plain tuple (delta, torque, iterations, converged) of :class:`AxleSteering`, built as
+    one only by :meth:`~HierarchicalController.step_detail` (the step stays cheap)."""
 
     command: ActuatorCommand
     """Steering angles and axle torques sent to the plant."""
@@ -65,8 +67,10 @@ class ControlStep:
     v_r: float
     """Reference speed tracked (e_v = v - v_r), m/s."""
     mpc: MPCSolution
-    front: AxleSteering
-    rear: AxleSteering
+    front: AxleSteering | tuple
+    """Algorithm 1's result for the front axle."""
+    rear: AxleSteering | tuple
+    """And for the rear axle."""
     stage_s: tuple[float, float, float, float]
     """Wall time of (tracking, linearize + condense, QP, Newton-Raphson), s; zeros unless profiling."""
 
@@ -167,15 +171,16 @@ class HierarchicalController:
         self.mpc.set_mu(self.mu)
 
     def step(self, meas: Measurement) -> ControlOutput:
-        cmd, u, x, omega_r, s, kappa_r, v_r, sol, front, rear, stage_s = self._advance(meas)
-        forces = u.tolist()
-        diag = dict(zip(self._diag_keys, (*x.tolist(), *forces, omega_r, kappa_r, s, v_r, float(sol.status),
-                                          float(sol.iterations), float(front[3]), float(rear[3]),
-                                          *self._references_logged())))
+        a = self._advance(meas)
+        forces = a.u_cmd.tolist()
+        sol = a.mpc
+        diag = dict(zip(self._diag_keys, (*a.errors.tolist(), *forces, a.omega_r, a.kappa_r, a.s, a.v_r,
+                                          float(sol.status), float(sol.iterations), float(a.front[3]),
+                                          float(a.rear[3]), *self._references_logged())))
         if self.profile:
-            for name, sec in zip(("tracking", "linearize_condense", "qp", "newton_raphson"), stage_s):
+            for name, sec in zip(("tracking", "linearize_condense", "qp", "newton_raphson"), a.stage_s):
                 diag[f"time_{name}_us"] = sec * 1e6
-        return ControlOutput(cmd, BodyForces(*forces), diag)
+        return ControlOutput(a.command, BodyForces(*forces), diag)
 
     REFERENCE_NAMES: tuple[str, ...] = ()
     """References beyond eq. 9's omega_r logged each step (none for the paper's controller)."""
@@ -202,13 +207,11 @@ class HierarchicalController:
 
     def step_detail(self, meas: Measurement) -> ControlStep:
         """One step with everything it computed (:meth:`step` returns the command and a flat digest)."""
-        cmd, u, x, omega_r, s, kappa_r, v_r, sol, front, rear, stage_s = self._advance(meas)
-        return ControlStep(cmd, u, x, omega_r, s, kappa_r, v_r, sol, AxleSteering(*front), AxleSteering(*rear), stage_s)
+        a = self._advance(meas)
+        return a._replace(front=AxleSteering(*a.front), rear=AxleSteering(*a.rear))
 
-    def _advance(self, meas: Measurement) -> tuple:
-        """One step: (command, u_cmd, errors, omega_r, s, kappa_r, v_r, MPC solution, front, rear, stage times), the
-        fields of :class:`ControlStep` with each axle's result as the tuple (delta, torque, iterations, converged) of
-        :class:`AxleSteering` (built only where an option changes it: the step stays cheap)."""
+    def _advance(self, meas: Measurement) -> ControlStep:
+        """One step: what it computed, by name (:class:`ControlStep`)."""
         clock = time.perf_counter if self.profile else _no_clock
         t0 = clock()
         if isinstance(meas, FrictionEstimate) and meas.mu != self.mu:  # an online mu (not in the paper)
@@ -275,7 +278,9 @@ class HierarchicalController:
                 self.estimator.remember_prediction(self.mpc.nominal_next(x, delivered))
         cmd = ActuatorCommand(front[0], rear_s[0], front[1], rear_s[1])
         qp = sol.qp_seconds if self.profile else 0.0
-        return cmd, sol.u, x, omega_r, ref.s, ref.kappa_r, v_r, sol, front, rear_s, (t1 - t0, t2 - t1 - qp, qp, t3 - t2)
+        # in ControlStep's field order (keywords cost a microsecond per step)
+        return ControlStep(cmd, sol.u, x, omega_r, ref.s, ref.kappa_r, v_r, sol, front, rear_s,
+                       (t1 - t0, t2 - t1 - qp, qp, t3 - t2))
 
     def _allocation_state(self, meas: Measurement, u: np.ndarray) -> tuple[float, float, float]:
         """(beta, omega, v) at which the lower layer evaluates eq. 3 under the command ``u``: the measurement

@@ -38,7 +38,7 @@ import numpy as np
 
 from driftlab.config import Config, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.hierarchical import MPC_COLUMNS, HierarchicalController
+from driftlab.control.hierarchical import MPC_COLUMNS, ControlStep, HierarchicalController
 from driftlab.control.mpc import HorizonReference
 from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, ReferencePoint
 from driftlab.kernels import jit, jit_inline
@@ -220,7 +220,7 @@ class SideslipController(HierarchicalController):
             return self.mu
         return min(self.mu, self._mu_low)
 
-    def _advance(self, meas: Measurement) -> tuple:
+    def _advance(self, meas: Measurement) -> ControlStep:
         if isinstance(meas, FrictionEstimate):  # the lower edge the planning mu is read from (not in the paper)
             self._mu_low = meas.mu_low
         return super()._advance(meas)
