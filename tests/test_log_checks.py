@@ -79,7 +79,7 @@ def test_a_gap_splits_the_log_and_is_never_fitted_as_a_step(log, tmp_path):
     assert rel(fit_tyre(joined, VEH, kind="fiala", method="prediction")) > 1e-3
     notes = []
     read_log(write_csv(tmp_path / "gap.csv", gapped), notes)
-    assert any("1 gap(s)" in n and "2 segments" in n and "row 110" in n for n in notes)
+    assert any("1 gap(s)" in n and "2 segments" in n and "line 111" in n for n in notes)
 
 
 def refused(path, match: str) -> None:
@@ -95,22 +95,22 @@ def test_a_time_base_in_milliseconds_or_nanoseconds_is_refused(log, tmp_path):
     read_log(write_csv(tmp_path / "epoch.csv", dict(log, t=log["t"] + 1.7e9)))  # seconds since 1970: fine
 
 
-def test_rows_out_of_time_order_are_refused_with_the_row(log, tmp_path):
-    refused(write_csv(tmp_path / "rev.csv", take(log, np.arange(239, -1, -1))), r"^t is not increasing at row 2 ")
+def test_rows_out_of_time_order_are_refused_with_the_line(log, tmp_path):
+    refused(write_csv(tmp_path / "rev.csv", take(log, np.arange(239, -1, -1))), r"^t is not increasing at line 3 ")
     order = np.arange(240)
     order[[9, 10]] = order[[10, 9]]
-    refused(write_csv(tmp_path / "swap.csv", take(log, order)), r"^t is not increasing at row 11 .*0\.45 s after 0\.5 s")
+    refused(write_csv(tmp_path / "swap.csv", take(log, order)), r"^t is not increasing at line 12 .*0\.45 s after 0\.5 s at line 11; lines of the file, the header line 1\)")
 
 
 def test_repeats_missing_cells_and_nan_are_dropped_and_said(log, tmp_path):
     rows = np.r_[0:50, 49, 50:240]  # row 51 repeats row 50
     notes = []
     got, _ = read_log(write_csv(tmp_path / "dup.csv", take(log, rows)), notes)
-    assert len(got["t"]) == 240 and notes == ["dropped 1 row(s) repeating the previous row (first: row 51)"]
+    assert len(got["t"]) == 240 and notes == ["dropped 1 row(s) repeating the previous row (first: line 52; lines of the file, the header line 1)"]
     other = take(log, rows)
     other["omega"] = other["omega"].copy()
     other["omega"][50] += 0.01
-    refused(write_csv(tmp_path / "dup2.csv", other), r"^t repeats at row 51 .*with other values")
+    refused(write_csv(tmp_path / "dup2.csv", other), r"^t repeats at line 52 .*with other values")
     path = write_csv(tmp_path / "cells.csv", log)
     lines = (tmp_path / "cells.csv").read_text().splitlines()
     cells = lines[31].split(",")
@@ -120,7 +120,7 @@ def test_repeats_missing_cells_and_nan_are_dropped_and_said(log, tmp_path):
     (tmp_path / "cells.csv").write_text("\n".join(lines) + "\n")
     notes = []
     got, _ = read_log(path, notes)
-    assert len(got["t"]) == 238 and "dropped 2 row(s)" in notes[0] and "row 31, column 'omega'" in notes[0]
+    assert len(got["t"]) == 238 and "dropped 2 row(s)" in notes[0] and "line 32, column 'omega'" in notes[0]
     kept = take(log, np.r_[0:30, 31:60, 61:240])
     for c in LOG_COLUMNS:
         np.testing.assert_array_equal(got[c], kept[c])
@@ -140,7 +140,7 @@ def test_a_header_with_spaces_and_other_separators(log, tmp_path):
     refused(semi, "is one cell; columns must be separated by commas")
     units = tmp_path / "units.csv"
     units.write_text(",".join(LOG_COLUMNS) + "\ns,rad,rad/s,m/s,rad,rad,Nm,Nm\n")
-    refused(units, r"row 1, column 't': 's' is not a number")
+    refused(units, r"line 2, column 't': 's' is not a number")
 
 
 def test_speed_and_angles_in_other_units_are_refused_by_name(log, tmp_path):

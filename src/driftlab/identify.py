@@ -34,7 +34,7 @@ from driftlab.errors import DriftlabInputError
 from driftlab.identify_checks import check_inertia, check_torque_units, motion_forces
 from driftlab.friction import F_IZ, F_M, F_P1F, F_P1R, F_P2F, F_P2R, generalized_forces
 from driftlab.kernels import jit
-from driftlab.log_checks import checked, completed, read_csv, within_segments
+from driftlab.log_checks import LINE, checked, completed, read_csv, within_segments
 from driftlab.models.bicycle import axle_velocity_angles
 from driftlab.tires.axle import TIRE_KIND_CODES, peak_slip
 
@@ -395,7 +395,9 @@ def _read_log(path):
         if not (p / "timeseries.csv").is_file():
             raise DriftlabInputError(f"{p} is a folder without timeseries.csv: not a run folder")
         cfg = p / "config.toml"
-        return read_timeseries(p / "timeseries.csv"), (load_config(cfg) if cfg.is_file() else None)
+        log = read_timeseries(p / "timeseries.csv")  # written by driftlab: a header and one line per row
+        log[LINE] = np.arange(2, len(next(iter(log.values()), ())) + 2)
+        return log, (load_config(cfg) if cfg.is_file() else None)
     if not p.is_file():
         raise DriftlabInputError(f"log {p}: no such file or folder")
     if p.suffix == ".mcap":

@@ -1,6 +1,7 @@
 """Checks of a log before identification: its CSV cells, its time base, its units, its columns (not in the paper;
 docs/identification.md, "What a log may hold"). Each refusal is one line (DriftlabInputError); what is dropped or
-split is said in a note. Rows are counted from 1 after the header (row N is the file's line N + 1).
+split is said in a note. A row is named by its line of the file, 1-based, the header line 1 (blank lines counted
+as the file has them); a log without lines (an MCAP file's messages) by its sample, 1-based.
 """
 
 from __future__ import annotations
@@ -39,6 +40,11 @@ ANGLE_MAX = {"beta": math.pi, "delta_f": 0.5 * math.pi, "delta_r": 0.5 * math.pi
 G = 9.81
 PATH_TOL = 0.15
 """The share by which the speed's integral may differ from the distance x, y cover before v is refused."""
+LINE = "_line"
+"""The column :func:`read_csv` adds: each row's line of the file (1-based, the header line 1); :func:`checked`
+names rows by it and drops it. A log's own column of this name is refused."""
+WHERE = "lines of the file, the header line 1"
+"""What a row's number in a message counts (said in the message)."""
 WHEELS = {"torque_f": ("torque_fl", "torque_fr"), "torque_r": ("torque_rl", "torque_rr")}
 """Per-wheel torques (columns.py's ``{w}`` names) summed into the axle's, where the axle's is not logged."""
 
@@ -54,7 +60,11 @@ def read_csv(path) -> dict[str, np.ndarray]:
     """A CSV log's columns (header names stripped; a MISSING cell as NaN). One line for a header that is not
     comma-separated, a repeated name, a row of another length or a cell that is not a number."""
     with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.reader(fh))
+        reader = csv.reader(fh)
+        rows, lines = [], []
+        for row in reader:  # line_num: the file's line where the row ends (a quoted cell may span lines)
+            rows.append(row)
+            lines.append(reader.line_num)
     if not rows:
         raise DriftlabInputError(f"log {path} is empty: a CSV needs a header row")
     header = [h.strip() for h in rows[0]]
@@ -64,13 +74,17 @@ def read_csv(path) -> dict[str, np.ndarray]:
     dup = next((h for i, h in enumerate(header) if h in header[:i]), None)
     if dup is not None:
         raise DriftlabInputError(f"log {path}: column {dup!r} appears twice in the header")
+    if LINE in header:
+        raise DriftlabInputError(f"log {path}: column {LINE!r} is reserved (the reader's line numbers); rename it")
     data = np.full((len(rows) - 1, len(header)), np.nan)
+    at = np.zeros(len(rows) - 1)
     n = 0
-    for k, row in enumerate(rows[1:], start=1):
+    for row, k in zip(rows[1:], lines[1:]):
         if not any(c.strip() for c in row):
             continue  # a blank line
         if len(row) != len(header):
-            raise DriftlabInputError(f"log {path}: row {k} has {len(row)} cells, the header {len(header)}")
+            raise DriftlabInputError(f"log {path}: line {k} has {len(row)} cells, the header {len(header)} "
+                                     f"({WHERE})")
         for j, cell in enumerate(row):
             c = cell.strip()
             if c.lower() in MISSING:
@@ -78,10 +92,11 @@ def read_csv(path) -> dict[str, np.ndarray]:
             try:
                 data[n, j] = float(c)
             except ValueError:
-                raise DriftlabInputError(f"log {path}: row {k}, column {header[j]!r}: {c[:30]!r} is not a number "
-                                         "(SI units, rad)") from None
+                raise DriftlabInputError(f"log {path}: line {k}, column {header[j]!r}: {c[:30]!r} is not a number "
+                                         f"(SI units, rad; {WHERE})") from None
+        at[n] = k
         n += 1
-    return {h: data[:n, j] for j, h in enumerate(header)}
+    return {**{h: data[:n, j] for j, h in enumerate(header)}, LINE: at[:n]}
 
 
 def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, np.ndarray]:
@@ -94,13 +109,15 @@ def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, n
     names = _fit_columns(log)
     if "t" not in log:
         raise DriftlabInputError(f"log {source} has no column 't' (s)")
-    rows = np.arange(1, len(log["t"]) + 1)
+    lines = log.pop(LINE, None)
+    rows = np.arange(1, len(log["t"]) + 1) if lines is None else np.asarray(lines, dtype=int)
+    row, where = ("sample", "") if lines is None else ("line", f"; {WHERE}")
     table = np.column_stack([np.asarray(log[c], dtype=float) for c in names]) if names else np.empty((0, 0))
     bad = ~np.all(np.isfinite(table), axis=1)
     if bad.any():
         k = int(np.argmax(bad))
-        notes.append(f"dropped {int(bad.sum())} row(s) with a missing or non-finite cell (first: row {rows[k]}, "
-                     f"column {names[int(np.argmax(~np.isfinite(table[k])))]!r}); no step is fitted across them")
+        notes.append(f"dropped {int(bad.sum())} row(s) with a missing or non-finite cell (first: {row} {rows[k]}, "
+                     f"column {names[int(np.argmax(~np.isfinite(table[k])))]!r}{where}); no step is fitted across them")
     log, rows, table = {c: np.asarray(v)[~bad] for c, v in log.items()}, rows[~bad], table[~bad]
     if len(rows) < 2:
         raise DriftlabInputError(f"log {source} has {len(rows)} complete row(s): nothing to fit")
@@ -108,16 +125,16 @@ def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, n
     dt = np.diff(t)
     if (dt < 0).any():
         k = int(np.argmax(dt < 0))
-        raise DriftlabInputError(f"t is not increasing at row {rows[k + 1]} of {source} ({t[k + 1]:g} s after "
-                                 f"{t[k]:g} s at row {rows[k]}): the rows must be in time order")
+        raise DriftlabInputError(f"t is not increasing at {row} {rows[k + 1]} of {source} ({t[k + 1]:g} s after "
+                                 f"{t[k]:g} s at {row} {rows[k]}{where}): the rows must be in time order")
     same = np.concatenate(([False], dt == 0))
     if same.any():
         k = int(np.argmax(same))
         if not np.all(table[same] == table[np.flatnonzero(same) - 1]):
             diff = next(i for i in np.flatnonzero(same) if np.any(table[i] != table[i - 1]))
-            raise DriftlabInputError(f"t repeats at row {rows[diff]} of {source} ({t[diff]:g} s, as row "
-                                     f"{rows[diff - 1]}) with other values: one time, two states")
-        notes.append(f"dropped {int(same.sum())} row(s) repeating the previous row (first: row {rows[k]})")
+            raise DriftlabInputError(f"t repeats at {row} {rows[diff]} of {source} ({t[diff]:g} s, as {row} "
+                                     f"{rows[diff - 1]}{where}) with other values: one time, two states")
+        notes.append(f"dropped {int(same.sum())} row(s) repeating the previous row (first: {row} {rows[k]}{where})")
         log, rows = {c: np.asarray(v)[~same] for c, v in log.items()}, rows[~same]
         t, dt = log["t"], np.diff(log["t"])
         if len(rows) < 2:
@@ -128,7 +145,7 @@ def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, n
         k = gaps[int(np.argmax(dt[gaps]))]
         notes.append(f"{len(gaps)} gap(s) (a step over {GAP_FACTOR:g} x the median {np.median(dt):.4g} s) split "
                      f"the log into {len(gaps) + 1} segments, no step fitted across one (largest: {dt[k]:.4g} s "
-                     f"after t {t[k]:g} s, row {rows[k]})")
+                     f"after t {t[k]:g} s, {row} {rows[k]}{where})")
     _check_speed(log, dt, source)
     return log
 
