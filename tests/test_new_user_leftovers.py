@@ -103,3 +103,68 @@ def test_a_dropped_row_after_blank_lines_is_named_by_its_line(tmp_path):
     got, _ = read_log(path, notes)
     assert len(got["t"]) == 11 and "_line" not in got
     assert f"first: line {_line_of(text, '0.3,')}, column 'omega'" in notes[0], notes
+
+
+# ---------------------------------------------------------------- 3. the verdict: off a path by its radius, a lifted wheel
+
+def test_the_off_path_bound_is_a_share_of_the_radius_and_the_papers_on_circle30():
+    """(M.1) against its closed form: min(10 m, R / 3); the paper's circle30 keeps exactly its 10 m."""
+    from driftlab.config import LimitsParams
+    from driftlab.sim import check_held, e_d_bound
+
+    lim = LimitsParams()
+    assert lim.e_d_max == 10.0 and lim.e_d_share * 30.0 == pytest.approx(10.0)
+    ok = Measurement(0.0, 0.0, 0.0, -0.3, 0.5, 10.0)
+    for R, bound in ((30.0, 10.0), (20.0, 20.0 / 3), (6.5, 6.5 / 3), (100.0, 10.0), (math.inf, 10.0)):
+        kappa = 0.0 if math.isinf(R) else 1.0 / R
+        assert e_d_bound(kappa, lim.e_d_max, lim.e_d_share) == pytest.approx(bound, rel=1e-12)
+        assert e_d_bound(-kappa, lim.e_d_max, lim.e_d_share) == pytest.approx(bound, rel=1e-12)  # a right turn
+        assert check_held(ok, 0.999 * bound, lim, kappa) == "ok"
+        assert check_held(ok, -1.001 * bound, lim, kappa) == "off_path"
+    assert e_d_bound(1 / 20.0, 10.0, 0.0) == 10.0  # share 0: e_d_max only
+
+
+SEDAN = {"vehicle": {"m": 1450.0, "Iz": 2300.0, "a": 1.25, "b": 1.475, "r": 0.31, "mu": 0.9, "drivetrain": "rwd-fws"},
+         "tire": {"kind": "fiala", "C_alpha_f": 110000.0, "C_alpha_r": 130000.0}}
+"""The new user's own rear-driven sedan (no preset): /tmp/nu/sedan.toml."""
+
+
+@pytest.mark.slow
+def test_the_sedan_8_m_outside_a_20_m_circle_is_off_path(tmp_path, capsys):
+    """The report's run: `ok` before while it ran 8 m outside R 20 m; now stopped where |e_d| passes R / 3 = 6.67 m
+    (the bound's closed form), its stop line naming the share and the radius, exit 3."""
+    import tomli_w
+    from cli_helpers import cli
+
+    cfg = tmp_path / "sedan.toml"
+    cfg.write_bytes(tomli_w.dumps(SEDAN).encode())
+    out = tmp_path / "run"
+    rc, stdout, err = cli(capsys, ["run", "circle", "--config", cfg, "--plant", "double-track", "--controller",
+                                   "rwd-sideslip", "--set", "path.radius=20", "--set", "scenario.v_ref=12.8",
+                                   "--duration", "6", "--no-plots", "--out", out])
+    assert rc == 3, stdout + err
+    assert "status off_path" in stdout and "limits.e_d_share 0.333 of the path's radius 20 m" in stdout
+    import json
+    m = json.loads((out / "metrics.json").read_text())
+    assert abs(m["stop_state"]["e_d_true"]) > 20.0 / 3 and m["max_abs_lateral_error"] <= 20.0 / 3
+
+
+def test_a_lifted_wheel_is_a_metric_against_a_log_with_known_lift():
+    """wheel_load_metrics on loads with a known lift: rl at 0 over rows 30-49 (20 steps of T), rr at 0 over
+    45-59 (15): together 30 steps (30-59), first at t = 30 T; the least load 0."""
+    from driftlab.sim import wheel_load_metrics
+
+    T, n = 0.05, 100
+    t = np.arange(n) * T
+    fz = {w: np.full(n, 3500.0) for w in ("fl", "fr", "rl", "rr")}
+    fz["rl"][30:50] = 0.0
+    fz["rr"][45:60] = 0.0
+    fz["fl"][70] = 12.5
+    m = wheel_load_metrics({"t": t, **{f"Fz_{w}": v for w, v in fz.items()}}, T)
+    assert m["wheel_lifted_s"] == pytest.approx(30 * T) and m["wheel_lift_time"] == pytest.approx(30 * T)
+    assert m["wheel_lifted"] == ["rl", "rr"] and m["min_wheel_load_N"] == 0.0
+    fz["rl"][:] = fz["rr"][:] = 3500.0
+    m = wheel_load_metrics({"t": t, **{f"Fz_{w}": v for w, v in fz.items()}}, T)
+    assert m == {"min_wheel_load_N": 12.5, "wheel_lifted_s": 0.0}
+    assert wheel_load_metrics({"t": t}, T) == {}  # no wheels (the nominal plant): nothing claimed
+

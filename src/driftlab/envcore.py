@@ -101,12 +101,13 @@ def fill_observation(out: np.ndarray, err: np.ndarray, meas: np.ndarray, kappa: 
 
 @jit
 def held_codes(truth: np.ndarray, tproj: np.ndarray, rows: np.ndarray, beta_max: float, omega_max: float,
-               e_d_max: float, v_min: float, codes: np.ndarray) -> None:
+               e_d_max: float, e_d_share: float, v_min: float, codes: np.ndarray) -> None:
     """:func:`driftlab.sim.held_code` of each row c in ``rows``: true state ``truth[c]``, its projection ``tproj[c]``
     (s, e_d, psi_r, kappa_r; e_d NaN where the position is not finite)."""
     for c in rows:
         t = truth[c]
-        codes[c] = held_code(t[0], t[1], t[2], t[3], t[4], t[5], tproj[c, 1], beta_max, omega_max, e_d_max, v_min)
+        codes[c] = held_code(t[0], t[1], t[2], t[3], t[4], t[5], tproj[c, 1], tproj[c, 3], beta_max, omega_max,
+                             e_d_max, e_d_share, v_min)
 
 
 @jit

@@ -26,7 +26,7 @@ def excite_config(cfg: Config, duration: float | None = None) -> Config:
     p = scaled(cfg.controller.params, veh)
     if duration is None:
         duration = cfg.scenario.duration or p.schedule_s(drift_kind_of(p, veh) != "none")
-    cfg = cfg.replace(limits=dataclasses.replace(cfg.limits, e_d_max=FREE_E_D),
+    cfg = cfg.replace(limits=dataclasses.replace(cfg.limits, e_d_max=FREE_E_D, e_d_share=0.0),
                       scenario=dataclasses.replace(cfg.scenario, v_ref=p.speeds[0]))
     return resolve_duration(cfg, duration)
 

@@ -319,7 +319,7 @@ class DriftEnv(gymnasium.Env):
         if math.isfinite(truth.x) and math.isfinite(truth.y):
             proj = self.path.project(truth.x, truth.y, loop.s_true)  # what the loop's next step computes
             e_d_true, s_true, kappa_true = proj.e_d, proj.s, proj.kappa_r
-        status = check_held(truth, e_d_true, loop.limits)
+        status = check_held(truth, e_d_true, loop.limits, kappa_true)
         truth_err = {"e_d": e_d_true, "beta": truth.beta, "e_v": truth.v - self._v_ref(s_true), "kappa_r": kappa_true,
                      "beta_target": self.beta_target(s_true, kappa_true)}
         if status == "diverged":  # nothing finite to observe: the last observation again

@@ -73,7 +73,7 @@ class DriftVectorEnv(VectorEnv):
         self.cfg, self.path = env.cfg, env.path
         cfg = self.cfg
         lim = cfg.limits
-        self._limits = (math.radians(lim.beta_max), lim.omega_max, lim.e_d_max, lim.v_min)
+        self._limits = (math.radians(lim.beta_max), lim.omega_max, lim.e_d_max, lim.e_d_share, lim.v_min)
         self._forces = env.action_mode == "forces"
         self._alloc = belief_allocation(cfg)
         self._preview = np.array(env.preview)

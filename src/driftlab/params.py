@@ -238,6 +238,10 @@ class LimitsParams(Params):
     beta_max: float = param(80.0, "deg", "spun_out when |beta| exceeds this", gt=0)
     omega_max: float = param(3.0, "rad/s", "spun_out when |omega| exceeds this", gt=0)
     e_d_max: float = param(10.0, "m", "off_path when |e_d| exceeds this", gt=0)
+    e_d_share: float = param(1 / 3, "-", "not in the paper: off_path also when |e_d| exceeds this share of the path's "
+                             "radius of curvature at the car's projection, 1 / |kappa_r| (the paper's 10 m on its "
+                             "R 30 m circle: 1/3, so circle30 keeps e_d_max; docs/metrics.md eq. M.1); 0: e_d_max only",
+                             ge=0)
     v_min: float = param(1.0, "m/s", "stalled when the speed falls below this", ge=0)
     qp_failure_fraction: float = param(0.1, "-", "qp_failed when more than this share of the QPs failed (forces held)", ge=0, le=1)
 

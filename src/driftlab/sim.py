@@ -173,14 +173,14 @@ class ClosedLoop:
         if self.status != "ok":
             return None
         truth = self.plant.measure()
-        e_d_true = math.nan
+        e_d_true, kappa_true = math.nan, 0.0
         if math.isfinite(truth.x) and math.isfinite(truth.y):
             proj = self.path.project(truth.x, truth.y, self.s_true)
-            e_d_true, self.s_true = proj.e_d, proj.s
-        status = check_held(truth, e_d_true, self.limits)
+            e_d_true, self.s_true, kappa_true = proj.e_d, proj.s, proj.kappa_r
+        status = check_held(truth, e_d_true, self.limits, kappa_true)
         if status != "ok":
             self.status = status
-            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
+            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true, "kappa_r_true": kappa_true}
             return None
         sensed = self.sensor.read(truth)
         meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
@@ -335,20 +335,31 @@ HELD_STATUS = ("ok", "diverged", "spun_out", "off_path", "stalled")
 HELD_OK, HELD_DIVERGED, HELD_SPUN_OUT, HELD_OFF_PATH, HELD_STALLED = range(len(HELD_STATUS))
 
 
-def check_held(m: Measurement, e_d: float, lim: LimitsParams) -> str:
+def check_held(m: Measurement, e_d: float, lim: LimitsParams, kappa_r: float = 0.0) -> str:
     """``ok``, or why the run must stop: ``diverged``, ``spun_out``, ``off_path``, ``stalled``.
 
-    ``m`` is the true state and ``e_d`` its true lateral error (not the measured one).
+    ``m`` is the true state, ``e_d`` its true lateral error (not the measured one) and ``kappa_r`` (1/m) the path's
+    curvature at its projection (:func:`e_d_bound`).
     """
-    return HELD_STATUS[held_code(m.x, m.y, m.psi, m.beta, m.omega, m.v, e_d, math.radians(lim.beta_max),
-                                 lim.omega_max, lim.e_d_max, lim.v_min)]
+    return HELD_STATUS[held_code(m.x, m.y, m.psi, m.beta, m.omega, m.v, e_d, kappa_r, math.radians(lim.beta_max),
+                                 lim.omega_max, lim.e_d_max, lim.e_d_share, lim.v_min)]
 
 
 @jit
-def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: float, e_d: float, beta_max: float,
-              omega_max: float, e_d_max: float, v_min: float) -> int:
+def e_d_bound(kappa_r: float, e_d_max: float, e_d_share: float) -> float:
+    """Not in the paper (docs/metrics.md eq. M.1): the |e_d| (m) beyond which a car is off its path where the path's
+    curvature is ``kappa_r`` (1/m): min(e_d_max, e_d_share / |kappa_r|), e_d_max on a straight or with share 0."""
+    k = abs(kappa_r)
+    if e_d_share <= 0.0 or k == 0.0:
+        return e_d_max
+    return min(e_d_max, e_d_share / k)
+
+
+@jit
+def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: float, e_d: float, kappa_r: float,
+              beta_max: float, omega_max: float, e_d_max: float, e_d_share: float, v_min: float) -> int:
     """:func:`check_held`'s status as a ``HELD_*`` code, compiled (limits: beta_max rad, omega_max rad/s, e_d_max m,
-    v_min m/s), for one vehicle or, called in a loop, a batch."""
+    e_d_share -, v_min m/s; ``kappa_r`` 1/m at the projection), for one vehicle or, called in a loop, a batch."""
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(psi) and math.isfinite(beta)
             and math.isfinite(omega) and math.isfinite(v)):
         return HELD_DIVERGED
@@ -356,7 +367,7 @@ def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: floa
         return HELD_SPUN_OUT
     if not math.isfinite(e_d):
         return HELD_DIVERGED
-    if abs(e_d) > e_d_max:
+    if abs(e_d) > e_d_bound(kappa_r, e_d_max, e_d_share):
         return HELD_OFF_PATH
     if v < v_min:
         return HELD_STALLED
@@ -375,6 +386,7 @@ def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
         onset = float(t[not_opp[-1] + 1]) if len(not_opp) else float(t[0])
     return {
         **beta_reference_metrics(c, T),
+        **wheel_load_metrics(c, T),
         "max_abs_lateral_error": float(np.max(np.abs(e_d))),
         "rms_lateral_error": float(np.sqrt(np.mean(e_d ** 2))),
         "steady_window_s": float(min(STEADY_WINDOW, t[-1] + T - t[0])),  # shorter: the whole run, transient included
@@ -389,6 +401,25 @@ def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
         # per wheel, where the plant has wheels (util_fl, util_fr, util_rl, util_rr): not in the paper
         **{f"max_util_{w}_steady": float(np.max(c[f"util_{w}"][steady])) for w in WHEEL_NAMES if f"util_{w}" in c},
     }
+
+
+def wheel_load_metrics(c: dict[str, np.ndarray], T: float) -> dict:
+    """Where the plant logs wheel loads (columns ``Fz_{w}``, N; the double-track plant, which clamps a load at 0):
+    ``min_wheel_load_N``, the least over the run and the wheels, and where a wheel lifted (its load 0, the
+    quasi-static load transfer past the wheel's share: a rollover's start, beyond what the plant models)
+    ``wheel_lifted_s`` (s with at least one wheel at 0), ``wheel_lift_time`` (s, the first) and ``wheel_lifted``
+    (the wheels that did). Not in the paper (docs/metrics.md, "A lifted wheel")."""
+    names = [w for w in WHEEL_NAMES if f"Fz_{w}" in c]
+    if not names or len(c["t"]) == 0:
+        return {}
+    fz = np.column_stack([c[f"Fz_{w}"] for w in names])
+    lifted = fz <= 0.0
+    any_lifted = lifted.any(axis=1)
+    out = {"min_wheel_load_N": float(np.min(fz)), "wheel_lifted_s": float(np.count_nonzero(any_lifted) * T)}
+    if any_lifted.any():
+        out["wheel_lift_time"] = float(c["t"][int(np.argmax(any_lifted))])
+        out["wheel_lifted"] = [w for j, w in enumerate(names) if lifted[:, j].any()]
+    return out
 
 
 REVERSAL_SETTLE = 2.0

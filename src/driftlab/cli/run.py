@@ -18,6 +18,13 @@ def _stop_reason(m: dict, cfg) -> str:
             return f"|beta| {math.degrees(abs(st['beta'])):.0f} deg > limits.beta_max {lim.beta_max:g} deg"
         return f"|omega| {abs(st.get('omega', 0.0)):.2f} rad/s > limits.omega_max {lim.omega_max:g} rad/s"
     if status == "off_path" and st:
+        from driftlab.sim import e_d_bound
+
+        kappa = st.get("kappa_r_true", 0.0)
+        bound = e_d_bound(kappa, lim.e_d_max, lim.e_d_share)
+        if bound < lim.e_d_max:
+            return (f"|e_d| {abs(st.get('e_d_true', 0.0)):.1f} m > {bound:.3g} m, limits.e_d_share {lim.e_d_share:.3g} "
+                    f"of the path's radius {1 / abs(kappa):.3g} m there (limits.e_d_max {lim.e_d_max:g} m)")
         return f"|e_d| {abs(st.get('e_d_true', 0.0)):.1f} m > limits.e_d_max {lim.e_d_max:g} m"
     if status == "stalled" and st:
         return f"v {st.get('v', 0.0):.2f} m/s < limits.v_min {lim.v_min:g} m/s"
@@ -213,6 +220,11 @@ def _run(args, workers) -> int:
     warning = _hold_warning(m)
     if warning:
         print(warning, file=sys.stderr)
+    if m.get("wheel_lifted_s", 0.0) > 0.0:
+        print(f"driftlab: warning: wheel {', '.join(m['wheel_lifted'])} lifted (load 0) from t = "
+              f"{m['wheel_lift_time']:.2f} s, {m['wheel_lifted_s']:.2f} s in all: the load transfer exceeds the "
+              "wheel's share, a rollover's start the plant does not model (metrics.json wheel_lifted_s)",
+              file=sys.stderr)
     if m.get("past_path_end_m", 0.0) > 0.0:
         print(f"driftlab: note: the run went {m['past_path_end_m']:.1f} m past the end of the open path {name} "
               "(on its final heading); a shorter --duration ends it there", file=sys.stderr)
