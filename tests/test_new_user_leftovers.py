@@ -168,3 +168,38 @@ def test_a_lifted_wheel_is_a_metric_against_a_log_with_known_lift():
     assert m == {"min_wheel_load_N": 12.5, "wheel_lifted_s": 0.0}
     assert wheel_load_metrics({"t": t}, T) == {}  # no wheels (the nominal plant): nothing claimed
 
+
+
+# ---------------------------------------------------------------- 4. excite's metrics describe its own course
+
+EXCITE_SHORT = ['controller.kind="excite"', "controller.ramp_s=2.0", "controller.steps=2", "controller.settle_s=1.0",
+                'controller.scale="none"', "controller.drift_s=10.0"]
+
+
+def test_excite_metrics_are_against_its_held_drifts_circle_not_circle30():
+    """The lateral metrics of an excite run are those of the controller's own e_d (the held drift's circle, NaN
+    before: the column its errors figure draws), computed here from the log itself; no laps or sections of
+    circle30, which it never followed (before: max|e_d| hundreds of metres against circle30)."""
+    from driftlab.excite import run_excite
+
+    result = run_excite(load_config(None, EXCITE_SHORT))
+    c, m = result.columns, result.metrics
+    assert m["status"] == "ok" and m["follows_path"] is False
+    held = np.isfinite(c["e_d"])
+    assert held.any() and not held[0]  # NaN before the held drift
+    assert m["max_abs_lateral_error"] == pytest.approx(float(np.max(np.abs(c["e_d"][held]))), rel=1e-12)
+    assert m["rms_lateral_error"] == pytest.approx(float(np.sqrt(np.mean(c["e_d"][held] ** 2))), rel=1e-12)
+    assert m["max_abs_lateral_error"] < 10.0  # the held drift's own circle, metres, not circle30's hundreds
+    assert m["laps"] == [] and m["sections"] == [] and "curve_rms_lateral_error" not in m
+    assert "laps_completed" not in m
+    # the 20 s steady window reaches back before the 10 s held drift: no steady state on its circle
+    assert m["steady_window_s"] > 10.0 and m["steady_state_exists"] is False
+
+
+def test_an_excite_run_without_its_held_drift_claims_no_lateral_error():
+    from driftlab.excite import run_excite
+
+    m = run_excite(load_config(None, EXCITE_SHORT), 2.0).metrics
+    assert m["max_abs_lateral_error"] is None and m["rms_lateral_error"] is None
+    assert m["steady_state_lateral_error"] is None and m["steady_state_exists"] is False
+    assert m["sections"] == []

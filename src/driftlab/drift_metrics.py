@@ -99,14 +99,18 @@ def section_beta(c: dict, sections: list[dict]) -> dict:
 
 
 def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
-    """The metrics above for a run with columns ``c`` (t, beta, s_true, beta_ref where commanded) on ``path``,
+    """The metrics above for a run with columns ``c`` (t, beta, s_true, beta_ref where commanded) on ``path`` (None:
+    the controller's own course, whose held drift's circle has one curvature where ``c``'s e_d_true is finite),
     controller step ``T`` (s); ``metrics``: the run's others (steady_window_s, sections,
     steady_beta_error_deg, mean_abs_beta_error_outside_reversals_deg)."""
     from driftlab.sim import steady_mask  # here: sim imports this module
 
     t = c["t"]
     steady = steady_mask(t, T, metrics["steady_window_s"])  # the rows compute_metrics averages over
-    kappa_steady = path.kappa_ahead(0.0, c["s_true"][steady])
+    if path is None:  # a controller's own course (excite): its held drift's circle, where it logs e_d to one
+        kappa_steady = np.where(np.isfinite(c["e_d_true"][steady]), 0.0, np.nan)
+    else:
+        kappa_steady = path.kappa_ahead(0.0, c["s_true"][steady])
     has_ref = "beta_ref" in c and len(c["beta_ref"]) == len(c["t"])
     missing = steady_state_missing(kappa_steady, c["beta_ref"][steady] if has_ref else None)
     out: dict = {"steady_state_exists": missing is None, "steady_state_missing": missing,

@@ -241,12 +241,17 @@ class ClosedLoop:
         summary = self.controller.summary()
         if status == "ok" and summary.get("failed_steps", 0) > self.limits.qp_failure_fraction * n:
             status = "qp_failed"
-        metrics = compute_metrics(columns, self.T) if k_end > 0 else {}
+        own = getattr(self.controller, "course", None) is not None  # excite: its own course, not the path
+        judged = own_course_columns(columns) if own else columns
+        metrics = compute_metrics(judged, self.T) if k_end > 0 else {}
         if k_end > 0:
-            by_part = path_metrics(columns, self.path, scale=self.length_scale)  # not in the paper: per section
-            metrics.update(by_part["summary"])
-            metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
-            metrics.update(drift_metrics(columns, self.T, self.path, metrics))  # not in the paper (issue 21)
+            if own:  # no laps or sections of a path the run did not follow (docs/metrics.md, M.3)
+                metrics["laps"], metrics["sections"] = [], []
+            else:
+                by_part = path_metrics(columns, self.path, scale=self.length_scale)  # not in the paper: per section
+                metrics.update(by_part["summary"])
+                metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
+            metrics.update(drift_metrics(judged, self.T, None if own else self.path, metrics))  # not in the paper
             if not self.path.closed and math.isfinite(self.path.length):
                 # not in the paper: an open path continues straight past its end; how far the run went there, m
                 metrics["past_path_end_m"] = max(0.0, float(np.nanmax(columns["s_true"])) - self.path.length)
@@ -374,10 +379,20 @@ def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: floa
     return HELD_OK
 
 
+def own_course_columns(c: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The columns a run whose controller drives its own course (excite) is judged on (docs/metrics.md, M.3):
+    e_d_true the controller's e_d to the circle its held drift follows (NaN before it: no path), as its figures
+    draw it; NaN throughout where the controller logs none."""
+    return {**c, "e_d_true": c.get("e_d", np.full(len(c["t"]), np.nan))}
+
+
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
-    """Tracking and drift metrics of a run (names as in metrics.json); e_d is the true position's error."""
+    """Tracking and drift metrics of a run (names as in metrics.json); e_d is the true position's error (or, on
+    a controller's own course, :func:`own_course_columns`': the lateral metrics over the rows where it is finite,
+    None where it is nowhere)."""
     t, e_d, beta, omega = c["t"], c["e_d_true"], c["beta"], c["omega"]
     steady = steady_mask(t, T)
+    on = np.isfinite(e_d)  # every row on a path followed; the held drift's on excite's course
     opposite = beta * omega < 0.0
     # Drift onset: from this time on the sideslip stays opposite in sign to the yaw rate.
     onset = None
@@ -387,10 +402,10 @@ def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     return {
         **beta_reference_metrics(c, T),
         **wheel_load_metrics(c, T),
-        "max_abs_lateral_error": float(np.max(np.abs(e_d))),
-        "rms_lateral_error": float(np.sqrt(np.mean(e_d ** 2))),
+        "max_abs_lateral_error": float(np.max(np.abs(e_d[on]))) if on.any() else None,
+        "rms_lateral_error": float(np.sqrt(np.mean(e_d[on] ** 2))) if on.any() else None,
         "steady_window_s": float(min(STEADY_WINDOW, t[-1] + T - t[0])),  # shorter: the whole run, transient included
-        "steady_state_lateral_error": float(np.mean(e_d[steady])),
+        "steady_state_lateral_error": float(np.mean(e_d[steady & on])) if (steady & on).any() else None,
         "steady_sideslip_deg": float(np.degrees(np.mean(beta[steady]))),
         "steady_yaw_rate": float(np.mean(omega[steady])),
         "steady_speed": float(np.mean(c["v"][steady])),
