@@ -203,3 +203,49 @@ def test_an_excite_run_without_its_held_drift_claims_no_lateral_error():
     assert m["max_abs_lateral_error"] is None and m["rms_lateral_error"] is None
     assert m["steady_state_lateral_error"] is None and m["steady_state_exists"] is False
     assert m["sections"] == []
+
+
+# ---------------------------------------------------------------- 5. excite on a small car without its limits
+
+RC = {"vehicle": {"m": 2.6, "Iz": 0.028, "a": 0.13, "b": 0.13, "r": 0.045, "mu": 0.8, "drivetrain": "4wd-4ws"},
+      "tire": {"kind": "fiala", "C_alpha_f": 60.0, "C_alpha_r": 70.0}}
+"""The new user's 2.6 kg car, no preset (/tmp/nu/rc.toml)."""
+
+
+def _toml(path, tables):
+    import tomli_w
+
+    path.write_bytes(tomli_w.dumps(tables).encode())
+    return path
+
+
+def test_excite_on_a_small_car_with_the_paper_cars_limits_is_refused_in_one_line(tmp_path, capsys):
+    """Before: stalled at 9 s of 41.8 (v 0.99 m/s < the paper car's v_min 1 m/s, its schedule carried to a car of
+    1.6-3.2 m/s). Now refused up front: one line naming the limits and the fix, exit 2, nothing written."""
+    from cli_helpers import cli, one_line
+
+    out = tmp_path / "ex"
+    rc, _, err = cli(capsys, ["excite", "--config", _toml(tmp_path / "rc.toml", RC), "--out", out, "--no-plots"])
+    assert rc == 2
+    one_line(err, "limits.v_min 1", "paper car's absolute limits", 'preset = "froude"')
+    assert not out.exists()
+
+
+def test_the_refusal_names_only_limits_the_user_left_at_the_paper_cars(tmp_path):
+    """The car's own limits (here froude_scaled's, given by hand) pass; the check is not the car's size alone."""
+    from driftlab.excite import check_limits_fit
+    from driftlab.vehicles import froude_scaled
+
+    lim = froude_scaled(2.6, 0.26, 0.045)["limits"]
+    own = {**RC, "controller": {"kind": "excite"}, "limits": {"v_min": lim["v_min"], "omega_max": lim["omega_max"]}}
+    check_limits_fit(load_config(_toml(tmp_path / "own.toml", own)))
+
+
+@pytest.mark.slow
+def test_excite_on_the_small_car_with_preset_froude_is_held(tmp_path, capsys):
+    from cli_helpers import cli
+
+    tables = {**RC, "vehicle": {**RC["vehicle"], "preset": "froude"}}
+    rc, text, err = cli(capsys, ["excite", "--config", _toml(tmp_path / "rcf.toml", tables), "--out", tmp_path / "ex",
+                                 "--no-plots"])
+    assert rc == 0 and "status ok" in text, text + err

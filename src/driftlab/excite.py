@@ -23,12 +23,41 @@ def excite_config(cfg: Config, duration: float | None = None) -> Config:
     if cfg.controller.kind != "excite":
         raise ConfigError(f"excite: controller.kind must be \"excite\", got {cfg.controller.kind!r}")
     veh = cfg.controller.vehicle
+    check_limits_fit(cfg)
     p = scaled(cfg.controller.params, veh)
     if duration is None:
         duration = cfg.scenario.duration or p.schedule_s(drift_kind_of(p, veh) != "none")
     cfg = cfg.replace(limits=dataclasses.replace(cfg.limits, e_d_max=FREE_E_D, e_d_share=0.0),
                       scenario=dataclasses.replace(cfg.scenario, v_ref=p.speeds[0]))
     return resolve_duration(cfg, duration)
+
+
+RUN_LIMITS = ("limits.v_min", "limits.omega_max")
+"""The run limits that still judge an excitation run (e_d_max is lifted): in m/s and rad/s, they must be the car's."""
+
+
+def check_limits_fit(cfg: Config) -> None:
+    """Refuse in one line a schedule carried to the car (``scale = "froude"``, the default) under stall and spin-out
+    limits kept absolute from a car of another size (the paper car's v_min 1 m/s against a 1/10-scale car's
+    1.6 m/s segment: stalled in its first ramp): the fix is [vehicle] preset = "froude" (docs/vehicles.md)."""
+    from driftlab.vehicles import FROUDE, kept_absolute
+
+    if cfg.controller.params.scale != "froude":
+        return
+    found = kept_absolute(cfg)
+    keys = [k for k in (found[2] if found else ()) if k in RUN_LIMITS]
+    if not keys:
+        return
+    name, car, _ = found
+    veh = cfg.vehicle
+    values = ", ".join(f"{k} {_limit(cfg, k):g}" for k in keys)
+    raise ConfigError(f"excite: its schedule is carried to this car (m {veh.m:g} kg, wheelbase {veh.L:g} m) but {values} "
+                      f"are {name}'s absolute limits ({car.m:g} kg, {car.L:g} m), which stop it (stalled or spun out): "
+                      f"set [vehicle] preset = \"{FROUDE}\" (limits carried to the car) or give those keys for this car")
+
+
+def _limit(cfg: Config, dotted: str) -> float:
+    return getattr(cfg.limits, dotted.removeprefix("limits."))
 
 
 def run_excite(cfg: Config, duration: float | None = None):

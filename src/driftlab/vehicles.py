@@ -200,10 +200,10 @@ def _sources() -> list[tuple[str, VehicleParams, dict]]:
     return out
 
 
-def scale_warning(cfg) -> str | None:
-    """One line when ``cfg``'s body differs in size (:data:`SCALE_FACTORS`) from the car whose absolute limits it
-    keeps (the paper car's defaults, or a preset's applied over another [vehicle]): which keys stay that car's, and
-    how to get this car's (``[vehicle] preset = "froude"``, or the nearest preset). None where they fit."""
+def kept_absolute(cfg) -> tuple[str, VehicleParams, list[str]] | None:
+    """(name, body, keys) of the car whose absolute limits ``cfg`` keeps although its body differs in size from
+    that car's (:data:`SCALE_FACTORS`): the paper car's defaults, or a preset's applied over another [vehicle].
+    None where they fit."""
     body = cfg.vehicle
     for name, car, tables in _sources():
         ratios = (body.m / car.m, body.L / car.L)
@@ -211,9 +211,19 @@ def scale_warning(cfg) -> str | None:
             continue
         kept = [k for k, v in _absolute_keys(tables, cfg).items() if math.isclose(_value(cfg, k), v, rel_tol=1e-9)]
         if kept:
-            near = min(_sources()[1:], key=lambda x: abs(math.log(body.m / x[1].m)) + abs(math.log(body.L / x[1].L)))
-            return (f"the car (m {body.m:g} kg, wheelbase {body.L:g} m) is not of the size of {name} ({car.m:g} kg, "
-                    f"{car.L:g} m), yet {', '.join(kept)} keep its absolute values: [vehicle] preset = \"{FROUDE}\" "
-                    f"scales them to this car (froude_scaled; your keys still win), or start from the nearest preset, "
-                    f"{near[0].removeprefix('preset ')} (docs/vehicles.md)")
+            return name, car, kept
     return None
+
+
+def scale_warning(cfg) -> str | None:
+    """One line where :func:`kept_absolute` finds limits of another car's size: which keys stay that car's, and
+    how to get this car's (``[vehicle] preset = "froude"``, or the nearest preset). None where they fit."""
+    body, found = cfg.vehicle, kept_absolute(cfg)
+    if found is None:
+        return None
+    name, car, kept = found
+    near = min(_sources()[1:], key=lambda x: abs(math.log(body.m / x[1].m)) + abs(math.log(body.L / x[1].L)))
+    return (f"the car (m {body.m:g} kg, wheelbase {body.L:g} m) is not of the size of {name} ({car.m:g} kg, "
+            f"{car.L:g} m), yet {', '.join(kept)} keep its absolute values: [vehicle] preset = \"{FROUDE}\" "
+            f"scales them to this car (froude_scaled; your keys still win), or start from the nearest preset, "
+            f"{near[0].removeprefix('preset ')} (docs/vehicles.md)")

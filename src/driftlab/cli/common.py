@@ -62,9 +62,10 @@ def add_part_args(p: argparse.ArgumentParser, path_positional: bool = True,
                         "margins, docs/paths.md); applied before --set")
 
 
-def load_from_args(args, tables: dict | None = None):
+def load_from_args(args, tables: dict | None = None, refuse=None):
     """The resolved Config: --config (or ``tables``, those of a config already read, where --config is not
-    given), then the shorthands (PATH, --plant, --controller; the profiles, then --compensation), then --set."""
+    given), then the shorthands (PATH, --plant, --controller; the profiles, then --compensation), then --set.
+    ``refuse(cfg)``: the command's check that raises its one-line refusal, before the config's warnings."""
     from driftlab.config import load_config
     from driftlab.control import profile_sets
     from driftlab.paths import table_for
@@ -101,6 +102,8 @@ def load_from_args(args, tables: dict | None = None):
                 raise DriftlabInputError(f"--compensation: controller kind {controller.kind!r} has no error compensation")
             sets.append(f'{key}="{args.compensation}"')
     cfg = load_config(source, [*sets, *args.set], parts=parts)
+    if refuse is not None:  # the command's own refusal first: its one line, not a warning before it
+        refuse(cfg)
     from driftlab.vehicles import scale_warning
 
     if (note := scale_warning(cfg)) is not None:

@@ -8,13 +8,13 @@ from driftlab.errors import DriftlabInputError
 
 
 def cmd_excite(args) -> int:
-    from driftlab.excite import run_excite
+    from driftlab.excite import check_limits_fit, run_excite
     from driftlab.results import check_out_dir, save_run
 
     if args.duration is not None and not 0 < args.duration <= 3600:
         raise DriftlabInputError(f"--duration must be seconds in (0, 3600], got {args.duration}")
     args.controller = "excite"
-    cfg = load_from_args(args)
+    cfg = load_from_args(args, refuse=check_limits_fit)
     check_out_dir(args.out, args.overwrite)
     result = run_excite(cfg, args.duration)
     save_run(args.out, result, plots=not args.no_plots, overwrite=args.overwrite)
