@@ -249,3 +249,63 @@ def test_excite_on_the_small_car_with_preset_froude_is_held(tmp_path, capsys):
     rc, text, err = cli(capsys, ["excite", "--config", _toml(tmp_path / "rcf.toml", tables), "--out", tmp_path / "ex",
                                  "--no-plots"])
     assert rc == 0 and "status ok" in text, text + err
+
+
+# ---------------------------------------------------------------- 6. a log resampled from a lower rate
+
+def _smooth_log(t: np.ndarray) -> dict[str, np.ndarray]:
+    """Smooth signals of a drive (closed forms, so any rate samples the same motion): a slow weave in beta and
+    omega, a speed that rises, a steering ramp held then released (straight pieces, as a real manoeuvre has),
+    constant zero rear steer and torques."""
+    ramp = np.clip(t - 2.0, 0.0, 3.0) * 0.05 - np.clip(t - 8.0, 0.0, 3.0) * 0.05
+    return {"t": t, "beta": -0.2 * np.sin(0.7 * t) ** 2, "omega": 0.3 + 0.1 * np.sin(1.3 * t), "v": 8.0 + 0.2 * t,
+            "delta_f": ramp, "delta_r": np.zeros_like(t), "torque_f": 100 + 20 * np.cos(0.9 * t),
+            "torque_r": np.zeros_like(t)}
+
+
+@pytest.mark.parametrize("rate, ratio", [(20.0, 5), (100.0 / 3, 3), (10.0, 10)])
+def test_a_linearly_resampled_log_is_named_with_its_original_rate(rate, ratio):
+    from driftlab.log_checks import resampled
+
+    t = np.arange(0.0, 20.0 + 1e-9, 0.01)
+    coarse = np.arange(0.0, 20.0 + 1e-9, 1.0 / rate)
+    src = _smooth_log(coarse)
+    log = {"t": t, **{c: np.interp(t, coarse, v) for c, v in src.items() if c != "t"}}
+    note = resampled(log, np.diff(t))
+    assert note is not None and f"about {rate:.3g} Hz" in note and f"one sample in {ratio} only" in note, note
+    assert "\n" not in note
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.05, 0.002])
+def test_a_genuinely_sampled_log_is_not_called_resampled(dt):
+    """The same motion sampled at its own rate (ramps and held values included): no warning."""
+    from driftlab.log_checks import resampled
+
+    t = np.arange(0.0, 20.0 + 1e-9, dt)
+    assert resampled(_smooth_log(t), np.diff(t)) is None
+    noisy = {c: v + (0.0 if c == "t" else 1e-4) * np.random.default_rng(1).standard_normal(len(t))
+             for c, v in _smooth_log(t).items()}
+    assert resampled(noisy, np.diff(t)) is None
+
+
+def test_the_warning_reaches_identify_and_not_an_excite_run_folder(tmp_path, capsys):
+    """Through read_log, a resampled CSV gets the warning among its notes; an excite run folder (the nominal plant's
+    own samples) none."""
+    from driftlab.excite import run_excite
+    from driftlab.identify import read_log
+    from driftlab.results import save_run
+
+    t = np.arange(0.0, 20.0 + 1e-9, 0.01)
+    coarse = np.arange(0.0, 20.0 + 1e-9, 0.05)
+    src = _smooth_log(coarse)
+    cols = {"t": t, **{c: np.interp(t, coarse, v) for c, v in src.items() if c != "t"}}
+    path = tmp_path / "r.csv"
+    path.write_text(",".join(cols) + "\n" + "\n".join(",".join(repr(float(cols[c][i])) for c in cols)
+                                                      for i in range(len(t))) + "\n")
+    notes = []
+    read_log(path, notes)
+    assert any(n.startswith("warning: ") and "about 20 Hz" in n for n in notes), notes
+    save_run(tmp_path / "ex", run_excite(load_config(None, EXCITE_SHORT)), plots=False)
+    notes = []
+    read_log(tmp_path / "ex", notes)
+    assert not any(n.startswith("warning: ") for n in notes), notes

@@ -49,6 +49,57 @@ WHEELS = {"torque_f": ("torque_fl", "torque_fr"), "torque_r": ("torque_rl", "tor
 """Per-wheel torques (columns.py's ``{w}`` names) summed into the axle's, where the axle's is not logged."""
 
 
+RESAMPLE_TOL = 1e-7
+"""A second difference of a column within this share of its largest |value| is zero (a CSV's 10 significant digits
+round at 5e-10 of it): the column is a straight line over those three samples."""
+RESAMPLE_MOVING = 1e3
+"""...counted only where the column moves, both its steps over RESAMPLE_MOVING x that tolerance (a held value or
+a constant is a straight line in any log)."""
+RESAMPLE_SHARE = 0.95
+"""A log is linearly resampled at ratio p where this share of its kinks (a nonzero second difference of a moving
+column) fall on one phase of every p-th sample (a sampled log's kinks fall on every phase)..."""
+RESAMPLE_STRAIGHT = 0.5
+"""...and most of its moving steps are straight (an interpolation at ratio p is straight on (p - 1) / p of them)..."""
+RESAMPLE_MIN_KINKS = 20
+"""...from at least this many kinks."""
+RESAMPLE_MAX_RATIO = 50
+"""The largest ratio tried (a 2 Hz log at 100 Hz)."""
+WARNING = "warning: "
+"""A note that starts so is a warning (the CLI prints it as one)."""
+
+
+def resampled(log: dict[str, np.ndarray], dt: np.ndarray) -> str | None:
+    """One warning line where ``log`` (steps ``dt``, s) looks linearly interpolated from a lower rate: the kinks of
+    its moving columns (RESAMPLE_TOL, RESAMPLE_MOVING) on one phase of every p-th sample (RESAMPLE_SHARE), most
+    steps straight (RESAMPLE_STRAIGHT): an original rate of about 1 / (p median dt). None otherwise. The fit's
+    rates and one-step predictions between two original samples are then the interpolation's, not the car's."""
+    kinks, straight = [], 0
+    for c in _fit_columns(log):
+        x = np.asarray(log[c], dtype=float)
+        top = float(np.max(np.abs(x))) if len(x) > 2 else 0.0
+        if c == "t" or top == 0.0:
+            continue
+        tol = RESAMPLE_TOL * top
+        d1 = np.diff(x)
+        moving = (np.abs(d1[:-1]) > RESAMPLE_MOVING * tol) & (np.abs(d1[1:]) > RESAMPLE_MOVING * tol)
+        kink = moving & (np.abs(np.diff(d1)) > tol)
+        kinks.append(np.flatnonzero(kink) + 1)
+        straight += int(np.count_nonzero(moving & ~kink))
+    k = np.concatenate(kinks) if kinks else np.empty(0, dtype=int)
+    if len(k) < RESAMPLE_MIN_KINKS or straight < RESAMPLE_STRAIGHT * (straight + len(k)):
+        return None
+    # the largest ratio on one phase: kinks every 10th sample are on one phase of every 2nd and 5th too
+    ratios = [p for p in range(2, RESAMPLE_MAX_RATIO + 1) if np.bincount(k % p).max() >= RESAMPLE_SHARE * len(k)]
+    if not ratios:
+        return None
+    p, step = ratios[-1], float(np.median(dt))
+    share = straight / (straight + len(k))
+    return (f"{WARNING}the log looks resampled from about {1 / (p * step):.3g} Hz: its moving columns bend at one "
+            f"sample in {p} only ({100 * share:.0f} % of their steps have a zero second difference), a linear "
+            f"interpolation to {1 / step:.3g} Hz; the fit then reads the interpolation's rates, not the car's: give "
+            "the log at its original rate")
+
+
 def _fit_columns(names) -> list[str]:
     from driftlab.identify import LOG_COLUMNS
 
@@ -147,6 +198,8 @@ def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, n
                      f"the log into {len(gaps) + 1} segments, no step fitted across one (largest: {dt[k]:.4g} s "
                      f"after t {t[k]:g} s, {row} {rows[k]}{where})")
     _check_speed(log, dt, source)
+    if (note := resampled(log, dt)) is not None:
+        notes.append(note)
     return log
 
 

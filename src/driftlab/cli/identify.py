@@ -14,7 +14,7 @@ def cmd_identify(args) -> int:
 
     from driftlab.config import as_given
     from driftlab.identify import belief_table, draw_fit, fit_tyre, read_log
-    from driftlab.log_checks import method_disagreement
+    from driftlab.log_checks import WARNING, method_disagreement
     from driftlab.results import atomic_file, check_out_file
 
     dest = check_out_file(args.out, args.overwrite, (".toml",))
@@ -22,8 +22,8 @@ def cmd_identify(args) -> int:
         args.figure or Path(args.out).with_name(Path(args.out).stem + "_fit.png"), args.overwrite, (".png",), "--figure")
     notes: list[str] = []
     log, run_config = read_log(args.log, notes)
-    for note in notes:
-        print(f"driftlab: note: {note}")
+    for note in notes:  # a warning's text carries its own "warning: "
+        print(f"driftlab: {note}" if note.startswith(WARNING) else f"driftlab: note: {note}")
     given = args.config or args.set or args.vehicle
     if not given and run_config is None:  # the fit's forces are m, I_z, a, b times the motion: a body is needed
         raise DriftlabInputError(f"log {args.log} carries no body (a CSV has no config): give the car's --vehicle NAME "
