@@ -309,3 +309,65 @@ def test_the_warning_reaches_identify_and_not_an_excite_run_folder(tmp_path, cap
     notes = []
     read_log(tmp_path / "ex", notes)
     assert not any(n.startswith("warning: ") for n in notes), notes
+
+
+# ---------------------------------------------------------------- 7. beta_ref judged without the start-up
+
+def _start_up(duration: float, tau: float = 1.5, T: float = 0.05):
+    """A drift commanded at -30 deg from t = 0 that the car reaches as 1 - exp(-t / tau) (a first-order start-up)."""
+    t = np.arange(0.0, duration - 1e-9, T)
+    ref = np.full(len(t), math.radians(-30.0))
+    return t, {"t": t, "s_true": 10.0 * t, "beta": ref * (1.0 - np.exp(-t / tau)), "beta_ref": ref}
+
+
+def test_a_10_s_run_is_judged_after_its_start_up_against_the_closed_form():
+    """onset: |beta| = |beta_ref| / 2 at tau ln 2; judged from onset + 2 s: the mean of 30 exp(-t / tau) deg there,
+    summed here over the same samples. The whole run's mean (the old judgement) is beyond 2 deg; the judged one
+    within."""
+    from driftlab.drift_metrics import drift_metrics
+    from driftlab.paths import make_path
+    from driftlab.sim import compute_metrics
+
+    T, tau = 0.05, 1.5
+    t, c = _start_up(10.0, tau, T)
+    base = compute_metrics({**c, "e_d_true": np.zeros(len(t)), "omega": np.full(len(t), 0.3), "v": np.full(len(t), 10.0),
+                            "util_f": np.zeros(len(t)), "util_r": np.zeros(len(t))}, T)
+    m = drift_metrics(c, T, make_path("circle30"), base)
+    onset = m["drift_onset_time"]
+    assert onset == pytest.approx(tau * math.log(2.0), abs=T)
+    since = onset + 2.0
+    rows = t >= since - 1e-9
+    closed = float(np.mean(30.0 * np.exp(-t[rows] / tau)))
+    assert m["beta_ref_hold_since_s"] == pytest.approx(since) and m["beta_ref_hold_error_deg"] == pytest.approx(closed)
+    assert base["mean_abs_beta_error_outside_reversals_deg"] > 2.0 and closed < 2.0 and m["beta_ref_held"] is True
+
+
+def test_a_run_too_short_to_leave_its_start_up_is_not_judged():
+    from driftlab.drift_metrics import HOLD_MIN_S, drift_metrics
+    from driftlab.paths import make_path
+
+    T = 0.05
+    t, c = _start_up(3.0)
+    m = drift_metrics(c, T, make_path("circle30"), {"steady_window_s": 3.0, "sections": []})
+    assert m["beta_ref_held"] is None and "under the 2 s" in m["beta_ref_hold_missing"] and HOLD_MIN_S == 2.0
+    t, c = _start_up(3.0, tau=50.0)  # never reaches half its command: no onset, judged whole, not held
+    m = drift_metrics(c, T, make_path("circle30"), {"steady_window_s": 3.0, "sections": []})
+    assert m["drift_onset_time"] is None and m["beta_ref_held"] is False
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("duration, held", [(10, True), (5, None)])
+def test_short_sideslip_runs_give_no_false_warning(tmp_path, capsys, duration, held):
+    """The report: every run of <= 10 s warned 'beta_ref not held' from its start-up. 10 s: judged after it, held;
+    5 s: one note line that it cannot judge, no warning."""
+    import json
+
+    from cli_helpers import cli
+
+    out = tmp_path / "r"
+    rc, _, err = cli(capsys, ["run", "circle30", "--controller", "sideslip-mpc", "--duration", duration, "--no-plots",
+                              "--out", out])
+    assert rc == 0 and "beta_ref not held" not in err, err
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["beta_ref_held"] is held
+    assert ("beta_ref not judged" in err) == (held is None)

@@ -428,14 +428,15 @@ def test_plant_equilibrium_imports_first_in_a_fresh_interpreter():
 def test_drift_metrics_on_a_circle_average_the_command_over_the_steady_window_only():
     """beta_ref 0 for 30 s (grip), then -25 deg, on circle30 for 80 s: the steady window (the last 20 s) holds -25 deg,
     the whole run's mean would be -15.6 deg; the figure-8 has no steady state, and its hold is judged on the mean
-    |error| outside the reversals instead."""
+    |error| outside the reversals instead (from the columns, the start-up to the onset + 2 s left out: an error of
+    5 deg from 30 to 60 s, 0.5 deg in the last 20 s: 0.5 on the circle, (28 x 5 + 20 x 0.5) / 48 on the figure-8)."""
     from driftlab.drift_metrics import BETA_HELD_DEG, drift_metrics
     from driftlab.paths import make_path
 
     T = 0.05
     t = np.arange(0.0, 80.0, T)
     ref = np.radians(np.where(t < 30.0, 0.0, -25.0))
-    c = {"t": t, "s_true": 10.0 * t, "beta": ref + np.radians(0.5), "beta_ref": ref}
+    c = {"t": t, "s_true": 10.0 * t, "beta": ref + np.radians(np.where(t < 60.0 - 1e-9, 5.0, 0.5)), "beta_ref": ref}
     metrics = {"steady_window_s": 20.0, "sections": [], "steady_beta_error_deg": 0.5,
                "mean_abs_beta_error_outside_reversals_deg": 5.0}
     m = drift_metrics(c, T, make_path("circle30"), metrics)
@@ -443,7 +444,8 @@ def test_drift_metrics_on_a_circle_average_the_command_over_the_steady_window_on
     assert m["beta_ref_held"] and m["beta_ref_hold_tolerance_deg"] == BETA_HELD_DEG
     assert m["drift_onset_time"] == pytest.approx(30.0, abs=1e-9)
     m8 = drift_metrics(c, T, make_path("figure8"), metrics)
-    assert not m8["steady_state_exists"] and not m8["beta_ref_held"]  # 5 deg outside the reversals
+    assert not m8["steady_state_exists"] and not m8["beta_ref_held"]  # 3.1 deg outside the reversals
+    assert m8["beta_ref_hold_error_deg"] == pytest.approx((28 * 5 + 20 * 0.5) / 48, rel=2e-3)
 
 
 def test_policy_controller_follows_its_projection_along_a_figure8_past_its_crossing(tmp_path):

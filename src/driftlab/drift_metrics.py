@@ -34,6 +34,9 @@ DRIFT_BETA_MIN_DEG = 5.0
 """A commanded sideslip of at least this (deg) is a drift; a smaller one is grip-level sideslip."""
 ONSET_FRACTION = 0.5
 """The drift has begun when |beta| has reached this share of the commanded |beta_ref|, with its sign."""
+HOLD_MIN_S = 2.0
+"""s: the least time beta_ref_held is judged over once the start-up is left out (as long as a reversal's settle,
+REVERSAL_SETTLE: a shorter mean is one of an error still settling); a shorter run is not judged (said so)."""
 BETA_HELD_DEG = 2.0
 """A commanded sideslip counts as held when the error beta - beta_ref stays within this, deg (10x issue 10's
 0.2 deg acceptance on the circle: beyond it the car holds another drift than asked)."""
@@ -118,13 +121,35 @@ def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
     if not has_ref:
         return out
     key = hold_measure(missing is None)[0]
-    error = metrics.get(key)
+    onset = commanded_drift_onset(c["t"], c["beta"], c["beta_ref"])
+    since, error, span = start_up_left_out(c, T, onset, key)
+    short = error is None or span < HOLD_MIN_S - 1e-9
     out.update({
         "beta_ref_hold_measure": key,
-        "drift_onset_time": commanded_drift_onset(c["t"], c["beta"], c["beta_ref"]),
+        "drift_onset_time": onset,
         "drift_onset_rule": "commanded",
         "steady_beta_ref_deg": steady_mean_deg(c["beta_ref"][steady]),
-        "beta_ref_held": bool(error is not None and abs(error) <= BETA_HELD_DEG),
+        "beta_ref_hold_since_s": since,
+        "beta_ref_hold_error_deg": error,
+        "beta_ref_held": None if short else bool(abs(error) <= BETA_HELD_DEG),
         "beta_ref_hold_tolerance_deg": BETA_HELD_DEG,
     })
+    if short:
+        from driftlab.sim import REVERSAL_SETTLE  # here: sim imports this module
+
+        out["beta_ref_hold_missing"] = (f"the run leaves {max(span, 0.0):.2f} s after its start-up (the commanded "
+                                        f"drift's onset + {REVERSAL_SETTLE:g} s, to t = {since:.2f} s), under the "
+                                        f"{HOLD_MIN_S:g} s the hold is judged over")
     return out
+
+
+def start_up_left_out(c: dict, T: float, onset: float | None, key: str) -> tuple[float, float | None, float]:
+    """(since, error, seconds): the measure ``key`` of :func:`hold_measure` over the rows from ``since`` on, the start-up
+    left out (docs/metrics.md, M.4): until the commanded drift's ``onset`` plus REVERSAL_SETTLE s (a start from beta 0
+    is the swing of half a reversal), the run's start where the drift never began (then it is judged whole)."""
+    from driftlab.sim import REVERSAL_SETTLE, beta_reference_metrics  # here: sim imports this module
+
+    since = float(c["t"][0]) if onset is None else onset + REVERSAL_SETTLE
+    judged = beta_reference_metrics(c, T, since)
+    seconds = judged["steady_beta_error_s" if key == "steady_beta_error_deg" else "outside_reversals_s"]
+    return since, judged[key], seconds

@@ -441,19 +441,21 @@ REVERSAL_SETTLE = 2.0
 """Seconds after each reversal of a sideslip reference left out of the 'outside reversals' error, s."""
 
 
-def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
+def beta_reference_metrics(c: dict[str, np.ndarray], T: float, since: float = -math.inf) -> dict:
     """Where the controller logs a sideslip reference (column ``beta_ref``, rad): how well beta follows it.
 
     Not in the paper (its controller has no sideslip reference). ``steady_beta_error_deg``: mean of
     beta - beta_ref over the steady window; ``mean_abs_beta_error_deg``: mean |beta - beta_ref| over the
     run; ``mean_abs_beta_error_outside_reversals_deg``: the same without the REVERSAL_SETTLE s after
     each sign change of beta_ref (a drift reversal), and ``beta_reversals`` their count. Rows whose beta_ref is NaN
-    (no sideslip commanded there: excite before its held drift) are left out of each.
+    (no sideslip commanded there: excite before its held drift) are left out of each. ``since`` (s): only the rows
+    from then on (the start-up left out: :func:`driftlab.drift_metrics.drift_metrics`); then also the seconds
+    each of the first and the third is over (``steady_beta_error_s``, ``outside_reversals_s``).
     """
     if "beta_ref" not in c or len(c["t"]) == 0 or not np.isfinite(c["beta_ref"]).any():
         return {}
-    on = np.isfinite(c["beta_ref"])
     t, err = c["t"], np.degrees(c["beta"] - c["beta_ref"])
+    on = np.isfinite(c["beta_ref"]) & (t >= since - 1e-9)
     steady = steady_mask(t, T) & on
     sign = np.where(on, np.sign(c["beta_ref"]), 0.0)
     nonzero = np.nonzero(sign)[0]
@@ -461,7 +463,11 @@ def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     calm = on.copy()
     for k in flips:
         calm &= ~((t >= t[k]) & (t < t[k] + REVERSAL_SETTLE))
-    return {"steady_beta_error_deg": float(np.mean(err[steady])) if steady.any() else None,
-            "mean_abs_beta_error_deg": float(np.mean(np.abs(err[on]))),
-            "mean_abs_beta_error_outside_reversals_deg": float(np.mean(np.abs(err[calm]))) if calm.any() else None,
-            "beta_reversals": len(flips)}
+    out = {"steady_beta_error_deg": float(np.mean(err[steady])) if steady.any() else None,
+           "mean_abs_beta_error_deg": float(np.mean(np.abs(err[on]))) if on.any() else None,
+           "mean_abs_beta_error_outside_reversals_deg": float(np.mean(np.abs(err[calm]))) if calm.any() else None,
+           "beta_reversals": len(flips)}
+    if since > -math.inf:
+        out.update(steady_beta_error_s=float(np.count_nonzero(steady) * T),
+                   outside_reversals_s=float(np.count_nonzero(calm) * T))
+    return out

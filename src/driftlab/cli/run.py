@@ -103,11 +103,14 @@ def _hold_quantity(m: dict) -> tuple[str, str, str] | None:
     from driftlab.drift_metrics import BETA_HELD_DEG, hold_measure
 
     key = m.get("beta_ref_hold_measure") or hold_measure(m.get("steady_state_exists", True))[0]  # older metrics
-    if m.get(key) is None:
+    value = m.get("beta_ref_hold_error_deg", m.get(key))  # judged without the start-up (older metrics: with it)
+    if value is None or m.get("beta_ref_hold_missing"):  # not judged: a note says why
         return None
     signed = key == "steady_beta_error_deg"  # a mean error has a sign; a mean |error| has none
     name, definition = hold_measure(signed)[1:]
-    return name, _deg_against(m[key], m.get("beta_ref_hold_tolerance_deg", BETA_HELD_DEG), signed), definition
+    if m.get("beta_ref_hold_since_s", 0.0) > 0.0:
+        definition += f", from t = {m['beta_ref_hold_since_s']:.2f} s (the start-up left out)"
+    return name, _deg_against(value, m.get("beta_ref_hold_tolerance_deg", BETA_HELD_DEG), signed), definition
 
 
 def _hold_warning(m: dict) -> str | None:
@@ -220,6 +223,8 @@ def _run(args, workers) -> int:
     warning = _hold_warning(m)
     if warning:
         print(warning, file=sys.stderr)
+    if m.get("beta_ref_hold_missing"):
+        print(f"driftlab: note: beta_ref not judged: {m['beta_ref_hold_missing']}", file=sys.stderr)
     if m.get("wheel_lifted_s", 0.0) > 0.0:
         print(f"driftlab: warning: wheel {', '.join(m['wheel_lifted'])} lifted (load 0) from t = "
               f"{m['wheel_lift_time']:.2f} s, {m['wheel_lifted_s']:.2f} s in all: the load transfer exceeds the "
