@@ -173,14 +173,14 @@ class ClosedLoop:
         if self.status != "ok":
             return None
         truth = self.plant.measure()
-        e_d_true = math.nan
+        e_d_true, kappa_true = math.nan, 0.0
         if math.isfinite(truth.x) and math.isfinite(truth.y):
             proj = self.path.project(truth.x, truth.y, self.s_true)
-            e_d_true, self.s_true = proj.e_d, proj.s
-        status = check_held(truth, e_d_true, self.limits)
+            e_d_true, self.s_true, kappa_true = proj.e_d, proj.s, proj.kappa_r
+        status = check_held(truth, e_d_true, self.limits, kappa_true)
         if status != "ok":
             self.status = status
-            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
+            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true, "kappa_r_true": kappa_true}
             return None
         sensed = self.sensor.read(truth)
         meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
@@ -241,12 +241,17 @@ class ClosedLoop:
         summary = self.controller.summary()
         if status == "ok" and summary.get("failed_steps", 0) > self.limits.qp_failure_fraction * n:
             status = "qp_failed"
-        metrics = compute_metrics(columns, self.T) if k_end > 0 else {}
+        own = getattr(self.controller, "course", None) is not None  # excite: its own course, not the path
+        judged = own_course_columns(columns) if own else columns
+        metrics = compute_metrics(judged, self.T) if k_end > 0 else {}
         if k_end > 0:
-            by_part = path_metrics(columns, self.path, scale=self.length_scale)  # not in the paper: per section
-            metrics.update(by_part["summary"])
-            metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
-            metrics.update(drift_metrics(columns, self.T, self.path, metrics))  # not in the paper (issue 21)
+            if own:  # no laps or sections of a path the run did not follow (docs/metrics.md, M.3)
+                metrics["laps"], metrics["sections"] = [], []
+            else:
+                by_part = path_metrics(columns, self.path, scale=self.length_scale)  # not in the paper: per section
+                metrics.update(by_part["summary"])
+                metrics["laps"], metrics["sections"] = by_part["laps"], by_part["sections"]
+            metrics.update(drift_metrics(judged, self.T, None if own else self.path, metrics))  # not in the paper
             if not self.path.closed and math.isfinite(self.path.length):
                 # not in the paper: an open path continues straight past its end; how far the run went there, m
                 metrics["past_path_end_m"] = max(0.0, float(np.nanmax(columns["s_true"])) - self.path.length)
@@ -335,20 +340,31 @@ HELD_STATUS = ("ok", "diverged", "spun_out", "off_path", "stalled")
 HELD_OK, HELD_DIVERGED, HELD_SPUN_OUT, HELD_OFF_PATH, HELD_STALLED = range(len(HELD_STATUS))
 
 
-def check_held(m: Measurement, e_d: float, lim: LimitsParams) -> str:
+def check_held(m: Measurement, e_d: float, lim: LimitsParams, kappa_r: float = 0.0) -> str:
     """``ok``, or why the run must stop: ``diverged``, ``spun_out``, ``off_path``, ``stalled``.
 
-    ``m`` is the true state and ``e_d`` its true lateral error (not the measured one).
+    ``m`` is the true state, ``e_d`` its true lateral error (not the measured one) and ``kappa_r`` (1/m) the path's
+    curvature at its projection (:func:`e_d_bound`).
     """
-    return HELD_STATUS[held_code(m.x, m.y, m.psi, m.beta, m.omega, m.v, e_d, math.radians(lim.beta_max),
-                                 lim.omega_max, lim.e_d_max, lim.v_min)]
+    return HELD_STATUS[held_code(m.x, m.y, m.psi, m.beta, m.omega, m.v, e_d, kappa_r, math.radians(lim.beta_max),
+                                 lim.omega_max, lim.e_d_max, lim.e_d_share, lim.v_min)]
 
 
 @jit
-def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: float, e_d: float, beta_max: float,
-              omega_max: float, e_d_max: float, v_min: float) -> int:
+def e_d_bound(kappa_r: float, e_d_max: float, e_d_share: float) -> float:
+    """Not in the paper (docs/metrics.md eq. M.1): the |e_d| (m) beyond which a car is off its path where the path's
+    curvature is ``kappa_r`` (1/m): min(e_d_max, e_d_share / |kappa_r|), e_d_max on a straight or with share 0."""
+    k = abs(kappa_r)
+    if e_d_share <= 0.0 or k == 0.0:
+        return e_d_max
+    return min(e_d_max, e_d_share / k)
+
+
+@jit
+def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: float, e_d: float, kappa_r: float,
+              beta_max: float, omega_max: float, e_d_max: float, e_d_share: float, v_min: float) -> int:
     """:func:`check_held`'s status as a ``HELD_*`` code, compiled (limits: beta_max rad, omega_max rad/s, e_d_max m,
-    v_min m/s), for one vehicle or, called in a loop, a batch."""
+    e_d_share -, v_min m/s; ``kappa_r`` 1/m at the projection), for one vehicle or, called in a loop, a batch."""
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(psi) and math.isfinite(beta)
             and math.isfinite(omega) and math.isfinite(v)):
         return HELD_DIVERGED
@@ -356,17 +372,27 @@ def held_code(x: float, y: float, psi: float, beta: float, omega: float, v: floa
         return HELD_SPUN_OUT
     if not math.isfinite(e_d):
         return HELD_DIVERGED
-    if abs(e_d) > e_d_max:
+    if abs(e_d) > e_d_bound(kappa_r, e_d_max, e_d_share):
         return HELD_OFF_PATH
     if v < v_min:
         return HELD_STALLED
     return HELD_OK
 
 
+def own_course_columns(c: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The columns a run whose controller drives its own course (excite) is judged on (docs/metrics.md, M.3):
+    e_d_true the controller's e_d to the circle its held drift follows (NaN before it: no path), as its figures
+    draw it; NaN throughout where the controller logs none."""
+    return {**c, "e_d_true": c.get("e_d", np.full(len(c["t"]), np.nan))}
+
+
 def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
-    """Tracking and drift metrics of a run (names as in metrics.json); e_d is the true position's error."""
+    """Tracking and drift metrics of a run (names as in metrics.json); e_d is the true position's error (or, on
+    a controller's own course, :func:`own_course_columns`': the lateral metrics over the rows where it is finite,
+    None where it is nowhere)."""
     t, e_d, beta, omega = c["t"], c["e_d_true"], c["beta"], c["omega"]
     steady = steady_mask(t, T)
+    on = np.isfinite(e_d)  # every row on a path followed; the held drift's on excite's course
     opposite = beta * omega < 0.0
     # Drift onset: from this time on the sideslip stays opposite in sign to the yaw rate.
     onset = None
@@ -375,10 +401,11 @@ def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
         onset = float(t[not_opp[-1] + 1]) if len(not_opp) else float(t[0])
     return {
         **beta_reference_metrics(c, T),
-        "max_abs_lateral_error": float(np.max(np.abs(e_d))),
-        "rms_lateral_error": float(np.sqrt(np.mean(e_d ** 2))),
+        **wheel_load_metrics(c, T),
+        "max_abs_lateral_error": float(np.max(np.abs(e_d[on]))) if on.any() else None,
+        "rms_lateral_error": float(np.sqrt(np.mean(e_d[on] ** 2))) if on.any() else None,
         "steady_window_s": float(min(STEADY_WINDOW, t[-1] + T - t[0])),  # shorter: the whole run, transient included
-        "steady_state_lateral_error": float(np.mean(e_d[steady])),
+        "steady_state_lateral_error": float(np.mean(e_d[steady & on])) if (steady & on).any() else None,
         "steady_sideslip_deg": float(np.degrees(np.mean(beta[steady]))),
         "steady_yaw_rate": float(np.mean(omega[steady])),
         "steady_speed": float(np.mean(c["v"][steady])),
@@ -391,23 +418,44 @@ def compute_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     }
 
 
+def wheel_load_metrics(c: dict[str, np.ndarray], T: float) -> dict:
+    """Where the plant logs wheel loads (columns ``Fz_{w}``, N; the double-track plant, which clamps a load at 0):
+    ``min_wheel_load_N``, the least over the run and the wheels, and where a wheel lifted (its load 0, the
+    quasi-static load transfer past the wheel's share: a rollover's start, beyond what the plant models)
+    ``wheel_lifted_s`` (s with at least one wheel at 0), ``wheel_lift_time`` (s, the first) and ``wheel_lifted``
+    (the wheels that did). Not in the paper (docs/metrics.md, "A lifted wheel")."""
+    names = [w for w in WHEEL_NAMES if f"Fz_{w}" in c]
+    if not names or len(c["t"]) == 0:
+        return {}
+    fz = np.column_stack([c[f"Fz_{w}"] for w in names])
+    lifted = fz <= 0.0
+    any_lifted = lifted.any(axis=1)
+    out = {"min_wheel_load_N": float(np.min(fz)), "wheel_lifted_s": float(np.count_nonzero(any_lifted) * T)}
+    if any_lifted.any():
+        out["wheel_lift_time"] = float(c["t"][int(np.argmax(any_lifted))])
+        out["wheel_lifted"] = [w for j, w in enumerate(names) if lifted[:, j].any()]
+    return out
+
+
 REVERSAL_SETTLE = 2.0
 """Seconds after each reversal of a sideslip reference left out of the 'outside reversals' error, s."""
 
 
-def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
+def beta_reference_metrics(c: dict[str, np.ndarray], T: float, since: float = -math.inf) -> dict:
     """Where the controller logs a sideslip reference (column ``beta_ref``, rad): how well beta follows it.
 
     Not in the paper (its controller has no sideslip reference). ``steady_beta_error_deg``: mean of
     beta - beta_ref over the steady window; ``mean_abs_beta_error_deg``: mean |beta - beta_ref| over the
     run; ``mean_abs_beta_error_outside_reversals_deg``: the same without the REVERSAL_SETTLE s after
     each sign change of beta_ref (a drift reversal), and ``beta_reversals`` their count. Rows whose beta_ref is NaN
-    (no sideslip commanded there: excite before its held drift) are left out of each.
+    (no sideslip commanded there: excite before its held drift) are left out of each. ``since`` (s): only the rows
+    from then on (the start-up left out: :func:`driftlab.drift_metrics.drift_metrics`); then also the seconds
+    each of the first and the third is over (``steady_beta_error_s``, ``outside_reversals_s``).
     """
     if "beta_ref" not in c or len(c["t"]) == 0 or not np.isfinite(c["beta_ref"]).any():
         return {}
-    on = np.isfinite(c["beta_ref"])
     t, err = c["t"], np.degrees(c["beta"] - c["beta_ref"])
+    on = np.isfinite(c["beta_ref"]) & (t >= since - 1e-9)
     steady = steady_mask(t, T) & on
     sign = np.where(on, np.sign(c["beta_ref"]), 0.0)
     nonzero = np.nonzero(sign)[0]
@@ -415,7 +463,11 @@ def beta_reference_metrics(c: dict[str, np.ndarray], T: float) -> dict:
     calm = on.copy()
     for k in flips:
         calm &= ~((t >= t[k]) & (t < t[k] + REVERSAL_SETTLE))
-    return {"steady_beta_error_deg": float(np.mean(err[steady])) if steady.any() else None,
-            "mean_abs_beta_error_deg": float(np.mean(np.abs(err[on]))),
-            "mean_abs_beta_error_outside_reversals_deg": float(np.mean(np.abs(err[calm]))) if calm.any() else None,
-            "beta_reversals": len(flips)}
+    out = {"steady_beta_error_deg": float(np.mean(err[steady])) if steady.any() else None,
+           "mean_abs_beta_error_deg": float(np.mean(np.abs(err[on]))) if on.any() else None,
+           "mean_abs_beta_error_outside_reversals_deg": float(np.mean(np.abs(err[calm]))) if calm.any() else None,
+           "beta_reversals": len(flips)}
+    if since > -math.inf:
+        out.update(steady_beta_error_s=float(np.count_nonzero(steady) * T),
+                   outside_reversals_s=float(np.count_nonzero(calm) * T))
+    return out
