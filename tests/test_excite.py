@@ -36,7 +36,8 @@ def test_commands_stay_within_steering_rate_and_torque_limits_whatever_is_measur
     prev, phases, widest = (0.0, 0.0), set(), 0.0
     n = int(round(1.2 * len(p.speeds) * p.segment_s() / cfg.mpc.T))  # past the schedule's end too
     for _ in range(n):
-        out = ctl.step(Measurement(0.0, 0.0, 0.0, rng.uniform(-1, 1), rng.uniform(-2, 2), rng.uniform(0.5, 40)))
+        # any speed above limits.v_min (1 m/s; at or below it every controller refuses the state, check_measurement)
+        out = ctl.step(Measurement(0.0, 0.0, 0.0, rng.uniform(-1, 1), rng.uniform(-2, 2), rng.uniform(1.0 + 1e-9, 40)))
         c = out.command
         for d, d0 in ((c.delta_f, prev[0]), (c.delta_r, prev[1])):
             assert abs(d) <= delta_max + 1e-12

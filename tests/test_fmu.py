@@ -360,8 +360,8 @@ def test_controller_starts_at_the_paths_start_and_refuses_rest(fmus, tmp_path):
     for _ in range(10):
         cmd = ctrl.step(meas).command
     assert len(got) == 11 and [got[n][-1] for n in COMMAND_NAMES] == list(dataclasses.astuple(cmd))
-    for name, value, needle in (("v", 0.0, "input v = 0 m/s at t = 0 s: the controller needs v > limits.v_min = 1"),
-                                ("omega", float("nan"), "input omega = nan at t = 0 s is not finite")):
+    for name, value, needle in (("v", 0.0, "input at t = 0 s: measurement v = 0 m/s: the controller needs v > limits.v_min = 1"),
+                                ("omega", float("nan"), "input at t = 0 s: measurement omega = nan is not finite")):
         slave = FmuSlave(controller, "c", unzip_dir=tmp_path / name)
         try:
             slave.set(name, value)

@@ -121,7 +121,7 @@ def test_bad_files_are_refused_naming_the_row(tmp_path):
     one_line_error(write_csv(tmp_path, rows, pre=["# a comment"]), r"row 3 \(line 5\): x = nan is not a finite number")
     rows = list(good)
     rows[4] = rows[3]
-    one_line_error(write_csv(tmp_path, rows), r"row 5 \(line 6\): repeats row 4")
+    one_line_error(write_csv(tmp_path, rows), r"row 5 \(line 6\): repeats the waypoint before it")
     rows = [(float(i), 0.0) for i in range(10)]
     rows[5] = (5.0, 1.5)  # a kink no car turns: radius well under a metre
     one_line_error(write_csv(tmp_path, rows), r"row 6 \(line 7\): the spline turns at radius .* tighter than path.min_radius = 3 m")

@@ -24,3 +24,17 @@ def file_problem(path) -> str | None:
     if not p.is_file():
         return "not found" if not p.exists() else "is not a regular file"
     return None
+
+
+class MeasurementError(DriftlabInputError):
+    """A state handed to a controller that it cannot act on: a non-finite field, or a speed at or below
+    ``limits.v_min`` (:func:`driftlab.signals.check_measurement`). ``field`` names the state field; the closed loop
+    ends a run there (``diverged``, or ``stalled`` for v) instead of raising."""
+
+    def __init__(self, message: str, field: str):
+        super().__init__(message)
+        self.field = field
+
+
+class DriftlabUnitWarning(UserWarning):
+    """A value that looks like it was given in another unit (degrees for radians, km/h for m/s): not refused."""

@@ -41,6 +41,8 @@ class Params:
         section = getattr(type(self), "SECTION", type(self).__name__)
         for f in fields(self):
             check_range(f"{section}.{f.name}", getattr(self, f.name), dict(f.metadata))
+            if f.metadata.get("radians_hint"):
+                radians_hint(f"{section}.{f.name}", getattr(self, f.name))
 
 
 @dataclass(frozen=True)
@@ -286,6 +288,27 @@ class RoadParams(Params):
     def varies(self) -> bool:
         """True where the road is given by sections (otherwise vehicle.mu holds everywhere)."""
         return bool(self.mu)
+
+
+RADIANS_BELOW = 1.5
+"""A drift angle (deg) whose nonzero values all lie within this is likely given in radians (a warning, not an
+error): a drift of under 1.5 deg is no drift, and 1.5 rad is 86 deg, past any drift asked for."""
+
+
+def radians_hint(name: str, value: Any) -> None:
+    """Warn (:class:`~driftlab.errors.DriftlabUnitWarning`, once per value) where an angle key of the config, which
+    is in degrees (docs/usage.md, "Units of the config"), looks like radians: every nonzero value within
+    :data:`RADIANS_BELOW`. A param asks for it with ``radians_hint=True``; a small value is still accepted."""
+    items = [abs(v) for v in (value if isinstance(value, list) else [value]) if v != 0]
+    if items and max(items) < RADIANS_BELOW:
+        import warnings
+
+        from driftlab.errors import DriftlabUnitWarning
+
+        big = max(value if isinstance(value, list) else [value], key=abs)
+        warnings.warn(f"{name} = {value!r} deg: the config's angles are in degrees (in radians {big:g} would be "
+                      f"{math.degrees(big):.3g} deg); a drift under {RADIANS_BELOW:g} deg is taken as asked",
+                      DriftlabUnitWarning, stacklevel=2)
 
 
 def check_range(name: str, value: Any, meta: dict) -> None:

@@ -8,6 +8,8 @@ positive), SI units, radians; angles are never wrapped.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import MISSING, dataclass, fields
 from collections.abc import Mapping
 
@@ -168,3 +170,48 @@ class FrictionEstimate(Measurement):
     mu_low: float
     """The lower edge of what is known of mu (eq. I.8 of docs/identification.md): its band's, raised to the grip
     bound the car has shown and to the prior's lower edge, at most mu, -."""
+
+
+STEER_PLAUSIBLE = math.pi / 2
+"""Largest |steering angle| (rad) a command may hold: a road wheel turned past 90 deg rolls backwards, so a larger
+value is a unit mistake (degrees where radians are expected; 90 deg given as 90.0), refused by every plant."""
+
+
+def non_finite_field(rec) -> str | None:
+    """The name of the first field of the flat float record ``rec`` that is not finite, or None."""
+    d = rec.__dict__
+    return next((k for k, v in d.items() if not math.isfinite(v)), None)
+
+
+def check_measurement(meas: Measurement, v_min: float, what: str = "measurement") -> None:
+    """Refuse (:class:`~driftlab.errors.MeasurementError`, one line naming the field) a state a controller cannot act
+    on: a non-finite field, or v <= ``v_min`` m/s (``limits.v_min``; the model divides by v, eq. 1). The one owner
+    of that check: every controller kind's step and the controller FMU call it."""
+    if meas.v > v_min and meas.v > 0.0 and math.isfinite(meas.x + meas.y + meas.psi + meas.beta + meas.omega):
+        return
+    from driftlab.errors import MeasurementError
+
+    bad = non_finite_field(meas)
+    if bad is not None:
+        raise MeasurementError(f"{what} {bad} = {getattr(meas, bad)} is not finite", bad)
+    if not (meas.v > v_min and meas.v > 0.0):
+        raise MeasurementError(f"{what} v = {meas.v:g} m/s: the controller needs v > limits.v_min = {max(v_min, 0.0):g} "
+                               "m/s (a car at rest is not drifting; the loop stops there as stalled)", "v")
+
+
+def check_command(command: ActuatorCommand) -> None:
+    """Refuse (:class:`~driftlab.errors.DriftlabInputError`, one line) a command a plant cannot hold: a non-finite
+    field, or a steering angle beyond :data:`STEER_PLAUSIBLE` (radians expected)."""
+    c = command
+    if (abs(c.delta_f) <= STEER_PLAUSIBLE and abs(c.delta_r) <= STEER_PLAUSIBLE
+            and math.isfinite(c.torque_f + c.torque_r)):
+        return
+    from driftlab.errors import DriftlabInputError
+
+    bad = non_finite_field(c)
+    if bad is not None:
+        raise DriftlabInputError(f"command {bad} = {getattr(c, bad)} is not finite")
+    name = "delta_f" if abs(c.delta_f) > STEER_PLAUSIBLE else "delta_r"
+    value = getattr(c, name)
+    raise DriftlabInputError(f"command {name} = {value:g} rad is beyond +-pi/2: radians expected ({value:g} deg would "
+                             f"be {math.radians(value):.4g} rad)")

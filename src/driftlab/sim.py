@@ -22,7 +22,7 @@ import numpy as np
 
 from driftlab.config import Config, LimitsParams, MeasurementParams, ScenarioParams, VehicleParams
 from driftlab.control import Controller, build_controller
-from driftlab.errors import DriftlabInputError
+from driftlab.errors import DriftlabInputError, MeasurementError
 from driftlab.drift_metrics import drift_metrics
 from driftlab.estimators import PassThrough, build_estimator
 from driftlab.kernels import jit
@@ -186,7 +186,12 @@ class ClosedLoop:
         meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
                 else self.estimator.update(sensed, self._forces))
         t0 = time.perf_counter()
-        out = self.controller.step(meas)
+        try:
+            out = self.controller.step(meas)
+        except MeasurementError as exc:  # what the controller sees left the reals or fell to v_min: the run ends there
+            self.status = "stalled" if exc.field == "v" else "diverged"
+            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
+            return None
         self.last_step_us = (time.perf_counter() - t0) * 1e6
         # the body forces asked for go to a model-driven estimator with the command they belong to
         self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))

@@ -166,11 +166,33 @@ def main(argv: list[str] | None = None) -> int:
         sys.unraisablehook = previous_hook
 
 
+def _unit_warnings_as_lines() -> None:
+    """Show a :class:`~driftlab.errors.DriftlabUnitWarning` as one ``driftlab: warning:`` line (others as Python does)."""
+    import warnings
+
+    from driftlab.errors import DriftlabUnitWarning
+    from driftlab.results import warn
+
+    shown = warnings.showwarning
+    if getattr(shown, "driftlab", False):
+        return
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, DriftlabUnitWarning):
+            warn(str(message))
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    show.driftlab = True
+    warnings.showwarning = show
+
+
 def _main(argv: list[str] | None) -> int:
     from driftlab.cli.common import EXIT_BAD_INPUT
     from driftlab.errors import DriftlabInputError
 
     early = None
+    _unit_warnings_as_lines()
     try:
         args_list = sys.argv[1:] if argv is None else list(argv)
         early = _early_figure_workers(args_list)

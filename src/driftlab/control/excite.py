@@ -47,7 +47,7 @@ from driftlab.control import CONTROLLERS
 from driftlab.drivetrain import drivetrain_of
 from driftlab.errors import ConfigError
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, ControlOutput, Measurement
+from driftlab.signals import ActuatorCommand, ControlOutput, Measurement, check_measurement
 
 PHASE_SETTLE, PHASE_RAMP, PHASE_STEP, PHASE_DRIFT = 0, 1, 2, 3
 """Phase codes of the ``excite_phase`` column."""
@@ -183,6 +183,7 @@ class ExciteController:
         veh = cfg.controller.vehicle  # the belief: the capacities the torques stay within
         self.p, self.veh = scaled(params, veh), veh
         self.T = cfg.mpc.T
+        self._v_min = cfg.limits.v_min  # a state at or below it is refused (check_measurement)
         self.delta_max = math.radians(cfg.mpc.delta_max)
         self.grip = (veh.a + veh.b) * veh.mu * veh.g
         self.cap = (veh.mu * veh.Fz_f * veh.r, veh.mu * veh.Fz_r * veh.r)  # N m per axle
@@ -197,6 +198,7 @@ class ExciteController:
         self.origin = None
 
     def step(self, meas: Measurement) -> ControlOutput:
+        check_measurement(meas, self._v_min)
         p = self.p
         phase, df, dr, v_seg, pulse = schedule(p, self.delta_max, self.k * self.T, self.grip, self.drift is not None)
         self.k += 1

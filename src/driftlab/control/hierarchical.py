@@ -26,7 +26,7 @@ from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES,
 from driftlab.paths import ReferencePath
 from driftlab.paths.speed import start_acceleration, starts_in_corner
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, FrictionEstimate, Measurement
+from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, FrictionEstimate, Measurement, check_measurement
 from driftlab.tires.axle import axle_force, lateral
 
 AXLES = (("front", U_FXF, U_FYF), ("rear", U_FXR, U_FYR))
@@ -108,6 +108,7 @@ class HierarchicalController:
         saturation = defaults.saturation if saturation is None else saturation
         self.cfg = cfg
         self.path = path
+        self._v_min = cfg.limits.v_min  # a state at or below it is refused (check_measurement)
         self.reference = Reference.of(cfg, path)  # speed, curvature, drift and yaw rate ahead: shared by every kind
         self.vehicle = cfg.controller.vehicle  # belief, not truth
         self.tire = cfg.controller.tire
@@ -167,6 +168,7 @@ class HierarchicalController:
         self.mpc.set_mu(self.mu)
 
     def step(self, meas: Measurement) -> ControlOutput:
+        check_measurement(meas, self._v_min)
         cmd, u, x, omega_r, s, kappa_r, v_r, sol, front, rear, stage_s = self._advance(meas)
         forces = u.tolist()
         diag = dict(zip(self._diag_keys, (*x.tolist(), *forces, omega_r, kappa_r, s, v_r, float(sol.status),
@@ -202,6 +204,7 @@ class HierarchicalController:
 
     def step_detail(self, meas: Measurement) -> ControlStep:
         """One step with everything it computed (:meth:`step` returns the command and a flat digest)."""
+        check_measurement(meas, self._v_min)
         cmd, u, x, omega_r, s, kappa_r, v_r, sol, front, rear, stage_s = self._advance(meas)
         return ControlStep(cmd, u, x, omega_r, s, kappa_r, v_r, sol, AxleSteering(*front), AxleSteering(*rear), stage_s)
 

@@ -44,7 +44,7 @@ from driftlab.paths import ReferencePath
 from driftlab.control.allocation import lower_layer
 from driftlab.control.reference import REFERENCE_COLUMNS
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement
+from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, Measurement, check_measurement
 
 ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0), "none": lambda x: x}
 ACTION_COLUMNS = ("policy_a0", "policy_a1", "policy_a2", "policy_a3")
@@ -256,6 +256,7 @@ class PolicyController:
         self.last_action = np.zeros(4)
 
     def step(self, meas: Measurement) -> ControlOutput:
+        check_measurement(meas, self.cfg.limits.v_min)
         p, core = self.policy, self.core
         err = core.measured_errors(self.path, meas, self.s, self.cfg.scenario.v_ref)
         self.s = float(err[core.E_S])

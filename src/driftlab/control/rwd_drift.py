@@ -37,7 +37,7 @@ from driftlab.control.base import FORCE_COMMAND_COLUMNS
 from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, Reference
 from driftlab.paths import ReferencePath
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, ControlOutput, Measurement
+from driftlab.signals import ActuatorCommand, ControlOutput, Measurement, check_measurement
 from driftlab.models.tracking import E_BETA, E_OMEGA, E_V, input_matrix
 from driftlab.tires.axle import MF, lateral, lateral_slope, wheel_force, wheel_force_slopes
 
@@ -292,6 +292,7 @@ class RwdDriftController:
         veh = cfg.controller.vehicle  # belief
         require_rwd_belief(veh, "rwd-drift")  # the model's inputs are front steer and rear drive
         self.cfg, self.path, self.p = cfg, path, params
+        self._v_min = cfg.limits.v_min  # a state at or below it is refused (check_measurement)
         self.reference = Reference.of(cfg, path)
         self.veh = veh
         self.model = RwdDriftModel(veh, cfg.controller.tire)
@@ -323,6 +324,7 @@ class RwdDriftController:
         return K
 
     def step(self, meas: Measurement) -> ControlOutput:
+        check_measurement(meas, self._v_min)
         proj = self.reference.at(meas, self.s)  # e_phi of eq. 4 and omega_r of eq. 9 at the path's speed there
         self.s = proj.s
         v_r, e_phi, omega_r = proj.v_r, proj.e_phi, proj.omega_r

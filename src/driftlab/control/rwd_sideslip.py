@@ -40,7 +40,7 @@ from driftlab.control.sideslip import SIDESLIP_COLUMNS, ramp, ramp_target
 from driftlab.errors import ConfigError
 from driftlab.paths import ReferencePath
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, ControlOutput, Measurement
+from driftlab.signals import ActuatorCommand, ControlOutput, Measurement, check_measurement
 from driftlab.tires.axle import peak_slip
 
 PROFILES: dict[str, dict[str, object]] = {
@@ -69,7 +69,7 @@ class RwdSideslipParams(Params):
     SECTION = "controller"
 
     beta_ref: float = param(-20.0, "deg", "sideslip held in a left (kappa > 0) turn, mirrored in a right turn; a "
-                            "path's drift profile replaces it (-20: issue 22's P1 case)", ge=-60, le=60)
+                            "path's drift profile replaces it (-20: issue 22's P1 case)", ge=-60, le=60, radians_hint=True)
     beta_rate: float = param(60.0, "deg/s", "rate limit of beta_ref (sideslip-mpc's default)", gt=0)
     kappa_straight: float = param(KAPPA_STRAIGHT, "1/m", "beta_ref = 0 where |kappa| is below this", ge=0)
     beta_accel: float = param(0.0, "deg/s^2", "acceleration limit of beta_ref (0: none; sideslip-mpc's)", ge=0)
@@ -106,6 +106,7 @@ class RwdSideslipController:
         veh = cfg.controller.vehicle  # belief
         require_rwd_belief(veh, self.name)
         self.cfg, self.p, self.veh = cfg, params, veh
+        self._v_min = cfg.limits.v_min  # a state at or below it is refused (check_measurement)
         self.reference = Reference.of(cfg, path)
         loads = (WheelLoads(params.h_cg, params.track_f, params.track_r, params.roll_stiffness_front)
                  if params.h_cg > 0.0 else None)
@@ -212,6 +213,7 @@ class RwdSideslipController:
         self.eq, (self.K, self.H, self.G), self.mode, self._key = eq, design, mode, key
 
     def step(self, meas: Measurement) -> ControlOutput:
+        check_measurement(meas, self._v_min)
         proj = self.reference.at(meas, self.s)  # e_d, e_phi of eq. 4 at the projection
         self.s = proj.s
         kappa, v_r = proj.kappa_r, proj.v_r

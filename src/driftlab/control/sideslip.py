@@ -57,7 +57,7 @@ class SideslipParams(Params):
 
     beta_ref: float = param(-30.0, "deg", "sideslip held in a left (kappa > 0) turn; mirrored in a right turn "
                             "(the drift of a CCW circle has beta < 0); a path's drift profile ([path] beta, a waypoint "
-                            "file's beta column) replaces it", ge=-60, le=60)
+                            "file's beta column) replaces it", ge=-60, le=60, radians_hint=True)
     beta_weight: float = param(3000.0, "-", "output weight on e_beta (issue 10's prototype: 3000 on the circle "
                                "and spiral; profile 'reversal' for a figure-8)", ge=0, le=1e12)
     beta_rate: float = param(60.0, "deg/s", "rate limit of beta_ref (issue 10's prototype: 40-80)", gt=0)

@@ -284,22 +284,18 @@ class ControllerSlave(_ConfigSlave):
         self._ctrl = build_controller(cfg, build_path(cfg.path, cfg.controller.vehicle.mu))
         self._ctrl.reset()
         self.T = float(self._ctrl.T)
-        self._v_min = cfg.limits.v_min
 
     def _step(self, current_time: float, step_size: float) -> bool:
+        from driftlab.errors import MeasurementError
         from driftlab.signals import Measurement
 
         if abs(step_size - self.T) > 1e-9 * self.T:
             return self._fail(f"driftlab: communication step {step_size} s; the controller samples at mpc.T = {self.T} s only")
         meas = Measurement(self.x, self.y, self.psi, self.beta, self.omega, self.v)
-        bad = next((n for n, v in dataclasses.asdict(meas).items() if not math.isfinite(v)), None)
-        if bad is not None:
-            return self._fail(f"driftlab: input {bad} = {getattr(meas, bad)} at t = {current_time:.6g} s is not finite")
-        if not meas.v > max(self._v_min, 0.0):  # the model divides by v (eq. 1): undefined at rest
-            return self._fail(f"driftlab: input v = {meas.v:g} m/s at t = {current_time:.6g} s: the controller needs "
-                              f"v > limits.v_min = {self._v_min:g} m/s (a car at rest is not drifting; the loop stops "
-                              "there as stalled)")
-        cmd = self._ctrl.step(meas).command
+        try:
+            cmd = self._ctrl.step(meas).command  # the controller refuses a state it cannot act on (check_measurement)
+        except MeasurementError as exc:
+            return self._fail(f"driftlab: input at t = {current_time:.6g} s: {exc}")
         self.delta_f, self.delta_r, self.torque_f, self.torque_r = cmd.delta_f, cmd.delta_r, cmd.torque_f, cmd.torque_r
         return True
 

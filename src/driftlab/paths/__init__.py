@@ -87,6 +87,15 @@ def make_path(table: str | dict) -> ReferencePath:
     return build_path(cfg.path, cfg.controller.vehicle.mu)
 
 
-__all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "SAMPLE_TRACK_SECTIONS", "HAIRPIN_TRACK", "build_path", "make_path", "table_for", "unit_notes", "path_table", "path_metrics", "sections",
+__all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "SAMPLE_TRACK_SECTIONS", "HAIRPIN_TRACK", "build_path", "make_path", "path_from_points", "table_for", "unit_notes", "path_table", "path_metrics", "sections",
            "PATH_COLUMNS", "ReferencePath", "DriftProfile", "LappedPath", "CurvaturePath", "CirclePath", "ClothoidThenCirclePath",
            "MirroredPath", "PathPoint", "Projection"]
+
+
+def __getattr__(name: str):
+    # path_from_points (a spline path from (x, y) arrays) on first use: scipy's splines load only then
+    if name == "path_from_points":
+        from driftlab.paths.waypoints import path_from_points
+
+        return path_from_points
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

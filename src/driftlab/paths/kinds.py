@@ -37,7 +37,7 @@ class PathParams(Params):
                                    "increasing (per lap on a closed path); with beta", ge=0)
     beta: list[float] = param([], "deg", "not in the paper: the sideslip sideslip-mpc holds in each section's left "
                               "turns, mirrored in right turns (0: grip); empty: the controller's beta_ref everywhere",
-                              ge=-60, le=60)
+                              ge=-60, le=60, radians_hint=True)
     speed: str = param("given", "-", "not in the paper: given: the speed profile as given (a waypoint file's v "
                        "column, else [scenario] v_ref) | auto: the fastest profile the road allows under it "
                        "(docs/paths.md, eq. P1-P4; a run then starts in the plan's corner, eq. P5)",

@@ -24,13 +24,14 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline, splev, splprep
 
 from driftlab.errors import DriftlabInputError
+from driftlab.params import RADIANS_BELOW
 from driftlab.paths.base import DriftProfile, LappedPath, PathPoint
 
 LATERAL_FACTOR = 1.5
 """A ``v`` column asking more than this times mu g of lateral acceleration is likely in km/h (a warning)."""
-BETA_RADIANS_BELOW = 1.5
-"""A ``beta`` column whose nonzero values all lie within this (deg) is likely in radians (a warning): a drift of
-under 1.5 deg is no drift, and 1.5 rad is 86 deg, past any drift asked for."""
+BETA_RADIANS_BELOW = RADIANS_BELOW
+"""A ``beta`` column whose nonzero values all lie within this (deg) is likely in radians (a warning), as a config's
+drift angle (:data:`driftlab.params.RADIANS_BELOW`)."""
 MIN_SPACING = 1e-3
 """Consecutive waypoints closer than this (m) are a repeated point."""
 GL_NODES, GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
@@ -52,6 +53,33 @@ MAX_LENGTH = 2 * MAX_EXTENT
 """Longest path (m, the sum of its waypoint spacings) a file may describe (a bound on that check's samples)."""
 
 
+class _Waypoints:
+    """Waypoints checked as they come, a file row by row or an array point by point (the one owner of these
+    checks): every value finite, at most :data:`MAX_ROWS`, all within a :data:`MAX_EXTENT` box, so a runaway
+    input is refused at once. ``label(i)`` names waypoint ``i`` (from 0) in a message."""
+
+    def __init__(self, label):
+        self.label = label
+        self.rows: list[list[float]] = []
+        self.x_lo = self.y_lo = math.inf
+        self.x_hi = self.y_hi = -math.inf
+
+    def add(self, names, values: list[float], ix: int, iy: int) -> None:
+        i = len(self.rows)
+        for name, v in zip(names, values):
+            if not math.isfinite(v):
+                raise DriftlabInputError(f"{self.label(i)}: {name} = {v} is not a finite number")
+        if i >= MAX_ROWS:
+            raise DriftlabInputError(f"{self.label(i)}: more than {MAX_ROWS} waypoints")
+        x, y = values[ix], values[iy]
+        self.x_lo, self.x_hi = min(self.x_lo, x), max(self.x_hi, x)
+        self.y_lo, self.y_hi = min(self.y_lo, y), max(self.y_hi, y)
+        if self.x_hi - self.x_lo > MAX_EXTENT or self.y_hi - self.y_lo > MAX_EXTENT:
+            raise DriftlabInputError(f"{self.label(i)}: ({x:g}, {y:g}) m takes the waypoints beyond a "
+                                     f"{MAX_EXTENT / 1e3:g} km box (waypoints are in m)")
+        self.rows.append(values)
+
+
 def read_waypoints(file: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
     """(xy of shape (n, 2) in m, the optional columns present (``v`` m/s, ``beta`` deg), the file line of each
     row) from a waypoint CSV."""
@@ -69,10 +97,8 @@ def read_waypoints(file: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray],
 
 def _parse_waypoints(p: Path, fh) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
     header: list[str] | None = None
-    rows: list[list[float]] = []
     lines: list[int] = []
-    x_lo = y_lo = math.inf
-    x_hi = y_hi = -math.inf
+    points = _Waypoints(lambda i: f"{p} row {i + 1} (line {lines[i]})")
     for lineno, raw in enumerate(fh, start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
@@ -87,46 +113,34 @@ def _parse_waypoints(p: Path, fh) -> tuple[np.ndarray, dict[str, np.ndarray], np
                                          f"v and beta, each once, got {line!r}")
             ix, iy = header.index("x"), header.index("y")
             continue
-        row = len(rows) + 1
+        lines.append(lineno)
+        where = points.label(len(points.rows))
         if len(fields) != len(header):
-            raise DriftlabInputError(f"{p} row {row} (line {lineno}): {len(fields)} values, the header names {len(header)}")
+            raise DriftlabInputError(f"{where}: {len(fields)} values, the header names {len(header)}")
         values = []
         for name, f in zip(header, fields):
             try:
-                v = float(f)
+                values.append(float(f))
             except ValueError:
-                raise DriftlabInputError(f"{p} row {row} (line {lineno}): {name} = {f!r} is not a number") from None
-            if not math.isfinite(v):
-                raise DriftlabInputError(f"{p} row {row} (line {lineno}): {name} = {f} is not a finite number")
-            values.append(v)
-        if row > MAX_ROWS:
-            raise DriftlabInputError(f"{p} row {row} (line {lineno}): more than {MAX_ROWS} waypoints")
-        x, y = values[ix], values[iy]
-        x_lo, x_hi, y_lo, y_hi = min(x_lo, x), max(x_hi, x), min(y_lo, y), max(y_hi, y)
-        if x_hi - x_lo > MAX_EXTENT or y_hi - y_lo > MAX_EXTENT:
-            raise DriftlabInputError(f"{p} row {row} (line {lineno}): ({x:g}, {y:g}) m takes the waypoints "
-                                     f"beyond a {MAX_EXTENT / 1e3:g} km box (waypoints are in m)")
-        rows.append(values)
-        lines.append(lineno)
+                raise DriftlabInputError(f"{where}: {name} = {f!r} is not a number") from None
+        points.add(header, values, ix, iy)
     if header is None:
         raise DriftlabInputError(f"waypoint file {p} is empty: expected a header x,y[,v][,beta] and at least 4 rows")
-    data = np.array(rows, dtype=float).reshape(-1, len(header))
+    data = np.array(points.rows, dtype=float).reshape(-1, len(header))
     col = {name: data[:, i] for i, name in enumerate(header)}
-    xy = np.column_stack((col["x"], col["y"]))
-    v = col.get("v")
-    if v is not None:
-        bad = np.nonzero(v <= 0.0)[0]
-        if len(bad):
-            i = int(bad[0])
-            raise DriftlabInputError(f"{p} row {i + 1} (line {lines[i]}): v = {v[i]:g} m/s must be > 0")
-    beta = col.get("beta")
-    if beta is not None:
-        bad = np.nonzero(np.abs(beta) > BETA_LIMIT)[0]
-        if len(bad):
-            i = int(bad[0])
-            raise DriftlabInputError(f"{p} row {i + 1} (line {lines[i]}): beta = {beta[i]:g} deg must be within "
-                                     f"+-{BETA_LIMIT:g}")
-    return xy, {k: col[k] for k in OPTIONAL_COLUMNS if k in col}, np.array(lines)
+    return np.column_stack((col["x"], col["y"])), {k: col[k] for k in OPTIONAL_COLUMNS if k in col}, np.array(lines)
+
+
+def _check_columns(extra: dict[str, np.ndarray], label) -> None:
+    """A speed column > 0 and a drift column within +-:data:`BETA_LIMIT` deg (``label(i)`` names waypoint i)."""
+    v = extra.get("v")
+    if v is not None and len(bad := np.nonzero(v <= 0.0)[0]):
+        i = int(bad[0])
+        raise DriftlabInputError(f"{label(i)}: v = {v[i]:g} m/s must be > 0")
+    beta = extra.get("beta")
+    if beta is not None and len(bad := np.nonzero(np.abs(beta) > BETA_LIMIT)[0]):
+        i = int(bad[0])
+        raise DriftlabInputError(f"{label(i)}: beta = {beta[i]:g} deg must be within +-{BETA_LIMIT:g}")
 
 
 def curvature(dx, dy, ddx, ddy):
@@ -137,10 +151,16 @@ def curvature(dx, dy, ddx, ddy):
 class SplinePath(LappedPath):
     """The arc-length parametrised spline through waypoints ``xy`` (m), closed or open, with an optional
     speed ``v`` (m/s) and drift angle ``beta`` (deg, :class:`DriftProfile`) at each waypoint. The path starts at
-    the first waypoint, heading along the spline."""
+    the first waypoint, heading along the spline. Build it with :func:`path_from_points` (arrays) or
+    :func:`load_waypoint_path` (a CSV), which check the waypoints; this constructor refuses only what would crash
+    the spline fit."""
 
     def __init__(self, name: str, xy: np.ndarray, closed: bool, smoothing: float = 0.0, v: np.ndarray | None = None,
                  default_duration: float = 100.0, beta: np.ndarray | None = None):
+        xy = np.asarray(xy, dtype=float)
+        if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) < 4 or not np.isfinite(xy).all():  # fitpack may crash on these
+            raise DriftlabInputError(f"SplinePath {name}: the waypoints must be finite, of shape (N >= 4, 2), got "
+                                     f"shape {xy.shape}; driftlab.paths.path_from_points builds it with every check")
         self.name = name
         self.default_duration = default_duration
         self.closed = closed
@@ -255,34 +275,93 @@ def load_waypoint_path(file: str | Path, smoothing: float = 0.0, closed: str = "
     dropped as the first's repeat (the track closes through the first)."""
     p = Path(file)
     xy, extra, lines = read_waypoints(p)
+    path = _spline_path(p.stem, xy, extra, lambda i: f"{p} row {i + 1} (line {lines[i]})", str(p), closed, smoothing,
+                        min_radius, default_duration)
+    path.file = str(p)
+    return path
+
+
+def path_from_points(x, y=None, closed: bool | str = "auto", v=None, beta=None, smoothing: float = 0.0,
+                     min_radius: float = 3.0, name: str = "points", default_duration: float = 100.0) -> SplinePath:
+    """The spline path through waypoints given as arrays (not in the paper): what a waypoint CSV gives
+    (:func:`load_waypoint_path`), with the same checks, each refused with one line naming the point (from 0).
+
+    ``x``, ``y``: N coordinates each (m), or ``x`` alone of shape (N, 2); N >= 4 distinct consecutive points, in
+    driving order. ``closed``: True, False or ``"auto"`` (closed when the last point is within 1.5 median spacings
+    of the first); on a closed path a last point within half a spacing of the first is dropped as its repeat.
+    ``v``: the speed profile (m/s, > 0), ``beta``: the drift profile (deg, within +-60), one value per point, or None.
+    ``smoothing`` (m RMS), ``min_radius`` (m): as ``[path] smoothing`` and ``min_radius`` of the waypoints kind."""
+    xy = _points_array(x, y)
+    n = len(xy)
+    extra = {}
+    for key, col in (("v", v), ("beta", beta)):
+        if col is not None:
+            arr = np.asarray(col, dtype=float)
+            if arr.shape != (n,):
+                raise DriftlabInputError(f"path_from_points: {key} must hold one value per point ({n}), got shape "
+                                         f"{arr.shape}")
+            extra[key] = arr
+    names = ("x", "y", *extra)
+    points = _Waypoints(lambda i: f"path_from_points: point {i}")
+    for i in range(n):
+        points.add(names, [float(xy[i, 0]), float(xy[i, 1]), *(float(c[i]) for c in extra.values())], 0, 1)
+    mode = {True: "closed", False: "open"}.get(closed, closed) if isinstance(closed, bool) else closed
+    if mode not in ("auto", "closed", "open"):
+        raise DriftlabInputError(f"path_from_points: closed must be True, False or 'auto', got {closed!r}")
+    return _spline_path(name, xy, extra, points.label, "path_from_points", mode, smoothing, min_radius,
+                        default_duration)
+
+
+def _points_array(x, y) -> np.ndarray:
+    """(N, 2) float array of ``x``, ``y`` (N each) or of ``x`` alone shaped (N, 2); one line where not."""
+    if y is not None and (np.ndim(x) != 1 or np.shape(x) != np.shape(y)):
+        raise DriftlabInputError(f"path_from_points: x and y must be 1-D of the same length, got shapes "
+                                 f"{np.shape(x)} and {np.shape(y)}")
+    try:
+        xy = np.asarray(x, dtype=float) if y is None else np.column_stack((np.asarray(x, dtype=float),
+                                                                           np.asarray(y, dtype=float)))
+    except (TypeError, ValueError) as exc:
+        raise DriftlabInputError(f"path_from_points: the points must be numbers ({exc})") from None
+    if xy.ndim != 2 or xy.shape[1] != 2:
+        hint = " (transpose it: xy.T)" if xy.ndim == 2 and xy.shape[0] == 2 else ""
+        raise DriftlabInputError(f"path_from_points: points must have shape (N, 2) or be given as x and y, got "
+                                 f"shape {xy.shape}{hint}")
+    return xy
+
+
+def _spline_path(name: str, xy: np.ndarray, extra: dict[str, np.ndarray], label, source: str, closed: str,
+                 smoothing: float, min_radius: float, default_duration: float) -> SplinePath:
+    """The checks a set of waypoints passes after its values (:class:`_Waypoints`), then its spline: columns,
+    N >= 4, total length, no repeated consecutive point, the closing point, the tightest turn. ``label(i)``
+    names waypoint i, ``source`` the whole set (a file, ``path_from_points``)."""
+    _check_columns(extra, label)
     if len(xy) < 4:
-        raise DriftlabInputError(f"{p}: {len(xy)} waypoint(s); at least 4 are needed")
+        raise DriftlabInputError(f"{source}: {len(xy)} waypoint(s); at least 4 are needed")
     gaps = np.hypot(*np.diff(xy, axis=0).T)
     if gaps.sum() > MAX_LENGTH:
-        raise DriftlabInputError(f"{p}: the waypoints span {gaps.sum() / 1e3:.4g} km of path, more than "
+        raise DriftlabInputError(f"{source}: the waypoints span {gaps.sum() / 1e3:.4g} km of path, more than "
                                  f"{MAX_LENGTH / 1e3:g} km (waypoints are in m)")
     rep = np.nonzero(gaps < MIN_SPACING)[0]
     end_gap, spacing = float(np.hypot(*(xy[-1] - xy[0]))), float(np.median(gaps))
     is_closed = closed == "closed" or (closed == "auto" and end_gap <= 1.5 * spacing)
     if is_closed and end_gap <= 0.5 * spacing:
-        xy, lines = xy[:-1], lines[:-1]
+        xy = xy[:-1]
         extra = {k: c[:-1] for k, c in extra.items()}
         rep = rep[rep < len(xy) - 1]
     if len(rep):
         i = int(rep[0]) + 1
-        raise DriftlabInputError(f"{p} row {i + 1} (line {lines[i]}): repeats row {i} (consecutive waypoints must differ "
+        raise DriftlabInputError(f"{label(i)}: repeats the waypoint before it (consecutive waypoints must differ "
                                  f"by at least {MIN_SPACING * 1e3:g} mm)")
     if len(xy) < 4:
-        raise DriftlabInputError(f"{p}: {len(xy)} distinct waypoint(s); at least 4 are needed")
-    path = SplinePath(p.stem, xy, is_closed, smoothing, extra.get("v"), default_duration, extra.get("beta"))
-    path.file = str(p)
+        raise DriftlabInputError(f"{source}: {len(xy)} distinct waypoint(s); at least 4 are needed")
+    path = SplinePath(name, xy, is_closed, smoothing, extra.get("v"), default_duration, extra.get("beta"))
     s = np.linspace(0.0, path.length, max(int(path.length / 0.1), 10) + 1)
     k = np.abs(path.kappa_table(s))
     worst = int(np.argmax(k))
     if not k[worst] * min_radius <= 1.0:  # also catches a NaN curvature
         i = int(np.argmin(np.abs(path.waypoint_s - s[worst])))
         radius = 1.0 / k[worst] if k[worst] > 0 else math.nan
-        raise DriftlabInputError(f"{p} row {i + 1} (line {lines[i]}): the spline turns at radius {radius:.2g} m near this "
+        raise DriftlabInputError(f"{label(i)}: the spline turns at radius {radius:.2g} m near this "
                                  f"waypoint, tighter than path.min_radius = {min_radius:g} m (smooth the waypoints, "
                                  f"raise path.smoothing, or for a smaller car lower path.min_radius: a --vehicle "
                                  f"preset scales it with the car, docs/vehicles.md)")

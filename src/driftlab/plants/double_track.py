@@ -39,6 +39,7 @@ from driftlab.config import VehicleParams
 from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit, jit_parallel, prange
 from driftlab.plants import PLANTS
+from driftlab.plants.base import CheckedPlant
 from driftlab.plants.double_track_params import DoubleTrackParams, check_geometry
 from driftlab.road import ROAD_COLUMN
 from driftlab.registry import Column
@@ -103,7 +104,7 @@ def _check_tire(tire: MF52, coeffs: Mf52Coefficients, loads: tuple[float, ...]) 
                                  f"finite force for ({err}); its nominal load is {coeffs.FNOMIN:g} N")
 
 
-class DoubleTrackPlant:
+class DoubleTrackPlant(CheckedPlant):
     """Four-wheel, four-wheel-steer, four-motor planar vehicle (see module doc)."""
 
     name = "double-track"
@@ -157,7 +158,7 @@ class DoubleTrackPlant:
         self.reset(Measurement(0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
 
     # ------------------------------------------------------------------ protocol
-    def reset(self, start: Measurement) -> None:
+    def _reset(self, start: Measurement) -> None:
         s = [0.0] * NSTATE
         s[IX], s[IY], s[IPSI] = start.x, start.y, start.psi
         s[IVX] = start.v * math.cos(start.beta)
@@ -175,9 +176,7 @@ class DoubleTrackPlant:
         self.t = 0.0
         self._cache = None
 
-    def advance(self, command: ActuatorCommand, duration: float) -> None:
-        if duration < 0:
-            raise ValueError(f"duration must be >= 0, got {duration}")
+    def _advance(self, command: ActuatorCommand, duration: float) -> None:
         self._command = command
         n = int(duration / self.dt + 1e-9)
         rest = duration - n * self.dt

@@ -21,6 +21,7 @@ from driftlab.errors import ConfigError
 from driftlab.kernels import jit, jit_parallel, prange
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
 from driftlab.plants import PLANTS
+from driftlab.plants.base import CheckedPlant
 from driftlab.road import ROAD_COLUMN
 from driftlab.signals import ActuatorCommand, AxleForces, Measurement
 from driftlab.tires.axle import axle_force
@@ -51,7 +52,7 @@ def _check_nominal(cfg) -> None:
         raise ConfigError(f"plant.dt = {dt} gives more than 1000 plant steps per mpc.T = {T}")
 
 
-class NominalPlant:
+class NominalPlant(CheckedPlant):
     """The 3-DoF model the controller is derived from, integrated finely. State (x, y, psi, beta, omega, v)."""
 
     name = "nominal"
@@ -67,11 +68,11 @@ class NominalPlant:
         self._cmd = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
         self.state = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
-    def reset(self, start: Measurement) -> None:
+    def _reset(self, start: Measurement) -> None:
         self.state = (start.x, start.y, start.psi, start.beta, start.omega, start.v)
         self._cmd = ActuatorCommand(0.0, 0.0, 0.0, 0.0)
 
-    def advance(self, command: ActuatorCommand, duration: float) -> None:
+    def _advance(self, command: ActuatorCommand, duration: float) -> None:
         self._cmd = command
         n = max(1, int(round(duration / self.dt)))
         self.state = nominal_rk4(*self.state, float(command.delta_f), float(command.delta_r), float(command.torque_f),
