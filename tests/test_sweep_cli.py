@@ -25,7 +25,7 @@ def test_a_spread_end_outside_its_range_is_refused_before_any_run(tmp_path, caps
     rc, stdout, err = cli(capsys, ["sweep", "circle30", "--samples", "4", "--seed", "1", "--spread", spread,
                                    *QUICK, "--out", out])
     assert rc == 2
-    one_line(err, "--spread", spread, end, why)
+    one_line(err, "--spread", spread.split("=")[0], end, why)  # the key and its end, in the library's words
     assert ran == [] and stdout == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # no result, no journal, no lock left
 

@@ -152,6 +152,11 @@ def resolve_config(config: Config | str | os.PathLike | None = None, path: str |
     return load_config(config, list(overrides), parts=parts)
 
 
+NO_RENDER = ("driftlab's envs have no render mode (metadata render_modes is empty): log the infos of an episode and "
+             "plot them, or run the same config with `driftlab run` for its figures and `driftlab animate` for a movie")
+"""What :meth:`DriftEnv.render` and the vector env's say."""
+
+
 class DriftEnv(gymnasium.Env):
     """Drift along a reference path with a 4WD-4WS vehicle; one step is one controller sample.
 
@@ -254,6 +259,10 @@ class DriftEnv(gymnasium.Env):
         self._done = True
 
     # ------------------------------------------------------------------ gymnasium API
+    def render(self):
+        """Refused: there is no render mode (``metadata["render_modes"]`` is empty)."""
+        raise NotImplementedError(NO_RENDER)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """New episode at the path's start; draws the randomized truth, then the sensor's seed, from the env's RNG."""
         super().reset(seed=seed)

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from driftlab.errors import DriftlabInputError
-from driftlab.gym import STRAIGHT_KAPPA, DriftEnv, InvalidDriftAction  # first: a missing gymnasium is one clear error
+from driftlab.gym import NO_RENDER, STRAIGHT_KAPPA, DriftEnv, InvalidDriftAction  # first: a missing gymnasium is one clear error
 
 import gymnasium  # noqa: E402
 from gymnasium.utils import seeding  # noqa: E402
@@ -102,6 +102,10 @@ class DriftVectorEnv(VectorEnv):
         """Per env, the randomized truth of its episode (``{key: value}``)."""
 
     # ------------------------------------------------------------------ gymnasium API
+    def render(self):
+        """Refused: there is no render mode (as :meth:`DriftEnv.render`)."""
+        raise NotImplementedError(NO_RENDER)
+
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
         """Every env (or those of ``options["reset_mask"]``) back at the path's start; env i seeded with seed + i."""
         n = self.num_envs

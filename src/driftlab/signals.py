@@ -172,6 +172,7 @@ class FrictionEstimate(Measurement):
     bound the car has shown and to the prior's lower edge, at most mu, -."""
 
 
+_isfinite = math.isfinite
 STEER_PLAUSIBLE = math.pi / 2
 """Largest |steering angle| (rad) a command may hold: a road wheel turned past 90 deg rolls backwards, so a larger
 value is a unit mistake (degrees where radians are expected; 90 deg given as 90.0), refused by every plant."""
@@ -187,8 +188,9 @@ def check_measurement(meas: Measurement, v_min: float, what: str = "measurement"
     """Refuse (:class:`~driftlab.errors.MeasurementError`, one line naming the field) a state a controller cannot act
     on: a non-finite field, or v <= ``v_min`` m/s (``limits.v_min``; the model divides by v, eq. 1). The one owner
     of that check: every controller kind's step and the controller FMU call it."""
-    if meas.v > v_min and meas.v > 0.0 and math.isfinite(meas.x + meas.y + meas.psi + meas.beta + meas.omega):
-        return
+    v = meas.v
+    if v > v_min and v > 0.0 and _isfinite(meas.x + meas.y + meas.psi + meas.beta + meas.omega + v):
+        return  # the usual case in one sum (a NaN or an infinity anywhere makes it non-finite); cheap per step
     from driftlab.errors import MeasurementError
 
     bad = non_finite_field(meas)
@@ -203,9 +205,9 @@ def check_command(command: ActuatorCommand) -> None:
     """Refuse (:class:`~driftlab.errors.DriftlabInputError`, one line) a command a plant cannot hold: a non-finite
     field, or a steering angle beyond :data:`STEER_PLAUSIBLE` (radians expected)."""
     c = command
-    if (abs(c.delta_f) <= STEER_PLAUSIBLE and abs(c.delta_r) <= STEER_PLAUSIBLE
-            and math.isfinite(c.torque_f + c.torque_r)):
-        return
+    if -STEER_PLAUSIBLE <= c.delta_f <= STEER_PLAUSIBLE and -STEER_PLAUSIBLE <= c.delta_r <= STEER_PLAUSIBLE \
+            and _isfinite(c.torque_f + c.torque_r):
+        return  # a NaN fails the comparisons
     from driftlab.errors import DriftlabInputError
 
     bad = non_finite_field(c)

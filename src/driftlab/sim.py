@@ -309,9 +309,21 @@ def resolve_duration(cfg: Config, duration: float | None = None, path: Reference
     return cfg.replace(scenario=dataclasses.replace(cfg.scenario, duration=float(duration)))
 
 
+def require_config(cfg, who: str) -> None:
+    """One line where ``cfg`` is not a :class:`Config` (a dict, a preset name): what to call to get one."""
+    if isinstance(cfg, Config):
+        return
+    how = {dict: "driftlab.load_config(that_dict) reads a dict of tables",
+           str: "a path preset is a part of the config: driftlab.load_config(parts={'path': "
+                "driftlab.paths.table_for(name)}), a TOML file: driftlab.load_config(file)"}.get(type(cfg), "")
+    raise DriftlabInputError(f"{who} needs a Config (driftlab.load_config), got {type(cfg).__name__}"
+                             + (f": {how}" if how else ""))
+
+
 def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     """Every part of ``cfg`` built through its registry (``path``: already built from ``cfg.path``), composed
     into a :class:`ClosedLoop`."""
+    require_config(cfg, "build_loop")
     path = path or build_path(cfg.path, cfg.controller.vehicle.mu)
     plant = build_plant(cfg, path)
     controller = build_controller(cfg, path)
@@ -327,8 +339,10 @@ def simulate(cfg: Config, duration: float | None = None, progress: bool | None =
     ``duration``: simulated seconds; None takes [scenario] duration or, if that is 0, the
     path's default. The result's config records the duration used, so saving it and
     loading it back repeats the run exactly. ``path``: ``cfg.path`` already built, if the
-    caller has it.
+    caller has it. Only a Config: a dict or a preset name is refused with what to call
+    (:func:`driftlab.load_config` reads both).
     """
+    require_config(cfg, "simulate")
     path = path or build_path(cfg.path, cfg.controller.vehicle.mu)  # once: a waypoint spline or a figure-8 solve is not free
     cfg = resolve_duration(cfg, duration, path)
     loop = build_loop(cfg, path)

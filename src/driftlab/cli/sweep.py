@@ -22,18 +22,44 @@ def cmd_sweep(args) -> int:
     if args.vary:
         if args.spread or args.seed is not None:
             raise DriftlabInputError("--spread and --seed belong to Monte Carlo (--samples), not to a --vary grid")
-        spec = Sweep.grid(cfg, [parse_vary(cfg, t) for t in args.vary], matched=args.matched, origin=origin)
+        axes = [_flagged("--vary", parse_vary, cfg, t) for t in args.vary]
+        spec = _in_flags(Sweep.grid, cfg, axes, matched=args.matched, origin=origin)
     elif args.samples is not None:
         if args.seed is None:
             raise DriftlabInputError("--samples needs --seed S (the Monte Carlo seed, an integer >= 0)")
-        spreads = [parse_spread(cfg, t) for t in args.spread]
-        spec = Sweep.draws(cfg, args.samples, args.seed, spreads, matched=args.matched, origin=origin)
+        spreads = [_flagged("--spread", parse_spread, cfg, t) for t in args.spread]
+        spec = _in_flags(Sweep.draws, cfg, args.samples, args.seed, spreads, matched=args.matched, origin=origin)
     else:
         raise DriftlabInputError("give --vary section.key=start:stop:count (a grid) or --samples N --seed S (Monte Carlo)")
     out = args.out if args.out is not None else f"runs/sweep-{spec.path_name}-{cfg.plant.kind}"
-    result = run_sweep(spec, out, jobs=args.jobs, dask=args.dask, resume=args.resume, overwrite=args.overwrite,
+    result = _in_flags(run_sweep, spec, out, jobs=args.jobs, dask=args.dask, resume=args.resume, overwrite=args.overwrite,
                        yes=args.yes)
     return _report(result, out)
+
+
+FLAG_OF = (("samples ", "--samples "), ("seed ", "--seed "), ("spread ", "--spread "), ("grid axis ", "--vary "),
+           ("grid point ", "--vary: grid point "))
+"""The library's words for what a sweep is given, and the flag that gave it here."""
+
+
+def _in_flags(call, *args, **kwargs):
+    """``call(...)``, an error naming a sweep's input in the library's words renamed to its flag."""
+    try:
+        return call(*args, **kwargs)
+    except DriftlabInputError as exc:
+        msg = str(exc)
+        for words, flag in FLAG_OF:
+            if msg.startswith(words):
+                raise DriftlabInputError(flag + msg[len(words):]) from None
+        raise
+
+
+def _flagged(flag: str, parse, cfg, text: str):
+    """``parse(cfg, text)``, its one-line error led by the flag that gave ``text``."""
+    try:
+        return parse(cfg, text)
+    except DriftlabInputError as exc:
+        raise DriftlabInputError(f"{flag} {exc}") from None
 
 
 def _report(result: SweepResult, out: str) -> int:

@@ -252,6 +252,8 @@ def run_sweep(spec: Sweep, out: str | os.PathLike, jobs: int | None = None, dask
     ``say`` gets the lines a user should read (resuming, the estimate). On KeyboardInterrupt nothing is
     left in ``out``; the message says how many runs the journal keeps.
     """
+    if spec.n_runs < 1:  # Sweep.grid and Sweep.draws refuse it; a Sweep built by hand is checked here
+        raise DriftlabInputError("the sweep has no runs: nothing is run or written")
     jobs = check_jobs(jobs, dask)
     definition = spec.definition()
     check_sweep_out(out, True)  # the place itself, before a lock or journal is made beside it

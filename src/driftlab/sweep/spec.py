@@ -6,6 +6,8 @@ import copy
 import itertools
 import math
 from dataclasses import dataclass, field
+from collections.abc import Iterable
+from numbers import Integral, Real
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -37,56 +39,57 @@ def apply_overrides(base: dict, overrides: dict[str, Any], matched: bool = False
 # --------------------------------------------------------------------------- parsing
 
 
-def _numeric_key(cfg: Config, name: str, flag: str, text: str) -> type:
-    """The type (float or int) of config key ``name`` in ``cfg``; an input error if unknown or not a number."""
-    if "." not in name:
-        raise ConfigError(f"{flag} {text!r}: expected section.key, e.g. vehicle.mu")
+def _numeric_key(cfg: Config, name: Any, where: str) -> type:
+    """The type (float or int) of config key ``name`` in ``cfg``; an input error (``where`` first) if unknown or not
+    a number."""
+    if not isinstance(name, str) or "." not in name:
+        raise ConfigError(f"{where}: expected a key section.key, e.g. vehicle.mu, got {name!r}")
     try:
         tp = key_type(cfg, name)
     except ConfigError as exc:
-        raise ConfigError(f"{flag} {text!r}: {exc}") from None
+        raise ConfigError(f"{where}: {exc}") from None
     if tp not in (float, int):
-        raise ConfigError(f"{flag} {text!r}: {name} is not a number and cannot be swept")
+        raise ConfigError(f"{where}: {name} is not a number and cannot be swept")
     return tp
 
 
-def _number(s: str, what: str, text: str, flag: str) -> float:
+def _number(s: str, what: str, where: str) -> float:
     try:
         v = float(s)
     except ValueError:
-        raise ConfigError(f"{flag} {text!r}: {what} {s.strip()!r} is not a number") from None
+        raise ConfigError(f"{where}: {what} {s.strip()!r} is not a number") from None
     if not math.isfinite(v):
-        raise ConfigError(f"{flag} {text!r}: {what} must be finite")
+        raise ConfigError(f"{where}: {what} must be finite")
     return v
 
 
-def _split_range(cfg: Config, text: str, flag: str, fields: tuple[str, ...], example: str) -> tuple[str, type, list[str]]:
+def _split_range(cfg: Config, text: str, fields: tuple[str, ...], example: str) -> tuple[str, type, list[str]]:
     """``section.key=a:b[:c]`` -> (key, its type, the ``len(fields)`` parts), with one-line errors."""
-    form = ":".join(fields)
+    form, where = ":".join(fields), repr(text)
     if "=" not in text:
-        raise ConfigError(f"{flag} {text!r}: expected section.key={form}, e.g. {example}")
+        raise ConfigError(f"{where}: expected section.key={form}, e.g. {example}")
     name, rhs = (s.strip() for s in text.split("=", 1))
-    tp = _numeric_key(cfg, name, flag, text)
+    tp = _numeric_key(cfg, name, where)
     parts = rhs.split(":")
     if len(parts) != len(fields):
-        raise ConfigError(f"{flag} {text!r}: expected {form} after '=', e.g. {example}")
+        raise ConfigError(f"{where}: expected {form} after '=', e.g. {example}")
     return name, tp, parts
 
 
 def parse_vary(cfg: Config, text: str) -> tuple[str, list]:
-    """``section.key=start:stop:count`` -> (key, values)."""
-    flag = "--vary"
-    name, tp, parts = _split_range(cfg, text, flag, ("start", "stop", "count"), "vehicle.mu=0.6:1.0:5")
-    start = _number(parts[0], "start", text, flag)
-    stop = _number(parts[1], "stop", text, flag)
+    """``section.key=start:stop:count`` -> (key, values); errors start with ``text`` (the CLI adds its flag)."""
+    name, tp, parts = _split_range(cfg, text, ("start", "stop", "count"), "vehicle.mu=0.6:1.0:5")
+    where = repr(text)
+    start = _number(parts[0], "start", where)
+    stop = _number(parts[1], "stop", where)
     try:
         count = int(parts[2])
     except ValueError:
-        raise ConfigError(f"{flag} {text!r}: count {parts[2].strip()!r} is not a whole number") from None
+        raise ConfigError(f"{where}: count {parts[2].strip()!r} is not a whole number") from None
     if count > MAX_RUNS:
-        raise ConfigError(f"{flag} {text!r}: count {count} is more than {MAX_RUNS} runs per sweep")
+        raise ConfigError(f"{where}: count {count} is more than {MAX_RUNS} runs per sweep")
     if count < 1:
-        raise ConfigError(f"{flag} {text!r}: count must be >= 1, got {count}")
+        raise ConfigError(f"{where}: count must be >= 1, got {count}")
     grid = np.linspace(start, stop, count)
     if tp is int:
         values = [int(round(v)) for v in grid]
@@ -99,14 +102,46 @@ def parse_vary(cfg: Config, text: str) -> tuple[str, list]:
 
 
 def parse_spread(cfg: Config, text: str) -> tuple[str, float, float, type]:
-    """``section.key=low:high`` -> (key, low, high, type)."""
-    flag = "--spread"
-    name, tp, parts = _split_range(cfg, text, flag, ("low", "high"), "vehicle.mu=0.6:1.0")
-    low = _number(parts[0], "low", text, flag)
-    high = _number(parts[1], "high", text, flag)
+    """``section.key=low:high`` -> (key, low, high, type); errors start with ``text`` (the CLI adds its flag).
+    :meth:`Sweep.draws` checks the pair (low <= high)."""
+    name, tp, parts = _split_range(cfg, text, ("low", "high"), "vehicle.mu=0.6:1.0")
+    return name, _number(parts[0], "low", repr(text)), _number(parts[1], "high", repr(text)), tp
+
+
+def _axis(cfg: Config, name: Any, values: Any) -> tuple[str, tuple]:
+    """A grid axis (key, its values as numbers of the key's type), or one line naming what is wrong."""
+    where = f"grid axis {name}"
+    tp = _numeric_key(cfg, name, where)
+    if isinstance(values, (str, bytes, Mapping)) or not isinstance(values, Iterable):
+        raise ConfigError(f"{where}: expected a list of values, got {values!r}")
+    values = list(values)
+    if not values:
+        raise ConfigError(f"{where} has no values (an empty grid runs nothing)")
+    for v in values:
+        if not (isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v)
+                and (tp is float or float(v).is_integer())):
+            raise ConfigError(f"{where}: value {v!r} is not {'a whole number' if tp is int else 'a finite number'}")
+    return name, tuple(int(v) if tp is int else float(v) for v in values)
+
+
+def _spread(cfg: Config, spread: Any) -> tuple[str, float, float, type]:
+    """A Monte Carlo spread (key, low, high, type) from (key, low, high[, type]), or one line naming what is wrong."""
+    parts = tuple(spread) if isinstance(spread, (tuple, list)) else ()
+    if len(parts) not in (3, 4):
+        raise ConfigError(f"spread {spread!r}: expected (section.key, low, high) or (section.key, low, high, type)")
+    name, low, high = parts[:3]
+    where = f"spread {name}"
+    tp = _numeric_key(cfg, name, where)
+    if len(parts) == 4:
+        if parts[3] not in (float, int):
+            raise ConfigError(f"{where}: type must be float or int, got {parts[3]!r}")
+        tp = parts[3]
+    for end, v in (("low", low), ("high", high)):
+        if not (isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v)):
+            raise ConfigError(f"{where}: {end} {v!r} is not a finite number")
     if low > high:
-        raise ConfigError(f"{flag} {text!r}: low {low:g} is above high {high:g}")
-    return name, low, high, tp
+        raise ConfigError(f"{where}: low {low:g} is above high {high:g}")
+    return name, float(low), float(high), tp
 
 
 # --------------------------------------------------------------------------- building the runs
@@ -144,10 +179,10 @@ def default_spreads(base: dict) -> list[tuple[str, float, float, type]]:
     return out
 
 
-def _once(names: Sequence[str], flag: str) -> None:
+def _once(names: Sequence[str], what: str) -> None:
     dup = {n for n in names if list(names).count(n) > 1}
     if dup:
-        raise DriftlabInputError(f"{flag} {sorted(dup)[0]} given more than once")
+        raise DriftlabInputError(f"{what} {sorted(dup)[0]} given more than once")
 
 
 # --------------------------------------------------------------------------- the definition
@@ -178,28 +213,31 @@ class Sweep:
         """The Cartesian product of ``axes`` (``{"section.key": values}`` or (key, values) pairs), first slowest."""
         items = list(axes.items()) if isinstance(axes, Mapping) else list(axes)
         if not items:
-            raise DriftlabInputError("a grid sweep needs at least one axis (--vary section.key=start:stop:count)")
-        _once([n for n, _ in items], "--vary")
-        total = math.prod(len(v) for _, v in items)
+            raise DriftlabInputError('a grid sweep needs at least one axis, e.g. {"vehicle.mu": [0.6, 0.8, 1.0]}')
+        if not all(isinstance(a, (tuple, list)) and len(a) == 2 for a in items):
+            raise DriftlabInputError("grid axes must be {section.key: values} or (section.key, values) pairs")
+        _once([n for n, _ in items], "grid axis")
+        checked = tuple(_axis(base, n, v) for n, v in items)
+        total = math.prod(len(v) for _, v in checked)
         if total > MAX_RUNS:
-            raise DriftlabInputError(f"--vary: the grid has {total} points; at most {MAX_RUNS} runs per sweep")
-        return cls(base, GRID, axes=tuple((n, tuple(v)) for n, v in items), matched=matched, origin=dict(origin or {}))
+            raise DriftlabInputError(f"the grid has {total} points; at most {MAX_RUNS} runs per sweep")
+        return cls(base, GRID, axes=checked, matched=matched, origin=dict(origin or {}))
 
     @classmethod
     def draws(cls, base: Config, samples: int, seed: int, spreads: Sequence[tuple] | None = None,
               matched: bool = False, origin: Mapping[str, Any] | None = None) -> "Sweep":
         """``samples`` Monte Carlo draws seeded from ``seed``; ``spreads``: (key, low, high, type) each drawn
         uniformly (default :data:`DEFAULT_SPREADS`); each draw's ``measurement.seed`` comes from ``seed``."""
-        if not 1 <= samples <= MAX_RUNS:
-            raise DriftlabInputError(f"--samples must be from 1 to {MAX_RUNS}, got {samples}")
-        if seed < 0:
-            raise DriftlabInputError(f"--seed must be >= 0, got {seed}")
-        chosen = [tuple(s) for s in spreads] if spreads else default_spreads(config_to_dict(base))
+        if not (isinstance(samples, Integral) and not isinstance(samples, bool) and 1 <= samples <= MAX_RUNS):
+            raise DriftlabInputError(f"samples must be a whole number from 1 to {MAX_RUNS}, got {samples!r}")
+        if not (isinstance(seed, Integral) and not isinstance(seed, bool) and seed >= 0):
+            raise DriftlabInputError(f"seed must be a whole number >= 0, got {seed!r}")
+        chosen = [_spread(base, s) for s in spreads] if spreads else default_spreads(config_to_dict(base))
         names = [s[0] for s in chosen]
-        _once(names, "--spread")
+        _once(names, "spread")
         if "measurement.seed" in names:
-            raise DriftlabInputError("--spread measurement.seed: the noise seed of each draw comes from --seed")
-        return cls(base, MONTE_CARLO, samples=samples, seed=seed, spreads=tuple(chosen),
+            raise DriftlabInputError("spread measurement.seed: the noise seed of each draw comes from the sweep's seed")
+        return cls(base, MONTE_CARLO, samples=int(samples), seed=int(seed), spreads=tuple(chosen),
                    spread_defaulted=not spreads, matched=matched, origin=dict(origin or {}))
 
     @property
@@ -256,12 +294,12 @@ class Sweep:
                     config_from_dict(apply_overrides(base, ov, self.matched))
                 except ConfigError as exc:
                     point = ", ".join(f"{k}={v:g}" for k, v in ov.items())
-                    raise ConfigError(f"--vary: grid point {i} ({point}) is not a valid config: {exc}") from None
+                    raise ConfigError(f"grid point {i} ({point}) is not a valid config: {exc}") from None
             return
         for name, low, high, tp in self.spreads:
             for end, v in (("low", low), ("high", high)):
                 try:
                     config_from_dict(apply_overrides(base, {name: int(round(v)) if tp is int else v}, self.matched))
                 except ConfigError as exc:
-                    raise ConfigError(f"--spread {name}={low:g}:{high:g}: its {end} end {v:g} is not a valid "
+                    raise ConfigError(f"spread {name} from {low:g} to {high:g}: its {end} end {v:g} is not a valid "
                                       f"config: {exc}") from None
