@@ -22,7 +22,7 @@ import numpy as np
 
 from driftlab.config import Config, LimitsParams, MeasurementParams, ScenarioParams, VehicleParams
 from driftlab.control import Controller, build_controller
-from driftlab.errors import DriftlabInputError
+from driftlab.errors import DriftlabInputError, MeasurementError
 from driftlab.drift_metrics import drift_metrics
 from driftlab.estimators import PassThrough, build_estimator
 from driftlab.kernels import jit
@@ -186,7 +186,12 @@ class ClosedLoop:
         meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
                 else self.estimator.update(sensed, self._forces))
         t0 = time.perf_counter()
-        out = self.controller.step(meas)
+        try:
+            out = self.controller.step(meas)
+        except MeasurementError as exc:  # what the controller sees left the reals or fell to v_min: the run ends there
+            self.status = "stalled" if exc.field == "v" else "diverged"
+            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
+            return None
         self.last_step_us = (time.perf_counter() - t0) * 1e6
         # the body forces asked for go to a model-driven estimator with the command they belong to
         self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))
@@ -309,9 +314,21 @@ def resolve_duration(cfg: Config, duration: float | None = None, path: Reference
     return cfg.replace(scenario=dataclasses.replace(cfg.scenario, duration=float(duration)))
 
 
+def require_config(cfg, who: str) -> None:
+    """One line where ``cfg`` is not a :class:`Config` (a dict, a preset name): what to call to get one."""
+    if isinstance(cfg, Config):
+        return
+    how = {dict: "driftlab.load_config(that_dict) reads a dict of tables",
+           str: "a path preset is a part of the config: driftlab.load_config(parts={'path': "
+                "driftlab.paths.table_for(name)}), a TOML file: driftlab.load_config(file)"}.get(type(cfg), "")
+    raise DriftlabInputError(f"{who} needs a Config (driftlab.load_config), got {type(cfg).__name__}"
+                             + (f": {how}" if how else ""))
+
+
 def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     """Every part of ``cfg`` built through its registry (``path``: already built from ``cfg.path``), composed
     into a :class:`ClosedLoop`."""
+    require_config(cfg, "build_loop")
     path = path or build_path(cfg.path, cfg.controller.vehicle.mu)
     plant = build_plant(cfg, path)
     controller = build_controller(cfg, path)
@@ -327,8 +344,10 @@ def simulate(cfg: Config, duration: float | None = None, progress: bool | None =
     ``duration``: simulated seconds; None takes [scenario] duration or, if that is 0, the
     path's default. The result's config records the duration used, so saving it and
     loading it back repeats the run exactly. ``path``: ``cfg.path`` already built, if the
-    caller has it.
+    caller has it. Only a Config: a dict or a preset name is refused with what to call
+    (:func:`driftlab.load_config` reads both).
     """
+    require_config(cfg, "simulate")
     path = path or build_path(cfg.path, cfg.controller.vehicle.mu)  # once: a waypoint spline or a figure-8 solve is not free
     cfg = resolve_duration(cfg, duration, path)
     loop = build_loop(cfg, path)

@@ -28,7 +28,7 @@ from driftlab.models.tracking import ERROR_NAMES, ERROR_NAMES_BETA, INPUT_NAMES,
 from driftlab.paths import ReferencePath
 from driftlab.paths.speed import start_acceleration, starts_in_corner
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, FrictionEstimate, Measurement
+from driftlab.signals import ActuatorCommand, BodyForces, ControlOutput, FrictionEstimate, Measurement, check_measurement
 from driftlab.tires.axle import axle_force, lateral
 
 AXLES = (("front", U_FXF, U_FYF), ("rear", U_FXR, U_FYR))
@@ -119,6 +119,7 @@ class HierarchicalController:
         self.h_cg = defaults.h_cg if h_cg is None else float(h_cg)
         self.cfg = cfg
         self.path = path
+        self._v_min = cfg.limits.v_min  # a state at or below it is refused (check_measurement)
         self.reference = Reference.of(cfg, path)  # speed, curvature, drift and yaw rate ahead: shared by every kind
         self.vehicle = cfg.controller.vehicle  # belief, not truth
         self.tire = cfg.controller.tire
@@ -241,6 +242,7 @@ class HierarchicalController:
 
     def _advance(self, meas: Measurement) -> ControlStep:
         """One step: what it computed, by name (:class:`ControlStep`)."""
+        check_measurement(meas, self._v_min)
         clock = time.perf_counter if self.profile else _no_clock
         t0 = clock()
         if isinstance(meas, FrictionEstimate) and meas.mu != self.mu:  # an online mu (not in the paper)
