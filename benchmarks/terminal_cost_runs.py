@@ -1,10 +1,10 @@
-"""mpc.terminal_cost measured beside the defaults (docs/derivations.md section 17; not in the paper).
+"""mpc.terminal_cost measured beside the defaults (docs/derivations.md section 18; not in the paper).
 
     PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/terminal_cost_runs.py [--only straight,track,circle,sweep]
         [--sweep-kinds dare] [--jobs 2]
 
 - ``straight``: the MPC alone on its own model on a straight from e_v -1 m/s at zero force (as block windup),
-  beside the explicit condensing of the subsystem (e_v, F_X) and its LQR (eq. 17.7-17.9): overshoot share.
+  beside the explicit condensing of the subsystem (e_v, F_X) and its LQR (eq. 18.7-18.9): overshoot share.
 - ``track``: track-sections, double-track, sideslip-mpc, belief 1.0, estimator friction, 16 s, at road mu 1.0 and the
   sweep's draw 0.515 (block windup's setup): the speed's dip in the first corner and its overshoot after it.
 - ``circle``: circle30, double-track, sideslip-mpc beta_ref -30 deg (80 s): ok, RMS, max, steady |beta - beta_ref|,
@@ -62,7 +62,7 @@ def timing(r) -> dict:
 
 
 def straight() -> dict:
-    """The kernel's closed loop from e_v -1 m/s (block windup's) beside eq. 17.7-17.9's explicit gains."""
+    """The kernel's closed loop from e_v -1 m/s (block windup's) beside eq. 18.7-18.9's explicit gains."""
     mp0, veh = MPCParams(), VehicleParams()
     rows = []
     for kind, nc in (("none", mp0.Nc), ("dare", mp0.Nc), ("dare-nc", mp0.Nc), ("dare", mp0.Np)):

@@ -1,6 +1,6 @@
-"""mpc.terminal_cost (not in the paper; docs/derivations.md section 17): the DARE's terminal weight against the
+"""mpc.terminal_cost (not in the paper; docs/derivations.md section 18): the DARE's terminal weight against the
 infinite-horizon LQR computed independently (Riccati value iteration on the model in the inputs u, no change of
-coordinates), and the speed loop's overshoot against its explicit condensing (eq. 17.7-17.9)."""
+coordinates), and the speed loop's overshoot against its explicit condensing (eq. 18.7-18.9)."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, iterati
 def test_first_move_is_the_infinite_horizon_lqr_gains(kind, Np, Nc):
     """Frozen model at beta -0.4 rad, kappa 0.05 1/m (every row coupled), no disturbance, no affine term, a start
     small enough that no bound is met: with nothing held within the horizon the first increment is -K z_0 of the
-    LQR on z = (x, u_prev) (eq. 17.6), to 1e-8."""
+    LQR on z = (x, u_prev) (eq. 18.6), to 1e-8."""
     veh = VehicleParams()
     mp = MPCParams(Np=Np, Nc=Nc, terminal_cost=kind, compensation="none")
     mpc = LTVMPC(mp, veh, Q5)
@@ -58,8 +58,8 @@ def test_first_move_is_the_infinite_horizon_lqr_gains(kind, Np, Nc):
 
 
 def test_terminal_weight_is_the_lqr_cost_to_go_in_the_kernels_coordinates():
-    """P_t of eq. 17.5 in (x, v = B_d u) equals P - blkdiag(Q, 0) of the LQR in (x, u) (value iteration): the
-    change of coordinates of eq. 17.3 loses nothing, though the DARE in u has no stabilizing solution."""
+    """P_t of eq. 18.5 in (x, v = B_d u) equals P - blkdiag(Q, 0) of the LQR in (x, u) (value iteration): the
+    change of coordinates of eq. 18.3 loses nothing, though the DARE in u has no stabilizing solution."""
     mp, veh = MPCParams(), VehicleParams()
     A = np.eye(5) + mp.T * state_matrix(10.0, 0.05, "paper", 5)
     B = mp.T * input_matrix(-0.4, 10.0, veh.m, veh.Iz, veh.a, veh.b, 5)
@@ -88,7 +88,7 @@ def closed_loop_speed(mp: MPCParams, e_v0: float, steps: int = 200) -> float:
 
 
 def test_speed_loop_overshoot_is_the_explicit_gains_and_the_lqrs_with_the_terminal_cost():
-    """Eq. 17.7-17.9: the kernel's closed loop on a straight (the block windup's 38.3 %) is the explicit condensing's
+    """Eq. 18.7-18.9: the kernel's closed loop on a straight (the block windup's 38.3 %) is the explicit condensing's
     of the two-state subsystem (e_v, F_X) to 1e-9; with the DARE's weight and nothing held it is the LQR's (4.3 %);
     with the input held from Nc = 8 the loop does not overshoot."""
     mp = load_config(None, []).mpc
@@ -110,7 +110,7 @@ def test_speed_loop_overshoot_is_the_explicit_gains_and_the_lqrs_with_the_termin
 
 @pytest.mark.parametrize("kind", ["dare", "dare-nc"])
 def test_steady_state_with_an_offset_is_kept(kind):
-    """Eq. 17.5's steady input: at x = 0 with u_prev the input that holds it against the affine term and the
+    """Eq. 18.5's steady input: at x = 0 with u_prev the input that holds it against the affine term and the
     disturbance (B_d u = -(c + d)), every predicted output is zero, so the optimum is du = 0; a terminal weight taken
     about u = 0 instead would pull the forces off it (the drift's lateral forces are such an offset)."""
     veh = VehicleParams()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import statistics
 
 from doc_blocks.common import _load
 
@@ -36,6 +37,9 @@ def block_speed() -> str:
 
 QUIET_SLOWDOWN = 1.25
 """A machine whose DAQP yardstick is within this factor of the quiet machine's counts as quiet."""
+OTHERS_QUIET = 0.10
+"""Other processes using less than this share of the machine (all cores) during every sample count as quiet."""
+
 
 
 def block_run_figures() -> str:
@@ -57,14 +61,24 @@ def block_run_figures() -> str:
         loads = [s["load_1min_before"] for s in r["samples"]]
         out.append(f"| {names[key]} | {r['wall_s_median']:.2f} s ({r['wall_s_min']:.2f} s) | {r['cpu_s_median']:.2f} s "
                    f"| {r['figures']} | {min(loads):.1f}-{max(loads):.1f} |")
-    # quiet: every sample under load 1 and the yardstick within 25 % of the quiet machine's (a busy host shows in
-    # the yardstick, not in this guest's load average)
+    # quiet: the yardstick within 25 % of the quiet machine's (a busy host shows in the yardstick, not in this
+    # guest's load average) and, in this guest, other processes using under OTHERS_QUIET of the machine during
+    # every sample (measured from /proc/stat; older results without it: every sample under load 1, which counts
+    # the benchmark's own back-to-back runs too)
     y = d.get("yardstick")
     slow = y["daqp_us_median"] / y["quiet_machine"]["daqp_us"] if y else 1.0
-    load_max = max(s["load_1min_before"] for r in runs.values() for s in r["samples"])
-    quiet = load_max < 1.0 and slow <= QUIET_SLOWDOWN
-    verdict = ("meets" if runs["new"]["wall_s_median"] <= d["target_s"] else "misses") if quiet else \
-        (f"cannot be judged from these walls (load up to {load_max:.1f}, yardstick {slow:.1f}x the quiet machine's; "
+    samples = [s for r in runs.values() for s in r["samples"]]
+    load_max = max(s["load_1min_before"] for s in samples)
+    if all("others_cpu_share" in s for s in samples):
+        others = max(s["others_cpu_share"] for s in samples)
+        busy = f"other processes up to {100 * others:.0f} % of the machine"
+        quiet = others < OTHERS_QUIET and slow <= QUIET_SLOWDOWN
+    else:
+        busy = f"load up to {load_max:.1f}"
+        quiet = load_max < 1.0 and slow <= QUIET_SLOWDOWN
+    verdict = (("is met" if runs["new"]["wall_s_median"] <= d["target_s"] else "is missed") +
+               f" on this quiet machine ({busy}, yardstick {slow:.2f}x the quiet machine's)") if quiet else \
+        (f"cannot be judged from these walls ({busy}, yardstick {slow:.1f}x the quiet machine's; "
          "compare the CPU seconds)")
     out += ["", f"The target {verdict}."]
     if "new_no_figures" in runs:
@@ -88,6 +102,45 @@ def block_run_figures() -> str:
         rows = [f"{names[k]}: {c['wall_s']:.0f} s wall, {c['cpu_s']:.0f} s CPU, {len(c['progress_lines'])} "
                 f"progress lines, load {c['load_1min_before']:.1f}" for k, c in cold.items()]
         out += ["", "Cold compile (an empty kernel cache, --no-plots): " + "; ".join(rows) + "."]
+    return "\n".join(out)
+
+
+def block_figure_costs() -> str:
+    """Issue 21 row 11: the figures' CPU by stage and candidate, fresh processes in turns
+    (benchmarks/bench_figures.py, benchmarks/results/figure_costs.json)."""
+    d = _load("figure_costs.json")
+    v = d["variants"]
+    out = [f"Measured {d['date_utc']} UTC on this {d['cpu']} ({d['cores']} cores, shared: 1-min load "
+           f"{min(min(r['load_1min']) for r in v.values()):.1f}-{max(max(r['load_1min']) for r in v.values()):.1f}), "
+           f"the {d['figures']} figures of circle30 on the double-track plant drawn in one fresh process per sample, "
+           f"the variants in turns, {d['pairs']} samples each; CPU seconds, median.", "",
+           "| variant | matplotlib import | prebuild (before the run arrives) | drawing (after it) | PNGs identical |",
+           "|---|---|---|---|---|"]
+    for name, r in v.items():
+        out.append(f"| {name} | {r['import_s_median']:.2f} s | {r['prebuild_s_median']:.2f} s | "
+                   f"{r['draw_s_median']:.2f} s | {'yes' if r['pixels_identical_to_first'] else 'NO'} |")
+    def saved(a: str, b: str) -> str:  # the median of the per-round differences of the drawing, a less b
+        return f"{statistics.median(x - y for x, y in zip(v[a]['draw_s'], v[b]['draw_s'])):+.2f} s"
+
+    built, full = v["text cache, built"], v["text cache, built and drawn"]
+    out += ["", "Saved by each candidate (CPU of the drawing after the run arrives, median of the "
+            f"{d['pairs']} paired differences, one per round): the text caches "
+            f"{saved('plain agg', 'text cache')} with nothing prebuilt, "
+            f"{saved('plain agg, built and drawn', 'text cache, built and drawn')} after the prebuild; "
+            f"building the figures ahead {saved('text cache', 'text cache, built')} for "
+            f"{built['prebuild_s_median']:.2f} s of prebuild (what the figure worker does while the run simulates); "
+            f"drawing them once empty as well {saved('text cache, built', 'text cache, built and drawn')} for "
+            f"{full['prebuild_s_median'] - built['prebuild_s_median']:.2f} s more prebuild (not done: "
+            "`plots.prebuild` only builds)."]
+    prof = d.get("profiles", {})
+    if prof:
+        names = list(prof)
+        out += ["", "Where the drawing goes (one sample each under cProfile; cumulative shares of the profiled time, "
+                "so nested rows overlap: the glyphs are a part of the text, the text a part of the legends):", "",
+                "| part of the drawing | " + " | ".join(f"{n} ({prof[n]['profiled_s']:.1f} s profiled)" for n in names)
+                + " |", "|---|" + "---|" * len(names)]
+        for part in prof[names[0]]["shares"]:
+            out.append(f"| {part} | " + " | ".join(f"{100 * prof[n]['shares'][part]:.0f} %" for n in names) + " |")
     return "\n".join(out)
 
 
@@ -222,4 +275,31 @@ def block_bench_targets() -> str:
     mc = _load("compiled.json")["monte_carlo"]
     out.append(f"| {mc['samples']}-run Monte Carlo ≤ {mc['target_s'] / 60:.0f} min | {mc['wall_s']:.0f} s | "
                f"{verdict(mc['wall_s'] <= mc['target_s'])} |")
+    return "\n".join(out)
+
+
+QUIET_LOAD = 1.5
+"""A 1-minute load average below this, before and after, counts as a quiet machine (as benchmarks/bench_vec.py)."""
+
+
+def block_gym_speed() -> str:
+    """docs/gym.md "Speed": the single env's step per plant and action mode (benchmarks/gym_speed.py,
+    benchmarks/results/gym_speed.json), with the machine's load."""
+    d = _load("gym_speed.json")
+    out = ["| plant | action mode | `env.step` median (p90), wall | CPU time median (p90) | steps/s (wall median) "
+           "| MPC policy median |", "|---|---|---|---|---|---|"]
+    for r in d["rows"]:
+        out.append(f"| {r['plant']} | {r['action_mode']} | {r['env_wall_median_us']:.0f} µs ({r['env_wall_p90_us']:.0f} µs) "
+                   f"| {r['env_cpu_median_us']:.0f} µs ({r['env_cpu_p90_us']:.0f} µs) | {1e6 / r['env_wall_median_us']:,.0f} "
+                   f"| {r['policy_wall_median_us']:.0f} µs |")
+    before, after = d["loadavg_before"][0], d["loadavg_after"][0]
+    m = d["machine"]
+    if before < QUIET_LOAD and after < QUIET_LOAD:
+        machine = "a quiet machine"
+    else:
+        machine = ("a machine loaded by other work, so these are loaded numbers, not a quiet machine's (the wall "
+                   "p90 shows the waits for a core most)")
+    out.append(f"\nMeasured {d['date_utc']} UTC by `python benchmarks/gym_speed.py`: {d['steps']} steps of "
+               f"{d['path']} per row (seed 0), `env.step` alone, the policy timed apart; {m['cpu']}, {m['cores']} "
+               f"cores; load average (1 min) {before:.1f} before, {after:.1f} after; {machine}.")
     return "\n".join(out)

@@ -1,4 +1,4 @@
-"""Block of mpc.terminal_cost (docs/derivations.md section 17; benchmarks/terminal_cost_runs.py)."""
+"""Block of mpc.terminal_cost (docs/derivations.md section 18; benchmarks/terminal_cost_runs.py)."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ def block_terminal_cost() -> str:
     """The option beside the defaults: the straight, track-sections' first corner, circle30, the 40-draw sweep."""
     d = _load("terminal_cost.json")
     s = d["straight"]
-    out = [f"{s['case']}:", "", "| terminal_cost | N_p / N_c | overshoot, kernel [% of e_v,0] | overshoot, eq. 17.8-17.9 "
+    out = [f"{s['case']}:", "", "| terminal_cost | N_p / N_c | overshoot, kernel [% of e_v,0] | overshoot, eq. 18.8-18.9 "
            "[%] | gain K (e_v, F_X) | damping ratio of the poles | LQR's overshoot [%] | LQR's gain |",
            "|---|---|---|---|---|---|---|---|"]
     for r in s["rows"]:

@@ -18,6 +18,13 @@ def _stop_reason(m: dict, cfg) -> str:
             return f"|beta| {math.degrees(abs(st['beta'])):.0f} deg > limits.beta_max {lim.beta_max:g} deg"
         return f"|omega| {abs(st.get('omega', 0.0)):.2f} rad/s > limits.omega_max {lim.omega_max:g} rad/s"
     if status == "off_path" and st:
+        from driftlab.sim import e_d_bound
+
+        kappa = st.get("kappa_r_true", 0.0)
+        bound = e_d_bound(kappa, lim.e_d_max, lim.e_d_share)
+        if bound < lim.e_d_max:
+            return (f"|e_d| {abs(st.get('e_d_true', 0.0)):.1f} m > {bound:.3g} m, limits.e_d_share {lim.e_d_share:.3g} "
+                    f"of the path's radius {1 / abs(kappa):.3g} m there (limits.e_d_max {lim.e_d_max:g} m)")
         return f"|e_d| {abs(st.get('e_d_true', 0.0)):.1f} m > limits.e_d_max {lim.e_d_max:g} m"
     if status == "stalled" and st:
         return f"v {st.get('v', 0.0):.2f} m/s < limits.v_min {lim.v_min:g} m/s"
@@ -96,11 +103,14 @@ def _hold_quantity(m: dict) -> tuple[str, str, str] | None:
     from driftlab.drift_metrics import BETA_HELD_DEG, hold_measure
 
     key = m.get("beta_ref_hold_measure") or hold_measure(m.get("steady_state_exists", True))[0]  # older metrics
-    if m.get(key) is None:
+    value = m.get("beta_ref_hold_error_deg", m.get(key))  # judged without the start-up (older metrics: with it)
+    if value is None or m.get("beta_ref_hold_missing"):  # not judged: a note says why
         return None
     signed = key == "steady_beta_error_deg"  # a mean error has a sign; a mean |error| has none
     name, definition = hold_measure(signed)[1:]
-    return name, _deg_against(m[key], m.get("beta_ref_hold_tolerance_deg", BETA_HELD_DEG), signed), definition
+    if m.get("beta_ref_hold_since_s", 0.0) > 0.0:
+        definition += f", from t = {m['beta_ref_hold_since_s']:.2f} s (the start-up left out)"
+    return name, _deg_against(value, m.get("beta_ref_hold_tolerance_deg", BETA_HELD_DEG), signed), definition
 
 
 def _hold_warning(m: dict) -> str | None:
@@ -213,6 +223,13 @@ def _run(args, workers) -> int:
     warning = _hold_warning(m)
     if warning:
         print(warning, file=sys.stderr)
+    if m.get("beta_ref_hold_missing"):
+        print(f"driftlab: note: beta_ref not judged: {m['beta_ref_hold_missing']}", file=sys.stderr)
+    if m.get("wheel_lifted_s", 0.0) > 0.0:
+        print(f"driftlab: warning: wheel {', '.join(m['wheel_lifted'])} lifted (load 0) from t = "
+              f"{m['wheel_lift_time']:.2f} s, {m['wheel_lifted_s']:.2f} s in all: the load transfer exceeds the "
+              "wheel's share, a rollover's start the plant does not model (metrics.json wheel_lifted_s)",
+              file=sys.stderr)
     if m.get("past_path_end_m", 0.0) > 0.0:
         print(f"driftlab: note: the run went {m['past_path_end_m']:.1f} m past the end of the open path {name} "
               "(on its final heading); a shorter --duration ends it there", file=sys.stderr)

@@ -185,7 +185,7 @@ class LTVMPC:
         views[F_QBAR][:] = np.tile(q, Np)
         self.q = q
         kt = terminal_step(mpc.terminal_cost, Np, Nc)
-        if mpc.terminal_cost == "dare-nc":  # the outputs past Nc are the terminal weight's (eq. 17.6)
+        if mpc.terminal_cost == "dare-nc":  # the outputs past Nc are the terminal weight's (eq. 18.6)
             views[F_QBAR][Nc * nx:] = 0.0
         views[F_RBAR][:] = np.tile(np.asarray(mpc.R, dtype=float), Nc)
         views[F_GAMMA_POW][:] = self.gamma ** np.arange(1, Np + 1)
@@ -247,6 +247,8 @@ class LTVMPC:
         self.A_ieq = np.array(rows)
         self._oct_radius = np.array(radius)
         self._oct_load = np.array(loads)  # each row's axle load, N: the octagon of another mu (set_mu)
+        self._oct_rear = np.array([axle == 1 for _ in range(Nc) for axle in range(2) for _ in OCTAGON_ANGLES])
+        self._oct_mu = self.veh.mu
         self._oct_fac = fac
         self._oct_n = np.array(dirs)  # maps u_prev to n . u_prev per row
 
@@ -258,7 +260,16 @@ class LTVMPC:
     def set_mu(self, mu: float) -> None:
         """The friction octagon (eq. 12) of road mu ``mu`` from the next solve on (an online estimate; not in the
         paper, whose octagon is fixed by the belief's mu)."""
+        self._oct_mu = mu
         self._view[F_OCT_RADIUS][:] = mu * self._oct_load * self._oct_fac
+
+    def set_loads(self, Fz_f: float, Fz_r: float) -> None:
+        """The friction octagon (eq. 12) on axle loads ``Fz_f``, ``Fz_r`` (N) from the next solve on, at the road mu
+        last set (not in the paper, whose loads are static: the belief's load transfer, docs/derivations.md eq.
+        17.1-17.3); the same loads on every step of the horizon."""
+        self._oct_load[self._oct_rear] = Fz_r
+        self._oct_load[~self._oct_rear] = Fz_f
+        self.set_mu(self._oct_mu)
 
     def _zoh_model(self, kappa_r: float, v_r: float) -> None:
         """Under ZOH: A_d = e^{A T} repeated over the horizon and Gamma = int_0^T e^{As} ds into the workspace,
@@ -318,7 +329,7 @@ class LTVMPC:
         return self._solve_qp(x, u_prev)
 
     def _terminal(self, beta: float, v: float, kappa_last: float, v_r_last: float) -> None:
-        """The terminal weight of eq. 17.4-17.5 into the workspace: the DARE of the model of the horizon's last step
+        """The terminal weight of eq. 18.4-18.5 into the workspace: the DARE of the model of the horizon's last step
         (A_d at its curvature and planned speed; B_d at the measured beta, v, as every step of eq. 8)."""
         t0 = time.perf_counter()
         p, veh, nx = self.p, self.veh, self.nx

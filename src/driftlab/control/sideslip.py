@@ -38,7 +38,7 @@ import numpy as np
 
 from driftlab.config import Config, Params, param
 from driftlab.control import CONTROLLERS
-from driftlab.control.hierarchical import MPC_COLUMNS, HierarchicalController
+from driftlab.control.hierarchical import MPC_COLUMNS, ControlStep, HierarchicalController
 from driftlab.control.mpc import HorizonReference
 from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, ReferencePoint
 from driftlab.kernels import jit, jit_inline
@@ -57,7 +57,7 @@ class SideslipParams(Params):
 
     beta_ref: float = param(-30.0, "deg", "sideslip held in a left (kappa > 0) turn; mirrored in a right turn "
                             "(the drift of a CCW circle has beta < 0); a path's drift profile ([path] beta, a waypoint "
-                            "file's beta column) replaces it", ge=-60, le=60)
+                            "file's beta column) replaces it", ge=-60, le=60, radians_hint=True)
     beta_weight: float = param(3000.0, "-", "output weight on e_beta (issue 10's prototype: 3000 on the circle "
                                "and spiral; profile 'reversal' for a figure-8)", ge=0, le=1e12)
     beta_rate: float = param(60.0, "deg/s", "rate limit of beta_ref (issue 10's prototype: 40-80)", gt=0)
@@ -99,6 +99,9 @@ class SideslipParams(Params):
                          "estimate (the estimate's mu) | band (the lower edge of what is known of it: its band's, "
                          "raised to the grip bound the car has shown and to the prior's; docs/identification.md eq. I.8)",
                          choices=("estimate", "band"))
+    h_cg: float = param(0.0, "m", "not in the paper: the belief's CG height for longitudinal load transfer, as the paper "
+                        "controller's controller.h_cg (docs/derivations.md eq. 17.1-17.3; 0: static axle loads, bit for "
+                        "bit); a vehicle preset with a double-track plant table gives its h_cg", ge=0, le=10)
     speed_plan: bool = param(False, "-", "not in the paper: under an online mu below the belief's, the path's speed is "
                              "capped by its friction-limited speed profile (docs/paths.md eq. P1-P4) at the planning mu, "
                              "on the octagon's inscribed circle cos(pi/8) (docs/identification.md eq. I.9)")
@@ -144,7 +147,8 @@ class SideslipController(HierarchicalController):
         accel = (yaw_feasible_accel(veh.a, veh.b, veh.Iz, cfg.mpc.dFY_max, cfg.mpc.T) if params.beta_accel_auto
                  else math.radians(params.beta_accel))
         self.accel_step = accel * cfg.mpc.T  # largest change of its rate per step
-        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q, saturation=params.saturation)
+        super().__init__(cfg, path, profile=profile, preview=params.preview, mpc=mp, q=q, saturation=params.saturation,
+                         h_cg=params.h_cg)
         if params.allocation_midstep:  # the command is held over [t, t + T]: eq. 3 aimed at its middle
             self._half_step = 0.5 * self.T
         Np = self.mp.Np
@@ -220,7 +224,7 @@ class SideslipController(HierarchicalController):
             return self.mu
         return min(self.mu, self._mu_low)
 
-    def _advance(self, meas: Measurement) -> tuple:
+    def _advance(self, meas: Measurement) -> ControlStep:
         if isinstance(meas, FrictionEstimate):  # the lower edge the planning mu is read from (not in the paper)
             self._mu_low = meas.mu_low
         return super()._advance(meas)

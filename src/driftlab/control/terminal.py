@@ -1,15 +1,15 @@
 """A terminal cost for the incremental MPC from the discrete algebraic Riccati equation (not in the paper).
 
-``mpc.terminal_cost`` (docs/derivations.md, section 17, eq. 17.1-17.9). The MPC's state is z = (x, u_prev) and its
+``mpc.terminal_cost`` (docs/derivations.md, section 18, eq. 18.1-18.9). The MPC's state is z = (x, u_prev) and its
 input the increment du (eq. 10); the infinite-horizon LQR of that model with the MPC's weights, stage cost
-x' Q x + du' R du, has the cost-to-go z' P z with P the DARE's solution (eq. 17.4). Added past the horizon as
+x' Q x + du' R du, has the cost-to-go z' P z with P the DARE's solution (eq. 18.4). Added past the horizon as
 z_kt' (P - blkdiag(Q, 0)) z_kt (the MPC already weighs x_kt with Q), it makes the MPC's unconstrained first move the
-LQR's when nothing is held within the horizon (kt = Np = Nc, or kt = Nc: eq. 17.6).
+LQR's when nothing is held within the horizon (kt = Np = Nc, or kt = Nc: eq. 18.6).
 
-The cost-to-go depends on u only through B_d u (u moves x only so, eq. 17.3): the DARE is solved in the coordinates
+The cost-to-go depends on u only through B_d u (u moves x only so, eq. 18.3): the DARE is solved in the coordinates
 w = V_r' u of B_d's row space (B_d's columns of FXf and FXr are equal: rank 3 of 4, and the direction FXf - FXr is
 an unobservable integrator at eigenvalue 1 where the DARE in u has no stabilizing solution), with the increment weight
-R_w the Schur complement of R on the null space (eq. 17.3), and mapped to the coordinates (x, v = B_d u) in which
+R_w the Schur complement of R on the null space (eq. 18.3), and mapped to the coordinates (x, v = B_d u) in which
 :mod:`driftlab.kernels.condense` runs its recursion.
 """
 
@@ -19,8 +19,8 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 TERMINAL_COSTS = ("none", "dare", "dare-nc")
-"""``mpc.terminal_cost``: none (the paper), dare (P at step Np, the input held from Nc: eq. 17.5), dare-nc (P at step
-Nc, the outputs past Nc left to it: eq. 17.6)."""
+"""``mpc.terminal_cost``: none (the paper), dare (P at step Np, the input held from Nc: eq. 18.5), dare-nc (P at step
+Nc, the outputs past Nc left to it: eq. 18.6)."""
 
 
 def terminal_step(kind: str, Np: int, Nc: int) -> int:
@@ -29,14 +29,14 @@ def terminal_step(kind: str, Np: int, Nc: int) -> int:
 
 
 def row_space(Bd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(V_r, N): orthonormal bases of B_d's row space (nu x r) and of its null space (nu x (nu - r)) (eq. 17.3)."""
+    """(V_r, N): orthonormal bases of B_d's row space (nu x r) and of its null space (nu x (nu - r)) (eq. 18.3)."""
     _, s, vt = np.linalg.svd(Bd)
     rank = int(np.sum(s > max(Bd.shape) * np.finfo(float).eps * s[0]))
     return vt[:rank].T, vt[rank:].T
 
 
 def terminal_weight(Ad: np.ndarray, Bd: np.ndarray, q, r) -> np.ndarray:
-    """The terminal weight P_t = P - blkdiag(Q, 0) (eq. 17.4-17.5) in the kernel's coordinates (x, v = B_d u):
+    """The terminal weight P_t = P - blkdiag(Q, 0) (eq. 18.4-18.5) in the kernel's coordinates (x, v = B_d u):
     blocks (xx, xv, vv), and the projector Pi = B_r B_r^+ onto B_d's range, shape (4, nx, nx). ``Ad`` (nx, nx) and ``Bd`` (nx, nu): the model held past the horizon;
     ``q`` (nx), ``r`` (nu): the MPC's weights. Raises ``numpy.linalg.LinAlgError`` or ``ValueError`` (scipy's) where the
     DARE has no stabilizing solution (a zero weight on a state that is not stable, say)."""
@@ -44,7 +44,7 @@ def terminal_weight(Ad: np.ndarray, Bd: np.ndarray, q, r) -> np.ndarray:
     Vr, N = row_space(Bd)
     R = np.diag(np.asarray(r, dtype=float))
     Rw = Vr.T @ R @ Vr
-    if N.shape[1]:  # the increment on the null space, free of cost to x, chosen to minimise du' R du (eq. 17.3)
+    if N.shape[1]:  # the increment on the null space, free of cost to x, chosen to minimise du' R du (eq. 18.3)
         Rw -= Vr.T @ R @ N @ np.linalg.solve(N.T @ R @ N, N.T @ R @ Vr)
     Br = Bd @ Vr
     rank = Br.shape[1]
@@ -54,20 +54,20 @@ def terminal_weight(Ad: np.ndarray, Bd: np.ndarray, q, r) -> np.ndarray:
     Q_aug[:nx, :nx] = np.diag(np.asarray(q, dtype=float))
     P = solve_discrete_are(A_aug, B_aug, Q_aug, 0.5 * (Rw + Rw.T)) - Q_aug
     P = 0.5 * (P + P.T)
-    Brp = np.linalg.pinv(Br)  # w = Br^+ v on v = B_d u (eq. 17.3)
+    Brp = np.linalg.pinv(Br)  # w = Br^+ v on v = B_d u (eq. 18.3)
     out = np.empty((4, nx, nx))
     out[0] = P[:nx, :nx]
     out[1] = P[:nx, nx:] @ Brp
     out[2] = Brp.T @ P[nx:, nx:] @ Brp
-    out[3] = Br @ Brp  # the projector onto B_d's range: the steady input's v of an offset (eq. 17.5)
+    out[3] = Br @ Brp  # the projector onto B_d's range: the steady input's v of an offset (eq. 18.5)
     return out
 
 
 def speed_loop(T: float, m: float, q_v: float, r_x: tuple[float, float], Np: int, Nc: int, terminal: str = "none",
                steps: int = 4000) -> dict:
-    """The longitudinal subsystem on a straight at beta = 0 (eq. 17.7): s = (e_v, F_X), F_X = F_Xf + F_Xr, by explicit
+    """The longitudinal subsystem on a straight at beta = 0 (eq. 18.7): s = (e_v, F_X), F_X = F_Xf + F_Xr, by explicit
     condensing (Theta column by column, independent of the kernel's recursion): the unconstrained MPC's gain K (first
-    increment -K s), the closed loop's poles, and the response from s = (-1, 0): its overshoot max e_v,k (eq. 17.8-17.9).
+    increment -K s), the closed loop's poles, and the response from s = (-1, 0): its overshoot max e_v,k (eq. 18.8-18.9).
     ``r_x``: the increment weights of dFXf, dFXr (effective rho = r_f r_r / (r_f + r_r) on dF_X)."""
     tau = T / m
     rho = r_x[0] * r_x[1] / (r_x[0] + r_x[1])

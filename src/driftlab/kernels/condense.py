@@ -15,7 +15,7 @@ outputs from step k on, seen from z_k (a backward Lyapunov recursion)::
     f[l]    = 2 Bbar' lambda_{l+1},   lambda_k = Qbar_k y_k + Abar_k' lambda_{k+1}
 
 where y_k is the free response (eq. 11's Psi x_bar, plus eq. 18's D_corr). Not in the paper: a terminal weight
-z_kt' P_t z_kt at step kt (``mpc.terminal_cost``, docs/derivations.md section 17) enters as P_kt += P_t and
+z_kt' P_t z_kt at step kt (``mpc.terminal_cost``, docs/derivations.md section 18) enters as P_kt += P_t and
 lambda_kt += P_t (y_kt, v_free) (v_free: B_d u_prev about the steady input), in the coordinates (x, v = B_d u) of the recursion. It equals
 2 (Theta' Qbar Theta + Rbar) and 2 Theta' Qbar (Psi x_bar + D_corr) of the explicit condensing
 (tests/test_compiled.py checks it against Theta formed column by column), in O(Np (nx+nu)^3)

@@ -112,7 +112,7 @@ kernel's call passes few arguments."""
 P_T, P_MASS, P_IZ, P_A, P_B, P_KAPPA_SIGN, P_AFFINE, P_ZOH, P_TERMINAL_STEP = range(9)
 """Entries of the ``params`` field: T (s), m (kg), Iz (kg m^2), a, b (m), eq. 7's kappa^2 sign, affine term on (1/0),
 ZOH (1: A_seq and Gamma are set by the caller; 0: Euler, formed here), the step kt of the terminal weight held in
-the ``terminal`` field (0: none, the paper; not in the paper: docs/derivations.md section 17)."""
+the ``terminal`` field (0: none, the paper; not in the paper: docs/derivations.md section 18)."""
 N_PARAMS = 9
 K_VALID, K_V_R = range(2)
 """Entries of the ``key`` field: 1.0 while A_seq and W hold for ``key_kappa`` and v_r, and that v_r."""
@@ -244,7 +244,7 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
     oct_n, oct_radius = field(ws, lay, F_OCT_N).reshape((m, nu)), field(ws, lay, F_OCT_RADIUS)
     free_response_sized(free, A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d, nx, nu)
     hessian_sized(H, W, Bd, field(ws, lay, F_RBAR), nx, nu)
-    # the free z_kt's v, about the steady input: B_d u_prev + Pi (c_kt-1 + gamma^kt d) (eq. 17.5; read with a terminal)
+    # the free z_kt's v, about the steady input: B_d u_prev + Pi (c_kt-1 + gamma^kt d) (eq. 18.5; read with a terminal)
     v_free = np.zeros(nx)
     if kt > 0:
         e = c_seq[kt - 1].copy()
