@@ -114,6 +114,13 @@ def circle() -> dict:
             "bounds": {"rms": 0.08, "max": 0.5}}
 
 
+def dare_us_per_step(rows: list[dict], T: float) -> float | None:
+    """The DARE's wall time per controller step over all the draws' steps (duration / T each; machine shared)."""
+    steps = sum(round(float(r["duration"]) / T) for r in rows if r.get("duration"))
+    secs = [float(r["terminal_seconds"]) for r in rows if r.get("terminal_seconds") is not None]
+    return 1e6 * sum(secs) / steps if secs and steps else None
+
+
 def sweep_kind(kind: str, jobs: int) -> dict:
     from driftlab.sweep import monte_carlo_runs, sweep
 
@@ -129,6 +136,10 @@ def sweep_kind(kind: str, jobs: int) -> dict:
     return {"terminal_cost": kind, "draws": DRAWS, "completed": len(done), "not_completed": lost,
             "max_abs_lateral_error_median": float(np.median([r["max_abs_lateral_error"] for r in done])) if done else None,
             "max_abs_lateral_error_max": float(max(r["max_abs_lateral_error"] for r in done)) if done else None,
+            "rms_lateral_error_median": float(np.median([r["rms_lateral_error"] for r in done])) if done else None,
+            "rms_lateral_error_max": float(max(r["rms_lateral_error"] for r in done)) if done else None,
+            "dare_us_per_step": dare_us_per_step(rows, cfg.mpc.T),
+            "terminal_failures": sum(int(r.get("terminal_failures") or 0) for r in rows),
             "wall_s": round(wall, 1), "jobs": jobs, "machine": f"shared (2 cores, load average {load:.1f} at the start)"}
 
 
@@ -151,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         for kind in args.sweep_kinds.split(","):
             data["sweep"]["kinds"][kind] = sweep_kind(kind, args.jobs)
             print(data["sweep"]["kinds"][kind], file=sys.stderr)
+    data["controller_step_T_s"] = MPCParams().T  # the real-time budget the DARE's time per step is read against
     write_json_atomic(OUT, data)
     return 0
 

@@ -52,12 +52,25 @@ def block_terminal_cost() -> str:
     sw = d.get("sweep")
     if sw:
         out += ["", f"{sw['case']}:", "", "| terminal_cost | completed | not completed (μ, status, at) | max \\|e_d\\| of the "
-                "completed, median / largest [m] | wall [s] |", "|---|---|---|---|---|"]
+                "completed, median / largest [m] | RMS e_d of the completed, median / largest [m] | DARE per step [ms] | "
+                "wall [s] |", "|---|---|---|---|---|---|---|"]
         base = _load("identification.json").get("unknown_estimate")
-        kinds = ({"none (identification_runs.py --only unknown-estimate)": base} if base else {}) | sw["kinds"]
+        order = ("none", "dare", "dare-nc")  # the defaults first, as measured here, then the kinds
+        mine = {k: sw["kinds"][k] for k in sorted(sw["kinds"], key=lambda k: order.index(k) if k in order else len(order))}
+        kinds = ({"none (identification_runs.py --only unknown-estimate)": base} if base else {}) | mine
         for kind, r in kinds.items():
             lost = "; ".join(f"{mu:.3f} {st} at {at:.2f} s" for mu, st, at in r["not_completed"]) or "—"
+            rms = ("—" if r.get("rms_lateral_error_median") is None else
+                   f"{r['rms_lateral_error_median']:.3f} / {r['rms_lateral_error_max']:.3f}")
             out.append(f"| {kind} | {r['completed']}/{r['draws']} | {lost} | {r['max_abs_lateral_error_median']:.3f} / "
-                       f"{r['max_abs_lateral_error_max']:.3f} | {r['wall_s']:g} ({r['jobs']} jobs, {r['machine']}) |")
+                       f"{r['max_abs_lateral_error_max']:.3f} | {rms} | {_us(r.get('dare_us_per_step'))} | "
+                       f"{r['wall_s']:g} ({r['jobs']} jobs, {r['machine']}) |")
+    dare = [r["dare_us_per_step"] for part in ("track", "circle") for r in d[part]["rows"] if r.get("dare_us_per_step")]
+    dare += [r["dare_us_per_step"] for r in (sw or {}).get("kinds", {}).values() if r.get("dare_us_per_step")]
+    if dare and d.get("controller_step_T_s"):
+        out += ["", f"The DARE's mean time per step (its total over a run's steps), largest of these rows: "
+                f"{max(dare) / 1000:.2f} ms against the controller's step T {1000 * d['controller_step_T_s']:g} ms "
+                f"({'within' if max(dare) < 1e6 * d['controller_step_T_s'] else '**beyond**'} it; a mean, not each "
+                "step's: a step whose DARE took longer than T would not run in real time)."]
     out += ["", "Times on a shared machine (2 cores, other sessions running): a figure of load, not of speed."]
     return "\n".join(out)
