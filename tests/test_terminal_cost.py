@@ -127,3 +127,21 @@ def test_steady_state_with_an_offset_is_kept(kind):
     np.testing.assert_allclose(sol.du, 0.0, atol=1e-9 * np.max(np.abs(w)))
     moved = LTVMPC(mp, veh, Q5).solve(np.zeros(5), np.zeros(4), beta, v, kappa, v, d, omega_r=kappa * v)
     assert np.max(np.abs(moved.du)) > 1.0  # and away from it the MPC does move
+
+
+def test_profile_terminal_sets_the_mpc_key_and_the_default_stays_the_papers(capsys):
+    """sideslip-mpc's profile 'terminal' is mpc.terminal_cost "dare" (a dotted key of a section it reads, set as it
+    is; the kind's own keys keep their controller. prefix); the default stays none, and --set after it wins."""
+    import tomllib
+
+    from driftlab.cli import main
+    from driftlab.control import profile_sets
+
+    assert profile_sets("sideslip-mpc", "terminal") == ['mpc.terminal_cost="dare"']
+    assert profile_sets("sideslip-mpc", "cautious") == ['controller.mu_plan="band"', "controller.speed_plan=true"]
+    base = ['controller.kind="sideslip-mpc"']
+    assert load_config(None, base).mpc.terminal_cost == "none"
+    assert load_config(None, base + profile_sets("sideslip-mpc", "terminal")).mpc.terminal_cost == "dare"
+    assert main(["config", "--controller", "sideslip-mpc", "--profile", "terminal",
+                 "--set", 'mpc.terminal_cost="dare-nc"']) == 0
+    assert tomllib.loads(capsys.readouterr().out)["mpc"]["terminal_cost"] == "dare-nc"

@@ -19,7 +19,8 @@ gym, FMU) read the declarations, never the name:
   is set (:func:`driftlab.config.check_unread`);
 - ``replaces``: ``{shared key: own key}`` where its own table holds the value (``{"mpc.compensation":
   "controller.compensation"}``: sideslip-mpc's own defaults; ``--compensation`` sets the key that owns it);
-- ``profiles``: named parameter sets (not its defaults), ``--profile``;
+- ``profiles``: named parameter sets (not its defaults), ``--profile``: keys of its own table, or dotted keys of a
+  section it reads (``"mpc.terminal_cost"``), which are set as they are;
 - ``capabilities``: named traits the generic layers ask for (:data:`CAPABILITIES`).
 
 A registry made with ``package=`` imports every module of that package the first time it is
@@ -169,8 +170,9 @@ class Registry:
             raise ConfigError(f"unknown {self.part} kind {name!r}; known: {', '.join(self.names())}") from None
 
     def profile_sets(self, kind: str, name: str, section: str | None = None, flag: str = "--profile") -> list[str]:
-        """Kind ``kind``'s named profile ``name`` as ``section.key=value`` overrides (``section``: the part's;
-        ``flag``: the option that asked for it, for the error)."""
+        """Kind ``kind``'s named profile ``name`` as ``section.key=value`` overrides (``section``: the part's, for a
+        key without a dot; a dotted key, of a section the kind reads, as it is; ``flag``: the option that asked for
+        it, for the error)."""
         import tomli_w
 
         profiles = self[kind].profiles or {}
@@ -178,7 +180,8 @@ class Registry:
             known = f"its profiles: {', '.join(profiles)}" if profiles else "it has none"
             raise ConfigError(f"{flag} {name!r}: {self.part} kind {kind!r} has no such profile; {known}")
         section = section or self.part
-        return [f"{section}.{k}={tomli_w.dumps({'v': v}).split('=', 1)[1].strip()}" for k, v in profiles[name].items()]
+        return [f"{k if '.' in k else f'{section}.{k}'}={tomli_w.dumps({'v': v}).split('=', 1)[1].strip()}"
+                for k, v in profiles[name].items()]
 
     def __contains__(self, name: str) -> bool:
         self._load()

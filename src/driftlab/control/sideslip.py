@@ -113,6 +113,7 @@ PROFILES: dict[str, dict[str, object]] = {
     "noisy": {"compensation": "filtered"},
     "entry": {"entry_turn_in": True},
     "cautious": {"mu_plan": "band", "speed_plan": True},
+    "terminal": {"mpc.terminal_cost": "dare"},
 }
 """Named parameter sets, not defaults (chosen on measured runs, docs/sideslip-mpc.md). 'reversal', for a
 figure-8: issue 10's prototype needed a beta weight >= 1e4, beta* 20 deg and a rate of 40-80 deg/s
@@ -128,7 +129,10 @@ low-pass of eq. 17 (mpc.lp_tau) keeps the integral action (gamma = 1) without it
 whose mu is not known (with the online estimate, estimator kind friction): the drift check and the speed
 act on the lower edge of the estimate's band until the estimate has narrowed it, and the path's speed
 is capped by the friction-limited profile there (docs/identification.md eq. I.8-I.9); chosen for issue
-23's friction-unknown sweep, not a default."""
+23's friction-unknown sweep, not a default. 'terminal' (not in the paper), for the same road: the MPC's cost
+closed past N_p by the DARE's cost-to-go at the current linearization (mpc.terminal_cost "dare", docs/derivations.md
+section 18), which takes out the finite horizon's speed overshoot after a drift (cause (b) of docs/identification.md's
+friction-unknown sweep); it costs a DARE on every step (block terminal-cost), so not a default."""
 
 
 class SideslipController(HierarchicalController):
