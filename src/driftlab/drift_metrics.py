@@ -114,7 +114,7 @@ def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
         kappa_steady = np.where(np.isfinite(c["e_d_true"][steady]), 0.0, np.nan)
     else:
         kappa_steady = path.kappa_ahead(0.0, c["s_true"][steady])
-    has_ref = "beta_ref" in c and len(c["beta_ref"]) == len(c["t"])
+    has_ref = "beta_ref" in c and len(c["beta_ref"]) == len(c["t"]) and bool(np.isfinite(c["beta_ref"]).any())
     missing = steady_state_missing(kappa_steady, c["beta_ref"][steady] if has_ref else None)
     out: dict = {"steady_state_exists": missing is None, "steady_state_missing": missing,
                  **section_beta(c, metrics.get("sections") or [])}
