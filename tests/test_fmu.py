@@ -400,7 +400,7 @@ def test_a_refused_input_is_said_under_fmpys_defaults(fmus, tmp_path):
     assert p.returncode == 0, p.stderr
     assert p.stdout.split()[-3:] == ["rows", "2", "0.0"]
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith("driftlab:")]
-    assert lines == ["driftlab: input v = 0 m/s at t = 0 s: the controller needs v > limits.v_min = 1 m/s (a car at "
+    assert lines == ["driftlab: input at t = 0 s: measurement v = 0 m/s: the controller needs v > limits.v_min = 1 m/s (a car at "
                      "rest is not drifting; the loop stops there as stalled)"], p.stderr
 
 
