@@ -128,12 +128,18 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
     return _verdict(best[1], radius, speed, om, dt.name, beta_deg)
 
 
-def _truth_model(cfg: Config) -> tuple:
-    """(model parameters, wheel geometry, wheel tyre) of the double-track plant of ``cfg``: the truth, not the belief."""
+def truth_plant(cfg: Config):
+    """The double-track plant of ``cfg`` (its [plant] section, or the defaults where ``cfg`` runs another plant):
+    the truth, not the belief."""
     from driftlab.plants.double_track import DoubleTrackParams, DoubleTrackPlant
 
     params = cfg.plant.params if isinstance(cfg.plant.params, DoubleTrackParams) else DoubleTrackParams()
-    plant = DoubleTrackPlant(cfg.vehicle, params, section=cfg.tire)
+    return DoubleTrackPlant(cfg.vehicle, params, section=cfg.tire)
+
+
+def _truth_model(cfg: Config) -> tuple:
+    """(model parameters, wheel geometry, wheel tyre) of :func:`truth_plant`."""
+    plant = truth_plant(cfg)
     return plant.model_params, plant.wheel_geometry, plant.wheel_tire
 
 

@@ -1,0 +1,88 @@
+"""The double-track plant's four-wheel grip limit (docs/paths.md, eq. G1-G5; not in the paper): the closed form
+against the tyre's own force curve at the plant's own loads, its identities, and the plant's solved steady corner."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from driftlab.config import load_config
+from driftlab.experiments.grip_limit import axle_limit, grip_limit, solved_grip_limit, wheel_peak
+from driftlab.experiments.plant_equilibrium import plant_equilibrium, truth_plant
+from driftlab.plants.double_track import _loads
+
+ALPHAS = np.radians(np.linspace(0.0, 30.0, 6001))
+
+
+def cfg_of(sets=()):
+    return load_config(None, list(sets), parts={"plant": {"kind": "double-track"}})
+
+
+def numeric_peak(tire, Fz: float) -> float:
+    """The largest |F_y0| of the tyre's pure lateral curve at load ``Fz`` over 0-30 deg of slip (grid 0.005 deg)."""
+    return max(abs(tire.pure_lateral(float(a), Fz)) for a in ALPHAS)
+
+
+def test_the_wheel_peak_is_the_tyres_largest_lateral_force():
+    cfg = cfg_of()
+    q1, q2, F0 = wheel_peak(cfg)
+    tire = truth_plant(cfg).tire
+    for Fz in (800.0, 2737.0, 3800.0, 5110.0, 7500.0):
+        assert numeric_peak(tire, Fz) == pytest.approx((q1 + q2 * (Fz - F0) / F0) * Fz, rel=1e-5)  # (G2)
+
+
+@pytest.mark.parametrize("sets", [(), ("plant.h_cg=0.4", "plant.roll_stiffness_front=0.7"), ("vehicle.mu=0.6",)])
+def test_the_limiting_axle_is_at_its_wheels_peaks_at_the_plants_loads(sets):
+    cfg = cfg_of(sets)
+    plant = truth_plant(cfg)
+    veh, P, tire = cfg.vehicle, plant.model_params, plant.tire
+    lim = grip_limit(cfg)
+    need = {"front": veh.b / veh.L, "rear": veh.a / veh.L}
+    for a_y, below in ((lim["a_y"], None), (0.99 * lim["a_y"], True), (1.01 * lim["a_y"], False)):
+        fl, fr, rl, rr = _loads(0.0, a_y, P)  # the plant's quasi-static loads (G1)
+        cap = {"front": numeric_peak(tire, fl) + numeric_peak(tire, fr),
+               "rear": numeric_peak(tire, rl) + numeric_peak(tire, rr)}
+        k = lim["limiting_axle"]
+        if below is None:
+            assert cap[k] == pytest.approx(veh.m * a_y * need[k], rel=1e-4)  # (G4): on its peaks exactly
+        else:
+            assert (cap[k] > veh.m * a_y * need[k]) is below  # the first crossing, not a later one
+    other = "rear" if lim["limiting_axle"] == "front" else "front"
+    assert lim[f"a_y_{other}"] >= lim["a_y"]
+
+
+def test_without_load_sensitivity_the_transfer_costs_nothing():
+    # q2 = 0: D = q1 F_z is linear in the load, so each axle holds q1 g whatever its transfer (the belief's eq. 2)
+    m, g, share = 1600.0, 9.81, 0.65
+    for transfer in (0.0, 300.0, 900.0):
+        assert axle_limit(m, share, m * g * share, transfer, 0.95, 0.0, 3800.0) == pytest.approx(0.95 * g, rel=1e-12)
+
+
+def test_a_lifted_inner_wheel_leaves_the_outer_ones_peak():
+    m, g, share, q1, q2, F0 = 1600.0, 9.81, 0.4, 1.0, -0.05, 3800.0
+    F = m * g * share
+    transfer = 5000.0  # lifts the inner wheel at a_y = F / (2 transfer), far below the peaks' limit
+    a = axle_limit(m, share, F, transfer, q1, q2, F0)
+    assert a > F / (2 * transfer)
+    assert m * share * a == pytest.approx((q1 + q2 * (F - F0) / F0) * F, rel=1e-12)  # the outer wheel at F alone
+
+
+def test_the_belief_limit_and_the_speed():
+    cfg = cfg_of()
+    lim = grip_limit(cfg, 9.0)
+    assert lim["v"] == pytest.approx(math.sqrt(lim["a_y"] * 9.0), rel=1e-12)
+    assert lim["v_mu_g"] == pytest.approx(math.sqrt(cfg.vehicle.mu * cfg.vehicle.g * 9.0), rel=1e-12)
+    assert lim["v"] < lim["v_mu_g"]  # the paper car's front tyres peak below mu F_z (PDY1 LMUY < 1 at their load)
+
+
+@pytest.mark.slow
+def test_the_plants_own_steady_corner_ends_below_the_closed_form():
+    cfg = cfg_of()
+    lim = grip_limit(cfg, 9.0)
+    sol = solved_grip_limit(cfg, 9.0, 0.0, tol=0.01)
+    assert not sol["exists_at_bound"]  # (G5) is an upper bound of the plant's steady corner
+    assert 0.97 * lim["v"] <= sol["v"] < lim["v"]  # parallel steer and drag cost a little of it
+    eq = plant_equilibrium(cfg, 9.0, sol["v"], 0.0)
+    assert eq["exists"] and eq["residual"] < 1e-7
