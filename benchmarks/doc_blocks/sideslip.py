@@ -366,3 +366,38 @@ def block_identify_calibration() -> str:
             f"{100 * s['within_2_iid']:.0f} % → {100 * s['within_2']:.0f} % (95 % for a Gaussian). Measured by "
             "`python benchmarks/excite_runs.py --only calibration`."]
     return "\n".join(out)
+
+
+def block_grip_limit() -> str:
+    """Issue 22's row 4: the four-wheel grip limit and what the paper's controller does at it
+    (benchmarks/grip_limit_runs.py, docs/paths.md eq. G1-G5)."""
+    d = _load("grip_limit.json")
+    lim = d["limit"]
+    out = [f"Closed form (G5), R {d['radius']:g} m: front axle a_y ≤ {lim['a_y_front']:.3f} m/s², rear ≤ "
+           f"{lim['a_y_rear']:.3f} m/s²: a_y* = {lim['a_y']:.3f} m/s² = {lim['share_of_mu_g']:.3f} μ g "
+           f"({lim['limiting_axle']} axle), v* = {lim['v']:.2f} m/s against √(μ g R) = {lim['v_mu_g']:.2f} m/s. "
+           "The plant's own steady corner (bisection on its steady state): "
+           + "; ".join(f"β {_signed(s['beta_deg'], 'g')}°: v ≤ {s['v']:.2f} m/s (a_y {s['a_y']:.2f} m/s²)" for s in d["solved"])
+           + ".", "",
+           "| plan (path.speed_mu) | plant | start | result | max\\|e_d\\| [m] | max \\|β\\| [°] | top speed [m/s] | "
+           "plan's top [m/s] | last 5 s: e_d [m] | β [°] | δ_r [°] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [(r["plan_mu"], r["plant"], "plan's corner (P5, P15)", r) for r in d["runs"]]
+    s = d["settled"]
+    rows.append((s["set"][-1].split("=")[1], "double-track", f"truth's steady corner (δ_f {_signed(s['start_delta_f_deg'], '.1f')}°, "
+                 f"δ_r {_signed(s['start_delta_r_deg'], '.1f')}°)", s))
+    for plan, plant, start, r in rows:
+        res = "ok" if r["status"] == "ok" else stopped(r)
+        top = f"{r['v_plan_max']:.2f}" if "v_plan_max" in r else f"{s['v0']:.2f}"
+        out.append(f"| {plan} | {plant} | {start} | {res} | {f3(r['max_abs_lateral_error'])} | "
+                   f"{r['max_abs_beta_deg']:.1f} | {r['v_max_driven']:.2f} | {top} | {_signed(r['late_e_d'], '.2f')} | "
+                   f"{_signed(r['late_beta_deg'], '.1f')} | {_signed(r['late_delta_r_deg'], '.1f')} |")
+    out += ["", "| drift (β, v) | from | controller's model (eq. 1-2) | plant's steady state |", "|---|---|---|---|"]
+    for r in d["drifts"]:
+        belief = "exists" if r["belief_exists"] else f"none: {r['belief_reason']}"
+        truth = (f"exists (δ_r {_signed(r['truth_delta_r_deg'], '.1f')}°)" if r["truth_exists"]
+                 else f"none: {r['truth_reason']}")
+        out.append(f"| {_signed(r['beta_deg'], '.1f')}°, {r['v']:.2f} m/s | {r['from']} | {belief} | {truth} |")
+    return "\n".join(out) + (f"\n\nThe paper's controller, circle9 (the waypoint circle of R {d['radius']:g} m whose "
+                             f"file asks 12 m/s, path.speed = \"auto\"), {d['seconds']:g} s per run (not the path's "
+                             "100 s: a shared machine); the four-wheel plan's speed_mu is a_y* / g of (G5), derived "
+                             "from the car, not chosen.")
