@@ -26,7 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the doc_blocks packa
 
 from doc_blocks.bench import (  # noqa: E402
     block_bench_breakdown, block_bench_qp, block_bench_realtime, block_bench_routes, block_bench_scaling,
-    block_bench_targets, block_bench_vec, block_run_figures, block_speed, block_speed_compiled,
+    block_bench_targets, block_bench_vec, block_figure_costs, block_gym_speed, block_run_figures, block_speed,
+    block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
     block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized, block_policy_runs, block_policy_training,
@@ -48,8 +49,9 @@ from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
 )
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_identify_calibration, block_racing_proxy, block_sideslip_acceptance,
-    block_grip_limit, block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
+    block_excite_recovery, block_friction, block_grip_limit, block_identify_calibration, block_load_transfer,
+    block_racing_proxy, block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8,
+    block_speed_auto, block_windup,
 )
 
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
@@ -71,11 +73,14 @@ BLOCKS = {
     "speed-auto": block_speed_auto,
     "grip-limit": block_grip_limit,
     "racing-proxy": block_racing_proxy,
+    "load-transfer": block_load_transfer,
     "speed": block_speed,
     "speed-compiled": block_speed_compiled,
     "run-figures": block_run_figures,
+    "figure-costs": block_figure_costs,
     "bench-breakdown": block_bench_breakdown,
     "bench-vec": block_bench_vec,
+    "gym-speed": block_gym_speed,
     "bench-qp": block_bench_qp,
     "bench-scaling": block_bench_scaling,
     "bench-realtime": block_bench_realtime,

@@ -51,6 +51,8 @@ ACTUATOR_ACTION_NAMES = ("delta_f", "delta_r", "torque_f", "torque_r")
 """Action order in ``actuators`` mode (:class:`driftlab.signals.ActuatorCommand`)."""
 RANDOMIZABLE = ("mu", "m", "Iz", "a", "b", "r")
 """Keys of the true [vehicle] that ``randomize`` may draw."""
+RESET_OPTIONS: tuple[str, ...] = ()
+"""The keys ``DriftEnv.reset(options=...)`` knows: none (an episode starts at the path's start, truth drawn)."""
 V_CAP = 100.0
 """Bound of the observed speed and speed error, m/s (above the largest [scenario] v_ref, 60)."""
 KAPPA_CAP = 1.0
@@ -150,6 +152,11 @@ def resolve_config(config: Config | str | os.PathLike | None = None, path: str |
                                      "Config.replace / Config.with_belief")
         return with_parts(config, **parts) if parts else config
     return load_config(config, list(overrides), parts=parts)
+
+
+NO_RENDER = ("driftlab's envs have no render mode (metadata render_modes is empty): log the infos of an episode and "
+             "plot them, or run the same config with `driftlab run` for its figures and `driftlab animate` for a movie")
+"""What :meth:`DriftEnv.render` and the vector env's say."""
 
 
 class DriftEnv(gymnasium.Env):
@@ -254,8 +261,17 @@ class DriftEnv(gymnasium.Env):
         self._done = True
 
     # ------------------------------------------------------------------ gymnasium API
+    def render(self):
+        """Refused: there is no render mode (``metadata["render_modes"]`` is empty)."""
+        raise NotImplementedError(NO_RENDER)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """New episode at the path's start; draws the randomized truth, then the sensor's seed, from the env's RNG."""
+        """New episode at the path's start; draws the randomized truth, then the sensor's seed, from the env's RNG.
+
+        ``options``: none known (:data:`RESET_OPTIONS`); None or ``{}`` (what ``SyncVectorEnv`` passes on)."""
+        if options:
+            raise DriftlabInputError(f"DriftEnv.reset: unknown option {sorted(options, key=str)[0]!r}; known: "
+                                     f"{', '.join(RESET_OPTIONS) or 'none'}")
         super().reset(seed=seed)
         rng = self.np_random
         self.drawn = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in self.randomize.items()}
@@ -319,7 +335,7 @@ class DriftEnv(gymnasium.Env):
         if math.isfinite(truth.x) and math.isfinite(truth.y):
             proj = self.path.project(truth.x, truth.y, loop.s_true)  # what the loop's next step computes
             e_d_true, s_true, kappa_true = proj.e_d, proj.s, proj.kappa_r
-        status = check_held(truth, e_d_true, loop.limits)
+        status = check_held(truth, e_d_true, loop.limits, kappa_true)
         truth_err = {"e_d": e_d_true, "beta": truth.beta, "e_v": truth.v - self._v_ref(s_true), "kappa_r": kappa_true,
                      "beta_target": self.beta_target(s_true, kappa_true)}
         if status == "diverged":  # nothing finite to observe: the last observation again
@@ -406,7 +422,12 @@ class ControllerPolicy:
         self.controller.reset()
         self.clipped = 0
 
-    def __call__(self, obs, info) -> np.ndarray:
+    def __call__(self, obs, info: dict | None = None) -> np.ndarray:
+        """The action for ``obs`` and the ``info`` of the same ``reset`` or ``step`` (its ``measurement`` is read)."""
+        if not isinstance(info, dict) or "measurement" not in info:
+            raise DriftlabInputError("ControllerPolicy is called as policy(obs, info) with the info of the same "
+                                     "reset or step: the controller acts on info['measurement'] (the observation "
+                                     "holds no position)")
         out = self.controller.step(info["measurement"])
         c, f = out.command, out.forces
         if self.mode == "forces":

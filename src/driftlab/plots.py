@@ -102,27 +102,33 @@ PREBUILD = ("path.png", "states.png", "errors.png", "forces.png", "commands.png"
 controllers that log F*_cmd, and wheels.png, of a plant with wheels); friction.png is rare."""
 
 
-def prebuild(names=PREBUILD, stop=lambda: False) -> int:
-    """Build the figures ``names`` ahead of their data and draw each once, empty, until ``stop()``; returns how
-    many were built.
+def prebuild(names=PREBUILD, stop=lambda: False, draw_empty: bool = False) -> int:
+    """Build the figures ``names`` ahead of their data until ``stop()``; returns how many were built.
 
-    The first draw of a figure makes its tick artists, loads its fonts and sizes its renderer: about half of a
-    figure's cost, done here while the run simulates (by the figure worker). The figure drawn later with its
-    data is pixel for pixel the one drawn from scratch (its limits, ticks and labels are set at that draw)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    Building a figure (its axes, its renderer, the tick artists its draw will use) is most of what a figure costs
+    beyond its data: the figure worker does it while the run simulates (benchmarks/bench_figures.py measures what
+    it saves). ``draw_empty``: then also draw each once, empty, until ``stop()`` (measured: no gain beyond the
+    noise, for about half the prebuild's cost again; kept for that benchmark). The figure drawn later with its data
+    is pixel for pixel the one drawn from scratch (its limits, ticks and labels are set at that draw)."""
+    from driftlab.plot_text import TextCachedCanvas
 
-    built = 0
+    built, told = [], False
     for name in names:
-        if stop():
+        told = stop()
+        if told:
             break
         fig, axes = _new_figure(**LAYOUTS[name])
-        FigureCanvasAgg(fig).draw()
+        TextCachedCanvas(fig).get_renderer()
         for ax in axes.ravel():  # made as the draw would make them (a copy of the first tick's properties)
             ax.xaxis.get_major_ticks(PREBUILT_TICKS)
             ax.yaxis.get_major_ticks(PREBUILT_TICKS)
         _POOL.setdefault(_layout_key(LAYOUTS[name]), []).append((fig, axes))
-        built += 1
-    return built
+        built.append(fig)
+    for fig in built if draw_empty else ():
+        if told or stop():
+            break
+        fig.canvas.draw()
+    return len(built)
 
 
 def _new_figure(rows: int, cols: int, size: tuple[float, float], sharex: bool = False, left: float = 0.85,
@@ -151,9 +157,9 @@ def _new_figure(rows: int, cols: int, size: tuple[float, float], sharex: bool = 
 
 def _save(fig, path: Path) -> None:
     """Draw ``fig`` (Agg, at its DPI) and write it to ``path`` as a PNG (:func:`png_bytes`)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from driftlab.plot_text import TextCachedCanvas
 
-    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas = fig.canvas if isinstance(fig.canvas, TextCachedCanvas) else TextCachedCanvas(fig)
     canvas.draw()
     Path(path).write_bytes(png_bytes(np.asarray(canvas.buffer_rgba()), fig.dpi))
 
@@ -450,9 +456,9 @@ COST = {"path.png": 0.155, "wheels.png": 0.132, "errors.png": 0.120, "forces.png
 """Drawing time of each figure once :func:`prebuild` made it (CPU s, median of 5, circle30 on the double-track
 plant, this project's 2-core AMD EPYC machine, load 0.6-0.8; friction.png: estimated): how the figure worker
 splits them in two."""
-UNBUILT = 1.8
-"""How many times its COST a figure costs where :func:`prebuild` did not make it (the run arrived first): 1.4-2.0,
-median 1.8, by figure (in-process, three runs each, the same machine and load as COST)."""
+UNBUILT = 1.6
+"""How many times its COST a figure costs where :func:`prebuild` did not make it (the run arrived first): all seven
+figures drawn unbuilt 1.34 s, built 0.85 s of CPU (benchmarks/bench_figures.py, text caches on, load 8-12)."""
 
 
 def draw_cost(name: str) -> float:

@@ -33,11 +33,12 @@ from driftlab.control import CONTROLLERS
 from driftlab.drivetrain import DRIVETRAINS, drivetrain_of
 from driftlab.errors import ConfigError
 from driftlab.models.bicycle import axle_velocity_angles, body_rates
+from driftlab.models.loads import axle_loads
 from driftlab.control.base import FORCE_COMMAND_COLUMNS
 from driftlab.control.reference import KAPPA_STRAIGHT, REFERENCE_COLUMNS, Reference
 from driftlab.paths import ReferencePath
 from driftlab.registry import Column
-from driftlab.signals import ActuatorCommand, ControlOutput, Measurement
+from driftlab.signals import ActuatorCommand, ControlOutput, Measurement, check_measurement
 from driftlab.models.tracking import E_BETA, E_OMEGA, E_V, input_matrix
 from driftlab.tires.axle import MF, lateral, lateral_slope, wheel_force, wheel_force_slopes
 
@@ -89,8 +90,7 @@ class RwdDriftModel:
         on, a_x = -omega v sin beta, a_y = omega v cos beta: the double-track plant's transfer (eq. 16.8)."""
         veh, L = self.v, self.loads
         ax, ay = -omega * v * math.sin(beta), omega * v * math.cos(beta)
-        Fzf = veh.m * (veh.g * veh.b - ax * L.h_cg) / veh.L
-        Fzr = veh.m * (veh.g * veh.a + ax * L.h_cg) / veh.L
+        Fzf, Fzr = axle_loads(veh.m, veh.g, veh.a, veh.b, L.h_cg, ax)  # eq. 17.1
         dF = L.roll_stiffness_front * veh.m * ay * L.h_cg / L.track_f
         dR = (1.0 - L.roll_stiffness_front) * veh.m * ay * L.h_cg / L.track_r
         return ((max(0.5 * Fzf - dF, 0.0), max(0.5 * Fzf + dF, 0.0)),
@@ -292,6 +292,7 @@ class RwdDriftController:
         veh = cfg.controller.vehicle  # belief
         require_rwd_belief(veh, "rwd-drift")  # the model's inputs are front steer and rear drive
         self.cfg, self.path, self.p = cfg, path, params
+        self._v_min = cfg.limits.v_min  # a state at or below it is refused (check_measurement)
         self.reference = Reference.of(cfg, path)
         self.veh = veh
         self.model = RwdDriftModel(veh, cfg.controller.tire)
@@ -323,6 +324,7 @@ class RwdDriftController:
         return K
 
     def step(self, meas: Measurement) -> ControlOutput:
+        check_measurement(meas, self._v_min)
         proj = self.reference.at(meas, self.s)  # e_phi of eq. 4 and omega_r of eq. 9 at the path's speed there
         self.s = proj.s
         v_r, e_phi, omega_r = proj.v_r, proj.e_phi, proj.omega_r
