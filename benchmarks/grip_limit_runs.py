@@ -6,12 +6,14 @@ not met, measured (docs/paths.md, "Row 4: the four-wheel grip limit", eq. G1-G5)
 - the plant's grip limit on R 9 m: the closed form (G5) and the solved steady corner (bisection on the plant's
   own steady state) at beta -5, 0, 5 deg, against sqrt(mu g R) of the plan and the belief;
 - the paper's controller on circle9 with the plan at the four-wheel limit (``path.speed_mu`` = a_y / g of G5:
-  derived from the car, not chosen), on both plants, and at 0.5, 0.3, 0.2 of the road's mu (the speed's share in
-  the error);
+  derived from the car, not chosen), on both plants, and at 0.8, 0.5, 0.3, 0.2 of the road's mu (the speed's share
+  in the error);
 - the start: the same plan started on the truth's own steady corner (``plant_equilibrium`` + ``settle``) instead
-  of the plan's corner of P5/P15;
+  of the plan's corner of P5/P15 (the run at 0.8 above is its like-for-like);
+- per run, when |beta| first reaches 20 deg (the entry into the drift), when |e_d| is largest and beta then;
 - the drift the controller settles into (mean e_d, beta, delta_r, v of the last 5 s): its steady state in the
-  controller's model (``equilibrium``) and on the plant (``plant_equilibrium``), and the drift at sqrt(mu g R).
+  controller's model (``equilibrium``) and on the plant (``plant_equilibrium``), and the drifts at sqrt(mu g R)
+  (beta -10 to -40 deg).
 
 Runs are ``--seconds`` long (30 s by default, not the path's 100 s: the machine is shared); nothing is tuned.
 """
@@ -29,15 +31,27 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import speed_profile_runs as spr  # noqa: E402  (the circle9 file and the per-run row)
 
 BETAS = (-5.0, 0.0, 5.0)
-PLAN_MUS = (0.5, 0.3, 0.2)
 SETTLE_MU = 0.8
-DRIFT_BETA_DEG = -30.0
+PLAN_MUS = (SETTLE_MU, 0.5, 0.3, 0.2)
+BETA_ENTRY_DEG = 20.0
+"""deg: |beta| past this and the car has left the grip corner for the drift (the entry's time per run)."""
+DRIFT_BETAS_DEG = (-10.0, -20.0, -30.0, -40.0)
 
 
 def config(table: dict, plant: str, sets: list[str]):
     from driftlab.config import load_config
 
     return load_config(None, ['controller.kind="paper"', *sets], parts={"path": table, "plant": {"kind": plant}})
+
+
+def entry_times(t, e_d, beta) -> dict:
+    """When |beta| first reaches BETA_ENTRY_DEG (s, None if never), when |e_d| is largest (s) and beta then (deg)."""
+    import numpy as np
+
+    past = np.flatnonzero(np.degrees(np.abs(beta)) >= BETA_ENTRY_DEG)
+    worst = int(np.nanargmax(np.abs(e_d)))
+    return {"t_beta_entry": float(t[past[0]]) if past.size else None, "t_max_abs_e_d": float(t[worst]),
+            "beta_at_max_abs_e_d_deg": float(np.degrees(beta[worst]))}
 
 
 def settled_run(table: dict, sets: list[str], seconds: float) -> dict:
@@ -68,7 +82,8 @@ def settled_run(table: dict, sets: list[str], seconds: float) -> dict:
             "stopped_at": len(rows) * loop.T if loop.status != "ok" else None,
             "max_abs_lateral_error": float(np.abs(e_d).max()), "max_abs_beta_deg": float(np.degrees(np.abs(beta)).max()),
             "v_max_driven": float(v.max()), "set": sets, "late_e_d": float(e_d[late].mean()),
-            "late_beta_deg": float(np.degrees(beta[late].mean())), "late_delta_r_deg": float(np.degrees(delta_r[late].mean()))}
+            "late_beta_deg": float(np.degrees(beta[late].mean())), "late_delta_r_deg": float(np.degrees(delta_r[late].mean())),
+            **entry_times(t, e_d, beta)}
 
 
 def drift_of(cfg, r_run: dict, radius: float, beta_deg: float, v: float) -> dict:
@@ -97,7 +112,8 @@ def run(table: dict, plant: str, sets: list[str], plan_mu: str) -> dict:
             "max_abs_lateral_error": m["max_abs_lateral_error"], "max_abs_beta_deg": float(np.degrees(np.abs(r["beta"]).max())),
             "v_max_driven": float(r["v"].max()), "v_plan_max": float(v_plan.max()),
             "late_e_d": float(r["e_d_true"][late].mean()), "late_beta_deg": float(np.degrees(r["beta"][late].mean())),
-            "late_delta_r_deg": float(np.degrees(r["delta_r"][late].mean())), "late_v": float(r["v"][late].mean())}
+            "late_delta_r_deg": float(np.degrees(r["delta_r"][late].mean())), "late_v": float(r["v"][late].mean()),
+            **entry_times(r["t"], r["e_d_true"], r["beta"])}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,7 +136,8 @@ def main(argv: list[str] | None = None) -> int:
         settled = settled_run(table, [dur, f"path.speed_mu={SETTLE_MU}"], args.seconds)
     drifts = [drift_of(cfg, {"from": f"the four-wheel plan's run, {r['plant']}, last 5 s"}, spr.R, r["late_beta_deg"],
                        r["late_v"]) for r in runs[:2]]
-    drifts.append(drift_of(cfg, {"from": "sqrt(mu g R), the acceptance's bound"}, spr.R, DRIFT_BETA_DEG, limit["v_mu_g"]))
+    drifts += [drift_of(cfg, {"from": "sqrt(mu g R), the acceptance's bound"}, spr.R, b, limit["v_mu_g"])
+               for b in DRIFT_BETAS_DEG]
     write_json_atomic(Path(args.out), {"command": "python benchmarks/grip_limit_runs.py", "seconds": args.seconds,
                                        "radius": spr.R, "limit": limit, "solved": solved, "runs": runs,
                                        "settled": settled, "drifts": drifts})

@@ -409,7 +409,8 @@ def block_grip_limit() -> str:
            + "; ".join(f"β {_signed(s['beta_deg'], 'g')}°: v ≤ {s['v']:.2f} m/s (a_y {s['a_y']:.2f} m/s²)" for s in d["solved"])
            + ".", "",
            "| plan (path.speed_mu) | plant | start | result | max\\|e_d\\| [m] | max \\|β\\| [°] | top speed [m/s] | "
-           "plan's top [m/s] | last 5 s: e_d [m] | β [°] | δ_r [°] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "plan's top [m/s] | last 5 s: e_d [m] | β [°] | δ_r [°] | \\|β\\| ≥ 20° at [s] | max \\|e_d\\| at [s] | β then [°] |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = [(r["plan_mu"], r["plant"], "plan's corner (P5, P15)", r) for r in d["runs"]]
     s = d["settled"]
     rows.append((s["set"][-1].split("=")[1], "double-track", f"truth's steady corner (δ_f {_signed(s['start_delta_f_deg'], '.1f')}°, "
@@ -419,7 +420,8 @@ def block_grip_limit() -> str:
         top = f"{r['v_plan_max']:.2f}" if "v_plan_max" in r else f"{s['v0']:.2f}"
         out.append(f"| {plan} | {plant} | {start} | {res} | {f3(r['max_abs_lateral_error'])} | "
                    f"{r['max_abs_beta_deg']:.1f} | {r['v_max_driven']:.2f} | {top} | {_signed(r['late_e_d'], '.2f')} | "
-                   f"{_signed(r['late_beta_deg'], '.1f')} | {_signed(r['late_delta_r_deg'], '.1f')} |")
+                   f"{_signed(r['late_beta_deg'], '.1f')} | {_signed(r['late_delta_r_deg'], '.1f')} | "
+                   f"{_fmt(r.get('t_beta_entry'), '.2f')} | {r['t_max_abs_e_d']:.2f} | {_signed(r['beta_at_max_abs_e_d_deg'], '.1f')} |")
     out += ["", "| drift (β, v) | from | controller's model (eq. 1-2) | plant's steady state |", "|---|---|---|---|"]
     for r in d["drifts"]:
         belief = "exists" if r["belief_exists"] else f"none: {r['belief_reason']}"
