@@ -10,8 +10,8 @@ import pytest
 
 from driftlab.config import load_config
 from driftlab.experiments.grip_limit import axle_limit, grip_limit, solved_grip_limit, wheel_peak
-from driftlab.experiments.plant_equilibrium import plant_equilibrium, truth_plant
-from driftlab.plants.double_track import _loads
+from driftlab.experiments.plant_equilibrium import plant_equilibrium, settle, truth_plant
+from driftlab.plants.double_track import IOM, IVX, IVY, P_KD, P_M, _loads
 
 ALPHAS = np.radians(np.linspace(0.0, 30.0, 6001))
 
@@ -86,3 +86,38 @@ def test_the_plants_own_steady_corner_ends_below_the_closed_form():
     assert 0.97 * lim["v"] <= sol["v"] < lim["v"]  # parallel steer and drag cost a little of it
     eq = plant_equilibrium(cfg, 9.0, sol["v"], 0.0)
     assert eq["exists"] and eq["residual"] < 1e-7
+
+
+def body_balance(cfg, eq: dict) -> float:
+    """The largest of the steady circle's three body balances (force along x, y over m g, yaw moment over m g 1 m)
+    at the solve ``eq``, from the plant's own kernel: the plant put in ``eq`` (``settle``), its wheel forces and
+    loads as it computes them (``wheel_values``), Newton's law of a steady circle (inertial acceleration omega x V,
+    drag k_d |V| V) written out here, not taken from ``plant_equilibrium``."""
+    plant = truth_plant(cfg)
+    settle(plant, eq)
+    P, s, w = plant.model_params, plant.state, plant.wheel_values()
+    m, kd, g = P[P_M], P[P_KD], cfg.vehicle.g
+    vx, vy, om = s[IVX], s[IVY], s[IOM]
+    speed = math.hypot(vx, vy)
+    fx = sum(w["Fxb"]) - kd * speed * vx + m * om * vy  # m (dv_x/dt - omega v_y) = 0 on a steady circle
+    fy = sum(w["Fyb"]) - kd * speed * vy - m * om * vx
+    mz = sum(x * f_y - y * f_x for (x, y, _), f_x, f_y in zip(plant.wheel_geometry, w["Fxb"], w["Fyb"]))
+    return max(abs(fx), abs(fy), abs(mz)) / (m * g)  # the moment per 1 m of arm, as plant_equilibrium's
+
+
+@pytest.mark.slow
+def test_no_steady_drift_at_sqrt_mu_g_R_is_what_the_plants_own_forces_say():
+    # the grip-limit block's drift table: at sqrt(mu g R) on R 9 m no drift is a steady state of the truth. The
+    # solver's best solve there leaves the body's balances off by a tenth of m g and more by the plant's own
+    # forces, while a drift the solver calls steady (beta -30 deg at 8 m/s, below v*) balances to rounding. This
+    # checks the verdict at the solver's best point; it does not prove that no other point balances (a bound of
+    # the four wheels' peak forces in any direction, yaw and drag balanced, does not exclude one for this car)
+    cfg = cfg_of()
+    v = grip_limit(cfg, 9.0)["v_mu_g"]
+    steady = plant_equilibrium(cfg, 9.0, 8.0, -30.0)
+    assert steady["exists"] and body_balance(cfg, steady) < 1e-9
+    for beta in (-10.0, -30.0):
+        eq = plant_equilibrium(cfg, 9.0, v, beta)
+        off = body_balance(cfg, eq)
+        assert not eq["exists"] and off > 0.1
+        assert eq["residual"] >= off - 1e-12  # the solver's residual holds these three balances among its own
