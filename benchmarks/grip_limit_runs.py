@@ -11,6 +11,8 @@ not met, measured (docs/paths.md, "Row 4: the four-wheel grip limit", eq. G1-G5)
 - the start: the same plan started on the truth's own steady corner (``plant_equilibrium`` + ``settle``) instead
   of the plan's corner of P5/P15 (the run at 0.8 above is its like-for-like);
 - per run, when |beta| first reaches 20 deg (the entry into the drift), when |e_d| is largest and beta then;
+- options tried and not offered for row 4 (``OPTIONS``): the MPC's affine term, a belief mu at a_y* / g,
+  sideslip-mpc in grip (beta_ref 0), the delivered-lateral saturation;
 - the drift the controller settles into (mean e_d, beta, delta_r, v of the last 5 s): its steady state in the
   controller's model (``equilibrium``) and on the plant (``plant_equilibrium``), and the drifts at sqrt(mu g R)
   (beta -10 to -40 deg).
@@ -35,6 +37,14 @@ SETTLE_MU = 0.8
 PLAN_MUS = (SETTLE_MU, 0.5, 0.3, 0.2)
 BETA_ENTRY_DEG = 20.0
 """deg: |beta| past this and the car has left the grip corner for the drift (the entry's time per run)."""
+FOUR = "four-wheel limit (G5)"
+OPTIONS = (("the MPC's affine term", ["mpc.affine_term=true"], "0.7"),
+           ("belief mu at a_y* / g (the plan from it)", ["controller.vehicle.mu={share}"], None),
+           ("sideslip-mpc in grip", ['controller.kind="sideslip-mpc"', "controller.beta_ref=0"], FOUR),
+           ("sideslip-mpc in grip", ['controller.kind="sideslip-mpc"', "controller.beta_ref=0"], "0.8"),
+           ("saturation delivered-lateral", ['controller.saturation="delivered-lateral"'], FOUR))
+"""(label, --set overrides, plan: a speed_mu, FOUR or None for the plan from the belief) of the options tried;
+{share} is a_y* / (mu g) of (G5) times the road's mu."""
 DRIFT_BETAS_DEG = (-10.0, -20.0, -30.0, -40.0)
 
 
@@ -116,6 +126,14 @@ def run(table: dict, plant: str, sets: list[str], plan_mu: str) -> dict:
             **entry_times(r["t"], r["e_d_true"], r["beta"])}
 
 
+def option_sets(sets: list[str], plan: str | None, share: str) -> list[str]:
+    """The --set overrides of one of OPTIONS: its own, then its plan's speed_mu (none: the plan from the belief)."""
+    own = [x.format(share=share) for x in sets]
+    if plan is None:
+        return own
+    return own + [f"path.speed_mu={share if plan == FOUR else plan}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "grip_limit.json"))
@@ -130,18 +148,21 @@ def main(argv: list[str] | None = None) -> int:
         limit = grip_limit(cfg, spr.R)
         solved = [solved_grip_limit(cfg, spr.R, b) for b in BETAS]
         dur = f"scenario.duration={args.seconds}"
-        four = f"path.speed_mu={limit['share_of_mu_g'] * cfg.controller.vehicle.mu:.6f}"
-        runs = [run(table, plant, [dur, four], "four-wheel limit (G5)") for plant in spr.PLANTS]
+        share = f"{limit['share_of_mu_g'] * cfg.controller.vehicle.mu:.6f}"
+        four = f"path.speed_mu={share}"
+        runs = [run(table, plant, [dur, four], FOUR) for plant in spr.PLANTS]
         runs += [run(table, "double-track", [dur, f"path.speed_mu={mu}"], f"{mu:g}") for mu in PLAN_MUS]
         settled = settled_run(table, [dur, f"path.speed_mu={SETTLE_MU}"], args.seconds)
+        options = [{"option": label, **run(table, "double-track", [dur, *option_sets(sets, plan, share)],
+                                           plan or "the belief's")} for label, sets, plan in OPTIONS]
     drifts = [drift_of(cfg, {"from": f"the four-wheel plan's run, {r['plant']}, last 5 s"}, spr.R, r["late_beta_deg"],
                        r["late_v"]) for r in runs[:2]]
     drifts += [drift_of(cfg, {"from": "sqrt(mu g R), the acceptance's bound"}, spr.R, b, limit["v_mu_g"])
                for b in DRIFT_BETAS_DEG]
     write_json_atomic(Path(args.out), {"command": "python benchmarks/grip_limit_runs.py", "seconds": args.seconds,
                                        "radius": spr.R, "limit": limit, "solved": solved, "runs": runs,
-                                       "settled": settled, "drifts": drifts})
-    print(limit, solved, runs, settled, drifts, sep="\n", file=sys.stderr)
+                                       "settled": settled, "drifts": drifts, "options": options})
+    print(limit, solved, runs, settled, drifts, options, sep="\n", file=sys.stderr)
     return 0
 
 
