@@ -120,4 +120,5 @@ def test_no_steady_drift_at_sqrt_mu_g_R_is_what_the_plants_own_forces_say():
         eq = plant_equilibrium(cfg, 9.0, v, beta)
         off = body_balance(cfg, eq)
         assert not eq["exists"] and off > 0.1
+        assert eq["reason"].startswith("the force and moment balances do not close")  # not the steering or motors
         assert eq["residual"] >= off - 1e-12  # the solver's residual holds these three balances among its own

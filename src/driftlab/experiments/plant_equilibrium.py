@@ -111,15 +111,18 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
         x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
         sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
         z, (st, _, _, Fz) = unpack(sol.x)
-        ok = bool(max(abs(x) for x in sol.fun) < 1e-7 and abs(z[Z_DF]) <= delta_max and abs(z[Z_DR]) <= delta_max
-                  and max(abs(z[Z_TF]), abs(z[Z_TR])) <= 2 * Tmax)
+        balanced = max(abs(x) for x in sol.fun) < 1e-7
+        steer_ok = abs(z[Z_DF]) <= delta_max and abs(z[Z_DR]) <= delta_max
+        torque_ok = max(abs(z[Z_TF]), abs(z[Z_TR])) <= 2 * Tmax
+        ok = bool(balanced and steer_ok and torque_ok)
         w = _wheels(z, st, geom, tire, Fz, r, fr, veps)
         util = [math.hypot(q[0], q[1]) / (P[P_MU] * Fz[i]) if Fz[i] > 0 else math.inf for i, q in enumerate(w)]
         drive = {"split": share} if dt.full else {"drive": "rear axle" if dt.driven[REAR] else "front axle"}
         cand = {"exists": ok, **drive, "delta_f_deg": math.degrees(z[Z_DF]),
                 "delta_r_deg": math.degrees(z[Z_DR]), "torque_f": float(z[Z_TF]), "torque_r": float(z[Z_TR]),
                 "kappa": [float(k) for k in z[Z_KAPPA:Z_KAPPA + 4]], "wheel_util": util,
-                "residual": float(max(abs(x) for x in sol.fun))}
+                "residual": float(max(abs(x) for x in sol.fun)),
+                "why": "" if ok else _why_not(balanced, steer_ok, float(max(abs(x) for x in sol.fun)))}
         if beta_free:
             cand.update({"beta_deg": math.degrees(sol.x[-1]), "beta_requested_deg": beta_deg})
         key = (not ok, abs(cand.get("beta_deg", beta_deg) - beta_deg), max(util))
@@ -143,13 +146,25 @@ def _truth_model(cfg: Config) -> tuple:
     return plant.model_params, plant.wheel_geometry, plant.wheel_tire
 
 
+def _why_not(balanced: bool, steer_ok: bool, residual: float) -> str:
+    """Why the best solve is no equilibrium, in the order that decides it: the balances first (then no steering or
+    torque could hold the case), then the steering limit, then the motors'."""
+    if not balanced:
+        return (f"the force and moment balances do not close (best residual {residual:.2g}, forces in m g): no steady "
+                "state at this R and v from any start tried")
+    if not steer_ok:
+        return "the steady state needs steering beyond plant.delta_max"
+    return "the steady state needs wheel torque beyond the motors' limit"
+
+
 def _verdict(out: dict, radius: float, speed: float, om: float, drivetrain: str, beta_deg: float) -> dict:
     """The best solve ``out`` with the case (R m, v m/s, omega rad/s) and why it is no equilibrium, if it is not
     (no solve within the limits, or a drivetrain whose sideslip is not the one asked for)."""
     out.setdefault("beta_deg", beta_deg)
+    why = out.pop("why", "")
     out.update({"radius": radius, "speed": speed, "omega": om, "drivetrain": drivetrain,
                 "values": "steady" if out["residual"] < 1e-7 else "request",
-                "reason": "" if out["exists"] else "no torque split solves within the steering and motor limits"})
+                "reason": "" if out["exists"] else why or "no solve within the limits"})
     if out["exists"] and abs(out["beta_deg"] - beta_deg) > BETA_MATCH_DEG:
         out.update({"exists": False, "reason": f"{drivetrain} holds beta {out['beta_deg']:.1f} deg at this R and v, "
                                                f"not {beta_deg:g}"})
