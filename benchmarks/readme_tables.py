@@ -50,8 +50,9 @@ from doc_blocks.robustness import (  # noqa: E402
 )
 from doc_blocks.terminal import block_terminal_cost  # noqa: E402
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_identify_calibration, block_load_transfer, block_racing_proxy,
-    block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
+    block_excite_recovery, block_friction, block_grip_limit, block_identify_calibration, block_load_transfer,
+    block_racing_proxy, block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8,
+    block_speed_auto, block_windup,
 )
 
 FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
@@ -72,6 +73,7 @@ BLOCKS = {
     "validation": block_validation,
     "paths": block_paths,
     "speed-auto": block_speed_auto,
+    "grip-limit": block_grip_limit,
     "racing-proxy": block_racing_proxy,
     "load-transfer": block_load_transfer,
     "speed": block_speed,
