@@ -37,7 +37,7 @@ def rollout(A_seq, Bd, c_seq, x, u_prev, d, gamma_pow, dU, Nc):
                                              (5, True, 13)])
 def test_condensing_equals_the_explicit_theta_of_stepped_rollouts(nx, varying, kt):
     """The recursion against Theta column by column; with a terminal weight z_kt' P_t z_kt on z_kt = (x_kt, B_d u_kt-1)
-    at step kt (mpc.terminal_cost, docs/derivations.md eq. 18.5) added to the explicit cost the same way."""
+    at step kt (mpc.terminal_cost, docs/derivations.md eq. 18.2) added to the explicit cost the same way."""
     rng = np.random.default_rng(nx + 10 * varying)
     Np, Nc = 30, 8
     A0 = np.eye(nx) + 0.05 * rng.standard_normal((nx, nx))

@@ -58,7 +58,7 @@ def test_first_move_is_the_infinite_horizon_lqr_gains(kind, Np, Nc):
 
 
 def test_terminal_weight_is_the_lqr_cost_to_go_in_the_kernels_coordinates():
-    """P_t of eq. 18.5 in (x, v = B_d u) equals P - blkdiag(Q, 0) of the LQR in (x, u) (value iteration): the
+    """P_t of eq. 18.4 in (x, v = B_d u) equals P - blkdiag(Q, 0) of the LQR in (x, u) (value iteration): the
     change of coordinates of eq. 18.3 loses nothing, though the DARE in u has no stabilizing solution."""
     mp, veh = MPCParams(), VehicleParams()
     A = np.eye(5) + mp.T * state_matrix(10.0, 0.05, "paper", 5)

@@ -2,7 +2,7 @@
 
 ``mpc.terminal_cost`` (docs/derivations.md, section 18, eq. 18.1-18.9). The MPC's state is z = (x, u_prev) and its
 input the increment du (eq. 10); the infinite-horizon LQR of that model with the MPC's weights, stage cost
-x' Q x + du' R du, has the cost-to-go z' P z with P the DARE's solution (eq. 18.4). Added past the horizon as
+x' Q x + du' R du, has the cost-to-go z' P z with P the DARE's solution (eq. 18.1). Added past the horizon as
 z_kt' (P - blkdiag(Q, 0)) z_kt (the MPC already weighs x_kt with Q), it makes the MPC's unconstrained first move the
 LQR's when nothing is held within the horizon (kt = Np = Nc, or kt = Nc: eq. 18.6).
 
@@ -19,7 +19,7 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 TERMINAL_COSTS = ("none", "dare", "dare-nc")
-"""``mpc.terminal_cost``: none (the paper), dare (P at step Np, the input held from Nc: eq. 18.5), dare-nc (P at step
+"""``mpc.terminal_cost``: none (the paper), dare (P at step Np, the input held from Nc: eq. 18.6), dare-nc (P at step
 Nc, the outputs past Nc left to it: eq. 18.6)."""
 
 
@@ -36,8 +36,9 @@ def row_space(Bd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def terminal_weight(Ad: np.ndarray, Bd: np.ndarray, q, r) -> np.ndarray:
-    """The terminal weight P_t = P - blkdiag(Q, 0) (eq. 18.4-18.5) in the kernel's coordinates (x, v = B_d u):
-    blocks (xx, xv, vv), and the projector Pi = B_r B_r^+ onto B_d's range, shape (4, nx, nx). ``Ad`` (nx, nx) and ``Bd`` (nx, nu): the model held past the horizon;
+    """The terminal weight P_t = P - blkdiag(Q, 0) (eq. 18.2, mapped by 18.4; the steady input of 18.5) in the
+    kernel's coordinates (x, v = B_d u): blocks (xx, xv, vv), and the projector Pi = B_r B_r^+ onto B_d's range,
+    shape (4, nx, nx). ``Ad`` (nx, nx) and ``Bd`` (nx, nu): the model held past the horizon;
     ``q`` (nx), ``r`` (nu): the MPC's weights. Raises ``numpy.linalg.LinAlgError`` or ``ValueError`` (scipy's) where the
     DARE has no stabilizing solution (a zero weight on a state that is not stable, say)."""
     nx = Ad.shape[0]
