@@ -114,3 +114,21 @@ def test_a_program_importing_driftlab_keeps_scipy_linalg_and_cffi_as_they_are():
         print("ok")
     """)
     assert out.strip() == "ok"
+
+
+def test_a_run_of_either_plant_never_imports_scipy_linalg():
+    # scipy.linalg costs every start-up 0.14-0.22 s of CPU (docs/benchmarks.md); the kinds that need it (the DARE
+    # of mpc.terminal_cost, rwd-drift's design) import it where they use it
+    out = _python("""
+        import sys, tempfile
+        from driftlab import startup
+        startup.console_start()
+        from driftlab.cli import main
+        with tempfile.TemporaryDirectory() as tmp:
+            for plant in ("nominal", "double-track"):
+                assert main(["run", "circle30", "--plant", plant, "--no-plots", "--set", "scenario.duration=1",
+                             "--out", f"{tmp}/{plant}"]) == 0
+        assert "scipy.linalg" not in sys.modules, "a run imported scipy.linalg"
+        print("ok")
+    """)
+    assert out.strip().endswith("ok")

@@ -16,7 +16,6 @@ R_w the Schur complement of R on the null space (eq. 18.3), and mapped to the co
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_discrete_are
 
 TERMINAL_COSTS = ("none", "dare", "dare-nc")
 """``mpc.terminal_cost``: none (the paper), dare (P at step Np, the input held from Nc: eq. 18.6), dare-nc (P at step
@@ -41,6 +40,8 @@ def terminal_weight(Ad: np.ndarray, Bd: np.ndarray, q, r) -> np.ndarray:
     shape (4, nx, nx). ``Ad`` (nx, nx) and ``Bd`` (nx, nu): the model held past the horizon;
     ``q`` (nx), ``r`` (nu): the MPC's weights. Raises ``numpy.linalg.LinAlgError`` or ``ValueError`` (scipy's) where the
     DARE has no stabilizing solution (a zero weight on a state that is not stable, say)."""
+    from scipy.linalg import solve_discrete_are  # here: scipy.linalg slows every start-up (docs/benchmarks.md)
+
     nx = Ad.shape[0]
     Vr, N = row_space(Bd)
     R = np.diag(np.asarray(r, dtype=float))
@@ -70,6 +71,8 @@ def speed_loop(T: float, m: float, q_v: float, r_x: tuple[float, float], Np: int
     condensing (Theta column by column, independent of the kernel's recursion): the unconstrained MPC's gain K (first
     increment -K s), the closed loop's poles, and the response from s = (-1, 0): its overshoot max e_v,k (eq. 18.8-18.9).
     ``r_x``: the increment weights of dFXf, dFXr (effective rho = r_f r_r / (r_f + r_r) on dF_X)."""
+    from scipy.linalg import solve_discrete_are  # here: scipy.linalg slows every start-up
+
     tau = T / m
     rho = r_x[0] * r_x[1] / (r_x[0] + r_x[1])
     A = np.array([[1.0, tau], [0.0, 1.0]])
