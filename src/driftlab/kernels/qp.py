@@ -186,6 +186,25 @@ def step_kernel(nx: int):
 
 
 @jit
+def terminal_free_v(c_seq: np.ndarray, Bd: np.ndarray, u_prev: np.ndarray, terminal: np.ndarray, gamma_pow: np.ndarray,
+                    d: np.ndarray, use_d: bool, kt: int, nx: int, nu: int) -> np.ndarray:
+    """Not in the paper (mpc.terminal_cost): the free z_kt's v about the steady input, B_d u_prev + Pi (c_kt-1 +
+    gamma^kt d) (eq. 18.5); zeros without a terminal weight (``kt`` 0)."""
+    v_free = np.zeros(nx)
+    if kt > 0:
+        e = c_seq[kt - 1].copy()
+        if use_d:
+            for r in range(nx):
+                e[r] += gamma_pow[kt - 1] * d[r]
+        for r in range(nx):
+            for k in range(nu):
+                v_free[r] += Bd[r, k] * u_prev[k]
+            for k in range(nx):
+                v_free[r] += terminal[3, r, k] * e[k]
+    return v_free
+
+
+@jit
 def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.ndarray, d: np.ndarray, use_d: bool,
                    beta: float, v: float, v_r: float, kappa_r: float, omega_r: float, kappa: np.ndarray,
                    omega_seq: np.ndarray, beta_seq: np.ndarray, varying: bool, u_tail: np.ndarray, v_seq: np.ndarray, nx: int,
@@ -244,18 +263,7 @@ def mpc_step_sized(ws: np.ndarray, lay: np.ndarray, x: np.ndarray, u_prev: np.nd
     oct_n, oct_radius = field(ws, lay, F_OCT_N).reshape((m, nu)), field(ws, lay, F_OCT_RADIUS)
     free_response_sized(free, A_seq, Bd, c_seq, x, u_prev, d, field(ws, lay, F_GAMMA_POW), use_d, nx, nu)
     hessian_sized(H, W, Bd, field(ws, lay, F_RBAR), nx, nu)
-    # the free z_kt's v, about the steady input: B_d u_prev + Pi (c_kt-1 + gamma^kt d) (eq. 18.5; read with a terminal)
-    v_free = np.zeros(nx)
-    if kt > 0:
-        e = c_seq[kt - 1].copy()
-        if use_d:
-            for r in range(nx):
-                e[r] += field(ws, lay, F_GAMMA_POW)[kt - 1] * d[r]
-        for r in range(nx):
-            for k in range(nu):
-                v_free[r] += Bd[r, k] * u_prev[k]
-            for k in range(nx):
-                v_free[r] += terminal[3, r, k] * e[k]
+    v_free = terminal_free_v(c_seq, Bd, u_prev, terminal, field(ws, lay, F_GAMMA_POW), d, use_d, kt, nx, nu)
     gradient_sized(f, A_seq, Bd, free, qbar, Nc, nx, nu, terminal, kt, v_free)
     for i in range(n):
         blower[i] = -du_max[i]
