@@ -51,11 +51,15 @@ CLEARANCE = 15.0
 LENGTH_RANGE = (1100.0, 1300.0)
 """Lap length accepted, m (the description: about 1.2 km)."""
 G = 9.81
-RUNS = {"sideslip-mpc": ("sideslip-mpc", []),
-        "sideslip-mpc mu 0.8 friction": ("sideslip-mpc", ["vehicle.mu=0.8", "controller.vehicle.mu=1.0",
-                                                          'estimator.kind="friction"']),
-        "paper": ("paper", [])}
-"""Label: (controller kind, --set values). The road's mu is 1.0 (the default) unless set."""
+_UNKNOWN_MU = ["vehicle.mu=0.8", "controller.vehicle.mu=1.0", 'estimator.kind="friction"']
+RUNS = {"sideslip-mpc": ("sideslip-mpc", [], None),
+        "sideslip-mpc mu 0.8 friction": ("sideslip-mpc", _UNKNOWN_MU, None),
+        "paper": ("paper", [], None),
+        "sideslip-mpc, profile terminal": ("sideslip-mpc", [], "terminal"),
+        "sideslip-mpc mu 0.8 friction, profile terminal": ("sideslip-mpc", _UNKNOWN_MU, "terminal")}
+"""Label: (controller kind, --set values, the kind's named profile or None). The road's mu is 1.0 (the default)
+unless set. Profile ``terminal`` (mpc.terminal_cost = "dare", docs/derivations.md section 18) was built for issue
+23's friction sweep, not on these maps."""
 
 
 def draw_corners(rng) -> list[dict]:
@@ -230,7 +234,10 @@ def drive(desc: dict, label: str, variant: str, sets: list[str]) -> dict:
     from driftlab.errors import ConfigError
     from driftlab.sim import simulate
 
-    kind, run_sets = RUNS[label]
+    from driftlab.control import profile_sets
+
+    kind, run_sets, profile = RUNS[label]
+    run_sets = [*(profile_sets(kind, profile) if profile else []), *run_sets]
     # the file's lap time, longer under a plan of its own (a share of the road, a lead: VARIANTS)
     duration = math.ceil(desc["lap_time"] * (1.5 if any(x.startswith("path.speed=") for x in sets) else 1.05) + 2.0)
     table = {"kind": "waypoints", "file": desc["file"]}
