@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from driftlab.config import config_to_dict, load_config
+from driftlab.control import profile_sets
 from driftlab.control.mpc import LTVMPC, OCTAGON_ANGLES
 from driftlab.control.sideslip import PROFILES as SIDESLIP_PROFILES
 from driftlab.models.tracking import E_V
@@ -57,7 +58,10 @@ CAUTIOUS = [f"controller.{k}={str(v).lower() if isinstance(v, bool) else json.du
             for k, v in SIDESLIP_PROFILES["cautious"].items()]
 """sideslip-mpc's profile 'cautious' (docs/identification.md eq. I.8-I.9) as overrides: the friction-unknown sweep's."""
 DRAWS, SEED, MU_LOW, MU_HIGH = 40, 23, 0.5, 1.0
-VARIANTS = (("none", []), ("friction", FRICTION), ("friction, profile cautious", FRICTION + CAUTIOUS))
+TERMINAL = profile_sets("sideslip-mpc", "terminal")
+"""sideslip-mpc's profile 'terminal' (docs/derivations.md section 18) as overrides."""
+VARIANTS = (("none", []), ("friction", FRICTION), ("friction, profile cautious", FRICTION + CAUTIOUS),
+            ("friction, profile terminal", FRICTION + TERMINAL))
 """The estimator column of the wet-patch, one-road and circle rows: without, with the estimate, and with the
 sweep's controller profile."""
 

@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 from driftlab.config import load_config
-from driftlab.control.sideslip import PROFILES
 from driftlab.paths.base import CurvaturePath
 from driftlab.paths.kinds import figure8_lobe
 from driftlab.sim import build_loop, simulate
@@ -37,8 +36,10 @@ RAMP = 4.0
 
 
 def profile(name: str) -> list[str]:
-    """A named sideslip-mpc profile as --set overrides."""
-    return [f"controller.{k}={str(v).lower() if isinstance(v, bool) else v}" for k, v in PROFILES[name].items()]
+    """A named sideslip-mpc profile as --set overrides (the registry's, one owner)."""
+    from driftlab.control import profile_sets
+
+    return profile_sets("sideslip-mpc", name)
 
 
 def figure8(radius: float, laps: float) -> tuple[list[str], list[float]]:
@@ -148,6 +149,10 @@ EXIT_FRICTION = "sideslip-mpc belief mu 1.0 + estimator friction"
 """The exit study's row of issue 23 (docs/identification.md): belief 1.0 with the online road-mu estimate."""
 EXIT_CAUTIOUS = "sideslip-mpc profile cautious, belief mu 1.0 + estimator friction"
 """The same with profile 'cautious' (docs/identification.md eq. I.8-I.9): the friction-unknown sweep's controller."""
+EXIT_TERMINAL = "sideslip-mpc profile terminal, belief mu 1.0 + estimator friction"
+"""The same with profile 'terminal' (docs/derivations.md section 18)."""
+EXIT_ESTIMATED = (EXIT_FRICTION, EXIT_CAUTIOUS, EXIT_TERMINAL)
+"""The exit study's rows with the online estimate (``--only exit-friction``)."""
 
 
 def cases_exit(only: str | None = None):
@@ -162,7 +167,8 @@ def cases_exit(only: str | None = None):
               ("sideslip-mpc beta_accel_auto", ["controller.beta_accel_auto=true"]),
               ("sideslip-mpc belief mu 0.6", ["controller.vehicle.mu=0.6"]),
               (EXIT_FRICTION, ['estimator.kind="friction"']),
-              (EXIT_CAUTIOUS, ['estimator.kind="friction"', *profile("cautious")]))
+              (EXIT_CAUTIOUS, ['estimator.kind="friction"', *profile("cautious")]),
+              (EXIT_TERMINAL, ['estimator.kind="friction"', *profile("terminal")]))
     for mu in (1.0, 0.6):
         for name, ov in variants + (low_mu if mu < 1.0 else ()):
             if only is not None and (name not in only or mu == 1.0):
@@ -315,8 +321,8 @@ def main(argv=None):
     if "exit" in only:
         data["exit"] = cases_exit()
     elif "exit-friction" in only:  # the estimator's rows alone, in the place the full study gives them
-        rows = [r for r in data.get("exit", []) if r["controller"] not in (EXIT_FRICTION, EXIT_CAUTIOUS)]
-        data["exit"] = rows + cases_exit((EXIT_FRICTION, EXIT_CAUTIOUS))
+        rows = [r for r in data.get("exit", []) if r["controller"] not in EXIT_ESTIMATED]
+        data["exit"] = rows + cases_exit(EXIT_ESTIMATED)
     if "paper4" in only:
         data["paper_saturation"] = paper_saturation()
     if "equilibrium" in only:

@@ -124,7 +124,7 @@ def block_friction() -> str:
     ex = [r for r in _load("sideslip_runs.json").get("exit", []) if "estimator friction" in r["controller"]]
     for r in ex:  # the drift-exit study's row with the estimate (benchmarks/sideslip_runs.py --only exit-friction)
         status = "held (ok)" if r["status"] == "ok" else f"**{r['status']} at {r['stopped_at']:.2f} s**"
-        how = "profile cautious, " if "cautious" in r["controller"] else ""
+        how = next((f"profile {p}, " for p in ("cautious", "terminal") if f"profile {p}" in r["controller"]), "")
         out += ["", f"Drift exit of docs/sideslip-mpc.md, {r['case'].replace('circle exit mu', 'circle R 30 m, road μ')}, "
                 f"{how}belief 1.0 with the estimate: {status} over 50 s, max abs e_d {f3(r['max_abs_lateral_error'])} m, "
                 f"β after the exit {_signed(r['beta_max_after_exit_deg'], '.1f')} / "
