@@ -142,6 +142,10 @@ def block_headline_beyond() -> str:
     rwd = next(r for r in _load("rwd_sideslip.json")["runs"] if "acceptance" in r["case"])
     ident = _load("identification.json")
     unk, unk_default = ident["unknown"], ident["unknown_estimate"]
+    from driftlab.control import profile_sets
+
+    kind = profile_sets("sideslip-mpc", "terminal")[0].split("=", 1)[1].strip('"')  # the profile's mpc.terminal_cost
+    term = _load("terminal_cost.json")["sweep"]["kinds"][kind]
     rwd_default = next(r for r in _load("rwd_sideslip.json")["runs"] if r["case"] == "double-track, the preset's belief, defaults")
     training = _load("policy_runs.json")["training"]
     worst = max(abs(v) for v in pred["relative_error"].values())
@@ -168,8 +172,9 @@ def block_headline_beyond() -> str:
         (f"road μ unknown: {unk['draws']} draws in [0.5, 1] on track-sections, belief 1.0, `--estimator friction`, "
          "sideslip-mpc profile cautious",
          f"{unk['completed']}/{unk['draws']} completed ({100 * unk['completed_share']:.1f} %; target 98 %: "
-         f"{met(unk['completed_share'] >= 0.98)}); on sideslip-mpc's defaults {unk_default['completed']}/"
-         f"{unk_default['draws']} ({100 * unk_default['completed_share']:.1f} %: "
+         f"{met(unk['completed_share'] >= 0.98)}); under profile terminal {term['completed']}/{term['draws']} "
+         f"(max abs e_d at most {f3(term['max_abs_lateral_error_max'])} m); on sideslip-mpc's defaults "
+         f"{unk_default['completed']}/{unk_default['draws']} ({100 * unk_default['completed_share']:.1f} %: "
          f"{met(unk_default['completed_share'] >= 0.98)})"),
         ("a rear-driven car holding its drift: `rwd-sideslip`, Stanford's P1, β_ref −20°, 60 s, double-track "
          "(`--vehicle rwd-sedan --profile entry`: the preset's belief on the plant's wheel loads)",
