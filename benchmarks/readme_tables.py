@@ -26,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # the doc_blocks packa
 
 from doc_blocks.bench import (  # noqa: E402
     block_bench_breakdown, block_bench_qp, block_bench_realtime, block_bench_routes, block_bench_scaling,
-    block_bench_targets, block_bench_vec, block_figure_costs, block_gym_speed, block_run_figures, block_speed,
-    block_speed_compiled,
+    block_bench_targets, block_bench_vec, block_figure_costs, block_fmu_speed, block_gym_speed, block_run_figures,
+    block_speed, block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
     block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized, block_policy_runs, block_policy_training,
@@ -55,11 +55,9 @@ from doc_blocks.sideslip import (  # noqa: E402
     block_speed_auto, block_windup,
 )
 
-FILES = (ROOT / "README.md", ROOT / "docs" / "results.md", ROOT / "docs" / "robustness.md", ROOT / "docs" / "drivetrains.md",
-         ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "paper-gaps.md", ROOT / "docs" / "paths.md",
-         ROOT / "docs" / "sideslip-mpc.md", ROOT / "docs" / "columns.md", ROOT / "docs" / "testing.md",
-         ROOT / "docs" / "vehicles.md", ROOT / "docs" / "identification.md", ROOT / "docs" / "gym.md",
-         ROOT / "docs" / "derivations.md")
+FILES = (ROOT / "README.md", *(f for f in sorted((ROOT / "docs").glob("*.md"))
+                               if "<!-- BEGIN generated: " in f.read_text(encoding="utf-8")))
+"""Every page with a generated block (found, not listed: a block on a page left off a list would never be checked)."""
 
 
 BLOCK = re.compile(r"(<!-- BEGIN generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- END generated: (?P=name) -->)", re.S)
@@ -83,6 +81,7 @@ BLOCKS = {
     "bench-breakdown": block_bench_breakdown,
     "bench-vec": block_bench_vec,
     "gym-speed": block_gym_speed,
+    "fmu-speed": block_fmu_speed,
     "bench-qp": block_bench_qp,
     "bench-scaling": block_bench_scaling,
     "bench-realtime": block_bench_realtime,

@@ -12,14 +12,8 @@ doStep of each FMU), beside ``ClosedLoop.step`` of the same config in process.
 from __future__ import annotations
 
 import argparse
-import tempfile
-import time
 
 import numpy as np
-
-from driftlab.config import load_config
-from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES
-from driftlab.sim import build_loop
 
 
 def env_speed(steps: int) -> None:
@@ -34,45 +28,15 @@ def env_speed(steps: int) -> None:
                   f"MPC policy median {np.median(t['policy_wall']) * 1e6:.0f} us")
 
 
-def loop_step_times(cfg, steps: int) -> np.ndarray:
-    loop = build_loop(cfg)
-    loop.reset()
-    out = np.empty(steps)
-    for k in range(steps):
-        t0 = time.perf_counter()
-        assert loop.step() is not None
-        out[k] = time.perf_counter() - t0
-    return out
-
-
 def fmu_speed(steps: int) -> None:
-    from driftlab.fmu import export_fmu
-    from driftlab.fmu.master import FmuSlave
+    from driftlab.bench_vec import fmu_step_times
 
-    cfg = load_config(None, ['plant.kind="double-track"'])
-    T = cfg.mpc.T
-    with tempfile.TemporaryDirectory() as tmp:
-        c = FmuSlave(export_fmu("controller", cfg, tmp), "controller")
-        p = FmuSlave(export_fmu("plant", cfg, tmp), "plant")
-        t_c, t_p = np.empty(steps), np.empty(steps)
-        for k in range(steps):
-            t0 = time.perf_counter()
-            state = p.get_reals(STATE_NAMES)
-            c.set_reals(STATE_NAMES, state)
-            c.do_step(k * T, T)
-            command = c.get_reals(COMMAND_NAMES)
-            t1 = time.perf_counter()
-            p.set_reals(COMMAND_NAMES, command)
-            p.do_step(k * T, T)
-            p.get_reals(AXLE_FORCE_NAMES)
-            t_c[k], t_p[k] = t1 - t0, time.perf_counter() - t1
-        c.close()
-        p.close()
-    both = t_c + t_p
-    ref = loop_step_times(cfg, steps)
+    t = fmu_step_times(steps)
+    both, T = t["controller"] + t["plant"], float(t["T"][0])
     print(f"fmu circle30 double-track: coupled step median {np.median(both) * 1e6:.0f} us "
-          f"({T / np.median(both):.1f}x real time; controller FMU {np.median(t_c) * 1e6:.0f} us, "
-          f"plant FMU {np.median(t_p) * 1e6:.0f} us); in-process ClosedLoop.step median {np.median(ref) * 1e6:.0f} us")
+          f"({T / np.median(both):.1f}x real time; controller FMU {np.median(t['controller']) * 1e6:.0f} us, "
+          f"plant FMU {np.median(t['plant']) * 1e6:.0f} us); in-process ClosedLoop.step median "
+          f"{np.median(t['loop']) * 1e6:.0f} us")
 
 
 def main() -> None:

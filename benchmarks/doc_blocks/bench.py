@@ -303,3 +303,21 @@ def block_gym_speed() -> str:
                f"{d['path']} per row (seed 0), `env.step` alone, the policy timed apart; {m['cpu']}, {m['cores']} "
                f"cores; load average (1 min) {before:.1f} before, {after:.1f} after; {machine}.")
     return "\n".join(out)
+
+
+def block_fmu_speed() -> str:
+    """docs/fmu.md "Speed": one coupled communication step of the two FMUs beside the in-process loop
+    (benchmarks/fmu_speed.py, benchmarks/results/fmu_speed.json), with the machine's load."""
+    d = _load("fmu_speed.json")
+    us, m = d["median_us"], d["machine"]
+    before, after = d["loadavg_before"][0], d["loadavg_after"][0]
+    machine = "a quiet machine" if before < QUIET_LOAD and after < QUIET_LOAD else \
+        "a machine loaded by other work, so these are loaded numbers"
+    return (f"| step of {d['case']} | median |\n|---|---|\n"
+            f"| coupled communication step (both FMUs with their get/set calls; p90 {d['coupled_p90_us']:.0f} µs) "
+            f"| {us['coupled']:.0f} µs, {1e6 * d['T_s'] / us['coupled']:.0f} times faster than real time |\n"
+            f"| of it, the controller FMU | {us['controller']:.0f} µs |\n"
+            f"| of it, the plant FMU | {us['plant']:.0f} µs |\n"
+            f"| `ClosedLoop.step` of the same config, in process | {us['loop']:.0f} µs |\n\n"
+            f"Measured {d['date_utc']} UTC by `python benchmarks/fmu_speed.py`: {d['steps']} steps; {m['cpu']}, "
+            f"{m['cores']} cores; load average (1 min) {before:.1f} before, {after:.1f} after; {machine}.")

@@ -11,7 +11,9 @@ targets (>= 100k env steps/s nominal, >= 20k double-track, 256 envs) are for a q
 
 :func:`single_env_step_times`: the single env's ``step`` time, step by step, with the paper's MPC as the
 policy (timed apart), wall and thread CPU time (docs/gym.md "Speed"; benchmarks/gym_speed.py and
-examples/measure_speed.py).
+examples/measure_speed.py). :func:`fmu_step_times`: one communication step of the two exported FMUs coupled as
+driftlab.fmu.master couples them, beside the in-process ``ClosedLoop.step`` (docs/fmu.md "Speed";
+benchmarks/fmu_speed.py).
 """
 
 from __future__ import annotations
@@ -148,3 +150,46 @@ def format_vector(r: dict) -> list[str]:
                      f"{v['memory_per_env_bytes'] / 1024:.1f} kB/env   target {TARGETS[plant]:,.0f}: "
                      f"{'met' if v['meets_target'] else 'NOT met'}")
     return lines
+
+
+def fmu_step_times(steps: int, sets: tuple[str, ...] = ('plant.kind="double-track"',)) -> dict[str, np.ndarray]:
+    """Wall seconds per step over ``steps`` steps of circle30 (config ``sets``): ``controller`` (get the plant FMU's
+    state, set it on the controller FMU, its doStep, get its command), ``plant`` (set the command, its doStep, get
+    its axle forces), the Gauss-Seidel coupling of driftlab.fmu.master; and ``loop``, ``ClosedLoop.step`` of the
+    same config in process (which also projects on the path, checks the limits and logs every column)."""
+    import tempfile
+
+    from driftlab.config import load_config
+    from driftlab.fmu import export_fmu
+    from driftlab.fmu.master import FmuSlave
+    from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES
+    from driftlab.sim import build_loop
+
+    cfg = load_config(None, list(sets))
+    T = cfg.mpc.T
+    t_c, t_p, t_loop = np.empty(steps), np.empty(steps), np.empty(steps)
+    with tempfile.TemporaryDirectory() as tmp:
+        c = FmuSlave(export_fmu("controller", cfg, tmp), "controller")
+        p = FmuSlave(export_fmu("plant", cfg, tmp), "plant")
+        try:
+            for k in range(steps):
+                t0 = time.perf_counter()
+                c.set_reals(STATE_NAMES, p.get_reals(STATE_NAMES))
+                c.do_step(k * T, T)
+                command = c.get_reals(COMMAND_NAMES)
+                t1 = time.perf_counter()
+                p.set_reals(COMMAND_NAMES, command)
+                p.do_step(k * T, T)
+                p.get_reals(AXLE_FORCE_NAMES)
+                t_c[k], t_p[k] = t1 - t0, time.perf_counter() - t1
+        finally:
+            c.close()
+            p.close()
+    loop = build_loop(cfg)
+    loop.reset()
+    for k in range(steps):
+        t0 = time.perf_counter()
+        if loop.step() is None:
+            raise RuntimeError(f"the in-process loop ended at step {k} of {steps}")
+        t_loop[k] = time.perf_counter() - t0
+    return {"controller": t_c, "plant": t_p, "loop": t_loop, "T": np.array([T])}
