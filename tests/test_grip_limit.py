@@ -122,3 +122,17 @@ def test_no_steady_drift_at_sqrt_mu_g_R_is_what_the_plants_own_forces_say():
         assert not eq["exists"] and off > 0.1
         assert eq["reason"].startswith("the force and moment balances do not close")  # not the steering or motors
         assert eq["residual"] >= off - 1e-12  # the solver's residual holds these three balances among its own
+
+
+def test_the_reason_a_solve_is_no_steady_state_is_the_one_its_numbers_show():
+    # plant_equilibrium names the first failed condition of its best solve: balances, then steering, then motors
+    cfg = cfg_of()
+    delta_max = cfg.mpc.delta_max  # deg, the steering limit the solve is held to
+    steer = plant_equilibrium(cfg, 30.0, 10.0, -34.0)  # balanced, the rear steering past its limit, the front within
+    assert steer["residual"] < 1e-7 and abs(steer["delta_r_deg"]) > delta_max >= abs(steer["delta_f_deg"])
+    assert not steer["exists"] and steer["reason"] == "the steady state needs steering beyond mpc.delta_max"
+    open_ = plant_equilibrium(cfg, 9.0, 8.5, -36.0)  # no start closes the balances
+    assert open_["residual"] > 1e-4 and not open_["exists"]
+    assert open_["reason"].startswith("the force and moment balances do not close")
+    held = plant_equilibrium(cfg, 9.0, 7.0, -38.0)
+    assert held["exists"] and held["reason"] == "" and held["residual"] < 1e-7

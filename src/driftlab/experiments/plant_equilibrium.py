@@ -153,7 +153,7 @@ def _why_not(balanced: bool, steer_ok: bool, residual: float) -> str:
         return (f"the force and moment balances do not close (best residual {residual:.2g}, forces in m g): no steady "
                 "state at this R and v from any start tried")
     if not steer_ok:
-        return "the steady state needs steering beyond plant.delta_max"
+        return "the steady state needs steering beyond mpc.delta_max"
     return "the steady state needs wheel torque beyond the motors' limit"
 
 
