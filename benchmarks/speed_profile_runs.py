@@ -79,6 +79,7 @@ def run(case: str, table: dict, plant: str, controller: str, sets: list[str], pl
     from driftlab.config import load_config
     from driftlab.errors import ConfigError
     from driftlab.paths import build_path
+    from driftlab.paths.kinds import plan_mu
     from driftlab.paths.speed import G
     from driftlab.sim import simulate
 
@@ -108,7 +109,7 @@ def run(case: str, table: dict, plant: str, controller: str, sets: list[str], pl
         lag = {"lag_tau": tau, "lag_fit_rms": tau_rms, "lag_fit_until": float(r["t"][entry - 1])}
     return {**head, **lag, "status": m["status"], "stopped_at": m.get("stopped_at"),
             "max_abs_lateral_error": m["max_abs_lateral_error"], "rms_lateral_error": m["rms_lateral_error"],
-            "v_limit": math.sqrt(cfg.path.params.speed_mu * G / kappa), "v_max_driven": float(r["v"].max()),
+            "v_limit": math.sqrt(plan_mu(cfg.path.params, cfg.controller.vehicle.mu) * G / kappa), "v_max_driven": float(r["v"].max()),
             "v_plan_max": float(v_plan.max()), "v_over_plan_max": float(dv.max()),
             "v_minus_plan_rms": float(np.sqrt(np.mean(dv ** 2))),
             "max_abs_beta_deg": float(np.degrees(np.abs(r["beta"]).max()))}

@@ -81,6 +81,16 @@ def with_drift_sections(path: ReferencePath, p: PathParams) -> ReferencePath:
     return path
 
 
+def plan_mu(p: PathParams, belief_mu: float | None) -> float:
+    """The road friction (-) the auto speed plan of ``p`` assumes: ``speed_mu``, or ``belief_mu`` (the controller's
+    belief of mu) where speed_mu is 0 (:data:`SPEED_MU_BELIEF`); refused where that belief is not given."""
+    mu = belief_mu if p.speed_mu == SPEED_MU_BELIEF else p.speed_mu
+    if mu is None:  # a path built apart from a config: no belief to take the plan's mu from
+        raise ConfigError("path.speed_mu = 0 plans at the controller's belief of mu, which this path was built "
+                          "without: give path.speed_mu > 0, or build it with its config's belief")
+    return mu
+
+
 def with_speed_plan(path: ReferencePath, p: PathParams, belief_mu: float | None = None) -> ReferencePath:
     """``path`` with the friction-limited speed profile of :mod:`driftlab.paths.speed` when ``[path] speed`` is
     ``auto`` (capped by the profile the path was given, else by ``speed_max``), checked; planned at ``speed_mu``,
@@ -89,10 +99,7 @@ def with_speed_plan(path: ReferencePath, p: PathParams, belief_mu: float | None 
         return path
     from driftlab.paths.speed import plan
 
-    mu = belief_mu if p.speed_mu == SPEED_MU_BELIEF else p.speed_mu
-    if mu is None:  # a path built apart from a config: no belief to take the plan's mu from
-        raise ConfigError("path.speed_mu = 0 plans at the controller's belief of mu, which this path was built "
-                          "without: give path.speed_mu > 0, or build it with its config's belief")
+    mu = plan_mu(p, belief_mu)
     given = path.given_v_ref(0.0) is not None
     if not given and p.speed_max <= 0:
         raise ConfigError("path.speed = \"auto\" needs a cap: a waypoint file's v column or path.speed_max (m/s)")
