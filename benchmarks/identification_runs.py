@@ -39,7 +39,6 @@ import numpy as np
 from driftlab.config import config_to_dict, load_config
 from driftlab.control import profile_sets
 from driftlab.control.mpc import LTVMPC, OCTAGON_ANGLES
-from driftlab.control.sideslip import PROFILES as SIDESLIP_PROFILES
 from driftlab.models.tracking import E_V
 from driftlab.paths import PRESETS
 from driftlab.sim import simulate
@@ -54,8 +53,7 @@ TRACK_MU = 0.55
 BASE = ['plant.kind="double-track"', 'controller.kind="sideslip-mpc"', "controller.vehicle.mu=1.0"]
 WET = ["road.mu=[1.0, 0.6, 1.0]", "road.mu_from=[0, 60, 100]"]
 FRICTION = ['estimator.kind="friction"']
-CAUTIOUS = [f"controller.{k}={str(v).lower() if isinstance(v, bool) else json.dumps(v)}"
-            for k, v in SIDESLIP_PROFILES["cautious"].items()]
+CAUTIOUS = profile_sets("sideslip-mpc", "cautious")
 """sideslip-mpc's profile 'cautious' (docs/identification.md eq. I.8-I.9) as overrides: the friction-unknown sweep's."""
 DRAWS, SEED, MU_LOW, MU_HIGH = 40, 23, 0.5, 1.0
 TERMINAL = profile_sets("sideslip-mpc", "terminal")

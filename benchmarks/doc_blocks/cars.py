@@ -142,10 +142,9 @@ def block_headline_beyond() -> str:
     rwd = next(r for r in _load("rwd_sideslip.json")["runs"] if "acceptance" in r["case"])
     ident = _load("identification.json")
     unk, unk_default = ident["unknown"], ident["unknown_estimate"]
-    from driftlab.control import profile_sets
+    from driftlab.control.sideslip import PROFILES
 
-    kind = profile_sets("sideslip-mpc", "terminal")[0].split("=", 1)[1].strip('"')  # the profile's mpc.terminal_cost
-    term = _load("terminal_cost.json")["sweep"]["kinds"][kind]
+    term = _load("terminal_cost.json")["sweep"]["kinds"][PROFILES["terminal"]["mpc.terminal_cost"]]  # the profile's
     rwd_default = next(r for r in _load("rwd_sideslip.json")["runs"] if r["case"] == "double-track, the preset's belief, defaults")
     training = _load("policy_runs.json")["training"]
     worst = max(abs(v) for v in pred["relative_error"].values())

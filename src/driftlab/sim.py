@@ -168,6 +168,11 @@ class ClosedLoop:
         """Time of the next step, s."""
         return self.k * self.T
 
+    def _stop(self, status: str, truth: Measurement, e_d_true: float, kappa_true: float) -> None:
+        """End the run with ``status``, keeping the true state it ended in (None: :meth:`step`'s 'stopped')."""
+        self.status = status
+        self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true, "kappa_r_true": kappa_true}
+
     def step(self) -> dict[str, float] | None:
         """One controller step; the row logged for it, or None when the run has stopped (see ``status``)."""
         if self.status != "ok":
@@ -179,9 +184,7 @@ class ClosedLoop:
             e_d_true, self.s_true, kappa_true = proj.e_d, proj.s, proj.kappa_r
         status = check_held(truth, e_d_true, self.limits, kappa_true)
         if status != "ok":
-            self.status = status
-            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true, "kappa_r_true": kappa_true}
-            return None
+            return self._stop(status, truth, e_d_true, kappa_true)
         sensed = self.sensor.read(truth)
         meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
                 else self.estimator.update(sensed, self._forces))
@@ -189,9 +192,7 @@ class ClosedLoop:
         try:
             out = self.controller.step(meas)
         except MeasurementError as exc:  # what the controller sees left the reals or fell to v_min: the run ends there
-            self.status = "stalled" if exc.field == "v" else "diverged"
-            self.stop_state = {**dataclasses.asdict(truth), "e_d_true": e_d_true}
-            return None
+            return self._stop("stalled" if exc.field == "v" else "diverged", truth, e_d_true, kappa_true)
         self.last_step_us = (time.perf_counter() - t0) * 1e6
         # the body forces asked for go to a model-driven estimator with the command they belong to
         self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))

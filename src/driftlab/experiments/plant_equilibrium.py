@@ -111,7 +111,8 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
         x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
         sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
         z, (st, _, _, Fz) = unpack(sol.x)
-        balanced = max(abs(x) for x in sol.fun) < 1e-7
+        worst = float(max(abs(x) for x in sol.fun))  # (not `residual`: the function solved above)
+        balanced = worst < 1e-7
         steer_ok = abs(z[Z_DF]) <= delta_max and abs(z[Z_DR]) <= delta_max
         torque_ok = max(abs(z[Z_TF]), abs(z[Z_TR])) <= 2 * Tmax
         ok = bool(balanced and steer_ok and torque_ok)
@@ -121,8 +122,7 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
         cand = {"exists": ok, **drive, "delta_f_deg": math.degrees(z[Z_DF]),
                 "delta_r_deg": math.degrees(z[Z_DR]), "torque_f": float(z[Z_TF]), "torque_r": float(z[Z_TR]),
                 "kappa": [float(k) for k in z[Z_KAPPA:Z_KAPPA + 4]], "wheel_util": util,
-                "residual": float(max(abs(x) for x in sol.fun)),
-                "why": "" if ok else _why_not(balanced, steer_ok, float(max(abs(x) for x in sol.fun)))}
+                "residual": worst, "why": "" if ok else _why_not(balanced, steer_ok, worst)}
         if beta_free:
             cand.update({"beta_deg": math.degrees(sol.x[-1]), "beta_requested_deg": beta_deg})
         key = (not ok, abs(cand.get("beta_deg", beta_deg) - beta_deg), max(util))
