@@ -36,11 +36,11 @@ def main(argv=None) -> int:
     fmu_step_times(5)  # compile and import before timing
     load_before = [round(x, 2) for x in os.getloadavg()]
     t = fmu_step_times(args.steps)
-    both = t["controller"] + t["plant"]
-    us = {k: round(float(np.median(v)) * 1e6, 1) for k, v in (("coupled", both), ("controller", t["controller"]),
-                                                              ("plant", t["plant"]), ("loop", t["loop"]))}
+    both = t.coupled
+    us = {k: round(float(np.median(v)) * 1e6, 1) for k, v in (("coupled", both), ("controller", t.controller),
+                                                              ("plant", t.plant), ("loop", t.loop))}
     r = {"date_utc": time.strftime("%Y-%m-%d %H:%M", time.gmtime()), "steps": args.steps,
-         "case": "circle30, paper controller, double-track plant", "T_s": float(t["T"][0]),
+         "case": "circle30, paper controller, double-track plant", "T_s": t.T,
          "median_us": us, "coupled_p90_us": round(float(np.percentile(both, 90)) * 1e6, 1),
          "loadavg_before": load_before, "loadavg_after": [round(x, 2) for x in os.getloadavg()],
          "machine": machine_info()}

@@ -32,11 +32,11 @@ def fmu_speed(steps: int) -> None:
     from driftlab.bench_vec import fmu_step_times
 
     t = fmu_step_times(steps)
-    both, T = t["controller"] + t["plant"], float(t["T"][0])
+    both, T = t.coupled, t.T
     print(f"fmu circle30 double-track: coupled step median {np.median(both) * 1e6:.0f} us "
-          f"({T / np.median(both):.1f}x real time; controller FMU {np.median(t['controller']) * 1e6:.0f} us, "
-          f"plant FMU {np.median(t['plant']) * 1e6:.0f} us); in-process ClosedLoop.step median "
-          f"{np.median(t['loop']) * 1e6:.0f} us")
+          f"({T / np.median(both):.1f}x real time; controller FMU {np.median(t.controller) * 1e6:.0f} us, "
+          f"plant FMU {np.median(t.plant) * 1e6:.0f} us); in-process ClosedLoop.step median "
+          f"{np.median(t.loop) * 1e6:.0f} us")
 
 
 def main() -> None:

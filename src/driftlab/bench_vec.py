@@ -22,6 +22,7 @@ import gc
 import os
 import time
 import tracemalloc
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -152,11 +153,29 @@ def format_vector(r: dict) -> list[str]:
     return lines
 
 
-def fmu_step_times(steps: int, sets: tuple[str, ...] = ('plant.kind="double-track"',)) -> dict[str, np.ndarray]:
-    """Wall seconds per step over ``steps`` steps of circle30 (config ``sets``): ``controller`` (get the plant FMU's
-    state, set it on the controller FMU, its doStep, get its command), ``plant`` (set the command, its doStep, get
-    its axle forces), the Gauss-Seidel coupling of driftlab.fmu.master; and ``loop``, ``ClosedLoop.step`` of the
-    same config in process (which also projects on the path, checks the limits and logs every column)."""
+@dataclass(frozen=True)
+class FmuStepTimes:
+    """Wall seconds per step of :func:`fmu_step_times`, one entry per step."""
+
+    controller: np.ndarray
+    """Get the plant FMU's state, set it on the controller FMU, its doStep, get its command, s."""
+    plant: np.ndarray
+    """Set the command on the plant FMU, its doStep, get its axle forces, s."""
+    loop: np.ndarray
+    """``ClosedLoop.step`` of the same config in process, s."""
+    T: float
+    """The communication step (the config's ``mpc.T``), s."""
+
+    @property
+    def coupled(self) -> np.ndarray:
+        """One Gauss-Seidel communication step: controller then plant, s."""
+        return self.controller + self.plant
+
+
+def fmu_step_times(steps: int, sets: tuple[str, ...] = ('plant.kind="double-track"',)) -> FmuStepTimes:
+    """Wall seconds per step over ``steps`` steps of circle30 (config ``sets``): the two exported FMUs in the
+    Gauss-Seidel coupling of driftlab.fmu.master, and ``ClosedLoop.step`` of the same config in process (which also
+    projects on the path, checks the limits and logs every column); :class:`FmuStepTimes` names each."""
     import tempfile
 
     from driftlab.config import load_config
@@ -192,4 +211,4 @@ def fmu_step_times(steps: int, sets: tuple[str, ...] = ('plant.kind="double-trac
         if loop.step() is None:
             raise RuntimeError(f"the in-process loop ended at step {k} of {steps}")
         t_loop[k] = time.perf_counter() - t0
-    return {"controller": t_c, "plant": t_p, "loop": t_loop, "T": np.array([T])}
+    return FmuStepTimes(controller=t_c, plant=t_p, loop=t_loop, T=T)
