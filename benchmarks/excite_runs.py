@@ -260,12 +260,21 @@ def measure_car(name: str, sets, profile, kind, drift_sets, bounds, issue22) -> 
     return row
 
 
+def machine_load() -> str:
+    """The machine as measured at the end of a part: its cores and 1-min load (the timings' context)."""
+    from driftlab.bench import machine_info
+
+    m = machine_info()
+    load = m["loadavg_1_5_15"]
+    return f"{m['cores']} cores, 1-min load {load[0]:.1f} at the end" if load else f"{m['cores']} cores"
+
+
 def measure_cars(rows_dir: Path) -> None:
     out = {"draw": {"seed": DRAW_SEED, "truth": kept_back(), "how": kept_back.__doc__.split("\n")[0]}, "cases": {}}
     for name, case in car_cases().items():
         out["cases"][name] = measure_car(name, *case)
         print(name, json.dumps(out["cases"][name], default=str)[:600], file=sys.stderr)
-    out["machine"] = "shared, loaded (8 helpers on 2 cores)"
+    out["machine"] = machine_load()
     tmp = CARS_OUT.with_suffix(".tmp")
     tmp.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     tmp.replace(CARS_OUT)
@@ -391,7 +400,7 @@ def measure_calibration() -> None:
                              for how, e in (("rates", first["error"]), ("corrected", first["corrected_error"]))}
     summary["bound"] = BOUND
     out = {"cases": rows, "summary": summary, "double_track": double_track_bias(),
-           "machine": "shared, loaded (8 helpers on 2 cores)"}
+           "machine": machine_load()}
     tmp = CALIBRATION_OUT.with_suffix(".tmp")
     tmp.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     tmp.replace(CALIBRATION_OUT)
@@ -408,7 +417,7 @@ def main(argv: list[str] | None = None) -> int:
     if "recovery" in parts:
         rows = {name: measure(name, *case) for name, case in CASES.items()}
         drift = drift_on_learned()
-        OUT.write_text(json.dumps({"cases": rows, "drift": drift, "machine": "shared, loaded (8 helpers on 2 cores)"},
+        OUT.write_text(json.dumps({"cases": rows, "drift": drift, "machine": machine_load()},
                                   indent=1) + "\n", encoding="utf-8")
         print("drift", drift)
         for name, r in rows.items():

@@ -12,7 +12,8 @@ not met, measured (docs/paths.md, "Row 4: the four-wheel grip limit", eq. G1-G5)
   of the plan's corner of P5/P15 (the run at 0.8 above is its like-for-like);
 - per run, when |beta| first reaches 20 deg (the entry into the drift), when |e_d| is largest and beta then;
 - options tried and not offered for row 4 (``OPTIONS``): the MPC's affine term, a belief mu at a_y* / g,
-  sideslip-mpc in grip (beta_ref 0), the delivered-lateral saturation;
+  sideslip-mpc in grip (beta_ref 0), the delivered-lateral saturation; and, as a diagnosis, the controller's steering
+  limit beyond the car's (``mpc.delta_max``, both axles; the plant has no angle limit of its own);
 - the drift the controller settles into (mean e_d, beta, delta_r, v of the last 5 s): its steady state in the
   controller's model (``equilibrium``) and on the plant (``plant_equilibrium``), and the drifts at sqrt(mu g R)
   (beta -10 to -40 deg).
@@ -38,11 +39,15 @@ PLAN_MUS = (SETTLE_MU, 0.5, 0.3, 0.2)
 BETA_ENTRY_DEG = 20.0
 """deg: |beta| past this and the car has left the grip corner for the drift (the entry's time per run)."""
 FOUR = "four-wheel limit (G5)"
+STEER_DIAGNOSIS_DEG = 50.0
+"""deg: a steering limit beyond the car's (a diagnosis, not a car): is the rear limit what sets the error?"""
+STEER_DIAGNOSIS = f"diagnosis: the steering limit raised to {STEER_DIAGNOSIS_DEG:g}° (not the car)"
 OPTIONS = (("the MPC's affine term", ["mpc.affine_term=true"], "0.7"),
            ("belief mu at a_y* / g (the plan from it)", ["controller.vehicle.mu={share}"], None),
            ("sideslip-mpc in grip", ['controller.kind="sideslip-mpc"', "controller.beta_ref=0"], FOUR),
            ("sideslip-mpc in grip", ['controller.kind="sideslip-mpc"', "controller.beta_ref=0"], "0.8"),
-           ("saturation delivered-lateral", ['controller.saturation="delivered-lateral"'], FOUR))
+           ("saturation delivered-lateral", ['controller.saturation="delivered-lateral"'], FOUR),
+           (STEER_DIAGNOSIS, [f"mpc.delta_max={STEER_DIAGNOSIS_DEG:g}"], FOUR))
 """(label, --set overrides, plan: a speed_mu, FOUR or None for the plan from the belief) of the options tried;
 {share} is a_y* / (mu g) of (G5) times the road's mu."""
 DRIFT_BETAS_DEG = (-10.0, -20.0, -30.0, -40.0)

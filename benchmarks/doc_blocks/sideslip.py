@@ -423,10 +423,11 @@ def block_grip_limit() -> str:
                    f"{_signed(r['late_beta_deg'], '.1f')} | {_signed(r['late_delta_r_deg'], '.1f')} | "
                    f"{_fmt(r.get('t_beta_entry'), '.2f')} | {r['t_max_abs_e_d']:.2f} | {_signed(r['beta_at_max_abs_e_d_deg'], '.1f')} |")
     out += ["", "| option tried (not offered for row 4) | plan (path.speed_mu) | result | max \\|e_d\\| [m] | max \\|β\\| [°] | "
-            "\\|β\\| ≥ 20° at [s] | last 5 s: β [°] |", "|---|---|---|---|---|---|---|"]
+            "\\|β\\| ≥ 20° at [s] | last 5 s: β [°] | δ_r [°] |", "|---|---|---|---|---|---|---|---|"]
     out += [f"| {r['option']} | {r['plan_mu']} | {'ok' if r['status'] == 'ok' else stopped(r)} | "
             f"{f3(r['max_abs_lateral_error'])} | {r['max_abs_beta_deg']:.1f} | {_fmt(r.get('t_beta_entry'), '.2f')} | "
-            f"{_signed(r['late_beta_deg'], '.1f') if r['status'] == 'ok' else '—'} |" for r in d.get("options", [])]
+            f"{_signed(r['late_beta_deg'], '.1f') if r['status'] == 'ok' else '—'} | "
+            f"{_signed(r['late_delta_r_deg'], '.1f') if r['status'] == 'ok' else '—'} |" for r in d.get("options", [])]
     out += ["", "| drift (β, v) | from | controller's model (eq. 1-2) | plant's steady state |", "|---|---|---|---|"]
     for r in d["drifts"]:
         belief = "exists" if r["belief_exists"] else f"none: {r['belief_reason']}"
