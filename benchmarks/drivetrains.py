@@ -12,7 +12,6 @@ controller run at each of those points, to report what it achieves there.
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import subprocess
 import time
@@ -49,7 +48,9 @@ def main() -> None:
     doc = {"command": "python benchmarks/drivetrains.py", "commit": commit, "python": platform.python_version(),
            "wall_s": time.time() - t0, "rows": rows, "rwd_drift_where_an_equilibrium_exists": extra,
            "rwd_drift_equilibria_circle30": scan}
-    Path(args.out).write_text(json.dumps(doc, indent=1))
+    from driftlab.results import write_json_atomic
+
+    write_json_atomic(args.out, doc)  # never half-written
     figure(rows, FIGURE)
     print(f"-> {args.out}, {FIGURE}")
 

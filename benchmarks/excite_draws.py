@@ -1,6 +1,6 @@
 """Issue 23's "drift on what was learned" over drawn cars, not one: excite -> identify -> drift (not in the paper).
 
-    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/excite_draws.py [--draws 6] [--seed 2024]
+    PYTHONPATH=src OPENBLAS_NUM_THREADS=1 python benchmarks/excite_draws.py [--draws 6] [--seed 2024] [--out FILE]
 
 The acceptance's second half is "the same on a tyre and a mass that no one here tuned to" (kept back). One draw
 (``benchmarks/excite_runs.py --only cars``, seed 2323) says little about the next one, so this measures the chain on
@@ -24,7 +24,6 @@ rendered in docs/identification.md (block ``excite-draws``).
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -56,13 +55,15 @@ def draws(n: int, seed: int) -> list[dict]:
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
-    from excite_runs import ROWS, measure_car
+    from excite_runs import ROWS, machine_load, measure_car
 
     from driftlab.config import TireParams
+    from driftlab.results import write_json_atomic
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--draws", type=int, default=6)
     ap.add_argument("--seed", type=int, default=2024)
+    ap.add_argument("--out", default=str(OUT))
     args = ap.parse_args(argv)
     ROWS.mkdir(parents=True, exist_ok=True)
     default = TireParams()
@@ -79,11 +80,8 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         print(i, d, row["fits"]["rates"].get("values", row["fits"]["rates"].get("reason")), row["drift"],
               file=sys.stderr, flush=True)
-    out = {"seed": args.seed, "ranges": RANGES, "bounds": bounds, "rows": rows,
-           "machine": "shared 2-core AMD EPYC KVM guest, loaded (6 sessions)"}
-    tmp = OUT.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
-    tmp.replace(OUT)
+    write_json_atomic(args.out, {"seed": args.seed, "ranges": RANGES, "bounds": bounds, "rows": rows,
+                                 "machine": machine_load()})
     return 0
 
 

@@ -18,7 +18,6 @@ utilization and slip ratio).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -108,7 +107,9 @@ def main() -> None:
                       "FXr": float(eq[3])})
     out = {"runs": rows, "plant_drift": plant, "model_drift": model, "bounds": BOUNDS, "v_ref": 8.54, "radius": 14.23,
            "seconds": time.time() - t0}
-    Path(args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    from driftlab.results import write_json_atomic
+
+    write_json_atomic(args.out, out)  # never half-written
     print(f"-> {args.out} ({time.time() - t0:.0f} s)")
 
 

@@ -12,7 +12,6 @@ closed-form steady balance through the nominal plant's axles) and on the double-
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -66,7 +65,9 @@ def main() -> None:
             eqs.append(row)
             print(row)
     out = {"runs": runs, "equilibria": eqs, "request": P1_REQUEST, "seconds": time.time() - t0}
-    Path(args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    from driftlab.results import write_json_atomic
+
+    write_json_atomic(args.out, out)  # never half-written
     print(f"-> {args.out} ({time.time() - t0:.0f} s)")
 
 
