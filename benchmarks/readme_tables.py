@@ -43,7 +43,7 @@ from doc_blocks.mutation import (  # noqa: E402
 from doc_blocks.paper import (  # noqa: E402
     block_ablation, block_beyond, block_circle30, block_columns, block_drivetrains, block_drivetrains_claim,
     block_lp_tau, block_noise_attribution, block_paths, block_paths_runs, block_rwd_drift_equilibria,
-    block_rwd_drift_runs, block_saturation_handling, block_spiral, block_validation,
+    block_rwd_drift_runs, block_saturation_handling, block_sideslip_equilibrium, block_spiral, block_validation,
 )
 from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
@@ -128,6 +128,8 @@ BLOCKS = {
     "policy-training": block_policy_training,
     "policy-runs": block_policy_runs,
     "policy-randomized": block_policy_randomized,
+    "sideslip-equilibrium": lambda: block_sideslip_equilibrium(False),
+    "sideslip-equilibrium-plant": lambda: block_sideslip_equilibrium(True),
 }
 
 

@@ -260,3 +260,31 @@ def block_rwd_drift_runs() -> str:
         out.append(f"| {r['road_mu']:g} | {r['v_ref']:g} | {r['status']}{stop} | {r['max_abs_lateral_error']:.2f} | "
                    f"{r['steady_sideslip_deg']:.1f} | {r['axles']['rear']['util_max']:.2f} |")
     return "\n".join(out)
+
+
+def _deg(x: float, fmt: str) -> str:
+    return f"{x:{fmt}}".replace("-", "−")
+
+
+def block_sideslip_equilibrium(plant: bool) -> str:
+    """The drift equilibria of docs/sideslip-mpc.md, sentences from sideslip_runs.json's ``equilibrium``
+    (benchmarks/sideslip_runs.py --only equilibrium): the controller model's band on the 30 m circle at 10 m/s,
+    the refused β −40° and the spiral's tightest point; or (``plant``) the double-track plant's points at R 30 m, 10 m/s."""
+    eq = _load("sideslip_runs.json")["equilibrium"]
+    if plant:
+        dt = {p["beta_deg"]: p for p in eq["double_track_points"] if (p["radius"], p["speed"]) == (30.0, 10.0)}
+        a, b, c, d = dt[-20.0], dt[-30.0], dt[-33.0], dt[-34.0]
+        assert a["exists"] and b["exists"] and c["exists"] and not d["exists"]
+        return (f"Measured at R 30 m, 10 m/s: β −20° and −30° exist (δ_r {_deg(a['delta_r_deg'], '.1f')}°, "
+                f"{_deg(b['delta_r_deg'], '.1f')}°); β −33° exists only\nwith the front braking (share "
+                f"{_deg(c['split'], 'g')}, δ_r {_deg(c['delta_r_deg'], '.2f')}°); β −34° needs δ_r "
+                f"{_deg(d['delta_r_deg'], '.1f')}° and has none.")
+    i, j = eq["radii"].index(30.0), eq["speeds"].index(10.0)
+    pts = {(p["radius"], p["speed"], p["beta_deg"]): p for p in eq["points"]}
+    no, sp = pts[(30.0, 10.0, -40.0)], pts[(18.0, 10.0, -30.0)]
+    assert not no["exists"] and sp["exists"]
+    return (f"On the defaults (belief μ 1.0, 1° steps) the 30 m circle at 10 m/s holds β from "
+            f"{_deg(eq['beta_min_deg'][i][j], '.0f')}° to {_deg(eq['beta_max_deg'][i][j], '.0f')}°;\n"
+            f"β −40° has none (\"{no['reason'].replace('+-', '±')}\"). The spiral's R 18 m at 10 m/s with a\n"
+            f"belief of μ 0.6 and β −30° exists, with {100 * sp['octagon_util_f']:.1f} % (front) and "
+            f"{100 * sp['octagon_util_r']:.1f} % (rear) of the MPC's\nfriction octagon.")
