@@ -42,8 +42,9 @@ from doc_blocks.mutation import (  # noqa: E402
 )
 from doc_blocks.paper import (  # noqa: E402
     block_ablation, block_beyond, block_circle30, block_columns, block_drivetrains, block_drivetrains_claim,
-    block_lp_tau, block_noise_attribution, block_paths, block_paths_runs, block_rwd_drift_equilibria,
-    block_rwd_drift_runs, block_saturation_handling, block_sideslip_equilibrium, block_spiral, block_validation,
+    block_kappa_sq_sign, block_lp_tau, block_noise_attribution, block_paths, block_paths_runs,
+    block_rwd_drift_equilibria, block_rwd_drift_runs, block_saturation_handling, block_sideslip_equilibrium,
+    block_spiral, block_validation,
 )
 from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
@@ -130,6 +131,7 @@ BLOCKS = {
     "policy-randomized": block_policy_randomized,
     "sideslip-equilibrium": lambda: block_sideslip_equilibrium(False),
     "sideslip-equilibrium-plant": lambda: block_sideslip_equilibrium(True),
+    "kappa-sq-sign": block_kappa_sq_sign,
 }
 
 

@@ -288,3 +288,14 @@ def block_sideslip_equilibrium(plant: bool) -> str:
             f"β −40° has none (\"{no['reason'].replace('+-', '±')}\"). The spiral's R 18 m at 10 m/s with a\n"
             f"belief of μ 0.6 and β −30° exists, with {100 * sp['octagon_util_f']:.1f} % (front) and "
             f"{100 * sp['octagon_util_r']:.1f} % (rear) of the MPC's\nfriction octagon.")
+
+
+def block_kappa_sq_sign() -> str:
+    """circle30 on the nominal plant with the paper's sign of the κ² v_r entry and with the Jacobian's
+    (docs/derivations.md section 2): two runs of the default config."""
+    p, j = run("circle30", "nominal"), run("circle30", "nominal", sets=('mpc.kappa_sq_sign="jacobian"',))
+    assert p["status"] == j["status"] == "ok"
+    return (f"On circle30 with the nominal plant the two signs give steady-state e_d "
+            f"{_signed(p['steady_state_lateral_error'])} m (paper) and\n{_signed(j['steady_state_lateral_error'])} m "
+            f"(Jacobian), and max |e_d| {f3(p['max_abs_lateral_error'])} m and {f3(j['max_abs_lateral_error'])} m "
+            f"(measured with `driftlab run circle30\n--set mpc.kappa_sq_sign=jacobian`).")
