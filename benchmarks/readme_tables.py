@@ -44,7 +44,7 @@ from doc_blocks.paper import (  # noqa: E402
     block_ablation, block_beyond, block_circle30, block_columns, block_drivetrains, block_drivetrains_claim,
     block_kappa_sq_sign, block_lp_tau, block_noise_attribution, block_paths, block_paths_runs,
     block_rwd_drift_equilibria, block_rwd_drift_runs, block_saturation_handling, block_sideslip_equilibrium,
-    block_spiral, block_validation,
+    block_spiral, block_tir_ellipse, block_tire_fit, block_validation,
 )
 from doc_blocks.robustness import (  # noqa: E402
     block_robustness, block_robustness_estimator, block_robustness_failures,
@@ -132,6 +132,8 @@ BLOCKS = {
     "sideslip-equilibrium": lambda: block_sideslip_equilibrium(False),
     "sideslip-equilibrium-plant": lambda: block_sideslip_equilibrium(True),
     "kappa-sq-sign": block_kappa_sq_sign,
+    "tire-fit": block_tire_fit,
+    "tir-ellipse": block_tir_ellipse,
 }
 
 

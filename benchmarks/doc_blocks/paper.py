@@ -299,3 +299,55 @@ def block_kappa_sq_sign() -> str:
             f"{_signed(p['steady_state_lateral_error'])} m (paper) and\n{_signed(j['steady_state_lateral_error'])} m "
             f"(Jacobian), and max |e_d| {f3(p['max_abs_lateral_error'])} m and {f3(j['max_abs_lateral_error'])} m "
             f"(measured with `driftlab run circle30\n--set mpc.kappa_sq_sign=jacobian`).")
+
+
+def block_tire_fit() -> str:
+    """eq. 2 fitted to the shipped .tir's pure lateral axle curve at the paper car's static axle loads, the file
+    as published (scale 1; docs/double-track.md, "Relation to the paper's B, C"): ``driftlab.tires.fit``."""
+    from driftlab.config import load_config
+    from driftlab.tires.fit import axle_lateral_curve, fit_simple_tire
+    from driftlab.tires.mf52 import MF52
+
+    v = load_config(None, []).vehicle
+    L = v.a + v.b
+    loads = (("front", v.m * v.g * v.b / L), ("rear", v.m * v.g * v.a / L))
+    out = ["| axle load | fitted B | fitted C | fit RMS / max error | paper B, C: RMS / max error | MF peak / (mu Fz) |",
+           "|---|---|---|---|---|---|"]
+    for name, Fz in loads:
+        r = fit_simple_tire(None, Fz)
+        out.append(f"| {name} {Fz:.0f} N | {r.B:.2f} | {r.C:.2f} | {r.rms:.0f} N ({100 * r.rms_frac:.1f} %) / "
+                   f"{r.max_err:.0f} N ({100 * r.max_frac:.1f} %) | {r.paper_rms:.0f} N ({100 * r.paper_rms_frac:.1f} %) / "
+                   f"{r.paper_max_err:.0f} N ({100 * r.paper_max_frac:.1f} %) | {r.peak_ratio:.2f} |")
+    tire, h = MF52(None, mu=1.0, shifts=False), 1e-5
+    k = []  # the normalised cornering stiffness -dF/dα / Fz at α = 0, central difference
+    for _, Fz in loads:
+        F = axle_lateral_curve(tire, Fz, (-h, h))
+        k.append(float(F[0] - F[1]) / (2 * h) / Fz)
+    P = fit_simple_tire(None, loads[0][1])
+    out += ["", f"(percentages of mu Fz). The paper's values imply a normalised axle cornering stiffness\n"
+            f"B C = {abs(P.paper_B * P.paper_C):.1f} /rad at both axles; this tyre has {k[0]:.1f} /rad (front wheel load) "
+            f"and {k[1]:.1f} /rad\n(rear)."]
+    return "\n".join(out)
+
+
+def block_tir_ellipse() -> str:
+    """circle30 on the double-track plant with the shipped .tir less its combined-slip lines (the friction ellipse
+    of docs/double-track.md) beside the full file: two runs of the default config."""
+    import re
+    import tempfile
+    from pathlib import Path
+
+    from driftlab.tires.tir import shipped_tir_path
+
+    lines = [ln for ln in shipped_tir_path().read_text().splitlines() if not re.match(r"\s*R[BCEHV][XY]\d+\s*=", ln)]
+    n = len(shipped_tir_path().read_text().splitlines()) - len(lines)
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "no_combined.tir"
+        path.write_text("\n".join(lines) + "\n")
+        e = dict(run("circle30", "double-track", sets=(f'plant.tir_file="{path}"',)))
+    f = run("circle30", "double-track")
+    return (f"circle30 on the double-track plant with the shipped file minus its {n} combined-slip lines\n"
+            f"(80 s, default config otherwise): status {e['status']}, max |e_d| {f3(e['max_abs_lateral_error'])} m, "
+            f"RMS {f3(e['rms_lateral_error'])} m, steady-state\n{f3(e['steady_state_lateral_error'])} m, steady sideslip "
+            f"{e['steady_sideslip_deg']:.2f} deg (full PAC2002 file: {f3(f['max_abs_lateral_error'])} / "
+            f"{f3(f['rms_lateral_error'])} / {f3(f['steady_state_lateral_error'])} m,\n{f['steady_sideslip_deg']:.2f} deg).")
