@@ -42,8 +42,8 @@ from doc_blocks.mutation import (  # noqa: E402
 )
 from doc_blocks.paper import (  # noqa: E402
     block_ablation, block_beyond, block_circle30, block_columns, block_drivetrains, block_drivetrains_claim,
-    block_kappa_sq_sign, block_lp_tau, block_noise_attribution, block_paths, block_paths_runs,
-    block_rwd_drift_equilibria, block_rwd_drift_runs, block_saturation_handling, block_sideslip_equilibrium,
+    block_kappa_sq_sign, block_lp_tau, block_noise_attribution, block_paths, block_paths_figure8, block_paths_runs,
+    block_paths_track, block_rwd_drift_equilibria, block_rwd_drift_runs, block_saturation_handling, block_sideslip_equilibrium,
     block_spiral, block_tir_ellipse, block_tire_fit, block_validation,
 )
 from doc_blocks.robustness import (  # noqa: E402
@@ -134,6 +134,8 @@ BLOCKS = {
     "kappa-sq-sign": block_kappa_sq_sign,
     "tire-fit": block_tire_fit,
     "tir-ellipse": block_tir_ellipse,
+    "paths-figure8": block_paths_figure8,
+    "paths-track": block_paths_track,
 }
 
 

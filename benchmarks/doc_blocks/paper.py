@@ -351,3 +351,46 @@ def block_tir_ellipse() -> str:
             f"RMS {f3(e['rms_lateral_error'])} m, steady-state\n{f3(e['steady_state_lateral_error'])} m, steady sideslip "
             f"{e['steady_sideslip_deg']:.2f} deg (full PAC2002 file: {f3(f['max_abs_lateral_error'])} / "
             f"{f3(f['rms_lateral_error'])} / {f3(f['steady_state_lateral_error'])} m,\n{f['steady_sideslip_deg']:.2f} deg).")
+
+
+TRACK_SECTION_NAMES = ("start/finish straight (2nd half)", "corner 1", "straight", "corner 2", "straight after corner 2",
+                       "chicane, left", "chicane, right", "chicane, left", "straight after the chicane", "sweeper",
+                       "start/finish straight (1st half)")
+"""The sample track's sections in driving order (docs/paths.md, "The sample track"), as metrics.sections cuts them."""
+
+
+def block_paths_figure8() -> str:
+    """The paper's controller on the figure-8 (paths_runs.json's sections): the first lobe, the reversal, the stop."""
+    runs = {r["plant"]: r for r in _load("paths_runs.json")["runs"] if r["run"] == "figure8"}
+    n, d = runs["nominal"], runs["double-track"]
+    lobe = [r["sections"][0] for r in (n, d)]
+    assert all(s["kind"] == "curve" and s["turn"] == "left" for s in lobe)
+    into = [r["stopped_where"]["s"] - r["sections"][0]["s_end"] for r in (n, d)]
+    return (f"It holds the first lobe (max |e_d| {lobe[0]['max_abs_lateral_error']:.2f} m nominal, "
+            f"{lobe[1]['max_abs_lateral_error']:.2f} m double-track); the reversal\nstarts at the lobe's end "
+            f"(s = {lobe[0]['s_end']:.1f} m, t {lobe[0]['t_end']:.2f} s nominal, {lobe[1]['t_end']:.2f} s double-track), "
+            f"and the car leaves\nthe path {into[0]:.1f} m (nominal) and {into[1]:.1f} m (double-track) into the right "
+            f"lobe ({n['status']} at {n['stopped_at']:.2f} s and {d['stopped_at']:.2f} s).")
+
+
+def block_paths_track() -> str:
+    """The paper's controller on the sample track (paths_runs.json's sections): max |e_d| per section and lap."""
+    runs = [r for r in _load("paths_runs.json")["runs"] if r["run"] == "track"]
+    cols = [(r, lap) for r in runs for lap in sorted({s["lap"] for s in r["sections"]})]
+    out = ["| section | " + " | ".join(f"{r['plant']}, lap {lap}" for r, lap in cols) + " |",
+           "|---|" + "---|" * len(cols)]
+    for i, name in enumerate(TRACK_SECTION_NAMES):
+        cells = []
+        for r, lap in cols:
+            secs = [s for s in r["sections"] if s["lap"] == lap]
+            cells.append(f"{secs[i]['max_abs_lateral_error']:.2f}" if i < len(secs) else "—")
+        out.append(f"| {name} | " + " | ".join(cells) + " |")
+    stops = []
+    for r in runs:
+        if r["status"] != "ok":
+            last = len([s for s in r["sections"] if s["lap"] == r["sections"][-1]["lap"]]) - 1
+            stops.append(f"{r['plant']}: {r['status']} at {r['stopped_at']:.1f} s, s = {r['stopped_where']['s']:.0f} m, "
+                         f"in the {TRACK_SECTION_NAMES[last]}")
+    out += ["", "Max |e_d| [m] per section; each run's last section is cut where the run ends."
+            + "".join(f" {x}." for x in stops)]
+    return "\n".join(out)
