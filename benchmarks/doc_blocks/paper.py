@@ -260,3 +260,137 @@ def block_rwd_drift_runs() -> str:
         out.append(f"| {r['road_mu']:g} | {r['v_ref']:g} | {r['status']}{stop} | {r['max_abs_lateral_error']:.2f} | "
                    f"{r['steady_sideslip_deg']:.1f} | {r['axles']['rear']['util_max']:.2f} |")
     return "\n".join(out)
+
+
+def _deg(x: float, fmt: str) -> str:
+    return f"{x:{fmt}}".replace("-", "−")
+
+
+def block_sideslip_equilibrium(plant: bool) -> str:
+    """The drift equilibria of docs/sideslip-mpc.md, sentences from sideslip_runs.json's ``equilibrium``
+    (benchmarks/sideslip_runs.py --only equilibrium): the controller model's band on the 30 m circle at 10 m/s,
+    the refused β −40° and the spiral's tightest point; or (``plant``) the double-track plant's points at R 30 m, 10 m/s."""
+    eq = _load("sideslip_runs.json")["equilibrium"]
+    if plant:
+        dt = {p["beta_deg"]: p for p in eq["double_track_points"] if (p["radius"], p["speed"]) == (30.0, 10.0)}
+        a, b, c, d = dt[-20.0], dt[-30.0], dt[-33.0], dt[-34.0]
+        assert a["exists"] and b["exists"] and c["exists"] and not d["exists"]
+        return (f"Measured at R 30 m, 10 m/s: β −20° and −30° exist (δ_r {_deg(a['delta_r_deg'], '.1f')}°, "
+                f"{_deg(b['delta_r_deg'], '.1f')}°); β −33° exists only\nwith the front braking (share "
+                f"{_deg(c['split'], 'g')}, δ_r {_deg(c['delta_r_deg'], '.2f')}°); β −34° needs δ_r "
+                f"{_deg(d['delta_r_deg'], '.1f')}° and has none.")
+    i, j = eq["radii"].index(30.0), eq["speeds"].index(10.0)
+    pts = {(p["radius"], p["speed"], p["beta_deg"]): p for p in eq["points"]}
+    no, sp = pts[(30.0, 10.0, -40.0)], pts[(18.0, 10.0, -30.0)]
+    assert not no["exists"] and sp["exists"]
+    return (f"On the defaults (belief μ 1.0, 1° steps) the 30 m circle at 10 m/s holds β from "
+            f"{_deg(eq['beta_min_deg'][i][j], '.0f')}° to {_deg(eq['beta_max_deg'][i][j], '.0f')}°;\n"
+            f"β −40° has none (\"{no['reason'].replace('+-', '±')}\"). The spiral's R 18 m at 10 m/s with a\n"
+            f"belief of μ 0.6 and β −30° exists, with {100 * sp['octagon_util_f']:.1f} % (front) and "
+            f"{100 * sp['octagon_util_r']:.1f} % (rear) of the MPC's\nfriction octagon.")
+
+
+def block_kappa_sq_sign() -> str:
+    """circle30 on the nominal plant with the paper's sign of the κ² v_r entry and with the Jacobian's
+    (docs/derivations.md section 2): two runs of the default config."""
+    p, j = run("circle30", "nominal"), run("circle30", "nominal", sets=('mpc.kappa_sq_sign="jacobian"',))
+    assert p["status"] == j["status"] == "ok"
+    return (f"On circle30 with the nominal plant the two signs give steady-state e_d "
+            f"{_signed(p['steady_state_lateral_error'])} m (paper) and\n{_signed(j['steady_state_lateral_error'])} m "
+            f"(Jacobian), and max |e_d| {f3(p['max_abs_lateral_error'])} m and {f3(j['max_abs_lateral_error'])} m "
+            f"(measured with `driftlab run circle30\n--set mpc.kappa_sq_sign=jacobian`).")
+
+
+def block_tire_fit() -> str:
+    """eq. 2 fitted to the shipped .tir's pure lateral axle curve at the paper car's static axle loads, the file
+    as published (scale 1; docs/double-track.md, "Relation to the paper's B, C"): ``driftlab.tires.fit``."""
+    from driftlab.config import load_config
+    from driftlab.tires.fit import axle_lateral_curve, fit_simple_tire
+    from driftlab.tires.mf52 import MF52
+
+    v = load_config(None, []).vehicle
+    L = v.a + v.b
+    loads = (("front", v.m * v.g * v.b / L), ("rear", v.m * v.g * v.a / L))
+    out = ["| axle load | fitted B | fitted C | fit RMS / max error | paper B, C: RMS / max error | MF peak / (mu Fz) |",
+           "|---|---|---|---|---|---|"]
+    for name, Fz in loads:
+        r = fit_simple_tire(None, Fz)
+        out.append(f"| {name} {Fz:.0f} N | {r.B:.2f} | {r.C:.2f} | {r.rms:.0f} N ({100 * r.rms_frac:.1f} %) / "
+                   f"{r.max_err:.0f} N ({100 * r.max_frac:.1f} %) | {r.paper_rms:.0f} N ({100 * r.paper_rms_frac:.1f} %) / "
+                   f"{r.paper_max_err:.0f} N ({100 * r.paper_max_frac:.1f} %) | {r.peak_ratio:.2f} |")
+    tire, h = MF52(None, mu=1.0, shifts=False), 1e-5
+    k = []  # the normalised cornering stiffness -dF/dα / Fz at α = 0, central difference
+    for _, Fz in loads:
+        F = axle_lateral_curve(tire, Fz, (-h, h))
+        k.append(float(F[0] - F[1]) / (2 * h) / Fz)
+    P = fit_simple_tire(None, loads[0][1])
+    out += ["", f"(percentages of mu Fz). The paper's values imply a normalised axle cornering stiffness\n"
+            f"B C = {abs(P.paper_B * P.paper_C):.1f} /rad at both axles; this tyre has {k[0]:.1f} /rad (front wheel load) "
+            f"and {k[1]:.1f} /rad\n(rear)."]
+    return "\n".join(out)
+
+
+def block_tir_ellipse() -> str:
+    """circle30 on the double-track plant with the shipped .tir less its combined-slip lines (the friction ellipse
+    of docs/double-track.md) beside the full file: two runs of the default config."""
+    import re
+    import tempfile
+    from pathlib import Path
+
+    from driftlab.tires.tir import shipped_tir_path
+
+    lines = [ln for ln in shipped_tir_path().read_text().splitlines() if not re.match(r"\s*R[BCEHV][XY]\d+\s*=", ln)]
+    n = len(shipped_tir_path().read_text().splitlines()) - len(lines)
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "no_combined.tir"
+        path.write_text("\n".join(lines) + "\n")
+        e = dict(run("circle30", "double-track", sets=(f'plant.tir_file="{path}"',)))
+    f = run("circle30", "double-track")
+    return (f"circle30 on the double-track plant with the shipped file minus its {n} combined-slip lines\n"
+            f"(80 s, default config otherwise): status {e['status']}, max |e_d| {f3(e['max_abs_lateral_error'])} m, "
+            f"RMS {f3(e['rms_lateral_error'])} m, steady-state\n{f3(e['steady_state_lateral_error'])} m, steady sideslip "
+            f"{e['steady_sideslip_deg']:.2f} deg (full PAC2002 file: {f3(f['max_abs_lateral_error'])} / "
+            f"{f3(f['rms_lateral_error'])} / {f3(f['steady_state_lateral_error'])} m,\n{f['steady_sideslip_deg']:.2f} deg).")
+
+
+TRACK_SECTION_NAMES = ("start/finish straight (2nd half)", "corner 1", "straight", "corner 2", "straight after corner 2",
+                       "chicane, left", "chicane, right", "chicane, left", "straight after the chicane", "sweeper",
+                       "start/finish straight (1st half)")
+"""The sample track's sections in driving order (docs/paths.md, "The sample track"), as metrics.sections cuts them."""
+
+
+def block_paths_figure8() -> str:
+    """The paper's controller on the figure-8 (paths_runs.json's sections): the first lobe, the reversal, the stop."""
+    runs = {r["plant"]: r for r in _load("paths_runs.json")["runs"] if r["run"] == "figure8"}
+    n, d = runs["nominal"], runs["double-track"]
+    lobe = [r["sections"][0] for r in (n, d)]
+    assert all(s["kind"] == "curve" and s["turn"] == "left" for s in lobe)
+    into = [r["stopped_where"]["s"] - r["sections"][0]["s_end"] for r in (n, d)]
+    return (f"It holds the first lobe (max |e_d| {lobe[0]['max_abs_lateral_error']:.2f} m nominal, "
+            f"{lobe[1]['max_abs_lateral_error']:.2f} m double-track); the reversal\nstarts at the lobe's end "
+            f"(s = {lobe[0]['s_end']:.1f} m, t {lobe[0]['t_end']:.2f} s nominal, {lobe[1]['t_end']:.2f} s double-track), "
+            f"and the car leaves\nthe path {into[0]:.1f} m (nominal) and {into[1]:.1f} m (double-track) into the right "
+            f"lobe ({n['status']} at {n['stopped_at']:.2f} s and {d['stopped_at']:.2f} s).")
+
+
+def block_paths_track() -> str:
+    """The paper's controller on the sample track (paths_runs.json's sections): max |e_d| per section and lap."""
+    runs = [r for r in _load("paths_runs.json")["runs"] if r["run"] == "track"]
+    cols = [(r, lap) for r in runs for lap in sorted({s["lap"] for s in r["sections"]})]
+    out = ["| section | " + " | ".join(f"{r['plant']}, lap {lap}" for r, lap in cols) + " |",
+           "|---|" + "---|" * len(cols)]
+    for i, name in enumerate(TRACK_SECTION_NAMES):
+        cells = []
+        for r, lap in cols:
+            secs = [s for s in r["sections"] if s["lap"] == lap]
+            cells.append(f"{secs[i]['max_abs_lateral_error']:.2f}" if i < len(secs) else "—")
+        out.append(f"| {name} | " + " | ".join(cells) + " |")
+    stops = []
+    for r in runs:
+        if r["status"] != "ok":
+            last = len([s for s in r["sections"] if s["lap"] == r["sections"][-1]["lap"]]) - 1
+            stops.append(f"{r['plant']}: {r['status']} at {r['stopped_at']:.1f} s, s = {r['stopped_where']['s']:.0f} m, "
+                         f"in the {TRACK_SECTION_NAMES[last]}")
+    out += ["", "Max |e_d| [m] per section; each run's last section is cut where the run ends."
+            + "".join(f" {x}." for x in stops)]
+    return "\n".join(out)
