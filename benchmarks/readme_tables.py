@@ -50,8 +50,9 @@ from doc_blocks.robustness import (  # noqa: E402
 )
 from doc_blocks.terminal import block_terminal_cost  # noqa: E402
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_grip_limit, block_identify_calibration, block_load_transfer,
-    block_racing_proxy, block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8,
+    block_excite_recovery, block_friction, block_grip_limit, block_identify_calibration, block_identify_calibration_read,
+    block_load_transfer, block_racing_proxy, block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit,
+    block_sideslip_figure8,
     block_speed_auto, block_windup,
 )
 
@@ -125,6 +126,7 @@ BLOCKS = {
     "excite-cars": block_excite_cars,
     "excite-draws": block_excite_draws,
     "identify-calibration": block_identify_calibration,
+    "identify-calibration-read": block_identify_calibration_read,
     "policy-training": block_policy_training,
     "policy-runs": block_policy_runs,
     "policy-randomized": block_policy_randomized,

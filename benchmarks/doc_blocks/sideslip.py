@@ -485,3 +485,29 @@ def block_load_transfer() -> str:
         "estimate); the proxies' errors and worst point over the first lap (their rows "
         "from benchmarks/racing_proxy.py's drive). Measured by `python benchmarks/load_transfer_runs.py` (then "
         "`--only summary`).")
+
+
+def block_identify_calibration_read() -> str:
+    """The reading of the calibration table, its numbers from the same JSON (benchmarks/excite_runs.py --only
+    calibration, docs/identification.md)."""
+    doc = _load("excite_calibration.json")
+    s, cases = doc["summary"], doc["cases"]
+    z = [(abs(r["z"][k]), case) for case, r in cases.items() for k in r["truth"]]
+    top, top_case = max(z)
+    where = f" on the {top_case}" + (" (its step of 0.05 s is 0.15 s on the paper car's time scale, I.30)"
+                                      if top_case == "rc-10" else "")
+    left = [(abs(r["corrected_error"][k] / r["error"][k]), case, k) for case, r in cases.items() for k in r["truth"]]
+    kept = [x for x, _, _ in left if x < 1]
+    worse = "; ".join(f"{k} of the row {case}, whose error is {100 * abs(cases[case]['error'][k] / cases[case]['truth'][k]):.2f} %"
+                      for x, case, k in left if x >= 1)
+    beyond = 100 * (1 - s["z_total"]["within_2"])
+    return (f"Read: the white error was short by up to {s['z_iid']['max']:.0f} times (RMS of |error| / sd "
+            f"{s['z_iid']['rms']:.1f}); Newey-West's was still short, {s['z']['rms']:.1f} times in RMS and up to "
+            f"{top:.1f} times{where}, since what is left on these logs is not noise (they have none) but the "
+            f"differencing bias (I.49). With the bias in quadrature (I.51, what identify prints) the RMS is "
+            f"{s['z_total']['rms']:.2f} and no error is beyond {s['z_total']['max']:.1f} of its bar. θ − b leaves "
+            f"{100 * min(kept):.0f}-{100 * max(kept):.0f} % of each error (the fourth column"
+            + (f"; {worse}, excepted" if worse else "") + "), so on a log of eq. 1 the bar is about the error's size "
+            f"rather than a spread around it: a little wide against a Gaussian's (RMS {s['z_total']['rms']:.2f} for 1, "
+            + ("none" if beyond == 0 else f"{beyond:.0f} %") + " beyond 2 for 5 %), since the bias, which it counts "
+            "in full, is nearly all of the error.\n")
