@@ -30,8 +30,8 @@ from doc_blocks.bench import (  # noqa: E402
     block_speed, block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
-    block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized, block_policy_runs, block_policy_training,
-    block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
+    block_estimator_posterior, block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized,
+    block_policy_runs, block_policy_training, block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
 )
 from doc_blocks.common import (  # noqa: E402
     ROOT,
@@ -124,6 +124,7 @@ BLOCKS = {
     "terminal-cost": block_terminal_cost,
     "excite-recovery": block_excite_recovery,
     "excite-cars": block_excite_cars,
+    "estimator-posterior": block_estimator_posterior,
     "excite-draws": block_excite_draws,
     "identify-calibration": block_identify_calibration,
     "identify-calibration-read": block_identify_calibration_read,

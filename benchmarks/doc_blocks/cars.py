@@ -266,3 +266,36 @@ def block_excite_draws() -> str:
     held = sum(bool(r.get("drift") and r["drift"]["held"]) for r in d["rows"])
     lines += ["", f"Held within issue 23's bounds: **{held} of {len(d['rows'])}** draws (seed {d['seed']})."]
     return "\n".join(lines) + "\n\nMeasured by `python benchmarks/excite_draws.py`.\n"
+
+
+def block_estimator_posterior() -> str:
+    """The Kalman filter's steady posterior standard deviation over the measured one on a noiseless circle30 drift
+    (computed here, about a second: docs/estimator.md, "What it does to the noise")."""
+    import math
+
+    import numpy as np
+    from robustness import NOISE_LEVELS  # benchmarks/robustness.py: the two noise levels of docs/robustness.md
+
+    from driftlab.config import load_config
+    from driftlab.estimators import KalmanFilter, KalmanParams
+    from driftlab.signals import BodyForces, Measurement
+
+    R, v, beta, steps = 30.0, 10.0, -0.5, 1500
+    out = ["| noise | model | x | y | ψ | β | ω | v |", "|---|---|---|---|---|---|---|---|"]
+    for level, noise in NOISE_LEVELS.items():
+        cfg = load_config(None, [f"measurement.{k}={x!r}" for k, x in noise.items()])
+        veh, sd = cfg.controller.vehicle, np.asarray(cfg.measurement.state_sd, dtype=float)
+        for model in ("kinematic", "belief"):
+            f = KalmanFilter(cfg.mpc.T, tuple(sd), veh, cfg.mpc.dFX_max, cfg.mpc.dFY_max, KalmanParams(model=model))
+            omega, forces = v / R, None
+            FY = veh.m * v * omega * math.cos(beta)  # the axle forces that hold the drift in eq. 1
+            FX, L = -FY * math.tan(beta), veh.a + veh.b
+            for k in range(steps):
+                chi = omega * k * cfg.mpc.T
+                f.update(Measurement(R * math.sin(chi), R * (1 - math.cos(chi)), chi - beta, beta, omega, v), forces)
+                forces = BodyForces(FX / 2, FX / 2, FY * veh.b / L, FY * veh.a / L)
+            share = np.sqrt(np.diag(f.P)[:6]) / sd
+            out.append(f"| {level} | {model} | " + " | ".join(f"{s:.2f}" for s in share) + " |")
+    return "\n".join(out) + (f"\n\nβ {beta:g} rad on R {R:g} m at {v:g} m/s, each filter fed the exact drift and the "
+                             f"forces that hold it, P after {steps} steps (x and y at that step's point of the circle: they trade places as "
+                             "the heading turns). Computed by `benchmarks/readme_tables.py`.\n")
