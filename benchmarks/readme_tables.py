@@ -31,7 +31,7 @@ from doc_blocks.bench import (  # noqa: E402
 )
 from doc_blocks.cars import (  # noqa: E402
     block_estimator_posterior, block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized,
-    block_policy_runs, block_policy_training, block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
+    block_mutation_score, block_policy_runs, block_policy_training, block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
 )
 from doc_blocks.common import (  # noqa: E402
     ROOT,
@@ -107,6 +107,7 @@ BLOCKS = {
     "robustness-estimator-circle30": lambda: block_robustness_estimator("circle30"),
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
     "columns": block_columns,
+    "mutation-score": block_mutation_score,
     "mutation-retargeted": block_mutation_retargeted,
     "mutation-rest": block_mutation_rest,
     "mutation-round3": block_mutation_round3,

@@ -299,3 +299,11 @@ def block_estimator_posterior() -> str:
     return "\n".join(out) + (f"\n\nβ {beta:g} rad on R {R:g} m at {v:g} m/s, each filter fed the exact drift and the "
                              f"forces that hold it, P after {steps} steps (x and y at that step's point of the circle: they trade places as "
                              "the heading turns). Computed by `benchmarks/readme_tables.py`.\n")
+
+
+def block_mutation_score() -> str:
+    """The mutation score of batches A and B on main (benchmarks/mutation.py -> mutation.json, docs/testing.md)."""
+    d = _load("mutation.json")
+    batches = ", ".join(f"batch {k} {b['caught']}/{b['judged']}" for k, b in sorted(d["by_batch"].items()))
+    return (f"**{d['caught']} of {d['judged']} mutants caught, {100 * d['score']:.1f} %** ({batches}; measured "
+            f"{d['date_utc'][:10]}, Python {d['python']}, `benchmarks/results/mutation.json`).\n")
