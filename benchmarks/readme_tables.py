@@ -30,6 +30,7 @@ from doc_blocks.bench import (  # noqa: E402
     block_speed, block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
+    block_commonroad_mb, block_commonroad_sensitivity, block_commonroad_st, block_commonroad_std,
     block_estimator_posterior, block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized,
     block_mutation_score, block_policy_runs, block_policy_training, block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
 )
@@ -117,6 +118,10 @@ BLOCKS = {
     "mutation-round4-heldout": block_mutation_round4_heldout,
     "mutation-round6": block_mutation_round6,
     "sideslip-acceptance": block_sideslip_acceptance,
+    "commonroad-st": block_commonroad_st,
+    "commonroad-std": block_commonroad_std,
+    "commonroad-sensitivity": block_commonroad_sensitivity,
+    "commonroad-mb": block_commonroad_mb,
     "vehicles-runs": block_vehicles_runs,
     "vehicles-equilibria": block_vehicles_equilibria,
     "rwd-sideslip": block_rwd_sideslip,

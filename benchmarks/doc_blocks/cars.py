@@ -307,3 +307,62 @@ def block_mutation_score() -> str:
     batches = ", ".join(f"batch {k} {b['caught']}/{b['judged']}" for k, b in sorted(d["by_batch"].items()))
     return (f"**{d['caught']} of {d['judged']} mutants caught, {100 * d['score']:.1f} %** ({batches}; measured "
             f"{d['date_utc'][:10]}, Python {d['python']}, `benchmarks/results/mutation.json`).\n")
+
+
+def _crosscheck() -> dict:
+    return _load("commonroad_crosscheck.json")
+
+
+def _measured_by_crosscheck() -> str:
+    v = _crosscheck()["versions"]
+    return (f"\n\nMeasured by `python benchmarks/commonroad_crosscheck.py` (commonroad-vehicle-models "
+            f"{v['commonroad-vehicle-models']}, numpy {v['numpy']}, scipy {v['scipy']}).\n")
+
+
+def block_commonroad_st() -> str:
+    """ST against driftlab, speed-matched 1 deg step steers (benchmarks/commonroad_crosscheck.py)."""
+    out = ["| set, v | ω_ss driftlab / ST / closed form, rad/s | β_ss driftlab / ST / closed form, deg | "
+           "max \\|Δω\\| over the trace, % of ω_ss | max \\|Δβ\\|, deg |", "|---|---|---|---|---|"]
+    for r in _crosscheck()["st"]:
+        out.append(f"| {r['set']}, {r['v']:g} m/s | {' / '.join(f'{x:.6f}' for x in r['omega_ss'])} | "
+                   f"{' / '.join(f'{x:.4f}' for x in r['beta_ss_deg'])} | {r['omega_trace_pct']:.2f} | "
+                   f"{r['beta_trace_deg']:.4f} |")
+    return "\n".join(out) + _measured_by_crosscheck()
+
+
+STD_LABELS = {"step8deg": ("`step8deg`: 8 deg at 15 m/s, 3 s", "front slip starts past the peak (7.25 deg)"),
+              "spin_out": ("`spin_out`: v 12 m/s, β0 -20 deg, ω0 0.8 rad/s, δ -10 deg, 1 s",
+                           "rear far past the peak; \\|β\\| grows to {:.0f} deg")}
+
+
+def block_commonroad_std() -> str:
+    """STD against driftlab past the tyre's peak (benchmarks/commonroad_crosscheck.py)."""
+    out = ["| case | what the tires see | max \\|Δω\\| | max \\|Δβ\\| | max \\|Δv\\| |", "|---|---|---|---|---|"]
+    for r in _crosscheck()["std"]:
+        case, sees = STD_LABELS[r["case"]]
+        out.append(f"| {case} | {sees.format(r['abs_beta_max_deg'])} | {r['omega']:.1e} rad/s (ω up to "
+                   f"{r['omega_max']:.2f}) | {r['beta_deg']:.4f} deg | {r['v']:.1e} m/s |")
+    return "\n".join(out) + _measured_by_crosscheck()
+
+
+def block_commonroad_sensitivity() -> str:
+    """What each check catches: driftlab's side 5 % off, CommonRoad at the nominal match (bold: the check fails)."""
+    checks = (("ss_yaw_pct", 2.0, "{:+.2g} %"), ("ss_beta_deg", 0.1, "{:+.3f} deg"), ("yaw_trace_pct", 2.0, "{:.2f} %"),
+              ("std_omega", 5e-4, "{:.2g}"), ("std_beta_deg", 0.02, "{:.2g} deg"))
+    out = ["| driftlab perturbed | ST: ss yaw (tol 2 %) | ST: ss β (tol 0.1 deg) | ST: yaw trace (tol 2 %) | "
+           "STD 8 deg step: max \\|Δω\\| (tol 5e-4) | max \\|Δβ\\| (tol 0.02 deg) |", "|---|---|---|---|---|---|"]
+    for r in _crosscheck()["sensitivity"]:
+        cells = [(f"**{spec.format(r[k])}**" if abs(r[k]) > tol else spec.format(r[k])) for k, tol, spec in checks]
+        out.append(f"| {r['change']} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + _measured_by_crosscheck()
+
+
+def block_commonroad_mb() -> str:
+    """DoubleTrackPlant against MB, vehicle 2, 1 deg step steers (benchmarks/commonroad_crosscheck.py)."""
+    out = ["| v | ω_ss DT / its bicycle | ω_ss MB / its bicycle | DT/MB ratio measured / predicted | β_ss DT / MB, deg |",
+           "|---|---|---|---|---|"]
+    for r in _crosscheck()["mb"]:
+        out.append(f"| {r['v']:g} m/s | {r['dt'][0]:.6f} / {r['dt'][1]:.6f} | {r['mb'][0]:.6f} / {r['mb'][1]:.6f} | "
+                   f"{r['ratio'][0]:.4f} / {r['ratio'][1]:.4f} | {r['beta_deg'][0]:.4f} / {r['beta_deg'][1]:.4f} |")
+    lower = " and ".join(f"{100 * (1 - 1 / r['ratio'][0]):.1f} %" for r in _crosscheck()["mb"])
+    return "\n".join(out) + f"\n\nMB's yaw rate is {lower} lower than DT's." + _measured_by_crosscheck()
