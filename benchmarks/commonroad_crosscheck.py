@@ -74,6 +74,36 @@ def mb_row(v0: float) -> dict:
             "beta_deg": [float(np.degrees(dt["beta"][-1])), float(np.degrees(mb["beta"][-1]))]}
 
 
+def details(veh, tire) -> dict:
+    """The prose's numbers: the literal bridge, the near-linear tyre, the 2 deg step, the shipped wheel inertia and
+    the defect probes of 3.0.2 (each the case of its test)."""
+    dl = cc.run_driftlab(veh, tire, 15.0, cc.DEG, 3.0)
+    st = cc.run_st(cc.cr_params(veh, tire), 15.0, cc.DEG, 3.0, accel=None)
+    literal = {"speed_loss": float(15.0 - dl["v"][-1]),
+               "yaw_pct": 100 * abs(dl["omega"][-1] / st["omega"][-1] - 1),
+               "curvature_pct": 100 * abs((dl["omega"][-1] / dl["v"][-1]) / (st["omega"][-1] / st["v"][-1]) - 1)}
+    lin_veh = dataclasses.replace(veh, mu=3.0)
+    lin_tire = dataclasses.replace(tire, B_f=tire.B_f / 3.0, B_r=tire.B_r / 3.0)
+    curved, linear = (st_row(v, tt, cc.cr_params(v, tt), 15.0, cc.DEG) for v, tt in ((veh, tire), (lin_veh, lin_tire)))
+    two = st_row(veh, tire, cc.cr_params(veh, tire), 15.0, 2.0 * cc.DEG)
+    dl8 = cc.run_driftlab(veh, tire, 15.0, 8.0 * cc.DEG, 3.0)
+    sd8 = cc.run_std(cc.cr_params(veh, tire, pacejka=True, wheel_inertia=1.7), 15.0, 8.0 * cc.DEG, 3.0)
+    loss_dl, loss_sd = 15.0 - dl8["v"][-1], 15.0 - sd8["v"][-1]
+    tp = cc.parameters_vehicle2().tire
+    p2 = cc.parameters_vehicle2()
+    switch = [cc.vehicle_dynamics_st([0.0, 0.0, 0.02, v, 0.0, 0.3, 0.1], [0.0, 0.0], p2)[5:] for v in (0.099, 0.101)]
+    return {"literal": literal,
+            "linear_limit": {"yaw_trace_pct": [curved["omega_trace_pct"], linear["omega_trace_pct"]],
+                             "beta_trace_deg": [curved["beta_trace_deg"], linear["beta_trace_deg"]]},
+            "step_2deg_yaw_trace_pct": two["omega_trace_pct"],
+            "wheel_inertia": {"speed_loss": [float(loss_sd), float(loss_dl)], "less_pct": 100 * (loss_dl - loss_sd) / loss_dl,
+                              "yaw_pct_of_peak": 100 * cc.max_abs(dl8["omega"], sd8["omega"]) / float(np.max(np.abs(dl8["omega"])))},
+            "defects": {"free_rolling_fx_5kN": float(cc.tire_mod.formula_longitudinal(0.0, 0.0, 5000.0, tp)),
+                        "camber_jump_4kN": float(cc.tire_mod.formula_lateral(0.0, 1e-9, 4000.0, tp)[0]
+                                                 - cc.tire_mod.formula_lateral(0.0, -1e-9, 4000.0, tp)[0]),
+                        "st_switch": [[float(x) for x in s] for s in switch]}}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "commonroad_crosscheck.json"))
@@ -92,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
                      "ss_beta_deg": s["beta_ss_deg"][0] - s["beta_ss_deg"][1], "yaw_trace_pct": s["omega_trace_pct_of_st"],
                      "std_omega": d["omega"], "std_beta_deg": d["beta_deg"]})
     out = {"versions": {n: metadata.version(n) for n in ("commonroad-vehicle-models", "numpy", "scipy")},
-           "st": st, "std": std, "sensitivity": sens, "mb": [mb_row(v) for v in (15.0, 20.0)]}
+           "st": st, "std": std, "sensitivity": sens, "mb": [mb_row(v) for v in (15.0, 20.0)], **details(veh, tire)}
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     print(f"wrote {args.out}")
     return 0

@@ -30,7 +30,7 @@ from doc_blocks.bench import (  # noqa: E402
     block_speed, block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
-    block_commonroad_mb, block_commonroad_sensitivity, block_commonroad_st, block_commonroad_std,
+    block_commonroad_details, block_commonroad_mb, block_commonroad_sensitivity, block_commonroad_st, block_commonroad_std,
     block_estimator_posterior, block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized,
     block_mutation_score, block_policy_runs, block_policy_training, block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
 )
@@ -122,6 +122,10 @@ BLOCKS = {
     "commonroad-std": block_commonroad_std,
     "commonroad-sensitivity": block_commonroad_sensitivity,
     "commonroad-mb": block_commonroad_mb,
+    "commonroad-literal": lambda: block_commonroad_details("literal"),
+    "commonroad-linear": lambda: block_commonroad_details("linear"),
+    "commonroad-wheel": lambda: block_commonroad_details("wheel"),
+    "commonroad-defects": lambda: block_commonroad_details("defects"),
     "vehicles-runs": block_vehicles_runs,
     "vehicles-equilibria": block_vehicles_equilibria,
     "rwd-sideslip": block_rwd_sideslip,

@@ -366,3 +366,28 @@ def block_commonroad_mb() -> str:
                    f"{r['ratio'][0]:.4f} / {r['ratio'][1]:.4f} | {r['beta_deg'][0]:.4f} / {r['beta_deg'][1]:.4f} |")
     lower = " and ".join(f"{100 * (1 - 1 / r['ratio'][0]):.1f} %" for r in _crosscheck()["mb"])
     return "\n".join(out) + f"\n\nMB's yaw rate is {lower} lower than DT's." + _measured_by_crosscheck()
+
+
+def block_commonroad_details(part: str) -> str:
+    """One measured sentence of docs/commonroad-crosscheck.md's prose, from commonroad_crosscheck.json."""
+    d = _crosscheck()
+    if part == "literal":
+        x = d["literal"]
+        return (f"Measured: driftlab loses {x['speed_loss']:.3f} m/s in 3 s at 15 m/s and 1 deg; the yaw rates differ by "
+                f"{x['yaw_pct']:.3f} %, the path curvature ω/v by {x['curvature_pct']:.3f} %.\n")
+    if part == "linear":
+        (y0, y1), (b0, b1) = d["linear_limit"]["yaw_trace_pct"], d["linear_limit"]["beta_trace_deg"]
+        return (f"Measured: the residuals shrink {y0 / y1:.1f}× (yaw trace {y0:.2f} % → {y1:.3f} %) and {b0 / b1:.1f}× "
+                f"(β {b0:.4f} → {b1:.5f} deg); at a 2 deg step the yaw trace differs by "
+                f"{d['step_2deg_yaw_trace_pct']:.1f} %.\n")
+    if part == "wheel":
+        w = d["wheel_inertia"]
+        return (f"Measured: the 8 deg step loses {w['less_pct']:.1f} % less speed in STD than in driftlab "
+                f"({w['speed_loss'][0]:.3f} vs {w['speed_loss'][1]:.3f} m/s); the yaw rate moves by "
+                f"{w['yaw_pct_of_peak']:.2f} % of its peak.\n")
+    x = d["defects"]
+    (lo, hi) = x["st_switch"]
+    return (f"Measured on {d['versions']['commonroad-vehicle-models']}: the free-rolling tyre's force at Fz = 5000 N "
+            f"{x['free_rolling_fx_5kN']:.0f} N (defect 3); the camber sign's jump at Fz = 4000 N "
+            f"{abs(x['camber_jump_4kN']):.0f} N (defect 4); ST's (ψ̈, β̇) ({lo[0]:.0f}, {lo[1]:.0f}) at 0.099 m/s, "
+            f"({hi[0]:.0f}, {hi[1]:.0f}) at 0.101 m/s (defect 6). By `python benchmarks/commonroad_crosscheck.py`.\n")
