@@ -51,10 +51,9 @@ from doc_blocks.robustness import (  # noqa: E402
 )
 from doc_blocks.terminal import block_terminal_cost  # noqa: E402
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_grip_limit, block_identify_calibration, block_identify_calibration_read,
-    block_load_transfer, block_racing_proxy, block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit,
-    block_sideslip_figure8,
-    block_speed_auto, block_windup,
+    block_excite_recovery, block_friction, block_friction_gate, block_grip_limit, block_identify_calibration,
+    block_identify_calibration_read, block_load_transfer, block_racing_proxy, block_sideslip_acceptance,
+    block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
 )
 
 FILES = (ROOT / "README.md", *(f for f in sorted((ROOT / "docs").glob("*.md"))
@@ -130,6 +129,7 @@ BLOCKS = {
     "vehicles-equilibria": block_vehicles_equilibria,
     "rwd-sideslip": block_rwd_sideslip,
     "friction": block_friction,
+    "friction-gate": block_friction_gate,
     "windup": block_windup,
     "terminal-cost": block_terminal_cost,
     "excite-recovery": block_excite_recovery,

@@ -511,3 +511,25 @@ def block_identify_calibration_read() -> str:
             f"rather than a spread around it: a little wide against a Gaussian's (RMS {s['z_total']['rms']:.2f} for 1, "
             + ("none" if beyond == 0 else f"{beyond:.0f} %") + " beyond 2 for 5 %), since the bias, which it counts "
             "in full, is nearly all of the error.\n")
+
+
+def block_friction_gate() -> str:
+    """Where the estimate's gate (I.4) sits on the double-track plant's MF 5.2 curve (computed here, as
+    tests/test_friction.py::test_the_gate_is_reached_later_on_a_low_road_than_on_the_belief_s does)."""
+    import numpy as np
+
+    from driftlab.config import TireParams
+    from driftlab.friction import FrictionParams
+    from driftlab.tires.mf52 import MF52
+    from driftlab.tires.simple_mf import peak_slip
+    from driftlab.tires.tir import load_mf52
+
+    tire, Fz, alphas = TireParams(), 4000.0, np.radians(np.linspace(0.05, 20.0, 800))
+    gate = FrictionParams().gate * peak_slip(tire.B_f, tire.C_f)
+    peaks = {mu: float(alphas[int(np.argmax(np.abs(MF52(load_mf52(), mu=mu).lateral_curve(alphas, Fz))))])
+             for mu in (1.0, 0.5)}
+    return (f"The double-track plant's MF 5.2 tyre (shipped `.tir`, F_z {Fz / 1e3:g} kN) peaks at "
+            f"{np.degrees(peaks[1.0]):.1f}° at μ 1.0 and {np.degrees(peaks[0.5]):.1f}° at μ 0.5: the gate "
+            f"({np.degrees(gate):.2f}°) is {gate / peaks[1.0]:.2f} of the road's peak slip at μ 1.0 and "
+            f"{gate / peaks[0.5]:.2f} of it at μ 0.5 (`test_the_gate_is_reached_later_on_a_low_road_than_on_the_belief_s`). "
+            "On a low road the gate opens only close to the road's limit.\n")
