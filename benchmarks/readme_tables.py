@@ -30,8 +30,9 @@ from doc_blocks.bench import (  # noqa: E402
     block_speed, block_speed_compiled,
 )
 from doc_blocks.cars import (  # noqa: E402
-    block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized, block_policy_runs, block_policy_training,
-    block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
+    block_commonroad_details, block_commonroad_mb, block_commonroad_sensitivity, block_commonroad_st, block_commonroad_std,
+    block_estimator_posterior, block_excite_cars, block_excite_draws, block_headline_beyond, block_policy_randomized,
+    block_mutation_score, block_policy_runs, block_policy_training, block_rwd_sideslip, block_vehicles_equilibria, block_vehicles_runs,
 )
 from doc_blocks.common import (  # noqa: E402
     ROOT,
@@ -51,9 +52,9 @@ from doc_blocks.robustness import (  # noqa: E402
 )
 from doc_blocks.terminal import block_terminal_cost  # noqa: E402
 from doc_blocks.sideslip import (  # noqa: E402
-    block_excite_recovery, block_friction, block_grip_limit, block_identify_calibration, block_load_transfer,
-    block_racing_proxy, block_sideslip_acceptance, block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8,
-    block_speed_auto, block_windup,
+    block_excite_recovery, block_friction, block_friction_gate, block_grip_limit, block_identify_calibration,
+    block_identify_calibration_read, block_load_transfer, block_racing_proxy, block_sideslip_acceptance,
+    block_sideslip_circle_spiral, block_sideslip_exit, block_sideslip_figure8, block_speed_auto, block_windup,
 )
 
 FILES = (ROOT / "README.md", *(f for f in sorted((ROOT / "docs").glob("*.md"))
@@ -107,6 +108,7 @@ BLOCKS = {
     "robustness-estimator-circle30": lambda: block_robustness_estimator("circle30"),
     "robustness-estimator-figure8": lambda: block_robustness_estimator("figure8"),
     "columns": block_columns,
+    "mutation-score": block_mutation_score,
     "mutation-retargeted": block_mutation_retargeted,
     "mutation-rest": block_mutation_rest,
     "mutation-round3": block_mutation_round3,
@@ -116,16 +118,27 @@ BLOCKS = {
     "mutation-round4-heldout": block_mutation_round4_heldout,
     "mutation-round6": block_mutation_round6,
     "sideslip-acceptance": block_sideslip_acceptance,
+    "commonroad-st": block_commonroad_st,
+    "commonroad-std": block_commonroad_std,
+    "commonroad-sensitivity": block_commonroad_sensitivity,
+    "commonroad-mb": block_commonroad_mb,
+    "commonroad-literal": lambda: block_commonroad_details("literal"),
+    "commonroad-linear": lambda: block_commonroad_details("linear"),
+    "commonroad-wheel": lambda: block_commonroad_details("wheel"),
+    "commonroad-defects": lambda: block_commonroad_details("defects"),
     "vehicles-runs": block_vehicles_runs,
     "vehicles-equilibria": block_vehicles_equilibria,
     "rwd-sideslip": block_rwd_sideslip,
     "friction": block_friction,
+    "friction-gate": block_friction_gate,
     "windup": block_windup,
     "terminal-cost": block_terminal_cost,
     "excite-recovery": block_excite_recovery,
     "excite-cars": block_excite_cars,
+    "estimator-posterior": block_estimator_posterior,
     "excite-draws": block_excite_draws,
     "identify-calibration": block_identify_calibration,
+    "identify-calibration-read": block_identify_calibration_read,
     "policy-training": block_policy_training,
     "policy-runs": block_policy_runs,
     "policy-randomized": block_policy_randomized,

@@ -266,3 +266,128 @@ def block_excite_draws() -> str:
     held = sum(bool(r.get("drift") and r["drift"]["held"]) for r in d["rows"])
     lines += ["", f"Held within issue 23's bounds: **{held} of {len(d['rows'])}** draws (seed {d['seed']})."]
     return "\n".join(lines) + "\n\nMeasured by `python benchmarks/excite_draws.py`.\n"
+
+
+def block_estimator_posterior() -> str:
+    """The Kalman filter's steady posterior standard deviation over the measured one on a noiseless circle30 drift
+    (computed here, about a second: docs/estimator.md, "What it does to the noise")."""
+    import math
+
+    import numpy as np
+    from robustness import NOISE_LEVELS  # benchmarks/robustness.py: the two noise levels of docs/robustness.md
+
+    from driftlab.config import load_config
+    from driftlab.estimators import KalmanFilter, KalmanParams
+    from driftlab.signals import BodyForces, Measurement
+
+    R, v, beta, steps = 30.0, 10.0, -0.5, 1500
+    out = ["| noise | model | x | y | ψ | β | ω | v |", "|---|---|---|---|---|---|---|---|"]
+    for level, noise in NOISE_LEVELS.items():
+        cfg = load_config(None, [f"measurement.{k}={x!r}" for k, x in noise.items()])
+        veh, sd = cfg.controller.vehicle, np.asarray(cfg.measurement.state_sd, dtype=float)
+        for model in ("kinematic", "belief"):
+            f = KalmanFilter(cfg.mpc.T, tuple(sd), veh, cfg.mpc.dFX_max, cfg.mpc.dFY_max, KalmanParams(model=model))
+            omega, forces = v / R, None
+            FY = veh.m * v * omega * math.cos(beta)  # the axle forces that hold the drift in eq. 1
+            FX, L = -FY * math.tan(beta), veh.a + veh.b
+            for k in range(steps):
+                chi = omega * k * cfg.mpc.T
+                f.update(Measurement(R * math.sin(chi), R * (1 - math.cos(chi)), chi - beta, beta, omega, v), forces)
+                forces = BodyForces(FX / 2, FX / 2, FY * veh.b / L, FY * veh.a / L)
+            share = np.sqrt(np.diag(f.P)[:6]) / sd
+            out.append(f"| {level} | {model} | " + " | ".join(f"{s:.2f}" for s in share) + " |")
+    return "\n".join(out) + (f"\n\nβ {beta:g} rad on R {R:g} m at {v:g} m/s, each filter fed the exact drift and the "
+                             f"forces that hold it, P after {steps} steps (x and y at that step's point of the circle: they trade places as "
+                             "the heading turns). Computed by `benchmarks/readme_tables.py`.\n")
+
+
+def block_mutation_score() -> str:
+    """The mutation score of batches A and B on main (benchmarks/mutation.py -> mutation.json, docs/testing.md)."""
+    d = _load("mutation.json")
+    batches = ", ".join(f"batch {k} {b['caught']}/{b['judged']}" for k, b in sorted(d["by_batch"].items()))
+    return (f"**{d['caught']} of {d['judged']} mutants caught, {100 * d['score']:.1f} %** ({batches}; measured "
+            f"{d['date_utc'][:10]}, Python {d['python']}, `benchmarks/results/mutation.json`).\n")
+
+
+def _crosscheck() -> dict:
+    return _load("commonroad_crosscheck.json")
+
+
+def _measured_by_crosscheck() -> str:
+    v = _crosscheck()["versions"]
+    return (f"\n\nMeasured by `python benchmarks/commonroad_crosscheck.py` (commonroad-vehicle-models "
+            f"{v['commonroad-vehicle-models']}, numpy {v['numpy']}, scipy {v['scipy']}).\n")
+
+
+def block_commonroad_st() -> str:
+    """ST against driftlab, speed-matched 1 deg step steers (benchmarks/commonroad_crosscheck.py)."""
+    out = ["| set, v | ω_ss driftlab / ST / closed form, rad/s | β_ss driftlab / ST / closed form, deg | "
+           "max \\|Δω\\| over the trace, % of ω_ss | max \\|Δβ\\|, deg |", "|---|---|---|---|---|"]
+    for r in _crosscheck()["st"]:
+        out.append(f"| {r['set']}, {r['v']:g} m/s | {' / '.join(f'{x:.6f}' for x in r['omega_ss'])} | "
+                   f"{' / '.join(f'{x:.4f}' for x in r['beta_ss_deg'])} | {r['omega_trace_pct']:.2f} | "
+                   f"{r['beta_trace_deg']:.4f} |")
+    return "\n".join(out) + _measured_by_crosscheck()
+
+
+STD_LABELS = {"step8deg": ("`step8deg`: 8 deg at 15 m/s, 3 s", "front slip starts past the peak (7.25 deg)"),
+              "spin_out": ("`spin_out`: v 12 m/s, β0 -20 deg, ω0 0.8 rad/s, δ -10 deg, 1 s",
+                           "rear far past the peak; \\|β\\| grows to {:.0f} deg")}
+
+
+def block_commonroad_std() -> str:
+    """STD against driftlab past the tyre's peak (benchmarks/commonroad_crosscheck.py)."""
+    out = ["| case | what the tires see | max \\|Δω\\| | max \\|Δβ\\| | max \\|Δv\\| |", "|---|---|---|---|---|"]
+    for r in _crosscheck()["std"]:
+        case, sees = STD_LABELS[r["case"]]
+        out.append(f"| {case} | {sees.format(r['abs_beta_max_deg'])} | {r['omega']:.1e} rad/s (ω up to "
+                   f"{r['omega_max']:.2f}) | {r['beta_deg']:.4f} deg | {r['v']:.1e} m/s |")
+    return "\n".join(out) + _measured_by_crosscheck()
+
+
+def block_commonroad_sensitivity() -> str:
+    """What each check catches: driftlab's side 5 % off, CommonRoad at the nominal match (bold: the check fails)."""
+    checks = (("ss_yaw_pct", 2.0, "{:+.2g} %"), ("ss_beta_deg", 0.1, "{:+.3f} deg"), ("yaw_trace_pct", 2.0, "{:.2f} %"),
+              ("std_omega", 5e-4, "{:.2g}"), ("std_beta_deg", 0.02, "{:.2g} deg"))
+    out = ["| driftlab perturbed | ST: ss yaw (tol 2 %) | ST: ss β (tol 0.1 deg) | ST: yaw trace (tol 2 %) | "
+           "STD 8 deg step: max \\|Δω\\| (tol 5e-4) | max \\|Δβ\\| (tol 0.02 deg) |", "|---|---|---|---|---|---|"]
+    for r in _crosscheck()["sensitivity"]:
+        cells = [(f"**{spec.format(r[k])}**" if abs(r[k]) > tol else spec.format(r[k])) for k, tol, spec in checks]
+        out.append(f"| {r['change']} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + _measured_by_crosscheck()
+
+
+def block_commonroad_mb() -> str:
+    """DoubleTrackPlant against MB, vehicle 2, 1 deg step steers (benchmarks/commonroad_crosscheck.py)."""
+    out = ["| v | ω_ss DT / its bicycle | ω_ss MB / its bicycle | DT/MB ratio measured / predicted | β_ss DT / MB, deg |",
+           "|---|---|---|---|---|"]
+    for r in _crosscheck()["mb"]:
+        out.append(f"| {r['v']:g} m/s | {r['dt'][0]:.6f} / {r['dt'][1]:.6f} | {r['mb'][0]:.6f} / {r['mb'][1]:.6f} | "
+                   f"{r['ratio'][0]:.4f} / {r['ratio'][1]:.4f} | {r['beta_deg'][0]:.4f} / {r['beta_deg'][1]:.4f} |")
+    lower = " and ".join(f"{100 * (1 - 1 / r['ratio'][0]):.1f} %" for r in _crosscheck()["mb"])
+    return "\n".join(out) + f"\n\nMB's yaw rate is {lower} lower than DT's." + _measured_by_crosscheck()
+
+
+def block_commonroad_details(part: str) -> str:
+    """One measured sentence of docs/commonroad-crosscheck.md's prose, from commonroad_crosscheck.json."""
+    d = _crosscheck()
+    if part == "literal":
+        x = d["literal"]
+        return (f"Measured: driftlab loses {x['speed_loss']:.3f} m/s in 3 s at 15 m/s and 1 deg; the yaw rates differ by "
+                f"{x['yaw_pct']:.3f} %, the path curvature ω/v by {x['curvature_pct']:.3f} %.\n")
+    if part == "linear":
+        (y0, y1), (b0, b1) = d["linear_limit"]["yaw_trace_pct"], d["linear_limit"]["beta_trace_deg"]
+        return (f"Measured: the residuals shrink {y0 / y1:.1f}× (yaw trace {y0:.2f} % → {y1:.3f} %) and {b0 / b1:.1f}× "
+                f"(β {b0:.4f} → {b1:.5f} deg); at a 2 deg step the yaw trace differs by "
+                f"{d['step_2deg_yaw_trace_pct']:.1f} %.\n")
+    if part == "wheel":
+        w = d["wheel_inertia"]
+        return (f"Measured: the 8 deg step loses {w['less_pct']:.1f} % less speed in STD than in driftlab "
+                f"({w['speed_loss'][0]:.3f} vs {w['speed_loss'][1]:.3f} m/s); the yaw rate moves by "
+                f"{w['yaw_pct_of_peak']:.2f} % of its peak.\n")
+    x = d["defects"]
+    (lo, hi) = x["st_switch"]
+    return (f"Measured on {d['versions']['commonroad-vehicle-models']}: the free-rolling tyre's force at Fz = 5000 N "
+            f"{x['free_rolling_fx_5kN']:.0f} N (defect 3); the camber sign's jump at Fz = 4000 N "
+            f"{abs(x['camber_jump_4kN']):.0f} N (defect 4); ST's (ψ̈, β̇) ({lo[0]:.0f}, {lo[1]:.0f}) at 0.099 m/s, "
+            f"({hi[0]:.0f}, {hi[1]:.0f}) at 0.101 m/s (defect 6). By `python benchmarks/commonroad_crosscheck.py`.\n")

@@ -486,3 +486,51 @@ def block_load_transfer() -> str:
         "estimate); the proxies' errors and worst point over the first lap (their rows "
         "from benchmarks/racing_proxy.py's drive). Measured by `python benchmarks/load_transfer_runs.py` (then "
         "`--only summary`).")
+
+
+def block_identify_calibration_read() -> str:
+    """The reading of the calibration table, its numbers from the same JSON (benchmarks/excite_runs.py --only
+    calibration, docs/identification.md)."""
+    doc = _load("excite_calibration.json")
+    s, cases = doc["summary"], doc["cases"]
+    z = [(abs(r["z"][k]), case) for case, r in cases.items() for k in r["truth"]]
+    top, top_case = max(z)
+    where = f" on the {top_case}" + (" (its step of 0.05 s is 0.15 s on the paper car's time scale, I.30)"
+                                      if top_case == "rc-10" else "")
+    left = [(abs(r["corrected_error"][k] / r["error"][k]), case, k) for case, r in cases.items() for k in r["truth"]]
+    kept = [x for x, _, _ in left if x < 1]
+    worse = "; ".join(f"{k} of the row {case}, whose error is {100 * abs(cases[case]['error'][k] / cases[case]['truth'][k]):.2f} %"
+                      for x, case, k in left if x >= 1)
+    beyond = 100 * (1 - s["z_total"]["within_2"])
+    return (f"Read: the white error was short by up to {s['z_iid']['max']:.0f} times (RMS of |error| / sd "
+            f"{s['z_iid']['rms']:.1f}); Newey-West's was still short, {s['z']['rms']:.1f} times in RMS and up to "
+            f"{top:.1f} times{where}, since what is left on these logs is not noise (they have none) but the "
+            f"differencing bias (I.49). With the bias in quadrature (I.51, what identify prints) the RMS is "
+            f"{s['z_total']['rms']:.2f} and no error is beyond {s['z_total']['max']:.1f} of its bar. θ − b leaves "
+            f"{100 * min(kept):.0f}-{100 * max(kept):.0f} % of each error (the fourth column"
+            + (f"; {worse}, excepted" if worse else "") + "), so on a log of eq. 1 the bar is about the error's size "
+            f"rather than a spread around it: a little wide against a Gaussian's (RMS {s['z_total']['rms']:.2f} for 1, "
+            + ("none" if beyond == 0 else f"{beyond:.0f} %") + " beyond 2 for 5 %), since the bias, which it counts "
+            "in full, is nearly all of the error.\n")
+
+
+def block_friction_gate() -> str:
+    """Where the estimate's gate (I.4) sits on the double-track plant's MF 5.2 curve (computed here, as
+    tests/test_friction.py::test_the_gate_is_reached_later_on_a_low_road_than_on_the_belief_s does)."""
+    import numpy as np
+
+    from driftlab.config import TireParams
+    from driftlab.friction import FrictionParams
+    from driftlab.tires.mf52 import MF52
+    from driftlab.tires.simple_mf import peak_slip
+    from driftlab.tires.tir import load_mf52
+
+    tire, Fz, alphas = TireParams(), 4000.0, np.radians(np.linspace(0.05, 20.0, 800))
+    gate = FrictionParams().gate * peak_slip(tire.B_f, tire.C_f)
+    peaks = {mu: float(alphas[int(np.argmax(np.abs(MF52(load_mf52(), mu=mu).lateral_curve(alphas, Fz))))])
+             for mu in (1.0, 0.5)}
+    return (f"The double-track plant's MF 5.2 tyre (shipped `.tir`, F_z {Fz / 1e3:g} kN) peaks at "
+            f"{np.degrees(peaks[1.0]):.1f}° at μ 1.0 and {np.degrees(peaks[0.5]):.1f}° at μ 0.5: the gate "
+            f"({np.degrees(gate):.2f}°) is {gate / peaks[1.0]:.2f} of the road's peak slip at μ 1.0 and "
+            f"{gate / peaks[0.5]:.2f} of it at μ 0.5 (`test_the_gate_is_reached_later_on_a_low_road_than_on_the_belief_s`). "
+            "On a low road the gate opens only close to the road's limit.\n")
