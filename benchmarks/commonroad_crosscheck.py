@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from importlib import metadata
 from pathlib import Path
@@ -123,7 +122,9 @@ def main(argv: list[str] | None = None) -> int:
                      "std_omega": d["omega"], "std_beta_deg": d["beta_deg"]})
     out = {"versions": {n: metadata.version(n) for n in ("commonroad-vehicle-models", "numpy", "scipy")},
            "st": st, "std": std, "sensitivity": sens, "mb": [mb_row(v) for v in (15.0, 20.0)], **details(veh, tire)}
-    Path(args.out).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+    from driftlab.results import write_json_atomic
+
+    write_json_atomic(args.out, out)  # never half-written
     print(f"wrote {args.out}")
     return 0
 
