@@ -134,6 +134,29 @@ def test_preset_froude_scales_every_absolute_limit_to_the_given_body_and_explici
     assert (cfg.vehicle.m, cfg.vehicle.L) == (2.6, 0.26)  # the body is the user's
 
 
+def test_preset_froude_scales_a_wheel_radius_left_out_as_a_length():
+    """r is a length of the body: left out, it is the paper's 0.325 m times l = L / 2.91 m, and the torques and the
+    wheel inertia follow it (torque ~ force r, inertia ~ m r^2); given, it wins."""
+    body = ["vehicle.m=3.2", "vehicle.Iz=0.05", "vehicle.a=0.16", "vehicle.b=0.16", 'vehicle.preset="froude"']
+    dt = {"plant": {"kind": "double-track"}}
+    cfg = load_config(None, body, parts=dt)
+    ell, force = 0.32 / 2.91, 3.2 / 1600.0
+    assert cfg.vehicle.r == pytest.approx(0.325 * ell, rel=1e-12)
+    assert cfg.plant.params.torque_max == pytest.approx(1500.0 * force * ell, rel=1e-12)
+    wheel = load_config(None, parts=dt).plant.params.wheel_inertia
+    assert cfg.plant.params.wheel_inertia == pytest.approx(wheel * force * ell ** 2, rel=1e-12)
+    given = load_config(None, [*body, "vehicle.r=0.03"], parts=dt)
+    assert given.vehicle.r == 0.03 and given.plant.params.torque_max == pytest.approx(1500.0 * force * 0.03 / 0.325)
+
+
+def test_a_small_body_keeping_the_paper_wheel_radius_is_warned_of_it():
+    from driftlab.vehicles import scale_warning
+
+    small = ["vehicle.m=3.2", "vehicle.Iz=0.05", "vehicle.a=0.16", "vehicle.b=0.16"]
+    assert "vehicle.r" in scale_warning(load_config(None, small))
+    assert "vehicle.r" not in scale_warning(load_config(None, [*small, "vehicle.r=0.03"]))
+
+
 def test_preset_froude_of_the_paper_body_is_the_paper_car():
     paper, froude = load_config(None), load_config(None, ['vehicle.preset="froude"'])
     assert (froude.mpc, froude.limits) == (paper.mpc, paper.limits)

@@ -122,6 +122,13 @@ def rc_10() -> dict:
     return _merge(froude_scaled(v.m, v.L, v.r), own)
 
 
+def paper_radius_scaled(L: float) -> float:
+    """The paper car's wheel radius carried to a wheelbase ``L`` (m) by the length scale l = L / L_paper of
+    :func:`froude_scaled`, m (not in the paper)."""
+    paper = VehicleParams()
+    return paper.r * L / paper.L
+
+
 FROUDE = "froude"
 """Not a published car: ``[vehicle] preset = "froude"`` keeps the config's own [vehicle] and derives every absolute
 limit from it by :func:`froude_scaled` (docs/vehicles.md, "Your own car's limits"), the file's and --set's keys
@@ -137,9 +144,12 @@ def preset_tables(name: str, vehicle: dict | None = None) -> dict:
     if there is none."""
     if name == FROUDE:
         # only numbers: a wrong type is refused by name when [vehicle] itself is built
-        v = VehicleParams(**{k: x for k, x in (vehicle or {}).items() if k in ("m", "Iz", "a", "b", "r")
-                             and isinstance(x, (int, float)) and not isinstance(x, bool)})
-        tables = froude_scaled(v.m, v.L, v.r)
+        given = {k: x for k, x in (vehicle or {}).items() if k in ("m", "Iz", "a", "b", "r")
+                 and isinstance(x, (int, float)) and not isinstance(x, bool)}
+        v = VehicleParams(**given)
+        # the wheel radius is a length of the body: left out, it scales with the wheelbase like the others
+        r = v.r if "r" in given else paper_radius_scaled(v.L)
+        tables = _merge(froude_scaled(v.m, v.L, r), {} if "r" in given else {"vehicle": {"r": r}})
     elif not isinstance(name, str) or name not in VEHICLES:
         raise ConfigError(f"vehicle.preset = {name!r}: unknown vehicle preset; known: "
                           f"{', '.join((*VEHICLES.names(), FROUDE))}")
@@ -197,7 +207,8 @@ def _value(cfg, dotted: str):
 def _sources() -> list[tuple[str, VehicleParams, dict]]:
     """(name, body, absolute numbers in froude_scaled's layout) of the cars whose limits ship: the paper's, the presets'."""
     paper = VehicleParams()
-    out = [("the paper car", paper, froude_scaled(paper.m, paper.L, paper.r))]
+    # the paper's wheel radius is one of its absolute lengths: a small car keeping it is warned of it too
+    out = [("the paper car", paper, _merge(froude_scaled(paper.m, paper.L, paper.r), {"vehicle": {"r": paper.r}}))]
     for name in VEHICLES.names():
         tables = VEHICLES[name].build()
         if tables:
