@@ -105,3 +105,30 @@ def test_plant_equilibrium_of_the_rwd_sedan_is_held_by_the_plant():
     b, om, speed = hold_on_plant(cfg, eq)
     assert math.degrees(abs(b - math.radians(eq["beta_deg"]))) < 0.05 and abs(om - v / R) < 1e-3
     assert abs(speed - v) < 5e-3
+
+
+def test_the_plant_speed_of_a_requested_rwd_drift_is_where_the_plant_holds_it():
+    """solve_speed (the plant's eq. 16.1): beta held at the request, the speed the unknown. Two independent checks:
+    the plant's own solve at that speed, beta the unknown, returns the requested beta (the inverse of the map
+    v -> beta; near it: the map has more than one branch at this speed),
+    and the plant put in that state stays there (beta, omega = v / R, v)."""
+    from driftlab.experiments.equilibrium import plant_equilibrium
+
+    R, beta = 14.23, -20.0
+    cfg = load_config(None, ['vehicle.preset="rwd-sedan"', 'plant.kind="double-track"'])
+    eq = plant_equilibrium(cfg, R, 8.54, beta, solve_speed=True)
+    assert eq["exists"] and eq["speed_solved"] and eq["residual"] < 1e-7, eq["reason"]
+    v = eq["speed"]
+    assert v != 8.54 and eq["omega"] == pytest.approx(v / R, rel=1e-12) and eq["beta_deg"] == beta
+    back = plant_equilibrium(cfg, R, v, beta)  # the other unknown: v given, beta solved for
+    assert back["exists"] and back["beta_deg"] == pytest.approx(beta, abs=0.01)
+    b, om, speed = hold_on_plant(cfg, eq)
+    assert math.degrees(abs(b - math.radians(beta))) < 0.05 and abs(om - v / R) < 1e-3 and abs(speed - v) < 5e-3
+
+
+def test_solve_speed_leaves_a_car_with_inputs_to_spare_at_its_speed():
+    from driftlab.experiments.equilibrium import plant_equilibrium
+
+    cfg = load_config(None, ['plant.kind="double-track"'])
+    eq = plant_equilibrium(cfg, 30.0, 10.0, -30.0, solve_speed=True)
+    assert eq["speed"] == 10.0 and "speed_solved" not in eq

@@ -96,15 +96,15 @@ def cmd_equilibrium(args) -> int:
     if args.speed is None:  # eq. 16.1: the speed at which a two-input car holds beta on this radius
         models = {model: speed_free_equilibrium(cfg, args.radius, args.beta)}
         speed = models[model]["speed"]
-        if args.on_plant and math.isfinite(speed):
-            models["double-track plant (truth), at the model's speed"] = plant_equilibrium(cfg, args.radius, speed,
-                                                                                          args.beta)
+        if args.on_plant and math.isfinite(speed):  # the plant's own speed for that beta, from the model's
+            models["double-track plant (truth)"] = plant_equilibrium(cfg, args.radius, speed, args.beta,
+                                                                     solve_speed=True)
     else:
         models = {model: equilibrium(cfg, args.radius, args.speed, args.beta)}
         if args.on_plant:
             models["double-track plant (truth)"] = plant_equilibrium(cfg, args.radius, args.speed, args.beta)
     for name, e in models.items():
-        solved = " (solved for, eq. 16.1)" if args.speed is None and name == model else ""
+        solved = " (solved for, eq. 16.1)" if args.speed is None and (name == model or e.get("speed_solved")) else ""
         head = f"{name}: R {args.radius:g} m, v {e['speed']:g} m/s{solved}, beta {args.beta:g} deg: "
         print(head + ("exists" if e["exists"] else f"no equilibrium ({e.get('reason', '')})"))
         if "beta_requested_deg" in e and e.get("values") == "steady":  # a two-input drivetrain: beta solved for

@@ -54,11 +54,14 @@ def _first_iterate(dt, guess: dict, share, kappa0: float, T_tot: float, r: float
 
 
 def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
-                      splits=(-1.0, -0.5, 0.0, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5, 2.0)) -> dict:
+                      splits=(-1.0, -0.5, 0.0, 0.2, 0.35, 0.5, 0.65, 0.8, 1.0, 1.5, 2.0), solve_speed: bool = False) -> dict:
     """The steady state of the module doc. Exists if a solve converges with the steering within +-delta_max and
     every wheel torque within the motor limit. Keys as :func:`driftlab.experiments.equilibrium.equilibrium` where
     they apply, plus ``wheel_util`` (four), ``kappa`` (four) and, for a two-input drivetrain, ``beta_requested_deg``
-    (``beta_deg`` is then the sideslip solved for)."""
+    (``beta_deg`` is then the sideslip solved for). ``solve_speed`` (a two-input drivetrain only; not in the paper):
+    beta is held at ``beta_deg`` and the speed is the unknown instead, from ``speed`` as its first iterate (eq. 16.1
+    on the truth: the speed at which the plant holds that drift); ``speed`` in the result is the one solved (and
+    ``speed_solved`` says so)."""
     from scipy.optimize import least_squares
 
     from driftlab.experiments.equilibrium import equilibrium  # here: equilibrium re-exports this module's function
@@ -67,32 +70,36 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
     P, geom, tire = _truth_model(cfg)
     m, r, kd, fr, veps, Tmax = P[P_M], P[P_R], P[P_KD], P[P_FR], P[P_VEPS], P[P_TMAX]
     dt = drivetrain_of(cfg.vehicle)
-    om = speed / radius
     delta_max = math.radians(cfg.mpc.delta_max)
     guess = equilibrium(cfg, radius, speed, beta_deg)  # the controller's model as the first iterate
     beta_free = sum(dt.driven) + sum(dt.steered) < 3
+    solve_speed = solve_speed and beta_free  # a car with inputs to spare holds any beta at any speed it reaches
     free = [Z_DF] + ([Z_DR] if dt.steered[REAR] else []) + list(range(Z_KAPPA, Z_KAPPA + 4)) \
         + ([Z_TF] if dt.driven[FRONT] else []) + ([Z_TR] if dt.driven[REAR] else [])
 
-    def state_at(beta):
-        vx, vy = speed * math.cos(beta), speed * math.sin(beta)
+    def state_at(beta, v):
+        om = v / radius
+        vx, vy = v * math.cos(beta), v * math.sin(beta)
         ax, ay = -om * vy, om * vx
         return (vx, vy, om), ax, ay, _loads(ax, ay, P)
 
-    fixed = state_at(math.radians(beta_deg))
+    beta_req = math.radians(beta_deg)
 
     def unpack(x):
         z = [0.0] * 8
         for k, j in enumerate(free):
             z[j] = x[k]
-        return z, (state_at(x[-1]) if beta_free else fixed)
+        if not beta_free:
+            return z, state_at(beta_req, speed)
+        return z, (state_at(beta_req, x[-1]) if solve_speed else state_at(x[-1], speed))
 
     def residual(x, share):
         z, (st, ax, ay, Fz) = unpack(x)
         vx, vy, _ = st
+        v = x[-1] if solve_speed else speed
         w = _wheels(z, st, geom, tire, Fz, r, fr, veps)
-        sFx = sum(q[2] for q in w) - kd * speed * vx
-        sFy = sum(q[3] for q in w) - kd * speed * vy
+        sFx = sum(q[2] for q in w) - kd * v * vx
+        sFy = sum(q[3] for q in w) - kd * v * vy
         Mz = sum(q[5] * q[3] - q[6] * q[2] for q in w)
         res = [(sFx - m * ax) / (m * 9.81), (sFy - m * ay) / (m * 9.81), Mz / (m * 9.81 * 1.0)]
         for q in w:
@@ -102,33 +109,39 @@ def plant_equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float,
             res.append((z[Z_TF] - share * (z[Z_TF] + z[Z_TR])) / 1000.0)
         return res
 
-    beta0 = math.radians(guess["beta_deg"]) if "beta_deg" in guess else math.radians(beta_deg)
+    last = [speed] if solve_speed else [math.radians(guess.get("beta_deg", beta_deg))] if beta_free else []
     best = None
     T_tot = guess.get("torque_f", 0.0) + guess.get("torque_r", 0.0)
     starts = [(share, 0.0) for share in splits] if dt.full else [(None, k) for k in KAPPA_STARTS]
     for share, kappa0 in starts:
         z0 = _first_iterate(dt, guess, share, kappa0, T_tot, r)
-        x0 = [z0[j] for j in free] + ([beta0] if beta_free else [])
-        sol = least_squares(residual, x0, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        sol = least_squares(residual, [z0[j] for j in free] + last, args=(share,), xtol=1e-12, ftol=1e-12, gtol=1e-12)
         z, (st, _, _, Fz) = unpack(sol.x)
         worst = float(max(abs(x) for x in sol.fun))  # (not `residual`: the function solved above)
-        balanced = worst < 1e-7
-        steer_ok = abs(z[Z_DF]) <= delta_max and abs(z[Z_DR]) <= delta_max
-        torque_ok = max(abs(z[Z_TF]), abs(z[Z_TR])) <= 2 * Tmax
-        ok = bool(balanced and steer_ok and torque_ok)
-        w = _wheels(z, st, geom, tire, Fz, r, fr, veps)
-        util = [math.hypot(q[0], q[1]) / (P[P_MU] * Fz[i]) if Fz[i] > 0 else math.inf for i, q in enumerate(w)]
-        drive = {"split": share} if dt.full else {"drive": "rear axle" if dt.driven[REAR] else "front axle"}
-        cand = {"exists": ok, **drive, "delta_f_deg": math.degrees(z[Z_DF]),
-                "delta_r_deg": math.degrees(z[Z_DR]), "torque_f": float(z[Z_TF]), "torque_r": float(z[Z_TR]),
-                "kappa": [float(k) for k in z[Z_KAPPA:Z_KAPPA + 4]], "wheel_util": util,
-                "residual": worst, "why": "" if ok else _why_not(balanced, steer_ok, worst)}
-        if beta_free:
+        cand = _candidate(dt, z, _wheels(z, st, geom, tire, Fz, r, fr, veps), Fz, P[P_MU], share, worst,
+                          abs(z[Z_DF]) <= delta_max and abs(z[Z_DR]) <= delta_max,
+                          max(abs(z[Z_TF]), abs(z[Z_TR])) <= 2 * Tmax)
+        if solve_speed:
+            cand["speed_solved"] = float(sol.x[-1])  # kept in the result: the speed was an unknown
+        elif beta_free:
             cand.update({"beta_deg": math.degrees(sol.x[-1]), "beta_requested_deg": beta_deg})
-        key = (not ok, abs(cand.get("beta_deg", beta_deg) - beta_deg), max(util))
+        key = (not cand["exists"], abs(cand.get("beta_deg", beta_deg) - beta_deg), max(cand["wheel_util"]))
         if best is None or key < best[0]:
             best = (key, cand)
-    return _verdict(best[1], radius, speed, om, dt.name, beta_deg)
+    v = best[1]["speed_solved"] if solve_speed else speed
+    return _verdict(best[1], radius, v, v / radius, dt.name, beta_deg)
+
+
+def _candidate(dt, z, wheels, Fz, mu, share, worst: float, steer_ok: bool, torque_ok: bool) -> dict:
+    """One solve's result: its steering, torques, slips, wheel utilizations and whether it is a steady state within
+    the limits (the balances to 1e-7 in m g, the steering, the motors), with why not."""
+    balanced = worst < 1e-7
+    ok = bool(balanced and steer_ok and torque_ok)
+    util = [math.hypot(q[0], q[1]) / (mu * Fz[i]) if Fz[i] > 0 else math.inf for i, q in enumerate(wheels)]
+    drive = {"split": share} if dt.full else {"drive": "rear axle" if dt.driven[REAR] else "front axle"}
+    return {"exists": ok, **drive, "delta_f_deg": math.degrees(z[Z_DF]), "delta_r_deg": math.degrees(z[Z_DR]),
+            "torque_f": float(z[Z_TF]), "torque_r": float(z[Z_TR]), "kappa": [float(k) for k in z[Z_KAPPA:Z_KAPPA + 4]],
+            "wheel_util": util, "residual": worst, "why": "" if ok else _why_not(balanced, steer_ok, worst)}
 
 
 def truth_plant(cfg: Config):
