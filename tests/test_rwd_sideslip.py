@@ -297,3 +297,17 @@ def test_the_entry_waits_for_the_turn_in_and_a_ramp_under_way_never_does():
     assert not c.turning_in(0.0, KAPPA, _at(0.0, 0.0, 8.5))  # grip asked: nothing to wait for
     c.beta_ref, c.beta_ref_rate = math.radians(-1.0), math.radians(-12.0)
     assert not c.turning_in(star, KAPPA, _at(0.0, 0.0, 8.5))
+
+
+def test_it_reports_where_beta_ref_comes_from_and_the_cli_says_so(capsys, tmp_path):
+    """beta_star_source as sideslip-mpc's: "path" under a drift profile (no note that it does not read it), else
+    "beta_ref"."""
+    assert controller(P1).summary()["beta_star_source"] == "beta_ref"
+    profiled = P1 + ["path.beta_from=[0, 60]", "path.beta=[-20, 0]"]
+    assert controller(profiled).summary()["beta_star_source"] == "path"
+    args = ["run", "--no-plots", "--duration", "0.2", "--out", str(tmp_path / "r")]
+    for s in profiled + ST + ['plant.kind="nominal"']:
+        args += ["--set", s]
+    main(args)
+    err = capsys.readouterr().err
+    assert "replaced controller.beta_ref" in err and "does not read the path's drift profile" not in err

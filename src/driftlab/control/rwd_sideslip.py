@@ -59,6 +59,8 @@ Z_D, Z_PHI, Z_BETA, Z_OMEGA, Z_V, Z_ID, Z_IY = range(7)
 e_d and of the held output."""
 DRIFT, GRIP = 0, 1
 """Modes: beta held (the speed free), or the speed held (the sideslip free)."""
+F_YR = 3
+"""Index of the rear lateral force F_Yr in :meth:`RwdDriftModel.forces`' (F_Xf, F_Xr, F_Yf, F_Yr)."""
 
 
 @dataclass(frozen=True)
@@ -113,7 +115,7 @@ class RwdSideslipController:
         self.model = RwdDriftModel(veh, cfg.controller.tire, loads)
         self.T = cfg.mpc.T
         self.delta_max = math.radians(cfg.mpc.delta_max)
-        self.fx_max = params.fx_margin * veh.mu * veh.Fz_r
+        self.fx_max = params.fx_margin * veh.mu * veh.Fz_r  # the drive bound; the belief has no motor limit
         self.beta_star = math.radians(params.beta_ref)
         self.alpha_peak = peak_slip(self.model.kind, veh.Fz_f, veh.mu, self.model.Bf, self.model.Cf)
         self.rate_step = math.radians(params.beta_rate) * self.T
@@ -128,6 +130,8 @@ class RwdSideslipController:
         self.beta_ref, self.beta_ref_rate = 0.0, 0.0  # the run starts in grip: beta_ref ramps in
         self.integral = np.zeros(2)  # of e_d (m s) and of the held output
         self._key: tuple | None = None
+        self._drift_key: tuple | None = None  # (kappa, beta) of the drift steady state kept in self._drift_eq
+        self._drift_eq: np.ndarray | None = None
         self.eq: np.ndarray | None = None  # (beta*, v*, delta*, F_xr*)
         self.K: np.ndarray | None = None
         self.mode = GRIP
@@ -251,8 +255,11 @@ class RwdSideslipController:
         return ControlOutput(cmd, None, diag)  # no body forces asked for: it commands the actuators
 
     def summary(self) -> dict:
+        """The failure counts, and where beta_ref's target came from: ``"path"`` (its drift profile) or
+        ``"beta_ref"`` (the constant), as sideslip-mpc's."""
         return {"equilibrium_failures": int(self.equilibrium_failures), "lqr_failures": int(self.lqr_failures),
-                "failed_steps": int(self.lqr_failures)}
+                "failed_steps": int(self.lqr_failures),
+                "beta_star_source": "path" if self.reference.has_drift_profile else "beta_ref"}
 
 
 def tracking_matrices(model: RwdDriftModel, kappa: float, eq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
