@@ -16,7 +16,7 @@ from driftlab.control.rwd_drift import RwdDriftModel
 from driftlab.control.rwd_sideslip import DRIFT, GRIP, RwdSideslipController, box_qp_2, tracking_matrices
 from driftlab.errors import ConfigError
 from driftlab.models.tracking import error_rates
-from driftlab.paths import build_path
+from driftlab.paths import HAIRPIN_TRACK, build_path
 from driftlab.sim import build_loop, simulate
 
 P1 = ['vehicle.preset="rwd-sedan"', 'controller.kind="rwd-sideslip"', "path.radius=14.23", "scenario.v_ref=8.54"]
@@ -31,7 +31,7 @@ ENTRY = CONTROLLERS.profile_sets("rwd-sideslip", "entry")
 
 def controller(sets):
     cfg = load_config(None, sets)
-    return RwdSideslipController(cfg, build_path(cfg.path), cfg.controller.params)
+    return RwdSideslipController(cfg, build_path(cfg.path, cfg.controller.vehicle.mu), cfg.controller.params)
 
 
 @pytest.mark.parametrize("tire", [[], P1_MF], ids=["fiala", "mf"])
@@ -311,3 +311,49 @@ def test_it_reports_where_beta_ref_comes_from_and_the_cli_says_so(capsys, tmp_pa
     main(args)
     err = capsys.readouterr().err
     assert "replaced controller.beta_ref" in err and "does not read the path's drift profile" not in err
+
+
+@pytest.mark.parametrize("sets, kappa", [(ST, 0.0), (ST, KAPPA), (DT, 0.0), (DT, KAPPA)],
+                         ids=["static-straight", "static-turn", "loads-straight", "loads-turn"])
+def test_the_grip_braking_bound_is_on_the_rear_friction_circle_at_its_braking_load(sets, kappa):
+    """Eq. 16.14: at the bound F the rear's pair (-F, F_Yr*) is on fx_margin of its circle at the load eq. 17.1 gives
+    at a_x = -F / m (the static load with h_cg 0: F = fx_margin mu F_zr on a straight); the grip box brakes to it."""
+    from driftlab.models.loads import axle_loads
+
+    c = controller(P1[:-1] + ["scenario.v_ref=7"] + sets)
+    eq = c.steady_state(GRIP, kappa, 0.0, 7.0)
+    F, veh, k = c.brake_bound(eq, kappa), c.veh, c.p.fx_margin * c.veh.mu
+    fyr = c.model.forces(eq[0], kappa * eq[1], eq[1], eq[2], eq[3])[3]
+    Fzr = axle_loads(veh.m, veh.g, veh.a, veh.b, c.p.h_cg, -F / veh.m)[1]
+    assert math.hypot(F, fyr) == pytest.approx(k * Fzr, rel=1e-9)
+    if c.p.h_cg == 0.0 and kappa == 0.0:
+        assert F == pytest.approx(k * veh.Fz_r, rel=1e-12)
+    c.eq, c.mode = eq, GRIP
+    assert c.drive_bounds(kappa, eq[3]) == (-F, c.fx_max)
+    c.mode = DRIFT  # a drift keeps F_xr*'s side of 0 (eq. 16.6)
+    assert c.drive_bounds(kappa, 100.0) == (0.0, c.fx_max)
+
+
+def test_a_drift_is_held_only_where_its_own_speed_is_within_the_paths_plan():
+    """Eq. 16.15: the drift's speed (16.1) against the plan; without a speed profile, always."""
+    beta = math.radians(-20.0)
+    free = controller(P1 + ST)
+    v_star = free.steady_state(DRIFT, KAPPA, beta, 8.54)[1]
+    assert free.drift_within_plan(KAPPA, beta, 0.5 * v_star)  # no plan on the path: the speed floats
+    c = controller(P1 + ST + ['path.speed="auto"', "path.speed_max=20"])
+    assert c.reference.has_speed_profile
+    assert c.drift_within_plan(KAPPA, beta, v_star + 1e-6)
+    assert not c.drift_within_plan(KAPPA, beta, v_star - 1e-3)
+    assert not c.drift_within_plan(0.1 * KAPPA, beta, v_star)  # a transitional curvature: its drift is faster
+
+
+@pytest.mark.slow
+def test_on_a_planned_path_the_drift_speed_never_exceeds_the_plan_and_grip_brakes():
+    """The hairpin track (speed "auto") under rwd-sideslip on the nominal plant: wherever a drift is held its speed
+    v_eq is within the plan v_ref, and in grip the rear brakes where the car is above the plan."""
+    sets = ['vehicle.preset="rwd-sedan"', 'controller.kind="rwd-sideslip"', 'path.kind="waypoints"',
+            f'path.file="{HAIRPIN_TRACK.as_posix()}"', 'path.speed="auto"', 'plant.kind="nominal"'] + ST
+    r = simulate(load_config(None, sets), 6.0, progress=False, prediction_times=())
+    col = {k: np.asarray(r.columns[k]) for k in ("v", "v_ref", "v_eq", "torque_r", "beta_ref")}
+    assert np.all(col["v_eq"] <= col["v_ref"] + 1e-9)
+    assert np.any((col["torque_r"] < 0.0) & (col["v"] > col["v_ref"]))

@@ -57,6 +57,8 @@ entry). Measured, double-track plant with the wheel-load belief: RMS e_d 0.27 m 
 Z_D, Z_PHI, Z_BETA, Z_OMEGA, Z_V, Z_ID, Z_IY = range(7)
 """Indices of the LQR state: e_d, e_phi, the deviations of (beta, omega, v) from the steady state, the integrals of
 e_d and of the held output."""
+U_DELTA, U_FX = 0, 1
+"""Indices of the inputs: the front steering delta, the rear drive force F_xr."""
 DRIFT, GRIP = 0, 1
 """Modes: beta held (the speed free), or the speed held (the sideslip free)."""
 F_YR = 3
@@ -166,11 +168,43 @@ class RwdSideslipController:
                 return np.array((z[0], v_r, z[1], z[2]))
         return None
 
+    def brake_bound(self, eq: np.ndarray, kappa: float) -> float:
+        """Eq. 16.14 (not in the paper): the largest braking force (N, >= 0) the rear axle takes in grip about the
+        steady state ``eq`` on curvature ``kappa``: within ``fx_margin`` of its friction circle at the load its own
+        braking leaves it (the belief's h_cg; 0: the static load), with the steady state's lateral force F_Yr*."""
+        veh = self.veh
+        k = self.p.fx_margin * veh.mu
+        fyr = self.model.forces(eq[0], kappa * eq[1], eq[1], eq[2], eq[3])[F_YR]
+        c, w = k * self.p.h_cg / veh.L, k * veh.Fz_r  # F^2 + F_Yr*^2 = (w - c F)^2, c < 1 (h_cg <= L / mu)
+        root = c * c * w * w - (1.0 - c * c) * (fyr * fyr - w * w)
+        return max((-c * w + math.sqrt(max(root, 0.0))) / (1.0 - c * c), 0.0)
+
+    def drift_within_plan(self, kappa: float, beta: float, v_r: float) -> bool:
+        """Eq. 16.15 (not in the paper): whether a drift at (``kappa``, ``beta``) may be held at planned speed
+        ``v_r`` (m/s): always without a speed profile on the path; with one, where the drift's own speed (16.1) is not
+        above the plan (which is the road's limit there); not where 16.1 has no root. The root is kept for
+        :meth:`_hold`."""
+        if not self.reference.has_speed_profile:
+            return True
+        key = (round(kappa, 6), round(beta, 6))
+        if key != self._drift_key:
+            self._drift_key, self._drift_eq = key, self.steady_state(DRIFT, kappa, beta, v_r)
+        return self._drift_eq is not None and self._drift_eq[1] <= v_r
+
     def turning_in(self, target: float, kappa: float, meas: Measurement) -> bool:
         """Eq. 16.9: beta_ref at rest at 0, a drift asked for, and the yaw rate short of the course rate kappa v
         (rad/s) in the turn's direction: the entry waits (a ramp under way, e.g. a reversal, never does)."""
         return (self.beta_ref == 0.0 and self.beta_ref_rate == 0.0 and target != 0.0
                 and kappa * (meas.omega - kappa * meas.v) < 0.0)
+
+    def drive_bounds(self, kappa: float, fx_eq: float) -> tuple[float, float]:
+        """(lower, upper) bound of F_xr (N) about the steady state held on curvature ``kappa`` (eq. 16.6): in a
+        drift on F_xr*'s side of 0 (the lateral capacity is monotone in F_xr only there) within ``fx_margin`` mu
+        F_zr; in grip braking too, down to eq. 16.14's bound (not in the paper)."""
+        if self.mode == GRIP:
+            return -self.brake_bound(self.eq, kappa), self.fx_max
+        return (0.0, self.fx_max) if fx_eq > 0.0 else (-self.fx_max, 0.0) if fx_eq < 0.0 else (-self.fx_max,
+                                                                                                 self.fx_max)
 
     def front_below_peak(self, beta: float, omega: float, v: float, delta: float) -> bool:
         """The front tyre's slip below its peak (the steering still acts) at this state and steering; always, with
@@ -197,7 +231,9 @@ class RwdSideslipController:
         key = (mode, round(kappa, 6), round(self.beta_ref, 6) if mode == DRIFT else round(v_r, 4))
         if key == self._key:
             return
-        eq = self.steady_state(mode, kappa, self.beta_ref, v_r)
+        drift_key = (round(kappa, 6), round(self.beta_ref, 6))
+        eq = (self._drift_eq if mode == DRIFT and drift_key == self._drift_key
+              else self.steady_state(mode, kappa, self.beta_ref, v_r))
         if eq is None:
             self.equilibrium_failures += 1
             if self.eq is not None:
@@ -224,9 +260,12 @@ class RwdSideslipController:
         target = self.target(proj.s, kappa)
         if self.p.entry_turn_in and self.turning_in(target, kappa, meas):
             target = 0.0  # eq. 16.9: grip (v_r held) until the turn-in has built the yaw rate
-        self.beta_ref, self.beta_ref_rate = ramp(self.beta_ref, self.beta_ref_rate, target, self.rate_step, self.accel_step,
-                                                      self.T)
+        before = self.beta_ref, self.beta_ref_rate
+        self.beta_ref, self.beta_ref_rate = ramp(*before, target, self.rate_step, self.accel_step, self.T)
         mode = DRIFT if (target != 0.0 or self.beta_ref != 0.0) else GRIP
+        if mode == DRIFT and not self.drift_within_plan(kappa, self.beta_ref, v_r):
+            mode = GRIP  # eq. 16.15: the plan's speed held, beta_ref back towards 0
+            self.beta_ref, self.beta_ref_rate = ramp(*before, 0.0, self.rate_step, self.accel_step, self.T)
         self._hold(mode, kappa, v_r, target)
         beta_eq, v_eq, delta_eq, fx_eq = self.eq
         omega_eq = kappa * v_eq - self.beta_ref_rate  # the course held while beta_ref moves
@@ -239,14 +278,16 @@ class RwdSideslipController:
         d_lo, d_hi = max(theta_f - self.alpha_peak, -self.delta_max), min(theta_f + self.alpha_peak, self.delta_max)
         if d_lo > d_hi:
             d_lo, d_hi = -self.delta_max, self.delta_max
-        f_lo, f_hi = (0.0, self.fx_max) if fx_eq > 0.0 else (-self.fx_max, 0.0) if fx_eq < 0.0 else (-self.fx_max,
-                                                                                                      self.fx_max)
+        f_lo, f_hi = self.drive_bounds(kappa, fx_eq)
         u_eq = np.array((delta_eq, fx_eq))
         lo, hi = np.array((d_lo, f_lo)) - u_eq, np.array((d_hi, f_hi)) - u_eq
         du, _ = box_qp_2(self.H, self.G @ z, lo, hi)  # the LQR's one-step cost under the bounds (eq. 16.7)
         delta, fxr = (float(q) for q in u_eq + du)
         step = self.T * np.array((proj.e_d, held))
-        self.integral += step * integrates(self.K[:, Z_ID:], step, du, lo, hi)
+        gate = integrates(self.K[:, Z_ID:], step, du, lo, hi)
+        if self.mode == GRIP:  # the speed is held through the drive: its integral stops with the drive at its bound
+            gate[Z_IY - Z_ID] = integrates(self.K[U_FX:, Z_IY:], step[Z_IY - Z_ID:], du[U_FX:], lo[U_FX:], hi[U_FX:])[0]
+        self.integral += step * gate
         cmd = ActuatorCommand(delta, 0.0, 0.0, fxr * self.veh.r)
         diag = {"e_d": proj.e_d, "e_phi": proj.e_phi, "e_v": meas.v - v_r, "e_omega": meas.omega - omega_eq,
                 "omega_r": omega_eq, "kappa_r": kappa, "s_path": proj.s, "v_ref": v_r, "e_beta": meas.beta - self.beta_ref,
@@ -323,7 +364,7 @@ def check_start(cfg: Config, params: RwdSideslipParams, path: ReferencePath) -> 
     kappa = path.point(0.0).kappa_r
     target = ctrl.target(0.0, kappa)
     v_r = ctrl.reference.speed(0.0)
-    mode = DRIFT if target != 0.0 else GRIP
+    mode = DRIFT if target != 0.0 and ctrl.drift_within_plan(kappa, target, v_r) else GRIP  # eq. 16.15
     if ctrl.steady_state(mode, kappa, target, v_r) is None:
         raise ConfigError(no_steady_state_message(ctrl.veh, kappa, target, v_r))
 
