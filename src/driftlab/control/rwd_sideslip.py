@@ -7,7 +7,9 @@ for the unknowns among (beta, v, delta, F_xr): with two inputs one of beta and v
 (docs/derivations.md section 16). Where a drift is asked for (beta_ref's target is not 0) this controller holds
 beta and the path and lets the speed float to the drift's own (the choice of the Stanford drift controllers,
 Goh and Gerdes): the steady state at (kappa, beta_ref) with the speed free (eq. 16.1). In grip (target 0: a
-straight, a grip section) it holds the path's speed and the sideslip follows (eq. 16.2). Each step:
+straight, a grip section) it holds the path's speed and the sideslip follows (eq. 16.2), braking with the rear within
+its friction circle (eq. 16.14). On a path with a speed profile a drift is held only where its own speed is within
+the plan, grip at the plan elsewhere (eq. 16.15; both not in the paper). Each step:
 
 - beta_ref as sideslip-mpc's (:func:`driftlab.control.sideslip.ramp_target`, :func:`~driftlab.control.sideslip.ramp`):
   ``beta_ref`` in a left turn, mirrored in a right one, 0 on a straight, a path's drift profile instead of the
@@ -87,7 +89,8 @@ class RwdSideslipParams(Params):
                            "(1 deg s, 1/(rad s)^2), v - v_r in grip (as 1/(m/s s)^2)", ge=0)
     r_delta: float = param(100.0, "1/rad^2", "LQR weight on the steering deviation (0.1 rad)", gt=0)
     r_fx: float = param(1e-6, "1/N^2", "LQR weight on the drive-force deviation (1 kN)", gt=0)
-    fx_margin: float = param(0.98, "-", "the rear drive force is held below this share of mu F_zr", gt=0, lt=1)
+    fx_margin: float = param(0.98, "-", "the rear drive force is held below this share of mu F_zr (and braking in grip "
+                                "within this share of the rear's friction circle, eq. 16.14)", gt=0, lt=1)
     h_cg: float = param(0.0, "m", "the belief's CG height for quasi-static wheel loads (eq. 16.8; 0: one axle on its "
                         "static load each, the single-track belief)", ge=0, le=10)
     track_f: float = param(1.55, "m", "the belief's front track width (with h_cg > 0)", gt=0, le=10)
@@ -274,6 +277,7 @@ class RwdSideslipController:
         # the input bounds (eq. 16.6): past its peak the front tyre gives no more force (eq. 2 less, Fiala none), so
         # the steering stays within the peak slip of the axle's velocity angle; the lateral capacity
         # sqrt((mu F_zr)^2 - F_xr^2) is monotone in F_xr only on F_xr*'s side of 0, where the linearization holds
+        # (a drift; in grip braking down to eq. 16.14's bound)
         theta_f = math.atan2(meas.v * math.sin(meas.beta) + self.veh.a * meas.omega, meas.v * math.cos(meas.beta))
         d_lo, d_hi = max(theta_f - self.alpha_peak, -self.delta_max), min(theta_f + self.alpha_peak, self.delta_max)
         if d_lo > d_hi:
