@@ -357,3 +357,17 @@ def test_on_a_planned_path_the_drift_speed_never_exceeds_the_plan_and_grip_brake
     col = {k: np.asarray(r.columns[k]) for k in ("v", "v_ref", "v_eq", "torque_r", "beta_ref")}
     assert np.all(col["v_eq"] <= col["v_ref"] + 1e-9)
     assert np.any((col["torque_r"] < 0.0) & (col["v"] > col["v_ref"]))
+
+
+def test_an_auto_plan_beyond_the_rear_axles_limits_gets_a_note(capsys, tmp_path):
+    """mu g a / L of the belief (eq. 16.14 at h 0, fx_margin 1): the note while the plan's limits are unset or above."""
+    cfg = load_config(None, P1)
+    rear = cfg.controller.vehicle.mu * cfg.controller.vehicle.g * cfg.controller.vehicle.a / cfg.controller.vehicle.L
+    base = ["run", "--no-plots", "--duration", "0.1"]
+    for s in P1 + ST + ['plant.kind="nominal"', 'path.speed="auto"', "path.speed_max=8.54"]:
+        base += ["--set", s]
+    main(base + ["--out", str(tmp_path / "a")])
+    assert f"at most mu g a / L = {rear:.2f} m/s^2" in capsys.readouterr().err
+    within = [f"path.speed_a_brake={rear}", f"path.speed_a_drive={0.9 * rear}"]
+    main(base + sum((["--set", s] for s in within), []) + ["--out", str(tmp_path / "b")])
+    assert "with the rear axle only" not in capsys.readouterr().err

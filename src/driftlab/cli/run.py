@@ -74,6 +74,23 @@ def _note_rwd_fws(cfg) -> None:
               f"docs/drivetrains.md); {_kinds_that(CONTROLLERS.with_capability('rwd-fws-drift'))}", file=sys.stderr)
 
 
+def _note_rear_plan(cfg) -> None:
+    """A note on stderr when a controller that drifts a rwd-fws car runs an auto speed plan whose braking or drive
+    limit is above what the belief's rear axle gives, mu g a / L (docs/derivations.md eq. 16.14; not in the paper)."""
+    from driftlab.control import CONTROLLERS
+
+    p, veh = cfg.path.params, cfg.controller.vehicle
+    if getattr(p, "speed", None) != "auto" or not CONTROLLERS[cfg.controller.kind].has("rwd-fws-drift"):
+        return
+    rear = veh.mu * veh.g * veh.a / veh.L
+    over = [k for k in ("speed_a_brake", "speed_a_drive") if not 0.0 < getattr(p, k) <= rear]
+    if over:
+        print(f"driftlab: note: the auto speed plan brakes and drives at up to the road's friction on every axle "
+              f"({', '.join('path.' + k for k in over)} unset or above it); {cfg.controller.kind} brakes and drives "
+              f"with the rear axle only, at most mu g a / L = {rear:.2f} m/s^2 (docs/derivations.md eq. 16.14): set "
+              "them at most that for a plan the car can follow", file=sys.stderr)
+
+
 def _note_speed_jerk(cfg, path) -> None:
     """The note of :func:`driftlab.paths.speed.jerk_note` on stderr, for a controller bound by the MPC's force rate
     (eq. 13) on a speed profile not already planned under that jerk (P12-P14)."""
@@ -211,6 +228,7 @@ def _run(args, workers) -> int:
     _note_online_mu(cfg)
     _note_rwd_fws(cfg)
     _note_speed_jerk(cfg, path)
+    _note_rear_plan(cfg)
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")
     if m["status"] != "ok":
