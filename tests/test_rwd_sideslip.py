@@ -16,7 +16,7 @@ from driftlab.control.rwd_drift import RwdDriftModel
 from driftlab.control.rwd_sideslip import DRIFT, GRIP, RwdSideslipController, box_qp_2, tracking_matrices
 from driftlab.errors import ConfigError
 from driftlab.models.tracking import error_rates
-from driftlab.paths import HAIRPIN_TRACK, build_path
+from driftlab.paths import build_path
 from driftlab.sim import build_loop, simulate
 
 P1 = ['vehicle.preset="rwd-sedan"', 'controller.kind="rwd-sideslip"', "path.radius=14.23", "scenario.v_ref=8.54"]
@@ -347,16 +347,22 @@ def test_a_drift_is_held_only_where_its_own_speed_is_within_the_paths_plan():
     assert not c.drift_within_plan(0.1 * KAPPA, beta, v_star)  # a transitional curvature: its drift is faster
 
 
-@pytest.mark.slow
-def test_on_a_planned_path_the_drift_speed_never_exceeds_the_plan_and_grip_brakes():
-    """The hairpin track (speed "auto") under rwd-sideslip on the nominal plant: wherever a drift is held its speed
-    v_eq is within the plan v_ref, and in grip the rear brakes where the car is above the plan."""
-    sets = ['vehicle.preset="rwd-sedan"', 'controller.kind="rwd-sideslip"', 'path.kind="waypoints"',
-            f'path.file="{HAIRPIN_TRACK.as_posix()}"', 'path.speed="auto"', 'plant.kind="nominal"'] + ST
-    r = simulate(load_config(None, sets), 6.0, progress=False, prediction_times=())
-    col = {k: np.asarray(r.columns[k]) for k in ("v", "v_ref", "v_eq", "torque_r", "beta_ref")}
-    assert np.all(col["v_eq"] <= col["v_ref"] + 1e-9)
-    assert np.any((col["torque_r"] < 0.0) & (col["v"] > col["v_ref"]))
+def test_on_a_planned_circle_it_drifts_where_the_plan_allows_the_drifts_speed_and_grips_where_not():
+    """Eq. 16.15 in closed loop on the nominal plant, P1's circle under an auto plan: capped at 20 m/s the plan is the
+    road's limit, above the drift's speed v* (16.1), and the drift is entered and held with v_eq = v* within the plan;
+    capped just below v*, no drift is asked (beta_ref stays 0) and the plan's speed is held."""
+    sets = P1 + ST + ['plant.kind="nominal"', 'path.speed="auto"']
+    v_star = controller(sets + ["path.speed_max=20"]).steady_state(DRIFT, KAPPA, math.radians(-20.0), 8.54)[1]
+    for cap, drifts in ((20.0, True), (v_star - 0.05, False)):
+        r = simulate(load_config(None, sets + [f"path.speed_max={cap}"]), 3.0, progress=False, prediction_times=())
+        col = {k: np.asarray(r.columns[k]) for k in ("beta", "beta_ref", "beta_eq", "v_eq", "v_ref")}
+        drift = (col["beta_ref"] != 0.0) & (col["beta_eq"] == col["beta_ref"])
+        assert r.metrics["status"] == "ok" and drift.any() == drifts
+        assert np.all(col["v_eq"][drift] <= col["v_ref"][drift])
+        if drifts:
+            assert np.all(np.abs(np.degrees(col["beta"][-10:]) + 20.0) < 3.0)
+        else:
+            assert np.all(col["beta_ref"] == 0.0) and np.all(col["v_eq"] == col["v_ref"])
 
 
 def test_an_auto_plan_beyond_the_rear_axles_limits_gets_a_note(capsys, tmp_path):
