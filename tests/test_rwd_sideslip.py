@@ -31,7 +31,7 @@ ENTRY = CONTROLLERS.profile_sets("rwd-sideslip", "entry")
 
 def controller(sets):
     cfg = load_config(None, sets)
-    return RwdSideslipController(cfg, build_path(cfg.path), cfg.controller.params)
+    return RwdSideslipController(cfg, build_path(cfg.path, cfg.controller.vehicle.mu), cfg.controller.params)
 
 
 @pytest.mark.parametrize("tire", [[], P1_MF], ids=["fiala", "mf"])
@@ -297,3 +297,83 @@ def test_the_entry_waits_for_the_turn_in_and_a_ramp_under_way_never_does():
     assert not c.turning_in(0.0, KAPPA, _at(0.0, 0.0, 8.5))  # grip asked: nothing to wait for
     c.beta_ref, c.beta_ref_rate = math.radians(-1.0), math.radians(-12.0)
     assert not c.turning_in(star, KAPPA, _at(0.0, 0.0, 8.5))
+
+
+def test_it_reports_where_beta_ref_comes_from_and_the_cli_says_so(capsys, tmp_path):
+    """beta_star_source as sideslip-mpc's: "path" under a drift profile (no note that it does not read it), else
+    "beta_ref"."""
+    assert controller(P1).summary()["beta_star_source"] == "beta_ref"
+    profiled = P1 + ["path.beta_from=[0, 60]", "path.beta=[-20, 0]"]
+    assert controller(profiled).summary()["beta_star_source"] == "path"
+    args = ["run", "--no-plots", "--duration", "0.2", "--out", str(tmp_path / "r")]
+    for s in profiled + ST + ['plant.kind="nominal"']:
+        args += ["--set", s]
+    main(args)
+    err = capsys.readouterr().err
+    assert "replaced controller.beta_ref" in err and "does not read the path's drift profile" not in err
+
+
+@pytest.mark.parametrize("sets, kappa", [(ST, 0.0), (ST, KAPPA), (DT, 0.0), (DT, KAPPA)],
+                         ids=["static-straight", "static-turn", "loads-straight", "loads-turn"])
+def test_the_grip_braking_bound_is_on_the_rear_friction_circle_at_its_braking_load(sets, kappa):
+    """Eq. 16.14: at the bound F the rear's pair (-F, F_Yr*) is on fx_margin of its circle at the load eq. 17.1 gives
+    at a_x = -F / m (the static load with h_cg 0: F = fx_margin mu F_zr on a straight); the grip box brakes to it."""
+    from driftlab.models.loads import axle_loads
+
+    c = controller(P1[:-1] + ["scenario.v_ref=7"] + sets)
+    eq = c.steady_state(GRIP, kappa, 0.0, 7.0)
+    F, veh, k = c.brake_bound(eq, kappa), c.veh, c.p.fx_margin * c.veh.mu
+    fyr = c.model.forces(eq[0], kappa * eq[1], eq[1], eq[2], eq[3])[3]
+    Fzr = axle_loads(veh.m, veh.g, veh.a, veh.b, c.p.h_cg, -F / veh.m)[1]
+    assert math.hypot(F, fyr) == pytest.approx(k * Fzr, rel=1e-9)
+    if c.p.h_cg == 0.0 and kappa == 0.0:
+        assert F == pytest.approx(k * veh.Fz_r, rel=1e-12)
+    c.eq, c.mode = eq, GRIP
+    assert c.drive_bounds(kappa, eq[3]) == (-F, c.fx_max)
+    c.mode = DRIFT  # a drift keeps F_xr*'s side of 0 (eq. 16.6)
+    assert c.drive_bounds(kappa, 100.0) == (0.0, c.fx_max)
+
+
+def test_a_drift_is_held_only_where_its_own_speed_is_within_the_paths_plan():
+    """Eq. 16.15: the drift's speed (16.1) against the plan; without a speed profile, always."""
+    beta = math.radians(-20.0)
+    free = controller(P1 + ST)
+    v_star = free.steady_state(DRIFT, KAPPA, beta, 8.54)[1]
+    assert free.drift_within_plan(KAPPA, beta, 0.5 * v_star)  # no plan on the path: the speed floats
+    c = controller(P1 + ST + ['path.speed="auto"', "path.speed_max=20"])
+    assert c.reference.has_speed_profile
+    assert c.drift_within_plan(KAPPA, beta, v_star + 1e-6)
+    assert not c.drift_within_plan(KAPPA, beta, v_star - 1e-3)
+    assert not c.drift_within_plan(0.1 * KAPPA, beta, v_star)  # a transitional curvature: its drift is faster
+
+
+def test_on_a_planned_circle_it_drifts_where_the_plan_allows_the_drifts_speed_and_grips_where_not():
+    """Eq. 16.15 in closed loop on the nominal plant, P1's circle under an auto plan: capped at 20 m/s the plan is the
+    road's limit, above the drift's speed v* (16.1), and the drift is entered and held with v_eq = v* within the plan;
+    capped just below v*, no drift is asked (beta_ref stays 0) and the plan's speed is held."""
+    sets = P1 + ST + ['plant.kind="nominal"', 'path.speed="auto"']
+    v_star = controller(sets + ["path.speed_max=20"]).steady_state(DRIFT, KAPPA, math.radians(-20.0), 8.54)[1]
+    for cap, drifts in ((20.0, True), (v_star - 0.05, False)):
+        r = simulate(load_config(None, sets + [f"path.speed_max={cap}"]), 3.0, progress=False, prediction_times=())
+        col = {k: np.asarray(r.columns[k]) for k in ("beta", "beta_ref", "beta_eq", "v_eq", "v_ref")}
+        drift = (col["beta_ref"] != 0.0) & (col["beta_eq"] == col["beta_ref"])
+        assert r.metrics["status"] == "ok" and drift.any() == drifts
+        assert np.all(col["v_eq"][drift] <= col["v_ref"][drift])
+        if drifts:
+            assert np.all(np.abs(np.degrees(col["beta"][-10:]) + 20.0) < 3.0)
+        else:
+            assert np.all(col["beta_ref"] == 0.0) and np.all(col["v_eq"] == col["v_ref"])
+
+
+def test_an_auto_plan_beyond_the_rear_axles_limits_gets_a_note(capsys, tmp_path):
+    """mu g a / L of the belief (eq. 16.14 at h 0, fx_margin 1): the note while the plan's limits are unset or above."""
+    cfg = load_config(None, P1)
+    rear = cfg.controller.vehicle.mu * cfg.controller.vehicle.g * cfg.controller.vehicle.a / cfg.controller.vehicle.L
+    base = ["run", "--no-plots", "--duration", "0.1"]
+    for s in P1 + ST + ['plant.kind="nominal"', 'path.speed="auto"', "path.speed_max=8.54"]:
+        base += ["--set", s]
+    main(base + ["--out", str(tmp_path / "a")])
+    assert f"at most mu g a / L = {rear:.2f} m/s^2" in capsys.readouterr().err
+    within = [f"path.speed_a_brake={rear}", f"path.speed_a_drive={0.9 * rear}"]
+    main(base + sum((["--set", s] for s in within), []) + ["--out", str(tmp_path / "b")])
+    assert "with the rear axle only" not in capsys.readouterr().err

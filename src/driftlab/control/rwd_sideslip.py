@@ -7,7 +7,9 @@ for the unknowns among (beta, v, delta, F_xr): with two inputs one of beta and v
 (docs/derivations.md section 16). Where a drift is asked for (beta_ref's target is not 0) this controller holds
 beta and the path and lets the speed float to the drift's own (the choice of the Stanford drift controllers,
 Goh and Gerdes): the steady state at (kappa, beta_ref) with the speed free (eq. 16.1). In grip (target 0: a
-straight, a grip section) it holds the path's speed and the sideslip follows (eq. 16.2). Each step:
+straight, a grip section) it holds the path's speed and the sideslip follows (eq. 16.2), braking with the rear within
+its friction circle (eq. 16.14). On a path with a speed profile a drift is held only where its own speed is within
+the plan, grip at the plan elsewhere (eq. 16.15; both not in the paper). Each step:
 
 - beta_ref as sideslip-mpc's (:func:`driftlab.control.sideslip.ramp_target`, :func:`~driftlab.control.sideslip.ramp`):
   ``beta_ref`` in a left turn, mirrored in a right one, 0 on a straight, a path's drift profile instead of the
@@ -57,8 +59,12 @@ entry). Measured, double-track plant with the wheel-load belief: RMS e_d 0.27 m 
 Z_D, Z_PHI, Z_BETA, Z_OMEGA, Z_V, Z_ID, Z_IY = range(7)
 """Indices of the LQR state: e_d, e_phi, the deviations of (beta, omega, v) from the steady state, the integrals of
 e_d and of the held output."""
+U_DELTA, U_FX = 0, 1
+"""Indices of the inputs: the front steering delta, the rear drive force F_xr."""
 DRIFT, GRIP = 0, 1
 """Modes: beta held (the speed free), or the speed held (the sideslip free)."""
+F_YR = 3
+"""Index of the rear lateral force F_Yr in :meth:`RwdDriftModel.forces`' (F_Xf, F_Xr, F_Yf, F_Yr)."""
 
 
 @dataclass(frozen=True)
@@ -83,7 +89,8 @@ class RwdSideslipParams(Params):
                            "(1 deg s, 1/(rad s)^2), v - v_r in grip (as 1/(m/s s)^2)", ge=0)
     r_delta: float = param(100.0, "1/rad^2", "LQR weight on the steering deviation (0.1 rad)", gt=0)
     r_fx: float = param(1e-6, "1/N^2", "LQR weight on the drive-force deviation (1 kN)", gt=0)
-    fx_margin: float = param(0.98, "-", "the rear drive force is held below this share of mu F_zr", gt=0, lt=1)
+    fx_margin: float = param(0.98, "-", "the rear drive force is held below this share of mu F_zr (and braking in grip "
+                                "within this share of the rear's friction circle, eq. 16.14)", gt=0, lt=1)
     h_cg: float = param(0.0, "m", "the belief's CG height for quasi-static wheel loads (eq. 16.8; 0: one axle on its "
                         "static load each, the single-track belief)", ge=0, le=10)
     track_f: float = param(1.55, "m", "the belief's front track width (with h_cg > 0)", gt=0, le=10)
@@ -113,7 +120,7 @@ class RwdSideslipController:
         self.model = RwdDriftModel(veh, cfg.controller.tire, loads)
         self.T = cfg.mpc.T
         self.delta_max = math.radians(cfg.mpc.delta_max)
-        self.fx_max = params.fx_margin * veh.mu * veh.Fz_r
+        self.fx_max = params.fx_margin * veh.mu * veh.Fz_r  # the drive bound; the belief has no motor limit
         self.beta_star = math.radians(params.beta_ref)
         self.alpha_peak = peak_slip(self.model.kind, veh.Fz_f, veh.mu, self.model.Bf, self.model.Cf)
         self.rate_step = math.radians(params.beta_rate) * self.T
@@ -128,6 +135,8 @@ class RwdSideslipController:
         self.beta_ref, self.beta_ref_rate = 0.0, 0.0  # the run starts in grip: beta_ref ramps in
         self.integral = np.zeros(2)  # of e_d (m s) and of the held output
         self._key: tuple | None = None
+        self._drift_key: tuple | None = None  # (kappa, beta) of the drift steady state kept in self._drift_eq
+        self._drift_eq: np.ndarray | None = None
         self.eq: np.ndarray | None = None  # (beta*, v*, delta*, F_xr*)
         self.K: np.ndarray | None = None
         self.mode = GRIP
@@ -162,11 +171,43 @@ class RwdSideslipController:
                 return np.array((z[0], v_r, z[1], z[2]))
         return None
 
+    def brake_bound(self, eq: np.ndarray, kappa: float) -> float:
+        """Eq. 16.14 (not in the paper): the largest braking force (N, >= 0) the rear axle takes in grip about the
+        steady state ``eq`` on curvature ``kappa``: within ``fx_margin`` of its friction circle at the load its own
+        braking leaves it (the belief's h_cg; 0: the static load), with the steady state's lateral force F_Yr*."""
+        veh = self.veh
+        k = self.p.fx_margin * veh.mu
+        fyr = self.model.forces(eq[0], kappa * eq[1], eq[1], eq[2], eq[3])[F_YR]
+        c, w = k * self.p.h_cg / veh.L, k * veh.Fz_r  # F^2 + F_Yr*^2 = (w - c F)^2, c < 1 (h_cg <= L / mu)
+        root = c * c * w * w - (1.0 - c * c) * (fyr * fyr - w * w)
+        return max((-c * w + math.sqrt(max(root, 0.0))) / (1.0 - c * c), 0.0)
+
+    def drift_within_plan(self, kappa: float, beta: float, v_r: float) -> bool:
+        """Eq. 16.15 (not in the paper): whether a drift at (``kappa``, ``beta``) may be held at planned speed
+        ``v_r`` (m/s): always without a speed profile on the path; with one, where the drift's own speed (16.1) is not
+        above the plan (which is the road's limit there); not where 16.1 has no root. The root is kept for
+        :meth:`_hold`."""
+        if not self.reference.has_speed_profile:
+            return True
+        key = (round(kappa, 6), round(beta, 6))
+        if key != self._drift_key:
+            self._drift_key, self._drift_eq = key, self.steady_state(DRIFT, kappa, beta, v_r)
+        return self._drift_eq is not None and self._drift_eq[1] <= v_r
+
     def turning_in(self, target: float, kappa: float, meas: Measurement) -> bool:
         """Eq. 16.9: beta_ref at rest at 0, a drift asked for, and the yaw rate short of the course rate kappa v
         (rad/s) in the turn's direction: the entry waits (a ramp under way, e.g. a reversal, never does)."""
         return (self.beta_ref == 0.0 and self.beta_ref_rate == 0.0 and target != 0.0
                 and kappa * (meas.omega - kappa * meas.v) < 0.0)
+
+    def drive_bounds(self, kappa: float, fx_eq: float) -> tuple[float, float]:
+        """(lower, upper) bound of F_xr (N) about the steady state held on curvature ``kappa`` (eq. 16.6): in a
+        drift on F_xr*'s side of 0 (the lateral capacity is monotone in F_xr only there) within ``fx_margin`` mu
+        F_zr; in grip braking too, down to eq. 16.14's bound (not in the paper)."""
+        if self.mode == GRIP:
+            return -self.brake_bound(self.eq, kappa), self.fx_max
+        return (0.0, self.fx_max) if fx_eq > 0.0 else (-self.fx_max, 0.0) if fx_eq < 0.0 else (-self.fx_max,
+                                                                                                 self.fx_max)
 
     def front_below_peak(self, beta: float, omega: float, v: float, delta: float) -> bool:
         """The front tyre's slip below its peak (the steering still acts) at this state and steering; always, with
@@ -193,7 +234,9 @@ class RwdSideslipController:
         key = (mode, round(kappa, 6), round(self.beta_ref, 6) if mode == DRIFT else round(v_r, 4))
         if key == self._key:
             return
-        eq = self.steady_state(mode, kappa, self.beta_ref, v_r)
+        drift_key = (round(kappa, 6), round(self.beta_ref, 6))
+        eq = (self._drift_eq if mode == DRIFT and drift_key == self._drift_key
+              else self.steady_state(mode, kappa, self.beta_ref, v_r))
         if eq is None:
             self.equilibrium_failures += 1
             if self.eq is not None:
@@ -220,9 +263,12 @@ class RwdSideslipController:
         target = self.target(proj.s, kappa)
         if self.p.entry_turn_in and self.turning_in(target, kappa, meas):
             target = 0.0  # eq. 16.9: grip (v_r held) until the turn-in has built the yaw rate
-        self.beta_ref, self.beta_ref_rate = ramp(self.beta_ref, self.beta_ref_rate, target, self.rate_step, self.accel_step,
-                                                      self.T)
+        before = self.beta_ref, self.beta_ref_rate
+        self.beta_ref, self.beta_ref_rate = ramp(*before, target, self.rate_step, self.accel_step, self.T)
         mode = DRIFT if (target != 0.0 or self.beta_ref != 0.0) else GRIP
+        if mode == DRIFT and not self.drift_within_plan(kappa, self.beta_ref, v_r):
+            mode = GRIP  # eq. 16.15: the plan's speed held, beta_ref back towards 0
+            self.beta_ref, self.beta_ref_rate = ramp(*before, 0.0, self.rate_step, self.accel_step, self.T)
         self._hold(mode, kappa, v_r, target)
         beta_eq, v_eq, delta_eq, fx_eq = self.eq
         omega_eq = kappa * v_eq - self.beta_ref_rate  # the course held while beta_ref moves
@@ -231,18 +277,21 @@ class RwdSideslipController:
         # the input bounds (eq. 16.6): past its peak the front tyre gives no more force (eq. 2 less, Fiala none), so
         # the steering stays within the peak slip of the axle's velocity angle; the lateral capacity
         # sqrt((mu F_zr)^2 - F_xr^2) is monotone in F_xr only on F_xr*'s side of 0, where the linearization holds
+        # (a drift; in grip braking down to eq. 16.14's bound)
         theta_f = math.atan2(meas.v * math.sin(meas.beta) + self.veh.a * meas.omega, meas.v * math.cos(meas.beta))
         d_lo, d_hi = max(theta_f - self.alpha_peak, -self.delta_max), min(theta_f + self.alpha_peak, self.delta_max)
         if d_lo > d_hi:
             d_lo, d_hi = -self.delta_max, self.delta_max
-        f_lo, f_hi = (0.0, self.fx_max) if fx_eq > 0.0 else (-self.fx_max, 0.0) if fx_eq < 0.0 else (-self.fx_max,
-                                                                                                      self.fx_max)
+        f_lo, f_hi = self.drive_bounds(kappa, fx_eq)
         u_eq = np.array((delta_eq, fx_eq))
         lo, hi = np.array((d_lo, f_lo)) - u_eq, np.array((d_hi, f_hi)) - u_eq
         du, _ = box_qp_2(self.H, self.G @ z, lo, hi)  # the LQR's one-step cost under the bounds (eq. 16.7)
         delta, fxr = (float(q) for q in u_eq + du)
         step = self.T * np.array((proj.e_d, held))
-        self.integral += step * integrates(self.K[:, Z_ID:], step, du, lo, hi)
+        gate = integrates(self.K[:, Z_ID:], step, du, lo, hi)
+        if self.mode == GRIP:  # the speed is held through the drive: its integral stops with the drive at its bound
+            gate[Z_IY - Z_ID] = integrates(self.K[U_FX:, Z_IY:], step[Z_IY - Z_ID:], du[U_FX:], lo[U_FX:], hi[U_FX:])[0]
+        self.integral += step * gate
         cmd = ActuatorCommand(delta, 0.0, 0.0, fxr * self.veh.r)
         diag = {"e_d": proj.e_d, "e_phi": proj.e_phi, "e_v": meas.v - v_r, "e_omega": meas.omega - omega_eq,
                 "omega_r": omega_eq, "kappa_r": kappa, "s_path": proj.s, "v_ref": v_r, "e_beta": meas.beta - self.beta_ref,
@@ -251,8 +300,11 @@ class RwdSideslipController:
         return ControlOutput(cmd, None, diag)  # no body forces asked for: it commands the actuators
 
     def summary(self) -> dict:
+        """The failure counts, and where beta_ref's target came from: ``"path"`` (its drift profile) or
+        ``"beta_ref"`` (the constant), as sideslip-mpc's."""
         return {"equilibrium_failures": int(self.equilibrium_failures), "lqr_failures": int(self.lqr_failures),
-                "failed_steps": int(self.lqr_failures)}
+                "failed_steps": int(self.lqr_failures),
+                "beta_star_source": "path" if self.reference.has_drift_profile else "beta_ref"}
 
 
 def tracking_matrices(model: RwdDriftModel, kappa: float, eq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -316,7 +368,7 @@ def check_start(cfg: Config, params: RwdSideslipParams, path: ReferencePath) -> 
     kappa = path.point(0.0).kappa_r
     target = ctrl.target(0.0, kappa)
     v_r = ctrl.reference.speed(0.0)
-    mode = DRIFT if target != 0.0 else GRIP
+    mode = DRIFT if target != 0.0 and ctrl.drift_within_plan(kappa, target, v_r) else GRIP  # eq. 16.15
     if ctrl.steady_state(mode, kappa, target, v_r) is None:
         raise ConfigError(no_steady_state_message(ctrl.veh, kappa, target, v_r))
 
