@@ -78,7 +78,7 @@ def settled_run(table: dict, sets: list[str], seconds: float) -> dict:
     from driftlab.sim import build_loop
 
     cfg = config(table, "double-track", sets)
-    path = build_path(cfg.path, cfg.controller.vehicle.mu)
+    path = build_path(cfg.path, cfg.controller.vehicle)
     v0 = path.speed_at(0.0, cfg.scenario.v_ref)
     eq = plant_equilibrium(cfg, 1.0 / abs(path.point(0.0).kappa_r), v0, 0.0)
     loop = build_loop(cfg, path)

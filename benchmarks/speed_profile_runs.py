@@ -97,7 +97,7 @@ def run(case: str, table: dict, plant: str, controller: str, sets: list[str], pl
         r = simulate(cfg, progress=False, prediction_times=())
     except ConfigError as e:  # the controller's own refusal (no equilibrium at this R and v) is a result
         return {**head, "status": "refused", "reason": str(e)}
-    m, path = r.metrics, build_path(cfg.path, cfg.controller.vehicle.mu)
+    m, path = r.metrics, build_path(cfg.path, cfg.controller.vehicle)
     v_plan = np.array([path.v_ref(float(s)) for s in r["s_true"]])
     dv = r["v"] - v_plan
     kappa = max(abs(path.kappa(float(s))) for s in np.linspace(0.0, path.length, 4000))

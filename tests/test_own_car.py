@@ -18,7 +18,7 @@ def _circle_plan(*sets: str) -> float:
     """The auto plan's speed on a 20 m circle of a config with ``sets``, its path built as a run builds it."""
     cfg = load_config(None, list(sets), parts={"path": {"kind": "circle", "radius": 20.0, "speed": "auto",
                                                         "speed_max": 50.0}})
-    return build_path(cfg.path, cfg.controller.vehicle.mu).v_ref(10.0)
+    return build_path(cfg.path, cfg.controller.vehicle).v_ref(10.0)
 
 
 # ---------------------------------------------------------------- item 2: the plan's mu is the belief's by default
@@ -45,7 +45,7 @@ def test_the_plan_follows_a_belief_changed_after_loading(tmp_path):
     assert again == cfg and again.path.params.speed_mu == 0
     varied = config_from_dict(apply_overrides(config_to_dict(cfg), {"controller.vehicle.mu": 0.9}))
     radius = varied.path.params.radius
-    v = build_path(varied.path, varied.controller.vehicle.mu).v_ref(1.0)
+    v = build_path(varied.path, varied.controller.vehicle).v_ref(1.0)
     assert v == pytest.approx(math.sqrt(0.9 * G * radius), rel=1e-9)
     with pytest.raises(ConfigError, match="built without"):
         build_path(varied.path)
@@ -212,7 +212,7 @@ def _notes(file: str, *sets: str) -> list[str]:
     from driftlab.paths import unit_notes
 
     cfg = load_config(None, list(sets), parts={"path": {"kind": "waypoints", "file": file}})
-    return unit_notes(build_path(cfg.path, cfg.controller.vehicle.mu), cfg)
+    return unit_notes(build_path(cfg.path, cfg.controller.vehicle), cfg)
 
 
 def test_a_v_column_past_the_roads_lateral_limit_is_warned_naming_the_row_and_value(tmp_path):

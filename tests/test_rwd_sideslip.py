@@ -31,7 +31,7 @@ ENTRY = CONTROLLERS.profile_sets("rwd-sideslip", "entry")
 
 def controller(sets):
     cfg = load_config(None, sets)
-    return RwdSideslipController(cfg, build_path(cfg.path, cfg.controller.vehicle.mu), cfg.controller.params)
+    return RwdSideslipController(cfg, build_path(cfg.path, cfg.controller.vehicle), cfg.controller.params)
 
 
 @pytest.mark.parametrize("tire", [[], P1_MF], ids=["fiala", "mf"])
@@ -366,14 +366,17 @@ def test_on_a_planned_circle_it_drifts_where_the_plan_allows_the_drifts_speed_an
 
 
 def test_an_auto_plan_beyond_the_rear_axles_limits_gets_a_note(capsys, tmp_path):
-    """mu g a / L of the belief (eq. 16.14 at h 0, fx_margin 1): the note while the plan's limits are unset or above."""
+    """mu g a / L of the belief (eq. 16.14 at h 0, fx_margin 1): the note where a given plan limit is above it; unset
+    (the plan's own rear limit, eq. P2a) or within it, none."""
     cfg = load_config(None, P1)
-    rear = cfg.controller.vehicle.mu * cfg.controller.vehicle.g * cfg.controller.vehicle.a / cfg.controller.vehicle.L
+    rear = cfg.controller.vehicle.mu * 9.81 * cfg.controller.vehicle.a / cfg.controller.vehicle.L
     base = ["run", "--no-plots", "--duration", "0.1"]
     for s in P1 + ST + ['plant.kind="nominal"', 'path.speed="auto"', "path.speed_max=8.54"]:
         base += ["--set", s]
-    main(base + ["--out", str(tmp_path / "a")])
-    assert f"at most mu g a / L = {rear:.2f} m/s^2" in capsys.readouterr().err
-    within = [f"path.speed_a_brake={rear}", f"path.speed_a_drive={0.9 * rear}"]
-    main(base + sum((["--set", s] for s in within), []) + ["--out", str(tmp_path / "b")])
-    assert "with the rear axle only" not in capsys.readouterr().err
+    main(base + ["--set", f"path.speed_a_brake={1.5 * rear}", "--out", str(tmp_path / "a")])
+    err = capsys.readouterr().err
+    assert f"at most mu g a / L = {rear:.2f} m/s^2" in err and "path.speed_a_brake" in err
+    assert "path.speed_a_drive" not in err
+    for i, within in enumerate(([], [f"path.speed_a_brake={rear}", f"path.speed_a_drive={0.9 * rear}"])):
+        main(base + sum((["--set", s] for s in within), []) + ["--out", str(tmp_path / f"b{i}")])
+        assert "with the rear axle only" not in capsys.readouterr().err

@@ -24,7 +24,7 @@ U = np.array([-300.0, 500.0, 3000.0, 2500.0])
 @pytest.fixture(scope="module")
 def hairpin_reference():
     cfg = load_config(None, [], parts={"path": table_for("hairpin")})
-    return cfg, Reference.of(cfg, build_path(cfg.path, cfg.controller.vehicle.mu))
+    return cfg, Reference.of(cfg, build_path(cfg.path, cfg.controller.vehicle))
 
 
 def test_speed_ahead_is_speed_at_the_arc_lengths_the_car_reaches(hairpin_reference):
@@ -41,7 +41,7 @@ def test_speed_ahead_is_speed_at_the_arc_lengths_the_car_reaches(hairpin_referen
 
 def test_no_speed_profile_gives_none():
     cfg = load_config(None, [])
-    ref = Reference.of(cfg, build_path(cfg.path, cfg.controller.vehicle.mu))
+    ref = Reference.of(cfg, build_path(cfg.path, cfg.controller.vehicle))
     assert not ref.has_speed_profile and ref.speed_ahead(3.0, 10.0, 5) is None
 
 

@@ -51,6 +51,33 @@ def test_on_a_straight_the_profile_is_the_constant_acceleration_envelope(tmp_pat
     assert np.all(got <= cap + 1e-9)
 
 
+@pytest.mark.parametrize("drivetrain, driven", [("rwd-fws", "rear"), ("fwd-fws", "front"), ("4wd-fws", "both")])
+def test_a_plan_for_one_driven_axle_drives_and_brakes_within_that_axles_circle(tmp_path, drivetrain, driven):
+    """(P2a): with speed_a_drive = speed_a_brake = 0 the plan's along-path limit is c mu g times the static load
+    share of the axles the belief drives (a / L for the rear, b / L for the front, 1: the circle alone), the
+    straight's envelopes by brute force as above; a limit given wins."""
+    from driftlab.config import load_config
+    from driftlab.paths import build_path
+
+    v = [6.0] * 3 + [25.0] * 30 + [5.0] * 10
+    table = {"kind": "waypoints", "file": straight_csv(tmp_path, v), "speed": "auto", "speed_mu": 0.8}
+    cfg = load_config(None, [f'vehicle.drivetrain="{drivetrain}"'], parts={"path": table})
+    body = cfg.controller.vehicle
+    share = {"rear": body.a / body.L, "front": body.b / body.L, "both": 1.0}[driven]  # static loads: m g (b, a) / L
+    p = build_path(cfg.path, body)
+    s = p.speed.s
+    cap = np.array([p.given_v_ref(x) for x in s])
+    a = 0.8 * G * share
+    fwd = np.array([np.sqrt(cap[: i + 1] ** 2 + 2.0 * a * (s[i] - s[: i + 1])).min() for i in range(len(s))])
+    bwd = np.array([np.sqrt(cap[i:] ** 2 + 2.0 * a * (s[i:] - s[i])).min() for i in range(len(s))])
+    np.testing.assert_allclose([p.v_ref(x) for x in s], np.minimum(fwd, bwd), rtol=1e-12)
+    given = load_config(None, [f'vehicle.drivetrain="{drivetrain}"', "path.speed_a_brake=7.0"], parts={"path": table})
+    from driftlab.paths.kinds import axle_limits
+
+    assert axle_limits(given.path.params, given.controller.vehicle, 0.8) == pytest.approx(
+        (0.0 if driven == "both" else a, 7.0), rel=1e-12)
+
+
 def test_on_varying_curvature_the_friction_circle_holds_and_the_profile_is_tight():
     kappa = 1.0 / np.concatenate((np.full(200, 1e9), np.linspace(40.0, 8.0, 200), np.full(200, 8.0)))
     ds, a = 0.25, 0.9 * G

@@ -18,7 +18,7 @@ from driftlab.sim import start_state
 
 def controller(table: dict, sets: list[str] = ()):
     cfg = load_config(None, list(sets), parts={"path": table})
-    path = build_path(cfg.path, cfg.controller.vehicle.mu)
+    path = build_path(cfg.path, cfg.controller.vehicle)
     return cfg, path, build_controller(cfg, path)
 
 

@@ -225,7 +225,7 @@ class DriftEnv(gymnasium.Env):
             raise DriftlabInputError(f"DriftEnv observes the sensor itself: [estimator] kind must be none, "
                                      f"got {self.cfg.estimator.kind!r}")
         self.action_mode = action_mode
-        self.path = build_path(self.cfg.path, self.cfg.controller.vehicle.mu)
+        self.path = build_path(self.cfg.path, self.cfg.controller.vehicle)
         self._reference = Reference.of(self.cfg, self.path)
         self.T = self.cfg.mpc.T
         duration = episode_seconds or self.cfg.scenario.duration or self.path.default_duration

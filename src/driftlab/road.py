@@ -58,7 +58,7 @@ def build_road(cfg, path: ReferencePath | None = None) -> Road | None:
     if path is None:
         from driftlab.paths import build_path
 
-        path = build_path(cfg.path, cfg.controller.vehicle.mu)
+        path = build_path(cfg.path, cfg.controller.vehicle)
     return Road(path, road_schedule(cfg.road, path))
 
 

@@ -310,7 +310,7 @@ def resolve_duration(cfg: Config, duration: float | None = None, path: Reference
     """``cfg`` with [scenario] duration set to the seconds actually run (``duration``, the config's, or the
     default of ``path``, built from ``cfg.path`` when not given)."""
     if duration is None:
-        duration = cfg.scenario.duration or (path or build_path(cfg.path, cfg.controller.vehicle.mu)).default_duration
+        duration = cfg.scenario.duration or (path or build_path(cfg.path, cfg.controller.vehicle)).default_duration
     steps_for(duration, cfg.mpc.T)
     return cfg.replace(scenario=dataclasses.replace(cfg.scenario, duration=float(duration)))
 
@@ -330,7 +330,7 @@ def build_loop(cfg: Config, path: ReferencePath | None = None) -> ClosedLoop:
     """Every part of ``cfg`` built through its registry (``path``: already built from ``cfg.path``), composed
     into a :class:`ClosedLoop`."""
     require_config(cfg, "build_loop")
-    path = path or build_path(cfg.path, cfg.controller.vehicle.mu)
+    path = path or build_path(cfg.path, cfg.controller.vehicle)
     plant = build_plant(cfg, path)
     controller = build_controller(cfg, path)
     return ClosedLoop(plant, controller, path, GaussianSensor(cfg.measurement),
@@ -349,7 +349,7 @@ def simulate(cfg: Config, duration: float | None = None, progress: bool | None =
     (:func:`driftlab.load_config` reads both).
     """
     require_config(cfg, "simulate")
-    path = path or build_path(cfg.path, cfg.controller.vehicle.mu)  # once: a waypoint spline or a figure-8 solve is not free
+    path = path or build_path(cfg.path, cfg.controller.vehicle)  # once: a waypoint spline or a figure-8 solve is not free
     cfg = resolve_duration(cfg, duration, path)
     loop = build_loop(cfg, path)
     return loop.run(cfg.scenario.duration, progress, prediction_times, config=cfg)

@@ -76,19 +76,23 @@ def _note_rwd_fws(cfg) -> None:
 
 def _note_rear_plan(cfg) -> None:
     """A note on stderr when a controller that drifts a rwd-fws car runs an auto speed plan whose braking or drive
-    limit is above what the belief's rear axle gives, mu g a / L (docs/derivations.md eq. 16.14; not in the paper)."""
+    limit, given, is above what the belief's rear axle gives, mu g a / L (docs/derivations.md eq. 16.14; not in the
+    paper). Left unset, the plan takes the rear's own limits (docs/paths.md eq. P2a)."""
     from driftlab.control import CONTROLLERS
+    from driftlab.paths.kinds import axle_limits, plan_mu
+    from driftlab.paths.speed import G
 
     p, veh = cfg.path.params, cfg.controller.vehicle
     if getattr(p, "speed", None) != "auto" or not CONTROLLERS[cfg.controller.kind].has("rwd-fws-drift"):
         return
-    rear = veh.mu * veh.g * veh.a / veh.L
-    over = [k for k in ("speed_a_brake", "speed_a_drive") if not 0.0 < getattr(p, k) <= rear]
+    rear = veh.mu * G * veh.a / veh.L
+    limits = dict(zip(("speed_a_drive", "speed_a_brake"), axle_limits(p, veh, plan_mu(p, veh.mu))))
+    over = [k for k, a in limits.items() if a > rear * (1.0 + 1e-9)]
     if over:
-        print(f"driftlab: note: the auto speed plan brakes and drives at up to the road's friction on every axle "
-              f"({', '.join('path.' + k for k in over)} unset or above it); {cfg.controller.kind} brakes and drives "
-              f"with the rear axle only, at most mu g a / L = {rear:.2f} m/s^2 (docs/derivations.md eq. 16.14): set "
-              "them at most that for a plan the car can follow", file=sys.stderr)
+        print(f"driftlab: note: {', '.join('path.' + k for k in over)} of the auto speed plan asks more than "
+              f"{cfg.controller.kind} gives: it brakes and drives with the rear axle only, at most mu g a / L = "
+              f"{rear:.2f} m/s^2 (docs/derivations.md eq. 16.14): leave them 0 (the rear's own limit, docs/paths.md "
+              "eq. P2a) or set them at most that", file=sys.stderr)
 
 
 def _note_speed_jerk(cfg, path) -> None:
@@ -210,7 +214,7 @@ def _run(args, workers) -> int:
     if args.duration is not None and not 0 < args.duration < float("inf"):
         raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     cfg = load_from_args(args)
-    path = build_path(cfg.path, cfg.controller.vehicle.mu)
+    path = build_path(cfg.path, cfg.controller.vehicle)
     for note in unit_notes(path, cfg):
         warn(note)
     build_road(cfg, path)  # [road] mu along this path: refused before anything is written where it does not fit

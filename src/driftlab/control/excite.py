@@ -250,7 +250,7 @@ def drift_controller(cfg: Config, kind: str, p: ExciteParams):
     path = PartConfig("circle", PATHS["circle"].params(radius=p.drift_radius))
     inner = cfg.replace(controller=dataclasses.replace(cfg.controller, kind=kind, params=params), path=path,
                         scenario=dataclasses.replace(cfg.scenario, v_ref=p.drift_speed))
-    return entry.build(inner, params, build_path(path, cfg.controller.vehicle.mu))
+    return entry.build(inner, params, build_path(path, cfg.controller.vehicle))
 
 
 PROFILES: dict[str, dict[str, object]] = {

@@ -75,7 +75,7 @@ def _check_builds(which: str, cfg) -> None:
         from driftlab.control import build_controller
         from driftlab.paths import build_path
 
-        build_controller(cfg, build_path(cfg.path, cfg.controller.vehicle.mu))
+        build_controller(cfg, build_path(cfg.path, cfg.controller.vehicle))
     else:
         from driftlab.plants import build_plant
 

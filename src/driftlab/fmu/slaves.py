@@ -163,7 +163,7 @@ class _ConfigSlave(Fmi2Slave):
         except Exception:  # driftlab run from a source tree without metadata
             self.version = None
         cfg = self._base_cfg
-        self._path = build_path(cfg.path, cfg.controller.vehicle.mu)
+        self._path = build_path(cfg.path, cfg.controller.vehicle)
         stop = cfg.scenario.duration or self._path.default_duration  # what `driftlab run` would run
         self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=stop, step_size=cfg.mpc.T)
         for name, value in self._params.items():
@@ -287,7 +287,7 @@ class ControllerSlave(_ConfigSlave):
         from driftlab.paths import build_path
 
         cfg = self._config()
-        self._ctrl = build_controller(cfg, build_path(cfg.path, cfg.controller.vehicle.mu))
+        self._ctrl = build_controller(cfg, build_path(cfg.path, cfg.controller.vehicle))
         self._ctrl.reset()
         self.T = float(self._ctrl.T)
 

@@ -41,13 +41,14 @@ PRESETS: dict[str, dict] = {
 and grip sections, and the hairpin track at the speed the road allows (not in the paper)."""
 
 
-def build_path(part, belief_mu: float | None = None) -> ReferencePath:
-    """The path of a config's ``[path]`` (a :class:`driftlab.config.PartConfig`); ``belief_mu``: the controller's
-    belief of the road's mu (``cfg.controller.vehicle.mu``), which an auto speed plan of ``speed_mu = 0`` assumes."""
+def build_path(part, belief=None) -> ReferencePath:
+    """The path of a config's ``[path]`` (a :class:`driftlab.config.PartConfig`); ``belief``: the controller's belief
+    of the car (``cfg.controller.vehicle``), whose mu an auto speed plan of ``speed_mu = 0`` assumes and whose driven
+    axles bound its drive and braking (:func:`driftlab.paths.kinds.axle_limits`)."""
     path = PATHS[part.kind].build(part.params)
     if isinstance(part.params, kinds.PathParams):
         path = kinds.with_drift_sections(path, part.params)
-        path = kinds.with_speed_plan(path, part.params, belief_mu)
+        path = kinds.with_speed_plan(path, part.params, belief)
     return path
 
 
@@ -84,7 +85,7 @@ def make_path(table: str | dict) -> ReferencePath:
     from driftlab.config import load_config
 
     cfg = load_config(None, [], parts={"path": table_for(table) if isinstance(table, str) else dict(table)})
-    return build_path(cfg.path, cfg.controller.vehicle.mu)
+    return build_path(cfg.path, cfg.controller.vehicle)
 
 
 __all__ = ["PATHS", "PRESETS", "SAMPLE_TRACK", "SAMPLE_TRACK_SECTIONS", "HAIRPIN_TRACK", "build_path", "make_path", "path_from_points", "table_for", "unit_notes", "path_table", "path_metrics", "sections",

@@ -50,9 +50,10 @@ class PathParams(Params):
     speed_max: float = param(0.0, "m/s", "not in the paper: the auto plan's cap where the path gives no speed "
                              "(0: none; then a waypoint file's v column must cap it)", ge=0, le=150)
     speed_a_drive: float = param(0.0, "m/s^2", "not in the paper: the auto plan's drive limit (0: the friction "
-                                 "circle only)", ge=0, le=50)
-    speed_a_brake: float = param(0.0, "m/s^2", "not in the paper: the auto plan's braking limit (0: the friction "
-                                 "circle only)", ge=0, le=50)
+                                 "circle of the axles the belief's drivetrain drives, docs/paths.md eq. P2a: the circle "
+                                 "only for a car driving both)", ge=0, le=50)
+    speed_a_brake: float = param(0.0, "m/s^2", "not in the paper: the auto plan's braking limit (0: as speed_a_drive, "
+                                 "the driven axles' circle: the controller brakes with them)", ge=0, le=50)
     speed_region: str = param("circle", "-", "not in the paper: the force region of the auto plan (docs/paths.md, "
                               "eq. P11): circle (the road's friction circle) | octagon (the paper's inscribed friction "
                               "octagon of eq. 12: the forces its MPC may command)", choices=("circle", "octagon"))
@@ -91,23 +92,41 @@ def plan_mu(p: PathParams, belief_mu: float | None) -> float:
     return mu
 
 
-def with_speed_plan(path: ReferencePath, p: PathParams, belief_mu: float | None = None) -> ReferencePath:
+def axle_limits(p: PathParams, belief, mu: float) -> tuple[float, float]:
+    """(a_drive, a_brake), m/s², of the auto plan (P2; not in the paper): ``speed_a_drive`` / ``speed_a_brake``
+    where given (> 0); where 0, the friction circle of the axles the belief's drivetrain drives (and so brakes: the
+    controller's longitudinal force is theirs alone), c mu g times their share of the static load (eq. P2a; 0, the
+    circle alone, for a car driving both axles, or without a belief)."""
+    share = 1.0
+    if belief is not None:
+        from driftlab.drivetrain import FRONT, REAR, drivetrain_of
+
+        driven = drivetrain_of(belief).driven
+        share = (driven[FRONT] * belief.Fz_f + driven[REAR] * belief.Fz_r) / (belief.Fz_f + belief.Fz_r)
+    from driftlab.paths.speed import G
+
+    own = 0.0 if share >= 1.0 else p.speed_share * mu * G * share
+    return p.speed_a_drive or own, p.speed_a_brake or own
+
+
+def with_speed_plan(path: ReferencePath, p: PathParams, belief=None) -> ReferencePath:
     """``path`` with the friction-limited speed profile of :mod:`driftlab.paths.speed` when ``[path] speed`` is
     ``auto`` (capped by the profile the path was given, else by ``speed_max``), checked; planned at ``speed_mu``,
-    or at ``belief_mu`` (the controller's belief of mu, -) where speed_mu is 0 (:data:`SPEED_MU_BELIEF`)."""
+    or at the mu of ``belief`` (the controller's belief of the car, a VehicleParams) where speed_mu is 0
+    (:data:`SPEED_MU_BELIEF`), with the drive and braking limits of :func:`axle_limits`."""
     if p.speed != "auto":
         return path
     from driftlab.paths.speed import plan
 
-    mu = plan_mu(p, belief_mu)
+    mu = plan_mu(p, None if belief is None else belief.mu)
+    a_drive, a_brake = axle_limits(p, belief, mu)
     given = path.given_v_ref(0.0) is not None
     if not given and p.speed_max <= 0:
         raise ConfigError("path.speed = \"auto\" needs a cap: a waypoint file's v column or path.speed_max (m/s)")
     cap = path.given_v_ref if given else (lambda s: p.speed_max)
     # an endless path (the spiral's final circle) is planned as far as its default run can go at the cap
     length = path.length if math.isfinite(path.length) else (p.speed_max or cap(0.0)) * path.default_duration + 100.0
-    path.speed = plan(path, cap, mu, p.speed_share, p.speed_a_drive, p.speed_a_brake, length, p.speed_region,
-                      p.speed_jerk, p.speed_lead)
+    path.speed = plan(path, cap, mu, p.speed_share, a_drive, a_brake, length, p.speed_region, p.speed_jerk, p.speed_lead)
     return path
 
 

@@ -255,7 +255,7 @@ class Sweep:
     def path_name(self) -> str:
         from driftlab.paths import build_path
 
-        return build_path(self.base.path, self.base.controller.vehicle.mu).name
+        return build_path(self.base.path, self.base.controller.vehicle).name
 
     def first(self) -> dict[str, Any]:
         """The overrides of run 0 (draw 0 alone is the first of N: child i of the seed's spawn, whatever N)."""
