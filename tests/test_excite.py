@@ -124,3 +124,14 @@ def test_writes_a_run_folder_and_refuses_to_overwrite_it(capsys, tmp_path):
     rc, _, _ = cli(capsys, [*argv, "--overwrite", "--set", "controller.settle_s=0.5"])
     assert rc == 0 and load_config(out / "config.toml").controller.kind == "excite"
     assert not [p for p in tmp_path.iterdir() if p.name != "run"]  # nothing half-written beside it
+
+
+def test_run_of_the_excite_kind_on_a_path_summarizes_in_one_line_without_lateral_metrics(capsys, tmp_path):
+    """excite drives its own course, so its lateral metrics are None where it never follows one (sim's own-course
+    rule); run's summary says so instead of formatting None (a TypeError traceback before), and exits 3 (off_path)."""
+    rc, out, err = cli(capsys, ["run", "circle30", "--controller", "excite", "--duration", "5", "--no-plots",
+                                "--out", tmp_path / "run"])
+    assert rc == 3 and "Traceback" not in err
+    line, = out.strip().splitlines()
+    assert "status off_path" in line and "no lateral metrics" in line
+    assert (tmp_path / "run" / "metrics.json").is_file()

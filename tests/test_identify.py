@@ -167,6 +167,11 @@ def test_the_cli_writes_a_belief_that_run_accepts(tmp_path, capsys):
     assert cfg.vehicle.mu == 1.0 and cfg.tire.B_r == TireParams().B_r  # the truth is never written
     assert main(["identify", str(csv), "--out", str(out)]) == 2  # no overwrite
     assert "already exists" in capsys.readouterr().err
+    before = csv.read_bytes()  # --overwrite onto its own input (the log, a --config) is refused, the file kept
+    assert main(["identify", str(csv), "--vehicle", "paper", "--out", str(csv), "--overwrite"]) == 2
+    assert main(["identify", str(csv), "--config", str(out), "--out", str(out), "--overwrite"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("is one of its inputs" in e for e in err) and csv.read_bytes() == before
     small = tmp_path / "grip.csv"
     grip = spaced(synthetic_log(200, 0.5, 0.5))
     small.write_text(",".join(grip) + "\n" + "\n".join(",".join(repr(float(grip[c][i])) for c in grip)

@@ -17,6 +17,7 @@ def cmd_identify(args) -> int:
     from driftlab.log_checks import WARNING, method_disagreement
     from driftlab.results import atomic_file, check_out_file
 
+    _refuse_out_on_an_input(args)
     dest = check_out_file(args.out, args.overwrite, (".toml",))
     figure = None if args.no_figure else check_out_file(
         args.figure or Path(args.out).with_name(Path(args.out).stem + "_fit.png"), args.overwrite, (".png",), "--figure")
@@ -98,6 +99,22 @@ def _default_body(body) -> bool:
 
     default = Config().vehicle
     return all(getattr(body, k) == getattr(default, k) for k in ("m", "a", "b", "r", "drivetrain"))
+
+
+def _refuse_out_on_an_input(args) -> None:
+    """One line (exit 2) where --out or --figure names a file identify reads: the log, a file of its run folder
+    (results.MARKER_FILES), a --config file; --overwrite would have replaced the car's own config with the belief."""
+    from pathlib import Path
+
+    from driftlab.results import MARKER_FILES
+
+    log = Path(args.log)
+    inputs = {log.resolve(), *((log / f).resolve() for f in MARKER_FILES if log.is_dir()),
+              *(Path(c).resolve() for c in (args.config or []))}
+    for flag, name in (("--out", args.out), ("--figure", args.figure)):
+        if name is not None and Path(name).resolve() in inputs:
+            raise DriftlabInputError(f"identify: {flag} {name} is one of its inputs (the log, its run folder's files "
+                                     "or a --config): write the belief to a file of its own")
 
 
 def register(sub) -> None:

@@ -74,6 +74,14 @@ def _note_rwd_fws(cfg) -> None:
               f"docs/drivetrains.md); {_kinds_that(CONTROLLERS.with_capability('rwd-fws-drift'))}", file=sys.stderr)
 
 
+def _lateral_summary(m: dict) -> str:
+    """max and RMS of e_d, or why there are none: a controller on its own course (excite) has a lateral error only
+    on the stretches it follows a path (sim.own_course_columns), and none where it never does."""
+    if m.get("max_abs_lateral_error") is None:
+        return "no lateral metrics (they are of the controller's own course, which it followed on no step)"
+    return f"max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m"
+
+
 def _note_rear_plan(cfg) -> None:
     """A note on stderr when a controller that drifts a rwd-fws car runs an auto speed plan whose braking or drive
     limit, given, is above what the belief's rear axle gives, mu g a / L (docs/derivations.md eq. 16.14; not in the
@@ -236,12 +244,10 @@ def _run(args, workers) -> int:
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")
     if m["status"] != "ok":
-        done = (f"; over the steps logged before it, max|e_d| {m['max_abs_lateral_error']:.3f} m, "
-                f"RMS {m['rms_lateral_error']:.3f} m" if "max_abs_lateral_error" in m else "")
+        done = (f"; over the steps logged before it, {_lateral_summary(m)}" if "max_abs_lateral_error" in m else "")
         print(f"{what}: status {m['status']} at t = {m['stopped_at']:.2f} s ({_stop_reason(m, cfg)}){done} -> {out}")
         return EXIT_NOT_HELD
-    print(f"{what}: max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m, "
-          f"{_state_summary(m, STEADY_WINDOW)}, status ok -> {out}")
+    print(f"{what}: {_lateral_summary(m)}, {_state_summary(m, STEADY_WINDOW)}, status ok -> {out}")
     warning = _hold_warning(m)
     if warning:
         print(warning, file=sys.stderr)
