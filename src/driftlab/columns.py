@@ -26,7 +26,7 @@ LOOP_COLUMNS: tuple[Column, ...] = (
     Column("beta", "rad", "true sideslip at the centre of gravity, atan2(v_y, v_x)"),
     Column("omega", "rad/s", "true yaw rate"),
     Column("v", "m/s", "true speed of the centre of gravity"),
-    Column("delta_f", "rad", "front steering angle applied over the step (after any actuator delay)"),
+    Column("delta_f", "rad", "front steering angle the plant applied over the step (after any actuator delay; 0 where the true drivetrain has no such actuator, whatever was commanded)"),
     Column("delta_r", "rad", "rear steering angle applied over the step"),
     Column("torque_f", "N m", "front axle drive torque applied over the step (both wheels)"),
     Column("torque_r", "N m", "rear axle drive torque applied over the step (both wheels)"),

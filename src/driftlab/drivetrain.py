@@ -53,6 +53,31 @@ class Drivetrain:
                                    torque=steering.torque if self.driven[axle] else 0.0)
 
 
+    def actuators(self) -> tuple[str, ...]:
+        """The command fields (:class:`ActuatorCommand`) this configuration has an actuator for."""
+        have = (self.steered[FRONT], self.steered[REAR], self.driven[FRONT], self.driven[REAR])
+        return tuple(name for name, h in zip(ACTUATOR_FIELDS, have) if h)
+
+
+ACTUATOR_FIELDS = ("delta_f", "delta_r", "torque_f", "torque_r")
+"""The :class:`ActuatorCommand` fields in the order of :meth:`Drivetrain.actuators`."""
+
+
+def mismatch_note(truth, belief) -> str | None:
+    """One line naming how the true drivetrain (``[vehicle]``'s, a ``VehicleParams``) and the controller's belief
+    (``[controller.vehicle]``'s) differ, or None where they are the same: the actuators the truth ignores (it
+    applies zero there, and the log holds that zero) and those the belief leaves unused."""
+    if truth.drivetrain == belief.drivetrain:
+        return None
+    have, believed = drivetrain_of(truth).actuators(), drivetrain_of(belief).actuators()
+    ignored = [n for n in believed if n not in have]
+    unused = [n for n in have if n not in believed]
+    parts = [f"the plant ignores the commanded {', '.join(ignored)} (applies and logs 0)"] if ignored else []
+    parts += [f"the controller leaves the car's {', '.join(unused)} at 0"] if unused else []
+    return (f"the true drivetrain (vehicle.drivetrain) is {truth.drivetrain}, the controller's belief "
+            f"(controller.vehicle.drivetrain) {belief.drivetrain}: " + "; ".join(parts))
+
+
 DRIVETRAINS = {d.name: d for d in (
     Drivetrain("4wd-4ws", (True, True), (True, True)),
     Drivetrain("4wd-fws", (True, False), (True, True)),
@@ -77,8 +102,12 @@ class DrivetrainPlant:
         self._plant = plant
         self.drivetrain = drivetrain
 
+    def applies(self, command: ActuatorCommand) -> ActuatorCommand:
+        """What this plant applies when ``command`` is sent: zero on the actuators its drivetrain lacks."""
+        return self.drivetrain.enforce(command)
+
     def advance(self, command: ActuatorCommand, duration: float) -> None:
-        self._plant.advance(self.drivetrain.enforce(command), duration)
+        self._plant.advance(self.applies(command), duration)
 
     def __getattr__(self, name: str):
         return getattr(self._plant, name)

@@ -60,7 +60,8 @@ class Estimator(Protocol):
         (:attr:`driftlab.signals.ControlOutput.forces`) with the command of the step that just ended (None on the
         first step, or from a controller that asks for none). An estimator whose ``uses_command`` is True
         (optional, kind ``friction``) is called ``update(meas, forces, command)`` with the
-        :class:`ActuatorCommand` applied over that step (None on the first)."""
+        :class:`ActuatorCommand` sent over that step (after any actuator delay; what the controller's side knows,
+        not what a truth lacking an actuator applied; None on the first)."""
 
     def columns(self) -> dict[str, float]:
         """What the last update adds to the run's row (same keys every step; none for the pass-through)."""

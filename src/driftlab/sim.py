@@ -35,8 +35,9 @@ from driftlab.signals import AXLE_FORCE_NAMES, COMMAND_NAMES, STATE_NAMES, WHEEL
 COLUMNS = ("t", *STATE_NAMES, *COMMAND_NAMES, *AXLE_FORCE_NAMES, "e_d_true", "s_true")
 """The loop's own timeseries.csv columns, one row per controller step, SI units and radians.
 
-Row k: the true state at t_k; delta_*, torque_* the command applied over [t_k, t_k + T]
-(after any actuator delay); F* and util_* the plant's axle forces and utilizations at the
+Row k: the true state at t_k; delta_*, torque_* the command the plant applied over [t_k, t_k + T]
+(after any actuator delay; zero on an actuator the true drivetrain lacks, whatever the controller sent:
+:meth:`driftlab.plants.Plant.applies`); F* and util_* the plant's axle forces and utilizations at the
 end of that interval, i.e. what the applied command produced; e_d_true the lateral error
 of the true position and s_true the arc length of its projection on the path. Then the controller's diagnostics at t_k (the paper's controller:
 e_d, e_phi, e_v, e_omega as it computed them from its possibly noisy measurement, F*_cmd
@@ -142,6 +143,7 @@ class ClosedLoop:
         self.sensor = sensor if sensor is not None else GaussianSensor()
         self.estimator = estimator if estimator is not None else PassThrough()
         self._estimator_reads_command = getattr(self.estimator, "uses_command", False)  # optional (kind friction)
+        self._plant_applies = getattr(plant, "applies", None) or _all_of  # optional (Plant.applies)
         self.delay_steps = int(delay_steps)
         self.limits = limits
         self.v0 = v0
@@ -156,7 +158,7 @@ class ClosedLoop:
         self.estimator.reset()
         self._queue = deque([(ZERO_COMMAND, ZERO_FORCES)] * self.delay_steps)
         self._forces = None
-        self._applied: ActuatorCommand | None = None
+        self._sent: ActuatorCommand | None = None
         self.k = 0
         self.s_true = 0.0
         self.status = "ok"
@@ -186,7 +188,7 @@ class ClosedLoop:
         if status != "ok":
             return self._stop(status, truth, e_d_true, kappa_true)
         sensed = self.sensor.read(truth)
-        meas = (self.estimator.update(sensed, self._forces, self._applied) if self._estimator_reads_command
+        meas = (self.estimator.update(sensed, self._forces, self._sent) if self._estimator_reads_command
                 else self.estimator.update(sensed, self._forces))
         t0 = time.perf_counter()
         try:
@@ -196,11 +198,12 @@ class ClosedLoop:
         self.last_step_us = (time.perf_counter() - t0) * 1e6
         # the body forces asked for go to a model-driven estimator with the command they belong to
         self._queue.append((out.command, out.forces if self.estimator.uses_forces else None))
-        applied: ActuatorCommand
-        applied, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
-        self._applied = applied
+        sent: ActuatorCommand
+        sent, self._forces = self._queue.popleft()  # the forces the estimator predicts the next step with
+        self._sent = sent  # the controller's side knows what it sent, not what a truth without an actuator applied
+        applied = self._plant_applies(sent)  # what is logged: zero on an actuator the true drivetrain lacks
         try:
-            self.plant.advance(applied, self.T)
+            self.plant.advance(sent, self.T)
         except (FloatingPointError, OverflowError, ZeroDivisionError, ValueError):
             self.status = "diverged"  # the plant's state left the reals: keep the run so far
             return None
@@ -281,6 +284,11 @@ class ClosedLoop:
             metrics.update({"compensation": summary.get("compensation"),
                             "road_mu": config.vehicle.mu, "controller_mu": config.controller.vehicle.mu})
         return SimResult(columns, metrics, config, self.path, predictions, names)
+
+
+def _all_of(command: ActuatorCommand) -> ActuatorCommand:
+    """What a plant without :meth:`~driftlab.plants.Plant.applies` applies: the command sent."""
+    return command
 
 
 def start_state(path: ReferencePath, v0: float) -> Measurement:

@@ -74,6 +74,15 @@ def _note_rwd_fws(cfg) -> None:
               f"docs/drivetrains.md); {_kinds_that(CONTROLLERS.with_capability('rwd-fws-drift'))}", file=sys.stderr)
 
 
+def _note_drivetrain_mismatch(cfg) -> None:
+    """The note of :func:`driftlab.drivetrain.mismatch_note` on stderr, where truth and belief differ."""
+    from driftlab.drivetrain import mismatch_note
+
+    note = mismatch_note(cfg.vehicle, cfg.controller.vehicle)
+    if note is not None:
+        print(f"driftlab: note: {note}", file=sys.stderr)
+
+
 def _note_speed_jerk(cfg, path) -> None:
     """The note of :func:`driftlab.paths.speed.jerk_note` on stderr, for a controller bound by the MPC's force rate
     (eq. 13) on a speed profile not already planned under that jerk (P12-P14)."""
@@ -210,6 +219,7 @@ def _run(args, workers) -> int:
     _note_drift_profile(path, m, cfg.controller.kind)
     _note_online_mu(cfg)
     _note_rwd_fws(cfg)
+    _note_drivetrain_mismatch(cfg)
     _note_speed_jerk(cfg, path)
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")

@@ -29,6 +29,10 @@ class Plant(Protocol):
     def measure(self) -> Measurement:
         """The current state."""
 
+    def applies(self, command: ActuatorCommand) -> ActuatorCommand:
+        """What :meth:`advance` applies when given ``command`` (optional; default: ``command`` itself). The
+        closed loop logs this, not what was sent (a plant without an actuator applies zero on it)."""
+
     def axle_forces(self) -> AxleForces:
         """Body-frame axle forces at the current state and the last command."""
 
@@ -48,6 +52,10 @@ class CheckedPlant:
         if bad is not None:
             raise DriftlabInputError(f"plant start state {bad} = {getattr(start, bad)} is not finite")
         self._reset(start)
+
+    def applies(self, command: ActuatorCommand) -> ActuatorCommand:
+        """What :meth:`advance` applies when given ``command``: all of it (the plant has every actuator)."""
+        return command
 
     def advance(self, command: ActuatorCommand, duration: float) -> None:
         """Integrate for ``duration`` seconds (finite, >= 0) with ``command`` held."""

@@ -1,0 +1,48 @@
+"""The second new-user trial's CLI and log defects (a rwd-fws coupe with a Fiala tyre, a 1/8-scale car): the log
+holds what the plant applied, and each note or refusal is one line that says what it means."""
+
+from __future__ import annotations
+
+import numpy as np
+from cli_helpers import cli, one_line
+
+from driftlab import ClosedLoop, build_controller, build_path, build_plant, load_config
+from driftlab.drivetrain import DRIVETRAINS, DrivetrainPlant
+
+class Spy:
+    """A plant that records every command it integrates (what it applied), everything else the wrapped plant's."""
+
+    def __init__(self, plant):
+        self._plant, self.got = plant, []
+
+    def advance(self, command, duration):
+        self.got.append(command)
+        self._plant.advance(command, duration)
+
+    def __getattr__(self, name):
+        return getattr(self._plant, name)
+
+
+# ---------------------------------------------------------------- fix 1: the log's command is what the plant applied
+def test_the_logged_command_is_what_a_truth_without_the_actuators_integrated():
+    cfg = load_config(None, ["path.radius=20"])  # 4wd-4ws belief; the truth below lacks rear steer and front drive
+    path = build_path(cfg.path)
+    spy = Spy(build_plant(cfg))
+    r = ClosedLoop(DrivetrainPlant(spy, DRIVETRAINS["rwd-fws"]), build_controller(cfg, path), path).run(1.0)
+    for k, name in enumerate(("delta_f", "delta_r", "torque_f", "torque_r")):
+        np.testing.assert_array_equal(r[name], [getattr(c, name) for c in spy.got], err_msg=name)
+    np.testing.assert_array_equal(r["delta_r"], 0.0)
+    np.testing.assert_array_equal(r["torque_f"], 0.0)
+    assert np.abs(r["delta_f"]).max() > 0 and np.abs(r["torque_r"]).max() > 0  # the actuators it has were used
+
+
+def test_a_drivetrain_mismatch_is_one_note(tmp_path, capsys):
+    rc, out, err = cli(capsys, ["run", "--set", 'vehicle.drivetrain="rwd-fws"', "--set",
+                                'controller.vehicle.drivetrain="4wd-4ws"', "--set", "path.radius=20", "--duration", "0.5", "--no-plots", "--out", tmp_path / "r"])
+    assert rc == 0, err
+    notes = [ln for ln in err.splitlines() if "true drivetrain" in ln]
+    assert notes == ["driftlab: note: the true drivetrain (vehicle.drivetrain) is rwd-fws, the controller's belief "
+                     "(controller.vehicle.drivetrain) 4wd-4ws: the plant ignores the commanded delta_r, torque_f "
+                     "(applies and logs 0)"], err
+    rc, out, err = cli(capsys, ["run", "--duration", "0.5", "--no-plots", "--out", tmp_path / "same"])
+    assert rc == 0 and "true drivetrain" not in err, err
