@@ -46,3 +46,51 @@ def test_a_drivetrain_mismatch_is_one_note(tmp_path, capsys):
                      "(applies and logs 0)"], err
     rc, out, err = cli(capsys, ["run", "--duration", "0.5", "--no-plots", "--out", tmp_path / "same"])
     assert rc == 0 and "true drivetrain" not in err, err
+
+
+COUPE = """[vehicle]
+m = 1450.0
+Iz = 2100.0
+a = 1.25
+b = 1.35
+mu = 0.9
+drivetrain = "rwd-fws"
+
+[tire]
+kind = "fiala"
+C_alpha_f = 95000.0
+C_alpha_r = 120000.0
+"""
+
+
+def _coupe(tmp_path):
+    f = tmp_path / "coupe.toml"
+    f.write_text(COUPE)
+    return f
+
+
+def _notes(err: str, needle: str) -> list[str]:
+    return [ln for ln in err.splitlines() if needle in ln]
+
+
+# ---------------------------------------------------------------- fix 2: a Fiala car on the .tir plant is told so
+TIRE_NOTE = ("driftlab: note: the double-track plant's tyre is the .tir file's MF 5.2 (plant.tir_file: the shipped "
+             "one), not the config's [tire] fiala tyre; plant.tire = \"section\" makes the plant use the [tire] section")
+
+
+def test_a_fiala_car_on_the_tir_plant_is_one_note_and_the_named_key_gives_its_tyre(tmp_path, capsys):
+    from driftlab.tires.combined import SectionTire
+    from driftlab.tires.mf52 import MF52
+
+    car = _coupe(tmp_path)
+    base = ["--config", car, "--plant", "double-track", "--set", "path.radius=20", "--duration", "0.5", "--no-plots"]
+    rc, out, err = cli(capsys, ["run", *base, "--out", tmp_path / "tir"])
+    assert rc == 0 and _notes(err, ".tir file") == [TIRE_NOTE], err
+    rc, out, err = cli(capsys, ["equilibrium", "--config", car, "--radius", "20", "--beta", "-20", "--on-plant"])
+    assert _notes(err, ".tir file") == [TIRE_NOTE], err
+    rc, out, err = cli(capsys, ["run", *base, "--set", 'plant.tire="section"', "--out", tmp_path / "sec"])
+    assert rc == 0 and not _notes(err, ".tir file"), err
+    # what the note says of the plant, read from the plant itself
+    assert isinstance(build_plant(load_config(car, [], parts={"plant": {"kind": "double-track"}})).tire, MF52)
+    section = build_plant(load_config(car, ['plant.tire="section"'], parts={"plant": {"kind": "double-track"}}))
+    assert isinstance(section.tire, SectionTire)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from driftlab.errors import DriftlabInputError
 
@@ -11,6 +12,12 @@ EXIT_BAD_INPUT = 2
 EXIT_NOT_HELD = 3
 EXIT_FAILED = 1
 """Every run of a sweep failed (status error): the command did nothing useful, though it wrote its rows."""
+
+
+def note(text: str | None) -> None:
+    """``text`` (a library's one-line note) on stderr as ``driftlab: note: ...``; nothing for None."""
+    if text is not None:
+        print(f"driftlab: note: {text}", file=sys.stderr)
 
 
 class Parser(argparse.ArgumentParser):
@@ -106,8 +113,8 @@ def load_from_args(args, tables: dict | None = None, refuse=None):
         refuse(cfg)
     from driftlab.vehicles import scale_warning
 
-    if (note := scale_warning(cfg)) is not None:
+    if (scale := scale_warning(cfg)) is not None:
         from driftlab.results import warn
 
-        warn(note)
+        warn(scale)
     return cfg

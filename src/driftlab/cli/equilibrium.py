@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 
-from driftlab.cli.common import add_config_args, load_from_args
+from driftlab.cli.common import add_config_args, load_from_args, note
 from driftlab.errors import DriftlabInputError
 
 SHOWN = (("delta_f_deg", "deg"), ("delta_r_deg", "deg"), ("torque_f", "N m"), ("torque_r", "N m"), ("FXf", "N"),
@@ -92,6 +92,10 @@ def cmd_equilibrium(args) -> int:
         return 0
     if args.radius is None or args.beta is None:
         raise DriftlabInputError("equilibrium: give --radius R --speed V --beta B (or --map FILE.png)")
+    if args.on_plant:
+        from driftlab.plants.double_track_params import tire_source_note
+
+        note(tire_source_note(cfg))
     model = "controller's model (eq. 1-3, belief)"
     if args.speed is None:  # eq. 16.1: the speed at which a two-input car holds beta on this radius
         models = {model: speed_free_equilibrium(cfg, args.radius, args.beta)}
@@ -109,8 +113,8 @@ def cmd_equilibrium(args) -> int:
         print(head + ("exists" if e["exists"] else f"no equilibrium ({e.get('reason', '')})"))
         if "beta_requested_deg" in e and e.get("values") == "steady":  # a two-input drivetrain: beta solved for
             print(f"  {'beta_deg':16s} {e['beta_deg']:10.3f} deg (the sideslip {e['drivetrain']} holds)")
-        if (note := _note(e, args.radius, hint=name == model)) is not None:
-            print(f"  {note}")
+        if (held := _note(e, args.radius, hint=name == model)) is not None:
+            print(f"  {held}")
         if "drive" in e:  # one driven axle: no split
             print(f"  {'drive':16s} {e['drive']} only ({e['drivetrain']}: no split)")
         for key, unit in SHOWN:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 
-from driftlab.cli.common import EXIT_NOT_HELD, add_config_args, add_part_args, load_from_args
+from driftlab.cli.common import EXIT_NOT_HELD, add_config_args, add_part_args, load_from_args, note
 from driftlab.errors import DriftlabInputError
 
 
@@ -74,15 +74,6 @@ def _note_rwd_fws(cfg) -> None:
               f"docs/drivetrains.md); {_kinds_that(CONTROLLERS.with_capability('rwd-fws-drift'))}", file=sys.stderr)
 
 
-def _note_drivetrain_mismatch(cfg) -> None:
-    """The note of :func:`driftlab.drivetrain.mismatch_note` on stderr, where truth and belief differ."""
-    from driftlab.drivetrain import mismatch_note
-
-    note = mismatch_note(cfg.vehicle, cfg.controller.vehicle)
-    if note is not None:
-        print(f"driftlab: note: {note}", file=sys.stderr)
-
-
 def _note_speed_jerk(cfg, path) -> None:
     """The note of :func:`driftlab.paths.speed.jerk_note` on stderr, for a controller bound by the MPC's force rate
     (eq. 13) on a speed profile not already planned under that jerk (P12-P14)."""
@@ -92,9 +83,7 @@ def _note_speed_jerk(cfg, path) -> None:
     p = cfg.path.params
     if not CONTROLLERS[cfg.controller.kind].reads("mpc.dFX_max") or (p.speed == "auto" and p.speed_jerk > 0):
         return
-    note = jerk_note(path, cfg.mpc.T, 2.0 * cfg.mpc.dFX_max / cfg.controller.vehicle.m, p.speed == "auto")
-    if note is not None:
-        print(f"driftlab: note: {note}", file=sys.stderr)
+    note(jerk_note(path, cfg.mpc.T, 2.0 * cfg.mpc.dFX_max / cfg.controller.vehicle.m, p.speed == "auto"))
 
 
 def _deg_against(value: float, tol: float, signed: bool = False) -> str:
@@ -193,7 +182,9 @@ def cmd_run(args) -> int:
 
 
 def _run(args, workers) -> int:
+    from driftlab.drivetrain import mismatch_note
     from driftlab.paths import build_path, unit_notes
+    from driftlab.plants.double_track_params import tire_source_note
     from driftlab.results import check_out_dir, save_run, warn
     from driftlab.road import build_road
     from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
@@ -203,8 +194,8 @@ def _run(args, workers) -> int:
         raise DriftlabInputError(f"--duration must be a finite number of seconds > 0, got {args.duration}")
     cfg = load_from_args(args)
     path = build_path(cfg.path, cfg.controller.vehicle.mu)
-    for note in unit_notes(path, cfg):
-        warn(note)
+    for unit_note in unit_notes(path, cfg):
+        warn(unit_note)
     build_road(cfg, path)  # [road] mu along this path: refused before anything is written where it does not fit
     cfg = resolve_duration(cfg, args.duration, path)
     name = path.name
@@ -219,7 +210,8 @@ def _run(args, workers) -> int:
     _note_drift_profile(path, m, cfg.controller.kind)
     _note_online_mu(cfg)
     _note_rwd_fws(cfg)
-    _note_drivetrain_mismatch(cfg)
+    note(mismatch_note(cfg.vehicle, cfg.controller.vehicle))
+    note(tire_source_note(cfg))
     _note_speed_jerk(cfg, path)
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")

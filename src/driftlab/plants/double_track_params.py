@@ -85,3 +85,14 @@ def check_geometry(cfg) -> None:
         if not lo <= ratio <= hi:
             raise ConfigError(f"plant.{key} = {getattr(p, key):g} m is not physical with a {veh.L:g} m wheelbase "
                               f"(vehicle.a + b): {ratio:.3g} wheelbases, allowed {lo:g} to {hi:g}{SCALED_HINT}")
+
+
+def tire_source_note(cfg) -> str | None:
+    """One line where the double-track plant of ``cfg`` takes its wheels' tyre from a .tir file while the config's
+    ``[tire]`` is another kind (a Fiala tyre the plant would not use), else None (not in the paper)."""
+    p = cfg.plant.params
+    if cfg.plant.kind != "double-track" or p.tire != "tir" or cfg.tire.kind == "mf":
+        return None
+    tir = repr(p.tir_file) if p.tir_file else "the shipped one"
+    return (f"the double-track plant's tyre is the .tir file's MF 5.2 (plant.tir_file: {tir}), not the config's "
+            f"[tire] {cfg.tire.kind} tyre; plant.tire = \"section\" makes the plant use the [tire] section")
