@@ -94,3 +94,30 @@ def test_a_fiala_car_on_the_tir_plant_is_one_note_and_the_named_key_gives_its_ty
     assert isinstance(build_plant(load_config(car, [], parts={"plant": {"kind": "double-track"}})).tire, MF52)
     section = build_plant(load_config(car, ['plant.tire="section"'], parts={"plant": {"kind": "double-track"}}))
     assert isinstance(section.tire, SectionTire)
+
+
+# ---------------------------------------------------------------- fix 3: a radius is physical at any scale
+def test_a_small_cars_radius_is_accepted_by_path_and_equilibrium_alike(capsys):
+    import math
+
+    import pytest
+
+    from driftlab.experiments.equilibrium import equilibrium
+    from driftlab.paths import make_path
+
+    cfg = load_config(None, ['vehicle.preset="rc-10"', "path.radius=0.4"])
+    path = build_path(cfg.path)
+    p = path.point(0.3)
+    assert p.kappa_r == pytest.approx(1 / 0.4, rel=1e-12) and math.hypot(p.x, p.y - 0.4) == pytest.approx(0.4)
+    e = equilibrium(cfg, 0.4, 1.5, -20.0)
+    assert e["omega"] == pytest.approx(1.5 / 0.4, rel=1e-12)  # a steady circle: omega = v / R
+    lobe = make_path({"kind": "figure8", "radius": 0.7, "transition": 0.35})
+    kappa = [lobe.point(s).kappa_r for s in np.linspace(0.0, lobe.length, 400)]
+    assert max(kappa) == pytest.approx(1 / 0.7, rel=1e-12) and min(kappa) == pytest.approx(-1 / 0.7, rel=1e-12)
+    for argv, line in ((["run", "--set", "path.radius=0", "--no-plots"],
+                        "driftlab: error: path.radius = 0.0 is not allowed: must be > 0"),
+                       (["equilibrium", "--radius", "0", "--speed", "5", "--beta", "-20"],
+                        "driftlab: error: equilibrium: need |radius| > 0 m, speed > 0 and |beta| < 89 deg, got 0.0, "
+                        "5.0, -20.0")):
+        rc, out, err = cli(capsys, argv)
+        assert rc == 2 and one_line(err) == line, err

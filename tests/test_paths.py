@@ -244,8 +244,8 @@ def test_path_table_samples_the_path(name):
 def test_bad_kind_params_are_config_errors():
     from driftlab.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="path.radius_end = 2"):
-        make_path({"kind": "clothoid", "radius_end": 2.0})
+    with pytest.raises(ConfigError, match="path.radius_end = -2"):  # any radius > 0 is a car's of some scale
+        make_path({"kind": "clothoid", "radius_end": -2.0})
     with pytest.raises(ConfigError, match="path.transition"):
         make_path({"kind": "figure8", "radius": 10.0, "transition": 12.0})
     with pytest.raises(ConfigError, match="path.direction"):

@@ -252,8 +252,9 @@ def speed_free_equilibrium(cfg, radius: float, beta_deg: float) -> dict:
     from driftlab.drivetrain import drivetrain_of
     from driftlab.errors import ConfigError
 
-    if not (math.isfinite(radius) and abs(radius) > 0.5 and abs(beta_deg) < 89):
-        raise ConfigError(f"equilibrium: need |radius| > 0.5 m and |beta| < 89 deg, got {radius}, {beta_deg}")
+    from driftlab.experiments.equilibrium import check_request
+
+    check_request(radius, beta_deg)
     veh = cfg.controller.vehicle
     dt = drivetrain_of(veh)
     if sum(dt.driven) + sum(dt.steered) >= 3:

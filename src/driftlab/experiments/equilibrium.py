@@ -50,6 +50,15 @@ def axle_forces(m: float, a: float, b: float, radius: float, speed: float, beta:
     return split * FX, (1.0 - split) * FX, b / L * FY, a / L * FY
 
 
+def check_request(radius: float, beta_deg: float, speed: float | None = None) -> None:
+    """A one-line ConfigError unless the request is a steady circle: finite |radius| > 0 m (as ``path.radius``: a car
+    of any scale), |beta| < 89 deg and, where given, a finite speed > 0 m/s."""
+    if not (math.isfinite(radius) and radius != 0.0 and abs(beta_deg) < 89
+            and (speed is None or (speed > 0 and math.isfinite(speed)))):
+        need, got = ("", "") if speed is None else (", speed > 0", f", {speed}")
+        raise ConfigError(f"equilibrium: need |radius| > 0 m{need} and |beta| < 89 deg, got {radius}{got}, {beta_deg}")
+
+
 def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> dict:
     """The controller's steady drift for (R, v, beta): steering, torques, forces, utilizations, existence.
 
@@ -60,10 +69,7 @@ def equilibrium(cfg: Config, radius: float, speed: float, beta_deg: float) -> di
     ``alpha_r_deg``, ``split`` (front share of FX), ``omega`` (rad/s), ``values`` (``steady``: the numbers are a
     steady state's; ``request``: the request's forces, none being steady within the limits).
     """
-    if not (math.isfinite(radius) and abs(radius) > 0.5 and speed > 0 and math.isfinite(speed)
-            and abs(beta_deg) < 89):
-        raise ConfigError(f"equilibrium: need |radius| > 0.5 m, speed > 0 and |beta| < 89 deg, "
-                          f"got {radius}, {speed}, {beta_deg}")
+    check_request(radius, beta_deg, speed)
     dt = drivetrain_of(cfg.controller.vehicle)
     if not dt.full:  # not in the paper: the actuators the controller believes in (docs/derivations.md section 14)
         from driftlab.experiments.drive_equilibrium import drivetrain_equilibrium

@@ -122,7 +122,8 @@ class CircleParams(PathParams):
 
     SECTION = "path"
 
-    radius: float = param(30.0, "m", "radius (the paper's circle: 30 m)", gt=1, le=1e4)
+    radius: float = param(30.0, "m", "radius (the paper's circle: 30 m); any > 0, a car of any scale (a radius the car "
+                          "cannot hold at its speed is the run's result, not a refusal)", gt=0, le=1e4)
     direction: str = param("ccw", "-", "ccw: counter-clockwise, turning left (the paper's) | cw: clockwise (not in the paper)",
                            choices=DIRECTIONS)
     duration: float = param(80.0, "s", "default run length on this path (the paper's: 80 s)", gt=0)
@@ -151,15 +152,17 @@ def build_spiral(p: SpiralParams) -> ClothoidThenCirclePath:
 
 
 MIN_RADIUS = 3.0
-"""Tightest radius a path kind may ask for, m (about a passenger car's turning circle; not in the paper)."""
+"""The tightest turn a waypoint file may ask for by default, m (``path.min_radius``: about a passenger car's turning
+circle; a vehicle preset scales it by its wheelbase; not in the paper). The radii a path kind asks for itself
+(circle, figure8, clothoid) are any > 0: a car of any scale."""
 
 
 def _curvature_of_radius(name: str, radius: float) -> float:
-    """1/radius, with 0 meaning a straight; a radius below MIN_RADIUS is a ConfigError naming ``name``."""
+    """1/radius, with 0 meaning a straight (the param's own bound refuses a negative radius)."""
     if radius == 0.0:
         return 0.0
-    if radius < MIN_RADIUS:
-        raise ConfigError(f"{name} = {radius:g} is not allowed: must be 0 (straight) or >= {MIN_RADIUS:g} m")
+    if not radius > 0.0:
+        raise ConfigError(f"{name} = {radius:g} is not allowed: must be 0 (straight) or > 0 m")
     return 1.0 / radius
 
 
@@ -223,7 +226,8 @@ class Figure8Params(PathParams):
 
     SECTION = "path"
 
-    radius: float = param(20.0, "m", "radius of each lobe", ge=3, le=1e4)
+    radius: float = param(20.0, "m", "radius of each lobe; any > 0 (a car of any scale), at least path.transition",
+                          gt=0, le=1e4)
     transition: float = param(10.0, "m", "arc length of each curvature reversal (+1/radius to -1/radius), centred on the crossing",
                               gt=0)
     direction: str = param("ccw", "-", "ccw: the first lobe turns left | cw: it turns right", choices=DIRECTIONS)
