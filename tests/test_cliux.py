@@ -121,3 +121,22 @@ def test_a_small_cars_radius_is_accepted_by_path_and_equilibrium_alike(capsys):
                         "5.0, -20.0")):
         rc, out, err = cli(capsys, argv)
         assert rc == 2 and one_line(err) == line, err
+
+
+# ---------------------------------------------------------------- fix 4: equilibrium's --beta has the config's warning
+def test_equilibriums_beta_in_radians_warns_once_as_a_configs_drift_angle(tmp_path, capsys):
+    import math
+
+    car = _coupe(tmp_path)
+    argv = ["equilibrium", "--config", car, "--radius", "20", "--on-plant"]
+    rc, out, err = cli(capsys, [*argv, "--beta", "-0.35"])
+    assert _notes(err, "warning") == [f"driftlab: warning: --beta = -0.35 deg: --beta is in degrees (in radians -0.35 "
+                                      f"would be {math.degrees(-0.35):.3g} deg); a drift under 1.5 deg is taken as "
+                                      "asked"], err
+    rc, out, err = cli(capsys, [*argv, "--beta", "-20"])
+    assert not _notes(err, "warning"), err
+    rc, out, err = cli(capsys, ["run", "--controller", "rwd-sideslip", "--config", car, "--set",
+                                "controller.beta_ref=-0.35", "--duration", "0.2", "--no-plots", "--out", tmp_path / "r"])
+    assert _notes(err, "warning") == ["driftlab: warning: controller.beta_ref = -0.35 deg: the config's angles are in "
+                                      f"degrees (in radians -0.35 would be {math.degrees(-0.35):.3g} deg); a drift "
+                                      "under 1.5 deg is taken as asked"], err

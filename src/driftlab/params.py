@@ -303,10 +303,11 @@ RADIANS_BELOW = 1.5
 error): a drift of under 1.5 deg is no drift, and 1.5 rad is 86 deg, past any drift asked for."""
 
 
-def radians_hint(name: str, value: Any) -> None:
+def radians_hint(name: str, value: Any, unit: str = "the config's angles are in degrees") -> None:
     """Warn (:class:`~driftlab.errors.DriftlabUnitWarning`, once per value) where an angle key of the config, which
     is in degrees (docs/usage.md, "Units of the config"), looks like radians: every nonzero value within
-    :data:`RADIANS_BELOW`. A param asks for it with ``radians_hint=True``; a small value is still accepted."""
+    :data:`RADIANS_BELOW`. A param asks for it with ``radians_hint=True``; a small value is still accepted.
+    ``name`` and ``unit``: another angle in degrees (``driftlab equilibrium --beta``, "--beta is in degrees")."""
     items = [abs(v) for v in (value if isinstance(value, list) else [value]) if v != 0]
     if items and max(items) < RADIANS_BELOW:
         import warnings
@@ -314,7 +315,7 @@ def radians_hint(name: str, value: Any) -> None:
         from driftlab.errors import DriftlabUnitWarning
 
         big = max(value if isinstance(value, list) else [value], key=abs)
-        warnings.warn(f"{name} = {value!r} deg: the config's angles are in degrees (in radians {big:g} would be "
+        warnings.warn(f"{name} = {value!r} deg: {unit} (in radians {big:g} would be "
                       f"{math.degrees(big):.3g} deg); a drift under {RADIANS_BELOW:g} deg is taken as asked",
                       DriftlabUnitWarning, stacklevel=2)
 

@@ -62,6 +62,7 @@ def _note(e: dict, radius: float, hint: bool) -> str | None:
 def cmd_equilibrium(args) -> int:
     from driftlab.experiments.drive_equilibrium import speed_free_equilibrium
     from driftlab.experiments.equilibrium import equilibrium, equilibrium_map, plant_equilibrium, plot_equilibrium_map
+    from driftlab.params import radians_hint
 
     args.speed = _speed(args.speed)
     for name in ("radius", "beta"):
@@ -92,6 +93,7 @@ def cmd_equilibrium(args) -> int:
         return 0
     if args.radius is None or args.beta is None:
         raise DriftlabInputError("equilibrium: give --radius R --speed V --beta B (or --map FILE.png)")
+    radians_hint("--beta", args.beta, "--beta is in degrees")  # once, --on-plant or not (as a config's drift angle)
     if args.on_plant:
         from driftlab.plants.double_track_params import tire_source_note
 
