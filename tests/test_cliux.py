@@ -140,3 +140,21 @@ def test_equilibriums_beta_in_radians_warns_once_as_a_configs_drift_angle(tmp_pa
     assert _notes(err, "warning") == ["driftlab: warning: controller.beta_ref = -0.35 deg: the config's angles are in "
                                       f"degrees (in radians -0.35 would be {math.degrees(-0.35):.3g} deg); a drift "
                                       "under 1.5 deg is taken as asked"], err
+
+
+# ---------------------------------------------------------------- fix 5: fit-tire's block pastes into a Fiala car
+def test_fit_tires_block_pastes_into_a_fiala_config(tmp_path, capsys):
+    import tomllib
+
+    car = _coupe(tmp_path)
+    rc, out, err = cli(capsys, ["fit-tire", "--config", car])
+    assert rc == 0, err
+    block = out[out.index("[controller.tire]"):]
+    printed = tomllib.loads(block)["controller"]["tire"]
+    assert printed["kind"] == "mf"
+    pasted = tmp_path / "pasted.toml"
+    pasted.write_text(COUPE + "\n" + block)
+    cfg = load_config(pasted)
+    assert cfg.tire.kind == "fiala" and cfg.controller.tire.kind == "mf"
+    assert [cfg.controller.tire.B_f, cfg.controller.tire.C_f, cfg.controller.tire.B_r, cfg.controller.tire.C_r] == \
+        [printed[k] for k in ("B_f", "C_f", "B_r", "C_r")]

@@ -48,6 +48,7 @@ def cmd_fit_tire(args) -> int:
               f"RMS {r.paper_rms:6.0f} N ({100 * r.paper_rms_frac:.1f} %)")
     print("# paste into a config to give the controller these tires (its belief):")
     print("[controller.tire]")
+    print('kind = "mf"')  # eq. 2's B, C: so the block pastes into a config whose [tire] is another kind (fiala)
     for axle, suffix in (("front", "f"), ("rear", "r")):
         print(f"B_{suffix} = {rows[axle]['B']:.4f}")
         print(f"C_{suffix} = {rows[axle]['C']:.4f}")
