@@ -4,6 +4,7 @@ holds what the plant applied, and each note or refusal is one line that says wha
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from cli_helpers import cli, one_line
 
 from driftlab import ClosedLoop, build_controller, build_path, build_plant, load_config
@@ -158,3 +159,34 @@ def test_fit_tires_block_pastes_into_a_fiala_config(tmp_path, capsys):
     assert cfg.tire.kind == "fiala" and cfg.controller.tire.kind == "mf"
     assert [cfg.controller.tire.B_f, cfg.controller.tire.C_f, cfg.controller.tire.B_r, cfg.controller.tire.C_r] == \
         [printed[k] for k in ("B_f", "C_f", "B_r", "C_r")]
+
+
+# ---------------------------------------------------------------- fix 6a: why beta_ref is not judged, said as it is
+def _start_up(duration: float, tau: float, T: float = 0.05):
+    """A drift commanded at -30 deg from t = 0 that the car reaches as 1 - exp(-t / tau)."""
+    import math
+
+    t = np.arange(0.0, duration - 1e-9, T)
+    ref = np.full(len(t), math.radians(-30.0))
+    return {"t": t, "s_true": 10.0 * t, "beta": ref * (1.0 - np.exp(-t / tau)), "beta_ref": ref}
+
+
+def test_the_not_judged_note_says_whether_the_drift_began():
+    import math
+
+    from driftlab.drift_metrics import drift_metrics
+    from driftlab.paths import make_path
+
+    judge = {"steady_window_s": 3.0, "sections": []}
+    # never reaches half its command in 1 s (tau 50 s): no onset, the whole 1 s (20 steps of 0.05 s) judged
+    m = drift_metrics(_start_up(1.0, 50.0), 0.05, make_path("circle30"), judge)
+    assert m["beta_ref_hold_missing"] == ("the commanded drift never began (beta never reached 0.5 of beta_ref with its "
+                                          "sign), so no start-up is left out, and the run's 1.00 s judged are under "
+                                          "the 2 s the hold is judged over")
+    # onset where 1 - exp(-t / tau) = 1/2, t = tau ln 2 (the first 0.05 s sample at or past it)
+    tau = 1.5
+    onset = math.ceil(tau * math.log(2) / 0.05) * 0.05
+    m = drift_metrics(_start_up(3.0, tau), 0.05, make_path("circle30"), judge)
+    assert m["drift_onset_time"] == pytest.approx(onset)
+    assert m["beta_ref_hold_missing"].startswith(f"the commanded drift began at t = {onset:.2f} s and its start-up is "
+                                                 f"left out until t = {onset + 2:.2f} s (onset + 2 s); the ")

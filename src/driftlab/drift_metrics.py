@@ -135,12 +135,22 @@ def drift_metrics(c: dict, T: float, path, metrics: dict) -> dict:
         "beta_ref_hold_tolerance_deg": BETA_HELD_DEG,
     })
     if short:
-        from driftlab.sim import REVERSAL_SETTLE  # here: sim imports this module
-
-        out["beta_ref_hold_missing"] = (f"the run leaves {max(span, 0.0):.2f} s after its start-up (the commanded "
-                                        f"drift's onset + {REVERSAL_SETTLE:g} s, to t = {since:.2f} s), under the "
-                                        f"{HOLD_MIN_S:g} s the hold is judged over")
+        out["beta_ref_hold_missing"] = hold_missing(onset, since, span)
     return out
+
+
+def hold_missing(onset: float | None, since: float, span: float) -> str:
+    """Why the hold of beta_ref is not judged: the ``span`` s judged, from ``since`` (s), are under HOLD_MIN_S; the
+    start-up left out where the commanded drift began at ``onset`` (s), none where it never began (None)."""
+    if onset is None:
+        return (f"the commanded drift never began (beta never reached {ONSET_FRACTION:g} of beta_ref with its sign), "
+                f"so no start-up is left out, and the run's {max(span, 0.0):.2f} s judged are under the "
+                f"{HOLD_MIN_S:g} s the hold is judged over")
+    from driftlab.sim import REVERSAL_SETTLE  # here: sim imports this module
+
+    return (f"the commanded drift began at t = {onset:.2f} s and its start-up is left out until t = {since:.2f} s "
+            f"(onset + {REVERSAL_SETTLE:g} s); the {max(span, 0.0):.2f} s after it are under the {HOLD_MIN_S:g} s "
+            "the hold is judged over")
 
 
 def start_up_left_out(c: dict, T: float, onset: float | None, key: str) -> tuple[float, float | None, float]:
