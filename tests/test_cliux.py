@@ -190,3 +190,20 @@ def test_the_not_judged_note_says_whether_the_drift_began():
     assert m["drift_onset_time"] == pytest.approx(onset)
     assert m["beta_ref_hold_missing"].startswith(f"the commanded drift began at t = {onset:.2f} s and its start-up is "
                                                  f"left out until t = {onset + 2:.2f} s (onset + 2 s); the ")
+
+
+# ---------------------------------------------------------------- fix 6b: a key above every section header
+def test_a_top_level_key_is_named_as_one(tmp_path, capsys):
+    import tomllib
+
+    f = tmp_path / "top.toml"
+    f.write_text("m = 1450\n\n[vehicle]\nIz = 2100.0\n")
+    assert tomllib.loads(f.read_text())["m"] == 1450  # TOML's own reading: a key of the root table, not a section
+    rc, out, err = cli(capsys, ["run", "--config", f, "--no-plots", "--out", tmp_path / "r"])
+    assert rc == 2 and one_line(err) == (
+        "driftlab: error: m = 1450 is a top-level key: every key belongs under a section; put it under [vehicle] "
+        "(known sections: vehicle, tire, path, plant, controller, mpc, allocation, scenario, limits, measurement, "
+        "estimator, road)")
+    f.write_text("[vehicle]\nm = 1450\n[vehicel]\nIz = 1.0\n")  # a misspelt section stays one
+    rc, out, err = cli(capsys, ["run", "--config", f, "--no-plots", "--out", tmp_path / "r"])
+    assert rc == 2 and one_line(err).startswith("driftlab: error: unknown section [vehicel]"), err

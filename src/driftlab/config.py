@@ -285,11 +285,22 @@ def _kind_of(part: str, values: dict) -> Any:
     return part_registries()[part][kind]
 
 
+def _top_level_key(key: str, value: Any) -> str:
+    """The refusal of a key given before any section header (``m = 1450`` at the top of a file): the sections that
+    have that key, else [vehicle] as the example."""
+    holders = [f"[{name}]" for name, cls in PLAIN_SECTIONS.items() if key in _names(cls)]
+    where = " or ".join(holders) if holders else "its section (e.g. [vehicle])"
+    return (f"{key} = {value!r} is a top-level key: every key belongs under a section; put it under {where} "
+            f"(known sections: {', '.join(SECTION_ORDER)})")
+
+
 def config_from_dict(data: dict) -> Config:
     """Build a checked Config from nested ``{section: {key: value}}`` (the TOML layout)."""
     if not isinstance(data, dict):
         raise ConfigError("config must be a table of sections")
     for section, values in data.items():
+        if section not in SECTION_ORDER and not isinstance(values, dict):
+            raise ConfigError(_top_level_key(section, values))
         if section not in SECTION_ORDER:
             raise ConfigError(f"unknown section [{section}]; known sections: {', '.join(SECTION_ORDER)}")
         if not isinstance(values, dict):
