@@ -207,3 +207,13 @@ def test_a_top_level_key_is_named_as_one(tmp_path, capsys):
     f.write_text("[vehicle]\nm = 1450\n[vehicel]\nIz = 1.0\n")  # a misspelt section stays one
     rc, out, err = cli(capsys, ["run", "--config", f, "--no-plots", "--out", tmp_path / "r"])
     assert rc == 2 and one_line(err).startswith("driftlab: error: unknown section [vehicel]"), err
+
+
+# ---------------------------------------------------------------- fix 6c: a value that starts with '-'
+def test_a_dash_value_gets_the_equals_form_and_that_form_reaches_the_value_check(capsys):
+    rc, out, err = cli(capsys, ["equilibrium", "--map", "m.png", "--map-radii", "-10,10"])
+    assert rc == 2 and one_line(err) == ("driftlab: error: equilibrium: argument --map-radii: expected one argument "
+                                         "(a value that starts with '-' is given with '=': --map-radii=-VALUE)")
+    rc, out, err = cli(capsys, ["equilibrium", "--map", "m.png", "--map-radii=-10,10"])  # as the hint says
+    assert rc == 2 and one_line(err) == "driftlab: error: --map-radii must be comma-separated finite numbers > 0, " \
+                                        "got '-10,10'"

@@ -23,7 +23,18 @@ def note(text: str | None) -> None:
 class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
         command = self.prog.removeprefix("driftlab").strip()  # the sub-command's name; none for the top level
-        raise DriftlabInputError(f"driftlab: error: {command + ': ' if command else ''}{message}")
+        raise DriftlabInputError(f"driftlab: error: {command + ': ' if command else ''}{message}{_dash_hint(message)}")
+
+
+def _dash_hint(message: str) -> str:
+    """argparse's 'expected one argument' also where the value was given but starts with '-' (``--map-radii
+    -10,10``: argparse reads it as an option): how to give such a value."""
+    import re
+
+    found = re.match(r"argument (-[^ :/]+)(?:/[^ :]+)*: expected one argument$", message)
+    if found is None:
+        return ""
+    return f" (a value that starts with '-' is given with '=': {found.group(1)}=-VALUE)"
 
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
