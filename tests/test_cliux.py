@@ -76,7 +76,7 @@ def _notes(err: str, needle: str) -> list[str]:
 
 # ---------------------------------------------------------------- fix 2: a Fiala car on the .tir plant is told so
 TIRE_NOTE = ("driftlab: note: the double-track plant's tyre is the .tir file's MF 5.2 (plant.tir_file: the shipped "
-             "one), not the config's [tire] fiala tyre; plant.tire = \"section\" makes the plant use the [tire] section")
+             "one), not the config's [tire] (kind fiala); plant.tire = \"section\" makes the plant use the [tire] section")
 
 
 def test_a_fiala_car_on_the_tir_plant_is_one_note_and_the_named_key_gives_its_tyre(tmp_path, capsys):
@@ -95,6 +95,17 @@ def test_a_fiala_car_on_the_tir_plant_is_one_note_and_the_named_key_gives_its_ty
     assert isinstance(build_plant(load_config(car, [], parts={"plant": {"kind": "double-track"}})).tire, MF52)
     section = build_plant(load_config(car, ['plant.tire="section"'], parts={"plant": {"kind": "double-track"}}))
     assert isinstance(section.tire, SectionTire)
+
+
+def test_the_tire_note_is_for_a_tyre_the_tir_does_not_stand_for():
+    from driftlab.plants.double_track_params import tire_source_note
+
+    dt = {"plant": {"kind": "double-track"}}
+    assert tire_source_note(load_config(None, [], parts=dt)) is None  # the paper's B, C: the .tir's fit
+    assert tire_source_note(load_config(None, [], parts={"plant": {"kind": "nominal"}})) is None
+    own = tire_source_note(load_config(None, ["tire.B_f=-21.6", "tire.C_f=1.3"], parts=dt))
+    assert own is not None and "[tire] (kind mf)" in own
+    assert tire_source_note(load_config(None, ['vehicle.preset="rwd-sedan"'], parts=dt)) is None  # its plant: section
 
 
 # ---------------------------------------------------------------- fix 3: a radius is physical at any scale

@@ -89,10 +89,14 @@ def check_geometry(cfg) -> None:
 
 def tire_source_note(cfg) -> str | None:
     """One line where the double-track plant of ``cfg`` takes its wheels' tyre from a .tir file while the config's
-    ``[tire]`` is another kind (a Fiala tyre the plant would not use), else None (not in the paper)."""
-    p = cfg.plant.params
-    if cfg.plant.kind != "double-track" or p.tire != "tir" or cfg.tire.kind == "mf":
+    ``[tire]`` is another tyre (a Fiala tyre, or eq. 2 with B, C other than the paper's, which the shipped .tir's
+    scale factors fit), which the plant would not use; else None (not in the paper)."""
+    from driftlab.params import TireParams
+
+    p, t, paper = cfg.plant.params, cfg.tire, TireParams()
+    if cfg.plant.kind != "double-track" or p.tire != "tir" or (t.kind == "mf" and t.axle(False) == paper.axle(False)
+                                                                 and t.axle(True) == paper.axle(True)):
         return None
     tir = repr(p.tir_file) if p.tir_file else "the shipped one"
     return (f"the double-track plant's tyre is the .tir file's MF 5.2 (plant.tir_file: {tir}), not the config's "
-            f"[tire] {cfg.tire.kind} tyre; plant.tire = \"section\" makes the plant use the [tire] section")
+            f"[tire] (kind {t.kind}); plant.tire = \"section\" makes the plant use the [tire] section")
