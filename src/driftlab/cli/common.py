@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from driftlab.errors import DriftlabInputError
 
@@ -13,10 +14,27 @@ EXIT_FAILED = 1
 """Every run of a sweep failed (status error): the command did nothing useful, though it wrote its rows."""
 
 
+def note(text: str | None) -> None:
+    """``text`` (a library's one-line note) on stderr as ``driftlab: note: ...``; nothing for None."""
+    if text is not None:
+        print(f"driftlab: note: {text}", file=sys.stderr)
+
+
 class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
         command = self.prog.removeprefix("driftlab").strip()  # the sub-command's name; none for the top level
-        raise DriftlabInputError(f"driftlab: error: {command + ': ' if command else ''}{message}")
+        raise DriftlabInputError(f"driftlab: error: {command + ': ' if command else ''}{message}{_dash_hint(message)}")
+
+
+def _dash_hint(message: str) -> str:
+    """argparse's 'expected one argument' also where the value was given but starts with '-' (``--map-radii
+    -10,10``: argparse reads it as an option): how to give such a value."""
+    import re
+
+    found = re.match(r"argument (-[^ :/]+)(?:/[^ :]+)*: expected one argument$", message)
+    if found is None:
+        return ""
+    return f" (a value that starts with '-' is given with '=': {found.group(1)}=-VALUE)"
 
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
@@ -106,8 +124,8 @@ def load_from_args(args, tables: dict | None = None, refuse=None):
         refuse(cfg)
     from driftlab.vehicles import scale_warning
 
-    if (note := scale_warning(cfg)) is not None:
+    if (scale := scale_warning(cfg)) is not None:
         from driftlab.results import warn
 
-        warn(note)
+        warn(scale)
     return cfg
