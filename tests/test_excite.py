@@ -135,3 +135,22 @@ def test_run_of_the_excite_kind_on_a_path_summarizes_in_one_line_without_lateral
     line, = out.strip().splitlines()
     assert "status off_path" in line and "no lateral metrics" in line
     assert (tmp_path / "run" / "metrics.json").is_file()
+
+
+def test_the_lifted_keys_are_exactly_what_excite_config_changes_and_the_note_names_them():
+    """excite.LIFTED is kept in step with excite_config by this test: the keys that differ between a config and its
+    excitation run's are LIFTED's (no more); identify's note on such a run folder names each."""
+    from driftlab.config import config_to_dict
+    from driftlab.excite import LIFTED, excite_config, lifted_note
+
+    cfg = load_config(None, ['controller.kind="excite"', "scenario.duration=30"])
+    before, after = config_to_dict(cfg), config_to_dict(excite_config(cfg, 12.0))
+
+    def flat(d, head=""):
+        return {k2: v2 for k, v in d.items() for k2, v2 in
+                (flat(v, f"{head}{k}.").items() if isinstance(v, dict) else [(f"{head}{k}", v)])}
+
+    changed = {k for k, v in flat(after).items() if flat(before).get(k) != v}
+    assert changed and changed <= set(LIFTED)
+    note = lifted_note(cfg)
+    assert all(k in note for k in LIFTED) and lifted_note(load_config(None)) is None

@@ -32,6 +32,21 @@ def excite_config(cfg: Config, duration: float | None = None) -> Config:
     return resolve_duration(cfg, duration)
 
 
+LIFTED = ("limits.e_d_max", "limits.e_d_share", "scenario.v_ref", "scenario.duration")
+"""The keys :func:`excite_config` sets for the manoeuvre: an excitation run's config.toml holds them as the manoeuvre
+had them, not as the car's own runs need them (:func:`lifted_note`)."""
+
+
+def lifted_note(cfg: Config) -> str | None:
+    """For the config of an excitation run (controller kind ``excite``), the line that says which of its keys are
+    the manoeuvre's (:data:`LIFTED`): a drift run on "the same car" from that file keeps them unless given."""
+    if cfg.controller.kind != "excite":
+        return None
+    return (f"its config.toml is the excitation run's: controller.kind excite and {', '.join(LIFTED)} are the "
+            "manoeuvre's (e_d_max lifted, the first segment's speed); give your own controller, path, those limits "
+            "and speed after it (or a car file of your own)")
+
+
 RUN_LIMITS = ("limits.v_min", "limits.omega_max")
 """The run limits that still judge an excitation run (e_d_max is lifted): in m/s and rad/s, they must be the car's."""
 

@@ -13,6 +13,7 @@ def cmd_identify(args) -> int:
     import tomli_w
 
     from driftlab.config import as_given
+    from driftlab.excite import lifted_note
     from driftlab.identify import belief_table, draw_fit, fit_tyre, read_log
     from driftlab.log_checks import WARNING, method_disagreement
     from driftlab.results import atomic_file, check_out_file
@@ -55,6 +56,8 @@ def cmd_identify(args) -> int:
     with atomic_file(dest) as tmp:
         tmp.write_text(tomli_w.dumps(table), encoding="utf-8")
     print(f"belief -> {dest}: the controller's belief only; run it on the same car: {_run_hint(args, body, dest, on_log)}")
+    if on_log and (lifted := lifted_note(run_config)) is not None:
+        print(f"driftlab: note: {lifted}")
     if figure is not None:
         with atomic_file(figure) as tmp:
             draw_fit(log, cfg.controller.vehicle, fit, tmp)
