@@ -154,3 +154,15 @@ def test_the_lifted_keys_are_exactly_what_excite_config_changes_and_the_note_nam
     assert changed and changed <= set(LIFTED)
     note = lifted_note(cfg)
     assert all(k in note for k in LIFTED) and lifted_note(load_config(None)) is None
+
+
+def test_a_run_cut_short_of_the_schedule_is_noted_with_what_it_left_out():
+    from driftlab.control.excite import drift_kind_of, scaled
+    from driftlab.excite import schedule_cut_note
+
+    cfg = load_config(None, ['controller.kind="excite"'])
+    p = scaled(cfg.controller.params, cfg.controller.vehicle)
+    whole = p.schedule_s(drift_kind_of(p, cfg.controller.vehicle) != "none")
+    assert schedule_cut_note(cfg, whole) is None
+    note = schedule_cut_note(cfg, 1.5 * p.segment_s())  # one segment whole, the second cut, no drift
+    assert f"schedule of {whole:g} s" in note and f"1 of its {len(p.speeds)} speed segments" in note

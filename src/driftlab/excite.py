@@ -47,6 +47,22 @@ def lifted_note(cfg: Config) -> str | None:
             "and speed after it (or a car file of your own)")
 
 
+def schedule_cut_note(cfg: Config, duration: float) -> str | None:
+    """The line that says a run of ``duration`` s cut the manoeuvre's schedule short (which parts it left out:
+    speeds' segments, the held drift), None where it ran it whole."""
+    from driftlab.control.excite import drift_kind_of, scaled
+
+    p = scaled(cfg.controller.params, cfg.controller.vehicle)
+    drifts = drift_kind_of(p, cfg.controller.vehicle) != "none"
+    whole = p.schedule_s(drifts)
+    if duration >= whole - 1e-9:
+        return None
+    segments = min(int(duration // p.segment_s()), len(p.speeds))
+    return (f"the run ({duration:g} s) cut the manoeuvre's schedule of {whole:g} s short: {segments} of its "
+            f"{len(p.speeds)} speed segments whole{', no held drift' if drifts else ''}; identify refuses a log without "
+            "slips past the tyres' peak (docs/identification.md)")
+
+
 RUN_LIMITS = ("limits.v_min", "limits.omega_max")
 """The run limits that still judge an excitation run (e_d_max is lifted): in m/s and rad/s, they must be the car's."""
 

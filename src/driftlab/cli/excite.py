@@ -3,12 +3,14 @@ paper; docs/identification.md)."""
 
 from __future__ import annotations
 
+import sys
+
 from driftlab.cli.common import EXIT_NOT_HELD, add_config_args, load_from_args
 from driftlab.errors import DriftlabInputError
 
 
 def cmd_excite(args) -> int:
-    from driftlab.excite import check_limits_fit, run_excite
+    from driftlab.excite import check_limits_fit, run_excite, schedule_cut_note
     from driftlab.results import check_out_dir, save_run
 
     if args.duration is not None and not 0 < args.duration <= 3600:
@@ -21,6 +23,8 @@ def cmd_excite(args) -> int:
     m = result.metrics
     print(f"excite on {cfg.plant.kind}: {m['duration']:g} s, status {m['status']}"
           + (f" at t = {m['stopped_at']:.2f} s" if m["status"] != "ok" else "") + f" -> {args.out}")
+    if (cut := schedule_cut_note(cfg, m["duration"])) is not None:
+        print(f"driftlab: note: {cut}", file=sys.stderr)
     return 0 if m["status"] == "ok" else EXIT_NOT_HELD
 
 
