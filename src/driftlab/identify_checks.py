@@ -63,11 +63,15 @@ def check_torque_units(x0, x1, dt, cmd, vehicle, driven: tuple[str, ...]) -> Non
     if not (np.isfinite(slope) and corr >= CORRELATION_MIN) or 1 / TORQUE_SCALE_MAX <= slope <= TORQUE_SCALE_MAX:
         return
     k = round(math.log10(slope)) if slope > 0 else None
-    likely = f"likely in {UNIT_NAMES[k]}" if k in UNIT_NAMES else "not in N m per axle"
     cols = " and ".join(driven)
-    raise DriftlabInputError(f"the log's {cols} are {likely}, not N m: on its {n} straight steps m times the measured "
-                             f"acceleration is {slope:.3g} times the force they imply ((torque_f + torque_r) / r, "
-                             f"correlation {corr:.2f}); identify reads axle torques in N m")
+    evidence = (f"on its {n} straight steps m times the measured acceleration is {slope:.3g} times the force they "
+                f"imply ((torque_f + torque_r) / r, correlation {corr:.2f})")
+    body = f"the body (m {vehicle.m:g} kg, r {vehicle.r:g} m) is another car's than the log's"
+    if k in UNIT_NAMES:  # a power of ten a unit names: most likely that unit, the body second
+        raise DriftlabInputError(f"the log's {cols} are likely in {UNIT_NAMES[k]}, not N m: {evidence}; identify reads "
+                                 f"axle torques in N m (or {body})")
+    raise DriftlabInputError(f"the log's {cols} and the body do not agree: {evidence}; either {body}, or the torques "
+                             "are not axle torques in N m")
 
 
 IZ_SD_MAX = 0.05
