@@ -274,6 +274,11 @@ def test_a_linearly_resampled_log_is_named_with_its_original_rate(rate, ratio):
     note = resampled(log, np.diff(t))
     assert note is not None and f"about {rate:.3g} Hz" in note and f"one sample in {ratio} only" in note, note
     assert "\n" not in note
+    keep = np.ones(len(t), dtype=bool)
+    keep[[101, 457, 1203, 1650]] = False  # four dropped rows (a logger's): every later row's index shifts, its time not
+    dropped = {c: v[keep] for c, v in log.items()}
+    note = resampled(dropped, np.diff(dropped["t"]))
+    assert note is not None and f"one sample in {ratio} only" in note, note
 
 
 @pytest.mark.parametrize("dt", [0.01, 0.05, 0.002])

@@ -88,11 +88,14 @@ def resampled(log: dict[str, np.ndarray], dt: np.ndarray) -> str | None:
     k = np.concatenate(kinks) if kinks else np.empty(0, dtype=int)
     if len(k) < RESAMPLE_MIN_KINKS or straight < RESAMPLE_STRAIGHT * (straight + len(k)):
         return None
-    # the largest ratio on one phase: kinks every 10th sample are on one phase of every 2nd and 5th too
-    ratios = [p for p in range(2, RESAMPLE_MAX_RATIO + 1) if np.bincount(k % p).max() >= RESAMPLE_SHARE * len(k)]
+    # the largest ratio on one phase: kinks every 10th sample are on one phase of every 2nd and 5th too. The phase is
+    # of the sample's time on the median step's grid, not of its row: a few dropped rows shift every later row
+    step = float(np.median(dt))
+    slot = np.rint((np.asarray(log["t"], dtype=float)[k] - float(log["t"][0])) / step).astype(int)
+    ratios = [p for p in range(2, RESAMPLE_MAX_RATIO + 1) if np.bincount(slot % p).max() >= RESAMPLE_SHARE * len(k)]
     if not ratios:
         return None
-    p, step = ratios[-1], float(np.median(dt))
+    p = ratios[-1]
     share = straight / (straight + len(k))
     return (f"{WARNING}the log looks resampled from about {1 / (p * step):.3g} Hz: its moving columns bend at one "
             f"sample in {p} only ({100 * share:.0f} % of their steps have a zero second difference), a linear "
