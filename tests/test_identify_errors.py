@@ -251,3 +251,20 @@ def test_torques_in_another_unit_are_refused_by_the_force_they_imply(scale, unit
     assert torque_scale(x0, x1, dt, cmd, vehicle)[0] == pytest.approx(1 / scale, rel=1e-9)
     with pytest.raises(DriftlabInputError, match=f"likely in {unit}, not N m"):
         check_torque_units(x0, x1, dt, cmd, vehicle, ("torque_f", "torque_r"))
+
+
+def test_a_shape_factor_on_its_bound_is_named_as_the_curve_never_turning_over():
+    """eq. 2's peak slip tan(pi / 2C) / |B| runs to infinity as C -> 1: the refusal says there is no peak below 90
+    deg instead of printing an angle of 10^5 deg; a C on its bound is named as a shape factor the log does not fix."""
+    from driftlab.config import load_config
+    from driftlab.identify import _check_explained, _check_peaks
+
+    body = load_config(None).controller.vehicle
+    mid = np.array([[-0.01, 0.3, 10.0]] * 30)  # a gentle turn: slips of a degree
+    cmd = np.zeros((30, 4))
+    th = np.array([1.0, -200.0, 1.5, -10.0, 1.0 + 1e-7])  # the front past its peak; C_r a hair above its bound 1
+    with pytest.raises(DriftlabInputError, match="no peak below 90 deg: the fitted curve never turns over"):
+        _check_peaks(th, "mf", mid, cmd, body)
+    names = ("mu", "B_f", "C_f", "B_r", "C_r")
+    with pytest.raises(DriftlabInputError, match=r"C_r on its bound \(1\).*a shape factor"):
+        _check_explained(th, names, [0.05, -np.inf, 1.0 + 1e-6, -np.inf, 1.0 + 1e-7], [3.0, -1e-3, 2.0, -1e-3, 2.0], 0.01)

@@ -302,8 +302,12 @@ def _check_explained(th: np.ndarray, names: tuple[str, ...], lo: list[float], hi
                                  f"{100 * RESIDUAL_MAX:.0f} %): check the log's units (SI, rad), the body and the tyre kind")
     for name, x, a, b in zip(names, th, lo, hi):
         if min(abs(x - a), abs(x - b)) <= 1e-6 * max(abs(x), 1.0):
-            raise DriftlabInputError(f"the fit puts {name} on its bound ({x:.6g}): the model does not explain the log; "
-                                     f"check its units (SI, rad), the body and the tyre kind")
+            # eq. 2's shape factor sets the curve past its peak: a log that never gets there leaves it to a bound
+            shape = (" (a shape factor: a log whose slips stay short of the tyre's peak does not fix it; driftlab "
+                     "excite --profile limit-pulse drives the axles onto their limit)" if name.startswith("C_")
+                     and not name.startswith("C_alpha") else "")
+            raise DriftlabInputError(f"the fit puts {name} on its bound ({x:.6g}): the model does not explain the "
+                                     f"log{shape}; check its units (SI, rad), the body and the tyre kind")
 
 
 def _bounds(kind: str, fit_Iz: bool) -> tuple[list[float], list[float]]:
@@ -343,8 +347,10 @@ def _check_peaks(th: np.ndarray, kind: str, mid: np.ndarray, cmd: np.ndarray, ve
         axle = "rear" if rear else "front"
         what = f"mu and C_{axle[0]} are" if kind == "mf" else "mu is"
         seen = "the cornering stiffness mu C B Fz" if kind == "mf" else f"C_alpha_{axle[0]}"
+        at = (f"the peak {math.degrees(peak):.1f} deg" if peak < 0.5 * math.pi else
+              "no peak below 90 deg: the fitted curve never turns over, its shape on a bound")
         raise DriftlabInputError(f"the log has no slip past the {axle} tyre's fitted peak (largest |alpha| "
-                                 f"{math.degrees(np.max(np.abs(a0))):.1f} deg, the peak {math.degrees(peak):.1f} deg at "
+                                 f"{math.degrees(np.max(np.abs(a0))):.1f} deg, {at} at "
                                  f"the fitted mu {th[0]:.3g}) nor a step on its friction circle (largest |F| / mu F_z "
                                  f"{_below_one(util)}, the circle 1): {what} not identifiable from it (only {seen}); "
                                  "a car whose tyre slides only past its steering reach: driftlab excite --profile "
