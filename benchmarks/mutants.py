@@ -518,4 +518,26 @@ ROUND6 = (
     M("d7-torque-scale", "identify_checks.py", "or 1 / TORQUE_SCALE_MAX <= slope <= TORQUE_SCALE_MAX:",
       "or 1 / TORQUE_SCALE_MAX <= slope:", "torques 1000x too large accepted", D7),
 )
-MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT + ROUND3_HELDOUT2 + ROUND4_DEV + ROUND4_DEV2 + ROUND5_LEAD + ROUND6
+D8 = "round7"
+"""Stop 30: a new user's two trials fixed (the plan's driven axles, the plant's own speed, froude's wheel radius,
+resampled logs with dropped rows, identify's own input, excite's lifted keys, the summary without lateral metrics)."""
+ROUND7 = (
+    M("d8-axle-share", "paths/kinds.py", "(driven[FRONT] * belief.Fz_f + driven[REAR] * belief.Fz_r)",
+      "(driven[FRONT] * belief.Fz_r + driven[REAR] * belief.Fz_f)", "the plan's driven axle with the other's load", D8),
+    M("d8-axle-given", "paths/kinds.py", "return p.speed_a_drive or own, p.speed_a_brake or own",
+      "return own or p.speed_a_drive, own or p.speed_a_brake", "a given plan limit loses to the axle's own", D8),
+    M("d8-solve-speed-drag", "experiments/plant_equilibrium.py", "v = x[-1] if solve_speed else speed", "v = speed",
+      "the plant's speed solve with drag at the first iterate's speed", D8),
+    M("d8-resample-slot", "log_checks.py", "ratios = [p for p in range(2, RESAMPLE_MAX_RATIO + 1) if np.bincount(slot % p)",
+      "ratios = [p for p in range(2, RESAMPLE_MAX_RATIO + 1) if np.bincount(k % p)",
+      "a resampled log's phase by row index (dropped rows hide it)", D8),
+    M("d8-froude-r", "vehicles.py", 'r = v.r if "r" in given else paper_radius_scaled(v.L)', "r = v.r",
+      "froude keeps the paper's wheel radius on a small car", D8),
+    M("d8-lifted", "excite.py", 'LIFTED = ("limits.e_d_max", "limits.e_d_share", "scenario.v_ref", "scenario.duration")',
+      'LIFTED = ("limits.e_d_max", "scenario.v_ref", "scenario.duration")', "a lifted key left out of the note", D8),
+    M("d8-own-input", "cli/identify.py", "if name is not None and Path(name).resolve() in inputs:",
+      "if name is not None and Path(name).resolve() in inputs and False:", "identify overwrites its own input", D8),
+    M("d8-lateral-none", "cli/run.py", 'if m.get("max_abs_lateral_error") is None:', "if False:",
+      "the summary formats a missing lateral metric", D8),
+)
+MUTANTS = MUTANTS + ROUND3 + ROUND3_HELDOUT + ROUND3_HELDOUT2 + ROUND4_DEV + ROUND4_DEV2 + ROUND5_LEAD + ROUND6 + ROUND7

@@ -128,12 +128,10 @@ def test_right_torque_units_pass_on_every_car_and_a_factor_of_1000_is_refused_by
         wrong = cmd * np.array((1.0, 1.0, factor, factor))
         with pytest.raises(DriftlabInputError, match=f"{' and '.join(driven)} are likely in {unit}, not N m"):
             check_torque_units(x0, x1, dt, wrong, body, driven)
-    # another car's body: m off by a factor no unit names (m g in ... is m_given / m_true times the torques' force)
-    import dataclasses
-
-    other = dataclasses.replace(body, m=body.m * 3e-4)
+    # a factor no unit is (k_tau is also m_given / m_true: another car's body reads so): named as a disagreement
+    x0, x1, dt, cmd = samples
     with pytest.raises(DriftlabInputError, match=f"{' and '.join(driven)} and the body do not agree: .*another car's"):
-        check_torque_units(*samples, other, driven)
+        check_torque_units(x0, x1, dt, cmd * np.array((1.0, 1.0, 3333.0, 3333.0)), body, driven)
 
 
 def cfg_segment(preset: str, plant: str, profile=()) -> float:
