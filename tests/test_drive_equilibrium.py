@@ -114,12 +114,24 @@ def test_the_plant_speed_of_a_requested_rwd_drift_is_where_the_plant_holds_it():
     and the plant put in that state stays there (beta, omega = v / R, v)."""
     from driftlab.experiments.equilibrium import plant_equilibrium
 
+    from driftlab.experiments.plant_equilibrium import settle
+    from driftlab.plants.double_track import P_KD, build_double_track
+
     R, beta = 14.23, -20.0
     cfg = load_config(None, ['vehicle.preset="rwd-sedan"', 'plant.kind="double-track"'])
-    eq = plant_equilibrium(cfg, R, 8.54, beta, solve_speed=True)
+    eq = plant_equilibrium(cfg, R, 7.5, beta, solve_speed=True)  # from a first iterate 1 m/s off
     assert eq["exists"] and eq["speed_solved"] and eq["residual"] < 1e-7, eq["reason"]
     v = eq["speed"]
-    assert v != 8.54 and eq["omega"] == pytest.approx(v / R, rel=1e-12) and eq["beta_deg"] == beta
+    assert abs(v - 7.5) > 0.5 and eq["omega"] == pytest.approx(v / R, rel=1e-12) and eq["beta_deg"] == beta
+    # the plant's own forces at that state against the circle's closed form: tyres minus drag k v (vx, vy) give
+    # m omega (-vy, vx), the drag at the solved speed (at the first iterate's it misses by k dv v, about 3 N)
+    plant = build_double_track(cfg, cfg.plant.params)
+    settle(plant, eq)
+    f, m, kd = plant.axle_forces(), cfg.vehicle.m, plant.model_params[P_KD]
+    vx, vy = v * math.cos(math.radians(beta)), v * math.sin(math.radians(beta))
+    om = v / R
+    assert f.FXf + f.FXr - kd * v * vx == pytest.approx(-m * om * vy, abs=1e-5 * m * 9.81)
+    assert f.FYf + f.FYr - kd * v * vy == pytest.approx(m * om * vx, abs=1e-5 * m * 9.81)
     back = plant_equilibrium(cfg, R, v, beta)  # the other unknown: v given, beta solved for
     assert back["exists"] and back["beta_deg"] == pytest.approx(beta, abs=0.01)
     b, om, speed = hold_on_plant(cfg, eq)
