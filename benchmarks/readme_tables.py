@@ -39,7 +39,7 @@ from doc_blocks.common import (  # noqa: E402
 )
 from doc_blocks.mutation import (  # noqa: E402
     block_mutation_rest, block_mutation_retargeted, block_mutation_round3, block_mutation_round3_table,
-    block_mutation_round4, block_mutation_round4_heldout, block_mutation_round4_table, block_mutation_round6,
+    block_mutation_round4, block_mutation_round4_heldout, block_mutation_round4_table, block_mutation_round6, block_mutation_round7,
 )
 from doc_blocks.paper import (  # noqa: E402
     block_ablation, block_beyond, block_circle30, block_columns, block_drivetrains, block_drivetrains_claim,
@@ -117,6 +117,7 @@ BLOCKS = {
     "mutation-round4-table": block_mutation_round4_table,
     "mutation-round4-heldout": block_mutation_round4_heldout,
     "mutation-round6": block_mutation_round6,
+    "mutation-round7": block_mutation_round7,
     "sideslip-acceptance": block_sideslip_acceptance,
     "commonroad-st": block_commonroad_st,
     "commonroad-std": block_commonroad_std,

@@ -180,22 +180,33 @@ def block_mutation_round4_heldout() -> str:
     return "\n".join(out)
 
 
-def block_mutation_round6() -> str:
-    """Batch round6 (this session's changes), as measured on the test files named (mutation_round6.json)."""
-    d = _load("mutation_round6.json")
+def _mutation_batch(batch: str) -> str:
+    """A batch's mutants as measured on the test files named (mutation_<batch>.json), and judged again where an
+    ``_after`` file exists (tests written for the survivors)."""
+    d = _load(f"mutation_{batch}.json")
     lines = ["| mutant | file | the bug it stands for | result | the first test that failed |", "|---|---|---|---|---|"]
     for m in d["mutants"]:
         test = (re.sub(r"^FAILED ", "", m.get("detail") or "").split(" - ")[0] or "—") if m["status"] == "caught" else "—"
         lines.append(f"| `{m['id']}` | {m['file']} | {m['why']} | {m['status']} | `{test}` |")
     files = ", ".join(f"`{f.removeprefix('tests/')}`" for f in d["test_files"])
     out = "\n".join(lines) + (f"\n\n**{d['caught']} of {d['judged']} caught**, measured {d['date_utc'][:10]} on {files} "
-                              "(`python benchmarks/mutation.py --batch round6 --tests ...`, "
-                              "`benchmarks/results/mutation_round6.json`).")
-    if (RESULTS / "mutation_round6_after.json").is_file():
-        after = _load("mutation_round6_after.json")
+                              f"(`python benchmarks/mutation.py --batch {batch} --tests ...`, "
+                              f"`benchmarks/results/mutation_{batch}.json`).")
+    if (RESULTS / f"mutation_{batch}_after.json").is_file():
+        after = _load(f"mutation_{batch}_after.json")
         judged = "; ".join(f"`{m['id']}` {m['status']} by `{re.sub(r'^FAILED ', '', m.get('detail') or '').split(' - ')[0]}`"
                            for m in after["mutants"])
         out += (f"\n\nJudged again after tests were written for the survivors and after the merges moved lines "
-                f"(`benchmarks/results/mutation_round6_after.json`, each on the test files of its module): "
+                f"(`benchmarks/results/mutation_{batch}_after.json`, each on the test files of its module): "
                 f"**{after['caught']} of {after['judged']} caught**: {judged}.")
     return out + "\n"
+
+
+def block_mutation_round6() -> str:
+    """Batch round6 (the fourth session of round 5's changes)."""
+    return _mutation_batch("round6")
+
+
+def block_mutation_round7() -> str:
+    """Batch round7 (stop 30's fixes of a new user's two trials)."""
+    return _mutation_batch("round7")
