@@ -80,6 +80,18 @@ def test_a_gap_splits_the_log_and_is_never_fitted_as_a_step(log, tmp_path):
     notes = []
     read_log(write_csv(tmp_path / "gap.csv", gapped), notes)
     assert any("1 gap(s)" in n and "2 segments" in n and "line 111" in n for n in notes)
+    # on a logger's epoch time base the gap is placed in the log's own time: from its 110th row, 109 steps in
+    notes = []
+    read_log(write_csv(tmp_path / "epoch.csv", dict(gapped, t=gapped["t"] + 1.7e9)), notes)
+    assert any(f"from {109 * T:.4g} s into the log" in n for n in notes), notes
+
+
+def test_a_log_without_t_names_its_columns_and_the_ones_needed(log, tmp_path):
+    renamed = {("time" if c == "t" else c): v for c, v in log.items()}
+    with pytest.raises(DriftlabInputError) as e:
+        read_log(write_csv(tmp_path / "mine.csv", renamed))
+    assert "no column 't'" in str(e.value) and "its columns: " in str(e.value) and "time" in str(e.value)
+    assert ", ".join(LOG_COLUMNS) in str(e.value)
 
 
 def refused(path, match: str) -> None:

@@ -162,7 +162,10 @@ def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, n
     log = _derived(log)
     names = _fit_columns(log)
     if "t" not in log:
-        raise DriftlabInputError(f"log {source} has no column 't' (s)")
+        from driftlab.identify import LOG_COLUMNS
+
+        raise DriftlabInputError(f"log {source} has no column 't' (s); its columns: {', '.join(sorted(c for c in log if c != LINE)) or 'none'}; "
+                                 f"a log needs {', '.join(LOG_COLUMNS)} (SI units, rad; docs/identification.md)")
     lines = log.pop(LINE, None)
     rows = np.arange(1, len(log["t"]) + 1) if lines is None else np.asarray(lines, dtype=int)
     row, where = ("sample", "") if lines is None else ("line", f"; {WHERE}")
@@ -199,7 +202,7 @@ def checked(log: dict[str, np.ndarray], source, notes: list[str]) -> dict[str, n
         k = gaps[int(np.argmax(dt[gaps]))]
         notes.append(f"{len(gaps)} gap(s) (a step over {GAP_FACTOR:g} x the median {np.median(dt):.4g} s) split "
                      f"the log into {len(gaps) + 1} segments, no step fitted across one (largest: {dt[k]:.4g} s "
-                     f"after t {t[k]:g} s, {row} {rows[k]}{where})")
+                     f"from {t[k] - t[0]:.4g} s into the log, {row} {rows[k]}{where})")
     _check_speed(log, dt, source)
     if (note := resampled(log, dt)) is not None:
         notes.append(note)
