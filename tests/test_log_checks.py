@@ -244,22 +244,29 @@ def test_the_run_hint_names_the_car_s_file_and_run_takes_both_files(log, tmp_pat
 
 
 def test_identify_warns_where_the_two_methods_disagree_beyond_their_error_bars(log):
-    """The rates' O(T^2) differences on a log whose command changes every step: C_alpha 8-10 % off with error bars
-    of under 1 %; the other method's fit (prediction, exact on this log) is named, at the truth."""
+    """The rates' O(T^2) differences on a log whose command changes every step: C_alpha 8-10 % off with standard
+    errors of under 1 %; the printed bars (the differencing bias in quadrature, I.51) cover it and the methods agree
+    within them; on the standard errors alone the other method's fit (prediction, exact on this log) is named, at
+    the truth. The warning weighs the bars identify prints."""
     from dataclasses import replace
 
     from driftlab.identify import TyreFit
     from driftlab.log_checks import METHOD_REL, disagreement, method_disagreement
 
     rates = fit_tyre(log, VEH, kind="fiala", method="rates")
+    # the printed bars carry the rates' differencing bias (I.51): there the two methods agree, the truth within them
+    assert method_disagreement(log, VEH, rates) is None
+    for name in ("C_alpha_f", "C_alpha_r"):
+        assert abs(rates.values[name] - FIALA[name]) <= 3.0 * rates.uncertainty(name)
+    rates = replace(rates, bias={})  # the Newey-West sd alone (the bars before I.51): the methods are beyond them
     text = method_disagreement(log, VEH, rates)
     import re
 
     name, value = re.match(r"--method prediction gives (C_alpha_[fr]) (\S+) \+- \S+ where rates gives", text).groups()
     assert float(value) == pytest.approx(FIALA[name], rel=1e-5)  # the other method's value: the truth
     assert abs(rates.values[name] / FIALA[name] - 1) > 0.05  # the rates' own, 5 % off or more
-    assert method_disagreement(log, VEH, fit_tyre(log, VEH, kind="fiala", method="prediction")).startswith(
-        "--method rates gives C_alpha_")
+    # from the prediction fit, the rates' alternative carries its bias in its bars: within them, no warning
+    assert method_disagreement(log, VEH, fit_tyre(log, VEH, kind="fiala", method="prediction")) is None
     a = TyreFit({"mu": 1.0, "C": 100.0}, {"mu": 0.01, "C": 3.0}, 10, 0.0, method="rates")
     b = replace(a, values={"mu": 1.0, "C": 100.0 + 3.1 * 5.0}, sd={"mu": 0.01, "C": 4.0}, method="prediction")
     assert "C 115.5" in disagreement(a, b) and "3 standard errors" in disagreement(a, b)  # |d| / hypot(3, 4) = 3.1

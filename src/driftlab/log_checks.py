@@ -338,14 +338,14 @@ def disagreement(fit, alt) -> str | None:
     worst = None
     for name, a in fit.values.items():
         b = alt.values[name]
-        sd = math.hypot(fit.sd[name], alt.sd[name])
+        sd = math.hypot(fit.uncertainty(name), alt.uncertainty(name))  # the bars identify prints (I.51)
         z = 0.0 if not math.isfinite(sd) or a == b else abs(a - b) / sd if sd > 0 else math.inf
         if z > METHOD_Z and abs(a - b) > METHOD_REL * abs(a) and (worst is None or z > worst[0]):
             worst = (z, name, a, b)
     if worst is None:
         return None
     z, name, a, b = worst
-    return (f"--method {alt.method} gives {name} {b:.6g} +- {alt.sd[name]:.2g} where {fit.method} gives {a:.6g} +- "
-            f"{fit.sd[name]:.2g} ({100 * (b / a - 1):+.1f} %, {z:.0f} standard errors apart): the standard errors "
+    return (f"--method {alt.method} gives {name} {b:.6g} +- {alt.uncertainty(name):.2g} where {fit.method} gives {a:.6g} "
+            f"+- {fit.uncertainty(name):.2g} ({100 * (b / a - 1):+.1f} %, {z:.0f} standard errors apart): the standard errors "
             "are the residuals' noise, not the method's error (rates: the log's differences, exact to O(T^2), worst in "
             "fast transients; prediction: exact for a log of eq. 1); see docs/identification.md")
