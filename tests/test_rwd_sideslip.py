@@ -350,15 +350,18 @@ def test_a_drift_is_held_only_where_its_own_speed_is_within_the_paths_plan():
 def test_on_a_planned_circle_it_drifts_where_the_plan_allows_the_drifts_speed_and_grips_where_not():
     """Eq. 16.15 in closed loop on the nominal plant, P1's circle under an auto plan: capped at 20 m/s the plan is the
     road's limit, above the drift's speed v* (16.1), and the drift is entered and held with v_eq = v* within the plan;
+    capped just above v* too (the ramp's shallower drifts are faster than the plan: the drift asked for is judged);
     capped just below v*, no drift is asked (beta_ref stays 0) and the plan's speed is held."""
     sets = P1 + ST + ['plant.kind="nominal"', 'path.speed="auto"']
     v_star = controller(sets + ["path.speed_max=20"]).steady_state(DRIFT, KAPPA, math.radians(-20.0), 8.54)[1]
-    for cap, drifts in ((20.0, True), (v_star - 0.05, False)):
+    for cap, drifts in ((20.0, True), (v_star + 0.05, True), (v_star - 0.05, False)):
         r = simulate(load_config(None, sets + [f"path.speed_max={cap}"]), 3.0, progress=False, prediction_times=())
         col = {k: np.asarray(r.columns[k]) for k in ("beta", "beta_ref", "beta_eq", "v_eq", "v_ref")}
         drift = (col["beta_ref"] != 0.0) & (col["beta_eq"] == col["beta_ref"])
         assert r.metrics["status"] == "ok" and drift.any() == drifts
-        assert np.all(col["v_eq"][drift] <= col["v_ref"][drift])
+        # judged on the drift asked for: on the ramp's shallower way there the drift's own speed is higher (16.1)
+        held = drift & (np.abs(np.degrees(col["beta_ref"]) + 20.0) < 1e-9)
+        assert np.all(col["v_eq"][held] <= col["v_ref"][held] + 1e-9) and held.any() == drifts
         if drifts:
             assert np.all(np.abs(np.degrees(col["beta"][-10:]) + 20.0) < 3.0)
         else:

@@ -266,7 +266,8 @@ class RwdSideslipController:
         before = self.beta_ref, self.beta_ref_rate
         self.beta_ref, self.beta_ref_rate = ramp(*before, target, self.rate_step, self.accel_step, self.T)
         mode = DRIFT if (target != 0.0 or self.beta_ref != 0.0) else GRIP
-        if mode == DRIFT and not self.drift_within_plan(kappa, self.beta_ref, v_r):
+        # judged on the drift asked for, not the ramp's way there: a shallower drift's own speed is higher (16.1)
+        if mode == DRIFT and not self.drift_within_plan(kappa, target if target != 0.0 else self.beta_ref, v_r):
             mode = GRIP  # eq. 16.15: the plan's speed held, beta_ref back towards 0
             self.beta_ref, self.beta_ref_rate = ramp(*before, 0.0, self.rate_step, self.accel_step, self.T)
         self._hold(mode, kappa, v_r, target)
