@@ -369,8 +369,8 @@ def test_on_a_planned_circle_it_drifts_where_the_plan_allows_the_drifts_speed_an
 
 
 def test_an_auto_plan_beyond_the_rear_axles_limits_gets_a_note(capsys, tmp_path):
-    """mu g a / L of the belief (eq. 16.14 at h 0, fx_margin 1): the note where a given plan limit is above it; unset
-    (the plan's own rear limit, eq. P2a) or within it, none."""
+    """mu g a / L of the belief (eq. 16.14 at h 0, fx_margin 1; paths eq. P2a): the note where a given plan limit is
+    above it; unset (the plan's own rear limit), within it, or with a speed_mu above the belief's, none."""
     cfg = load_config(None, P1)
     rear = cfg.controller.vehicle.mu * 9.81 * cfg.controller.vehicle.a / cfg.controller.vehicle.L
     base = ["run", "--no-plots", "--duration", "0.1"]
@@ -378,8 +378,9 @@ def test_an_auto_plan_beyond_the_rear_axles_limits_gets_a_note(capsys, tmp_path)
         base += ["--set", s]
     main(base + ["--set", f"path.speed_a_brake={1.5 * rear}", "--out", str(tmp_path / "a")])
     err = capsys.readouterr().err
-    assert f"at most mu g a / L = {rear:.2f} m/s^2" in err and "path.speed_a_brake" in err
+    assert f"load share = {rear:.2f} m/s^2" in err and "path.speed_a_brake" in err and "(rwd-fws)" in err
     assert "path.speed_a_drive" not in err
-    for i, within in enumerate(([], [f"path.speed_a_brake={rear}", f"path.speed_a_drive={0.9 * rear}"])):
+    for i, within in enumerate(([], [f"path.speed_a_brake={rear}", f"path.speed_a_drive={0.9 * rear}"],
+                                ["path.speed_mu=1.3"])):
         main(base + sum((["--set", s] for s in within), []) + ["--out", str(tmp_path / f"b{i}")])
-        assert "with the rear axle only" not in capsys.readouterr().err
+        assert "driven axles give" not in capsys.readouterr().err

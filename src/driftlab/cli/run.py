@@ -82,27 +82,6 @@ def _lateral_summary(m: dict) -> str:
     return f"max|e_d| {m['max_abs_lateral_error']:.3f} m, RMS {m['rms_lateral_error']:.3f} m"
 
 
-def _note_rear_plan(cfg) -> None:
-    """A note on stderr when a controller that drifts a rwd-fws car runs an auto speed plan whose braking or drive
-    limit, given, is above what the belief's rear axle gives, mu g a / L (docs/derivations.md eq. 16.14; not in the
-    paper). Left unset, the plan takes the rear's own limits (docs/paths.md eq. P2a)."""
-    from driftlab.control import CONTROLLERS
-    from driftlab.paths.kinds import axle_limits, plan_mu
-    from driftlab.paths.speed import G
-
-    p, veh = cfg.path.params, cfg.controller.vehicle
-    if getattr(p, "speed", None) != "auto" or not CONTROLLERS[cfg.controller.kind].has("rwd-fws-drift"):
-        return
-    rear = veh.mu * G * veh.a / veh.L
-    limits = dict(zip(("speed_a_drive", "speed_a_brake"), axle_limits(p, veh, plan_mu(p, veh.mu))))
-    over = [k for k, a in limits.items() if a > rear * (1.0 + 1e-9)]
-    if over:
-        print(f"driftlab: note: {', '.join('path.' + k for k in over)} of the auto speed plan asks more than "
-              f"{cfg.controller.kind} gives: it brakes and drives with the rear axle only, at most mu g a / L = "
-              f"{rear:.2f} m/s^2 (docs/derivations.md eq. 16.14): leave them 0 (the rear's own limit, docs/paths.md "
-              "eq. P2a) or set them at most that", file=sys.stderr)
-
-
 def _note_speed_jerk(cfg, path) -> None:
     """The note of :func:`driftlab.paths.speed.jerk_note` on stderr, for a controller bound by the MPC's force rate
     (eq. 13) on a speed profile not already planned under that jerk (P12-P14)."""
@@ -213,6 +192,7 @@ def cmd_run(args) -> int:
 def _run(args, workers) -> int:
     from driftlab.drivetrain import mismatch_note
     from driftlab.paths import build_path, unit_notes
+    from driftlab.paths.kinds import axle_limits_note
     from driftlab.plants.double_track_params import tire_source_note
     from driftlab.results import check_out_dir, save_run, warn
     from driftlab.road import build_road
@@ -242,7 +222,7 @@ def _run(args, workers) -> int:
     note(mismatch_note(cfg.vehicle, cfg.controller.vehicle))
     note(tire_source_note(cfg))
     _note_speed_jerk(cfg, path)
-    _note_rear_plan(cfg)
+    note(axle_limits_note(cfg.path.params, cfg.controller.vehicle))
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"
                                                                               if m.get("compensation") else "")
     if m["status"] != "ok":

@@ -97,16 +97,39 @@ def axle_limits(p: PathParams, belief, mu: float) -> tuple[float, float]:
     where given (> 0); where 0, the friction circle of the axles the belief's drivetrain drives (and so brakes: the
     controller's longitudinal force is theirs alone), c mu g times their share of the static load (eq. P2a; 0, the
     circle alone, for a car driving both axles, or without a belief)."""
-    share = 1.0
-    if belief is not None:
-        from driftlab.drivetrain import FRONT, REAR, drivetrain_of
-
-        driven = drivetrain_of(belief).driven
-        share = (driven[FRONT] * belief.Fz_f + driven[REAR] * belief.Fz_r) / (belief.Fz_f + belief.Fz_r)
+    share = 1.0 if belief is None else axle_share(belief)
     from driftlab.paths.speed import G
 
     own = 0.0 if share >= 1.0 else p.speed_share * mu * G * share
     return p.speed_a_drive or own, p.speed_a_brake or own
+
+
+def axle_share(belief) -> float:
+    """The share of the static load on the axles ``belief``'s drivetrain drives (a / L for the rear alone, b / L for
+    the front alone, 1 for both), -."""
+    from driftlab.drivetrain import FRONT, REAR, drivetrain_of
+
+    driven = drivetrain_of(belief).driven
+    return (driven[FRONT] * belief.Fz_f + driven[REAR] * belief.Fz_r) / (belief.Fz_f + belief.Fz_r)
+
+
+def axle_limits_note(p: PathParams, belief) -> str | None:
+    """The line where an auto plan's given ``speed_a_drive`` / ``speed_a_brake`` (> 0) asks more than the axles the
+    belief drives give, mu g times their load share (eq. P2a at c = 1; docs/derivations.md eq. 16.14 for a
+    rear-driven car); None where none is given or each is within it."""
+    from driftlab.paths.speed import G
+
+    if getattr(p, "speed", None) != "auto":
+        return None
+    share = axle_share(belief)
+    limit = belief.mu * G * share
+    over = [k for k in ("speed_a_drive", "speed_a_brake") if getattr(p, k) > limit * (1.0 + 1e-9)]
+    if not over or share >= 1.0:
+        return None
+    return (f"{', '.join('path.' + k for k in over)} of the auto speed plan asks more than the car's driven axles "
+            f"give: its controller brakes and drives with them only ({belief.drivetrain}), at most mu g times "
+            f"their load share = {limit:.2f} m/s^2 (docs/paths.md eq. P2a): leave them 0 (that limit) or set them at "
+            "most that")
 
 
 def with_speed_plan(path: ReferencePath, p: PathParams, belief=None) -> ReferencePath:
