@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     st = [{"set": s, "v": v, **st_row(*cc.PARAM_SETS[s](), cc.cr_params(*cc.PARAM_SETS[s]()), v, d * cc.DEG)}
           for s, v, d in sorted(cc.ST_CASES, key=lambda c: (c[0] != "driftlab", c[1]))]
-    veh, tire = cc._driftlab_defaults()
+    veh, tire = cc.driftlab_defaults()
     std = [{"case": name, **std_row(veh, tire, cc.cr_params(veh, tire, pacejka=True), v0, d * cc.DEG, b * cc.DEG, w, T)}
            for name, v0, d, b, w, T in cc.STD_CASES]
     sens = []

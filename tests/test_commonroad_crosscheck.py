@@ -56,7 +56,7 @@ DEG = math.pi / 180.0
 
 # --------------------------------------------------------------------------- parameter sets
 
-def _driftlab_defaults() -> tuple[VehicleParams, TireParams]:
+def driftlab_defaults() -> tuple[VehicleParams, TireParams]:
     """driftlab's own defaults (the paper's table): B = -11.52, C = 1.62, mu = 1."""
     return VehicleParams(), TireParams()
 
@@ -80,7 +80,7 @@ def _pair(tire: TireParams) -> tuple[float, float]:
     return tire.axle(False)
 
 
-PARAM_SETS = {"driftlab": _driftlab_defaults, "bmw320i": _bmw320i}
+PARAM_SETS = {"driftlab": driftlab_defaults, "bmw320i": _bmw320i}
 
 
 def _set(obj, **values) -> None:
@@ -299,7 +299,7 @@ def test_st_linear_tire_limit_isolates_structure():
     linear bicycle): the residuals must shrink accordingly, which shows that the differences of
     test_st_step_steer_speed_matched come from the tire curve, not from the equations of motion.
     """
-    veh0, tire0 = _driftlab_defaults()
+    veh0, tire0 = driftlab_defaults()
     v0, delta, T = 15.0, 1.0 * DEG, 3.0
     veh = dataclasses.replace(veh0, mu=3.0)
     tire = dataclasses.replace(tire0, B_f=tire0.B_f / 3.0, B_r=tire0.B_r / 3.0)
@@ -323,7 +323,7 @@ def test_st_zero_acceleration_bridge():
     decelerates by the tire forces' components along the velocity (front force turned by the
     steer, sideslip). The yaw rate then differs by the speed ratio, the curvature omega / v not.
     """
-    veh, tire = _driftlab_defaults()
+    veh, tire = driftlab_defaults()
     v0, delta, T = 15.0, 1.0 * DEG, 3.0
     dl = run_driftlab(veh, tire, v0, delta, T)
     st = run_st(cr_params(veh, tire), v0, delta, T, accel=None)
@@ -357,7 +357,7 @@ def test_std_large_slip(name, v0, delta_deg, beta0_deg, omega0, T):
     7e-5 rad/s, 4.5e-3 deg, 8e-4 m/s. The tolerances are 4-70x those, and 6-20x below what a
     5 % error in Iz, m or the tire stiffness of either side produces in step8deg.
     """
-    veh, tire = _driftlab_defaults()
+    veh, tire = driftlab_defaults()
     delta, beta0 = delta_deg * DEG, beta0_deg * DEG
     dl = run_driftlab(veh, tire, v0, delta, T, beta0=beta0, omega0=omega0)
     sd = run_std(cr_params(veh, tire, pacejka=True), v0, delta, T, beta0=beta0, omega0=omega0)
@@ -372,7 +372,7 @@ def test_std_shipped_wheel_inertia_only_slows_the_speed_loss():
 
     driftlab's nominal plant has no wheel spin: decelerating wheels push the car a little.
     """
-    veh, tire = _driftlab_defaults()
+    veh, tire = driftlab_defaults()
     v0, delta, T = 15.0, 8.0 * DEG, 3.0
     dl = run_driftlab(veh, tire, v0, delta, T)
     sd = run_std(cr_params(veh, tire, pacejka=True, wheel_inertia=1.7), v0, delta, T)

@@ -151,7 +151,7 @@ def test_the_lifted_keys_are_exactly_what_excite_config_changes_and_the_note_nam
                 (flat(v, f"{head}{k}.").items() if isinstance(v, dict) else [(f"{head}{k}", v)])}
 
     changed = {k for k, v in flat(after).items() if flat(before).get(k) != v}
-    assert changed and changed <= set(LIFTED)
+    assert changed == set(LIFTED)  # every key of this config differs from what the manoeuvre sets
     note = lifted_note(cfg)
     assert all(k in note for k in LIFTED) and lifted_note(load_config(None)) is None
 

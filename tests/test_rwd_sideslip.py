@@ -13,7 +13,7 @@ from driftlab.cli import main
 from driftlab.config import load_config
 from driftlab.control import CONTROLLERS
 from driftlab.control.rwd_drift import RwdDriftModel
-from driftlab.control.rwd_sideslip import DRIFT, GRIP, RwdSideslipController, box_qp_2, tracking_matrices
+from driftlab.control.rwd_sideslip import DRIFT, F_YR, GRIP, RwdSideslipController, box_qp_2, tracking_matrices
 from driftlab.errors import ConfigError
 from driftlab.models.tracking import error_rates
 from driftlab.paths import build_path
@@ -323,7 +323,7 @@ def test_the_grip_braking_bound_is_on_the_rear_friction_circle_at_its_braking_lo
     c = controller(P1[:-1] + ["scenario.v_ref=7"] + sets)
     eq = c.steady_state(GRIP, kappa, 0.0, 7.0)
     F, veh, k = c.brake_bound(eq, kappa), c.veh, c.p.fx_margin * c.veh.mu
-    fyr = c.model.forces(eq[0], kappa * eq[1], eq[1], eq[2], eq[3])[3]
+    fyr = c.model.forces(eq[0], kappa * eq[1], eq[1], eq[2], eq[3])[F_YR]
     Fzr = axle_loads(veh.m, veh.g, veh.a, veh.b, c.p.h_cg, -F / veh.m)[1]
     assert math.hypot(F, fyr) == pytest.approx(k * Fzr, rel=1e-9)
     if c.p.h_cg == 0.0 and kappa == 0.0:
@@ -332,6 +332,22 @@ def test_the_grip_braking_bound_is_on_the_rear_friction_circle_at_its_braking_lo
     assert c.drive_bounds(kappa, eq[3]) == (-F, c.fx_max)
     c.mode = DRIFT  # a drift keeps F_xr*'s side of 0 (eq. 16.6)
     assert c.drive_bounds(kappa, 100.0) == (0.0, c.fx_max)
+
+
+def test_the_braking_bound_has_no_pole_at_a_tall_belief():
+    """Eq. 16.14 with c = fx_margin mu h_cg / L = 1 (h_cg = L / (fx_margin mu)): the quadratic's leading term
+    vanishes and F = (w^2 - F_Yr*^2) / (2 w), w = fx_margin mu F_zr, on the circle at its braking load still."""
+    from driftlab.models.loads import axle_loads
+
+    base = controller(P1[:-1] + ["scenario.v_ref=7"] + ST)
+    tall = base.veh.L / (base.p.fx_margin * base.veh.mu)
+    c = controller(P1[:-1] + ["scenario.v_ref=7", f"controller.h_cg={tall!r}"])
+    eq = c.steady_state(GRIP, KAPPA, 0.0, 7.0)
+    F, w = c.brake_bound(eq, KAPPA), c.p.fx_margin * c.veh.mu * c.veh.Fz_r
+    fyr = c.model.forces(eq[0], KAPPA * eq[1], eq[1], eq[2], eq[3])[F_YR]
+    assert F == pytest.approx((w * w - fyr * fyr) / (2.0 * w), rel=1e-9)
+    Fzr = axle_loads(c.veh.m, c.veh.g, c.veh.a, c.veh.b, c.p.h_cg, -F / c.veh.m)[1]
+    assert math.hypot(F, fyr) == pytest.approx(c.p.fx_margin * c.veh.mu * Fzr, rel=1e-9)
 
 
 def test_a_drift_is_held_only_where_its_own_speed_is_within_the_paths_plan():

@@ -110,7 +110,8 @@ def cmd_equilibrium(args) -> int:
         if args.on_plant:
             models["double-track plant (truth)"] = plant_equilibrium(cfg, args.radius, args.speed, args.beta)
     for name, e in models.items():
-        solved = " (solved for, eq. 16.1)" if args.speed is None and (name == model or e.get("speed_solved")) else ""
+        solved = "" if args.speed is not None else (" (solved for, eq. 16.1)" if name == model or e.get("speed_solved")
+                                                    else " (the model's: a truth with inputs to spare holds it there)")
         head = f"{name}: R {args.radius:g} m, v {e['speed']:g} m/s{solved}, beta {args.beta:g} deg: "
         print(head + ("exists" if e["exists"] else f"no equilibrium ({e.get('reason', '')})"))
         if "beta_requested_deg" in e and e.get("values") == "steady":  # a two-input drivetrain: beta solved for

@@ -3,9 +3,7 @@ paper; docs/identification.md)."""
 
 from __future__ import annotations
 
-import sys
-
-from driftlab.cli.common import EXIT_NOT_HELD, add_config_args, load_from_args
+from driftlab.cli.common import EXIT_NOT_HELD, add_config_args, load_from_args, note
 from driftlab.errors import DriftlabInputError
 
 
@@ -23,8 +21,7 @@ def cmd_excite(args) -> int:
     m = result.metrics
     print(f"excite on {cfg.plant.kind}: {m['duration']:g} s, status {m['status']}"
           + (f" at t = {m['stopped_at']:.2f} s" if m["status"] != "ok" else "") + f" -> {args.out}")
-    if (cut := schedule_cut_note(cfg, m["duration"])) is not None:
-        print(f"driftlab: note: {cut}", file=sys.stderr)
+    note(schedule_cut_note(cfg, m["stopped_at"] if m["status"] != "ok" else m["duration"]))
     return 0 if m["status"] == "ok" else EXIT_NOT_HELD
 
 

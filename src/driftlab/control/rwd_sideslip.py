@@ -65,6 +65,8 @@ DRIFT, GRIP = 0, 1
 """Modes: beta held (the speed free), or the speed held (the sideslip free)."""
 F_YR = 3
 """Index of the rear lateral force F_Yr in :meth:`RwdDriftModel.forces`' (F_Xf, F_Xr, F_Yf, F_Yr)."""
+EQ_BETA, EQ_V, EQ_DELTA, EQ_FX = range(4)
+"""Indices of a steady state (beta*, v*, delta*, F_xr*), rad, m/s, rad, N (:meth:`RwdSideslipController.steady_state`)."""
 
 
 @dataclass(frozen=True)
@@ -177,10 +179,14 @@ class RwdSideslipController:
         braking leaves it (the belief's h_cg; 0: the static load), with the steady state's lateral force F_Yr*."""
         veh = self.veh
         k = self.p.fx_margin * veh.mu
-        fyr = self.model.forces(eq[0], kappa * eq[1], eq[1], eq[2], eq[3])[F_YR]
-        c, w = k * self.p.h_cg / veh.L, k * veh.Fz_r  # F^2 + F_Yr*^2 = (w - c F)^2, c < 1 (h_cg <= L / mu)
-        root = c * c * w * w - (1.0 - c * c) * (fyr * fyr - w * w)
-        return max((-c * w + math.sqrt(max(root, 0.0))) / (1.0 - c * c), 0.0)
+        beta, v, delta, fx = eq
+        fyr = self.model.forces(beta, kappa * v, v, delta, fx)[F_YR]
+        c, w = k * self.p.h_cg / veh.L, k * veh.Fz_r  # F^2 + F_Yr*^2 = (w - c F)^2
+        # the root (sqrt(root) - c w) / (1 - c^2) rationalized: no pole at c = 1 (h_cg = L / (k mu), a tall belief)
+        room = w * w - fyr * fyr
+        if room <= 0.0:
+            return 0.0
+        return room / (c * w + math.sqrt(c * c * w * w + (1.0 - c * c) * room))
 
     def drift_within_plan(self, kappa: float, beta: float, v_r: float) -> bool:
         """Eq. 16.15 (not in the paper): whether a drift at (``kappa``, ``beta``) may be held at planned speed
@@ -192,7 +198,7 @@ class RwdSideslipController:
         key = (round(kappa, 6), round(beta, 6))
         if key != self._drift_key:
             self._drift_key, self._drift_eq = key, self.steady_state(DRIFT, kappa, beta, v_r)
-        return self._drift_eq is not None and self._drift_eq[1] <= v_r
+        return self._drift_eq is not None and self._drift_eq[EQ_V] <= v_r
 
     def turning_in(self, target: float, kappa: float, meas: Measurement) -> bool:
         """Eq. 16.9: beta_ref at rest at 0, a drift asked for, and the yaw rate short of the course rate kappa v
@@ -249,7 +255,7 @@ class RwdSideslipController:
             self.lqr_failures += 1
             if self.K is None:
                 raise ConfigError(f"rwd-sideslip: no stabilizing LQR gain about the steady state at radius "
-                                  f"{1.0 / abs(kappa) if kappa else math.inf:.1f} m, beta {math.degrees(eq[0]):.1f} deg")
+                                  f"{1.0 / abs(kappa) if kappa else math.inf:.1f} m, beta {math.degrees(eq[EQ_BETA]):.1f} deg")
             design = (self.K, self.H, self.G)
         if mode != self.mode:
             self.integral[1] = 0.0  # the held output changed
@@ -312,8 +318,8 @@ def tracking_matrices(model: RwdDriftModel, kappa: float, eq: np.ndarray) -> tup
     """A (5 x 5) and B (5 x 2) of the tracking model in (e_d, e_phi, beta, omega, v) and (delta, F_xr), linearized at
     the steady state ``eq`` = (beta*, v*, delta*, F_xr*) on curvature ``kappa`` (1/m): eq. 4-5's path rows (the true
     partial -kappa^2 v of e_phi_dot in e_d) over :meth:`RwdDriftModel.linearize`'s body rows (eq. 16.3-16.5)."""
-    beta, v = eq[0], eq[1]
-    Ab, Bb = model.linearize(np.array((beta, kappa * v, v)), eq[2:])
+    beta, v = eq[EQ_BETA], eq[EQ_V]
+    Ab, Bb = model.linearize(np.array((beta, kappa * v, v)), eq[EQ_DELTA:])
     A, B = np.zeros((5, 5)), np.zeros((5, 2))
     A[Z_D, Z_PHI] = v  # e_d_dot = v sin(e_phi)
     A[Z_PHI, Z_D] = -kappa * kappa * v  # e_phi_dot = omega + beta_dot - kappa v cos(e_phi) / (1 - kappa e_d)

@@ -44,7 +44,8 @@ and grip sections, and the hairpin track at the speed the road allows (not in th
 def build_path(part, belief=None) -> ReferencePath:
     """The path of a config's ``[path]`` (a :class:`driftlab.config.PartConfig`); ``belief``: the controller's belief
     of the car (``cfg.controller.vehicle``), whose mu an auto speed plan of ``speed_mu = 0`` assumes and whose driven
-    axles bound its drive and braking (:func:`driftlab.paths.kinds.axle_limits`)."""
+    axles bound its drive and braking (:func:`driftlab.paths.kinds.axle_limits`; without a belief, the plan's mu must
+    be given, ``speed_mu`` > 0, and it drives and brakes with the whole friction circle, as a 4WD car)."""
     path = PATHS[part.kind].build(part.params)
     if isinstance(part.params, kinds.PathParams):
         path = kinds.with_drift_sections(path, part.params)

@@ -22,7 +22,7 @@ from driftlab.paths.base import (CirclePath, ClothoidThenCirclePath, CurvaturePa
 DIRECTIONS = ("ccw", "cw")
 SPEED_MU_BELIEF = 0.0
 """``[path] speed_mu``'s default: the plan takes the controller's belief of mu (``controller.vehicle.mu``), read where
-the path is built (:func:`driftlab.paths.build_path`'s ``belief_mu``; the config keeps the 0, so a belief varied
+the path is built (:func:`driftlab.paths.build_path`'s ``belief``, its mu; the config keeps the 0, so a belief varied
 later, by a sweep or an FMU parameter, still reaches the plan; not in the paper)."""
 
 
