@@ -400,3 +400,24 @@ def test_an_auto_plan_beyond_the_rear_axles_limits_gets_a_note(capsys, tmp_path)
                                 ["path.speed_mu=1.3"])):
         main(base + sum((["--set", s] for s in within), []) + ["--out", str(tmp_path / f"b{i}")])
         assert "driven axles give" not in capsys.readouterr().err
+
+
+def test_in_grip_the_speed_integral_stops_while_the_drive_is_at_its_bound():
+    """Grip (the speed held) on a wide circle, the steering free: far above the plan the drive force sits at its
+    braking bound (16.14) and the integral of v - v_r stays where it was (no wind-up through the free steering's
+    share of it); just above the plan the drive is inside its box and the integral moves by T (v - v_r) a step."""
+    kappa = 1.0 / 100.0
+    sets = P1 + ST + ['path.speed="auto"', "path.speed_max=6.0", "controller.beta_ref=0", "path.radius=100"]
+    c = controller(sets)
+    c.step(_at(0.0, kappa * 6.0, 6.0))
+    start = c.integral[1]
+    for _ in range(5):
+        out = c.step(_at(0.0, kappa * 12.0, 12.0))  # 6 m/s over the plan: brake as hard as the rear allows
+        assert out.diagnostics["FXr_cmd"] == pytest.approx(-c.brake_bound(c.eq, kappa), rel=1e-9)
+        assert abs(out.command.delta_f) < 0.9 * c.delta_max  # the steering inside its box
+    assert c.integral[1] == start
+    c2 = controller(sets)
+    c2.step(_at(0.0, kappa * 6.0, 6.0))
+    before = c2.integral[1]
+    c2.step(_at(0.0, kappa * 6.01, 6.01))
+    assert c2.integral[1] - before == pytest.approx(c2.T * 0.01, rel=1e-6)
