@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import gymnasium
 import numpy as np
 import pytest
@@ -127,3 +129,28 @@ def test_bad_construction_is_refused_at_construction():
         DriftVectorEnv(num_envs=2, randomize={"mu": (-1.0, 0.6)})
     with pytest.raises(DriftlabInputError, match="num_envs"):
         DriftVectorEnv(num_envs=0)
+
+
+@pytest.mark.parametrize("actions, shape", [(np.zeros(8), "(8,)"), (np.full((4, 2), 0.1), "(4, 2)"),
+                                            (np.zeros((3, 4)), "(3, 4)"), (np.zeros((2, 4, 1)), "(2, 4, 1)"),
+                                            (np.zeros((1, 4)), "(1, 4)")])
+def test_actions_of_another_shape_are_refused_with_the_shape_passed(actions, shape):
+    """Trial 3: (8,) and (4, 2) were reshaped to (2, 4) and taken (entries reassigned to other envs); (3, 4) said
+    'got shape (2, 6)'. Only (num_envs, 4) is taken, the refusal names the shape given; no env is stepped."""
+    for venv in (DriftVectorEnv(num_envs=2),
+                 gymnasium.make_vec("driftlab/Drift-v0", num_envs=2, vectorization_mode="vector_entry_point")):
+        obs, _ = venv.reset(seed=0)
+        with pytest.raises(dgym.InvalidDriftAction, match=rf"one row of 4 numbers \(FXf, FXr, FYf, FYr\) per env, "
+                                                          rf"shape \(2, 4\); got shape {re.escape(shape)}$"):
+            venv.step(actions)
+        obs2, *_ = venv.step(np.zeros((2, 4)))  # the refused step left every env where it was
+        assert not np.array_equal(obs2, obs) and venv.unwrapped._k.tolist() == [1, 1]
+
+
+def test_the_single_env_takes_shape_4_only():
+    env = dgym.DriftEnv()
+    env.reset(seed=0)
+    for bad, shape in ((np.zeros((4, 1)), r"\(4, 1\)"), (np.zeros((2, 2)), r"\(2, 2\)"), (np.zeros(3), r"\(3,\)")):
+        with pytest.raises(dgym.InvalidDriftAction, match=rf"action must be 4 numbers .*; got shape {shape}$"):
+            env.step(bad)
+    env.step([0.0, 0.0, 0.0, 0.0])

@@ -129,6 +129,18 @@ class InvalidDriftAction(DriftlabInputError, gymnasium.error.InvalidAction):
     """An action outside the env's action space (or not finite)."""
 
 
+def action_array(action, shape: tuple[int, ...], need: str) -> np.ndarray:
+    """``action`` as a float64 array of exactly ``shape`` (never reshaped: a wrong shape is refused with the shape
+    given), else :class:`InvalidDriftAction` with ``need`` and what was passed."""
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidDriftAction(f"{need}, got {action!r}") from None
+    if a.shape != shape:
+        raise InvalidDriftAction(f"{need}, shape {shape}; got shape {a.shape}")
+    return a
+
+
 def resolve_config(config: Config | str | os.PathLike | None = None, path: str | dict | None = None,
                    plant: str | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
     """The env's config: a Config as given, or a TOML file (None: the defaults) with ``overrides``.
@@ -351,12 +363,7 @@ class DriftEnv(gymnasium.Env):
                            self.observation_space.high)
 
     def _check_action(self, action) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            raise InvalidDriftAction(f"action must be 4 numbers in [-1, 1], got {action!r}") from None
-        if a.shape != (4,):
-            raise InvalidDriftAction(f"action must be 4 numbers ({', '.join(self.action_names)}), got {a.size}")
+        a = action_array(action, (4,), f"action must be 4 numbers ({', '.join(self.action_names)})")
         if not np.all(np.isfinite(a)) or np.any(np.abs(a) > 1.0):
             bad = int(np.argmax(~np.isfinite(a) | (np.abs(a) > 1.0)))
             raise InvalidDriftAction(f"action {self.action_names[bad]} = {float(a[bad]):g} is outside the action space [-1, 1]")

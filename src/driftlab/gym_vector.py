@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from driftlab.errors import DriftlabInputError
-from driftlab.gym import NO_RENDER, STRAIGHT_KAPPA, DriftEnv, InvalidDriftAction  # first: a missing gymnasium is one clear error
+from driftlab.gym import NO_RENDER, STRAIGHT_KAPPA, DriftEnv, InvalidDriftAction, action_array  # first: a missing gymnasium is one clear error
 
 import gymnasium  # noqa: E402
 from gymnasium.utils import seeding  # noqa: E402
@@ -127,10 +127,9 @@ class DriftVectorEnv(VectorEnv):
     def step(self, actions):
         if not self._started:
             raise gymnasium.error.ResetNeeded("DriftVectorEnv: call reset() before step()")
-        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        actions = self._check_actions(actions)
         resetting = np.flatnonzero(self._autoreset)
         rows = np.flatnonzero(~self._autoreset)
-        self._check_actions(actions, rows)
         rewards = np.zeros(self.num_envs)
         terminated = np.zeros(self.num_envs, dtype=bool)
         truncated = np.zeros(self.num_envs, dtype=bool)
@@ -232,16 +231,19 @@ class DriftVectorEnv(VectorEnv):
                 star[i] = path.beta_star(float(s_true[i]))
         return v_t, v_m, star
 
-    def _check_actions(self, actions: np.ndarray, rows: np.ndarray) -> None:
+    def _check_actions(self, actions) -> np.ndarray:
+        """``actions`` as a (num_envs, 4) float64 array, each row inside the action space, else one line. The rows
+        of envs that the step autoresets are ignored (their action is not taken)."""
         names = self.template.action_names
-        if actions.shape != (self.num_envs, 4):
-            raise InvalidDriftAction(f"actions must be {self.num_envs} x 4 numbers ({', '.join(names)}), got "
-                                     f"shape {actions.shape}")
+        actions = action_array(actions, (self.num_envs, 4), f"actions must be one row of 4 numbers "
+                                                             f"({', '.join(names)}) per env")
+        rows = np.flatnonzero(~self._autoreset)
         a = actions[rows]
         wrong = ~np.isfinite(a) | (np.abs(a) > 1.0)
         if wrong.any():
             r, j = np.argwhere(wrong)[0]
             raise InvalidDriftAction(f"env {rows[r]}: action {names[j]} = {a[r, j]:g} is outside the action space [-1, 1]")
+        return actions
 
     def _reset_mask(self, options: dict | None) -> np.ndarray:
         """The envs ``reset`` resets: all, or ``options["reset_mask"]`` (num_envs booleans, at least one True)."""
