@@ -196,8 +196,9 @@ class DriftEnv(gymnasium.Env):
     reward_weights, reward_scales : see :meth:`reward`; keys as in :data:`DEFAULT_REWARD_WEIGHTS`,
         :data:`DEFAULT_REWARD_SCALES`.
     termination_penalty : added to the reward of the step on which the vehicle is lost.
-    torque_limit : (front, rear) axle torque at action 1 in ``actuators`` mode, N m; None:
-        mu Fz r of each axle (belief), the largest torque the axle's tires can transmit.
+    torque_limit : (front, rear) axle torque at action 1 in ``actuators`` mode, N m, a pair of finite
+        numbers > 0 (a single number is refused: the axles differ); None: mu Fz r of each axle (belief),
+        the largest torque the axle's tires can transmit.
 
     Observation (float64, in this order; ``obs_names`` lists them)
         e_d [m], e_phi [rad, wrapped to [-pi, pi]], e_v [m/s], beta [rad], omega [rad/s],
@@ -251,7 +252,7 @@ class DriftEnv(gymnasium.Env):
         self.reward_vector = reward_params(self.reward_weights, self.reward_scales)
         """The reward's parameters as :func:`driftlab.envcore.step_reward` takes them."""
         self.action_names = FORCE_ACTION_NAMES if action_mode == "forces" else ACTUATOR_ACTION_NAMES
-        self.action_scale = action_scale(self.cfg, action_mode, torque_limit)
+        self.action_scale = action_scale(self.cfg, action_mode, _check_torque_limit(torque_limit))
         """Physical value at action 1, per action entry: N (forces), rad and N m (actuators)."""
         self.obs_names = ("e_d", "e_phi", "e_v", "beta", "omega", "v",
                           *(f"kappa_{d:g}m" for d in self.preview), *(f"last_{n}" for n in self.action_names))
@@ -368,6 +369,34 @@ class DriftEnv(gymnasium.Env):
             bad = int(np.argmax(~np.isfinite(a) | (np.abs(a) > 1.0)))
             raise InvalidDriftAction(f"action {self.action_names[bad]} = {float(a[bad]):g} is outside the action space [-1, 1]")
         return a.copy()
+
+
+def _number(name: str, value, unit: str = "") -> float:
+    """``value`` as a finite float, else one line naming ``name`` and the value (``unit``: for the message)."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        out = math.nan
+    if isinstance(value, (bool, str)) or not math.isfinite(out):
+        raise DriftlabInputError(f"{name} must be a finite number{f' ({unit})' if unit else ''}, got {value!r}")
+    return out
+
+
+def _check_torque_limit(torque_limit) -> tuple[float, float] | None:
+    """``torque_limit`` as a (front, rear) pair of finite torques > 0, N m (None: the default, mu Fz r)."""
+    if torque_limit is None:
+        return None
+    need = "torque_limit must be a (front, rear) pair of axle torques > 0, N m"
+    try:
+        pair = tuple(torque_limit)
+    except TypeError:
+        raise DriftlabInputError(f"{need} (one number is not taken for both axles), got {torque_limit!r}") from None
+    if len(pair) != 2:
+        raise DriftlabInputError(f"{need}, got {torque_limit!r}: {len(pair)} value{'s' * (len(pair) != 1)}")
+    for axle, t in zip(("front", "rear"), pair):
+        if _number(f"torque_limit {axle}", t, "N m") <= 0:
+            raise DriftlabInputError(f"{need}, got {torque_limit!r} ({axle} {t!r})")
+    return float(pair[0]), float(pair[1])
 
 
 def _merge(name: str, defaults: dict, given: dict | None, positive: bool = False) -> dict:

@@ -1,0 +1,53 @@
+"""The env's construction arguments (trial 3): each bad value is one DriftlabInputError line naming the argument and
+the value, the same through ``gymnasium.make``/``make_vec`` (Gymnasium passes a ValueError on unwrapped) as from
+``DriftEnv``/``DriftVectorEnv`` directly; the vector env's checks are the single env's (its template)."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+
+import driftlab.gym as dgym
+from driftlab.errors import DriftlabInputError
+from driftlab.gym_vector import DriftVectorEnv
+
+NAN = float("nan")
+
+
+def _refused(match: str, **kwargs) -> None:
+    """Refused in one line by every way of building the env: the single env, make, the vector env, make_vec."""
+    makers = (lambda: dgym.DriftEnv(**kwargs), lambda: gymnasium.make("driftlab/Drift-v0", **kwargs),
+              lambda: DriftVectorEnv(num_envs=2, **kwargs),
+              lambda: gymnasium.make_vec("driftlab/Drift-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                                         **kwargs))
+    for make in makers:
+        with pytest.raises(DriftlabInputError, match=match) as exc:
+            make()
+        assert type(exc.value) is DriftlabInputError and "\n" not in str(exc.value)
+
+
+ACT = {"action_mode": "actuators"}
+
+
+@pytest.mark.parametrize("value, match", [
+    (2000, r"torque_limit must be a \(front, rear\) pair .*one number is not taken for both axles.*got 2000$"),
+    ((2000,), r"torque_limit must be a \(front, rear\) pair .*got \(2000,\): 1 value$"),
+    ((-5, -5), r"torque_limit must be a \(front, rear\) pair of axle torques > 0.*got \(-5, -5\) \(front -5\)"),
+    ((1.0, 0), r"torque_limit .*got \(1.0, 0\) \(rear 0\)"),
+    ((0, 0), r"torque_limit .*> 0.*got \(0, 0\)"),
+    ((NAN, 1.0), r"torque_limit front must be a finite number \(N m\), got nan"),
+    (("a", 1.0), r"torque_limit front must be a finite number \(N m\), got 'a'"),
+])
+def test_torque_limit_is_a_pair_of_finite_torques_above_zero(value, match):
+    _refused(match, **ACT, torque_limit=value)
+
+
+def test_a_torque_limit_scales_the_torque_actions_with_its_sign():
+    env = dgym.DriftEnv(**ACT, torque_limit=(2000, 1000.0))
+    assert tuple(env.action_scale[2:]) == (2000.0, 1000.0)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([0.0, 0.0, 0.5, 1.0]))
+    assert (info["torque_f"], info["torque_r"]) == (1000.0, 1000.0)  # action times the limit, forward
