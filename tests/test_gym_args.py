@@ -51,3 +51,18 @@ def test_a_torque_limit_scales_the_torque_actions_with_its_sign():
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([0.0, 0.0, 0.5, 1.0]))
     assert (info["torque_f"], info["torque_r"]) == (1000.0, 1000.0)  # action times the limit, forward
+
+
+@pytest.mark.parametrize("value, match", [(0, r"episode_seconds must be > 0 s, got 0$"),
+                                          (0.0, r"episode_seconds must be > 0 s, got 0.0$"),
+                                          (-1, r"episode_seconds must be > 0 s, got -1$"),
+                                          (NAN, r"episode_seconds must be a finite number \(s\), got nan$"),
+                                          ("80", r"episode_seconds must be a finite number \(s\), got '80'$")])
+def test_episode_seconds_zero_is_refused_not_the_default(value, match):
+    _refused(match, episode_seconds=value)
+
+
+def test_episode_seconds_none_is_the_paths_default():
+    env = dgym.DriftEnv()
+    assert env.max_steps == round(80.0 / env.T)  # circle30: 80 s
+    assert dgym.DriftEnv(episode_seconds=0.5).max_steps == 10

@@ -185,7 +185,7 @@ class DriftEnv(gymnasium.Env):
     config : a :class:`driftlab.config.Config`, or a TOML file, or None (the defaults, the paper's).
     overrides : ``"section.key=value"`` strings, as ``--set`` (with a file or the defaults only).
     plant : plant kind shorthand (``"nominal"``, ``"double-track"``); None: the config's.
-    episode_seconds : episode length, s (``truncated`` after it); None: [scenario] duration or the path's.
+    episode_seconds : episode length, s, > 0 (``truncated`` after it); None: [scenario] duration or the path's.
     beta_ref : drift target |beta|, rad; the reward's target is -sign(kappa_r) beta_ref, sideslip
         opposite to the turn (default 35 deg, the paper's steady circle30 drift). On a path with a drift
         profile (not in the paper; docs/paths.md) the target is sign(kappa_r) beta*(s) instead.
@@ -241,8 +241,8 @@ class DriftEnv(gymnasium.Env):
         self.path = build_path(self.cfg.path, self.cfg.controller.vehicle)
         self._reference = Reference.of(self.cfg, self.path)
         self.T = self.cfg.mpc.T
-        duration = episode_seconds or self.cfg.scenario.duration or self.path.default_duration
-        self.max_steps = steps_for(duration, self.T)
+        duration = _positive("episode_seconds", episode_seconds, "s") if episode_seconds is not None else None
+        self.max_steps = steps_for(duration or self.cfg.scenario.duration or self.path.default_duration, self.T)
         self.beta_ref = float(beta_ref)
         self.preview = tuple(float(d) for d in preview)
         self.randomize = _check_ranges(randomize or {})
@@ -379,6 +379,14 @@ def _number(name: str, value, unit: str = "") -> float:
         out = math.nan
     if isinstance(value, (bool, str)) or not math.isfinite(out):
         raise DriftlabInputError(f"{name} must be a finite number{f' ({unit})' if unit else ''}, got {value!r}")
+    return out
+
+
+def _positive(name: str, value, unit: str) -> float:
+    """``value`` as a finite float > 0, else one line naming ``name`` and the value."""
+    out = _number(name, value, unit)
+    if out <= 0:
+        raise DriftlabInputError(f"{name} must be > 0 {unit}, got {value!r}")
     return out
 
 
