@@ -66,3 +66,23 @@ def test_episode_seconds_none_is_the_paths_default():
     env = dgym.DriftEnv()
     assert env.max_steps == round(80.0 / env.T)  # circle30: 80 s
     assert dgym.DriftEnv(episode_seconds=0.5).max_steps == 10
+
+
+@pytest.mark.parametrize("value, match", [
+    ("x", r"beta_ref must be a finite number \(rad\), got 'x'$"),
+    (NAN, r"beta_ref must be a finite number \(rad\), got nan$"),
+    (None, r"beta_ref must be a finite number \(rad\), got None$"),
+    (100.0, r"beta_ref = 100.0 rad \(5730 deg\) is past the run limit limits.beta_max = 80 deg"),
+    (30, r"beta_ref = 30 rad \(1719 deg\) is past .*beta_ref is in radians.*if degrees were meant: beta_ref=0.5236\)$"),
+    (-0.6, r"beta_ref = -0.6 rad: the drift target is a magnitude"),
+])
+def test_beta_ref_is_a_finite_angle_in_radians_inside_the_run_limit(value, match):
+    _refused(match, beta_ref=value)
+
+
+def test_beta_ref_in_radians_is_the_rewards_target():
+    env = dgym.DriftEnv(beta_ref=math.radians(30))
+    assert env.beta_target(10.0, 1 / 30) == pytest.approx(-math.radians(30))
+    assert dgym.DriftEnv(beta_ref=0).beta_target(10.0, 1 / 30) == 0.0  # a grip target is allowed
+    # the run limit is the env's own: a wider limit admits a wider target
+    assert dgym.DriftEnv(beta_ref=1.5, overrides=["limits.beta_max=89"]).beta_ref == 1.5

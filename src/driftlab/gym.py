@@ -186,7 +186,7 @@ class DriftEnv(gymnasium.Env):
     overrides : ``"section.key=value"`` strings, as ``--set`` (with a file or the defaults only).
     plant : plant kind shorthand (``"nominal"``, ``"double-track"``); None: the config's.
     episode_seconds : episode length, s, > 0 (``truncated`` after it); None: [scenario] duration or the path's.
-    beta_ref : drift target |beta|, rad; the reward's target is -sign(kappa_r) beta_ref, sideslip
+    beta_ref : drift target |beta|, rad (not degrees, unlike the config), in [0, limits.beta_max); the reward's target is -sign(kappa_r) beta_ref, sideslip
         opposite to the turn (default 35 deg, the paper's steady circle30 drift). On a path with a drift
         profile (not in the paper; docs/paths.md) the target is sign(kappa_r) beta*(s) instead.
     preview : arc lengths ahead of the vehicle's projection at which the curvature is observed, m.
@@ -243,7 +243,7 @@ class DriftEnv(gymnasium.Env):
         self.T = self.cfg.mpc.T
         duration = _positive("episode_seconds", episode_seconds, "s") if episode_seconds is not None else None
         self.max_steps = steps_for(duration or self.cfg.scenario.duration or self.path.default_duration, self.T)
-        self.beta_ref = float(beta_ref)
+        self.beta_ref = _check_beta_ref(beta_ref, self.cfg.limits.beta_max)
         self.preview = tuple(float(d) for d in preview)
         self.randomize = _check_ranges(randomize or {})
         self.reward_weights = _merge("reward_weights", DEFAULT_REWARD_WEIGHTS, reward_weights)
@@ -388,6 +388,22 @@ def _positive(name: str, value, unit: str) -> float:
     if out <= 0:
         raise DriftlabInputError(f"{name} must be > 0 {unit}, got {value!r}")
     return out
+
+
+def _check_beta_ref(value, beta_max_deg: float) -> float:
+    """The env's drift target |beta|, rad: finite, >= 0 (the turn gives its sign) and inside the run limit
+    ``limits.beta_max`` (deg; past it the car counts as spun out). A value past the limit is refused with its
+    reading in degrees, the config's angle unit: ``beta_ref=30`` is 30 rad, not 30 deg."""
+    beta = _number("beta_ref", value, "rad")
+    if beta < 0:
+        raise DriftlabInputError(f"beta_ref = {value!r} rad: the drift target is a magnitude |beta| >= 0 (the turn "
+                                 f"gives its sign)")
+    limit = math.radians(beta_max_deg)
+    if beta >= limit:
+        raise DriftlabInputError(f"beta_ref = {value!r} rad ({math.degrees(beta):.4g} deg) is past the run limit "
+                                 f"limits.beta_max = {beta_max_deg:g} deg ({limit:.4g} rad): beta_ref is in radians, "
+                                 f"unlike the config's angles (if degrees were meant: beta_ref={math.radians(beta):.4g})")
+    return beta
 
 
 def _check_torque_limit(torque_limit) -> tuple[float, float] | None:
