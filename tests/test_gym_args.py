@@ -86,3 +86,19 @@ def test_beta_ref_in_radians_is_the_rewards_target():
     assert dgym.DriftEnv(beta_ref=0).beta_target(10.0, 1 / 30) == 0.0  # a grip target is allowed
     # the run limit is the env's own: a wider limit admits a wider target
     assert dgym.DriftEnv(beta_ref=1.5, overrides=["limits.beta_max=89"]).beta_ref == 1.5
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"termination_penalty": NAN}, r"termination_penalty must be a finite number, got nan$"),
+    ({"termination_penalty": "big"}, r"termination_penalty must be a finite number, got 'big'$"),
+    ({"preview": (0, -5)}, r"preview = \(0, -5\): -5 m is behind the car; .* >= 0 m$"),
+    ({"preview": (0, NAN)}, r"preview must be a finite number \(m\), got nan$"),
+    ({"preview": 5.0}, r"preview must be a sequence of distances ahead, m, got 5.0$"),
+])
+def test_penalty_and_preview_are_finite_and_the_preview_ahead(kwargs, match):
+    _refused(match, **kwargs)
+
+
+def test_a_finite_penalty_is_the_losing_steps_reward_addend():
+    env = dgym.DriftEnv(termination_penalty=-3, preview=(0, 7.5))
+    assert env.termination_penalty == -3.0 and env.obs_names[6:8] == ("kappa_0m", "kappa_7.5m")

@@ -189,13 +189,13 @@ class DriftEnv(gymnasium.Env):
     beta_ref : drift target |beta|, rad (not degrees, unlike the config), in [0, limits.beta_max); the reward's target is -sign(kappa_r) beta_ref, sideslip
         opposite to the turn (default 35 deg, the paper's steady circle30 drift). On a path with a drift
         profile (not in the paper; docs/paths.md) the target is sign(kappa_r) beta*(s) instead.
-    preview : arc lengths ahead of the vehicle's projection at which the curvature is observed, m.
+    preview : arc lengths ahead of the vehicle's projection at which the curvature is observed, m, each >= 0.
     randomize : ``{key: (low, high)}`` over keys of the true [vehicle] (mu, m, Iz, a, b, r): drawn
         uniformly at each ``reset`` from the env's RNG (domain randomization of the truth only;
         the lower layer's belief stays as configured).
     reward_weights, reward_scales : see :meth:`reward`; keys as in :data:`DEFAULT_REWARD_WEIGHTS`,
         :data:`DEFAULT_REWARD_SCALES`.
-    termination_penalty : added to the reward of the step on which the vehicle is lost.
+    termination_penalty : added to the reward of the step on which the vehicle is lost (a finite number).
     torque_limit : (front, rear) axle torque at action 1 in ``actuators`` mode, N m, a pair of finite
         numbers > 0 (a single number is refused: the axles differ); None: mu Fz r of each axle (belief),
         the largest torque the axle's tires can transmit.
@@ -244,11 +244,11 @@ class DriftEnv(gymnasium.Env):
         duration = _positive("episode_seconds", episode_seconds, "s") if episode_seconds is not None else None
         self.max_steps = steps_for(duration or self.cfg.scenario.duration or self.path.default_duration, self.T)
         self.beta_ref = _check_beta_ref(beta_ref, self.cfg.limits.beta_max)
-        self.preview = tuple(float(d) for d in preview)
+        self.preview = _check_preview(preview)
         self.randomize = _check_ranges(randomize or {})
         self.reward_weights = _merge("reward_weights", DEFAULT_REWARD_WEIGHTS, reward_weights)
         self.reward_scales = _merge("reward_scales", DEFAULT_REWARD_SCALES, reward_scales, positive=True)
-        self.termination_penalty = float(termination_penalty)
+        self.termination_penalty = _number("termination_penalty", termination_penalty)
         self.reward_vector = reward_params(self.reward_weights, self.reward_scales)
         """The reward's parameters as :func:`driftlab.envcore.step_reward` takes them."""
         self.action_names = FORCE_ACTION_NAMES if action_mode == "forces" else ACTUATOR_ACTION_NAMES
@@ -404,6 +404,20 @@ def _check_beta_ref(value, beta_max_deg: float) -> float:
                                  f"limits.beta_max = {beta_max_deg:g} deg ({limit:.4g} rad): beta_ref is in radians, "
                                  f"unlike the config's angles (if degrees were meant: beta_ref={math.radians(beta):.4g})")
     return beta
+
+
+def _check_preview(preview) -> tuple[float, ...]:
+    """The preview distances, m: finite and >= 0 (ahead of the car's projection; 0 is at it)."""
+    try:
+        items = tuple(preview)
+    except TypeError:
+        raise DriftlabInputError(f"preview must be a sequence of distances ahead, m, got {preview!r}") from None
+    out = tuple(_number("preview", d, "m") for d in items)
+    behind = [d for d in out if d < 0]
+    if behind:
+        raise DriftlabInputError(f"preview = {preview!r}: {behind[0]:g} m is behind the car; the distances are "
+                                 f"ahead of its projection, >= 0 m")
+    return out
 
 
 def _check_torque_limit(torque_limit) -> tuple[float, float] | None:
