@@ -98,3 +98,15 @@ def test_the_controller_policy_block_of_gym_md_runs_as_written():
     scope: dict = {}
     exec(compile(block, "docs/gym.md", "exec"), scope)
     assert scope["done"] and scope["info"]["status"] == "ok"  # 2 s of the paper's MPC: truncated, the car held
+
+
+def test_every_python_block_of_gym_md_runs_on_its_own():
+    """Trial 3: the vector-env block had no imports and ran only after the first block. Each block runs standalone,
+    in a fresh scope."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "gym.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    assert len(blocks) >= 3 and any("make_vec" in b for b in blocks)
+    for block in blocks:
+        exec(compile(block, "docs/gym.md", "exec"), {})
