@@ -129,6 +129,18 @@ class InvalidDriftAction(DriftlabInputError, gymnasium.error.InvalidAction):
     """An action outside the env's action space (or not finite)."""
 
 
+def action_array(action, shape: tuple[int, ...], need: str) -> np.ndarray:
+    """``action`` as a float64 array of exactly ``shape`` (never reshaped: a wrong shape is refused with the shape
+    given), else :class:`InvalidDriftAction` with ``need`` and what was passed."""
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidDriftAction(f"{need}, got {action!r}") from None
+    if a.shape != shape:
+        raise InvalidDriftAction(f"{need}, shape {shape}; got shape {a.shape}")
+    return a
+
+
 def resolve_config(config: Config | str | os.PathLike | None = None, path: str | dict | None = None,
                    plant: str | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
     """The env's config: a Config as given, or a TOML file (None: the defaults) with ``overrides``.
@@ -173,19 +185,20 @@ class DriftEnv(gymnasium.Env):
     config : a :class:`driftlab.config.Config`, or a TOML file, or None (the defaults, the paper's).
     overrides : ``"section.key=value"`` strings, as ``--set`` (with a file or the defaults only).
     plant : plant kind shorthand (``"nominal"``, ``"double-track"``); None: the config's.
-    episode_seconds : episode length, s (``truncated`` after it); None: [scenario] duration or the path's.
-    beta_ref : drift target |beta|, rad; the reward's target is -sign(kappa_r) beta_ref, sideslip
+    episode_seconds : episode length, s, > 0 (``truncated`` after it); None: [scenario] duration or the path's.
+    beta_ref : drift target |beta|, rad (not degrees, unlike the config), in [0, limits.beta_max); the reward's target is -sign(kappa_r) beta_ref, sideslip
         opposite to the turn (default 35 deg, the paper's steady circle30 drift). On a path with a drift
         profile (not in the paper; docs/paths.md) the target is sign(kappa_r) beta*(s) instead.
-    preview : arc lengths ahead of the vehicle's projection at which the curvature is observed, m.
+    preview : arc lengths ahead of the vehicle's projection at which the curvature is observed, m, each >= 0.
     randomize : ``{key: (low, high)}`` over keys of the true [vehicle] (mu, m, Iz, a, b, r): drawn
         uniformly at each ``reset`` from the env's RNG (domain randomization of the truth only;
         the lower layer's belief stays as configured).
     reward_weights, reward_scales : see :meth:`reward`; keys as in :data:`DEFAULT_REWARD_WEIGHTS`,
         :data:`DEFAULT_REWARD_SCALES`.
-    termination_penalty : added to the reward of the step on which the vehicle is lost.
-    torque_limit : (front, rear) axle torque at action 1 in ``actuators`` mode, N m; None:
-        mu Fz r of each axle (belief), the largest torque the axle's tires can transmit.
+    termination_penalty : added to the reward of the step on which the vehicle is lost (a finite number).
+    torque_limit : (front, rear) axle torque at action 1 in ``actuators`` mode, N m, a pair of finite
+        numbers > 0 (a single number is refused: the axles differ); None: mu Fz r of each axle (belief),
+        the largest torque the axle's tires can transmit.
 
     Observation (float64, in this order; ``obs_names`` lists them)
         e_d [m], e_phi [rad, wrapped to [-pi, pi]], e_v [m/s], beta [rad], omega [rad/s],
@@ -228,18 +241,18 @@ class DriftEnv(gymnasium.Env):
         self.path = build_path(self.cfg.path, self.cfg.controller.vehicle)
         self._reference = Reference.of(self.cfg, self.path)
         self.T = self.cfg.mpc.T
-        duration = episode_seconds or self.cfg.scenario.duration or self.path.default_duration
-        self.max_steps = steps_for(duration, self.T)
-        self.beta_ref = float(beta_ref)
-        self.preview = tuple(float(d) for d in preview)
+        duration = _positive("episode_seconds", episode_seconds, "s") if episode_seconds is not None else None
+        self.max_steps = steps_for(duration or self.cfg.scenario.duration or self.path.default_duration, self.T)
+        self.beta_ref = _check_beta_ref(beta_ref, self.cfg.limits.beta_max)
+        self.preview = _check_preview(preview)
         self.randomize = _check_ranges(randomize or {})
         self.reward_weights = _merge("reward_weights", DEFAULT_REWARD_WEIGHTS, reward_weights)
         self.reward_scales = _merge("reward_scales", DEFAULT_REWARD_SCALES, reward_scales, positive=True)
-        self.termination_penalty = float(termination_penalty)
+        self.termination_penalty = _number("termination_penalty", termination_penalty)
         self.reward_vector = reward_params(self.reward_weights, self.reward_scales)
         """The reward's parameters as :func:`driftlab.envcore.step_reward` takes them."""
         self.action_names = FORCE_ACTION_NAMES if action_mode == "forces" else ACTUATOR_ACTION_NAMES
-        self.action_scale = action_scale(self.cfg, action_mode, torque_limit)
+        self.action_scale = action_scale(self.cfg, action_mode, _check_torque_limit(torque_limit))
         """Physical value at action 1, per action entry: N (forces), rad and N m (actuators)."""
         self.obs_names = ("e_d", "e_phi", "e_v", "beta", "omega", "v",
                           *(f"kappa_{d:g}m" for d in self.preview), *(f"last_{n}" for n in self.action_names))
@@ -351,16 +364,77 @@ class DriftEnv(gymnasium.Env):
                            self.observation_space.high)
 
     def _check_action(self, action) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            raise InvalidDriftAction(f"action must be 4 numbers in [-1, 1], got {action!r}") from None
-        if a.shape != (4,):
-            raise InvalidDriftAction(f"action must be 4 numbers ({', '.join(self.action_names)}), got {a.size}")
+        a = action_array(action, (4,), f"action must be 4 numbers ({', '.join(self.action_names)})")
         if not np.all(np.isfinite(a)) or np.any(np.abs(a) > 1.0):
             bad = int(np.argmax(~np.isfinite(a) | (np.abs(a) > 1.0)))
             raise InvalidDriftAction(f"action {self.action_names[bad]} = {float(a[bad]):g} is outside the action space [-1, 1]")
         return a.copy()
+
+
+def _number(name: str, value, unit: str = "") -> float:
+    """``value`` as a finite float, else one line naming ``name`` and the value (``unit``: for the message)."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        out = math.nan
+    if isinstance(value, (bool, str)) or not math.isfinite(out):
+        raise DriftlabInputError(f"{name} must be a finite number{f' ({unit})' if unit else ''}, got {value!r}")
+    return out
+
+
+def _positive(name: str, value, unit: str) -> float:
+    """``value`` as a finite float > 0, else one line naming ``name`` and the value."""
+    out = _number(name, value, unit)
+    if out <= 0:
+        raise DriftlabInputError(f"{name} must be > 0 {unit}, got {value!r}")
+    return out
+
+
+def _check_beta_ref(value, beta_max_deg: float) -> float:
+    """The env's drift target |beta|, rad: finite, >= 0 (the turn gives its sign) and inside the run limit
+    ``limits.beta_max`` (deg; past it the car counts as spun out). A value past the limit is refused with its
+    reading in degrees, the config's angle unit: ``beta_ref=30`` is 30 rad, not 30 deg."""
+    beta = _number("beta_ref", value, "rad")
+    if beta < 0:
+        raise DriftlabInputError(f"beta_ref = {value!r} rad: the drift target is a magnitude |beta| >= 0 (the turn "
+                                 f"gives its sign)")
+    limit = math.radians(beta_max_deg)
+    if beta >= limit:
+        raise DriftlabInputError(f"beta_ref = {value!r} rad ({math.degrees(beta):.4g} deg) is past the run limit "
+                                 f"limits.beta_max = {beta_max_deg:g} deg ({limit:.4g} rad): beta_ref is in radians, "
+                                 f"unlike the config's angles (if degrees were meant: beta_ref={math.radians(beta):.4g})")
+    return beta
+
+
+def _check_preview(preview) -> tuple[float, ...]:
+    """The preview distances, m: finite and >= 0 (ahead of the car's projection; 0 is at it)."""
+    try:
+        items = tuple(preview)
+    except TypeError:
+        raise DriftlabInputError(f"preview must be a sequence of distances ahead, m, got {preview!r}") from None
+    out = tuple(_number("preview", d, "m") for d in items)
+    behind = [d for d in out if d < 0]
+    if behind:
+        raise DriftlabInputError(f"preview = {preview!r}: {behind[0]:g} m is behind the car; the distances are "
+                                 f"ahead of its projection, >= 0 m")
+    return out
+
+
+def _check_torque_limit(torque_limit) -> tuple[float, float] | None:
+    """``torque_limit`` as a (front, rear) pair of finite torques > 0, N m (None: the default, mu Fz r)."""
+    if torque_limit is None:
+        return None
+    need = "torque_limit must be a (front, rear) pair of axle torques > 0, N m"
+    try:
+        pair = tuple(torque_limit)
+    except TypeError:
+        raise DriftlabInputError(f"{need} (one number is not taken for both axles), got {torque_limit!r}") from None
+    if len(pair) != 2:
+        raise DriftlabInputError(f"{need}, got {torque_limit!r}: {len(pair)} value{'s' * (len(pair) != 1)}")
+    for axle, t in zip(("front", "rear"), pair):
+        if _number(f"torque_limit {axle}", t, "N m") <= 0:
+            raise DriftlabInputError(f"{need}, got {torque_limit!r} ({axle} {t!r})")
+    return float(pair[0]), float(pair[1])
 
 
 def _merge(name: str, defaults: dict, given: dict | None, positive: bool = False) -> dict:
