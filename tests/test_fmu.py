@@ -461,3 +461,35 @@ def test_example_refuses_an_fmu_in_the_way_with_one_line(tmp_path):
                        text=True, cwd=tmp_path, timeout=300)
     lines = [ln for ln in p.stderr.splitlines() if "compiling kernels" not in ln]
     assert p.returncode == 2 and len(lines) == 1 and "pass --overwrite" in lines[0], p.stderr
+
+
+def test_export_fmu_plant_keeps_the_configs_plant_and_set(tmp_path, monkeypatch):
+    """trial 3: --set plant.dt was lost, an explicit nominal [plant] became double-track, and a double-track key was
+    refused as "not of the nominal plant" (the CLI swapped in a fresh double-track table after loading)."""
+    import driftlab.fmu
+    from driftlab.cli import main
+
+    built = {}
+    monkeypatch.setattr(driftlab.fmu, "export_fmu", lambda which, cfg, out, overwrite=False: built.setdefault("cfg", cfg))
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--set", "plant.dt=0.002",
+                 "--set", "plant.torque_max=2000"]) == 0
+    assert (built["cfg"].plant.kind, built["cfg"].plant.params.dt) == ("double-track", 0.002)
+    assert built.pop("cfg").plant.params.torque_max == 2000
+    cfg_file = tmp_path / "nom.toml"
+    cfg_file.write_text('[plant]\nkind = "nominal"\ndt = 0.002\n')
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--config", str(cfg_file)]) == 0
+    assert (built["cfg"].plant.kind, built.pop("cfg").plant.params.dt) == ("nominal", 0.002)
+    cfg_file.write_text('[plant]\ndt = 0.002\n')  # names no kind: double-track, its dt kept
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--config", str(cfg_file)]) == 0
+    assert (built["cfg"].plant.kind, built.pop("cfg").plant.params.dt) == ("double-track", 0.002)
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--config", str(cfg_file),
+                 "--set", 'plant.kind="nominal"']) == 0
+    assert (built["cfg"].plant.kind, built.pop("cfg").plant.params.dt) == ("nominal", 0.002)
+
+
+def test_nominal_plant_fmu_is_the_nominal_plant(tmp_path):
+    fmpy = importlib.import_module("fmpy")
+    cfg = load_config(None, ['plant.kind="nominal"', "plant.dt=0.002"])
+    md = fmpy.read_model_description(str(export_fmu("plant", cfg, tmp_path)))
+    starts = {v.name: v.start for v in md.modelVariables}
+    assert (starts["plant.kind"], starts["plant.dt"]) == ("nominal", "0.002") and "tire.B_f" in starts

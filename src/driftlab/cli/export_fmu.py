@@ -6,14 +6,12 @@ from driftlab.cli.common import add_config_args, add_part_args, load_from_args
 
 
 def cmd_export_fmu(args) -> int:
-    from driftlab.config import DEFAULT_KINDS, with_parts
-    from driftlab.fmu import export_fmu
-    from driftlab.plants import PLANTS
+    from driftlab.config import read_tables
+    from driftlab.fmu import export_fmu, plant_kind_default
 
+    if args.which == "plant" and not args.plant:  # the kind as --plant, so the config's [plant] and --set stay
+        args.plant = plant_kind_default(read_tables(args.config), args.set)
     cfg = load_from_args(args)
-    if args.which == "plant" and not args.plant and cfg.plant.kind == DEFAULT_KINDS["plant"]:
-        # the plant FMU's default: the first plant kind that simulates each wheel (the double-track plant)
-        cfg = with_parts(cfg, plant={"kind": PLANTS.with_capability("wheels")[0]})
     fmu = export_fmu(args.which, cfg, args.out, overwrite=args.overwrite)
     print(f"{args.which} FMU -> {fmu}")
     return 0
@@ -32,6 +30,7 @@ def register(sub) -> None:
     p.add_argument("--path", dest="path", metavar="PATH", help="reference path: a preset, a kind or a waypoint file "
                                                                "(default: the config's [path])")
     add_part_args(p, path_positional=False,
-                  plant_default="double-track for the plant FMU, unless the config's [plant] names another kind")
+                  plant_default="for the plant FMU, the kind the config's [plant] or --set plant.kind names "
+                                "(nominal included), else double-track; the table's keys and --set's are kept")
     add_config_args(p)
     p.set_defaults(func=cmd_export_fmu)

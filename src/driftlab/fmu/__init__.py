@@ -68,6 +68,20 @@ def _build_from_installed(pythonfmu) -> None:
         builder.HERE = home
 
 
+def plant_kind_default(tables: dict, overrides=()) -> str | None:
+    """The plant kind ``export-fmu plant`` builds for config ``tables`` (:func:`driftlab.config.read_tables`'s) and
+    ``--set`` ``overrides`` that name no plant kind: the first plant kind that simulates each wheel (the double-track
+    plant). None where the ``[plant]`` or a ``plant.kind=`` override names one: that kind is kept (the nominal
+    plant's FMU included; its [tire] is exposed too), and so is the table's every key (``dt``, ...)."""
+    from driftlab.config import parse_override
+    from driftlab.plants import PLANTS
+
+    plant = tables.get("plant")
+    if isinstance(plant, dict) and "kind" in plant or any(parse_override(o)[0] == ["plant", "kind"] for o in overrides):
+        return None
+    return PLANTS.with_capability("wheels")[0]
+
+
 def _check_builds(which: str, cfg) -> None:
     """Build the FMU's part once from ``cfg`` as its slave will: a config that cannot run (a policy controller
     without its file) is refused here with its one line, not by the host at initialization."""
@@ -254,4 +268,4 @@ def _finish_model_description(fmu: Path, which: str, resources: Path) -> None:
     tmp.replace(fmu)
 
 
-__all__ = ["export_fmu", "FMU_KINDS"]
+__all__ = ["export_fmu", "FMU_KINDS", "plant_kind_default"]

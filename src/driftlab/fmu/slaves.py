@@ -307,7 +307,7 @@ class ControllerSlave(_ConfigSlave):
 
 
 class PlantSlave(_ConfigSlave):
-    """The plant of the embedded config (``export-fmu plant``: the double-track plant) as an FMU.
+    """The plant of the embedded config (``export-fmu plant``: double-track unless the config names a kind) as an FMU.
 
     Parameters also hold the initial state ``initial.x`` ... ``initial.v`` (default: the
     start of the config's path at [scenario] v_ref, as the in-process loop starts).
