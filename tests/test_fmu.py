@@ -168,6 +168,22 @@ def test_bad_parameter_is_logged_and_the_fmu_does_not_step(fmus, tmp_path):
         slave.close()
 
 
+def test_a_parameter_set_after_initialization_is_refused(fmus, tmp_path):
+    """FMI 2.0: a parameter of variability "fixed" is set in initialization mode only (trial 3: vehicle.mu = 0.3 set
+    after exitInitializationMode read back 0.3 while the run kept mu 1.0)."""
+    cfg, _, plant = fmus
+    logged = []
+    slave = FmuSlave(plant, "p", unzip_dir=tmp_path, log=lambda s, m: logged.append((s, m)))
+    try:
+        slave.set("vehicle.mu", 0.3)
+        assert logged[-1][0] == 3 and "vehicle.mu = 0.3 set after initialization; refused" in logged[-1][1]
+        assert slave.get_reals(["vehicle.mu"]) == [cfg.vehicle.mu]  # the value in use
+        with pytest.raises(FMICallException):
+            slave.do_step(0.0, cfg.mpc.T)
+    finally:
+        slave.close()
+
+
 def test_missing_pythonfmu_is_one_clear_error(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "pythonfmu", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'driftlab\[fmu\]'"):

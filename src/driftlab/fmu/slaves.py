@@ -143,6 +143,7 @@ class _ConfigSlave(Fmi2Slave):
         if module is not None:  # for the next fmi2Instantiate (see pin_namespace)
             pin_namespace(vars(module))
         self._init_error: str | None = "driftlab: exitInitializationMode was not called"
+        self._built = False  # after exitInitializationMode: the parameters are fixed (FMI 2.0, variability fixed)
         self._resources = Path(self.resources) if self.resources else None
         if self._resources is None or not (self._resources / CONFIG_RESOURCE).is_file():
             raise RuntimeError(f"{CONFIG_RESOURCE} missing from the FMU's resources; export the FMU again")
@@ -183,7 +184,10 @@ class _ConfigSlave(Fmi2Slave):
         get = lambda n=name: self._params[n]  # noqa: E731
 
         def put(v, n=name):
-            self._params[n] = v
+            if self._built:
+                self._refuse_set(n, v)
+            else:
+                self._params[n] = v
 
         desc = desc or _describe(self._base_cfg, name) or None
         if name in KIND_KEYS:
@@ -226,7 +230,17 @@ class _ConfigSlave(Fmi2Slave):
     # later garbage collection; its handler frees the slave's objects and returns fmi2Fatal). So
     # nothing escapes: a failure is logged with status error, and doStep returns false, which
     # pythonfmu turns into fmi2Discard with fmi2Terminated true, until the FMU is set up again.
+    def _refuse_set(self, name: str, value) -> None:
+        """A parameter set after initialization: FMI 2.0 (variability "fixed") allows it only in initialization
+        mode. The value is not taken (getReal reads the one in use), and, as pythonfmu 0.7.0 gives a setter no status
+        but by an exception (which corrupts the host, see below), the refusal is logged with status error and every
+        doStep after it fails with it (fmi2Discard): the run does not go on silently with another value."""
+        self._init_error = (f"driftlab: parameter {name} = {value!r} set after initialization; refused (a fixed "
+                            f"parameter: set it between enterInitializationMode and exitInitializationMode)")
+        self._fail(self._init_error)
+
     def exit_initialization_mode(self):
+        self._built = True
         self._init_error = None
         try:
             self._build()
