@@ -74,13 +74,14 @@ def test_grid_through_process_pool(tmp_path, capsys):
     assert rc == 0, err
 
 
-def test_integer_keys_are_rounded(tmp_path, capsys):
+def test_integer_keys_inner_values_are_rounded(tmp_path, capsys):
+    """Whole START and STOP (a 10.4 is refused as Sweep.grid refuses it: test_sweep_api), inner values rounded."""
     out = tmp_path / "int"
-    rc, _, err = cli(capsys, ["sweep", "circle30", "--vary", "mpc.Np=10.4:20:2", "--duration", "0.5", "--jobs", "1",
+    rc, _, err = cli(capsys, ["sweep", "circle30", "--vary", "mpc.Np=10:21:3", "--duration", "0.5", "--jobs", "1",
                               "--out", out])
     assert rc == 0, err
     _, rows = read_csv(out / "sweep.csv")
-    assert [r["mpc.Np"] for r in rows] == ["10", "20"]
+    assert [r["mpc.Np"] for r in rows] == ["10", "16", "21"]  # 15.5 rounds half to even: 16
 
 
 @pytest.mark.slow  # a process pool and a Dask cluster of full runs: make check

@@ -95,3 +95,24 @@ def test_the_cli_adds_its_flag_to_a_parse_error(capsys):
     assert main(["sweep", "circle30", "--vary", "vehicle.mu=0.6:1:x"]) == 2
     err = capsys.readouterr().err
     assert err == "driftlab: error: --vary 'vehicle.mu=0.6:1:x': count 'x' is not a whole number\n"
+
+
+def test_a_whole_number_key_has_one_check_in_the_api_and_the_cli(base, capsys):
+    """trial 3: --vary mpc.Np=10.5:20:2 ran 10 and 20 while Sweep.grid refused 10.5; 10:11:3 ran 10 twice; a spread
+    mpc.Np=10.5:20 was taken by both."""
+    from driftlab.cli import main
+
+    assert "grid axis mpc.Np: value 10 comes more than once" in _one_line(lambda: Sweep.grid(base, {"mpc.Np": [10, 10]}))
+    assert "spread mpc.Np: low 10.5 is not a whole number" in _one_line(
+        lambda: Sweep.draws(base, 2, 1, [("mpc.Np", 10.5, 20)]))
+    draws = Sweep.draws(base, 50, 1, [("mpc.Np", 10, 12)]).runs()  # drawn uniformly, rounded to the nearest
+    assert {r["mpc.Np"] for r in draws} == {10, 11, 12} and all(type(r["mpc.Np"]) is int for r in draws)
+    for argv, line in (
+            (["--vary", "mpc.Np=10.5:20:2"], "--vary 'mpc.Np=10.5:20:2': start 10.5 is not a whole number"),
+            (["--vary", "mpc.Np=10:20.5:2"], "--vary 'mpc.Np=10:20.5:2': stop 20.5 is not a whole number"),
+            (["--vary", "mpc.Np=10:11:3"], "--vary mpc.Np: value 10 comes more than once, the same run twice"),
+            (["--samples", "2", "--seed", "1", "--spread", "mpc.Np=10.5:20"],
+             "--spread mpc.Np: low 10.5 is not a whole number")):
+        assert main(["sweep", "circle30", "--out", "unused", *argv]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"driftlab: error: {line}") and err.count("\n") == 1, err

@@ -95,12 +95,15 @@ def register(sub) -> None:
                                    "and controller.tire.* the controller's belief.")
     add_part_args(p)
     p.add_argument("--vary", action="append", default=[], metavar="SECTION.KEY=START:STOP:COUNT",
-                   help="a grid axis: COUNT values from START to STOP (repeatable; the grid is their product)")
+                   help="a grid axis: COUNT values from START to STOP (repeatable; the grid is their product); "
+                        "a whole-number key (mpc.Np) takes whole START and STOP, its inner values rounded, and a "
+                        "COUNT that rounds to a repeated value is refused")
     p.add_argument("--samples", type=int, metavar="N", help="Monte Carlo: number of draws")
     p.add_argument("--seed", type=int, metavar="S", help="Monte Carlo: seed of numpy SeedSequence(S).spawn(N)")
     p.add_argument("--spread", action="append", default=[], metavar="SECTION.KEY=LOW:HIGH",
                    help="Monte Carlo: draw this key uniformly in [LOW, HIGH] (repeatable; default the truth's "
-                        "vehicle.mu 0.6:1.0 and vehicle.m, vehicle.Iz +-15 %%, the belief left nominal)")
+                        "vehicle.mu 0.6:1.0 and vehicle.m, vehicle.Iz +-15 %%, the belief left nominal); "
+                        "a whole-number key takes whole LOW and HIGH and its draws are rounded to the nearest")
     p.add_argument("--matched", action="store_true",
                    help="set each varied truth key (vehicle.*, tire.*) in the controller's belief too "
                         "(a parameter study instead of a robustness study)")

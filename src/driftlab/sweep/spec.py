@@ -63,6 +63,14 @@ def _number(s: str, what: str, where: str) -> float:
     return v
 
 
+def _check_value(where: str, what: str, v: Any, tp: type) -> None:
+    """The one check of a swept value (a grid value, a --vary start or stop, a spread's end): a finite number, and
+    a whole one for an int key (``mpc.Np``); else one line, ``where`` first."""
+    if not (isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v)
+            and (tp is float or float(v).is_integer())):
+        raise ConfigError(f"{where}: {what} {v!r} is not {'a whole number' if tp is int else 'a finite number'}")
+
+
 def _split_range(cfg: Config, text: str, fields: tuple[str, ...], example: str) -> tuple[str, type, list[str]]:
     """``section.key=a:b[:c]`` -> (key, its type, the ``len(fields)`` parts), with one-line errors."""
     form, where = ":".join(fields), repr(text)
@@ -82,6 +90,8 @@ def parse_vary(cfg: Config, text: str) -> tuple[str, list]:
     where = repr(text)
     start = _number(parts[0], "start", where)
     stop = _number(parts[1], "stop", where)
+    for what, v in (("start", start), ("stop", stop)):
+        _check_value(where, what, v, tp)
     try:
         count = int(parts[2])
     except ValueError:
@@ -91,7 +101,7 @@ def parse_vary(cfg: Config, text: str) -> tuple[str, list]:
     if count < 1:
         raise ConfigError(f"{where}: count must be >= 1, got {count}")
     grid = np.linspace(start, stop, count)
-    if tp is int:
+    if tp is int:  # the inner values rounded to whole numbers; a count that rounds to repeats: Sweep.grid refuses
         values = [int(round(v)) for v in grid]
     else:
         # 12 significant digits: the grid's values as written (0.7, not linspace's 0.7000000000000001; 0, not
@@ -118,10 +128,14 @@ def _axis(cfg: Config, name: Any, values: Any) -> tuple[str, tuple]:
     if not values:
         raise ConfigError(f"{where} has no values (an empty grid runs nothing)")
     for v in values:
-        if not (isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v)
-                and (tp is float or float(v).is_integer())):
-            raise ConfigError(f"{where}: value {v!r} is not {'a whole number' if tp is int else 'a finite number'}")
-    return name, tuple(int(v) if tp is int else float(v) for v in values)
+        _check_value(where, "value", v, tp)
+    out = tuple(int(v) if tp is int else float(v) for v in values)
+    seen: set = set()
+    if (twice := next((v for v in out if v in seen or seen.add(v)), None)) is not None:
+        hint = (" (a whole-number key's start:stop:count rounds its values: count at most |stop - start| + 1)"
+                if tp is int else "")
+        raise ConfigError(f"{where}: value {twice:g} comes more than once, the same run twice{hint}")
+    return name, out
 
 
 def _spread(cfg: Config, spread: Any) -> tuple[str, float, float, type]:
@@ -136,9 +150,8 @@ def _spread(cfg: Config, spread: Any) -> tuple[str, float, float, type]:
         if parts[3] not in (float, int):
             raise ConfigError(f"{where}: type must be float or int, got {parts[3]!r}")
         tp = parts[3]
-    for end, v in (("low", low), ("high", high)):
-        if not (isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v)):
-            raise ConfigError(f"{where}: {end} {v!r} is not a finite number")
+    for end, v in (("low", low), ("high", high)):  # an int key's draws are rounded: its ends whole numbers
+        _check_value(where, end, v, tp)
     if low > high:
         raise ConfigError(f"{where}: low {low:g} is above high {high:g}")
     return name, float(low), float(high), tp
@@ -227,7 +240,8 @@ class Sweep:
     def draws(cls, base: Config, samples: int, seed: int, spreads: Sequence[tuple] | None = None,
               matched: bool = False, origin: Mapping[str, Any] | None = None) -> "Sweep":
         """``samples`` Monte Carlo draws seeded from ``seed``; ``spreads``: (key, low, high, type) each drawn
-        uniformly (default :data:`DEFAULT_SPREADS`); each draw's ``measurement.seed`` comes from ``seed``."""
+        uniformly (default :data:`DEFAULT_SPREADS`; an int key's draw rounded to the nearest whole number, its ends
+        whole numbers); each draw's ``measurement.seed`` comes from ``seed``."""
         if not (isinstance(samples, Integral) and not isinstance(samples, bool) and 1 <= samples <= MAX_RUNS):
             raise DriftlabInputError(f"samples must be a whole number from 1 to {MAX_RUNS}, got {samples!r}")
         if not (isinstance(seed, Integral) and not isinstance(seed, bool) and seed >= 0):
