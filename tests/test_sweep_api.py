@@ -116,3 +116,14 @@ def test_a_whole_number_key_has_one_check_in_the_api_and_the_cli(base, capsys):
         assert main(["sweep", "circle30", "--out", "unused", *argv]) == 2
         err = capsys.readouterr().err
         assert err.startswith(f"driftlab: error: {line}") and err.count("\n") == 1, err
+
+
+def test_sides_are_truth_belief_or_setting(base):
+    """trial 3: sweep.json marked mpc.Np "truth" and controller.beta_ref "belief" (decided by the prefix)."""
+    sideslip = load_config(None, ['controller.kind="sideslip-mpc"', "scenario.duration=0.5"])
+    axes = {"vehicle.mu": [0.8], "plant.dt": [0.001], "tire.B_f": [-11.0], "controller.vehicle.mu": [0.9],
+            "controller.tire.C_r": [1.6], "mpc.Np": [20], "controller.beta_ref": [-25.0], "path.radius": [30.0]}
+    assert Sweep.grid(sideslip, axes).definition()["sides"] == {
+        "vehicle.mu": "truth", "plant.dt": "truth", "tire.B_f": "truth", "controller.vehicle.mu": "belief",
+        "controller.tire.C_r": "belief", "mpc.Np": "setting", "controller.beta_ref": "setting",
+        "path.radius": "setting"}

@@ -192,6 +192,19 @@ def default_spreads(base: dict) -> list[tuple[str, float, float, type]]:
     return out
 
 
+TRUTH_SECTIONS = ("vehicle", "tire", "plant", "road")
+"""The sections of the simulated car and road: the truth of a robustness study."""
+
+
+def side_of(name: str) -> str:
+    """sweep.json's side of a varied key: "truth" (vehicle.*, tire.*, plant.*, road.*), "belief" (the controller's
+    controller.vehicle.*, controller.tire.*) or "setting" (any other: mpc.*, the controller's options, path.*, ...)."""
+    keys = name.split(".")
+    if keys[0] in TRUTH_SECTIONS:
+        return "truth"
+    return "belief" if keys[0] == "controller" and len(keys) > 2 and keys[1] in BELIEF_TABLES else "setting"
+
+
 def _once(names: Sequence[str], what: str) -> None:
     dup = {n for n in names if list(names).count(n) > 1}
     if dup:
@@ -293,8 +306,7 @@ class Sweep:
                     "spread": {n: [lo, hi] for n, lo, hi, _ in self.spreads}, "spread_defaulted": self.spread_defaulted}
         return {**head, "path": self.path_name, "plant": cfg.plant.kind, "controller": cfg.controller.kind,
                 "estimator": cfg.estimator.kind, "duration": cfg.scenario.duration, "matched": self.matched,
-                "sides": {n: ("belief" if n.startswith("controller.") else "truth") for n in self.varied
-                          if n != "measurement.seed"},
+                "sides": {n: side_of(n) for n in self.varied if n != "measurement.seed"},
                 **{"config_file": None, "set": [], **self.origin}, "base_config": config_to_dict(cfg)}
 
     def check(self, runs: list[dict[str, Any]] | None = None) -> None:
