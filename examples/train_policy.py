@@ -43,10 +43,21 @@ from pathlib import Path
 
 import numpy as np
 
-import driftlab.gym  # noqa: F401 - registers the ids
-from driftlab.control.policy import save_policy
-from driftlab.errors import DriftlabInputError
-from driftlab.gym_vector import DriftVectorEnv
+from driftlab.errors import DriftlabInputError, MissingExtraError
+
+
+def _missing_extra(msg: str):
+    """A missing extra: one line, no traceback, exit 2 (as driftlab's and examples/fmu_cosim.py's)."""
+    print(f"{Path(__file__).name}: error: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+try:
+    import driftlab.gym  # noqa: F401 - registers the ids
+except MissingExtraError as exc:
+    _missing_extra(str(exc))
+from driftlab.control.policy import save_policy  # noqa: E402
+from driftlab.gym_vector import DriftVectorEnv  # noqa: E402
 
 try:
     import torch
@@ -54,7 +65,7 @@ try:
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 except ModuleNotFoundError as exc:
-    raise SystemExit(f"examples/train_policy.py needs the [rl] extra: pip install 'driftlab[rl]' ({exc.name} missing)")
+    _missing_extra(f"needs the [rl] extra: pip install 'driftlab[rl]' ({exc.name} missing)")
 
 NORM_EPS = 1e-2
 """VecNormalize's epsilon (std = sqrt(var + eps)): 0.1 floor for an entry that never varies on circle30 (kappa)."""

@@ -3,18 +3,31 @@
 from __future__ import annotations
 
 import importlib.util
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-pytest.importorskip("gymnasium")
-pytest.importorskip("stable_baselines3")
-
-import driftlab.gym as dgym  # noqa: E402
-from driftlab.gym_vector import DriftVectorEnv  # noqa: E402
-
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "train_policy.py"
+needs_rl = pytest.mark.skipif(importlib.util.find_spec("gymnasium") is None
+                              or importlib.util.find_spec("stable_baselines3") is None,
+                              reason="needs the [rl] extra (gymnasium, stable-baselines3)")
+
+
+@pytest.mark.parametrize("blocked, says", ((("torch", "stable_baselines3"), "needs the [rl] extra: pip install "
+                                                                           "'driftlab[rl]' (torch missing)"),
+                                           (("gymnasium",), "driftlab.gym needs gymnasium")))
+def test_a_missing_extra_is_one_line_and_exit_2(blocked, says):
+    """trial 3: without stable-baselines3 the example exited 1 (SystemExit of a string); exit 2 as fmu_cosim.py's."""
+    code = (f"import runpy, sys; sys.modules.update(dict.fromkeys({blocked!r})); sys.argv = [{str(EXAMPLE)!r}]; "
+            f"runpy.run_path({str(EXAMPLE)!r}, run_name='__main__')")
+    env = {**os.environ, "PYTHONPATH": str(EXAMPLE.parents[1] / "src")}
+    got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert got.returncode == 2, got.stderr
+    assert got.stderr.startswith("train_policy.py: error: ") and says in got.stderr and got.stderr.count("\n") == 1
 
 
 def load_example():
@@ -24,8 +37,12 @@ def load_example():
     return mod
 
 
+@needs_rl
 def test_the_sb3_adapter_resets_in_the_ending_step_and_keeps_the_env_return():
     # three cars under constant actions that lose them at different steps, each against its own single DriftEnv
+    import driftlab.gym as dgym
+    from driftlab.gym_vector import DriftVectorEnv
+
     tp = load_example()
     actions = np.array([[0.2, 0.4, 0.9, -0.6], [0.0, 0.3, -0.2, 0.2], [-0.5, 0.8, 0.5, 0.5]])
     adapter = tp.SB3VecEnv(DriftVectorEnv(num_envs=3, path="circle30"), seed=5)
