@@ -58,6 +58,10 @@ def test_model_descriptions_validate(fmus):
     assert params_c["path.radius"].start == "30.0"
     assert md_c.coSimulation.canHandleVariableCommunicationStepSize is False
     assert md_c.defaultExperiment.stepSize == "0.05"
+    # the kinds: FMI 2.0 has no structural parameter; a constant is local (or output), never a parameter (docs/fmu.md)
+    kinds = {v.name: (v.causality, v.variability) for md in (md_c, md_p) for v in md.modelVariables
+             if v.name in ("path.kind", "controller.kind", "plant.kind")}
+    assert kinds == dict.fromkeys(("path.kind", "controller.kind", "plant.kind"), ("local", "constant"))
 
 
 def test_coupled_fmus_match_in_process_loop(fmus, tmp_path):
