@@ -490,7 +490,8 @@ def test_export_fmu_plant_keeps_the_configs_plant_and_set(tmp_path, monkeypatch)
     from driftlab.cli import main
 
     built = {}
-    monkeypatch.setattr(driftlab.fmu, "export_fmu", lambda which, cfg, out, overwrite=False: built.setdefault("cfg", cfg))
+    monkeypatch.setattr(driftlab.fmu, "export_fmu",
+                        lambda which, cfg, out, overwrite=False: built.setdefault("cfg", cfg))
     assert main(["export-fmu", "plant", "--out", str(tmp_path), "--set", "plant.dt=0.002",
                  "--set", "plant.torque_max=2000"]) == 0
     assert (built["cfg"].plant.kind, built["cfg"].plant.params.dt) == ("double-track", 0.002)

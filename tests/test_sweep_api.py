@@ -102,7 +102,8 @@ def test_a_whole_number_key_has_one_check_in_the_api_and_the_cli(base, capsys):
     mpc.Np=10.5:20 was taken by both."""
     from driftlab.cli import main
 
-    assert "grid axis mpc.Np: value 10 comes more than once" in _one_line(lambda: Sweep.grid(base, {"mpc.Np": [10, 10]}))
+    twice = _one_line(lambda: Sweep.grid(base, {"mpc.Np": [10, 10]}))
+    assert "grid axis mpc.Np: value 10 comes more than once" in twice
     assert "spread mpc.Np: low 10.5 is not a whole number" in _one_line(
         lambda: Sweep.draws(base, 2, 1, [("mpc.Np", 10.5, 20)]))
     draws = Sweep.draws(base, 50, 1, [("mpc.Np", 10, 12)]).runs()  # drawn uniformly, rounded to the nearest
