@@ -58,6 +58,10 @@ def test_model_descriptions_validate(fmus):
     assert params_c["path.radius"].start == "30.0"
     assert md_c.coSimulation.canHandleVariableCommunicationStepSize is False
     assert md_c.defaultExperiment.stepSize == "0.05"
+    # the kinds: FMI 2.0 has no structural parameter; a constant is local (or output), never a parameter (docs/fmu.md)
+    kinds = {v.name: (v.causality, v.variability) for md in (md_c, md_p) for v in md.modelVariables
+             if v.name in ("path.kind", "controller.kind", "plant.kind")}
+    assert kinds == dict.fromkeys(("path.kind", "controller.kind", "plant.kind"), ("local", "constant"))
 
 
 def test_coupled_fmus_match_in_process_loop(fmus, tmp_path):
@@ -164,6 +168,22 @@ def test_bad_parameter_is_logged_and_the_fmu_does_not_step(fmus, tmp_path):
         with pytest.raises(FMICallException):
             slave.do_step(0.0, cfg.mpc.T)
         assert "mpc.Nc = 99 must not exceed mpc.Np = 30 (the FMU cannot step)" in logged[-1][1]
+    finally:
+        slave.close()
+
+
+def test_a_parameter_set_after_initialization_is_refused(fmus, tmp_path):
+    """FMI 2.0: a parameter of variability "fixed" is set in initialization mode only (trial 3: vehicle.mu = 0.3 set
+    after exitInitializationMode read back 0.3 while the run kept mu 1.0)."""
+    cfg, _, plant = fmus
+    logged = []
+    slave = FmuSlave(plant, "p", unzip_dir=tmp_path, log=lambda s, m: logged.append((s, m)))
+    try:
+        slave.set("vehicle.mu", 0.3)
+        assert logged[-1][0] == 3 and "vehicle.mu = 0.3 set after initialization; refused" in logged[-1][1]
+        assert slave.get_reals(["vehicle.mu"]) == [cfg.vehicle.mu]  # the value in use
+        with pytest.raises(FMICallException):
+            slave.do_step(0.0, cfg.mpc.T)
     finally:
         slave.close()
 
@@ -461,3 +481,36 @@ def test_example_refuses_an_fmu_in_the_way_with_one_line(tmp_path):
                        text=True, cwd=tmp_path, timeout=300)
     lines = [ln for ln in p.stderr.splitlines() if "compiling kernels" not in ln]
     assert p.returncode == 2 and len(lines) == 1 and "pass --overwrite" in lines[0], p.stderr
+
+
+def test_export_fmu_plant_keeps_the_configs_plant_and_set(tmp_path, monkeypatch):
+    """trial 3: --set plant.dt was lost, an explicit nominal [plant] became double-track, and a double-track key was
+    refused as "not of the nominal plant" (the CLI swapped in a fresh double-track table after loading)."""
+    import driftlab.fmu
+    from driftlab.cli import main
+
+    built = {}
+    monkeypatch.setattr(driftlab.fmu, "export_fmu",
+                        lambda which, cfg, out, overwrite=False: built.setdefault("cfg", cfg))
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--set", "plant.dt=0.002",
+                 "--set", "plant.torque_max=2000"]) == 0
+    assert (built["cfg"].plant.kind, built["cfg"].plant.params.dt) == ("double-track", 0.002)
+    assert built.pop("cfg").plant.params.torque_max == 2000
+    cfg_file = tmp_path / "nom.toml"
+    cfg_file.write_text('[plant]\nkind = "nominal"\ndt = 0.002\n')
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--config", str(cfg_file)]) == 0
+    assert (built["cfg"].plant.kind, built.pop("cfg").plant.params.dt) == ("nominal", 0.002)
+    cfg_file.write_text('[plant]\ndt = 0.002\n')  # names no kind: double-track, its dt kept
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--config", str(cfg_file)]) == 0
+    assert (built["cfg"].plant.kind, built.pop("cfg").plant.params.dt) == ("double-track", 0.002)
+    assert main(["export-fmu", "plant", "--out", str(tmp_path), "--config", str(cfg_file),
+                 "--set", 'plant.kind="nominal"']) == 0
+    assert (built["cfg"].plant.kind, built.pop("cfg").plant.params.dt) == ("nominal", 0.002)
+
+
+def test_nominal_plant_fmu_is_the_nominal_plant(tmp_path):
+    fmpy = importlib.import_module("fmpy")
+    cfg = load_config(None, ['plant.kind="nominal"', "plant.dt=0.002"])
+    md = fmpy.read_model_description(str(export_fmu("plant", cfg, tmp_path)))
+    starts = {v.name: v.start for v in md.modelVariables}
+    assert (starts["plant.kind"], starts["plant.dt"]) == ("nominal", "0.002") and "tire.B_f" in starts
