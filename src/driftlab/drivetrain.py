@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from driftlab.signals import ActuatorCommand
+from driftlab.signals import COMMAND_NAMES, ActuatorCommand
 
 FRONT, REAR = 0, 1
 """Axle indices of :attr:`Drivetrain.steered` and :attr:`Drivetrain.driven`."""
@@ -38,12 +38,7 @@ class Drivetrain:
         """``cmd`` with zero steer on an unsteered axle and zero torque on an undriven one."""
         if self.full:
             return cmd
-        return ActuatorCommand(
-            delta_f=cmd.delta_f if self.steered[FRONT] else 0.0,
-            delta_r=cmd.delta_r if self.steered[REAR] else 0.0,
-            torque_f=cmd.torque_f if self.driven[FRONT] else 0.0,
-            torque_r=cmd.torque_r if self.driven[REAR] else 0.0,
-        )
+        return ActuatorCommand(**{n: getattr(cmd, n) if h else 0.0 for n, h in zip(COMMAND_NAMES, self.mask())})
 
     def restrict(self, axle: int, steering):
         """An axle's lower-layer result (an ``AxleSteering``) without the actuators this axle lacks."""
@@ -53,14 +48,14 @@ class Drivetrain:
                                    torque=steering.torque if self.driven[axle] else 0.0)
 
 
+    def mask(self) -> tuple[bool, bool, bool, bool]:
+        """Whether each field of :class:`ActuatorCommand` (``signals.COMMAND_NAMES``' order: steered front, steered
+        rear, driven front, driven rear) has an actuator."""
+        return (*self.steered, *self.driven)
+
     def actuators(self) -> tuple[str, ...]:
         """The command fields (:class:`ActuatorCommand`) this configuration has an actuator for."""
-        have = (self.steered[FRONT], self.steered[REAR], self.driven[FRONT], self.driven[REAR])
-        return tuple(name for name, h in zip(ACTUATOR_FIELDS, have) if h)
-
-
-ACTUATOR_FIELDS = ("delta_f", "delta_r", "torque_f", "torque_r")
-"""The :class:`ActuatorCommand` fields in the order of :meth:`Drivetrain.actuators`."""
+        return tuple(name for name, h in zip(COMMAND_NAMES, self.mask()) if h)
 
 
 def mismatch_note(truth, belief) -> str | None:

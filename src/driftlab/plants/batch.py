@@ -79,8 +79,7 @@ class BatchPlant:
 
 def drivetrain_mask(vehicle) -> tuple[bool, bool, bool, bool]:
     """(steered front, steered rear, driven front, driven rear) of ``vehicle``'s drivetrain."""
-    d = drivetrain_of(vehicle)
-    return (*d.steered, *d.driven)
+    return drivetrain_of(vehicle).mask()
 
 
 __all__ = ["BatchPlant", "drivetrain_mask"]
