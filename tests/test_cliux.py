@@ -98,11 +98,15 @@ def test_a_fiala_car_on_the_tir_plant_is_one_note_and_the_named_key_gives_its_ty
 
 
 def test_the_tire_note_is_for_a_tyre_the_tir_does_not_stand_for():
+    from driftlab.plants import PLANTS
     from driftlab.plants.double_track_params import tire_source_note
 
     dt = {"plant": {"kind": "double-track"}}
     assert tire_source_note(load_config(None, [], parts=dt)) is None  # the paper's B, C: the .tir's fit
-    assert tire_source_note(load_config(None, [], parts={"plant": {"kind": "nominal"}})) is None
+    fiala = ['tire.kind="fiala"', "tire.C_alpha_f=95000", "tire.C_alpha_r=120000"]
+    assert PLANTS["nominal"].note(load_config(None, fiala)) is None  # the nominal plant's tyre is [tire]
+    assert PLANTS["double-track"].note(load_config(None, fiala, parts=dt)) == tire_source_note(
+        load_config(None, fiala, parts=dt)) is not None  # the kind's registered note
     own = tire_source_note(load_config(None, ["tire.B_f=-21.6", "tire.C_f=1.3"], parts=dt))
     assert own is not None and "[tire] (kind mf)" in own
     assert tire_source_note(load_config(None, ['vehicle.preset="rwd-sedan"'], parts=dt)) is None  # its plant: section

@@ -21,7 +21,9 @@ gym, FMU) read the declarations, never the name:
   "controller.compensation"}``: sideslip-mpc's own defaults; ``--compensation`` sets the key that owns it);
 - ``profiles``: named parameter sets (not its defaults), ``--profile``: keys of its own table, or dotted keys of a
   section it reads (``"mpc.terminal_cost"``), which are set as they are;
-- ``capabilities``: named traits the generic layers ask for (:data:`CAPABILITIES`).
+- ``capabilities``: named traits the generic layers ask for (:data:`CAPABILITIES`);
+- ``notes``: a function of the Config giving one line for the user, or None (the double-track plant's: its tyre is a
+  .tir file's, not [tire]); the CLI prints :meth:`Kind.note` without naming the kind.
 
 A registry made with ``package=`` imports every module of that package the first time it is
 asked for a kind, so a kind module registers itself by being there: no list of imports to keep.
@@ -78,6 +80,13 @@ class Kind:
     """Names from :data:`CAPABILITIES`."""
     replaces: dict[str, str] | None = None
     """``{shared dotted key: key of its own table}`` for what it holds in its own table instead."""
+    notes: Callable[[Any], str | None] | None = None
+    """Optional: one line for the user about a Config of this kind (a choice it makes that the config may not
+    expect, e.g. a plant that takes its tyre from a file, not from [tire]), or None; :meth:`note`."""
+
+    def note(self, cfg) -> str | None:
+        """The kind's line about ``cfg`` (:attr:`notes`), None where it has none."""
+        return None if self.notes is None else self.notes(cfg)
 
     def reads(self, dotted: str) -> bool:
         """Whether ``section.key`` is among what :attr:`sections` declares it reads (and its own table does not
@@ -137,7 +146,8 @@ class Registry:
 
     def register(self, name: str, params: type, doc: str, check: Callable[[Any], None] | None = None,
                  profiles: dict[str, dict[str, Any]] | None = None, columns: Iterable[Column] = (),
-                 sections: Iterable[str] = (), capabilities: Iterable[str] = (), replaces: dict[str, str] | None = None):
+                 sections: Iterable[str] = (), capabilities: Iterable[str] = (), replaces: dict[str, str] | None = None,
+                 notes: Callable[[Any], str | None] | None = None):
         """Decorator: register the decorated factory as kind ``name`` with what it declares (see the module doc)."""
         caps = frozenset(capabilities)
         unknown = caps - set(CAPABILITIES)
@@ -149,7 +159,7 @@ class Registry:
             if name in self._kinds:
                 raise ValueError(f"{self.part} kind {name!r} registered twice")
             self._kinds[name] = Kind(name, params, build, doc, check, profiles, tuple(columns), tuple(sections), caps,
-                                     dict(replaces) if replaces else None)
+                                     dict(replaces) if replaces else None, notes)
             return build
 
         return deco

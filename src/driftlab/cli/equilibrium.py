@@ -95,9 +95,9 @@ def cmd_equilibrium(args) -> int:
         raise DriftlabInputError("equilibrium: give --radius R --speed V --beta B (or --map FILE.png)")
     radians_hint("--beta", args.beta, "--beta is in degrees")  # once, --on-plant or not (as a config's drift angle)
     if args.on_plant:
-        from driftlab.plants.double_track_params import tire_source_note
+        from driftlab.plants import PLANTS
 
-        note(tire_source_note(cfg))
+        note(PLANTS[cfg.plant.kind].note(cfg))
     model = "controller's model (eq. 1-3, belief)"
     if args.speed is None:  # eq. 16.1: the speed at which a two-input car holds beta on this radius
         models = {model: speed_free_equilibrium(cfg, args.radius, args.beta)}

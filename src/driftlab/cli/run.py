@@ -193,7 +193,7 @@ def _run(args, workers) -> int:
     from driftlab.drivetrain import mismatch_note
     from driftlab.paths import build_path, unit_notes
     from driftlab.paths.kinds import axle_limits_note
-    from driftlab.plants.double_track_params import tire_source_note
+    from driftlab.plants import PLANTS
     from driftlab.results import check_out_dir, save_run, warn
     from driftlab.road import build_road
     from driftlab.sim import STEADY_WINDOW, resolve_duration, simulate
@@ -220,7 +220,7 @@ def _run(args, workers) -> int:
     _note_online_mu(cfg)
     _note_rwd_fws(cfg)
     note(mismatch_note(cfg.vehicle, cfg.controller.vehicle))
-    note(tire_source_note(cfg))
+    note(PLANTS[cfg.plant.kind].note(cfg))
     _note_speed_jerk(cfg, path)
     note(axle_limits_note(cfg.path.params, cfg.controller.vehicle))
     what = f"{name} on {cfg.plant.kind}, controller {cfg.controller.kind}" + (f" ({m['compensation']})"

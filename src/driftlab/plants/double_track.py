@@ -40,7 +40,7 @@ from driftlab.errors import DriftlabInputError
 from driftlab.kernels import jit, jit_parallel, prange
 from driftlab.plants import PLANTS
 from driftlab.plants.base import CheckedPlant
-from driftlab.plants.double_track_params import DoubleTrackParams, check_geometry
+from driftlab.plants.double_track_params import DoubleTrackParams, check_geometry, tire_source_note
 from driftlab.road import ROAD_COLUMN
 from driftlab.registry import Column
 from driftlab.signals import WHEEL_NAMES, ActuatorCommand, AxleForces, Measurement
@@ -567,7 +567,7 @@ WHEEL_COLUMNS = (
 
 # [tire]: the wheels' tyre with plant.tire = "section"
 @PLANTS.register("double-track", DoubleTrackParams, columns=(*WHEEL_COLUMNS, ROAD_COLUMN), sections=("vehicle", "tire"),
-                 capabilities=("wheels",), check=check_geometry,
+                 capabilities=("wheels",), check=check_geometry, notes=tire_source_note,
                  doc="four wheels, each steered and driven, MF 5.2 combined-slip tire from a .tir file, load transfer, actuator lags")
 def build_double_track(cfg, params: DoubleTrackParams) -> DoubleTrackPlant:
     """The double-track plant of the true vehicle ``cfg.vehicle`` (its tire the .tir file, or [tire] with

@@ -90,11 +90,12 @@ def check_geometry(cfg) -> None:
 def tire_source_note(cfg) -> str | None:
     """One line where the double-track plant of ``cfg`` takes its wheels' tyre from a .tir file while the config's
     ``[tire]`` is another tyre (a Fiala tyre, or eq. 2 with B, C other than the paper's, which the shipped .tir's
-    scale factors fit), which the plant would not use; else None (not in the paper)."""
+    scale factors fit), which the plant would not use; else None (not in the paper). The double-track kind's
+    registered note (``PLANTS["double-track"].note``)."""
     from driftlab.params import TireParams
 
     p, t, paper = cfg.plant.params, cfg.tire, TireParams()
-    if cfg.plant.kind != "double-track" or p.tire != "tir" or (t.kind == "mf" and t.axle(False) == paper.axle(False)
+    if p.tire != "tir" or (t.kind == "mf" and t.axle(False) == paper.axle(False)
                                                                  and t.axle(True) == paper.axle(True)):
         return None
     tir = repr(p.tir_file) if p.tir_file else "the shipped one"
