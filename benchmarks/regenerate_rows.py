@@ -22,18 +22,20 @@ HERE = Path(__file__).resolve().parent
 RESULTS, ROWS = HERE / "results", HERE / "rows"
 
 
+def summary_command(summary: Path, out: Path) -> list[str]:
+    """The command that made the robustness ``summary`` (its ``definition.command``, run from the repository's
+    root), its ``--out`` moved to ``out``."""
+    argv = shlex.split(json.loads(summary.read_text(encoding="utf-8"))["definition"]["command"])
+    if "--out" in argv:
+        i = argv.index("--out")
+        del argv[i:i + 2]
+    return [sys.executable, *argv[1:], "--out", str(out)]
+
+
 def commands(only: set[str] | None = None) -> list[list[str]]:
     """The command of each robustness summary, its --out moved into benchmarks/rows/."""
-    out = []
-    for f in sorted(RESULTS.glob("robustness*.json")):
-        if only and f.stem not in only:
-            continue
-        argv = shlex.split(json.loads(f.read_text(encoding="utf-8"))["definition"]["command"])
-        if "--out" in argv:
-            i = argv.index("--out")
-            del argv[i:i + 2]
-        out.append([sys.executable, *argv[1:], "--out", str(ROWS / f.name)])
-    return out
+    return [summary_command(f, ROWS / f.name) for f in sorted(RESULTS.glob("robustness*.json"))
+            if not only or f.stem in only]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,7 +25,9 @@ import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-RESULTS = HERE / "results"
+sys.path.insert(0, str(HERE))
+
+from regenerate_rows import RESULTS, summary_command  # noqa: E402  (a robustness summary's own command)
 ROBUSTNESS_PAPER_FIGURE8 = "robustness_paper_figure8_none"
 
 FRESH = {
@@ -64,14 +66,10 @@ def differences(tracked, fresh, where: str = "") -> list[str]:
 
 
 def command(name: str, out: Path) -> list[str]:
-    """The command that rewrites result ``name`` into ``out``."""
+    """The command that rewrites result ``name`` into ``out`` (run from the repository's root)."""
     args = FRESH[name]
     if args is None:
-        argv = shlex.split(json.loads((RESULTS / f"{name}.json").read_text(encoding="utf-8"))["definition"]["command"])
-        if "--out" in argv:
-            i = argv.index("--out")
-            del argv[i:i + 2]
-        args = [Path(argv[1]).name, *argv[2:]]
+        return summary_command(RESULTS / f"{name}.json", out)
     return [sys.executable, str(HERE / args[0]), *args[1:], "--out", str(out)]
 
 

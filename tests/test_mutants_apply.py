@@ -6,25 +6,16 @@ silently drops out of the score; this keeps the list from going stale when code 
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
+from script_modules import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "src" / "driftlab"
 
 
-def _load_mutation():
-    spec = importlib.util.spec_from_file_location("driftlab_benchmarks_mutation", ROOT / "benchmarks" / "mutation.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses resolve their module by name
-    spec.loader.exec_module(module)
-    return module
-
-
-MUTANTS = _load_mutation().MUTANTS
+MUTANTS = load_script(Path("benchmarks/mutation.py"), "driftlab_benchmarks_mutation").MUTANTS
 
 
 def test_ids_unique():

@@ -2,20 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from script_modules import load_script
 
 
 def _fresh():
-    spec = importlib.util.spec_from_file_location("results_fresh", ROOT / "benchmarks" / "results_fresh.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(Path("benchmarks/results_fresh.py"))
 
 
 def test_differences_finds_a_changed_result_and_skips_the_circumstances():

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from script_modules import load_script
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "train_policy.py"
 needs_rl = pytest.mark.skipif(importlib.util.find_spec("gymnasium") is None
@@ -31,10 +32,7 @@ def test_a_missing_extra_is_one_line_and_exit_2(blocked, says):
 
 
 def load_example():
-    spec = importlib.util.spec_from_file_location("train_policy", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(EXAMPLE)
 
 
 @needs_rl

@@ -47,7 +47,6 @@ class Drivetrain:
         return dataclasses.replace(steering, delta=steering.delta if self.steered[axle] else 0.0,
                                    torque=steering.torque if self.driven[axle] else 0.0)
 
-
     def mask(self) -> tuple[bool, bool, bool, bool]:
         """Whether each field of :class:`ActuatorCommand` (``signals.COMMAND_NAMES``' order: steered front, steered
         rear, driven front, driven rear) has an actuator."""

@@ -17,16 +17,14 @@ def excite_config(cfg: Config, duration: float | None = None) -> Config:
     """``cfg`` (controller kind ``excite``) made an excitation run: e_d_max lifted (FREE_E_D), the start speed the
     first segment's, [scenario] duration ``duration``, else the config's, else the schedule's length (its numbers
     carried to the belief's car, :func:`driftlab.control.excite.scaled`)."""
-    from driftlab.control.excite import scaled
     from driftlab.sim import resolve_duration
 
     if cfg.controller.kind != "excite":
         raise ConfigError(f"excite: controller.kind must be \"excite\", got {cfg.controller.kind!r}")
-    veh = cfg.controller.vehicle
     check_limits_fit(cfg)
-    p = scaled(cfg.controller.params, veh)
+    p, drifts = schedule(cfg)
     if duration is None:
-        duration = cfg.scenario.duration or schedule_length(cfg)
+        duration = cfg.scenario.duration or p.schedule_s(drifts)
     cfg = cfg.replace(limits=dataclasses.replace(cfg.limits, e_d_max=FREE_E_D, e_d_share=0.0),
                       scenario=dataclasses.replace(cfg.scenario, v_ref=p.speeds[0]))
     return resolve_duration(cfg, duration)
@@ -47,23 +45,20 @@ def lifted_note(cfg: Config) -> str | None:
             "and speed after it (or a car file of your own)")
 
 
-def schedule_length(cfg: Config) -> float:
-    """The manoeuvre's whole schedule carried to the belief's car, s: its speeds' segments and, where the car can
-    hold one, the held drift."""
+def schedule(cfg: Config):
+    """(the manoeuvre's parameters carried to the belief's car, whether its schedule holds a drift there):
+    :func:`driftlab.control.excite.scaled` and ``drift_kind_of``; ``schedule_s`` of them is the schedule's length."""
     from driftlab.control.excite import drift_kind_of, scaled
 
     p = scaled(cfg.controller.params, cfg.controller.vehicle)
-    return p.schedule_s(drift_kind_of(p, cfg.controller.vehicle) != "none")
+    return p, drift_kind_of(p, cfg.controller.vehicle) != "none"
 
 
 def schedule_cut_note(cfg: Config, duration: float) -> str | None:
     """The line that says a run of ``duration`` s (its stop where it stopped) cut the manoeuvre's schedule short
     (which parts it left out: speeds' segments, the held drift), None where it ran it whole."""
-    from driftlab.control.excite import drift_kind_of, scaled
-
-    p = scaled(cfg.controller.params, cfg.controller.vehicle)
-    drifts = drift_kind_of(p, cfg.controller.vehicle) != "none"
-    whole = schedule_length(cfg)
+    p, drifts = schedule(cfg)
+    whole = p.schedule_s(drifts)
     if duration >= whole - 1e-9:
         return None
     segments = min(int(duration // p.segment_s()), len(p.speeds))

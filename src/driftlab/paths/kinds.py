@@ -97,9 +97,9 @@ def axle_limits(p: PathParams, belief, mu: float) -> tuple[float, float]:
     where given (> 0); where 0, the friction circle of the axles the belief's drivetrain drives (and so brakes: the
     controller's longitudinal force is theirs alone), c mu g times their share of the static load (eq. P2a; 0, the
     circle alone, for a car driving both axles, or without a belief)."""
-    share = 1.0 if belief is None else axle_share(belief)
     from driftlab.paths.speed import G
 
+    share = 1.0 if belief is None else axle_share(belief)
     own = 0.0 if share >= 1.0 else p.speed_share * mu * G * share
     return p.speed_a_drive or own, p.speed_a_brake or own
 
@@ -122,9 +122,11 @@ def axle_limits_note(p: PathParams, belief) -> str | None:
     if getattr(p, "speed", None) != "auto":
         return None
     share = axle_share(belief)
+    if share >= 1.0:  # both axles driven: the plan's friction circle is theirs
+        return None
     limit = belief.mu * G * share
     over = [k for k in ("speed_a_drive", "speed_a_brake") if getattr(p, k) > limit * (1.0 + 1e-9)]
-    if not over or share >= 1.0:
+    if not over:
         return None
     return (f"{', '.join('path.' + k for k in over)} of the auto speed plan asks more than the car's driven axles "
             f"give: its controller brakes and drives with them only ({belief.drivetrain}), at most mu g times "
